@@ -1,0 +1,1 @@
+//! The sans-IO helm (pHelmIvP-like) and its behaviors.

@@ -1,0 +1,1 @@
+//! Interval-programming (IvP) piecewise-linear objective functions, compatible with MOOS-IvP.

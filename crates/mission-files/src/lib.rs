@@ -1,0 +1,1 @@
+//! MOOS mission files: `.moos` and `.bhv` parsing and nsplug expansion, with precise locations.

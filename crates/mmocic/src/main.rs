@@ -1,0 +1,112 @@
+//! `mmocic`: one binary for every tool and app of the project (see `../shared/spec/cli.md`).
+//!
+//! This file only dispatches on the first argument; each area owns one module that parses its
+//! own flags (so MOOS-style flags such as `--moos_port=N` can be accepted verbatim).
+
+mod cmd_files;
+mod cmd_ivp;
+mod cmd_moos;
+
+use std::process::ExitCode;
+
+/// A subcommand: its name, a one-line summary and the function that runs it.
+struct Command {
+    name: &'static str,
+    summary: &'static str,
+    run: fn(&[String]) -> anyhow::Result<ExitCode>,
+}
+
+const COMMANDS: &[Command] = &[
+    Command { name: "db", summary: "standalone MOOSDB", run: cmd_moos::db },
+    Command {
+        name: "poke",
+        summary: "write variables to a MOOSDB (like uPokeDB)",
+        run: cmd_moos::poke,
+    },
+    Command {
+        name: "scope",
+        summary: "watch variables in a MOOSDB (like uXMS)",
+        run: cmd_moos::scope,
+    },
+    Command {
+        name: "bench-db",
+        summary: "load generator against any MOOSDB",
+        run: cmd_moos::bench_db,
+    },
+    Command {
+        name: "check",
+        summary: "parse and validate .moos and .bhv files",
+        run: cmd_files::check,
+    },
+    Command {
+        name: "nsplug",
+        summary: "nsplug-compatible macro expansion",
+        run: cmd_files::nsplug,
+    },
+    Command { name: "ivp", summary: "IvP function tools: eval, solve, zaic", run: cmd_ivp::run },
+];
+
+/// Subcommands of the command-line contract that this build does not provide yet.
+const PLANNED: &[(&str, &str)] = &[
+    ("helm", "pHelmIvP-like helm"),
+    ("sim", "uSimMarineV22 stand-in"),
+    ("sense", "pSectorSense stand-in"),
+    ("report", "pNodeReporter stand-in"),
+    ("contacts", "pContactMgrV20 stand-in"),
+    ("comms", "uFldNodeComms stand-in"),
+    ("rescue", "uFldRescueMgr stand-in"),
+    ("collisions", "uFldCollisionDetect stand-in"),
+    ("cbf", "pCBF stand-in"),
+    ("bridge", "pMOOSBridge stand-in"),
+    ("launch", "pAntler-like mission launcher"),
+    ("run", "fast in-process missions"),
+    ("train", "cooperative coevolution"),
+    ("sweep", "zero-shot weight sweep"),
+    ("plot", "training curves, Pareto fronts, trajectories"),
+];
+
+fn usage() -> String {
+    let mut s = String::from(
+        "usage: mmocic <COMMAND> [ARGS...]   (mmocic <COMMAND> --help)\n\ncommands:\n",
+    );
+    for c in COMMANDS {
+        s.push_str(&format!("  {:<10} {}\n", c.name, c.summary));
+    }
+    s.push_str("\nnot yet in this build:\n");
+    for (name, summary) in PLANNED {
+        s.push_str(&format!("  {name:<10} {summary}\n"));
+    }
+    s
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().collect();
+    let Some(name) = args.get(1) else {
+        eprint!("{}", usage());
+        return ExitCode::from(2);
+    };
+    if name == "--help" || name == "-h" || name == "help" {
+        print!("{}", usage());
+        return ExitCode::SUCCESS;
+    }
+    if name == "--version" || name == "-V" {
+        println!("mmocic {}", env!("CARGO_PKG_VERSION"));
+        return ExitCode::SUCCESS;
+    }
+    if let Some(cmd) = COMMANDS.iter().find(|c| c.name == name) {
+        // args[1] is the subcommand name; clap-style parsers expect it as argv[0].
+        return match (cmd.run)(&args[1..]) {
+            Ok(code) => code,
+            Err(e) => {
+                eprintln!("mmocic {name}: error: {e:#}");
+                ExitCode::FAILURE
+            }
+        };
+    }
+    if PLANNED.iter().any(|(p, _)| p == name) {
+        eprintln!("mmocic {name}: not available in this build yet");
+        return ExitCode::FAILURE;
+    }
+    eprintln!("mmocic: unknown command '{name}'\n\n{}", usage());
+    ExitCode::from(2)
+}

@@ -1,0 +1,1 @@
+//! Cooperative coevolution (CCEA with difference rewards) and the zero-shot weight sweep.
