@@ -1,0 +1,1 @@
+//! Node records: the NODE_REPORT string format, parsing and extrapolation.
