@@ -1,1 +1,39 @@
-//! Interval-programming (IvP) piecewise-linear objective functions, compatible with MOOS-IvP.
+//! Interval-programming (IvP) piecewise-linear objective functions, compatible with MOOS-IvP
+//! (specification: `shared/spec/ivp.md`).
+//!
+//! # Core types and how to construct them
+//!
+//! * [`IvPDomain`]: ordered, uniformly discretized variables.
+//!   `let mut d = IvPDomain::new(); d.add_var("course", 0.0, 359.0, 360)?;` (or the builder form
+//!   `IvPDomain::new().with_var(..)?`). Accessors: `size()`, `index_of(name)`, `var_name(d)`,
+//!   `low(d)`, `high(d)`, `points(d)`, `delta(d)`, `value_of(d, j)`, `discrete_index(d, v, Snap)`.
+//!   Text: `to_moos_string()` / `from_moos_string()` (`course,0,359,360:speed,0,3,31`) and
+//!   `add_helm_entry("speed:0:4:41")`.
+//! * [`IvPBox`]: one piece. Per dimension a [`Bound`] (`lo`, `hi` index, inclusive flags), degree
+//!   0 (weights `[c]`) or 1 (weights `[slope_0, .., slope_{dim-1}, intercept]`, slopes per index
+//!   step). `IvPBox::linear(&[(lo, hi), ..], &slopes, intercept)?`,
+//!   `IvPBox::constant(&[(lo, hi), ..], c)?`, or `IvPBox::new(bounds, degree, weights)?`.
+//!   `eval(&[i32])`, `max_val()`, `min_val()`, `max_pt(&mut [i32])`, `intersect(&other)`,
+//!   `embed(map, new_points)`.
+//! * [`PdMap`]: domain + `Vec<IvPBox>` (array order matters) + gel box + acceleration grid.
+//!   `PdMap::new(domain, boxes)?` (default gel box = whole domain), `set_gel_box(hi_per_dim)`,
+//!   `eval(&[i32])` (0 unless exactly one piece covers the point), `normalize(base, range)`,
+//!   `apply_weight(k)`, `apply_scalar(c)`, `min_wt()`, `max_wt()`, `embed(&domain)`.
+//! * [`IvPFunction`]: `IvPFunction::new(pdmap)` with pwt 10 and empty context;
+//!   `set_pwt` / `with_pwt`, `set_context`, `eval`.
+//!
+//! All fallible operations return typed errors ([`DomainError`], [`BoxError`],
+//! [`PdMapError`]); nothing on an input path panics.
+
+// Index loops mirror the original operation order (bit-exactness); keep them explicit.
+#![allow(clippy::needless_range_loop)]
+
+pub mod domain;
+pub mod function;
+pub mod pbox;
+pub mod pdmap;
+
+pub use domain::{DomainError, DomainVar, HelmDomainEntry, IvPDomain, Snap};
+pub use function::{IvPFunction, DEFAULT_PWT};
+pub use pbox::{Bound, BoxError, IvPBox};
+pub use pdmap::{PdMap, PdMapError};

@@ -1,0 +1,375 @@
+//! [`IvPBox`]: one piece of a piecewise function (ivp.md §3).
+
+use thiserror::Error;
+
+/// Why a box could not be built or combined.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum BoxError {
+    /// Only degree 0 (constant) and degree 1 (linear) are supported.
+    #[error("unsupported box degree {0} (only 0 and 1 are supported)")]
+    UnsupportedDegree(u8),
+    /// The weight vector has the wrong length for the degree and dimension.
+    #[error("box of dim {dim} degree {degree} needs {expected} weights, got {got}")]
+    WeightCount {
+        /// Dimensions.
+        dim: usize,
+        /// Degree.
+        degree: u8,
+        /// Expected weight count `degree * dim + 1`.
+        expected: usize,
+        /// Given weight count.
+        got: usize,
+    },
+    /// An interval with `lo > hi`.
+    #[error("dimension {dim}: interval [{lo}, {hi}] is empty")]
+    EmptyInterval {
+        /// Dimension.
+        dim: usize,
+        /// Low bound.
+        lo: i32,
+        /// High bound.
+        hi: i32,
+    },
+    /// Two boxes of different dimension.
+    #[error("dimension mismatch: {0} vs {1}")]
+    DimMismatch(usize, usize),
+    /// An embedding map that does not fit.
+    #[error("invalid dimension mapping: {0}")]
+    BadMapping(String),
+}
+
+/// Integer interval of one dimension, in index units, with inclusivity flags.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Bound {
+    /// Low index.
+    pub lo: i32,
+    /// High index.
+    pub hi: i32,
+    /// True if `lo` itself belongs to the interval.
+    pub lo_incl: bool,
+    /// True if `hi` itself belongs to the interval.
+    pub hi_incl: bool,
+}
+
+impl Bound {
+    /// The inclusive interval `[lo, hi]`.
+    pub const fn incl(lo: i32, hi: i32) -> Self {
+        Self { lo, hi, lo_incl: true, hi_incl: true }
+    }
+
+    /// True if index `p` lies in the interval.
+    #[inline]
+    pub fn contains(&self, p: i32) -> bool {
+        (if self.lo_incl { p >= self.lo } else { p > self.lo })
+            && (if self.hi_incl { p <= self.hi } else { p < self.hi })
+    }
+
+    /// Overlap test used by MOOS-IvP: an equal boundary overlaps only if both touching ends are
+    /// inclusive.
+    #[inline]
+    pub fn overlaps(&self, o: &Bound) -> bool {
+        // self.hi vs o.lo
+        let a = self.hi > o.lo || (self.hi == o.lo && self.hi_incl && o.lo_incl);
+        // o.hi vs self.lo
+        let b = o.hi > self.lo || (o.hi == self.lo && o.hi_incl && self.lo_incl);
+        a && b
+    }
+
+    /// The tighter interval of the two (stricter inclusivity on equal bounds).
+    #[inline]
+    pub fn tighten(&self, o: &Bound) -> Bound {
+        let (lo, lo_incl) = if o.lo > self.lo {
+            (o.lo, o.lo_incl)
+        } else if o.lo < self.lo {
+            (self.lo, self.lo_incl)
+        } else {
+            (self.lo, self.lo_incl && o.lo_incl)
+        };
+        let (hi, hi_incl) = if o.hi < self.hi {
+            (o.hi, o.hi_incl)
+        } else if o.hi > self.hi {
+            (self.hi, self.hi_incl)
+        } else {
+            (self.hi, self.hi_incl && o.hi_incl)
+        };
+        Bound { lo, hi, lo_incl, hi_incl }
+    }
+}
+
+/// One axis-aligned piece with a constant (degree 0) or linear (degree 1) interior function in
+/// **index space** (MOOS-IvP `IvPBox`).
+///
+/// Weights: degree 1 = `[slope_0, ..., slope_{dim-1}, intercept]` (slopes per index step);
+/// degree 0 = `[constant]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IvPBox {
+    bounds: Vec<Bound>,
+    degree: u8,
+    wts: Vec<f64>,
+}
+
+impl IvPBox {
+    /// A box with the given bounds, degree and weights (`degree * dim + 1` of them).
+    pub fn new(bounds: Vec<Bound>, degree: u8, wts: Vec<f64>) -> Result<Self, BoxError> {
+        if degree > 1 {
+            return Err(BoxError::UnsupportedDegree(degree));
+        }
+        let dim = bounds.len();
+        let expected = usize::from(degree) * dim + 1;
+        if wts.len() != expected {
+            return Err(BoxError::WeightCount { dim, degree, expected, got: wts.len() });
+        }
+        for (d, b) in bounds.iter().enumerate() {
+            if b.lo > b.hi {
+                return Err(BoxError::EmptyInterval { dim: d, lo: b.lo, hi: b.hi });
+            }
+        }
+        Ok(Self { bounds, degree, wts })
+    }
+
+    /// A linear piece `intercept + sum_d slopes[d] * p[d]` on the inclusive intervals
+    /// `ranges[d] = (lo, hi)`.
+    pub fn linear(ranges: &[(i32, i32)], slopes: &[f64], intercept: f64) -> Result<Self, BoxError> {
+        let bounds = ranges.iter().map(|&(lo, hi)| Bound::incl(lo, hi)).collect();
+        let mut wts = slopes.to_vec();
+        wts.push(intercept);
+        Self::new(bounds, 1, wts)
+    }
+
+    /// A constant piece on the inclusive intervals `ranges[d] = (lo, hi)`.
+    pub fn constant(ranges: &[(i32, i32)], value: f64) -> Result<Self, BoxError> {
+        let bounds = ranges.iter().map(|&(lo, hi)| Bound::incl(lo, hi)).collect();
+        Self::new(bounds, 0, vec![value])
+    }
+
+    /// Number of dimensions.
+    #[inline]
+    pub fn dim(&self) -> usize {
+        self.bounds.len()
+    }
+
+    /// 0 = constant, 1 = linear.
+    #[inline]
+    pub fn degree(&self) -> u8 {
+        self.degree
+    }
+
+    /// All per-dimension intervals.
+    #[inline]
+    pub fn bounds(&self) -> &[Bound] {
+        &self.bounds
+    }
+
+    /// Interval of dimension `d`.
+    #[inline]
+    pub fn bound(&self, d: usize) -> Bound {
+        self.bounds[d]
+    }
+
+    /// Replace the interval of dimension `d`.
+    pub fn set_bound(&mut self, d: usize, b: Bound) -> Result<(), BoxError> {
+        if d >= self.bounds.len() {
+            return Err(BoxError::DimMismatch(d, self.bounds.len()));
+        }
+        if b.lo > b.hi {
+            return Err(BoxError::EmptyInterval { dim: d, lo: b.lo, hi: b.hi });
+        }
+        self.bounds[d] = b;
+        Ok(())
+    }
+
+    /// Weights (see the type docs for the layout).
+    #[inline]
+    pub fn weights(&self) -> &[f64] {
+        &self.wts
+    }
+
+    /// Mutable weights (the layout cannot change).
+    #[inline]
+    pub fn weights_mut(&mut self) -> &mut [f64] {
+        &mut self.wts
+    }
+
+    /// The intercept (degree 1) or constant (degree 0).
+    #[inline]
+    pub fn intercept(&self) -> f64 {
+        self.wts[self.wts.len() - 1]
+    }
+
+    /// Slope of dimension `d` (0 for a constant box).
+    #[inline]
+    pub fn slope(&self, d: usize) -> f64 {
+        if self.degree == 1 {
+            self.wts[d]
+        } else {
+            0.0
+        }
+    }
+
+    /// True if the integer point lies in the box (`p.len()` must be `dim`).
+    #[inline]
+    pub fn contains(&self, p: &[i32]) -> bool {
+        p.len() == self.bounds.len() && self.bounds.iter().zip(p).all(|(b, &x)| b.contains(x))
+    }
+
+    /// Value of the interior function at integer point `p`, regardless of containment:
+    /// intercept first, then dimensions 0..dim-1 in order (bit-exact with MOOS-IvP).
+    #[inline]
+    pub fn eval(&self, p: &[i32]) -> f64 {
+        if self.degree == 0 {
+            return self.wts[0];
+        }
+        let dim = self.bounds.len();
+        let mut v = self.wts[dim];
+        for d in 0..dim {
+            v += self.wts[d] * f64::from(p[d]);
+        }
+        v
+    }
+
+    /// Maximum of the interior function over the box (inclusivity ignored, as MOOS-IvP).
+    pub fn max_val(&self) -> f64 {
+        if self.degree == 0 {
+            return self.wts[0];
+        }
+        let dim = self.bounds.len();
+        let mut v = self.wts[dim];
+        for d in 0..dim {
+            let w = self.wts[d];
+            v += if w >= 0.0 {
+                w * f64::from(self.bounds[d].hi)
+            } else {
+                w * f64::from(self.bounds[d].lo)
+            };
+        }
+        v
+    }
+
+    /// Minimum of the interior function over the box (inclusivity ignored).
+    pub fn min_val(&self) -> f64 {
+        if self.degree == 0 {
+            return self.wts[0];
+        }
+        let dim = self.bounds.len();
+        let mut v = self.wts[dim];
+        for d in 0..dim {
+            let w = self.wts[d];
+            v += if w >= 0.0 {
+                w * f64::from(self.bounds[d].lo)
+            } else {
+                w * f64::from(self.bounds[d].hi)
+            };
+        }
+        v
+    }
+
+    /// The point where [`max_val`](Self::max_val) is reached, written into `out` (length `dim`):
+    /// per dimension `lo` if the slope is negative, else `hi` (a zero slope picks the high end);
+    /// a constant box gives the integer midpoint `lo + (hi - lo) / 2`.
+    pub fn max_pt(&self, out: &mut [i32]) {
+        for (d, b) in self.bounds.iter().enumerate() {
+            out[d] = if self.degree == 0 {
+                b.lo + (b.hi - b.lo) / 2
+            } else if self.wts[d] < 0.0 {
+                b.lo
+            } else {
+                b.hi
+            };
+        }
+    }
+
+    /// True if every dimension is a single inclusive index `[x, x]` (or the exclusive form
+    /// `(x-1, x]`... as MOOS-IvP: `(x-1, x)` degenerate forms count too).
+    pub fn is_point(&self) -> bool {
+        self.bounds.iter().all(|b| {
+            (b.lo == b.hi && b.lo_incl && b.hi_incl)
+                || (b.hi == b.lo + 1 && (b.lo_incl != b.hi_incl))
+        })
+    }
+
+    /// True if the two boxes overlap in every dimension (equal boundaries overlap only if both
+    /// touching ends are inclusive).
+    pub fn intersects(&self, o: &IvPBox) -> bool {
+        self.bounds.len() == o.bounds.len()
+            && self.bounds.iter().zip(&o.bounds).all(|(a, b)| a.overlaps(b))
+    }
+
+    /// The intersection box (tighter bounds) carrying the **sum** of both weight vectors; None if
+    /// the boxes do not intersect or differ in dimension. A constant box added to a linear one
+    /// contributes to the intercept.
+    pub fn intersect(&self, o: &IvPBox) -> Option<IvPBox> {
+        if !self.intersects(o) {
+            return None;
+        }
+        let bounds = self.bounds.iter().zip(&o.bounds).map(|(a, b)| a.tighten(b)).collect();
+        let (degree, wts) = if self.degree == o.degree {
+            (self.degree, self.wts.iter().zip(&o.wts).map(|(a, b)| a + b).collect())
+        } else {
+            let (lin, con) = if self.degree == 1 { (self, o) } else { (o, self) };
+            let mut w = lin.wts.clone();
+            let n = w.len();
+            w[n - 1] += con.wts[0];
+            (1, w)
+        };
+        Some(IvPBox { bounds, degree, wts })
+    }
+
+    /// Multiply every weight by `k`.
+    pub fn scale(&mut self, k: f64) {
+        for w in &mut self.wts {
+            *w *= k;
+        }
+    }
+
+    /// Add `c` to the intercept / constant.
+    pub fn add_scalar(&mut self, c: f64) {
+        let n = self.wts.len();
+        self.wts[n - 1] += c;
+    }
+
+    /// Embed into a larger domain ("transDomain", ivp.md §3.4): `map[d]` is the new position of
+    /// old dimension `d`; `new_points[e]` is the point count of new dimension `e`. New dimensions
+    /// get the full inclusive range and zero slope; the intercept is kept.
+    pub fn embed(&self, map: &[usize], new_points: &[u32]) -> Result<IvPBox, BoxError> {
+        let nd = new_points.len();
+        if map.len() != self.bounds.len() {
+            return Err(BoxError::BadMapping(format!(
+                "{} entries for a {}-D box",
+                map.len(),
+                self.bounds.len()
+            )));
+        }
+        let mut used = vec![false; nd];
+        for &m in map {
+            if m >= nd || used[m] {
+                return Err(BoxError::BadMapping(format!(
+                    "target dimension {m} out of range or repeated"
+                )));
+            }
+            used[m] = true;
+        }
+        let mut bounds: Vec<Bound> = new_points
+            .iter()
+            .map(|&p| Bound::incl(0, i32::try_from(p).unwrap_or(i32::MAX).saturating_sub(1)))
+            .collect();
+        for (d, &m) in map.iter().enumerate() {
+            bounds[m] = self.bounds[d];
+        }
+        let wts = if self.degree == 0 {
+            vec![self.wts[0]]
+        } else {
+            let mut w = vec![0.0; nd + 1];
+            for (d, &m) in map.iter().enumerate() {
+                w[m] = self.wts[d];
+            }
+            w[nd] = self.wts[self.bounds.len()];
+            w
+        };
+        Ok(IvPBox { bounds, degree: self.degree, wts })
+    }
+
+    /// True if all weights are finite.
+    pub fn is_finite(&self) -> bool {
+        self.wts.iter().all(|w| w.is_finite())
+    }
+}

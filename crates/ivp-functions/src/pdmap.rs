@@ -1,0 +1,435 @@
+//! [`PdMap`]: a domain plus an ordered array of pieces, with a gel grid that accelerates point
+//! evaluation and the solver's piece queries (ivp.md §4.1, §4.2).
+
+use thiserror::Error;
+
+use crate::domain::IvPDomain;
+use crate::pbox::{Bound, BoxError, IvPBox};
+
+/// Why a piece map could not be built or transformed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PdMapError {
+    /// A piece has a different dimension than the domain.
+    #[error("piece {piece} has {got} dimensions, the domain has {expected}")]
+    PieceDim {
+        /// Index of the piece in the array.
+        piece: usize,
+        /// Its dimension.
+        got: usize,
+        /// The domain size.
+        expected: usize,
+    },
+    /// A piece reaches outside the domain's index range.
+    #[error("piece {piece}, dimension {dim}: interval [{lo}, {hi}] outside [0, {max}]")]
+    OutOfDomain {
+        /// Index of the piece in the array.
+        piece: usize,
+        /// Dimension.
+        dim: usize,
+        /// Low bound.
+        lo: i32,
+        /// High bound.
+        hi: i32,
+        /// Highest valid index.
+        max: i32,
+    },
+    /// The gel box has the wrong dimension.
+    #[error("gel box has {got} dimensions, the domain has {expected}")]
+    GelDim {
+        /// Given.
+        got: usize,
+        /// Domain size.
+        expected: usize,
+    },
+    /// Embedding target misses a variable of the function's domain or disagrees on its range.
+    #[error("cannot embed: {0}")]
+    Embed(String),
+    /// Box-level failure.
+    #[error(transparent)]
+    Box(#[from] BoxError),
+}
+
+/// Acceleration grid: the domain cut into gels of `edge[d]` points; each gel lists the pieces
+/// overlapping it (piece-array order) and an upper bound of their `max_val`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Grid {
+    /// Gel edge length per dimension.
+    pub(crate) edge: Vec<i32>,
+    /// Number of gels per dimension.
+    pub(crate) count: Vec<i32>,
+    /// Flattening strides (last dimension fastest).
+    pub(crate) stride: Vec<usize>,
+    /// CSR offsets into `items`, one more than the gel count.
+    pub(crate) offsets: Vec<u32>,
+    /// Piece indices per gel.
+    pub(crate) items: Vec<u32>,
+    /// Per-gel max of `max_val` over its pieces (NEG_INFINITY for an empty gel).
+    pub(crate) upper: Vec<f64>,
+}
+
+impl Grid {
+    fn build(dom: &IvPDomain, gel_hi: &[i32], boxes: &[IvPBox]) -> Grid {
+        let dim = dom.size();
+        let mut edge = Vec::with_capacity(dim);
+        let mut count = Vec::with_capacity(dim);
+        for d in 0..dim {
+            let pts = dom.points(d) as i32;
+            let l = (gel_hi[d].saturating_add(1)).clamp(2.min(pts), pts.max(1));
+            edge.push(l);
+            count.push((pts + l - 1) / l);
+        }
+        let mut stride = vec![1usize; dim];
+        for d in (0..dim.saturating_sub(1)).rev() {
+            stride[d] = stride[d + 1] * count[d + 1] as usize;
+        }
+        let ngels: usize = count.iter().map(|&c| c as usize).product();
+        // Count pass, then fill pass (CSR).
+        let mut cnt = vec![0u32; ngels + 1];
+        let mut ranges = vec![(0i32, 0i32); dim];
+        for b in boxes {
+            gel_ranges(&edge, &count, b.bounds(), &mut ranges);
+            for_each_gel(&ranges, &stride, |g| cnt[g] += 1);
+        }
+        let mut offsets = vec![0u32; ngels + 1];
+        for g in 0..ngels {
+            offsets[g + 1] = offsets[g] + cnt[g];
+        }
+        let mut fill = offsets.clone();
+        let mut items = vec![0u32; offsets[ngels] as usize];
+        let mut upper = vec![f64::NEG_INFINITY; ngels];
+        for (i, b) in boxes.iter().enumerate() {
+            let mv = b.max_val();
+            gel_ranges(&edge, &count, b.bounds(), &mut ranges);
+            for_each_gel(&ranges, &stride, |g| {
+                items[fill[g] as usize] = i as u32;
+                fill[g] += 1;
+                if mv > upper[g] {
+                    upper[g] = mv;
+                }
+            });
+        }
+        Grid { edge, count, stride, offsets, items, upper }
+    }
+
+    #[inline]
+    fn gel_of(&self, p: &[i32]) -> Option<usize> {
+        let mut g = 0usize;
+        for d in 0..self.edge.len() {
+            let x = p[d];
+            if x < 0 {
+                return None;
+            }
+            let c = x / self.edge[d];
+            if c >= self.count[d] {
+                return None;
+            }
+            g += c as usize * self.stride[d];
+        }
+        Some(g)
+    }
+
+    #[inline]
+    pub(crate) fn gel_items(&self, g: usize) -> &[u32] {
+        &self.items[self.offsets[g] as usize..self.offsets[g + 1] as usize]
+    }
+}
+
+/// Inclusive gel index ranges overlapped by the bounds.
+fn gel_ranges(edge: &[i32], count: &[i32], bounds: &[Bound], out: &mut [(i32, i32)]) {
+    for d in 0..edge.len() {
+        let b = bounds[d];
+        let lo = if b.lo_incl { b.lo } else { b.lo + 1 };
+        let hi = if b.hi_incl { b.hi } else { b.hi - 1 };
+        let glo = (lo.max(0) / edge[d]).min(count[d] - 1);
+        let ghi = (hi.max(0) / edge[d]).min(count[d] - 1);
+        out[d] = (glo, ghi.max(glo));
+    }
+}
+
+/// Visit the flattened index of every gel in the ranges (any order; used for registration).
+fn for_each_gel(ranges: &[(i32, i32)], stride: &[usize], mut f: impl FnMut(usize)) {
+    let dim = ranges.len();
+    if dim == 0 {
+        f(0);
+        return;
+    }
+    // Small fixed odometer; dimension count is tiny in practice.
+    let mut cur: Vec<i32> = ranges.iter().map(|r| r.0).collect();
+    loop {
+        let g: usize = cur.iter().zip(stride).map(|(&c, &s)| c as usize * s).sum();
+        f(g);
+        let mut d = dim;
+        loop {
+            if d == 0 {
+                return;
+            }
+            d -= 1;
+            if cur[d] < ranges[d].1 {
+                cur[d] += 1;
+                break;
+            }
+            cur[d] = ranges[d].0;
+        }
+    }
+}
+
+/// A piecewise-defined function's pieces over a domain (MOOS-IvP `PDMap`).
+///
+/// The piece array order is significant (solver tie-breaking, string encoding).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PdMap {
+    domain: IvPDomain,
+    boxes: Vec<IvPBox>,
+    gel_hi: Vec<i32>,
+    grid: Option<Grid>,
+}
+
+impl PdMap {
+    /// A piece map with the default gel box (one gel over the whole domain). Every piece must
+    /// have the domain's dimension and lie within its index range. The grid is built.
+    pub fn new(domain: IvPDomain, boxes: Vec<IvPBox>) -> Result<PdMap, PdMapError> {
+        let dim = domain.size();
+        for (i, b) in boxes.iter().enumerate() {
+            if b.dim() != dim {
+                return Err(PdMapError::PieceDim { piece: i, got: b.dim(), expected: dim });
+            }
+            for d in 0..dim {
+                let bd = b.bound(d);
+                let max = domain.points(d) as i32 - 1;
+                if bd.lo < 0 || bd.hi > max {
+                    return Err(PdMapError::OutOfDomain {
+                        piece: i,
+                        dim: d,
+                        lo: bd.lo,
+                        hi: bd.hi,
+                        max,
+                    });
+                }
+            }
+        }
+        let gel_hi = (0..dim).map(|d| domain.points(d) as i32 - 1).collect();
+        let mut m = PdMap { domain, boxes, gel_hi, grid: None };
+        m.update_grid();
+        Ok(m)
+    }
+
+    /// The domain.
+    #[inline]
+    pub fn domain(&self) -> &IvPDomain {
+        &self.domain
+    }
+
+    /// The pieces, in array order.
+    #[inline]
+    pub fn boxes(&self) -> &[IvPBox] {
+        &self.boxes
+    }
+
+    /// Number of pieces.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.boxes.len()
+    }
+
+    /// True when there is no piece.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.boxes.is_empty()
+    }
+
+    /// Highest degree among the pieces (1 for an empty map).
+    pub fn degree(&self) -> u8 {
+        self.boxes.iter().map(|b| b.degree()).max().unwrap_or(1)
+    }
+
+    /// Gel box high values per dimension (gel edge length minus one).
+    #[inline]
+    pub fn gel_box(&self) -> &[i32] {
+        &self.gel_hi
+    }
+
+    /// Set the gel box (edge length minus one per dimension) and rebuild the grid.
+    pub fn set_gel_box(&mut self, gel_hi: Vec<i32>) -> Result<(), PdMapError> {
+        if gel_hi.len() != self.domain.size() {
+            return Err(PdMapError::GelDim { got: gel_hi.len(), expected: self.domain.size() });
+        }
+        self.gel_hi = gel_hi;
+        self.update_grid();
+        Ok(())
+    }
+
+    /// (Re)build the acceleration grid from the gel box. Called automatically by the
+    /// constructors and mutators of this type.
+    pub fn update_grid(&mut self) {
+        self.grid = Some(Grid::build(&self.domain, &self.gel_hi, &self.boxes));
+    }
+
+    #[allow(dead_code)] // used by the solver (next commit)
+    pub(crate) fn grid(&self) -> Option<&Grid> {
+        self.grid.as_ref()
+    }
+
+    /// Value at an integer grid point if exactly one piece contains it (MOOS-IvP grid-based
+    /// `evalPoint`); None if the point is uncovered, covered twice, or outside the domain.
+    /// Does not allocate.
+    #[inline]
+    pub fn eval_covered(&self, p: &[i32]) -> Option<f64> {
+        if p.len() != self.domain.size() {
+            return None;
+        }
+        let mut found: Option<usize> = None;
+        let mut check = |i: usize| -> bool {
+            if self.boxes[i].contains(p) {
+                if found.is_some() {
+                    return false;
+                }
+                found = Some(i);
+            }
+            true
+        };
+        match &self.grid {
+            Some(g) => {
+                let gi = g.gel_of(p)?;
+                for &i in g.gel_items(gi) {
+                    if !check(i as usize) {
+                        return None;
+                    }
+                }
+            }
+            None => {
+                for i in 0..self.boxes.len() {
+                    if !check(i) {
+                        return None;
+                    }
+                }
+            }
+        }
+        found.map(|i| self.boxes[i].eval(p))
+    }
+
+    /// Point evaluation: the value of the single piece containing `p`, else 0.0 (ivp.md §4.1).
+    #[inline]
+    pub fn eval(&self, p: &[i32]) -> f64 {
+        self.eval_covered(p).unwrap_or(0.0)
+    }
+
+    /// Number of pieces containing `p`.
+    pub fn covering_count(&self, p: &[i32]) -> usize {
+        self.boxes.iter().filter(|b| b.contains(p)).count()
+    }
+
+    /// Minimum over pieces of `min_val` (0 for an empty map).
+    pub fn min_wt(&self) -> f64 {
+        let mut it = self.boxes.iter().map(|b| b.min_val());
+        let first = it.next().unwrap_or(0.0);
+        it.fold(first, |a, v| if v < a { v } else { a })
+    }
+
+    /// Maximum over pieces of `max_val` (0 for an empty map).
+    pub fn max_wt(&self) -> f64 {
+        let mut it = self.boxes.iter().map(|b| b.max_val());
+        let first = it.next().unwrap_or(0.0);
+        it.fold(first, |a, v| if v > a { v } else { a })
+    }
+
+    /// Multiply every weight of every piece by `k`.
+    pub fn apply_weight(&mut self, k: f64) {
+        for b in &mut self.boxes {
+            b.scale(k);
+        }
+        self.refresh_bounds();
+    }
+
+    /// Add `c` to every intercept.
+    pub fn apply_scalar(&mut self, c: f64) {
+        for b in &mut self.boxes {
+            b.add_scalar(c);
+        }
+        self.refresh_bounds();
+    }
+
+    /// MOOS-IvP `normalize(base, range)`: with `mn`/`mx` the min/max weights and `r = mx - mn`,
+    /// do nothing if `r <= 0`, else `apply_scalar(base - mn)` then `apply_weight(range / r)`.
+    pub fn normalize(&mut self, base: f64, range: f64) {
+        let mn = self.min_wt();
+        let mx = self.max_wt();
+        let r = mx - mn;
+        if r <= 0.0 {
+            return;
+        }
+        for b in &mut self.boxes {
+            b.add_scalar(base - mn);
+        }
+        let k = range / r;
+        for b in &mut self.boxes {
+            b.scale(k);
+        }
+        self.refresh_bounds();
+    }
+
+    fn refresh_bounds(&mut self) {
+        if let Some(g) = &mut self.grid {
+            for (gi, u) in g.upper.iter_mut().enumerate() {
+                let items = &g.items[g.offsets[gi] as usize..g.offsets[gi + 1] as usize];
+                let mut m = f64::NEG_INFINITY;
+                for &i in items {
+                    let v = self.boxes[i as usize].max_val();
+                    if v > m {
+                        m = v;
+                    }
+                }
+                *u = m;
+            }
+        }
+    }
+
+    /// Embed into `target` ("transDomain", ivp.md §3.4): every variable of this map must exist in
+    /// `target` with the same range and point count. No-op if the domains are equal. The result
+    /// gets the default gel box (its own gel box entries are carried to their new dimensions,
+    /// new dimensions get the full range) and a fresh grid.
+    pub fn embed(&self, target: &IvPDomain) -> Result<PdMap, PdMapError> {
+        if &self.domain == target {
+            return Ok(self.clone());
+        }
+        let mut map = Vec::with_capacity(self.domain.size());
+        for v in self.domain.vars() {
+            let Some(e) = target.index_of(v.name()) else {
+                return Err(PdMapError::Embed(format!(
+                    "variable '{}' is not in {}",
+                    v.name(),
+                    target
+                )));
+            };
+            let tv = &target.vars()[e];
+            if tv.low() != v.low() || tv.high() != v.high() || tv.points() != v.points() {
+                return Err(PdMapError::Embed(format!(
+                    "variable '{}' differs: {} vs {}",
+                    v.name(),
+                    self.domain,
+                    target
+                )));
+            }
+            map.push(e);
+        }
+        let pts: Vec<u32> = (0..target.size()).map(|d| target.points(d)).collect();
+        let boxes =
+            self.boxes.iter().map(|b| b.embed(&map, &pts)).collect::<Result<Vec<_>, _>>()?;
+        let mut gel_hi: Vec<i32> = pts.iter().map(|&p| p as i32 - 1).collect();
+        for (d, &m) in map.iter().enumerate() {
+            gel_hi[m] = self.gel_hi[d];
+        }
+        let mut out = PdMap { domain: target.clone(), boxes, gel_hi, grid: None };
+        out.update_grid();
+        Ok(out)
+    }
+
+    /// True if all weights are finite.
+    pub fn is_finite(&self) -> bool {
+        self.boxes.iter().all(|b| b.is_finite())
+    }
+
+    /// Consume into the domain and pieces.
+    pub fn into_parts(self) -> (IvPDomain, Vec<IvPBox>) {
+        (self.domain, self.boxes)
+    }
+}
