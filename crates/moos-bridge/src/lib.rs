@@ -1,1 +1,5 @@
 //! The MOOS DB wire protocol (core-moos V10): codec, async client, MOOSDB server and tools.
+//!
+//! * [`codec`]: sans-IO encoding/decoding of banner, messages and packets.
+
+pub mod codec;
