@@ -1,1 +1,113 @@
 //! MOOS mission files: `.moos` and `.bhv` parsing and nsplug expansion, with precise locations.
+//!
+//! * [`moos`]: the `.moos` reader (global keys, `ProcessConfig` blocks, the ANTLER block), with the
+//!   reading rules of core-moos' `CMOOSFileReader` / `CProcessConfigReader`.
+//!
+//! Every item carries a [`Location`] (`FILE:LINE:COL`, 1-based, columns count characters).
+//! Problems are reported as [`Diagnostic`]s; a hard problem makes the parse return
+//! [`ParseError`].
+
+pub mod moos;
+pub(crate) mod text;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A position in a file: 1-based line and column (columns count characters).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Location {
+    pub file: PathBuf,
+    pub line: u32,
+    pub col: u32,
+}
+
+impl Location {
+    pub fn new(file: impl Into<PathBuf>, line: u32, col: u32) -> Self {
+        Location { file: file.into(), line, col }
+    }
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}", self.file.display(), self.line, self.col)
+    }
+}
+
+/// How serious a [`Diagnostic`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Severity {
+    /// Accepted (the C++ readers silently ignore or tolerate it) but probably not what was meant.
+    Warning,
+    /// The file is wrong: the C++ tools would misread it, crash, or we refuse it.
+    Error,
+}
+
+/// One problem found in a file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    pub location: Location,
+    pub message: String,
+}
+
+impl Diagnostic {
+    pub fn error(location: Location, message: impl Into<String>) -> Self {
+        Diagnostic { severity: Severity::Error, location, message: message.into() }
+    }
+    pub fn warning(location: Location, message: impl Into<String>) -> Self {
+        Diagnostic { severity: Severity::Warning, location, message: message.into() }
+    }
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+}
+
+impl fmt::Display for Diagnostic {
+    /// `FILE:LINE:COL: message` for errors, `FILE:LINE:COL: warning: message` for warnings.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.severity {
+            Severity::Error => write!(f, "{}: {}", self.location, self.message),
+            Severity::Warning => write!(f, "{}: warning: {}", self.location, self.message),
+        }
+    }
+}
+
+/// Why a file could not be read or parsed.
+#[derive(Debug, thiserror::Error)]
+pub enum ParseError {
+    #[error("{}: cannot read file: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The first error found; `all` holds every diagnostic (errors and warnings) of the parse.
+    #[error("{first}")]
+    Syntax { first: Diagnostic, all: Vec<Diagnostic> },
+}
+
+impl ParseError {
+    /// Every diagnostic carried by this error (an I/O error has none).
+    pub fn diagnostics(&self) -> &[Diagnostic] {
+        match self {
+            ParseError::Io { .. } => &[],
+            ParseError::Syntax { all, .. } => all,
+        }
+    }
+
+    /// Build a syntax error from a diagnostic list, if it holds an error.
+    pub(crate) fn from_diagnostics(all: Vec<Diagnostic>) -> Result<Vec<Diagnostic>, ParseError> {
+        match all.iter().find(|d| d.is_error()).cloned() {
+            Some(first) => Err(ParseError::Syntax { first, all }),
+            None => Ok(all),
+        }
+    }
+}
+
+/// Read a whole file as UTF-8 (invalid bytes are replaced, like a byte-oriented C++ reader
+/// would pass them through; a NUL-free text file is expected).
+pub(crate) fn read_text(path: &Path) -> Result<String, ParseError> {
+    let bytes = std::fs::read(path)
+        .map_err(|source| ParseError::Io { path: path.to_path_buf(), source })?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}

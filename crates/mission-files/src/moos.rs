@@ -1,0 +1,826 @@
+//! The `.moos` mission file reader (moos-wire.md §14.4, helm.md §14).
+//!
+//! The reading rules follow core-moos' `CMOOSFileReader` / `CProcessConfigReader`:
+//!
+//! * A *valid line* is a line with leading/trailing blanks trimmed that is not empty and does not
+//!   start with `//`. A later `//` cuts a trailing comment; with verbatim quoting on (the default)
+//!   the first `"..."` section of a line loses its quotes and protects a `//` inside it.
+//! * `define: NAME = VALUE` lines (anywhere) define file variables, the last definition of a name
+//!   wins; `${NAME}` is replaced by a file variable or else an environment variable.
+//! * Global lookup ([`MoosFile::global`]) scans **every** `KEY = VALUE` line of the file from the
+//!   top, including lines inside process blocks; the first case-insensitive key match wins, and
+//!   key and value have all blanks removed.
+//! * `ProcessConfig = NAME` (blanks removed, case-insensitive) followed by a line starting `{`
+//!   opens a block that ends at the first line starting `}`. Only the first block of a name is
+//!   ever read by an app.
+//! * An app's block list ([`ProcessConfig::entries`]) is what `GetConfiguration` hands to apps:
+//!   blanks removed from key and value, entries with an empty value dropped unless the line holds
+//!   `[` or `]`, and **reverse file order**. [`ProcessConfig::in_file_order`] gives file order.
+//!   [`ProcessConfig::get`] is `GetConfigurationParam`: first match in file order; its
+//!   [`Entry::spaced`] value keeps inner blanks.
+//!
+//! Deviations (all reported as diagnostics instead of being silently accepted):
+//! * an unknown `${NAME}` is an error (C++ prints a message and substitutes the bare name);
+//!   an unterminated `${` or an empty `${}` is an error (C++ drops the rest of the line);
+//! * an unclosed block, a `{` or `}` out of place, a `ProcessConfig` line inside a block and
+//!   `ProcessConfig = NAME {` on one line are errors (C++ silently misreads or ignores them);
+//! * duplicate top-level global keys and duplicate process blocks are errors (C++ silently uses
+//!   only the first);
+//! * lines the C++ reader ignores (no `=`, empty value) are warnings;
+//! * `GetConfigurationParam` stops its search at a `[..]` line without value (returning
+//!   "not found" for every key after it); our [`ProcessConfig::get`] skips such lines.
+//! * lines longer than 1999 bytes are read whole (C++ `getline` into a 2000-byte buffer fails
+//!   and stops reading the file), with a warning.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use crate::text::{
+    col_of, eq_nocase, is_blank, lines, remove_blanks, skip_blanks, strip_prefix_nocase,
+    trim_blanks,
+};
+use crate::{Diagnostic, Location, ParseError};
+
+/// One `KEY = VALUE` line.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Entry {
+    /// Key with all blanks removed (as the C++ reader compares it; compare case-insensitively).
+    pub key: String,
+    /// Value with all blanks removed (what `GetValue` and `GetConfiguration` hand to apps).
+    pub value: String,
+    /// Value with leading/trailing blanks trimmed and inner blanks kept (what
+    /// `GetConfigurationParam` hands to apps).
+    pub spaced: String,
+    /// Where the key starts.
+    pub location: Location,
+    /// Where the value starts (just after the `=` and blanks).
+    pub value_location: Location,
+}
+
+impl Entry {
+    /// Whether the key matches `key` case-insensitively (blanks in `key` ignored).
+    pub fn is(&self, key: &str) -> bool {
+        eq_nocase(&self.key, &remove_blanks(key))
+    }
+}
+
+/// A `ProcessConfig = NAME { ... }` block.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ProcessConfig {
+    /// The block name (blanks removed), e.g. `pHelmIvP`.
+    pub name: String,
+    /// The parameters in the order `CProcessConfigReader::GetConfiguration` hands them to apps:
+    /// **reverse file order**, blanks removed, empty values dropped (unless `[`/`]` on the line).
+    pub entries: Vec<Entry>,
+    /// Location of the `ProcessConfig` line.
+    pub location: Location,
+    /// Location of the closing `}`.
+    pub end: Location,
+}
+
+impl ProcessConfig {
+    /// `GetConfigurationParam` semantics: the first entry in file order whose key matches
+    /// case-insensitively.
+    pub fn get(&self, key: &str) -> Option<&Entry> {
+        let key = remove_blanks(key);
+        self.in_file_order().find(|e| !e.key.is_empty() && eq_nocase(&e.key, &key))
+    }
+
+    /// Every entry with this key, in file order.
+    pub fn get_all<'a>(&'a self, key: &str) -> impl Iterator<Item = &'a Entry> + 'a {
+        let key = remove_blanks(key);
+        self.in_file_order().filter(move |e| eq_nocase(&e.key, &key))
+    }
+
+    /// The entries in file order.
+    pub fn in_file_order(&self) -> impl DoubleEndedIterator<Item = &Entry> + '_ {
+        self.entries.iter().rev()
+    }
+}
+
+/// One option of a `Run` line (`NewConsole = false`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunOption {
+    pub key: String,
+    pub value: String,
+}
+
+/// One `Run = PROGRAM [@ OPTIONS] [~ MOOSNAME [ARGS]]` line of the ANTLER block.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AntlerRun {
+    /// The executable (as written; may contain a path).
+    pub program: String,
+    /// Options after `@`, in order.
+    pub options: Vec<RunOption>,
+    /// The MOOS name after `~`, if given.
+    pub alias: Option<String>,
+    /// Words after the MOOS name.
+    pub args: Vec<String>,
+    pub location: Location,
+}
+
+impl AntlerRun {
+    /// The MOOS name: the alias, else the program's base name.
+    pub fn moos_name(&self) -> &str {
+        match &self.alias {
+            Some(a) => a,
+            None => self.program.rsplit('/').next().unwrap_or(&self.program),
+        }
+    }
+
+    /// An option value by case-insensitive key.
+    pub fn option(&self, key: &str) -> Option<&str> {
+        self.options.iter().find(|o| eq_nocase(&o.key, key)).map(|o| o.value.as_str())
+    }
+
+    /// `NewConsole = true`.
+    pub fn new_console(&self) -> bool {
+        self.option("NewConsole").is_some_and(|v| eq_nocase(v, "true"))
+    }
+
+    /// `InhibitMOOSParams = true`.
+    pub fn inhibit_moos_params(&self) -> bool {
+        self.option("InhibitMOOSParams").is_some_and(|v| eq_nocase(v, "true"))
+    }
+}
+
+/// The ANTLER block, interpreted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Antler {
+    /// The `Run` lines in launch (file) order.
+    pub runs: Vec<AntlerRun>,
+    /// `MSBetweenLaunches` (default 1000).
+    pub ms_between_launches: u64,
+    /// `ExecutablePath`, unless absent or `SYSTEMPATH`.
+    pub executable_path: Option<String>,
+    pub location: Location,
+}
+
+/// Options of the reader.
+#[derive(Debug, Clone)]
+pub struct ReadOptions {
+    /// `"..."` protects `//` and loses its quotes (CMOOSFileReader default: on; pHelmIvP: off).
+    pub verbatim_quoting: bool,
+    /// Look `${NAME}` up in the process environment when no `define:` gives it (C++ does).
+    pub use_env: bool,
+    /// Extra variables for `${NAME}` consulted before the environment (tests, tools).
+    pub vars: HashMap<String, String>,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions { verbatim_quoting: true, use_env: true, vars: HashMap::new() }
+    }
+}
+
+/// A parsed `.moos` file.
+#[derive(Debug, Clone)]
+pub struct MoosFile {
+    path: PathBuf,
+    /// Every `KEY = VALUE` line of the file, file order (global lookup scans these).
+    all_pairs: Vec<Entry>,
+    /// Top-level `KEY = VALUE` lines (outside process blocks), file order.
+    globals: Vec<Entry>,
+    /// Process blocks, file order.
+    processes: Vec<ProcessConfig>,
+    /// `define:` variables (last definition wins).
+    defines: Vec<Entry>,
+    antler: Option<Antler>,
+    /// Warnings found while reading.
+    warnings: Vec<Diagnostic>,
+}
+
+/// A line as `GetNextValidLine` returns it, with its origin.
+struct ValidLine {
+    /// 1-based line number.
+    line: u32,
+    /// The original text of the line.
+    raw: String,
+    /// After trimming, comment removal, quote handling and `${}` expansion.
+    text: String,
+    /// Byte offset in `raw` where `text` starts (first non-blank).
+    start: usize,
+}
+
+const MAXLINE: usize = 1999;
+
+impl MoosFile {
+    /// Read and parse a file (no nsplug expansion).
+    pub fn read(path: &Path) -> Result<MoosFile, ParseError> {
+        let text = crate::read_text(path)?;
+        MoosFile::parse(&text, path)
+    }
+
+    /// Parse text; `path` is used for locations only.
+    pub fn parse(text: &str, path: &Path) -> Result<MoosFile, ParseError> {
+        Self::parse_with(text, path, &ReadOptions::default())
+    }
+
+    /// Parse with explicit reader options.
+    pub fn parse_with(text: &str, path: &Path, opts: &ReadOptions) -> Result<MoosFile, ParseError> {
+        let (file, diags) = Self::parse_diagnostics(text, path, opts);
+        let diags = ParseError::from_diagnostics(diags)?;
+        let mut file = file;
+        file.warnings = diags;
+        Ok(file)
+    }
+
+    /// Parse and return every diagnostic (errors and warnings) together with the best-effort
+    /// structure; used by `mmocic check`.
+    pub fn parse_diagnostics(
+        text: &str,
+        path: &Path,
+        opts: &ReadOptions,
+    ) -> (MoosFile, Vec<Diagnostic>) {
+        let mut p = Parser { path, opts, diags: Vec::new() };
+        let file = p.run(text);
+        let mut diags = p.diags;
+        diags.sort_by(|a, b| a.location.cmp(&b.location));
+        (file, diags)
+    }
+
+    /// The file this was read from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// C++ `GetValue` semantics: the first `KEY = VALUE` line anywhere in the file (including
+    /// inside process blocks) whose key matches case-insensitively.
+    pub fn global(&self, key: &str) -> Option<&Entry> {
+        let key = remove_blanks(key);
+        self.all_pairs.iter().find(|e| eq_nocase(&e.key, &key))
+    }
+
+    /// The top-level `KEY = VALUE` lines (outside blocks), file order.
+    pub fn globals(&self) -> &[Entry] {
+        &self.globals
+    }
+
+    /// Every `KEY = VALUE` line of the file in file order (what a global lookup scans).
+    pub fn all_pairs(&self) -> &[Entry] {
+        &self.all_pairs
+    }
+
+    /// The block an app named `app` reads: the first `ProcessConfig = NAME` whose name matches
+    /// case-insensitively.
+    pub fn process_config(&self, app: &str) -> Option<&ProcessConfig> {
+        let app = remove_blanks(app);
+        self.processes.iter().find(|p| eq_nocase(&p.name, &app))
+    }
+
+    /// Every process block in file order (duplicates included).
+    pub fn process_configs(&self) -> &[ProcessConfig] {
+        &self.processes
+    }
+
+    /// The `define:` variables.
+    pub fn defines(&self) -> &[Entry] {
+        &self.defines
+    }
+
+    /// The ANTLER block, if present.
+    pub fn antler(&self) -> Option<&Antler> {
+        self.antler.as_ref()
+    }
+
+    /// Warnings found while reading (things the C++ reader silently ignores).
+    pub fn warnings(&self) -> &[Diagnostic] {
+        &self.warnings
+    }
+}
+
+struct Parser<'a> {
+    path: &'a Path,
+    opts: &'a ReadOptions,
+    diags: Vec<Diagnostic>,
+}
+
+impl Parser<'_> {
+    fn loc(&self, line: u32, col: u32) -> Location {
+        Location::new(self.path, line, col)
+    }
+
+    fn err(&mut self, line: u32, col: u32, msg: impl Into<String>) {
+        let l = self.loc(line, col);
+        self.diags.push(Diagnostic::error(l, msg));
+    }
+
+    fn warn(&mut self, line: u32, col: u32, msg: impl Into<String>) {
+        let l = self.loc(line, col);
+        self.diags.push(Diagnostic::warning(l, msg));
+    }
+
+    /// `GetNextValidLine` minus variable expansion: trim, skip comments, cut trailing comments.
+    fn valid_lines(&mut self, text: &str) -> Vec<ValidLine> {
+        let mut out = Vec::new();
+        for (i, raw) in lines(text).into_iter().enumerate() {
+            let line = (i + 1) as u32;
+            if raw.len() > MAXLINE {
+                // Deviation: C++ getline into a 2000-byte buffer fails here and stops reading.
+                self.warn(
+                    line,
+                    1,
+                    "line longer than 1999 bytes (the C++ reader stops reading here)",
+                );
+            }
+            let trimmed = trim_blanks(raw);
+            if trimmed.is_empty() || trimmed.starts_with("//") {
+                continue;
+            }
+            let start =
+                raw.len() - raw.trim_start_matches(|c: char| is_blank(c) || c == '\n').len();
+            let text = cut_comment(trimmed, self.opts.verbatim_quoting);
+            out.push(ValidLine { line, raw: raw.to_string(), text, start });
+        }
+        out
+    }
+
+    fn run(&mut self, text: &str) -> MoosFile {
+        let mut lines = self.valid_lines(text);
+
+        // define: pass (no substitution; last definition wins).
+        let mut defines: Vec<Entry> = Vec::new();
+        let mut vars: HashMap<String, String> = HashMap::new();
+        for vl in &lines {
+            if let Some(k) = vl.text.find("define:") {
+                let rest = &vl.text[k + "define:".len()..];
+                if let Some(e) = self.pair_entry(vl, rest, vl.start + k + "define:".len()) {
+                    if let Some(prev) = defines.iter().find(|d| d.key == e.key) {
+                        if prev.value != e.value {
+                            let (l, c) = (e.location.line, e.location.col);
+                            let msg = format!(
+                                "define: {} redefined (first at {}); the last definition is used",
+                                e.key, prev.location
+                            );
+                            self.warn(l, c, msg);
+                        }
+                    }
+                    vars.insert(e.key.clone(), e.value.clone());
+                    defines.push(e);
+                }
+            }
+        }
+        // ${NAME} expansion.
+        for vl in &mut lines {
+            if vl.text.contains("${") {
+                let (expanded, problems) = expand_vars(&vl.text, &vars, self.opts);
+                for (off, msg) in problems {
+                    let col = col_of(&vl.raw, vl.start + off);
+                    self.err(vl.line, col, msg);
+                }
+                vl.text = expanded;
+            }
+        }
+
+        let mut all_pairs = Vec::new();
+        let mut globals: Vec<Entry> = Vec::new();
+        let mut processes: Vec<ProcessConfig> = Vec::new();
+
+        let mut i = 0;
+        while i < lines.len() {
+            let vl = &lines[i];
+            let compact = remove_blanks(&vl.text);
+            let col0 = col_of(&vl.raw, vl.start);
+            if let Some(name) = strip_prefix_nocase(&compact, "processconfig=") {
+                let name = name.to_string();
+                if let Some(e) = self.pair_entry(vl, &vl.text, vl.start) {
+                    all_pairs.push(e);
+                }
+                let here = self.loc(vl.line, col0);
+                if name.contains('{') {
+                    let c = col_of(&vl.raw, vl.start + vl.text.find('{').unwrap_or(0));
+                    self.err(
+                        vl.line,
+                        c,
+                        "'{' must be on its own line after 'ProcessConfig = NAME' \
+                         (the MOOS reader would look for an app named with the brace)",
+                    );
+                    i += 1;
+                    continue;
+                }
+                if name.is_empty() {
+                    self.err(vl.line, col0, "ProcessConfig without a name");
+                }
+                // The next valid line must start with '{'.
+                let Some(open) = lines.get(i + 1) else {
+                    self.err(
+                        vl.line,
+                        col0,
+                        format!("expected '{{' after 'ProcessConfig = {name}'"),
+                    );
+                    break;
+                };
+                if !open.text.starts_with('{') {
+                    let c = col_of(&open.raw, open.start);
+                    self.err(
+                        open.line,
+                        c,
+                        format!("expected '{{' to open the block of 'ProcessConfig = {name}'"),
+                    );
+                    i += 1;
+                    continue;
+                }
+                if open.text.len() > 1 {
+                    let c = col_of(&open.raw, open.start + 1);
+                    self.warn(open.line, c, "text after '{' is ignored by the MOOS reader");
+                }
+                // Body.
+                let mut file_order: Vec<Entry> = Vec::new();
+                let mut j = i + 2;
+                let mut end = None;
+                while j < lines.len() {
+                    let bl = &lines[j];
+                    let bcompact = remove_blanks(&bl.text);
+                    let bcol = col_of(&bl.raw, bl.start);
+                    if bcompact.starts_with('}') {
+                        if bcompact.len() > 1 {
+                            self.warn(
+                                bl.line,
+                                bcol + 1,
+                                "text after '}' is ignored by the MOOS reader",
+                            );
+                        }
+                        end = Some(self.loc(bl.line, bcol));
+                        break;
+                    }
+                    if bcompact.starts_with('{') {
+                        self.err(
+                            bl.line,
+                            bcol,
+                            format!("unexpected '{{' inside block '{name}' (blocks do not nest)"),
+                        );
+                        j += 1;
+                        continue;
+                    }
+                    if strip_prefix_nocase(&bcompact, "processconfig=").is_some() {
+                        self.err(
+                            bl.line,
+                            bcol,
+                            format!(
+                                "'ProcessConfig' inside block '{name}' opened at {here}: missing '}}'"
+                            ),
+                        );
+                        break;
+                    }
+                    match bl.text.find('=') {
+                        None => {
+                            if bcompact.contains('[') || bcompact.contains(']') {
+                                // Kept by GetConfiguration as a key without value.
+                                let loc = self.loc(bl.line, bcol);
+                                let e = Entry {
+                                    key: bcompact.clone(),
+                                    value: String::new(),
+                                    spaced: String::new(),
+                                    value_location: loc.clone(),
+                                    location: loc,
+                                };
+                                file_order.push(e);
+                            } else {
+                                self.warn(
+                                    bl.line,
+                                    bcol,
+                                    "line is not 'KEY = VALUE'; MOOS apps ignore it",
+                                );
+                            }
+                        }
+                        Some(_) => {
+                            if let Some(e) = self.pair_entry(bl, &bl.text, bl.start) {
+                                all_pairs.push(e.clone());
+                                if e.key.is_empty() {
+                                    self.warn(bl.line, bcol, "parameter without a key");
+                                    file_order.push(e);
+                                } else if e.value.is_empty()
+                                    && !(bcompact.contains('[') || bcompact.contains(']'))
+                                {
+                                    let msg = format!(
+                                        "parameter '{}' has an empty value; MOOS apps never see it",
+                                        e.key
+                                    );
+                                    self.warn(bl.line, bcol, msg);
+                                } else {
+                                    file_order.push(e);
+                                }
+                            }
+                        }
+                    }
+                    j += 1;
+                }
+                let Some(end) = end else {
+                    if j >= lines.len() {
+                        self.err(
+                            vl.line,
+                            col0,
+                            format!("block 'ProcessConfig = {name}' is never closed with '}}'"),
+                        );
+                    }
+                    // A ProcessConfig inside: resume there.
+                    file_order.reverse();
+                    processes.push(ProcessConfig {
+                        name,
+                        entries: file_order,
+                        location: here.clone(),
+                        end: here,
+                    });
+                    i = j;
+                    continue;
+                };
+                if let Some(first) = processes.iter().find(|p| eq_nocase(&p.name, &name)) {
+                    let msg = format!(
+                        "duplicate block 'ProcessConfig = {name}' (first at {}); MOOS apps \
+                         only read the first",
+                        first.location
+                    );
+                    self.err(vl.line, col0, msg);
+                }
+                file_order.reverse();
+                processes.push(ProcessConfig { name, entries: file_order, location: here, end });
+                i = j + 1;
+                continue;
+            }
+            // Top level.
+            if vl.text.starts_with('{') || vl.text.starts_with('}') {
+                let b = &vl.text[..1];
+                self.err(vl.line, col0, format!("stray '{b}' outside a ProcessConfig block"));
+            } else if vl.text.contains('=') {
+                if let Some(e) = self.pair_entry(vl, &vl.text, vl.start) {
+                    if e.key.is_empty() {
+                        self.warn(vl.line, col0, "global entry without a key");
+                    }
+                    all_pairs.push(e.clone());
+                    if !e.key.is_empty() && !e.key.starts_with("define:") {
+                        if let Some(first) = globals.iter().find(|g| eq_nocase(&g.key, &e.key)) {
+                            let msg = format!(
+                                "duplicate global key '{}' (first at {}); MOOS apps only read \
+                                 the first",
+                                e.key, first.location
+                            );
+                            self.err(vl.line, col0, msg);
+                        }
+                    }
+                    globals.push(e);
+                }
+            } else {
+                self.warn(vl.line, col0, "line is not 'KEY = VALUE'; MOOS apps ignore it");
+            }
+            i += 1;
+        }
+
+        // A global shadowed by an earlier in-block line of the same key.
+        for g in &globals {
+            if let Some(first) = all_pairs.iter().find(|e| eq_nocase(&e.key, &g.key)) {
+                if first.location != g.location {
+                    let msg = format!(
+                        "global '{}' is shadowed by the earlier line at {} (a global lookup \
+                         returns the first match anywhere in the file)",
+                        g.key, first.location
+                    );
+                    self.diags.push(Diagnostic::warning(g.location.clone(), msg));
+                }
+            }
+        }
+
+        let antler = processes
+            .iter()
+            .find(|p| eq_nocase(&p.name, "ANTLER"))
+            .cloned()
+            .map(|pc| self.antler(&pc));
+
+        MoosFile {
+            path: self.path.to_path_buf(),
+            all_pairs,
+            globals,
+            processes,
+            defines,
+            antler,
+            warnings: Vec::new(),
+        }
+    }
+
+    /// Split `text` (a suffix of `vl.text` starting at byte `raw_off` of `vl.raw`, best effort)
+    /// into an entry at the first `=`. None if there is no `=`.
+    fn pair_entry(&self, vl: &ValidLine, text: &str, raw_off: usize) -> Option<Entry> {
+        let eq = text.find('=')?;
+        let key_part = &text[..eq];
+        let val_part = &text[eq + 1..];
+        let key_off = skip_blanks(&vl.raw, raw_off);
+        // Column of the value: after the '=' in the raw line when it can be found there.
+        let raw_eq = vl.raw[key_off.min(vl.raw.len())..].find('=').map(|k| k + key_off);
+        let val_col = match raw_eq {
+            Some(e) => col_of(&vl.raw, skip_blanks(&vl.raw, e + 1)),
+            None => col_of(&vl.raw, key_off),
+        };
+        Some(Entry {
+            key: remove_blanks(key_part),
+            value: remove_blanks(val_part),
+            spaced: trim_blanks(val_part).to_string(),
+            location: self.loc(vl.line, col_of(&vl.raw, key_off)),
+            value_location: self.loc(vl.line, val_col),
+        })
+    }
+
+    fn antler(&mut self, pc: &ProcessConfig) -> Antler {
+        let mut runs = Vec::new();
+        for e in pc.in_file_order() {
+            if !eq_nocase(&e.key, "Run") {
+                continue;
+            }
+            match parse_run(&e.spaced) {
+                Ok((program, options, alias, args)) => runs.push(AntlerRun {
+                    program,
+                    options,
+                    alias,
+                    args,
+                    location: e.location.clone(),
+                }),
+                Err(msg) => {
+                    let l = e.value_location.clone();
+                    self.diags.push(Diagnostic::error(l, msg));
+                }
+            }
+        }
+        let mut ms_between_launches = 1000;
+        if let Some(e) = pc.get("MSBetweenLaunches") {
+            match e.value.parse::<u64>() {
+                Ok(v) => ms_between_launches = v,
+                Err(_) => {
+                    let msg = format!(
+                        "MSBetweenLaunches: '{}' is not a non-negative integer (milliseconds)",
+                        e.spaced
+                    );
+                    self.diags.push(Diagnostic::error(e.value_location.clone(), msg));
+                }
+            }
+        }
+        let executable_path = pc
+            .get("ExecutablePath")
+            .map(|e| e.value.clone())
+            .filter(|v| !eq_nocase(v, "SYSTEMPATH") && !v.is_empty());
+        Antler { runs, ms_between_launches, executable_path, location: pc.location.clone() }
+    }
+}
+
+/// A parsed `Run` value: (program, options, alias, args).
+type RunParts = (String, Vec<RunOption>, Option<String>, Vec<String>);
+
+/// Parse the value of a `Run` line: `PROGRAM [@ OPTIONS] [~ MOOSNAME [ARGS]]`.
+fn parse_run(v: &str) -> Result<RunParts, String> {
+    use nom::bytes::complete::take_till1;
+    use nom::character::complete::space0;
+    use nom::sequence::preceded;
+    use nom::IResult;
+
+    fn program(i: &str) -> IResult<&str, &str> {
+        preceded(space0, take_till1(|c: char| c == '@' || c == '~' || c == ' ' || c == '\t'))(i)
+    }
+
+    let (rest, prog) = program(v).map_err(|_| format!("Run = '{v}': missing program name"))?;
+    let rest = rest.trim_start();
+    let (opts_part, alias_part) = match rest.find('~') {
+        Some(k) => (&rest[..k], Some(&rest[k + 1..])),
+        None => (rest, None),
+    };
+    let opts_part = opts_part.trim();
+    let mut options = Vec::new();
+    if !opts_part.is_empty() {
+        let Some(o) = opts_part.strip_prefix('@') else {
+            return Err(format!("Run = '{v}': expected '@ OPTIONS' or '~ NAME' after the program"));
+        };
+        for item in o.split(',') {
+            let item = item.trim();
+            if item.is_empty() {
+                continue;
+            }
+            let Some((k, val)) = item.split_once('=') else {
+                return Err(format!("Run = '{v}': option '{item}' is not KEY=VALUE"));
+            };
+            options.push(RunOption { key: remove_blanks(k), value: remove_blanks(val) });
+        }
+    }
+    let (alias, args) = match alias_part {
+        None => (None, Vec::new()),
+        Some(a) => {
+            let mut words = a.split_whitespace().map(str::to_string);
+            match words.next() {
+                Some(name) => (Some(name), words.collect()),
+                None => return Err(format!("Run = '{v}': missing MOOS name after '~'")),
+            }
+        }
+    };
+    Ok((prog.to_string(), options, alias, args))
+}
+
+/// Trailing-comment removal with verbatim quoting, as `GetNextValidLine` does it.
+fn cut_comment(line: &str, verbatim_quoting: bool) -> String {
+    let mut s = line.to_string();
+    let mut nc = s.find("//");
+    if verbatim_quoting {
+        if let Some(s1) = s.find('"') {
+            if let Some(k) = s[s1 + 1..].find('"') {
+                let s2 = s1 + 1 + k;
+                let inner = s[s1 + 1..s2].to_string();
+                s.replace_range(s1..=s2, &inner);
+                // C++ re-searches when the first quote precedes the comment (or there is none).
+                if nc.is_none_or(|c| s1 < c) {
+                    let from = s2 - 1;
+                    nc = s.get(from..).and_then(|t| t.find("//")).map(|k| k + from);
+                }
+            }
+        }
+    }
+    if let Some(c) = nc {
+        if c <= s.len() {
+            s.truncate(c);
+        }
+    }
+    s
+}
+
+/// `${NAME}` expansion; returns the new text and (byte offset, message) problems.
+fn expand_vars(
+    text: &str,
+    vars: &HashMap<String, String>,
+    opts: &ReadOptions,
+) -> (String, Vec<(usize, String)>) {
+    let mut out = String::new();
+    let mut problems = Vec::new();
+    let mut pos = 0;
+    while let Some(k) = text[pos..].find("${") {
+        let start = pos + k;
+        out.push_str(&text[pos..start]);
+        let after = start + 2;
+        let Some(e) = text[after..].find('}') else {
+            problems.push((start, "unterminated '${'".to_string()));
+            out.push_str(&text[start..]);
+            return (out, problems);
+        };
+        let name = &text[after..after + e];
+        if name.is_empty() {
+            problems.push((start, "empty '${}'".to_string()));
+        } else if let Some(v) = vars.get(name).or_else(|| opts.vars.get(name)) {
+            out.push_str(v);
+        } else if let Some(v) = opts.use_env.then(|| std::env::var(name).ok()).flatten() {
+            out.push_str(&v);
+        } else {
+            problems.push((
+                start,
+                format!(
+                    "undefined variable '${{{name}}}' (no 'define:' and no environment variable)"
+                ),
+            ));
+            out.push_str(name);
+        }
+        pos = after + e + 1;
+    }
+    out.push_str(&text[pos..]);
+    (out, problems)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(text: &str) -> MoosFile {
+        MoosFile::parse(text, Path::new("t.moos")).unwrap()
+    }
+
+    #[test]
+    fn comments_and_quotes() {
+        assert_eq!(cut_comment("a = b // c", true), "a = b ");
+        assert_eq!(cut_comment("a = \"x//y\" // c", true), "a = x//y ");
+        assert_eq!(cut_comment("a = \"x//y\" // c", false), "a = \"x");
+        assert_eq!(cut_comment("a = x // \"c\"", true), "a = x ");
+    }
+
+    #[test]
+    fn blocks_and_globals() {
+        let f = p("ServerPort = 9000\nCommunity = al pha\nProcessConfig = A\n{\n x = 1\n y = 2 3\n empty =\n}\n");
+        assert_eq!(f.global("serverport").unwrap().value, "9000");
+        assert_eq!(f.global("community").unwrap().value, "alpha");
+        let a = f.process_config("a").unwrap();
+        let keys: Vec<_> = a.entries.iter().map(|e| e.key.as_str()).collect();
+        assert_eq!(keys, ["y", "x"]);
+        assert_eq!(a.get("Y").unwrap().spaced, "2 3");
+        assert_eq!(a.get("Y").unwrap().value, "23");
+        assert_eq!(a.get("x").unwrap().location.to_string(), "t.moos:5:2");
+        assert_eq!(f.global("x").unwrap().value, "1");
+        assert_eq!(f.warnings().len(), 1);
+    }
+
+    #[test]
+    fn defines() {
+        let f = p("define: P = 9001\nServerPort = ${P}\n");
+        assert_eq!(f.global("ServerPort").unwrap().value, "9001");
+        assert!(MoosFile::parse("X = ${NOPE_NOT_SET_ANYWHERE}\n", Path::new("t")).is_err());
+    }
+
+    #[test]
+    fn run_lines() {
+        let f = p("ProcessConfig = ANTLER\n{\n MSBetweenLaunches = 5\n Run = MOOSDB @ NewConsole = false\n Run = pHelmIvP @ NewConsole = true ~ helm1\n}\n");
+        let a = f.antler().unwrap();
+        assert_eq!(a.ms_between_launches, 5);
+        assert_eq!(a.runs.len(), 2);
+        assert_eq!(a.runs[0].moos_name(), "MOOSDB");
+        assert_eq!(a.runs[1].moos_name(), "helm1");
+        assert!(a.runs[1].new_console());
+    }
+}
