@@ -28,12 +28,15 @@
 // Index loops mirror the original operation order (bit-exactness); keep them explicit.
 #![allow(clippy::needless_range_loop)]
 
+pub mod builders;
 pub mod domain;
+pub mod encoding;
 pub mod function;
 pub mod pbox;
 pub mod pdmap;
 
 pub use domain::{DomainError, DomainVar, HelmDomainEntry, IvPDomain, Snap};
+pub use encoding::{decode, encode, packetize, unpacketize, DecodeError, EncodeError};
 pub use function::{IvPFunction, DEFAULT_PWT};
 pub use pbox::{Bound, BoxError, IvPBox};
 pub use pdmap::{PdMap, PdMapError};

@@ -20,7 +20,7 @@ pub enum BoxError {
         /// Given weight count.
         got: usize,
     },
-    /// An interval with `lo > hi`.
+    /// An interval that is empty (`lo > hi`, or `lo == hi` with an exclusive end).
     #[error("dimension {dim}: interval [{lo}, {hi}] is empty")]
     EmptyInterval {
         /// Dimension.
@@ -55,6 +55,15 @@ impl Bound {
     /// The inclusive interval `[lo, hi]`.
     pub const fn incl(lo: i32, hi: i32) -> Self {
         Self { lo, hi, lo_incl: true, hi_incl: true }
+    }
+
+    /// True if the interval is empty as a real interval (`lo > hi`, or `lo == hi` with an
+    /// exclusive end). Such intervals are rejected when building boxes: MOOS-IvP accepts them
+    /// but its pairwise intersection test then treats them inconsistently (deliberate
+    /// deviation: a typed error instead).
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.lo > self.hi || (self.lo == self.hi && !(self.lo_incl && self.hi_incl))
     }
 
     /// True if index `p` lies in the interval.
@@ -120,7 +129,7 @@ impl IvPBox {
             return Err(BoxError::WeightCount { dim, degree, expected, got: wts.len() });
         }
         for (d, b) in bounds.iter().enumerate() {
-            if b.lo > b.hi {
+            if b.is_empty() {
                 return Err(BoxError::EmptyInterval { dim: d, lo: b.lo, hi: b.hi });
             }
         }
@@ -171,7 +180,7 @@ impl IvPBox {
         if d >= self.bounds.len() {
             return Err(BoxError::DimMismatch(d, self.bounds.len()));
         }
-        if b.lo > b.hi {
+        if b.is_empty() {
             return Err(BoxError::EmptyInterval { dim: d, lo: b.lo, hi: b.hi });
         }
         self.bounds[d] = b;
@@ -278,13 +287,14 @@ impl IvPBox {
         }
     }
 
-    /// True if every dimension is a single inclusive index `[x, x]` (or the exclusive form
-    /// `(x-1, x]`... as MOOS-IvP: `(x-1, x)` degenerate forms count too).
+    /// MOOS-IvP `isPtBox`: every dimension is `[x, x]` (both inclusive) or `(x-1, x)` (both
+    /// exclusive).
     pub fn is_point(&self) -> bool {
-        self.bounds.iter().all(|b| {
-            (b.lo == b.hi && b.lo_incl && b.hi_incl)
-                || (b.hi == b.lo + 1 && (b.lo_incl != b.hi_incl))
-        })
+        !self.bounds.is_empty()
+            && self.bounds.iter().all(|b| {
+                (b.lo == b.hi && b.lo_incl && b.hi_incl)
+                    || (b.hi == b.lo + 1 && !b.lo_incl && !b.hi_incl)
+            })
     }
 
     /// True if the two boxes overlap in every dimension (equal boundaries overlap only if both

@@ -134,14 +134,15 @@ impl Grid {
     }
 }
 
-/// Inclusive gel index ranges overlapped by the bounds.
-fn gel_ranges(edge: &[i32], count: &[i32], bounds: &[Bound], out: &mut [(i32, i32)]) {
+/// Inclusive gel index ranges overlapped by the bounds. As MOOS-IvP `setIXBOX`: an exclusive
+/// low bound starts one index later, but the high bound is used as is whatever its
+/// inclusivity (this decides gel registration, query order and bounds, so it is kept).
+pub(crate) fn gel_ranges(edge: &[i32], count: &[i32], bounds: &[Bound], out: &mut [(i32, i32)]) {
     for d in 0..edge.len() {
         let b = bounds[d];
         let lo = if b.lo_incl { b.lo } else { b.lo + 1 };
-        let hi = if b.hi_incl { b.hi } else { b.hi - 1 };
         let glo = (lo.max(0) / edge[d]).min(count[d] - 1);
-        let ghi = (hi.max(0) / edge[d]).min(count[d] - 1);
+        let ghi = (b.hi.clamp(0, edge[d] * count[d] - 1) / edge[d]).min(count[d] - 1);
         out[d] = (glo, ghi.max(glo));
     }
 }

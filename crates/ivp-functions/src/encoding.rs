@@ -1,0 +1,492 @@
+//! MOOS-IvP string encoding of IvP functions (`IvPFunctionToString` / `StringToIvPFunction`)
+//! and the helm's `BHV_IPF` packetizing (ivp.md §9).
+
+use thiserror::Error;
+
+use crate::domain::{compact_fixed5, parse_tuples, DomainError};
+use crate::function::IvPFunction;
+use crate::pbox::{Bound, IvPBox};
+use crate::pdmap::{PdMap, PdMapError};
+
+/// Packet size the helm uses for `BHV_IPF` postings.
+pub const HELM_PACKET_SIZE: usize = 2000;
+
+/// Why a function could not be encoded.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EncodeError {
+    /// The context string contains a comma, which the format cannot carry.
+    #[error("context string '{0}' contains a comma")]
+    CommaInContext(String),
+    /// A weight or the pwt is NaN or infinite (MOOS-IvP would print garbage).
+    #[error("piece {piece}, weight {weight}: value {value} is not finite")]
+    NonFinite {
+        /// Piece index (`usize::MAX` for the pwt).
+        piece: usize,
+        /// Weight index.
+        weight: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A piece bound is negative (the format has no sign for bounds).
+    #[error("piece {piece}: negative bound {value}")]
+    NegativeBound {
+        /// Piece index.
+        piece: usize,
+        /// The bound.
+        value: i32,
+    },
+    /// A function without pieces (MOOS-IvP reads piece 0 unconditionally).
+    #[error("function has no pieces")]
+    NoPieces,
+    /// Packetizing needs an ASCII text (chunks are cut at byte offsets).
+    #[error("encoded function is not ASCII; it cannot be split into packets")]
+    NonAscii,
+    /// Packet size too small for the id.
+    #[error("packet size {size} leaves no room for a body with id '{id}'")]
+    PacketTooSmall {
+        /// Requested packet size.
+        size: usize,
+        /// Function id.
+        id: String,
+    },
+}
+
+/// Why an encoded function could not be decoded. `pos` is the byte offset in the input.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DecodeError {
+    /// Syntax error at a byte offset.
+    #[error("malformed IvP function string at byte {pos}: {reason}")]
+    Syntax {
+        /// Byte offset.
+        pos: usize,
+        /// What was expected or wrong.
+        reason: String,
+    },
+    /// The embedded domain is invalid.
+    #[error("malformed IvP function string: bad domain at byte {pos}: {source}")]
+    Domain {
+        /// Byte offset of the domain field.
+        pos: usize,
+        /// Details.
+        source: DomainError,
+    },
+    /// The pieces do not form a valid map (dimension, range).
+    #[error("malformed IvP function string: piece {piece} at byte {pos}: {source}")]
+    Piece {
+        /// Piece index.
+        piece: usize,
+        /// Byte offset of the piece.
+        pos: usize,
+        /// Details.
+        source: PdMapError,
+    },
+    /// A packet that is not `P,<id>,<count>,<index>,<chunk>`, or an incomplete set.
+    #[error("bad BHV_IPF packet: {0}")]
+    Packet(String),
+}
+
+/// Format one weight as MOOS-IvP's encoder does (ivp.md §9.1): 4 decimals by
+/// `trunc(|w| * 10000 + 0.5)`, trailing zero decimals dropped but the `.` kept, exact zero as `0`,
+/// a non-zero value that rounds to zero as `0.0000`.
+pub fn format_weight(w: f64, out: &mut String) {
+    if w < 0.0 {
+        out.push('-');
+    }
+    let a = w.abs();
+    if a == 0.0 {
+        out.push('0');
+        return;
+    }
+    let t = (a * 10000.0 + 0.5).trunc();
+    // `{:.0}` prints an integral f64 exactly, for any magnitude (MOOS-IvP casts to `long`, which
+    // overflows for |w| > ~9.2e14; deliberate deviation: we keep printing the right digits).
+    let digits = format!("{t:.0}");
+    let digits = if digits.len() < 5 { format!("{digits:0>5}") } else { digits };
+    let (int, frac) = digits.split_at(digits.len() - 4);
+    out.push_str(int);
+    out.push('.');
+    if t == 0.0 {
+        out.push_str(frac);
+    } else {
+        out.push_str(frac.trim_end_matches('0'));
+    }
+}
+
+/// Encode a function in MOOS-IvP's string format (`IvPFunctionToString`), byte for byte.
+pub fn encode(f: &IvPFunction) -> Result<String, EncodeError> {
+    let m = f.pdmap();
+    let ctx = f.context();
+    if ctx.contains(',') {
+        return Err(EncodeError::CommaInContext(ctx.to_string()));
+    }
+    if m.is_empty() {
+        return Err(EncodeError::NoPieces);
+    }
+    if !f.pwt().is_finite() {
+        return Err(EncodeError::NonFinite { piece: usize::MAX, weight: 0, value: f.pwt() });
+    }
+    let dim = m.domain().size();
+    let mut s = String::with_capacity(64 + m.len() * (dim * 8 + (dim + 1) * 9));
+    s.push_str("H,");
+    s.push_str(&ctx.len().to_string());
+    s.push(',');
+    s.push_str(ctx);
+    s.push(',');
+    s.push_str(&dim.to_string());
+    s.push(',');
+    s.push_str(&m.len().to_string());
+    s.push(',');
+    s.push_str(&m.degree().to_string());
+    s.push(',');
+    s.push_str(&compact_fixed5(f.pwt()));
+    s.push_str(",D,");
+    s.push_str(&m.domain().to_string_with_sep(';'));
+    s.push_str(",G,");
+    for g in m.gel_box() {
+        s.push_str(&g.to_string());
+        s.push(',');
+    }
+    s.push('F');
+    for (i, b) in m.boxes().iter().enumerate() {
+        for bd in b.bounds() {
+            for (incl, v) in [(bd.lo_incl, bd.lo), (bd.hi_incl, bd.hi)] {
+                if v < 0 {
+                    return Err(EncodeError::NegativeBound { piece: i, value: v });
+                }
+                s.push(',');
+                if !incl {
+                    s.push('X');
+                }
+                s.push_str(&v.to_string());
+            }
+        }
+        for (j, &w) in b.weights().iter().enumerate() {
+            if !w.is_finite() {
+                return Err(EncodeError::NonFinite { piece: i, weight: j, value: w });
+            }
+            s.push(',');
+            format_weight(w, &mut s);
+        }
+    }
+    Ok(s)
+}
+
+/// Byte cursor over the encoded text.
+struct Cur<'a> {
+    b: &'a [u8],
+    i: usize,
+}
+
+impl<'a> Cur<'a> {
+    fn err<T>(&self, reason: impl Into<String>) -> Result<T, DecodeError> {
+        Err(DecodeError::Syntax { pos: self.i, reason: reason.into() })
+    }
+
+    fn expect(&mut self, lit: &str) -> Result<(), DecodeError> {
+        if self.b[self.i..].starts_with(lit.as_bytes()) {
+            self.i += lit.len();
+            Ok(())
+        } else {
+            self.err(format!("expected '{lit}'"))
+        }
+    }
+
+    /// Field up to (not including) the next comma, consuming the comma.
+    fn field(&mut self, what: &str) -> Result<(usize, &'a str), DecodeError> {
+        let start = self.i;
+        let rest = &self.b[start..];
+        let Some(k) = rest.iter().position(|&c| c == b',') else {
+            return self.err(format!("missing ',' after {what}"));
+        };
+        self.i = start + k + 1;
+        let s = std::str::from_utf8(&rest[..k]).map_err(|_| DecodeError::Syntax {
+            pos: start,
+            reason: format!("{what} is not UTF-8"),
+        })?;
+        Ok((start, s))
+    }
+
+    fn uint(&mut self, what: &str) -> Result<u64, DecodeError> {
+        let (pos, s) = self.field(what)?;
+        parse_uint(s).ok_or_else(|| DecodeError::Syntax {
+            pos,
+            reason: format!("{what} '{s}' is not an unsigned integer"),
+        })
+    }
+
+    /// A bound: optional `X` then digits, then a comma.
+    fn bound(&mut self, what: &str) -> Result<(bool, i32), DecodeError> {
+        let incl = if self.b.get(self.i) == Some(&b'X') {
+            self.i += 1;
+            false
+        } else {
+            true
+        };
+        let (pos, s) = self.field(what)?;
+        let v = parse_uint(s).and_then(|v| i32::try_from(v).ok()).ok_or_else(|| {
+            DecodeError::Syntax { pos, reason: format!("{what} '{s}' is not a valid index") }
+        })?;
+        Ok((incl, v))
+    }
+
+    /// A signed decimal weight ending at a comma or at the end of the text.
+    fn weight(&mut self, last: bool) -> Result<f64, DecodeError> {
+        let start = self.i;
+        let rest = &self.b[start..];
+        let k = rest.iter().position(|&c| c == b',');
+        let end = match (k, last) {
+            (Some(k), false) => k,
+            (None, true) => rest.len(),
+            (Some(_), true) => {
+                let k = k.unwrap_or(0);
+                return Err(DecodeError::Syntax {
+                    pos: start + k,
+                    reason: "unexpected data after the last weight".into(),
+                });
+            }
+            (None, false) => {
+                return Err(DecodeError::Syntax {
+                    pos: start + rest.len(),
+                    reason: "text ends before all pieces were read".into(),
+                })
+            }
+        };
+        self.i = start + end + usize::from(!last);
+        moos_decimal(&rest[..end], true).ok_or_else(|| DecodeError::Syntax {
+            pos: start,
+            reason: format!(
+                "weight '{}' is not a decimal number",
+                String::from_utf8_lossy(&rest[..end])
+            ),
+        })
+    }
+}
+
+fn parse_uint(s: &str) -> Option<u64> {
+    if s.is_empty() || !s.bytes().all(|c| c.is_ascii_digit()) {
+        return None;
+    }
+    s.parse().ok()
+}
+
+/// Decimal reader of MOOS-IvP's decoder: integer digits accumulated as `v*10 + d`, fraction
+/// digits added as `d * frac` with `frac` starting at 0.1 and divided by 10 each time. Reproduced
+/// (rather than a correctly rounded parse) so decoded weights equal the original bit for bit.
+fn moos_decimal(s: &[u8], signed: bool) -> Option<f64> {
+    let (neg, body) = match s.first() {
+        Some(b'-') if signed => (true, &s[1..]),
+        _ => (false, s),
+    };
+    if body.is_empty() {
+        return None;
+    }
+    let mut v = 0.0f64;
+    let mut frac = 0.1f64;
+    let mut left = true;
+    let mut digits = 0usize;
+    for &c in body {
+        match c {
+            b'.' if left => left = false,
+            b'0'..=b'9' => {
+                let d = f64::from(c - b'0');
+                if left {
+                    v = v * 10.0 + d;
+                } else {
+                    v += d * frac;
+                    frac /= 10.0;
+                }
+                digits += 1;
+            }
+            _ => return None,
+        }
+    }
+    if digits == 0 {
+        return None;
+    }
+    Some(if neg { -v } else { v })
+}
+
+/// Decode a MOOS-IvP encoded function (`StringToIvPFunction`). Every malformation is reported
+/// with its byte offset (the original reads out of bounds or loops instead).
+pub fn decode(text: &str) -> Result<IvPFunction, DecodeError> {
+    let mut c = Cur { b: text.as_bytes(), i: 0 };
+    c.expect("H,")?;
+    let ctx_len = c.uint("context length")?;
+    let (ctx_pos, ctx) = c.field("context")?;
+    if ctx.len() as u64 != ctx_len {
+        // The original ignores the declared length and reads up to the comma; so do we.
+        tracing::warn!(
+            pos = ctx_pos,
+            ctx_len,
+            actual = ctx.len(),
+            "IvP function context length mismatch"
+        );
+    }
+    let dim_pos = c.i;
+    let dim = c.uint("dimension count")? as usize;
+    let pcs_pos = c.i;
+    let pcs = c.uint("piece count")?;
+    let deg_pos = c.i;
+    let deg = c.uint("degree")?;
+    if deg > 1 {
+        // Deliberate deviation: degree 2 ("experimental, unused by the helm") is not supported.
+        return Err(DecodeError::Syntax {
+            pos: deg_pos,
+            reason: format!("unsupported degree {deg}"),
+        });
+    }
+    let (pwt_pos, pwt_s) = c.field("priority weight")?;
+    let pwt = moos_decimal(pwt_s.as_bytes(), false).ok_or_else(|| DecodeError::Syntax {
+        pos: pwt_pos,
+        reason: format!("priority weight '{pwt_s}' is not an unsigned decimal"),
+    })?;
+    c.expect("D,")?;
+    let (dom_pos, dom_s) = c.field("domain")?;
+    let domain = parse_tuples(dom_s, ';', dom_pos)
+        .map_err(|e| DecodeError::Domain { pos: dom_pos, source: e })?;
+    if domain.size() != dim {
+        return Err(DecodeError::Syntax {
+            pos: dim_pos,
+            reason: format!("header says {dim} dimensions, domain has {}", domain.size()),
+        });
+    }
+    c.expect("G,")?;
+    let mut gel = Vec::with_capacity(dim);
+    for _ in 0..dim {
+        let p = c.i;
+        let g = c.uint("gel size")?;
+        let g = i32::try_from(g).map_err(|_| DecodeError::Syntax {
+            pos: p,
+            reason: format!("gel size {g} too large"),
+        })?;
+        gel.push(g);
+    }
+    c.expect("F,")?;
+    // Guard against absurd piece counts before allocating: each piece needs at least
+    // 2*dim+wtc fields of >= 2 bytes.
+    let wtc = deg as usize * dim + 1;
+    let min_bytes = (2 * dim + wtc) as u64 * 2 - 1;
+    if pcs == 0 || pcs.saturating_mul(min_bytes) > (text.len() - c.i + 1) as u64 {
+        return Err(DecodeError::Syntax {
+            pos: pcs_pos,
+            reason: format!("piece count {pcs} does not match the text length"),
+        });
+    }
+    let mut boxes = Vec::with_capacity(pcs as usize);
+    let mut starts = Vec::with_capacity(pcs as usize);
+    for i in 0..pcs as usize {
+        let start = c.i;
+        starts.push(start);
+        let mut bounds = Vec::with_capacity(dim);
+        for _ in 0..dim {
+            let (lo_incl, lo) = c.bound("low bound")?;
+            let (hi_incl, hi) = c.bound("high bound")?;
+            bounds.push(Bound { lo, hi, lo_incl, hi_incl });
+        }
+        let mut w = Vec::with_capacity(wtc);
+        for j in 0..wtc {
+            let last = i + 1 == pcs as usize && j + 1 == wtc;
+            w.push(c.weight(last)?);
+        }
+        let b = IvPBox::new(bounds, deg as u8, w).map_err(|e| DecodeError::Piece {
+            piece: i,
+            pos: start,
+            source: PdMapError::Box(e),
+        })?;
+        boxes.push(b);
+    }
+    let mut m = PdMap::new(domain, boxes).map_err(|e| {
+        let piece = match &e {
+            PdMapError::PieceDim { piece, .. } | PdMapError::OutOfDomain { piece, .. } => *piece,
+            _ => 0,
+        };
+        DecodeError::Piece { piece, pos: starts.get(piece).copied().unwrap_or(0), source: e }
+    })?;
+    m.set_gel_box(gel).map_err(|e| DecodeError::Piece { piece: 0, pos: 0, source: e })?;
+    let mut f = IvPFunction::new(m);
+    f.set_pwt(pwt);
+    f.set_context(ctx);
+    Ok(f)
+}
+
+/// Split an encoded function into `BHV_IPF` packets (`IvPFunctionToVector`): body size
+/// `packet_size - (len(id) + 50)`, `count = len / body + 1`, packet `k` is
+/// `P,<id>,<count>,<k>,<chunk>`. (As in the original, a length that is an exact multiple of
+/// the body size yields a final empty chunk.)
+pub fn packetize(encoded: &str, id: &str, packet_size: usize) -> Result<Vec<String>, EncodeError> {
+    let header = id.len() + 50;
+    if packet_size <= header {
+        return Err(EncodeError::PacketTooSmall { size: packet_size, id: id.to_string() });
+    }
+    if !encoded.is_ascii() {
+        // Chunks are cut at byte offsets, as in the original; a non-ASCII text could be cut
+        // inside a character, so it is refused instead of being corrupted.
+        return Err(EncodeError::NonAscii);
+    }
+    let body = packet_size - header;
+    let bytes = encoded.as_bytes();
+    let count = bytes.len() / body + 1;
+    let mut out = Vec::with_capacity(count);
+    for k in 0..count {
+        let a = (k * body).min(bytes.len());
+        let b = ((k + 1) * body).min(bytes.len());
+        let chunk = String::from_utf8_lossy(&bytes[a..b]);
+        out.push(format!("P,{id},{count},{},{chunk}", k + 1));
+    }
+    Ok(out)
+}
+
+/// Reassemble packets of one function (any order) into the encoded string.
+pub fn unpacketize<S: AsRef<str>>(packets: &[S]) -> Result<String, DecodeError> {
+    let mut id: Option<String> = None;
+    let mut count = 0usize;
+    let mut chunks: Vec<Option<String>> = Vec::new();
+    for p in packets {
+        let p = p.as_ref();
+        let rest = p
+            .strip_prefix("P,")
+            .ok_or_else(|| DecodeError::Packet(format!("'{p}' does not start with 'P,'")))?;
+        let mut it = rest.splitn(4, ',');
+        let pid = it.next().unwrap_or_default();
+        let cnt: usize = it
+            .next()
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| DecodeError::Packet(format!("bad packet count in '{p}'")))?;
+        let idx: usize = it
+            .next()
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| DecodeError::Packet(format!("bad packet index in '{p}'")))?;
+        let chunk = it.next().unwrap_or_default();
+        match &id {
+            None => {
+                if cnt == 0 || cnt > packets.len() {
+                    return Err(DecodeError::Packet(format!(
+                        "packet count {cnt} but {} packets given",
+                        packets.len()
+                    )));
+                }
+                id = Some(pid.to_string());
+                count = cnt;
+                chunks = vec![None; cnt];
+            }
+            Some(i) if i != pid || cnt != count => {
+                return Err(DecodeError::Packet(format!(
+                    "packet '{p}' belongs to another function"
+                )));
+            }
+            _ => {}
+        }
+        if idx == 0 || idx > count {
+            return Err(DecodeError::Packet(format!("packet index {idx} out of 1..={count}")));
+        }
+        chunks[idx - 1] = Some(chunk.to_string());
+    }
+    let mut s = String::new();
+    for (k, c) in chunks.into_iter().enumerate() {
+        s.push_str(&c.ok_or_else(|| DecodeError::Packet(format!("packet {} missing", k + 1)))?);
+    }
+    if id.is_none() {
+        return Err(DecodeError::Packet("no packets".into()));
+    }
+    Ok(s)
+}

@@ -1,0 +1,120 @@
+//! Shared helpers of the `core_*` tests: golden-data location and a small CSV reader.
+#![allow(dead_code)]
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use ivp_functions::{Bound, IvPBox, IvPDomain, PdMap};
+
+/// Directory of the IvP golden vectors; panics with a clear message if it is missing.
+pub fn golden_dir() -> PathBuf {
+    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/ivp-golden"));
+    assert!(p.is_dir(), "golden data directory not found: {} (expected ../shared/data/ivp-golden relative to the repo root)", p.display());
+    p
+}
+
+/// Read a golden CSV into header + rows (quoted fields with `""` escapes supported).
+pub fn read_csv(name: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let path = golden_dir().join(name);
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("cannot read golden file {}: {e}", path.display()));
+    let mut rows = Vec::new();
+    for line in text.lines() {
+        if line.is_empty() {
+            continue;
+        }
+        rows.push(split_csv_line(line));
+    }
+    assert!(!rows.is_empty(), "golden file {} is empty", path.display());
+    let header = rows.remove(0);
+    (header, rows)
+}
+
+fn split_csv_line(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', false) if cur.is_empty() => quoted = true,
+            ('"', true) => {
+                if chars.peek() == Some(&'"') {
+                    cur.push('"');
+                    chars.next();
+                } else {
+                    quoted = false;
+                }
+            }
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            (c, _) => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// Rows as maps column -> value.
+pub fn read_csv_maps(name: &str) -> Vec<HashMap<String, String>> {
+    let (h, rows) = read_csv(name);
+    rows.into_iter().map(|r| h.iter().cloned().zip(r).collect()).collect()
+}
+
+/// Domain of every case in cases.csv (with the documented replacement for `hdg_bad_domain`).
+pub fn case_domains() -> HashMap<String, IvPDomain> {
+    let mut m = HashMap::new();
+    for r in read_csv_maps("cases.csv") {
+        let case = r["case"].clone();
+        let dom = if case == "hdg_bad_domain" {
+            "course,0,359,360".to_string()
+        } else {
+            r["domain"].clone()
+        };
+        let d = IvPDomain::from_moos_string(&dom).unwrap_or_else(|e| panic!("case {case}: {e}"));
+        m.insert(case, d);
+    }
+    m
+}
+
+/// Exact pieces of every case from pieces.csv, as piece maps on the case domains (default gel).
+pub fn golden_pdmaps() -> Vec<(String, PdMap)> {
+    let doms = case_domains();
+    let mut order: Vec<String> = Vec::new();
+    let mut pieces: HashMap<String, Vec<IvPBox>> = HashMap::new();
+    for r in read_csv_maps("pieces.csv") {
+        let case = r["case"].clone();
+        let mut bounds = vec![];
+        for d in ["d0", "d1"] {
+            if r[&format!("{d}_lo")].is_empty() {
+                continue;
+            }
+            let g = |k: &str| r[&format!("{d}_{k}")].parse::<i32>().unwrap();
+            bounds.push(Bound {
+                lo: g("lo"),
+                hi: g("hi"),
+                lo_incl: g("lo_incl") == 1,
+                hi_incl: g("hi_incl") == 1,
+            });
+        }
+        let n = bounds.len() + 1;
+        let w: Vec<f64> =
+            ["w0", "w1", "w2"][..n].iter().map(|k| r[*k].parse::<f64>().unwrap()).collect();
+        if !pieces.contains_key(&case) {
+            order.push(case.clone());
+        }
+        pieces.entry(case).or_default().push(IvPBox::new(bounds, 1, w).unwrap());
+    }
+    order
+        .into_iter()
+        .map(|c| {
+            let d = doms[&c].clone();
+            let m = PdMap::new(d, pieces.remove(&c).unwrap()).unwrap();
+            (c, m)
+        })
+        .collect()
+}
+
+/// `|a - b| <= tol * max(1, |a|, |b|)`.
+pub fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * 1f64.max(a.abs()).max(b.abs())
+}
