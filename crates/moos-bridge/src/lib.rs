@@ -3,3 +3,4 @@
 //! * [`codec`]: sans-IO encoding/decoding of banner, messages and packets.
 
 pub mod codec;
+pub mod client;
