@@ -4,6 +4,10 @@
 //! behaviors are built on:
 //! * [`geom`]: MOOS-IvP angle and geometry helpers (`angle360`, `relAng`,
 //!   `projectPoint`, ...).
+//! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
+pub mod cpa;
 pub mod geom;
 pub mod node_record;
+
+pub use cpa::CpaEngine;
