@@ -4,10 +4,13 @@
 //! behaviors are built on:
 //! * [`geom`]: MOOS-IvP angle and geometry helpers (`angle360`, `relAng`,
 //!   `projectPoint`, ...).
+//! * [`extrapolation`]: `LinearExtrapolator` and ledger-style contact extrapolation.
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
 pub mod cpa;
+pub mod extrapolation;
 pub mod geom;
 pub mod node_record;
 
 pub use cpa::CpaEngine;
+pub use extrapolation::{ContactFix, LinearExtrapolator};
