@@ -1,0 +1,690 @@
+//! OF_Reflector: approximate an analytic function by IvP pieces (ivp.md §6.8).
+
+mod parse;
+mod pqueue;
+mod regress;
+
+use super::BuildError;
+use crate::domain::IvPDomain;
+use crate::function::IvPFunction;
+use crate::pbox::{Bound, IvPBox};
+use crate::pdmap::PdMap;
+
+pub use parse::ReflectorParams;
+use pqueue::PQueue;
+use regress::Regressor;
+
+const B: &str = "OF_Reflector";
+
+/// An analytic objective function ("AOF") the [`Reflector`] samples.
+///
+/// The reflector calls [`eval`](Aof::eval) at grid points, handing both the grid indices and
+/// the native values (`low + delta * index`, domain order) from reusable buffers: no allocation
+/// per sample. Implementations typically precompute per-tick state (e.g. a COLREGs behavior's
+/// CPA geometry) in the struct and keep `eval` cheap.
+///
+/// Closures can be used through [`AofNative`] (native values) and [`AofIndex`] (indices).
+pub trait Aof {
+    /// Utility at one grid point.
+    fn eval(&self, index: &[i32], native: &[f64]) -> f64;
+
+    /// MOOS-IvP `evalBox` on a point box, consulted only when [`eval`](Aof::eval) returned
+    /// exactly `0.0` (the original's fallback). Default: 0.
+    fn eval_box(&self, _index: &[i32], _native: &[f64]) -> f64 {
+        0.0
+    }
+
+    /// Known maximum of the function, used for `plateau_region` pieces (constant value).
+    fn known_max(&self) -> Option<f64> {
+        None
+    }
+
+    /// Known minimum of the function, used for `basin_region` pieces (constant value).
+    fn known_min(&self) -> Option<f64> {
+        None
+    }
+}
+
+impl<T: Aof + ?Sized> Aof for &T {
+    fn eval(&self, index: &[i32], native: &[f64]) -> f64 {
+        (**self).eval(index, native)
+    }
+    fn eval_box(&self, index: &[i32], native: &[f64]) -> f64 {
+        (**self).eval_box(index, native)
+    }
+    fn known_max(&self) -> Option<f64> {
+        (**self).known_max()
+    }
+    fn known_min(&self) -> Option<f64> {
+        (**self).known_min()
+    }
+}
+
+/// An [`Aof`] from a closure over native values (domain order).
+///
+/// ```
+/// use ivp_functions::builders::{AofNative, Reflector};
+/// use ivp_functions::domain::IvPDomain;
+/// let dom = IvPDomain::new().with_var("x", 0.0, 10.0, 11).unwrap();
+/// let aof = AofNative(|v: &[f64]| 10.0 - (v[0] - 4.0).abs());
+/// let mut r = Reflector::new(&dom).unwrap();
+/// r.set_params("uniform_piece = discrete @ x:2").unwrap();
+/// let f = r.build(&aof, true).unwrap();
+/// assert_eq!(f.pdmap().len(), 6);
+/// ```
+pub struct AofNative<F: Fn(&[f64]) -> f64>(pub F);
+
+impl<F: Fn(&[f64]) -> f64> Aof for AofNative<F> {
+    #[inline]
+    fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+        (self.0)(native)
+    }
+}
+
+/// An [`Aof`] from a closure over grid indices (domain order).
+pub struct AofIndex<F: Fn(&[i32]) -> f64>(pub F);
+
+impl<F: Fn(&[i32]) -> f64> Aof for AofIndex<F> {
+    #[inline]
+    fn eval(&self, index: &[i32], _native: &[f64]) -> f64 {
+        (self.0)(index)
+    }
+}
+
+/// An inclusive index box `[lo[d], hi[d]]`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct IBox {
+    pub lo: Vec<i32>,
+    pub hi: Vec<i32>,
+}
+
+impl IBox {
+    fn intersects(&self, o: &IBox) -> bool {
+        (0..self.lo.len()).all(|d| self.lo[d] <= o.hi[d] && o.lo[d] <= self.hi[d])
+    }
+    fn size(&self) -> u64 {
+        (0..self.lo.len()).map(|d| (self.hi[d] - self.lo[d] + 1) as u64).product()
+    }
+    fn is_point(&self) -> bool {
+        (0..self.lo.len()).all(|d| self.lo[d] == self.hi[d])
+    }
+}
+
+/// Pieces under construction, flat (no allocation per piece).
+struct Pieces {
+    dim: usize,
+    wtc: usize,
+    lo: Vec<i32>,
+    hi: Vec<i32>,
+    wts: Vec<f64>,
+    /// +1 plateau, -1 basin, 0 normal.
+    plat: Vec<i8>,
+}
+
+impl Pieces {
+    fn new(dim: usize, degree: u8, cap: usize) -> Self {
+        let wtc = if degree == 0 { 1 } else { dim + 1 };
+        Pieces {
+            dim,
+            wtc,
+            lo: Vec::with_capacity(cap * dim),
+            hi: Vec::with_capacity(cap * dim),
+            wts: Vec::with_capacity(cap * wtc),
+            plat: Vec::with_capacity(cap),
+        }
+    }
+    fn len(&self) -> usize {
+        self.plat.len()
+    }
+    fn push(&mut self, lo: &[i32], hi: &[i32], plat: i8) {
+        self.lo.extend_from_slice(lo);
+        self.hi.extend_from_slice(hi);
+        self.wts.extend(std::iter::repeat_n(0.0, self.wtc));
+        self.plat.push(plat);
+    }
+    fn lo(&self, i: usize) -> &[i32] {
+        &self.lo[i * self.dim..(i + 1) * self.dim]
+    }
+    fn hi(&self, i: usize) -> &[i32] {
+        &self.hi[i * self.dim..(i + 1) * self.dim]
+    }
+    fn ibox(&self, i: usize) -> IBox {
+        IBox { lo: self.lo(i).to_vec(), hi: self.hi(i).to_vec() }
+    }
+    fn touches(&self, i: usize, r: &IBox) -> bool {
+        let (lo, hi) = (self.lo(i), self.hi(i));
+        (0..self.dim).all(|d| lo[d] <= r.hi[d] && r.lo[d] <= hi[d])
+    }
+}
+
+/// Append the tiles of `region` with edge lengths `edge`, in MOOS-IvP's (reversed) order:
+/// generated with dimension 0 fastest, listed from the last generated to the first.
+fn push_tiles(out: &mut Pieces, region: &IBox, edge: &[i32], plat: i8) {
+    let dim = region.lo.len();
+    let counts: Vec<i32> = (0..dim)
+        .map(|d| {
+            let len = region.hi[d] - region.lo[d] + 1;
+            (len + edge[d] - 1) / edge[d]
+        })
+        .collect();
+    let total: i64 = counts.iter().map(|&c| i64::from(c)).product();
+    let mut lo = vec![0; dim];
+    let mut hi = vec![0; dim];
+    // Walk the generation order backwards: the last generated tile has every tile index at its
+    // maximum, and dimension 0 changes fastest.
+    let mut t = vec![0i32; dim];
+    for d in 0..dim {
+        t[d] = counts[d] - 1;
+    }
+    for _ in 0..total {
+        for d in 0..dim {
+            lo[d] = region.lo[d] + t[d] * edge[d];
+            hi[d] = (lo[d] + edge[d] - 1).min(region.hi[d]);
+        }
+        out.push(&lo, &hi, plat);
+        for d in 0..dim {
+            if t[d] > 0 {
+                t[d] -= 1;
+                break;
+            }
+            t[d] = counts[d] - 1;
+        }
+    }
+}
+
+/// The parts of `p` outside `r` (which it must intersect), in MOOS-IvP's order: generated per
+/// dimension from 0 up, the part above then the part below (trimming `p` to `r`'s span before
+/// the next dimension), listed in reverse generation order.
+fn remainder(p: &IBox, r: &IBox, out: &mut Vec<IBox>) {
+    let dim = p.lo.len();
+    let mut cur = p.clone();
+    let start = out.len();
+    for d in 0..dim {
+        if cur.hi[d] > r.hi[d] {
+            let mut part = cur.clone();
+            part.lo[d] = r.hi[d] + 1;
+            out.push(part);
+        }
+        if cur.lo[d] < r.lo[d] {
+            let mut part = cur.clone();
+            part.hi[d] = r.lo[d] - 1;
+            out.push(part);
+        }
+        cur.lo[d] = cur.lo[d].max(r.lo[d]);
+        cur.hi[d] = cur.hi[d].min(r.hi[d]);
+    }
+    out[start..].reverse();
+}
+
+/// Pieces of `p` outside every region of `regions` (applied in order).
+fn remainder_all(p: &IBox, regions: &[IBox]) -> Vec<IBox> {
+    let mut parts = vec![p.clone()];
+    for r in regions {
+        let mut next = Vec::with_capacity(parts.len() + 4);
+        for q in &parts {
+            if q.intersects(r) {
+                remainder(q, r, &mut next);
+            } else {
+                next.push(q.clone());
+            }
+        }
+        parts = next;
+    }
+    parts
+}
+
+/// Split `b` along dimension `d` at `lo + (len + 1) / 2`: `b` keeps the lower part, the upper
+/// part is returned. None if that edge has a single point.
+fn cut(lo: &mut [i32], hi: &mut [i32], d: usize) -> Option<(Vec<i32>, Vec<i32>)> {
+    let len = hi[d] - lo[d] + 1;
+    if len < 2 {
+        return None;
+    }
+    let split = lo[d] + (len + 1) / 2;
+    let mut nlo = lo.to_vec();
+    let nhi = hi.to_vec();
+    nlo[d] = split;
+    hi[d] = split - 1;
+    Some((nlo, nhi))
+}
+
+/// MOOS-IvP `OF_Reflector`: builds the pieces of an IvP function approximating an [`Aof`].
+///
+/// Stages (ivp.md §6.8): uniform tiling (from `uniform_piece` or `uniform_amount`), plateau and
+/// basin regions, directed refinement (`refine_region` / `refine_piece` pairs), linear
+/// regression of every piece, and error-driven smart refinement (`smart_amount`,
+/// `smart_percent`, `smart_thresh`). Parameters are given as MOOS-IvP's parameter string
+/// ([`set_params`](Self::set_params)) or through [`ReflectorParams`]; parse them once and reuse
+/// the reflector every helm iteration with a new AOF.
+///
+/// Deviations: smart refinement is deterministic (see the queue notes); `auto_peak = true` is
+/// refused with an error rather than approximated.
+#[derive(Debug, Clone)]
+pub struct Reflector {
+    domain: IvPDomain,
+    params: ReflectorParams,
+    degree: u8,
+}
+
+impl Reflector {
+    /// A reflector over `domain` (degree 1, MOOS-IvP default parameters).
+    pub fn new(domain: &IvPDomain) -> Result<Self, BuildError> {
+        if domain.is_empty() {
+            return Err(BuildError::Domain { builder: B, reason: "empty domain".into() });
+        }
+        if domain.size() > 16 {
+            return Err(BuildError::Domain {
+                builder: B,
+                reason: format!("{} dimensions (at most 16 supported)", domain.size()),
+            });
+        }
+        Ok(Reflector { domain: domain.clone(), params: ReflectorParams::default(), degree: 1 })
+    }
+
+    /// Piecewise constant (0) or piecewise linear (1, default) interior functions.
+    pub fn set_degree(&mut self, degree: u8) -> Result<(), BuildError> {
+        if degree > 1 {
+            return Err(BuildError::invalid(B, "degree", format!("{degree} (only 0 or 1)")));
+        }
+        self.degree = degree;
+        Ok(())
+    }
+
+    /// The domain.
+    pub fn domain(&self) -> &IvPDomain {
+        &self.domain
+    }
+
+    /// Current parameters.
+    pub fn params(&self) -> &ReflectorParams {
+        &self.params
+    }
+
+    /// Mutable parameters (typed setters).
+    pub fn params_mut(&mut self) -> &mut ReflectorParams {
+        &mut self.params
+    }
+
+    /// Apply a MOOS-IvP parameter string, `"p1 = v1 # p2 = v2"` (ivp.md §6.8.2). The first
+    /// unknown name or invalid value is returned as an error (MOOS-IvP: `create` returns 0).
+    pub fn set_params(&mut self, text: &str) -> Result<(), BuildError> {
+        self.params.apply_str(&self.domain, text)
+    }
+
+    /// Apply one named parameter (string value), as MOOS-IvP `setParam(name, value)`.
+    pub fn set_param(&mut self, name: &str, value: &str) -> Result<(), BuildError> {
+        self.params.apply(&self.domain, name, value)
+    }
+
+    /// Build the function: MOOS-IvP `create()` followed by `extractIvPFunction(normalize)`
+    /// (normalization to `[0, 100]`). The result has pwt 10 and the gel box of the uniform
+    /// grid (or the default one after directed refinement).
+    pub fn build<A: Aof + ?Sized>(
+        &self,
+        aof: &A,
+        normalize: bool,
+    ) -> Result<IvPFunction, BuildError> {
+        let (pieces, gel_hi) = self.create(aof)?;
+        let dim = self.domain.size();
+        let mut boxes = Vec::with_capacity(pieces.len());
+        let mut bounds = Vec::with_capacity(dim);
+        for i in 0..pieces.len() {
+            bounds.clear();
+            let (lo, hi) = (pieces.lo(i), pieces.hi(i));
+            for d in 0..dim {
+                bounds.push(Bound::incl(lo[d], hi[d]));
+            }
+            let w = pieces.wts[i * pieces.wtc..(i + 1) * pieces.wtc].to_vec();
+            let b = IvPBox::new(bounds.clone(), self.degree, w)
+                .map_err(|e| BuildError::Core { builder: B, reason: e.to_string() })?;
+            boxes.push(b);
+        }
+        let core =
+            |e: crate::pdmap::PdMapError| BuildError::Core { builder: B, reason: e.to_string() };
+        let mut map = PdMap::new(self.domain.clone(), boxes).map_err(core)?;
+        map.set_gel_box(gel_hi).map_err(core)?;
+        if normalize {
+            map.normalize(0.0, 100.0);
+        }
+        if !map.is_finite() {
+            // Deviation: MOOS-IvP would hand NaN/inf weights to the solver.
+            return Err(BuildError::NoFunction {
+                builder: B,
+                reason: "the AOF produced non-finite values".into(),
+            });
+        }
+        Ok(IvPFunction::new(map))
+    }
+
+    /// The number of pieces [`build`](Self::build) would produce (MOOS-IvP `create()`'s
+    /// return value).
+    pub fn create_count<A: Aof + ?Sized>(&self, aof: &A) -> Result<usize, BuildError> {
+        Ok(self.create(aof)?.0.len())
+    }
+
+    fn create<A: Aof + ?Sized>(&self, aof: &A) -> Result<(Pieces, Vec<i32>), BuildError> {
+        let p = &self.params;
+        let dom = &self.domain;
+        let dim = dom.size();
+        if p.auto_peak {
+            return Err(BuildError::invalid(
+                B,
+                "auto_peak",
+                "auto_peak refinement is not supported",
+            ));
+        }
+        let points: Vec<i32> = (0..dim).map(|d| dom.points(d) as i32).collect();
+        validate(p, &points)?;
+        let universe = IBox { lo: vec![0; dim], hi: points.iter().map(|&n| n - 1).collect() };
+
+        // Stage 1: uniform pieces.
+        let edge = match &p.uniform_piece {
+            Some(e) => e.clone(),
+            None => gen_unif_box(&points, p.uniform_amount),
+        };
+        let gel = p.uniform_grid.clone().unwrap_or_else(|| edge.clone());
+        let mut gel_hi: Vec<i32> = gel.iter().map(|&g| g - 1).collect();
+        let est: usize =
+            (0..dim).map(|d| ((points[d] + edge[d] - 1) / edge[d]) as usize).product::<usize>()
+                + p.smart_amount as usize;
+        let mut pcs = Pieces::new(dim, self.degree, est);
+        push_tiles(&mut pcs, &universe, &edge, 0);
+
+        if !p.plateaus.is_empty() || !p.basins.is_empty() {
+            pcs = self.apply_plateaus(pcs, &edge)?;
+        }
+
+        // Stage 2: directed refinement.
+        let pairs = p.refine_regions.len().min(p.refine_pieces.len());
+        for k in 0..pairs {
+            let region = &p.refine_regions[k];
+            let rpiece = &p.refine_pieces[k];
+            let ok = region.lo.len() == dim
+                && rpiece.len() == dim
+                && region.intersects(&universe)
+                && (0..dim).all(|d| rpiece[d] <= region.hi[d] - region.lo[d] + 1);
+            if !ok {
+                tracing::warn!(
+                    target: "ivp_functions::builders",
+                    "OF_Reflector: refine pair {k} ignored (piece larger than region or region outside domain)"
+                );
+                continue;
+            }
+            let mut next = Pieces::new(dim, self.degree, pcs.len() + 64);
+            let mut touching = Vec::new();
+            for i in 0..pcs.len() {
+                if pcs.touches(i, region) {
+                    touching.push(i);
+                } else {
+                    next.push(pcs.lo(i), pcs.hi(i), pcs.plat[i]);
+                }
+            }
+            let mut rem = Vec::new();
+            for &i in &touching {
+                rem.clear();
+                remainder(&pcs.ibox(i), region, &mut rem);
+                for r in &rem {
+                    next.push(&r.lo, &r.hi, pcs.plat[i]);
+                }
+            }
+            push_tiles(&mut next, region, rpiece, 0);
+            pcs = next;
+            gel_hi = points.iter().map(|&n| n - 1).collect();
+        }
+
+        // Stage 3: regression of every piece (errors into the queue if smart refinement).
+        let smart = p.smart_amount > 0 || p.smart_percent > 0;
+        let mut pq = PQueue::new(if smart { p.queue_levels } else { 0 });
+        let tables: Vec<Vec<f64>> =
+            (0..dim).map(|d| (0..dom.points(d)).map(|j| dom.val(d, j)).collect()).collect();
+        let mut reg = Regressor::new(aof, tables, self.degree, p.strict_range);
+        let wtc = pcs.wtc;
+        for i in 0..pcs.len() {
+            let err = fit_piece(&mut reg, &mut pcs, i, aof, wtc);
+            pq.insert(i as i64, err);
+        }
+
+        // Stage 4: smart refinement.
+        if smart && !pq.is_null() {
+            let psize = pcs.len() as i64;
+            let pct_amt = (psize * i64::from(p.smart_percent)) / 100;
+            let mut amt = i64::from(p.smart_amount).max(pct_amt);
+            let mut worst_err = pq.best_val();
+            let mut worst = pq.remove_best();
+            while amt > 0 && worst != -1 && worst_err > p.smart_thresh {
+                let wi = worst as usize;
+                if wi < pcs.len() {
+                    let (mut lo, mut hi) = (pcs.lo(wi).to_vec(), pcs.hi(wi).to_vec());
+                    let mut sd = 0;
+                    let mut sz = hi[0] - lo[0] + 1;
+                    for d in 1..dim {
+                        let s = hi[d] - lo[d] + 1;
+                        if s > sz {
+                            sz = s;
+                            sd = d;
+                        }
+                    }
+                    if let Some((nlo, nhi)) = cut(&mut lo, &mut hi, sd) {
+                        pcs.lo[wi * dim..(wi + 1) * dim].copy_from_slice(&lo);
+                        pcs.hi[wi * dim..(wi + 1) * dim].copy_from_slice(&hi);
+                        let plat = pcs.plat[wi];
+                        pcs.push(&nlo, &nhi, plat);
+                        let ni = pcs.len() - 1;
+                        let err1 = fit_piece(&mut reg, &mut pcs, wi, aof, wtc);
+                        let err2 = fit_piece(&mut reg, &mut pcs, ni, aof, wtc);
+                        if !pcs.ibox(wi).is_point() {
+                            pq.insert(worst, err1);
+                        }
+                        if !pcs.ibox(ni).is_point() {
+                            pq.insert(ni as i64, err2);
+                        }
+                        amt -= 1;
+                    }
+                }
+                worst_err = pq.best_val();
+                worst = pq.remove_best();
+            }
+        }
+        tracing::trace!(target: "ivp_functions::builders", pieces = pcs.len(), evals = reg.evals, "OF_Reflector built");
+        Ok((pcs, gel_hi))
+    }
+
+    /// Plateau / basin regions (ivp.md §6.8.3): made disjoint, tiles touching them replaced by
+    /// their remainders (appended after the untouched tiles), then one piece per region.
+    fn apply_plateaus(&self, pcs: Pieces, _edge: &[i32]) -> Result<Pieces, BuildError> {
+        let p = &self.params;
+        let mut incoming: std::collections::VecDeque<(IBox, i8)> = p
+            .plateaus
+            .iter()
+            .map(|r| (r.clone(), 1i8))
+            .chain(p.basins.iter().map(|r| (r.clone(), -1i8)))
+            .collect();
+        let mut accepted: Vec<(IBox, i8)> = Vec::new();
+        let mut guard = 0usize;
+        while let Some((r, plat)) = incoming.pop_front() {
+            guard += 1;
+            if guard > 100_000 {
+                return Err(BuildError::invalid(
+                    B,
+                    "plateau_region",
+                    "too many overlapping regions",
+                ));
+            }
+            match accepted.iter().position(|(a, _)| a.intersects(&r)) {
+                None => accepted.push((r, plat)),
+                Some(ix) => {
+                    let a = accepted[ix].0.clone();
+                    if a.size() >= r.size() {
+                        let mut rem = Vec::new();
+                        remainder(&r, &a, &mut rem);
+                        for (k, q) in rem.into_iter().enumerate() {
+                            incoming.insert(k, (q, plat));
+                        }
+                    } else {
+                        let (a, aplat) = accepted.remove(ix);
+                        let mut rem = Vec::new();
+                        remainder(&a, &r, &mut rem);
+                        incoming.push_front((r, plat));
+                        for q in rem {
+                            incoming.push_back((q, aplat));
+                        }
+                    }
+                }
+            }
+        }
+        let regions: Vec<IBox> = accepted.iter().map(|(r, _)| r.clone()).collect();
+        let dim = pcs.dim;
+        let mut out = Pieces::new(dim, self.degree, pcs.len() + regions.len() * 4);
+        let mut tail: Vec<IBox> = Vec::new();
+        for i in 0..pcs.len() {
+            if regions.iter().any(|r| pcs.touches(i, r)) {
+                tail.extend(remainder_all(&pcs.ibox(i), &regions));
+            } else {
+                out.push(pcs.lo(i), pcs.hi(i), 0);
+            }
+        }
+        for t in &tail {
+            out.push(&t.lo, &t.hi, 0);
+        }
+        for want in [1i8, -1i8] {
+            for (r, plat) in &accepted {
+                if *plat == want {
+                    out.push(&r.lo, &r.hi, *plat);
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Check typed parameters against the domain before any indexing.
+fn validate(p: &ReflectorParams, points: &[i32]) -> Result<(), BuildError> {
+    let dim = points.len();
+    let edges = |name: &str, e: &Option<Vec<i32>>| -> Result<(), BuildError> {
+        if let Some(e) = e {
+            if e.len() != dim || e.iter().any(|&l| l < 1) {
+                return Err(BuildError::invalid(
+                    B,
+                    name,
+                    format!("edge lengths {e:?} invalid for {dim} dimensions"),
+                ));
+            }
+        }
+        Ok(())
+    };
+    edges("uniform_piece", &p.uniform_piece)?;
+    edges("uniform_grid", &p.uniform_grid)?;
+    for r in p.refine_pieces.iter() {
+        edges("refine_piece", &Some(r.clone()))?;
+    }
+    let boxes = [
+        ("refine_region", &p.refine_regions),
+        ("plateau_region", &p.plateaus),
+        ("basin_region", &p.basins),
+    ];
+    for (name, list) in boxes {
+        for b in list.iter() {
+            let ok = b.lo.len() == dim
+                && b.hi.len() == dim
+                && (0..dim).all(|d| b.lo[d] >= 0 && b.lo[d] <= b.hi[d] && b.hi[d] < points[d]);
+            if !ok {
+                return Err(BuildError::invalid(
+                    B,
+                    name,
+                    format!("box {:?}..{:?} outside the domain", b.lo, b.hi),
+                ));
+            }
+        }
+    }
+    if p.uniform_amount < 1 {
+        return Err(BuildError::invalid(B, "uniform_amount", "value must be >= 1"));
+    }
+    Ok(())
+}
+
+/// Fit piece `i` (a plateau / basin piece with a known max / min gets that constant).
+fn fit_piece<A: Aof + ?Sized>(
+    reg: &mut Regressor<'_, A>,
+    pcs: &mut Pieces,
+    i: usize,
+    aof: &A,
+    wtc: usize,
+) -> f64 {
+    let dim = pcs.dim;
+    let known = match pcs.plat[i] {
+        1 => aof.known_max(),
+        -1 => aof.known_min(),
+        _ => None,
+    };
+    let w = &mut pcs.wts[i * wtc..(i + 1) * wtc];
+    if let Some(c) = known {
+        w.iter_mut().for_each(|x| *x = 0.0);
+        w[wtc - 1] = c;
+        return 0.0;
+    }
+    let lo = &pcs.lo[i * dim..(i + 1) * dim];
+    let hi = &pcs.hi[i * dim..(i + 1) * dim];
+    reg.fit(lo, hi, w)
+}
+
+/// MOOS-IvP `genUnifBox`: edge lengths giving about `amount` uniform pieces (ivp.md §6.8.3).
+fn gen_unif_box(points: &[i32], amount: u32) -> Vec<i32> {
+    let dim = points.len();
+    let mut splits = vec![1i64; dim];
+    let mut maxed = vec![false; dim];
+    loop {
+        let mut pick: Option<usize> = None;
+        let mut best = 0.0;
+        for d in 0..dim {
+            if maxed[d] {
+                continue;
+            }
+            let r = f64::from(points[d]) / splits[d] as f64;
+            if pick.is_none() || r > best {
+                best = r;
+                pick = Some(d);
+            }
+        }
+        let Some(d) = pick else { break };
+        splits[d] += 1;
+        let prod: i64 = splits.iter().product();
+        if prod > i64::from(amount) {
+            splits[d] -= 1;
+            maxed[d] = true;
+        } else if splits[d] >= i64::from(points[d]) {
+            maxed[d] = true;
+        }
+    }
+    (0..dim)
+        .map(|d| {
+            let p = i64::from(points[d]);
+            ((p + splits[d] - 1) / splits[d]) as i32
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unif_box_example() {
+        assert_eq!(gen_unif_box(&[360, 31], 60), vec![12, 16]);
+    }
+
+    #[test]
+    fn remainder_order() {
+        let p = IBox { lo: vec![120, 0], hi: vec![179, 30] };
+        let r = IBox { lo: vec![60, 10], hi: vec![120, 20] };
+        let mut out = Vec::new();
+        remainder(&p, &r, &mut out);
+        assert_eq!(
+            out,
+            vec![
+                IBox { lo: vec![120, 0], hi: vec![120, 9] },
+                IBox { lo: vec![120, 21], hi: vec![120, 30] },
+                IBox { lo: vec![121, 0], hi: vec![179, 30] },
+            ]
+        );
+    }
+}
