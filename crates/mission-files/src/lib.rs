@@ -8,6 +8,7 @@
 //! [`ParseError`].
 
 pub mod moos;
+pub mod nsplug;
 pub(crate) mod text;
 
 use std::fmt;

@@ -1,0 +1,1101 @@
+//! nsplug-compatible macro expansion (helm.md §15; behaviour of MOOS-IvP `app_nsplug`).
+//!
+//! The expander works on bytes (files are decoded one byte per `char`, Latin-1 style, and
+//! encoded back the same way) so that any input comes out byte for byte as nsplug writes it.
+//!
+//! Semantics reproduced from nsplug: line-by-line processing with a mode stack shared across
+//! includes; `#define` (runs of blanks collapsed, no value = "defined without value");
+//! `#include FILE [<tag>]` searched as `DIR/FILE` for `DIR` in `.` + `--path` entries (relative to
+//! the working directory); `#ifdef` / `#elseifdef` / `#else` / `#endif` / `#ifndef` with the
+//! `NAME`, `NAME VALUE`, `||`, `&&` forms (mixed `||`/`&&` is false, fatal with `-s`); `$(NAME)`,
+//! `%(NAME)`, `$(NAME=DEF)`, `$(NAME:=DEF)` substitution repeated (at most ~100 substitutions per
+//! line) in ascending macro-name order; a line left with `$(` or `%(` is emitted unexpanded
+//! unless lenient; `<tag>` lines are never emitted; the output ends with an empty line when the
+//! input ends with a newline.
+//!
+//! Deviations (never crash, never silently lose data):
+//! * include loops are an error (nsplug recurses until it crashes);
+//! * an unclosed `#ifdef`/`#ifndef` at the end of the input is a warning (nsplug is silent);
+//! * `#include` of a directory is an error (nsplug inserts an empty line);
+//! * an absolute `#include` path that the path search does not find is tried as is (nsplug would
+//!   look for `.//abs/path` and fail);
+//! * `--macros=FILE` that cannot be read is an error (nsplug ignores it silently);
+//! * an existing output file without `-f` is an error instead of an interactive y/N prompt;
+//! * `-p DIR` / `--path DIR` consume `DIR` (nsplug also defines `DIR` as a macro);
+//! * NUL bytes are kept (nsplug's C strings truncate the line there), lines are not split at
+//!   500000 bytes;
+//! * `||`/`&&` are split as strings (nsplug maps them to byte 0x81 first, so a 0x81 byte in the
+//!   condition would also split);
+//! * messages go to stderr as `FILE:LINE:COL: ...` (nsplug prints its own texts on stdout).
+
+use std::collections::BTreeMap;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+use crate::{Diagnostic, Location};
+
+/// Value used by nsplug for "defined without value".
+const DEFINED: &str = "<defined>";
+const MAX_SUBS_PER_LINE: u32 = 100;
+const MAX_INCLUDE_DEPTH: usize = 64;
+
+/// Why an expansion failed.
+#[derive(Debug, thiserror::Error)]
+pub enum NsplugError {
+    #[error("{}: cannot read file: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A directive error (dangling `#else`, include not found, strict-mode failure, ...).
+    #[error("{0}")]
+    At(Diagnostic),
+    #[error("{}: output file exists (give -f to overwrite)", .0.display())]
+    OutputExists(PathBuf),
+    #[error("{0}")]
+    Usage(String),
+    #[error("aborted by the user at {0}")]
+    Aborted(Location),
+}
+
+/// One output line and where it came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OutLine {
+    /// The line (bytes as chars, see the module notes), without the newline.
+    pub text: String,
+    /// File and 1-based line it came from.
+    pub file: PathBuf,
+    pub line: u32,
+}
+
+/// The result of an expansion.
+#[derive(Debug, Clone, Default)]
+pub struct Expansion {
+    pub lines: Vec<OutLine>,
+    /// Warnings (undefined macros, redefinitions, mixed logic, unclosed `#ifdef`).
+    pub warnings: Vec<Diagnostic>,
+}
+
+impl Expansion {
+    /// The output bytes exactly as nsplug writes them (every line followed by `\n`).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::new();
+        for l in &self.lines {
+            out.extend(l.text.chars().map(|c| c as u32 as u8));
+            out.push(b'\n');
+        }
+        out
+    }
+
+    /// The output as UTF-8 text (invalid sequences replaced), for the parsers.
+    pub fn to_text(&self) -> String {
+        String::from_utf8_lossy(&self.to_bytes()).into_owned()
+    }
+
+    /// Where 1-based output line `line` came from.
+    pub fn origin(&self, line: u32) -> Option<(&Path, u32)> {
+        let l = self.lines.get((line as usize).checked_sub(1)?)?;
+        Some((&l.file, l.line))
+    }
+
+    /// Map a location in the expanded text back to the template line it came from (the column
+    /// is kept; it is exact when the line had no substitution before that column).
+    pub fn remap(&self, loc: &Location) -> Location {
+        match self.origin(loc.line) {
+            Some((f, l)) => Location::new(f, l, loc.col),
+            None => loc.clone(),
+        }
+    }
+}
+
+/// How undefined macros are handled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UndefinedMacros {
+    /// Warn and emit the line unexpanded (nsplug default).
+    #[default]
+    Warn,
+    /// `-l`: warn and emit what could be expanded.
+    Lenient,
+    /// `-s`: abort.
+    Strict,
+}
+
+/// The macro expander (nsplug's `Expander`).
+#[derive(Debug, Clone)]
+pub struct Nsplug {
+    macros: BTreeMap<String, String>,
+    /// Include directories as written ("." first).
+    paths: Vec<String>,
+    /// What "." means (nsplug: the working directory).
+    base_dir: PathBuf,
+    pub undefined: UndefinedMacros,
+    /// `-i` / `-I`: ask on undefined macros (only used by [`Nsplug::expand_file_interactive`]).
+    pub interactive: bool,
+    pub impatient: bool,
+    /// `--tag=TAG`: only use that tag section of the input.
+    pub tag: String,
+}
+
+impl Default for Nsplug {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Mode stack entries (nsplug's `m_pmode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Top,
+    IfdefYes,
+    IfdefNo,
+    IfdefNoMore,
+    ElseYes,
+    ElseNo,
+    IfndefYes,
+    IfndefNo,
+}
+
+struct Run<'a> {
+    cfg: &'a Nsplug,
+    modes: Vec<Mode>,
+    /// Open conditional directives (for the unclosed warning).
+    open: Vec<Location>,
+    warnings: Vec<Diagnostic>,
+    stack: Vec<PathBuf>,
+    ask: Option<&'a mut dyn FnMut(&Diagnostic) -> bool>,
+}
+
+impl Nsplug {
+    pub fn new() -> Self {
+        Nsplug {
+            macros: BTreeMap::new(),
+            paths: vec![".".to_string()],
+            base_dir: std::env::current_dir().unwrap_or_else(|_| PathBuf::from(".")),
+            undefined: UndefinedMacros::Warn,
+            interactive: false,
+            impatient: false,
+            tag: String::new(),
+        }
+    }
+
+    /// Resolve `.` and relative include directories against `dir` instead of the working
+    /// directory.
+    pub fn with_base_dir(mut self, dir: impl Into<PathBuf>) -> Self {
+        self.base_dir = dir.into();
+        self
+    }
+
+    /// Define a macro; `None` = defined without value (a bare `NAME` argument).
+    pub fn define(&mut self, name: &str, value: Option<&str>) {
+        self.macros.insert(name.to_string(), value.unwrap_or(DEFINED).to_string());
+    }
+
+    /// A command-line style definition: `NAME=VALUE`, `NAME=` or `NAME`.
+    pub fn define_arg(&mut self, arg: &str) {
+        let mut rest = arg.to_string();
+        if arg.contains('=') {
+            let name = bite_x(&mut rest, '=');
+            self.macros.insert(name, rest);
+        } else {
+            self.macros.insert(arg.to_string(), DEFINED.to_string());
+        }
+    }
+
+    /// The current macro table (`<defined>` marks "defined without value").
+    pub fn macros(&self) -> &BTreeMap<String, String> {
+        &self.macros
+    }
+
+    /// Add include directories (colon-separated, like `--path=`).
+    pub fn add_path(&mut self, dirs: &str) {
+        for d in parse_string(dirs, ':') {
+            self.paths.push(strip_blank_ends(&d));
+        }
+    }
+
+    /// `--macros=FILE`: `NAME=VALUE` lines, `#` and `//` comments, optional quotes.
+    /// Returns warnings for lines nsplug rejects (empty name/value, ambiguous redefinition).
+    pub fn add_macro_file(&mut self, path: &Path) -> Result<Vec<Diagnostic>, NsplugError> {
+        let text = read_latin1(&self.resolve(&path.to_string_lossy()))
+            .map_err(|source| NsplugError::Io { path: path.to_path_buf(), source })?;
+        let mut warnings = Vec::new();
+        let mut new_macros: BTreeMap<String, String> = BTreeMap::new();
+        for (i, raw) in file_lines(&text).iter().enumerate() {
+            let line = strip_blank_ends(raw);
+            if line.is_empty() || line.starts_with('#') || line.starts_with("//") {
+                continue;
+            }
+            let mut rest = line.clone();
+            let param = bite_x(&mut rest, '=');
+            let mut value = rest;
+            if is_quoted(&value) {
+                value = strip_quotes(&value);
+            }
+            let loc = Location::new(path, (i + 1) as u32, 1);
+            let ambiguous =
+                |m: &BTreeMap<String, String>| m.get(&param).is_some_and(|v| *v != value);
+            if param.is_empty() || value.is_empty() {
+                warnings.push(Diagnostic::warning(loc, format!("null param or value: [{line}]")));
+            } else if ambiguous(&self.macros) || ambiguous(&new_macros) {
+                warnings.push(Diagnostic::warning(loc, format!("ambiguous macro: [{line}]")));
+            } else {
+                let mut run = Run::new(self, None);
+                let mut v = value.clone();
+                run.apply_macros(&mut v, &self.macros, &loc)?;
+                new_macros.insert(param, v);
+            }
+        }
+        self.macros.extend(new_macros);
+        Ok(warnings)
+    }
+
+    fn resolve(&self, p: &str) -> PathBuf {
+        let pb = PathBuf::from(p);
+        if pb.is_absolute() {
+            pb
+        } else {
+            self.base_dir.join(pb)
+        }
+    }
+
+    /// Expand a file.
+    pub fn expand_file(&self, path: &Path) -> Result<Expansion, NsplugError> {
+        let mut run = Run::new(self, None);
+        run.top(path)
+    }
+
+    /// Expand a file, calling `ask` for every undefined-macro warning when `interactive` is set
+    /// (return false to abort).
+    pub fn expand_file_interactive(
+        &self,
+        path: &Path,
+        ask: &mut dyn FnMut(&Diagnostic) -> bool,
+    ) -> Result<Expansion, NsplugError> {
+        let mut run = Run::new(self, Some(ask));
+        run.top(path)
+    }
+
+    /// Expand text as if it were the file `path` (includes are still read from disk).
+    pub fn expand_str(&self, text: &str, path: &Path) -> Result<Expansion, NsplugError> {
+        let mut run = Run::new(self, None);
+        let latin: String = text.bytes().map(|b| b as char).collect();
+        let mut macros = self.macros.clone();
+        let lines = run.expand_lines(&latin, path, &mut macros, &strip_chevrons(&self.tag))?;
+        Ok(run.finish(lines))
+    }
+}
+
+impl<'a> Run<'a> {
+    fn new(cfg: &'a Nsplug, ask: Option<&'a mut dyn FnMut(&Diagnostic) -> bool>) -> Self {
+        Run {
+            cfg,
+            modes: vec![Mode::Top],
+            open: Vec::new(),
+            warnings: Vec::new(),
+            stack: Vec::new(),
+            ask,
+        }
+    }
+
+    fn top(&mut self, path: &Path) -> Result<Expansion, NsplugError> {
+        let full = self.cfg.resolve(&path.to_string_lossy());
+        let text = read_latin1(&full)
+            .map_err(|source| NsplugError::Io { path: path.to_path_buf(), source })?;
+        self.stack.push(std::fs::canonicalize(&full).unwrap_or(full));
+        let mut macros = self.cfg.macros.clone();
+        let lines = self.expand_lines(&text, path, &mut macros, &strip_chevrons(&self.cfg.tag))?;
+        Ok(self.finish(lines))
+    }
+
+    fn finish(&mut self, lines: Vec<OutLine>) -> Expansion {
+        for loc in std::mem::take(&mut self.open) {
+            self.warnings.push(Diagnostic::warning(
+                loc,
+                "conditional is never closed with #endif (the rest of the input is affected)",
+            ));
+        }
+        Expansion { lines, warnings: std::mem::take(&mut self.warnings) }
+    }
+
+    fn curr(&self) -> Mode {
+        *self.modes.last().unwrap_or(&Mode::Top)
+    }
+
+    fn set_curr(&mut self, m: Mode) {
+        if self.modes.len() > 1 {
+            if let Some(last) = self.modes.last_mut() {
+                *last = m;
+            }
+        }
+    }
+
+    fn skip_lines(&self) -> bool {
+        if self
+            .modes
+            .iter()
+            .any(|m| matches!(m, Mode::IfdefNo | Mode::IfdefNoMore | Mode::ElseNo | Mode::IfndefNo))
+        {
+            return true;
+        }
+        !matches!(self.curr(), Mode::Top | Mode::IfdefYes | Mode::ElseYes | Mode::IfndefYes)
+    }
+
+    fn expand_lines(
+        &mut self,
+        text: &str,
+        path: &Path,
+        macros: &mut BTreeMap<String, String>,
+        inctag: &str,
+    ) -> Result<Vec<OutLine>, NsplugError> {
+        let mut out = Vec::new();
+        let mut curr_tag = String::new();
+        for (i, raw) in file_lines(text).into_iter().enumerate() {
+            let lineno = (i + 1) as u32;
+            let tabless = raw.replace('\t', " ");
+            let line_orig = strip_blank_ends(&tabless);
+            let mut rest = line_orig.clone();
+            let left = bite_x(&mut rest, ' ');
+            let col = (raw.len() - raw.trim_start_matches([' ', '\t']).len() + 1) as u32;
+            let loc = Location::new(path, lineno, col);
+
+            if let Some(t) = line_orig.strip_prefix("<tag>") {
+                curr_tag = strip_chevrons(t);
+                continue;
+            }
+            if !inctag.is_empty() && inctag != curr_tag {
+                continue;
+            }
+            if !inctag.is_empty() && line_orig.starts_with('#') {
+                continue;
+            }
+
+            match left.as_str() {
+                "#ifdef" => {
+                    let yes = self.check_ifdef(&rest, macros, &loc)?;
+                    self.modes.push(if yes { Mode::IfdefYes } else { Mode::IfdefNo });
+                    self.open.push(loc);
+                }
+                "#elseifdef" => match self.curr() {
+                    Mode::IfdefYes => self.set_curr(Mode::IfdefNoMore),
+                    Mode::IfdefNo => {
+                        if self.check_ifdef(&rest, macros, &loc)? {
+                            self.set_curr(Mode::IfdefYes);
+                        }
+                    }
+                    Mode::IfdefNoMore => {}
+                    _ => return Err(at(loc, "dangling #elseifdef (no open #ifdef)")),
+                },
+                "#else" => match self.curr() {
+                    Mode::Top => return Err(at(loc, "dangling #else (no open #ifdef or #ifndef)")),
+                    Mode::IfdefYes | Mode::IfndefYes => self.set_curr(Mode::ElseNo),
+                    Mode::IfdefNo | Mode::IfndefNo => self.set_curr(Mode::ElseYes),
+                    _ => {}
+                },
+                "#ifndef" => {
+                    let yes = check_ifndef(&rest, macros);
+                    self.modes.push(if yes { Mode::IfndefYes } else { Mode::IfndefNo });
+                    self.open.push(loc);
+                }
+                "#endif" => {
+                    if self.curr() == Mode::Top {
+                        return Err(at(loc, "#endif with no open #ifdef or #ifndef"));
+                    }
+                    self.modes.pop();
+                    self.open.pop();
+                }
+                "#include" if !self.skip_lines() => {
+                    let mut r = rest.clone();
+                    self.apply_macros(&mut r, macros, &loc)?;
+                    let mut file_str = strip_blank_ends(&r);
+                    let mut copy = file_str.clone();
+                    let last = rbite_x(&mut copy, ' ');
+                    let mut tag = String::new();
+                    if is_chevroned(&last) {
+                        tag = last;
+                        file_str = copy;
+                    }
+                    if is_quoted(&file_str) {
+                        file_str = strip_quotes(&file_str);
+                    }
+                    let Some(full) = self.find_in_path(&file_str) else {
+                        return Err(at(loc, format!("#include file \"{file_str}\" not found")));
+                    };
+                    if full.is_dir() {
+                        return Err(at(loc, format!("#include \"{file_str}\" is a directory")));
+                    }
+                    let canon = std::fs::canonicalize(&full).unwrap_or_else(|_| full.clone());
+                    if self.stack.contains(&canon) {
+                        return Err(at(
+                            loc,
+                            format!("#include loop: \"{file_str}\" includes itself"),
+                        ));
+                    }
+                    if self.stack.len() >= MAX_INCLUDE_DEPTH {
+                        return Err(at(loc, "#include nesting too deep"));
+                    }
+                    let itext = read_latin1(&full)
+                        .map_err(|source| NsplugError::Io { path: full.clone(), source })?;
+                    self.stack.push(canon);
+                    let display = self.display_path(&full);
+                    let ilines = self.expand_lines(&itext, &display, macros, &strip_chevrons(&tag));
+                    self.stack.pop();
+                    let ilines = ilines.map_err(|e| match e {
+                        NsplugError::At(mut d) => {
+                            d.message = format!("{} (included from {})", d.message, loc);
+                            NsplugError::At(d)
+                        }
+                        other => other,
+                    })?;
+                    out.extend(ilines);
+                }
+                "#define" if !self.skip_lines() => {
+                    let mut r = compact_consecutive(&rest, ' ');
+                    let mut name = bite_x(&mut r, ' ');
+                    let mut value = r;
+                    if name.len() > 3 && name.starts_with("$(") && name.ends_with(')') {
+                        name = name[2..name.len() - 1].to_string();
+                    }
+                    if name.is_empty() {
+                        return Err(at(loc, "#define needs a macro name"));
+                    }
+                    if value.is_empty() {
+                        value = DEFINED.to_string();
+                    }
+                    if let Some(old) = macros.get(&name) {
+                        self.warnings.push(Diagnostic::warning(
+                            loc.clone(),
+                            format!("macro \"{name}\" redefined from \"{old}\" to \"{value}\""),
+                        ));
+                    }
+                    macros.insert(name, value);
+                }
+                _ if !self.skip_lines() => {
+                    let mut l = raw.to_string();
+                    self.apply_macros(&mut l, macros, &loc)?;
+                    out.push(OutLine { text: l, file: path.to_path_buf(), line: lineno });
+                }
+                _ => {}
+            }
+        }
+        Ok(out)
+    }
+
+    fn display_path(&self, full: &Path) -> PathBuf {
+        full.strip_prefix(&self.cfg.base_dir)
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|_| full.to_path_buf())
+    }
+
+    /// nsplug's findFileInPath: the first `DIR/FILE` that exists.
+    fn find_in_path(&self, file: &str) -> Option<PathBuf> {
+        if file.is_empty() {
+            return None;
+        }
+        for dir in &self.cfg.paths {
+            let cand = self.cfg.resolve(&format!("{dir}/{file}"));
+            if cand.exists() {
+                return Some(cand);
+            }
+        }
+        // Deviation: an absolute path is also tried as is.
+        let p = PathBuf::from(file);
+        (p.is_absolute() && p.exists()).then_some(p)
+    }
+
+    fn check_ifdef(
+        &mut self,
+        entry: &str,
+        macros: &BTreeMap<String, String>,
+        loc: &Location,
+    ) -> Result<bool, NsplugError> {
+        let disj = entry.contains("||");
+        let conj = entry.contains("&&");
+        if disj && conj {
+            let d = Diagnostic::warning(
+                loc.clone(),
+                format!("mixed '||' and '&&' in #ifdef {entry}: evaluates to false"),
+            );
+            if self.cfg.undefined == UndefinedMacros::Strict {
+                return Err(NsplugError::At(Diagnostic { severity: crate::Severity::Error, ..d }));
+            }
+            self.warnings.push(d);
+            return Ok(false);
+        }
+        let get = |k: &str| macros.get(k).map(String::as_str).unwrap_or("");
+        if conj {
+            for part in parse_string_str(entry, "&&") {
+                let mut p = strip_blank_ends(&part);
+                let name = bite_x(&mut p, ' ');
+                if p.is_empty() {
+                    if !macros.contains_key(&name) {
+                        return Ok(false);
+                    }
+                } else if get(&name) != p && get(&name) != get(&p) {
+                    return Ok(false);
+                }
+            }
+            return Ok(true);
+        }
+        for part in parse_string_str(entry, "||") {
+            let mut p = strip_blank_ends(&part);
+            let name = bite_x(&mut p, ' ');
+            if macros.contains_key(&name) {
+                let v = get(&name);
+                if p.is_empty() {
+                    if !v.is_empty() {
+                        return Ok(true);
+                    }
+                } else if v == p || v == get(&p) {
+                    return Ok(true);
+                }
+            }
+        }
+        Ok(false)
+    }
+
+    /// nsplug's applyMacrosToLine. Returns whether the line was (fully or leniently) expanded.
+    fn apply_macros(
+        &mut self,
+        line: &mut String,
+        macros: &BTreeMap<String, String>,
+        loc: &Location,
+    ) -> Result<bool, NsplugError> {
+        if strip_blank_ends(line).is_empty() {
+            return Ok(true);
+        }
+        let mut subs = 0u32;
+        let mut newline = line.clone();
+        loop {
+            let mut made = false;
+            for (macro_name, val) in macros {
+                let key = format!("$({macro_name})");
+                let pkey = format!("%({macro_name})");
+                let val = if val == DEFINED { "" } else { val.as_str() };
+                let upper = val.to_ascii_uppercase();
+                let mut tmp = newline;
+                if val.is_empty() {
+                    tmp = reduce_macros_to_base(&tmp, "=", macro_name);
+                } else {
+                    tmp = reduce_macros_to_base(&tmp, ":=", macro_name);
+                    tmp = reduce_macros_to_base(&tmp, "=", macro_name);
+                }
+                tmp = find_replace(&tmp, &pkey, &upper);
+                newline = tmp;
+                if newline.contains(&pkey) {
+                    newline = find_replace(&newline, &pkey, &upper);
+                    made = true;
+                    subs += 1;
+                }
+                if newline.contains(&key) {
+                    newline = find_replace(&newline, &key, val);
+                    made = true;
+                    subs += 1;
+                }
+            }
+            if !made || subs > MAX_SUBS_PER_LINE {
+                break;
+            }
+        }
+        newline = expand_macros_with_default(&newline);
+        if let Some(k) = newline.find("$(").or_else(|| newline.find("%(")) {
+            let commented = strip_blank_ends(line).starts_with("//");
+            if !commented {
+                let name: String = newline[k + 2..].chars().take_while(|c| *c != ')').collect();
+                // Column of that macro in the original line, if it is there.
+                let col = line
+                    .find(&newline[k..(k + 2 + name.len()).min(newline.len())])
+                    .map(|b| b as u32 + 1)
+                    .unwrap_or(loc.col);
+                let d = Diagnostic::warning(
+                    Location::new(&loc.file, loc.line, col),
+                    format!("undefined macro in line: {}", strip_blank_ends(&newline)),
+                );
+                if self.cfg.undefined == UndefinedMacros::Strict {
+                    return Err(NsplugError::At(Diagnostic {
+                        severity: crate::Severity::Error,
+                        message: format!(
+                            "undefined macro (strict mode): {}",
+                            strip_blank_ends(&newline)
+                        ),
+                        ..d
+                    }));
+                }
+                if self.cfg.interactive {
+                    if let Some(ask) = self.ask.as_mut() {
+                        if !ask(&d) {
+                            return Err(NsplugError::Aborted(d.location));
+                        }
+                    }
+                }
+                self.warnings.push(d);
+            }
+            if self.cfg.undefined != UndefinedMacros::Lenient {
+                return Ok(false);
+            }
+        }
+        *line = newline;
+        Ok(true)
+    }
+}
+
+fn at(loc: Location, msg: impl Into<String>) -> NsplugError {
+    NsplugError::At(Diagnostic::error(loc, msg))
+}
+
+fn check_ifndef(entry: &str, macros: &BTreeMap<String, String>) -> bool {
+    if entry.is_empty() {
+        return false;
+    }
+    let mut e = entry.to_string();
+    loop {
+        let clause = bite_x(&mut e, ' ');
+        if clause.is_empty() {
+            return true;
+        }
+        if macros.get(&clause).is_some_and(|v| !v.is_empty()) {
+            return false;
+        }
+    }
+}
+
+/// Read a file, one char per byte.
+fn read_latin1(path: &Path) -> std::io::Result<String> {
+    let bytes = std::fs::read(path)?;
+    Ok(bytes.into_iter().map(|b| b as char).collect())
+}
+
+/// nsplug's fileBuffer: split on `\n`; the text after the last `\n` (possibly empty) is a line.
+fn file_lines(text: &str) -> Vec<&str> {
+    text.split('\n').collect()
+}
+
+// ---- MBUtils-like string helpers (semantics as nsplug uses them) ----
+
+/// Leading spaces/tabs; trailing spaces, tabs, CR, LF, NUL.
+pub(crate) fn strip_blank_ends(s: &str) -> String {
+    let start = s.trim_start_matches([' ', '\t']);
+    start.trim_end_matches([' ', '\t', '\r', '\n', '\0']).to_string()
+}
+
+/// Split at the first `sep`: returns the front; `s` becomes the rest (empty if no `sep`).
+pub(crate) fn bite(s: &mut String, sep: char) -> String {
+    match s.find(sep) {
+        Some(k) => {
+            let front = s[..k].to_string();
+            *s = s[k + sep.len_utf8()..].to_string();
+            front
+        }
+        None => std::mem::take(s),
+    }
+}
+
+/// [`bite`] with blank ends stripped from both parts.
+pub(crate) fn bite_x(s: &mut String, sep: char) -> String {
+    let front = strip_blank_ends(&bite(s, sep));
+    *s = strip_blank_ends(s);
+    front
+}
+
+/// Split at the last `sep` (index 0 is never a split point, as in MBUtils): returns the back
+/// part; `s` becomes the front. Both parts are blank-stripped.
+fn rbite_x(s: &mut String, sep: char) -> String {
+    let found = s.char_indices().rev().find(|(i, c)| *i != 0 && *c == sep).map(|(i, _)| i);
+    let back = match found {
+        Some(k) => {
+            let back = s[k + sep.len_utf8()..].to_string();
+            s.truncate(k);
+            back
+        }
+        None => std::mem::take(s),
+    };
+    *s = strip_blank_ends(s);
+    strip_blank_ends(&back)
+}
+
+/// Split on a char; empty parts kept except a trailing one (MBUtils parseString).
+pub(crate) fn parse_string(s: &str, sep: char) -> Vec<String> {
+    parse_string_str(s, &sep.to_string())
+}
+
+/// Split on a string separator with parseString's empty-part rules.
+pub(crate) fn parse_string_str(s: &str, sep: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut rest = s;
+    while !rest.is_empty() {
+        match rest.find(sep) {
+            Some(k) => {
+                out.push(rest[..k].to_string());
+                rest = &rest[k + sep.len()..];
+            }
+            None => {
+                out.push(rest.to_string());
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// Replace every occurrence, scanning left to right past each replacement.
+pub(crate) fn find_replace(s: &str, from: &str, to: &str) -> String {
+    if from.is_empty() {
+        return s.to_string();
+    }
+    let mut out = s.to_string();
+    let mut pos = 0;
+    while let Some(k) = out.get(pos..).and_then(|t| t.find(from)) {
+        let at = pos + k;
+        out.replace_range(at..at + from.len(), to);
+        pos = at + to.len();
+    }
+    out
+}
+
+fn compact_consecutive(s: &str, c: char) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut prev: Option<char> = None;
+    for ch in s.chars() {
+        if !(ch == c && prev == Some(c)) {
+            out.push(ch);
+        }
+        prev = Some(ch);
+    }
+    out
+}
+
+fn is_quoted(s: &str) -> bool {
+    let m = strip_blank_ends(s);
+    // MBUtils indexes the stripped string with the unstripped length.
+    let first = m.as_bytes().first().copied();
+    let last = s.len().checked_sub(1).and_then(|i| m.as_bytes().get(i).copied());
+    first == Some(b'"') && last == Some(b'"')
+}
+
+fn strip_quotes(s: &str) -> String {
+    let m = strip_blank_ends(s);
+    if m.len() < 2 || !m.starts_with('"') || !m.ends_with('"') {
+        return s.to_string();
+    }
+    m[1..m.len() - 1].to_string()
+}
+
+fn is_chevroned(s: &str) -> bool {
+    let m = strip_blank_ends(s);
+    m.len() >= 2 && m.starts_with('<') && m.ends_with('>')
+}
+
+fn strip_chevrons(s: &str) -> String {
+    let m = strip_blank_ends(s);
+    if m.len() >= 2 && m.starts_with('<') && m.ends_with('>') {
+        m[1..m.len() - 1].to_string()
+    } else {
+        m
+    }
+}
+
+/// Part before the first `sep`, or all of it.
+fn nibble_front(s: &str, sep: &str) -> String {
+    match s.find(sep) {
+        Some(k) => s[..k].to_string(),
+        None => s.to_string(),
+    }
+}
+
+/// MacroUtils getMacrosFromString for `$(..)` / `%(..)`.
+fn macros_in(line: &str, fchar: char) -> Vec<String> {
+    let mut out = Vec::new();
+    if !line.contains(fchar) {
+        return out;
+    }
+    let mut s = line.to_string();
+    loop {
+        bite_x(&mut s, fchar);
+        if s.len() > 2 && s.starts_with('(') && s.contains(')') {
+            s = s[1..].to_string();
+            let m = bite_x(&mut s, ')');
+            if !m.is_empty() {
+                out.push(m);
+            }
+        }
+        if s.is_empty() || !s.contains(fchar) {
+            break;
+        }
+    }
+    out
+}
+
+fn macro_default(m: &str) -> String {
+    if let Some(k) = m.find(":=") {
+        return m[k + 2..].to_string();
+    }
+    if let Some(k) = m.find('=') {
+        return m[k + 1..].to_string();
+    }
+    String::new()
+}
+
+fn expand_macros_with_default(line: &str) -> String {
+    let m1 = macros_in(line, '$');
+    let m2 = macros_in(line, '%');
+    let mut line = line.to_string();
+    for m in m1 {
+        let repl = macro_default(&m);
+        if !repl.is_empty() {
+            line = find_replace(&line, &format!("$({m})"), &repl);
+        }
+    }
+    for m in m2 {
+        let repl = macro_default(&m);
+        if !repl.is_empty() {
+            line = find_replace(&line, &format!("%({m})"), &repl.to_ascii_uppercase());
+        }
+    }
+    line
+}
+
+fn reduce_macros_to_base(line: &str, sep: &str, name: &str) -> String {
+    if sep.is_empty() || name.is_empty() {
+        return line.to_string();
+    }
+    let m1 = macros_in(line, '$');
+    let m2 = macros_in(line, '%');
+    let mut line = line.to_string();
+    for m in m1 {
+        let base = nibble_front(&m, sep);
+        if base == name {
+            line = find_replace(&line, &format!("$({m})"), &format!("$({base})"));
+        }
+    }
+    for m in m2 {
+        let base = nibble_front(&m, sep);
+        if base == name {
+            line = find_replace(&line, &format!("%({m})"), &format!("%({base})"));
+        }
+    }
+    line
+}
+
+// ---- the command line ----
+
+/// Parsed `nsplug` command line.
+#[derive(Debug, Clone, Default)]
+pub struct NsplugArgs {
+    pub input: Option<PathBuf>,
+    pub output: Option<PathBuf>,
+    pub force: bool,
+    pub terminal: bool,
+    pub xfile: bool,
+    pub help: bool,
+    pub version: bool,
+    /// The expander configured from the arguments (macros, paths, modes).
+    pub expander: Nsplug,
+    /// Warnings from `--macros=` files.
+    pub warnings: Vec<Diagnostic>,
+}
+
+/// Parse nsplug's command line (`args` without the program name): `IN OUT` must be the first two
+/// arguments that are not flags, as in nsplug (which takes argv[1] and argv[2]).
+pub fn parse_args(args: &[String]) -> Result<NsplugArgs, NsplugError> {
+    let mut a = NsplugArgs::default();
+    parse_args_into(args, &mut a)?;
+    Ok(a)
+}
+
+/// [`parse_args`] with relative paths (input, output, `.` of the include path, macro files)
+/// resolved against `base` instead of the working directory.
+pub fn parse_args_in(args: &[String], base: &Path) -> Result<NsplugArgs, NsplugError> {
+    let mut a = NsplugArgs::default();
+    a.expander = a.expander.with_base_dir(base);
+    parse_args_into(args, &mut a)?;
+    Ok(a)
+}
+
+fn parse_args_into(args: &[String], a: &mut NsplugArgs) -> Result<(), NsplugError> {
+    let mut i = 0;
+    while i < args.len() {
+        let arg = args[i].as_str();
+        let pos = i + 1; // nsplug's argv index
+        match arg {
+            "-h" | "--help" | "-help" => a.help = true,
+            "-v" | "--version" | "-version" => a.version = true,
+            "-f" | "--force" => a.force = true,
+            "-x" | "--xfile" => a.xfile = true,
+            "-s" | "--strict" => a.expander.undefined = UndefinedMacros::Strict,
+            "-l" | "--lenient" => a.expander.undefined = UndefinedMacros::Lenient,
+            "-i" | "--interactive" => a.expander.interactive = true,
+            "-I" | "--impatient" => {
+                a.expander.interactive = true;
+                a.expander.impatient = true;
+            }
+            "-t" | "--terminal" => a.terminal = true,
+            "-p" | "--path" => {
+                let Some(d) = args.get(i + 1) else {
+                    return Err(NsplugError::Usage(format!("{arg} needs a directory")));
+                };
+                a.expander.add_path(d);
+                i += 1;
+            }
+            _ if arg.starts_with("--path=") => a.expander.add_path(&arg[7..]),
+            _ if arg.starts_with("--tag=") => a.expander.tag = arg[6..].to_string(),
+            _ if arg.starts_with("--macros=") => {
+                let w = a.expander.add_macro_file(Path::new(&arg[9..]))?;
+                a.warnings.extend(w);
+            }
+            _ if pos == 1 => a.input = Some(PathBuf::from(arg)),
+            _ if pos == 2 => a.output = Some(PathBuf::from(arg)),
+            _ if arg.starts_with('-') && !arg.contains('=') && arg.len() > 1 => {
+                // nsplug defines an unknown flag as a macro; we do the same but say so.
+                a.warnings.push(Diagnostic::warning(
+                    Location::new("<command line>", 0, 0),
+                    format!("unknown option '{arg}' taken as a macro defined without value"),
+                ));
+                a.expander.define_arg(arg);
+            }
+            _ => a.expander.define_arg(arg),
+        }
+        i += 1;
+    }
+    Ok(())
+}
+
+/// Run nsplug with a command line; returns the process exit code. Messages go to `err`.
+pub fn run_cli(args: &[String], err: &mut dyn Write) -> u8 {
+    match run_cli_inner(args, err) {
+        Ok(code) => code,
+        Err(e) => {
+            let _ = writeln!(err, "nsplug: {e}");
+            1
+        }
+    }
+}
+
+const USAGE: &str =
+    "usage: nsplug IN OUT [MACRO=VAL ...] [MACRO ...] [-f] [-x] [-s] [-l] [-i] [-I] [-t]\n\
+                     \x20             [--path=DIR:DIR] [-p DIR] [--tag=TAG] [--macros=FILE]\n";
+
+/// [`run_cli`] with relative paths resolved against `base`.
+pub fn run_cli_in(args: &[String], base: &Path, err: &mut dyn Write) -> u8 {
+    match parse_args_in(args, base).and_then(|a| run_parsed(a, err)) {
+        Ok(code) => code,
+        Err(e) => {
+            let _ = writeln!(err, "nsplug: {e}");
+            1
+        }
+    }
+}
+
+fn run_cli_inner(args: &[String], err: &mut dyn Write) -> Result<u8, NsplugError> {
+    let a = parse_args(args)?;
+    run_parsed(a, err)
+}
+
+fn run_parsed(a: NsplugArgs, err: &mut dyn Write) -> Result<u8, NsplugError> {
+    if a.help {
+        let _ = write!(err, "{USAGE}");
+        return Ok(0);
+    }
+    if a.version {
+        let _ = writeln!(err, "nsplug (mmocic {})", env!("CARGO_PKG_VERSION"));
+        return Ok(0);
+    }
+    for w in &a.warnings {
+        let _ = writeln!(err, "{w}");
+    }
+    let Some(mut input) = a.input.clone() else {
+        return Err(NsplugError::Usage(format!("an input file must be provided\n{USAGE}")));
+    };
+    let Some(output) = a.output.clone() else {
+        return Err(NsplugError::Usage(format!("an output file must be provided\n{USAGE}")));
+    };
+    if a.xfile {
+        let mut x = input.clone().into_os_string();
+        x.push("x");
+        if a.expander.resolve(&x.to_string_lossy()).is_file() {
+            input = PathBuf::from(x);
+        }
+    }
+    let exp = if a.expander.interactive {
+        let impatient = a.expander.impatient;
+        let mut ask = |d: &Diagnostic| -> bool {
+            eprintln!("{d}\nContinue? [Y/n]");
+            let mut answer = String::new();
+            loop {
+                answer.clear();
+                if std::io::stdin().lock().read_line(&mut answer).unwrap_or(0) == 0 {
+                    return false;
+                }
+                match answer.trim() {
+                    "" | "y" | "Y" => return true,
+                    "n" | "N" => return false,
+                    _ if impatient => return false,
+                    _ => eprintln!("Continue? [Y/n]"),
+                }
+            }
+        };
+        a.expander.expand_file_interactive(&input, &mut ask)?
+    } else {
+        a.expander.expand_file(&input)?
+    };
+    for w in &exp.warnings {
+        let _ = writeln!(err, "{w}");
+    }
+    let bytes = exp.to_bytes();
+    if a.terminal {
+        let mut so = std::io::stdout().lock();
+        so.write_all(&bytes)
+            .map_err(|source| NsplugError::Io { path: "<stdout>".into(), source })?;
+        return Ok(0);
+    }
+    let out_path = a.expander.resolve(&output.to_string_lossy());
+    if out_path.exists() && !a.force {
+        return Err(NsplugError::OutputExists(output));
+    }
+    std::fs::write(&out_path, &bytes).map_err(|source| NsplugError::Io { path: output, source })?;
+    Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn exp(text: &str, args: &[&str]) -> String {
+        let mut n = Nsplug::new();
+        for a in args {
+            n.define_arg(a);
+        }
+        n.expand_str(text, Path::new("t.txt")).unwrap().to_text()
+    }
+
+    #[test]
+    fn helpers() {
+        assert_eq!(parse_string("a,,b,", ','), ["a", "", "b"]);
+        assert_eq!(parse_string(",a", ','), ["", "a"]);
+        assert!(parse_string("", ',').is_empty());
+        assert_eq!(find_replace("aXbX", "X", "XX"), "aXXbXX");
+        let mut s = "f.txt <t>".to_string();
+        assert_eq!(rbite_x(&mut s, ' '), "<t>");
+        assert_eq!(s, "f.txt");
+        assert_eq!(macros_in("a=$(X=1) $(Y)", '$'), ["X=1", "Y"]);
+        assert_eq!(compact_consecutive("a   b  c", ' '), "a b c");
+    }
+
+    #[test]
+    fn basics() {
+        assert_eq!(exp("x=$(A)\n", &["A=1"]), "x=1\n\n");
+        assert_eq!(exp("x=%(A)", &["A=abc"]), "x=ABC\n");
+        assert_eq!(exp("x=$(A) $(B)", &["A=1"]), "x=$(A) $(B)\n");
+        assert_eq!(exp("#ifdef A\nyes\n#else\nno\n#endif", &["A"]), "yes\n");
+        assert_eq!(exp("#ifdef A\nyes\n#else\nno\n#endif", &["A="]), "no\n");
+        assert_eq!(exp("#ifndef A B\nyes\n#endif", &[]), "yes\n");
+    }
+
+    #[test]
+    fn errors_have_lines() {
+        let n = Nsplug::new();
+        let e = n.expand_str("a\n#endif\n", Path::new("t.txt")).unwrap_err();
+        assert_eq!(e.to_string(), "t.txt:2:1: #endif with no open #ifdef or #ifndef");
+        let e = n.expand_str("a\n  #else\n", Path::new("t.txt")).unwrap_err();
+        assert!(e.to_string().starts_with("t.txt:2:3: dangling #else"));
+    }
+}
