@@ -5,12 +5,15 @@
 //! * [`geom`]: MOOS-IvP angle and geometry helpers (`angle360`, `relAng`,
 //!   `projectPoint`, ...).
 //! * [`extrapolation`]: `LinearExtrapolator` and ledger-style contact extrapolation.
+//! * [`sensor`]: the authors' sector sensor (pSectorSense) and its reading string.
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
 pub mod cpa;
 pub mod extrapolation;
 pub mod geom;
 pub mod node_record;
+pub mod sensor;
 
 pub use cpa::CpaEngine;
 pub use extrapolation::{ContactFix, LinearExtrapolator};
+pub use sensor::{SectorSense, SectorSenseConfig, SectorSensor};
