@@ -62,10 +62,12 @@ pub fn calc_delta_heading(h1: f64, h2: f64) -> f64 {
     let b2 = (deg_to_rad * h2).cos();
     let k = a1 * b2 - a2 * b1;
     let dot = (a1 * b1 + a2 * b2).clamp(-1.0, 1.0);
+    // Negation is exact in IEEE arithmetic, so this equals the original's
+    // `rad_to_deg * acos(dot) * (-1.0)`.
     if k >= 0.0 {
-        rad_to_deg * dot.acos() * (-1.0)
+        -(rad_to_deg * dot.acos())
     } else {
-        rad_to_deg * dot.acos() * 1.0
+        rad_to_deg * dot.acos()
     }
 }
 
@@ -425,7 +427,7 @@ mod tests {
     fn g6_formatting() {
         assert_eq!(format_g6(0.0), "0");
         assert_eq!(format_g6(1.0), "1");
-        assert_eq!(format_g6(0.94736842105263164), "0.947368");
+        assert_eq!(format_g6(18.0 / 19.0), "0.947368");
         assert_eq!(format_g6(0.00044927612), "0.000449276");
         assert_eq!(format_g6(1e-5), "1e-05");
         assert_eq!(format_g6(123456.7), "123457");
