@@ -34,9 +34,11 @@ pub mod encoding;
 pub mod function;
 pub mod pbox;
 pub mod pdmap;
+pub mod solver;
 
 pub use domain::{DomainError, DomainVar, HelmDomainEntry, IvPDomain, Snap};
 pub use encoding::{decode, encode, packetize, unpacketize, DecodeError, EncodeError};
 pub use function::{IvPFunction, DEFAULT_PWT};
 pub use pbox::{Bound, BoxError, IvPBox};
 pub use pdmap::{PdMap, PdMapError};
+pub use solver::{BruteForce, Decision, IvPProblem, SolveError};

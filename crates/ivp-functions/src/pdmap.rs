@@ -265,7 +265,6 @@ impl PdMap {
         self.grid = Some(Grid::build(&self.domain, &self.gel_hi, &self.boxes));
     }
 
-    #[allow(dead_code)] // used by the solver (next commit)
     pub(crate) fn grid(&self) -> Option<&Grid> {
         self.grid.as_ref()
     }

@@ -1,0 +1,939 @@
+//! The IvP problem and its branch-and-bound solver (ivp.md §7).
+//!
+//! [`IvPProblem`] reproduces what the helm does each iteration: functions are added in order
+//! (`add_function` applies MOOS-IvP's `addOF`: ignore `pwt <= 0`, normalize a function whose
+//! range exceeds 100, multiply by `pwt`), aligned to the problem domain and solved.
+//!
+//! Three solvers give the same decision:
+//! * [`IvPProblem::solve`] (use this one): an exact branch and bound in MOOS-IvP's search order
+//!   (first function's pieces in array order, deeper functions in grid-query order) with much
+//!   stronger pruning: a seed from candidate points, and per-cell suffix bounds (the sum over the
+//!   remaining functions of their best value in each cell of a common coarse grid). Such pruning
+//!   never removes a leaf that could be strictly better, so it returns the first leaf in the
+//!   original DFS order that attains the maximum (the rule of ivp.md §7.3). The original's own
+//!   cheaper bound can, in rare last-bit cases, prune that leaf; this is checked along the
+//!   winning path and, if it could have happened, the faithful solver is run instead.
+//! * [`IvPProblem::solve_reference`]: a line-by-line emulation of MOOS-IvP's `IvPProblem::solve`
+//!   (same bounds, same pruning), slower.
+//! * [`IvPProblem::solve_brute_force`]: point evaluation of the weighted sum at every grid point
+//!   (ivp.md §7.4), for tests.
+//!
+//! A problem keeps its work buffers between solves: clear it with [`IvPProblem::clear`] and
+//! re-add functions to avoid allocation on every helm tick.
+
+use thiserror::Error;
+
+use crate::domain::IvPDomain;
+use crate::function::IvPFunction;
+use crate::pbox::{Bound, IvPBox};
+use crate::pdmap::{gel_ranges, PdMap, PdMapError};
+
+/// Why a problem could not be solved.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SolveError {
+    /// No function with a positive priority weight was added.
+    #[error("no objective function to solve")]
+    NoFunctions,
+    /// A function uses a variable missing from the helm domain, or disagrees on its range.
+    #[error("function {index} ('{context}') cannot be aligned to the problem domain: {source}")]
+    Align {
+        /// Index of the function in added order.
+        index: usize,
+        /// Its context string.
+        context: String,
+        /// Details.
+        source: PdMapError,
+    },
+    /// Some function has a NaN or infinite weight.
+    #[error("function {index} ('{context}') has a non-finite weight")]
+    NonFinite {
+        /// Index of the function in added order.
+        index: usize,
+        /// Its context string.
+        context: String,
+    },
+    /// The functions share no grid point covered by all of them.
+    #[error("no grid point is covered by every function")]
+    Infeasible,
+    /// The problem domain is too large for brute force.
+    #[error("brute force over {0} grid points refused (limit 50,000,000)")]
+    TooLarge(f64),
+}
+
+/// The solver's answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    /// The problem domain the point refers to.
+    pub domain: IvPDomain,
+    /// Chosen index per problem-domain dimension.
+    pub point: Vec<i32>,
+    /// Native value per dimension (`low + delta * index`).
+    pub values: Vec<f64>,
+    /// Total utility: `maxVal` of the winning box (sum of weighted, possibly normalized
+    /// functions), exactly as MOOS-IvP reports it.
+    pub utility: f64,
+    /// Per function (added order): the weighted value its winning piece gives at `point`.
+    pub contributions: Vec<f64>,
+    /// Per function (added order): index of its winning piece in its (aligned) piece array.
+    pub pieces: Vec<usize>,
+    /// True if the fast path could not prove equality with MOOS-IvP's pruning and the faithful
+    /// emulation was run instead.
+    pub used_reference: bool,
+}
+
+impl Decision {
+    /// Native value of the named variable.
+    pub fn value_of(&self, name: &str) -> Option<f64> {
+        self.domain.index_of(name).map(|d| self.values[d])
+    }
+}
+
+/// Result of [`IvPProblem::solve_brute_force`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct BruteForce {
+    /// Maximum over all grid points of the sum of point evaluations.
+    pub max: f64,
+    /// All points within `1e-9` of the maximum, in odometer order (last dimension fastest).
+    pub argmax: Vec<Vec<i32>>,
+}
+
+/// Per-solve, per-function prepared data (aligned piece map).
+#[derive(Debug, Clone, Default)]
+struct Prepared {
+    /// Pieces are spread over several gels (the original's `dup_flag`).
+    multi_gel: bool,
+}
+
+/// An IvP problem: weighted functions over a common domain (MOOS-IvP `IvPProblem`).
+#[derive(Debug, Clone, Default)]
+pub struct IvPProblem {
+    helm_domain: Option<IvPDomain>,
+    funcs: Vec<IvPFunction>,
+    hints: Vec<Vec<f64>>,
+    ws: Workspace,
+}
+
+/// Reusable buffers.
+#[derive(Debug, Clone, Default)]
+struct Workspace {
+    dom: IvPDomain,
+    aligned: Vec<PdMap>,
+    prep: Vec<Prepared>,
+    /// Node boxes per level: bounds `(n+1)*dim`, weights `(n+1)*(dim+1)`.
+    nb: Vec<Bound>,
+    nw: Vec<f64>,
+    /// Child lists per level.
+    kids: Vec<Vec<u32>>,
+    /// Dedup stamps per function.
+    seen: Vec<Vec<u32>>,
+    stamp: u32,
+    /// Current path (piece per level) and best path.
+    path: Vec<u32>,
+    best_path: Vec<u32>,
+    best_b: Vec<Bound>,
+    best_w: Vec<f64>,
+    best_v: f64,
+    have_best: bool,
+    strict: bool,
+    /// Cell grid for the suffix bounds.
+    cell_edge: Vec<i32>,
+    cell_count: Vec<i32>,
+    cell_stride: Vec<usize>,
+    ncells: usize,
+    /// suffix[k * ncells + c] = sum over functions i >= k of their best value in cell c.
+    suffix: Vec<f64>,
+    suffix_max: Vec<f64>,
+    margin: f64,
+    gr: Vec<(i32, i32)>,
+    odo: Vec<i32>,
+    pt: Vec<i32>,
+}
+
+impl IvPProblem {
+    /// An empty problem; the problem domain is the union of the functions' variables in order
+    /// of first appearance.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// An empty problem with a helm domain: the problem domain is the helm domain itself if
+    /// every variable is used by some function, else the used variables in order of first
+    /// appearance (ivp.md §7.1).
+    pub fn with_domain(domain: IvPDomain) -> Self {
+        Self { helm_domain: Some(domain), ..Self::default() }
+    }
+
+    /// Set or replace the helm domain.
+    pub fn set_domain(&mut self, domain: Option<IvPDomain>) {
+        self.helm_domain = domain;
+    }
+
+    /// Remove all functions and hints (buffers are kept for reuse).
+    pub fn clear(&mut self) {
+        self.funcs.clear();
+        self.hints.clear();
+    }
+
+    /// MOOS-IvP `addOF`: returns false (function dropped) if `pwt <= 0`. Otherwise, if
+    /// `max_wt - min_wt > 100` the function is normalized to [0, 100]; then every weight is
+    /// multiplied by `pwt`. The function is kept in added order.
+    pub fn add_function(&mut self, mut f: IvPFunction) -> bool {
+        let pwt = f.pwt();
+        if pwt.is_nan() || pwt <= 0.0 {
+            return false;
+        }
+        let m = f.pdmap_mut();
+        let range = m.max_wt() - m.min_wt();
+        if range > 100.0 {
+            m.normalize(0.0, 100.0);
+        }
+        m.apply_weight(pwt);
+        self.funcs.push(f);
+        true
+    }
+
+    /// The functions as added (already normalized and weighted).
+    pub fn functions(&self) -> &[IvPFunction] {
+        &self.funcs
+    }
+
+    /// Native-value points believed to be good (e.g. the previous decision), used only to
+    /// speed up [`solve`](Self::solve); they never change the result. Values are given per
+    /// problem-domain variable, in problem-domain order.
+    pub fn add_hint(&mut self, values: Vec<f64>) {
+        self.hints.push(values);
+    }
+
+    /// The problem domain (ivp.md §7.1 step 3) for the current functions.
+    pub fn problem_domain(&self) -> IvPDomain {
+        let mut used = IvPDomain::new();
+        for f in &self.funcs {
+            for v in f.domain().vars() {
+                if !used.has_var(v.name()) {
+                    let _ = used.add_var(v.name(), v.low(), v.high(), v.points());
+                }
+            }
+        }
+        match &self.helm_domain {
+            Some(h) if h.vars().iter().all(|v| used.has_var(v.name())) => h.clone(),
+            Some(h) => {
+                // Used variables, in order of first appearance, with the helm's ranges.
+                let mut out = IvPDomain::new();
+                for v in used.vars() {
+                    let hv = h.index_of(v.name()).and_then(|d| h.var(d)).unwrap_or(v);
+                    let _ = out.add_var(hv.name(), hv.low(), hv.high(), hv.points());
+                }
+                out
+            }
+            None => used,
+        }
+    }
+
+    fn prepare(&mut self) -> Result<(), SolveError> {
+        if self.funcs.is_empty() {
+            return Err(SolveError::NoFunctions);
+        }
+        let dom = self.problem_domain();
+        let ws = &mut self.ws;
+        ws.aligned.clear();
+        ws.prep.clear();
+        for (i, f) in self.funcs.iter().enumerate() {
+            if !f.is_finite() {
+                return Err(SolveError::NonFinite { index: i, context: f.context().to_string() });
+            }
+            let m = f.pdmap().embed(&dom).map_err(|e| SolveError::Align {
+                index: i,
+                context: f.context().to_string(),
+                source: e,
+            })?;
+            let g = m.grid().ok_or(SolveError::NoFunctions)?;
+            let mut multi = false;
+            let dim = dom.size();
+            let mut gr = vec![(0, 0); dim];
+            for b in m.boxes() {
+                gel_ranges(&g.edge, &g.count, b.bounds(), &mut gr);
+                if gr.iter().any(|&(a, z)| a != z) {
+                    multi = true;
+                }
+            }
+            ws.prep.push(Prepared { multi_gel: multi });
+            ws.aligned.push(m);
+        }
+        let n = ws.aligned.len();
+        let dim = dom.size();
+        ws.nb.clear();
+        ws.nb.resize((n + 1) * dim, Bound::incl(0, 0));
+        ws.nw.clear();
+        ws.nw.resize((n + 1) * (dim + 1), 0.0);
+        ws.kids.resize_with(n + 1, Vec::new);
+        ws.seen.resize_with(n, Vec::new);
+        for (k, m) in ws.aligned.iter().enumerate() {
+            ws.seen[k].clear();
+            ws.seen[k].resize(m.len(), 0);
+        }
+        ws.stamp = 0;
+        ws.path.clear();
+        ws.path.resize(n, 0);
+        ws.best_path.clear();
+        ws.best_path.resize(n, 0);
+        ws.best_b.clear();
+        ws.best_b.resize(dim, Bound::incl(0, 0));
+        ws.best_w.clear();
+        ws.best_w.resize(dim + 1, 0.0);
+        ws.gr.clear();
+        ws.gr.resize(dim, (0, 0));
+        ws.odo.clear();
+        ws.odo.resize(dim, 0);
+        ws.pt.clear();
+        ws.pt.resize(dim, 0);
+        ws.have_best = false;
+        ws.strict = true;
+        ws.best_v = f64::NEG_INFINITY;
+        ws.dom = dom;
+        Ok(())
+    }
+
+    /// Solve exactly as MOOS-IvP would (same decision, same total), fast.
+    pub fn solve(&mut self) -> Result<Decision, SolveError> {
+        self.prepare()?;
+        let ws = &mut self.ws;
+        build_cells(ws);
+        let seed = seed_value(ws, &self.hints);
+        let n = ws.aligned.len();
+        let found = match seed {
+            Some(s) => {
+                ws.best_v = s;
+                ws.have_best = false;
+                ws.strict = false;
+                fast_level1(ws);
+                ws.have_best
+            }
+            None => false,
+        };
+        if !found {
+            ws.best_v = f64::NEG_INFINITY;
+            ws.have_best = false;
+            ws.strict = true;
+            fast_level1(ws);
+        }
+        if !ws.have_best {
+            return Err(SolveError::Infeasible);
+        }
+        // Would the original's cheaper bound have kept the winning path? (ivp.md §7.2)
+        if !path_survives_cheap_bounds(ws, n) {
+            tracing::debug!("IvP solve: winning path is at the edge of the original bound; running the faithful solver");
+            reference_search(ws);
+            let mut d = decision(ws)?;
+            d.used_reference = true;
+            return Ok(d);
+        }
+        decision(ws)
+    }
+
+    /// Faithful emulation of MOOS-IvP's branch and bound (ivp.md §7.2).
+    pub fn solve_reference(&mut self) -> Result<Decision, SolveError> {
+        self.prepare()?;
+        reference_search(&mut self.ws);
+        if !self.ws.have_best {
+            return Err(SolveError::Infeasible);
+        }
+        decision(&self.ws)
+    }
+
+    /// Brute force (ivp.md §7.4): the weighted sum of point evaluations at every grid point.
+    pub fn solve_brute_force(&mut self) -> Result<BruteForce, SolveError> {
+        self.prepare()?;
+        let ws = &self.ws;
+        let dom = &ws.dom;
+        let total = dom.total_points();
+        if total > 5e7 {
+            return Err(SolveError::TooLarge(total));
+        }
+        let dim = dom.size();
+        let total = total as usize;
+        let mut p = vec![0i32; dim];
+        let mut vals = Vec::with_capacity(total);
+        let mut pts = Vec::with_capacity(total);
+        for mut idx in 0..total {
+            for d in (0..dim).rev() {
+                let np = dom.points(d) as usize;
+                p[d] = (idx % np) as i32;
+                idx /= np;
+            }
+            let mut s = 0.0;
+            for m in &ws.aligned {
+                s += m.eval(&p);
+            }
+            vals.push(s);
+            pts.push(p.clone());
+        }
+        let max = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let argmax = vals
+            .iter()
+            .zip(pts)
+            .filter(|(v, _)| (max - **v).abs() <= 1e-9)
+            .map(|(_, p)| p)
+            .collect();
+        Ok(BruteForce { max, argmax })
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+// Shared helpers
+
+#[inline]
+fn box_max_val(b: &[Bound], w: &[f64]) -> f64 {
+    let dim = b.len();
+    let mut v = w[dim];
+    for d in 0..dim {
+        let s = w[d];
+        v += if s < 0.0 { s * f64::from(b[d].lo) } else { s * f64::from(b[d].hi) };
+    }
+    v
+}
+
+/// Slopes of a piece in degree-1 layout (degree 0 pieces have none).
+#[inline]
+fn piece_w(p: &IvPBox, d: usize) -> f64 {
+    p.slope(d)
+}
+
+/// Node `k+1` = node `k` ∩ piece (bounds tightened, weights summed node-first), if they
+/// intersect. Mirrors `IvPBox::intersect(gbox, rbox)`.
+#[inline]
+fn intersect_into(nb: &mut [Bound], nw: &mut [f64], dim: usize, k: usize, q: &IvPBox) -> bool {
+    let qb = q.bounds();
+    let src = k * dim;
+    for d in 0..dim {
+        if !nb[src + d].overlaps(&qb[d]) {
+            return false;
+        }
+    }
+    let dst = (k + 1) * dim;
+    for d in 0..dim {
+        nb[dst + d] = nb[src + d].tighten(&qb[d]);
+    }
+    let ws_ = dim + 1;
+    let (a, b) = nw.split_at_mut((k + 1) * ws_);
+    let srcw = &a[k * ws_..];
+    let dstw = &mut b[..ws_];
+    for d in 0..dim {
+        dstw[d] = srcw[d] + piece_w(q, d);
+    }
+    dstw[dim] = srcw[dim] + q.intercept();
+    true
+}
+
+/// Copy piece `q` into node level 1.
+#[inline]
+fn load_level1(nb: &mut [Bound], nw: &mut [f64], dim: usize, q: &IvPBox) {
+    nb[dim..2 * dim].copy_from_slice(q.bounds());
+    let ws_ = dim + 1;
+    for d in 0..dim {
+        nw[ws_ + d] = piece_w(q, d);
+    }
+    nw[ws_ + dim] = q.intercept();
+}
+
+/// Grid query of function `f` for the node box at `level`: pieces intersecting it, in the
+/// original's order (gels from the highest index down, last dimension fastest; registration
+/// order inside a gel; first occurrence kept). Result in `ws.kids[level]`.
+fn query(ws: &mut Workspace, f: usize, level: usize) {
+    let dim = ws.dom.size();
+    let m = &ws.aligned[f];
+    let Some(g) = m.grid() else { return };
+    let node = &ws.nb[level * dim..(level + 1) * dim];
+    gel_ranges(&g.edge, &g.count, node, &mut ws.gr);
+    let kids = &mut ws.kids[level];
+    kids.clear();
+    let dedup = ws.prep[f].multi_gel;
+    if dedup {
+        ws.stamp = ws.stamp.wrapping_add(1);
+        if ws.stamp == 0 {
+            for s in ws.seen.iter_mut() {
+                s.iter_mut().for_each(|x| *x = 0);
+            }
+            ws.stamp = 1;
+        }
+    }
+    let stamp = ws.stamp;
+    let seen = &mut ws.seen[f];
+    for d in 0..dim {
+        ws.odo[d] = ws.gr[d].1;
+    }
+    let boxes = m.boxes();
+    loop {
+        let mut gi = 0usize;
+        for d in 0..dim {
+            gi += ws.odo[d] as usize * g.stride[d];
+        }
+        for &pi in g.gel_items(gi) {
+            let q = &boxes[pi as usize];
+            let qb = q.bounds();
+            let mut hit = true;
+            for d in 0..dim {
+                if !node[d].overlaps(&qb[d]) {
+                    hit = false;
+                    break;
+                }
+            }
+            if hit {
+                if dedup {
+                    if seen[pi as usize] == stamp {
+                        continue;
+                    }
+                    seen[pi as usize] = stamp;
+                }
+                kids.push(pi);
+            }
+        }
+        // Odometer, descending, last dimension fastest (IvPGrid::moveToNextGrid).
+        let mut more = false;
+        let mut d = dim;
+        while d > 0 {
+            d -= 1;
+            if ws.odo[d] > ws.gr[d].0 {
+                ws.odo[d] -= 1;
+                more = true;
+                break;
+            } else if d != 0 {
+                ws.odo[d] = ws.gr[d].1;
+            }
+        }
+        if !more {
+            break;
+        }
+    }
+}
+
+/// The original's `getCheapBound` of function `f` over `node` (max of per-gel upper bounds of
+/// the gels the box overlaps; -99999 start value and first-gel flag reproduced).
+fn cheap_gel_bound(ws: &mut Workspace, f: usize, node: &[Bound]) -> f64 {
+    let dim = ws.dom.size();
+    let Some(g) = ws.aligned[f].grid() else { return 0.0 };
+    gel_ranges(&g.edge, &g.count, node, &mut ws.gr);
+    for d in 0..dim {
+        ws.odo[d] = ws.gr[d].1;
+    }
+    let mut result = -99999.0f64;
+    let mut first = true;
+    loop {
+        let mut gi = 0usize;
+        for d in 0..dim {
+            gi += ws.odo[d] as usize * g.stride[d];
+        }
+        let empty = g.offsets[gi] == g.offsets[gi + 1];
+        if !empty && (first || g.upper[gi] > result) {
+            result = g.upper[gi];
+        }
+        first = false;
+        let mut more = false;
+        let mut d = dim;
+        while d > 0 {
+            d -= 1;
+            if ws.odo[d] > ws.gr[d].0 {
+                ws.odo[d] -= 1;
+                more = true;
+                break;
+            } else if d != 0 {
+                ws.odo[d] = ws.gr[d].1;
+            }
+        }
+        if !more {
+            break;
+        }
+    }
+    result
+}
+
+/// The original's `upperCheapBound(level, node)`.
+fn cheap_bound(ws: &mut Workspace, level: usize) -> f64 {
+    let dim = ws.dom.size();
+    let n = ws.aligned.len();
+    let node: Vec<Bound> = ws.nb[level * dim..(level + 1) * dim].to_vec();
+    let mut bound = box_max_val(&node, &ws.nw[level * (dim + 1)..(level + 1) * (dim + 1)]);
+    for i in level..n {
+        bound += cheap_gel_bound(ws, i, &node);
+    }
+    bound
+}
+
+fn record_leaf(ws: &mut Workspace, v: f64) {
+    let dim = ws.dom.size();
+    let n = ws.aligned.len();
+    ws.best_v = v;
+    ws.have_best = true;
+    ws.strict = true;
+    ws.best_path.copy_from_slice(&ws.path);
+    ws.best_b.copy_from_slice(&ws.nb[n * dim..(n + 1) * dim]);
+    ws.best_w.copy_from_slice(&ws.nw[n * (dim + 1)..(n + 1) * (dim + 1)]);
+}
+
+// ------------------------------------------------------------------------------------------
+// Faithful emulation
+
+fn reference_search(ws: &mut Workspace) {
+    ws.have_best = false;
+    ws.strict = true;
+    ws.best_v = f64::NEG_INFINITY;
+    let dim = ws.dom.size();
+    let n0 = ws.aligned[0].len();
+    for i in 0..n0 {
+        let q = ws.aligned[0].boxes()[i].clone();
+        load_level1(&mut ws.nb, &mut ws.nw, dim, &q);
+        ws.path[0] = i as u32;
+        if !ws.have_best || cheap_bound(ws, 1) > ws.best_v {
+            reference_recurse(ws, 1);
+        }
+    }
+}
+
+fn reference_recurse(ws: &mut Workspace, level: usize) {
+    let dim = ws.dom.size();
+    let n = ws.aligned.len();
+    if level == n {
+        let v =
+            box_max_val(&ws.nb[n * dim..(n + 1) * dim], &ws.nw[n * (dim + 1)..(n + 1) * (dim + 1)]);
+        if !ws.have_best || v > ws.best_v {
+            record_leaf(ws, v);
+        }
+        return;
+    }
+    query(ws, level, level);
+    let kids = std::mem::take(&mut ws.kids[level]);
+    for &pi in &kids {
+        let q = &ws.aligned[level].boxes()[pi as usize];
+        // Split borrows: the piece lives in `aligned`, the node boxes in `nb`/`nw`.
+        let ok = {
+            let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+            intersect_into(nb, nw, dim, level, q)
+        };
+        if ok {
+            ws.path[level] = pi;
+            if !ws.have_best || cheap_bound(ws, level + 1) > ws.best_v {
+                reference_recurse(ws, level + 1);
+            }
+        }
+    }
+    ws.kids[level] = kids;
+}
+
+// ------------------------------------------------------------------------------------------
+// Fast exact search
+
+/// Common coarse cell grid and, per level, the per-cell sum of the remaining functions' best
+/// values.
+fn build_cells(ws: &mut Workspace) {
+    let dim = ws.dom.size();
+    let n = ws.aligned.len();
+    ws.cell_edge.clear();
+    ws.cell_count.clear();
+    for d in 0..dim {
+        let p = ws.dom.points(d) as i32;
+        let e = ((p + 15) / 16).max(1);
+        ws.cell_edge.push(e);
+        ws.cell_count.push((p + e - 1) / e);
+    }
+    ws.cell_stride.clear();
+    ws.cell_stride.resize(dim, 1);
+    for d in (0..dim.saturating_sub(1)).rev() {
+        ws.cell_stride[d] = ws.cell_stride[d + 1] * ws.cell_count[d + 1] as usize;
+    }
+    let nc: usize = ws.cell_count.iter().map(|&c| c as usize).product();
+    ws.ncells = nc;
+    ws.suffix.clear();
+    ws.suffix.resize((n + 1) * nc, 0.0);
+    let mut cell_ub = vec![f64::NEG_INFINITY; nc];
+    let mut scale = 1.0f64;
+    let mut cr = vec![(0i32, 0i32); dim];
+    let mut cur = vec![0i32; dim];
+    for f in (0..n).rev() {
+        cell_ub.iter_mut().for_each(|x| *x = f64::NEG_INFINITY);
+        let m = &ws.aligned[f];
+        scale += m.max_wt().abs().max(m.min_wt().abs());
+        for b in m.boxes() {
+            let bb = b.bounds();
+            for d in 0..dim {
+                cr[d] = (bb[d].lo / ws.cell_edge[d], bb[d].hi / ws.cell_edge[d]);
+                cur[d] = cr[d].0;
+            }
+            loop {
+                // Max of the piece over its closed range clipped to the cell.
+                let mut v = b.intercept();
+                let mut ci = 0usize;
+                for d in 0..dim {
+                    let clo = cur[d] * ws.cell_edge[d];
+                    let chi = clo + ws.cell_edge[d] - 1;
+                    let s = b.slope(d);
+                    v += if s < 0.0 {
+                        s * f64::from(bb[d].lo.max(clo))
+                    } else {
+                        s * f64::from(bb[d].hi.min(chi))
+                    };
+                    ci += cur[d] as usize * ws.cell_stride[d];
+                }
+                if v > cell_ub[ci] {
+                    cell_ub[ci] = v;
+                }
+                let mut d = dim;
+                let mut more = false;
+                while d > 0 {
+                    d -= 1;
+                    if cur[d] < cr[d].1 {
+                        cur[d] += 1;
+                        more = true;
+                        break;
+                    }
+                    cur[d] = cr[d].0;
+                }
+                if !more {
+                    break;
+                }
+            }
+        }
+        let (lo, hi) = ws.suffix.split_at_mut((f + 1) * nc);
+        let dst = &mut lo[f * nc..];
+        let src = &hi[..nc];
+        for c in 0..nc {
+            dst[c] = src[c] + cell_ub[c];
+        }
+    }
+    ws.suffix_max.clear();
+    for k in 0..=n {
+        let s = &ws.suffix[k * nc..(k + 1) * nc];
+        ws.suffix_max.push(s.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    }
+    // Rounding allowance: leaf values and bounds are computed with different operation
+    // orders; 1e-11 of the total weight scale is far above any accumulated rounding.
+    ws.margin = scale * 1e-11;
+}
+
+/// True if a subtree whose best leaf is at most `bound` (plus the rounding margin) may hold a
+/// leaf that would be accepted.
+#[inline]
+fn may_improve(ws: &Workspace, bound: f64) -> bool {
+    let b = bound + ws.margin;
+    if ws.strict {
+        b > ws.best_v
+    } else {
+        b >= ws.best_v
+    }
+}
+
+/// Cell suffix bound of the node at `level` (next function index = `level`).
+fn cell_bound_ok(ws: &mut Workspace, level: usize) -> bool {
+    let dim = ws.dom.size();
+    let nb = &ws.nb[level * dim..(level + 1) * dim];
+    let nw = &ws.nw[level * (dim + 1)..(level + 1) * (dim + 1)];
+    let loose = box_max_val(nb, nw) + ws.suffix_max[level];
+    if !may_improve(ws, loose) {
+        return false;
+    }
+    let nc = ws.ncells;
+    let suf = &ws.suffix[level * nc..(level + 1) * nc];
+    let mut cr = [(0i32, 0i32); 8];
+    let mut cur = [0i32; 8];
+    if dim > 8 {
+        return true; // no cell pruning for very high dimensions
+    }
+    for d in 0..dim {
+        cr[d] = (nb[d].lo / ws.cell_edge[d], nb[d].hi / ws.cell_edge[d]);
+        cur[d] = cr[d].0;
+    }
+    loop {
+        let mut ci = 0usize;
+        for d in 0..dim {
+            ci += cur[d] as usize * ws.cell_stride[d];
+        }
+        let s = suf[ci];
+        if s > f64::NEG_INFINITY {
+            let mut v = nw[dim];
+            for d in 0..dim {
+                let clo = cur[d] * ws.cell_edge[d];
+                let chi = clo + ws.cell_edge[d] - 1;
+                let w = nw[d];
+                v += if w < 0.0 {
+                    w * f64::from(nb[d].lo.max(clo))
+                } else {
+                    w * f64::from(nb[d].hi.min(chi))
+                };
+            }
+            if may_improve(ws, v + s) {
+                return true;
+            }
+        }
+        let mut d = dim;
+        let mut more = false;
+        while d > 0 {
+            d -= 1;
+            if cur[d] < cr[d].1 {
+                cur[d] += 1;
+                more = true;
+                break;
+            }
+            cur[d] = cr[d].0;
+        }
+        if !more {
+            return false;
+        }
+    }
+}
+
+fn fast_level1(ws: &mut Workspace) {
+    let dim = ws.dom.size();
+    let n0 = ws.aligned[0].len();
+    for i in 0..n0 {
+        {
+            let q = &ws.aligned[0].boxes()[i];
+            let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+            load_level1(nb, nw, dim, q);
+        }
+        ws.path[0] = i as u32;
+        if cell_bound_ok(ws, 1) {
+            fast_recurse(ws, 1);
+        }
+    }
+}
+
+fn fast_recurse(ws: &mut Workspace, level: usize) {
+    let dim = ws.dom.size();
+    let n = ws.aligned.len();
+    if level == n {
+        let v =
+            box_max_val(&ws.nb[n * dim..(n + 1) * dim], &ws.nw[n * (dim + 1)..(n + 1) * (dim + 1)]);
+        let accept = if ws.strict { v > ws.best_v } else { v >= ws.best_v };
+        if accept {
+            record_leaf(ws, v);
+        }
+        return;
+    }
+    query(ws, level, level);
+    let kids = std::mem::take(&mut ws.kids[level]);
+    for &pi in &kids {
+        let ok = {
+            let q = &ws.aligned[level].boxes()[pi as usize];
+            let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+            intersect_into(nb, nw, dim, level, q)
+        };
+        if ok {
+            ws.path[level] = pi;
+            if cell_bound_ok(ws, level + 1) {
+                fast_recurse(ws, level + 1);
+            }
+        }
+    }
+    ws.kids[level] = kids;
+}
+
+/// A value no larger than the best leaf value, from candidate points: every function's best
+/// point and the hints. None if no candidate is covered by all functions.
+fn seed_value(ws: &mut Workspace, hints: &[Vec<f64>]) -> Option<f64> {
+    let dim = ws.dom.size();
+    let n = ws.aligned.len();
+    let mut cands: Vec<Vec<i32>> = Vec::with_capacity(n + hints.len());
+    for h in hints {
+        if h.len() == dim {
+            cands.push(
+                (0..dim)
+                    .map(|d| ws.dom.discrete_index(d, h[d], crate::domain::Snap::Nearest) as i32)
+                    .collect(),
+            );
+        }
+    }
+    for m in &ws.aligned {
+        let mut best: Option<(f64, &IvPBox)> = None;
+        for b in m.boxes() {
+            let v = b.max_val();
+            if best.is_none_or(|(bv, _)| v > bv) {
+                best = Some((v, b));
+            }
+        }
+        if let Some((_, b)) = best {
+            let mut p = vec![0i32; dim];
+            b.max_pt(&mut p);
+            cands.push(p);
+        }
+    }
+    let mut seed: Option<f64> = None;
+    'cand: for p in &cands {
+        let mut total = 0.0;
+        let mut mag = 0.0;
+        for m in &ws.aligned {
+            // Best value at p among pieces containing p (any such tuple is a leaf).
+            let mut v: Option<f64> = None;
+            for b in m.boxes().iter().filter(|b| b.contains(p)) {
+                let x = b.eval(p);
+                if v.is_none_or(|y| x > y) {
+                    v = Some(x);
+                }
+            }
+            let Some(v) = v else { continue 'cand };
+            total += v;
+            mag += v.abs();
+        }
+        let safe = total - (mag + 1.0) * 1e-10;
+        if seed.is_none_or(|s| safe > s) {
+            seed = Some(safe);
+        }
+    }
+    seed
+}
+
+/// Recompute the original's cheap bounds along the winning path; false if any of them falls
+/// below the winning value (then the original could have pruned the path).
+fn path_survives_cheap_bounds(ws: &mut Workspace, n: usize) -> bool {
+    let dim = ws.dom.size();
+    let target = ws.best_v;
+    let path = ws.best_path.clone();
+    {
+        let q = &ws.aligned[0].boxes()[path[0] as usize];
+        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+        load_level1(nb, nw, dim, q);
+    }
+    if n > 1 && cheap_bound(ws, 1) < target {
+        return false;
+    }
+    for k in 1..n {
+        let ok = {
+            let q = &ws.aligned[k].boxes()[path[k] as usize];
+            let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+            intersect_into(nb, nw, dim, k, q)
+        };
+        if !ok {
+            return false;
+        }
+        if k + 1 < n && cheap_bound(ws, k + 1) < target {
+            return false;
+        }
+    }
+    true
+}
+
+fn decision(ws: &Workspace) -> Result<Decision, SolveError> {
+    let dim = ws.dom.size();
+    let all_const = ws.aligned.iter().all(|m| m.boxes().iter().all(|b| b.degree() == 0));
+    let mut point = vec![0i32; dim];
+    for d in 0..dim {
+        let b = ws.best_b[d];
+        point[d] = if all_const {
+            b.lo + (b.hi - b.lo) / 2
+        } else if ws.best_w[d] < 0.0 {
+            b.lo
+        } else {
+            b.hi
+        };
+    }
+    let values = (0..dim).map(|d| ws.dom.val(d, point[d].max(0) as u32)).collect();
+    let pieces: Vec<usize> = ws.best_path.iter().map(|&p| p as usize).collect();
+    let contributions =
+        ws.aligned.iter().zip(&pieces).map(|(m, &p)| m.boxes()[p].eval(&point)).collect();
+    Ok(Decision {
+        domain: ws.dom.clone(),
+        point,
+        values,
+        utility: ws.best_v,
+        contributions,
+        pieces,
+        used_reference: false,
+    })
+}
