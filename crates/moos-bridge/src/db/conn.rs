@@ -1,0 +1,200 @@
+//! One client connection: handshake, reader loop, writer task.
+
+use std::collections::VecDeque;
+use std::net::SocketAddr;
+use std::sync::Arc;
+
+use bytes::BytesMut;
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::tcp::{OwnedReadHalf, OwnedWriteHalf};
+use tokio::net::TcpStream;
+use tracing::{debug, info, warn};
+
+use super::core::Admission;
+use super::outbox::Outbox;
+use super::Shared;
+use crate::codec::{
+    check_banner, encode_packet, poison_message, CodecError, Handshake, Message, Packet,
+    PacketDecoder, BANNER_LEN,
+};
+
+/// Why a handshake failed (logged; the connection is then closed).
+#[derive(Debug, thiserror::Error)]
+enum HandshakeError {
+    #[error("peer closed or failed before completing the banner: {0}")]
+    BannerIo(std::io::Error),
+    #[error("wrong protocol banner {0:?}")]
+    BadBanner(String),
+    #[error("malformed handshake packet: {0}")]
+    Codec(#[from] CodecError),
+    #[error("peer closed or failed before the handshake packet: {0}")]
+    PacketIo(std::io::Error),
+    #[error("peer closed before the handshake packet")]
+    Eof,
+}
+
+async fn read_handshake(
+    rd: &mut OwnedReadHalf,
+    dec: &mut PacketDecoder,
+) -> Result<Packet, HandshakeError> {
+    let mut banner = [0u8; BANNER_LEN];
+    // Deviation (spec §6.1): the C++ DB takes the banner from a single recv and so rejects a
+    // banner split across TCP segments; we read all 32 bytes, however they arrive.
+    rd.read_exact(&mut banner).await.map_err(HandshakeError::BannerIo)?;
+    if !check_banner(&banner) {
+        let end = banner.iter().position(|&b| b == 0).unwrap_or(BANNER_LEN);
+        return Err(HandshakeError::BadBanner(
+            String::from_utf8_lossy(&banner[..end]).into_owned(),
+        ));
+    }
+    loop {
+        if let Some(p) = dec.decode()? {
+            return Ok(p);
+        }
+        let n = rd.read_buf(dec.buffer_mut()).await.map_err(HandshakeError::PacketIo)?;
+        if n == 0 {
+            return Err(HandshakeError::Eof);
+        }
+    }
+}
+
+/// Serves one accepted connection to its end.
+pub(crate) async fn serve(shared: Arc<Shared>, stream: TcpStream, peer: SocketAddr, id: u64) {
+    let _ = stream.set_nodelay(true);
+    let (mut rd, mut wr) = stream.into_split();
+    let mut dec = PacketDecoder::with_max_packet_len(shared.cfg.max_packet_len);
+    // Per-connection timeout: unlike the C++ DB (whose accept thread blocks on a silent
+    // socket, capture `edge_silent`), a slow or silent handshake delays nobody else.
+    let hs_packet = match tokio::time::timeout(
+        shared.cfg.handshake_timeout,
+        read_handshake(&mut rd, &mut dec),
+    )
+    .await
+    {
+        Ok(Ok(p)) => p,
+        Ok(Err(e)) => {
+            info!(%peer, conn = id, reason = %e, "handshake failed, closing connection");
+            return;
+        }
+        Err(_) => {
+            info!(%peer, conn = id, timeout = ?shared.cfg.handshake_timeout, "handshake timed out, closing connection");
+            return;
+        }
+    };
+    let outbox = Arc::new(Outbox::new(shared.cfg.outbox_limit_bytes));
+    let admission = match Handshake::from_packet(&hs_packet) {
+        Some(hs) => shared.core().admit(id, &hs, outbox.clone()),
+        None => {
+            let now = shared.core().now();
+            let reason = "handshake packet contains no message";
+            Admission::Poison(Packet::single(poison_message(reason, now)), reason.to_string())
+        }
+    };
+    let name = match admission {
+        Admission::Welcome { name } => name,
+        Admission::Poison(p, reason) => {
+            info!(%peer, conn = id, %reason, "handshake refused (poison sent)");
+            let mut buf = BytesMut::new();
+            if p.encode(&mut buf).is_ok() {
+                let _ = tokio::time::timeout(shared.cfg.handshake_timeout, async {
+                    let _ = wr.write_all(&buf).await;
+                    let _ = wr.shutdown().await;
+                })
+                .await;
+            }
+            return;
+        }
+    };
+    let writer = tokio::spawn(write_loop(wr, outbox.clone()));
+    let reason = read_loop(&shared, &mut rd, &mut dec, &name, &outbox).await;
+    // Stop the writer first (it may be blocked on a peer that does not read), then forget the
+    // client.
+    outbox.close(reason.clone());
+    writer.abort();
+    let _ = writer.await;
+    shared.core().remove(id, &name, &reason);
+    debug!(%peer, conn = id, "connection task ended");
+}
+
+async fn read_loop(
+    shared: &Shared,
+    rd: &mut OwnedReadHalf,
+    dec: &mut PacketDecoder,
+    name: &bytes::Bytes,
+    outbox: &Outbox,
+) -> String {
+    let mut stop = shared.shutdown.clone();
+    loop {
+        // Decode everything already buffered (bytes that came with the handshake included).
+        loop {
+            match dec.decode() {
+                Ok(Some(p)) => shared.core().handle_packet(name, p),
+                Ok(None) => break,
+                Err(e) => {
+                    let reason = format!("malformed packet: {e}");
+                    warn!(client = %String::from_utf8_lossy(name), %reason, "closing connection");
+                    return reason;
+                }
+            }
+        }
+        tokio::select! {
+            r = tokio::time::timeout(shared.cfg.client_timeout, rd.read_buf(dec.buffer_mut())) => match r {
+                Ok(Ok(0)) => return "peer closed the connection".to_string(),
+                Ok(Ok(_)) => {}
+                Ok(Err(e)) => return format!("read error: {e}"),
+                Err(_) => {
+                    let reason = format!("silent for more than {:?}", shared.cfg.client_timeout);
+                    info!(client = %String::from_utf8_lossy(name), %reason, "dropping client");
+                    return reason;
+                }
+            },
+            _ = outbox.kill.notified() => {
+                let reason = outbox.lock().closed.clone().unwrap_or_else(|| "closed".to_string());
+                warn!(client = %String::from_utf8_lossy(name), %reason, "disconnecting client");
+                return reason;
+            }
+            _ = stop.changed() => return "DB shutting down".to_string(),
+        }
+    }
+}
+
+async fn write_loop(mut wr: OwnedWriteHalf, outbox: Arc<Outbox>) {
+    let mut segments: VecDeque<Vec<Message>> = VecDeque::new();
+    let mut buf = BytesMut::with_capacity(16 * 1024);
+    loop {
+        outbox.wake.notified().await;
+        loop {
+            if let Err(reason) = outbox.take(&mut segments) {
+                debug!(%reason, "writer ends");
+                let _ = wr.shutdown().await;
+                return;
+            }
+            if segments.is_empty() {
+                break;
+            }
+            for seg in segments.drain(..) {
+                if let Err(e) = encode_packet(&seg, &mut buf) {
+                    outbox.close(format!("cannot encode outgoing packet: {e}"));
+                    return;
+                }
+                if buf.len() >= 1 << 20 {
+                    if let Err(e) = wr.write_all(&buf).await {
+                        outbox.close(format!("write error: {e}"));
+                        return;
+                    }
+                    buf.clear();
+                }
+            }
+            if !buf.is_empty() {
+                if let Err(e) = wr.write_all(&buf).await {
+                    outbox.close(format!("write error: {e}"));
+                    return;
+                }
+                buf.clear();
+            }
+            if buf.capacity() > 4 << 20 {
+                buf = BytesMut::with_capacity(16 * 1024);
+            }
+        }
+    }
+}

@@ -1,0 +1,118 @@
+//! Per-client bounded outbound queue, drained by that client's writer task.
+//!
+//! Messages are queued as *segments*; each segment becomes one packet. A timing echo always
+//! starts a new segment so that it is the first message of its packet (spec §16.5); mail is
+//! appended to the current segment. The writer takes everything queued at once and writes it
+//! with a single `write_all`, which batches many messages per packet and per system call.
+
+use std::collections::VecDeque;
+use std::sync::{Mutex, MutexGuard};
+
+use tokio::sync::Notify;
+
+use crate::codec::Message;
+
+/// Largest segment we grow by appending mail; bigger batches are split into more packets.
+const SEGMENT_SOFT_LIMIT: usize = 256 * 1024;
+
+#[derive(Debug, Default)]
+pub(crate) struct OutboxInner {
+    pub segments: VecDeque<Vec<Message>>,
+    /// Size on the wire of the last segment (to split big batches).
+    last_segment_bytes: usize,
+    /// Bytes queued and not yet taken by the writer.
+    pub queued_bytes: usize,
+    /// Set when the connection must end; the reason is logged once.
+    pub closed: Option<String>,
+}
+
+/// The outbound side of one connection.
+#[derive(Debug)]
+pub(crate) struct Outbox {
+    inner: Mutex<OutboxInner>,
+    /// Wakes the writer task.
+    pub wake: Notify,
+    /// Tells the connection's reader task to end (overrun, write error).
+    pub kill: Notify,
+    limit_bytes: usize,
+}
+
+impl Outbox {
+    pub fn new(limit_bytes: usize) -> Self {
+        Self {
+            inner: Mutex::new(OutboxInner::default()),
+            wake: Notify::new(),
+            kill: Notify::new(),
+            limit_bytes,
+        }
+    }
+
+    pub fn lock(&self) -> MutexGuard<'_, OutboxInner> {
+        // A panic while holding this lock cannot leave the queue in a state worse than
+        // "some messages"; keep serving rather than propagate the poison.
+        self.inner.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Queues `msg`; `new_packet` forces it to start a packet (timing echo, welcome).
+    /// Returns false (and closes the outbox) if the client overran its bound.
+    pub fn push(&self, msg: Message, new_packet: bool) -> bool {
+        let len = msg.encoded_len();
+        let mut g = self.lock();
+        if g.closed.is_some() {
+            return false;
+        }
+        if g.queued_bytes + len > self.limit_bytes && g.queued_bytes > 0 {
+            let reason = format!(
+                "outbound queue overrun: {} bytes queued, limit {} (client not reading)",
+                g.queued_bytes + len,
+                self.limit_bytes
+            );
+            g.closed = Some(reason);
+            g.segments.clear();
+            g.queued_bytes = 0;
+            drop(g);
+            self.kill.notify_one();
+            self.wake.notify_one();
+            return false;
+        }
+        let was_empty = g.queued_bytes == 0;
+        g.queued_bytes += len;
+        let start_new =
+            new_packet || g.segments.is_empty() || g.last_segment_bytes + len > SEGMENT_SOFT_LIMIT;
+        if start_new {
+            g.segments.push_back(vec![msg]);
+            g.last_segment_bytes = len;
+        } else if let Some(last) = g.segments.back_mut() {
+            last.push(msg);
+            g.last_segment_bytes += len;
+        }
+        drop(g);
+        if was_empty {
+            self.wake.notify_one();
+        }
+        true
+    }
+
+    /// Ends the connection with `reason` (first reason wins).
+    pub fn close(&self, reason: String) {
+        let mut g = self.lock();
+        if g.closed.is_none() {
+            g.closed = Some(reason);
+        }
+        drop(g);
+        self.kill.notify_one();
+        self.wake.notify_one();
+    }
+
+    /// Takes everything queued. `Err(reason)` once the outbox is closed.
+    pub fn take(&self, into: &mut VecDeque<Vec<Message>>) -> Result<(), String> {
+        let mut g = self.lock();
+        if let Some(r) = &g.closed {
+            return Err(r.clone());
+        }
+        std::mem::swap(&mut g.segments, into);
+        g.queued_bytes = 0;
+        g.last_segment_bytes = 0;
+        Ok(())
+    }
+}
