@@ -1,5 +1,6 @@
 //! OF_Reflector: approximate an analytic function by IvP pieces (ivp.md §6.8).
 
+mod autopeak;
 mod parse;
 mod pqueue;
 mod regress;
@@ -257,8 +258,8 @@ fn cut(lo: &mut [i32], hi: &mut [i32], d: usize) -> Option<(Vec<i32>, Vec<i32>)>
 /// ([`set_params`](Self::set_params)) or through [`ReflectorParams`]; parse them once and reuse
 /// the reflector every helm iteration with a new AOF.
 ///
-/// Deviations: smart refinement is deterministic (see the queue notes); `auto_peak = true` is
-/// refused with an error rather than approximated.
+/// Deviations: smart refinement is deterministic when its queue is full (see the queue notes);
+/// auto peak keeps both halves of its uneven split non-empty.
 #[derive(Debug, Clone)]
 pub struct Reflector {
     domain: IvPDomain,
@@ -366,27 +367,22 @@ impl Reflector {
         let p = &self.params;
         let dom = &self.domain;
         let dim = dom.size();
-        if p.auto_peak {
-            return Err(BuildError::invalid(
-                B,
-                "auto_peak",
-                "auto_peak refinement is not supported",
-            ));
-        }
         let points: Vec<i32> = (0..dim).map(|d| dom.points(d) as i32).collect();
         validate(p, &points)?;
         let universe = IBox { lo: vec![0; dim], hi: points.iter().map(|&n| n - 1).collect() };
 
         // Stage 1: uniform pieces.
-        let edge = match &p.uniform_piece {
+        let edge_raw = match &p.uniform_piece {
             Some(e) => e.clone(),
             None => gen_unif_box(&points, p.uniform_amount),
         };
-        let gel = p.uniform_grid.clone().unwrap_or_else(|| edge.clone());
+        let gel = p.uniform_grid.clone().unwrap_or_else(|| edge_raw.clone());
+        // Native lengths may exceed the point count; tiling with the capped length is identical.
+        let edge: Vec<i32> = edge_raw.iter().zip(&points).map(|(&e, &n)| e.min(n)).collect();
         let mut gel_hi: Vec<i32> = gel.iter().map(|&g| g - 1).collect();
         let est: usize =
             (0..dim).map(|d| ((points[d] + edge[d] - 1) / edge[d]) as usize).product::<usize>()
-                + p.smart_amount as usize;
+                + (p.smart_amount as usize).min(1 << 16);
         let mut pcs = Pieces::new(dim, self.degree, est);
         push_tiles(&mut pcs, &universe, &edge, 0);
 
@@ -427,7 +423,9 @@ impl Reflector {
                     next.push(&r.lo, &r.hi, pcs.plat[i]);
                 }
             }
-            push_tiles(&mut next, region, rpiece, 0);
+            let rpiece: Vec<i32> =
+                (0..dim).map(|d| rpiece[d].min(region.hi[d] - region.lo[d] + 1)).collect();
+            push_tiles(&mut next, region, &rpiece, 0);
             pcs = next;
             gel_hi = points.iter().map(|&n| n - 1).collect();
         }
@@ -484,6 +482,10 @@ impl Reflector {
                 worst_err = pq.best_val();
                 worst = pq.remove_best();
             }
+        }
+        // Stage 5: auto peak.
+        if p.auto_peak {
+            autopeak::auto_peak(&mut reg, &mut pcs, aof, p.auto_peak_max_pcs, self.degree);
         }
         tracing::trace!(target: "ivp_functions::builders", pieces = pcs.len(), evals = reg.evals, "OF_Reflector built");
         Ok((pcs, gel_hi))

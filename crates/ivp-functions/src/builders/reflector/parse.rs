@@ -24,9 +24,10 @@ pub struct ReflectorParams {
     pub smart_percent: u32,
     /// Stop splitting when the worst error is at most this (`smart_thresh`).
     pub smart_thresh: f64,
-    /// `auto_peak` (not supported: a build with it set fails).
+    /// Extra splitting around the maximum after smart refinement (`auto_peak`, default false).
     pub auto_peak: bool,
-    /// `auto_peak_max_pcs`.
+    /// Cap on the pieces auto peak adds (`auto_peak_max_pcs`; 0 = until the best piece is a
+    /// point).
     pub auto_peak_max_pcs: u32,
     /// Priority queue depth (`queue_levels`, default 8).
     pub queue_levels: u32,
@@ -148,18 +149,24 @@ pub(crate) fn parse_piece(
             let v = if f[0] == "all" { hi } else { number(param, f[0])? };
             let v = v.clamp(lo, hi);
             if delta > 0.0 {
-                (v / delta + 0.5).trunc() as i64
+                (v / delta + 0.5).trunc().min(i64::MAX as f64) as i64
             } else {
                 1
             }
         };
+        // Deviation: a length rounding to 0 points makes MOOS-IvP build a box with high index
+        // -1 (its tiling then never terminates); we refuse it.
         if len <= 0 {
             return Err(bad(
                 param,
                 format!("'{}' length gives {len} points (must be >= 1)", domain.var_name(d)),
             ));
         }
-        out.push(len.min(pts) as i32);
+        // Discrete lengths are capped at the point count (as MOOS-IvP); native ones are not
+        // (MOOS-IvP keeps e.g. `speed:6` on speed:0:3:31 as 30 points, visible as the gel size
+        // in the string encoding). Tiling caps them at the domain later.
+        let len = if discrete { len.min(pts) } else { len.min(i64::from(i32::MAX)) };
+        out.push(len as i32);
     }
     Ok(out)
 }
