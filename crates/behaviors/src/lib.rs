@@ -6,14 +6,17 @@
 //!   `projectPoint`, ...).
 //! * [`extrapolation`]: `LinearExtrapolator` and ledger-style contact extrapolation.
 //! * [`sensor`]: the authors' sector sensor (pSectorSense) and its reading string.
+//! * [`network`]: the policy network, its CSV format and genome mapping.
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
 pub mod cpa;
 pub mod extrapolation;
 pub mod geom;
+pub mod network;
 pub mod node_record;
 pub mod sensor;
 
 pub use cpa::CpaEngine;
 pub use extrapolation::{ContactFix, LinearExtrapolator};
+pub use network::{Network, NetworkError, NetworkFileError, PolicyOutput, WeightFormat};
 pub use sensor::{SectorSense, SectorSenseConfig, SectorSensor};
