@@ -7,10 +7,12 @@
 //! * [`extrapolation`]: `LinearExtrapolator` and ledger-style contact extrapolation.
 //! * [`sensor`]: the authors' sector sensor (pSectorSense) and its reading string.
 //! * [`network`]: the policy network, its CSV format and genome mapping.
+//! * [`follow_com`]: decisions of the baselines BHV_FollowCOM and BHV_MaxReading.
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
 pub mod cpa;
 pub mod extrapolation;
+pub mod follow_com;
 pub mod geom;
 pub mod network;
 pub mod node_record;
