@@ -1,6 +1,8 @@
 //! [`PdMap`]: a domain plus an ordered array of pieces, with a gel grid that accelerates point
 //! evaluation and the solver's piece queries (ivp.md §4.1, §4.2).
 
+use std::sync::OnceLock;
+
 use thiserror::Error;
 
 use crate::domain::IvPDomain;
@@ -65,6 +67,8 @@ pub(crate) struct Grid {
     pub(crate) items: Vec<u32>,
     /// Per-gel max of `max_val` over its pieces (NEG_INFINITY for an empty gel).
     pub(crate) upper: Vec<f64>,
+    /// Some piece is registered in more than one gel (the original's `dup_flag`).
+    pub(crate) multi: bool,
 }
 
 impl Grid {
@@ -86,8 +90,10 @@ impl Grid {
         // Count pass, then fill pass (CSR).
         let mut cnt = vec![0u32; ngels + 1];
         let mut ranges = vec![(0i32, 0i32); dim];
+        let mut multi = false;
         for b in boxes {
             gel_ranges(&edge, &count, b.bounds(), &mut ranges);
+            multi |= ranges.iter().any(|&(a, z)| a != z);
             for_each_gel(&ranges, &stride, |g| cnt[g] += 1);
         }
         let mut offsets = vec![0u32; ngels + 1];
@@ -108,7 +114,7 @@ impl Grid {
                 }
             });
         }
-        Grid { edge, count, stride, offsets, items, upper }
+        Grid { edge, count, stride, offsets, items, upper, multi }
     }
 
     #[inline]
@@ -182,12 +188,14 @@ pub struct PdMap {
     domain: IvPDomain,
     boxes: Vec<IvPBox>,
     gel_hi: Vec<i32>,
-    grid: Option<Grid>,
+    /// Built on first use (point evaluation, solver); reset by every mutation.
+    grid: OnceLock<Grid>,
 }
 
 impl PdMap {
     /// A piece map with the default gel box (one gel over the whole domain). Every piece must
-    /// have the domain's dimension and lie within its index range. The grid is built.
+    /// have the domain's dimension and lie within its index range. The acceleration grid is
+    /// built lazily, on first use.
     pub fn new(domain: IvPDomain, boxes: Vec<IvPBox>) -> Result<PdMap, PdMapError> {
         let dim = domain.size();
         for (i, b) in boxes.iter().enumerate() {
@@ -209,9 +217,7 @@ impl PdMap {
             }
         }
         let gel_hi = (0..dim).map(|d| domain.points(d) as i32 - 1).collect();
-        let mut m = PdMap { domain, boxes, gel_hi, grid: None };
-        m.update_grid();
-        Ok(m)
+        Ok(PdMap { domain, boxes, gel_hi, grid: OnceLock::new() })
     }
 
     /// The domain.
@@ -255,18 +261,17 @@ impl PdMap {
             return Err(PdMapError::GelDim { got: gel_hi.len(), expected: self.domain.size() });
         }
         self.gel_hi = gel_hi;
-        self.update_grid();
+        self.grid = OnceLock::new();
         Ok(())
     }
 
-    /// (Re)build the acceleration grid from the gel box. Called automatically by the
-    /// constructors and mutators of this type.
-    pub fn update_grid(&mut self) {
-        self.grid = Some(Grid::build(&self.domain, &self.gel_hi, &self.boxes));
+    /// Build the acceleration grid now (it is otherwise built on first use).
+    pub fn update_grid(&self) {
+        let _ = self.grid();
     }
 
-    pub(crate) fn grid(&self) -> Option<&Grid> {
-        self.grid.as_ref()
+    pub(crate) fn grid(&self) -> &Grid {
+        self.grid.get_or_init(|| Grid::build(&self.domain, &self.gel_hi, &self.boxes))
     }
 
     /// Value at an integer grid point if exactly one piece contains it (MOOS-IvP grid-based
@@ -287,21 +292,11 @@ impl PdMap {
             }
             true
         };
-        match &self.grid {
-            Some(g) => {
-                let gi = g.gel_of(p)?;
-                for &i in g.gel_items(gi) {
-                    if !check(i as usize) {
-                        return None;
-                    }
-                }
-            }
-            None => {
-                for i in 0..self.boxes.len() {
-                    if !check(i) {
-                        return None;
-                    }
-                }
+        let g = self.grid();
+        let gi = g.gel_of(p)?;
+        for &i in g.gel_items(gi) {
+            if !check(i as usize) {
+                return None;
             }
         }
         found.map(|i| self.boxes[i].eval(p))
@@ -368,25 +363,12 @@ impl PdMap {
     }
 
     fn refresh_bounds(&mut self) {
-        if let Some(g) = &mut self.grid {
-            for (gi, u) in g.upper.iter_mut().enumerate() {
-                let items = &g.items[g.offsets[gi] as usize..g.offsets[gi + 1] as usize];
-                let mut m = f64::NEG_INFINITY;
-                for &i in items {
-                    let v = self.boxes[i as usize].max_val();
-                    if v > m {
-                        m = v;
-                    }
-                }
-                *u = m;
-            }
-        }
+        self.grid = OnceLock::new();
     }
 
     /// Embed into `target` ("transDomain", ivp.md §3.4): every variable of this map must exist in
     /// `target` with the same range and point count. No-op if the domains are equal. The result
-    /// gets the default gel box (its own gel box entries are carried to their new dimensions,
-    /// new dimensions get the full range) and a fresh grid.
+    /// keeps its gel box entries in their new dimensions; new dimensions get the full range.
     pub fn embed(&self, target: &IvPDomain) -> Result<PdMap, PdMapError> {
         if &self.domain == target {
             return Ok(self.clone());
@@ -418,9 +400,7 @@ impl PdMap {
         for (d, &m) in map.iter().enumerate() {
             gel_hi[m] = self.gel_hi[d];
         }
-        let mut out = PdMap { domain: target.clone(), boxes, gel_hi, grid: None };
-        out.update_grid();
-        Ok(out)
+        Ok(PdMap { domain: target.clone(), boxes, gel_hi, grid: OnceLock::new() })
     }
 
     /// True if all weights are finite.

@@ -97,20 +97,35 @@ pub struct BruteForce {
     pub argmax: Vec<Vec<i32>>,
 }
 
-/// Per-solve, per-function prepared data (aligned piece map).
-#[derive(Debug, Clone, Default)]
-struct Prepared {
-    /// Pieces are spread over several gels (the original's `dup_flag`).
-    multi_gel: bool,
-}
-
 /// An IvP problem: weighted functions over a common domain (MOOS-IvP `IvPProblem`).
 #[derive(Debug, Clone, Default)]
 pub struct IvPProblem {
-    helm_domain: Option<IvPDomain>,
-    funcs: Vec<IvPFunction>,
+    domain: DomainMode,
+    /// Per function (added order): context, pwt, and the variables of its own domain.
+    meta: Vec<FuncMeta>,
     hints: Vec<Vec<f64>>,
+    /// Holds the functions' piece maps (`ws.aligned`), embedded in place when solving.
     ws: Workspace,
+}
+
+/// How the problem domain is chosen.
+#[derive(Debug, Clone, Default)]
+enum DomainMode {
+    /// Union of the functions' variables in order of first appearance.
+    #[default]
+    Union,
+    /// Exactly this domain (MOOS-IvP `IvPProblem::setDomain`).
+    Exact(IvPDomain),
+    /// The helm's rule (ivp.md §7.1 step 3).
+    Helm(IvPDomain),
+}
+
+#[derive(Debug, Clone, Default)]
+struct FuncMeta {
+    context: String,
+    pwt: f64,
+    vars: Vec<(String, f64, f64, u32)>,
+    non_finite: bool,
 }
 
 /// Reusable buffers.
@@ -118,7 +133,6 @@ pub struct IvPProblem {
 struct Workspace {
     dom: IvPDomain,
     aligned: Vec<PdMap>,
-    prep: Vec<Prepared>,
     /// Node boxes per level: bounds `(n+1)*dim`, weights `(n+1)*(dim+1)`.
     nb: Vec<Bound>,
     nw: Vec<f64>,
@@ -156,21 +170,24 @@ impl IvPProblem {
         Self::default()
     }
 
-    /// An empty problem with a helm domain: the problem domain is the helm domain itself if
-    /// every variable is used by some function, else the used variables in order of first
-    /// appearance (ivp.md §7.1).
+    /// An empty problem solved over exactly `domain` (MOOS-IvP `IvPProblem::setDomain`):
+    /// every function is embedded into it; a variable no function uses resolves to its
+    /// highest value.
     pub fn with_domain(domain: IvPDomain) -> Self {
-        Self { helm_domain: Some(domain), ..Self::default() }
+        Self { domain: DomainMode::Exact(domain), ..Self::default() }
     }
 
-    /// Set or replace the helm domain.
-    pub fn set_domain(&mut self, domain: Option<IvPDomain>) {
-        self.helm_domain = domain;
+    /// An empty problem with the helm's rule (ivp.md §7.1 step 3): the problem domain is the
+    /// helm domain itself if every variable is used by some function, else the used variables
+    /// in order of first appearance (with the helm's ranges).
+    pub fn with_helm_domain(domain: IvPDomain) -> Self {
+        Self { domain: DomainMode::Helm(domain), ..Self::default() }
     }
 
     /// Remove all functions and hints (buffers are kept for reuse).
     pub fn clear(&mut self) {
-        self.funcs.clear();
+        self.meta.clear();
+        self.ws.aligned.clear();
         self.hints.clear();
     }
 
@@ -188,13 +205,42 @@ impl IvPProblem {
             m.normalize(0.0, 100.0);
         }
         m.apply_weight(pwt);
-        self.funcs.push(f);
+        let vars = f
+            .domain()
+            .vars()
+            .iter()
+            .map(|v| (v.name().to_string(), v.low(), v.high(), v.points()))
+            .collect();
+        let non_finite = !f.is_finite();
+        self.meta.push(FuncMeta { context: f.context().to_string(), pwt, vars, non_finite });
+        self.ws.aligned.push(f.into_pdmap());
         true
     }
 
-    /// The functions as added (already normalized and weighted).
-    pub fn functions(&self) -> &[IvPFunction] {
-        &self.funcs
+    /// Number of functions kept (added with a positive pwt).
+    pub fn len(&self) -> usize {
+        self.meta.len()
+    }
+
+    /// True when no function was kept.
+    pub fn is_empty(&self) -> bool {
+        self.meta.is_empty()
+    }
+
+    /// Piece map of function `i` as the solver uses it: normalized (if its range exceeded
+    /// 100), multiplied by its pwt, and, after a solve, embedded into the problem domain.
+    pub fn pdmap(&self, i: usize) -> Option<&PdMap> {
+        self.ws.aligned.get(i)
+    }
+
+    /// Context string of function `i`.
+    pub fn context(&self, i: usize) -> Option<&str> {
+        self.meta.get(i).map(|m| m.context.as_str())
+    }
+
+    /// Priority weight of function `i`.
+    pub fn pwt(&self, i: usize) -> Option<f64> {
+        self.meta.get(i).map(|m| m.pwt)
     }
 
     /// Native-value points believed to be good (e.g. the previous decision), used only to
@@ -207,16 +253,17 @@ impl IvPProblem {
     /// The problem domain (ivp.md §7.1 step 3) for the current functions.
     pub fn problem_domain(&self) -> IvPDomain {
         let mut used = IvPDomain::new();
-        for f in &self.funcs {
-            for v in f.domain().vars() {
-                if !used.has_var(v.name()) {
-                    let _ = used.add_var(v.name(), v.low(), v.high(), v.points());
+        for f in &self.meta {
+            for (name, low, high, points) in &f.vars {
+                if !used.has_var(name) {
+                    let _ = used.add_var(name, *low, *high, *points);
                 }
             }
         }
-        match &self.helm_domain {
-            Some(h) if h.vars().iter().all(|v| used.has_var(v.name())) => h.clone(),
-            Some(h) => {
+        match &self.domain {
+            DomainMode::Exact(d) => d.clone(),
+            DomainMode::Helm(h) if h.vars().iter().all(|v| used.has_var(v.name())) => h.clone(),
+            DomainMode::Helm(h) => {
                 // Used variables, in order of first appearance, with the helm's ranges.
                 let mut out = IvPDomain::new();
                 for v in used.vars() {
@@ -225,39 +272,31 @@ impl IvPProblem {
                 }
                 out
             }
-            None => used,
+            DomainMode::Union => used,
         }
     }
 
     fn prepare(&mut self) -> Result<(), SolveError> {
-        if self.funcs.is_empty() {
+        if self.meta.is_empty() {
             return Err(SolveError::NoFunctions);
         }
         let dom = self.problem_domain();
         let ws = &mut self.ws;
-        ws.aligned.clear();
-        ws.prep.clear();
-        for (i, f) in self.funcs.iter().enumerate() {
-            if !f.is_finite() {
-                return Err(SolveError::NonFinite { index: i, context: f.context().to_string() });
+        for (i, m) in ws.aligned.iter_mut().enumerate() {
+            if self.meta[i].non_finite {
+                return Err(SolveError::NonFinite {
+                    index: i,
+                    context: self.meta[i].context.clone(),
+                });
             }
-            let m = f.pdmap().embed(&dom).map_err(|e| SolveError::Align {
-                index: i,
-                context: f.context().to_string(),
-                source: e,
-            })?;
-            let g = m.grid().ok_or(SolveError::NoFunctions)?;
-            let mut multi = false;
-            let dim = dom.size();
-            let mut gr = vec![(0, 0); dim];
-            for b in m.boxes() {
-                gel_ranges(&g.edge, &g.count, b.bounds(), &mut gr);
-                if gr.iter().any(|&(a, z)| a != z) {
-                    multi = true;
-                }
+            if m.domain() != &dom {
+                *m = m.embed(&dom).map_err(|e| SolveError::Align {
+                    index: i,
+                    context: self.meta[i].context.clone(),
+                    source: e,
+                })?;
             }
-            ws.prep.push(Prepared { multi_gel: multi });
-            ws.aligned.push(m);
+            m.update_grid();
         }
         let n = ws.aligned.len();
         let dim = dom.size();
@@ -441,12 +480,12 @@ fn load_level1(nb: &mut [Bound], nw: &mut [f64], dim: usize, q: &IvPBox) {
 fn query(ws: &mut Workspace, f: usize, level: usize) {
     let dim = ws.dom.size();
     let m = &ws.aligned[f];
-    let Some(g) = m.grid() else { return };
+    let g = m.grid();
     let node = &ws.nb[level * dim..(level + 1) * dim];
     gel_ranges(&g.edge, &g.count, node, &mut ws.gr);
     let kids = &mut ws.kids[level];
     kids.clear();
-    let dedup = ws.prep[f].multi_gel;
+    let dedup = g.multi;
     if dedup {
         ws.stamp = ws.stamp.wrapping_add(1);
         if ws.stamp == 0 {
@@ -510,7 +549,7 @@ fn query(ws: &mut Workspace, f: usize, level: usize) {
 /// the gels the box overlaps; -99999 start value and first-gel flag reproduced).
 fn cheap_gel_bound(ws: &mut Workspace, f: usize, node: &[Bound]) -> f64 {
     let dim = ws.dom.size();
-    let Some(g) = ws.aligned[f].grid() else { return 0.0 };
+    let g = ws.aligned[f].grid();
     gel_ranges(&g.edge, &g.count, node, &mut ws.gr);
     for d in 0..dim {
         ws.odo[d] = ws.gr[d].1;
@@ -550,10 +589,18 @@ fn cheap_gel_bound(ws: &mut Workspace, f: usize, node: &[Bound]) -> f64 {
 fn cheap_bound(ws: &mut Workspace, level: usize) -> f64 {
     let dim = ws.dom.size();
     let n = ws.aligned.len();
-    let node: Vec<Bound> = ws.nb[level * dim..(level + 1) * dim].to_vec();
-    let mut bound = box_max_val(&node, &ws.nw[level * (dim + 1)..(level + 1) * (dim + 1)]);
+    let mut small = [Bound::incl(0, 0); 8];
+    let big: Vec<Bound>;
+    let node: &[Bound] = if dim <= 8 {
+        small[..dim].copy_from_slice(&ws.nb[level * dim..(level + 1) * dim]);
+        &small[..dim]
+    } else {
+        big = ws.nb[level * dim..(level + 1) * dim].to_vec();
+        &big
+    };
+    let mut bound = box_max_val(node, &ws.nw[level * (dim + 1)..(level + 1) * (dim + 1)]);
     for i in level..n {
-        bound += cheap_gel_bound(ws, i, &node);
+        bound += cheap_gel_bound(ws, i, node);
     }
     bound
 }
