@@ -8,6 +8,7 @@
 //! * [`sensor`]: the authors' sector sensor (pSectorSense) and its reading string.
 //! * [`network`]: the policy network, its CSV format and genome mapping.
 //! * [`follow_com`]: decisions of the baselines BHV_FollowCOM and BHV_MaxReading.
+//! * [`polygon`]: convex polygons, buffers and ray range caches for the op region.
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
 pub mod cpa;
@@ -16,9 +17,11 @@ pub mod follow_com;
 pub mod geom;
 pub mod network;
 pub mod node_record;
+pub mod polygon;
 pub mod sensor;
 
 pub use cpa::CpaEngine;
 pub use extrapolation::{ContactFix, LinearExtrapolator};
 pub use network::{Network, NetworkError, NetworkFileError, PolicyOutput, WeightFormat};
+pub use polygon::{Polygon, RangeCache};
 pub use sensor::{SectorSense, SectorSenseConfig, SectorSensor};

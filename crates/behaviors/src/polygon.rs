@@ -1,0 +1,749 @@
+//! Convex polygon geometry for the operating region (behaviors.md §7.2–7.4),
+//! following MOOS-IvP's `XYPolygon`, `XYPolyExpander` and the `GeomUtils`
+//! segment/ray routines they use.
+//!
+//! * [`Polygon::contains`]: the original's edge-side test (only meaningful,
+//!   and only ever true, for a convex polygon; points on an edge count as
+//!   inside).
+//! * [`Polygon::dist_to_point`], [`Polygon::dist_along_ray`]: distance to the
+//!   nearest edge, and along a compass ray (−1 if the ray misses).
+//! * [`Polygon::buffered`]: outward buffer with rounded corners (`XYPolyExpander`).
+//! * [`RangeCache`]: the per-course ray distances and their normalisation
+//!   used by the op-region recovery objective.
+
+use crate::geom::{
+    angle360, angle_diff, dist_point_to_point, dist_point_to_seg, project_point, rel_ang,
+};
+use thiserror::Error;
+
+/// A polygon specification could not be parsed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PolygonParseError {
+    /// A vertex is not `x,y`.
+    #[error("polygon vertex {index} ({text:?}) is not of the form x,y")]
+    BadVertex {
+        /// 0-based vertex index.
+        index: usize,
+        /// The offending text.
+        text: String,
+    },
+    /// Fewer than three vertices.
+    #[error("polygon needs at least 3 vertices, got {0}")]
+    TooFew(usize),
+}
+
+/// A polygon with MOOS-IvP's convexity bookkeeping.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polygon {
+    vx: Vec<f64>,
+    vy: Vec<f64>,
+    /// Per edge: the side (0/1) on which all other vertices lie, or −1.
+    side: Vec<i8>,
+    convex: bool,
+}
+
+/// Which side of the line (x1,y1)→(x2,y2) the point lies on (`XYPolygon::side`):
+/// 0 below, 1 above, 2 on the line; for vertical lines right is "below".
+fn side(x1: f64, y1: f64, x2: f64, y2: f64, x3: f64, y3: f64) -> i8 {
+    if x1 == x2 {
+        if y1 == y2 {
+            return 2;
+        }
+        if x3 > x1 {
+            return 0;
+        }
+        if x3 < x1 {
+            return 1;
+        }
+        return 2;
+    }
+    let m = (y2 - y1) / (x2 - x1);
+    let b = y2 - m * x2;
+    let y = m * x3 + b;
+    if y > y3 {
+        0
+    } else if y < y3 {
+        1
+    } else {
+        2
+    }
+}
+
+/// Cross product `(p2 − p0) × (p1 − p0)` (MOOS `threePointXProduct`).
+pub fn three_point_xproduct(x0: f64, y0: f64, x1: f64, y1: f64, x2: f64, y2: f64) -> f64 {
+    let ax = x2 - x0;
+    let ay = y2 - y0;
+    let bx = x1 - x0;
+    let by = y1 - y0;
+    ax * by - bx * ay
+}
+
+impl Polygon {
+    /// Builds a polygon from vertices (in order) and determines its convexity.
+    pub fn new(points: &[(f64, f64)]) -> Self {
+        let mut p = Polygon {
+            vx: points.iter().map(|p| p.0).collect(),
+            vy: points.iter().map(|p| p.1).collect(),
+            side: vec![-1; points.len()],
+            convex: false,
+        };
+        p.determine_convexity();
+        p
+    }
+
+    /// Parses `x,y:x,y:...`, optionally wrapped as `pts={...}` (other
+    /// `key=value` fields of a MOOS polygon spec such as `label=` are ignored).
+    pub fn parse(spec: &str) -> Result<Self, PolygonParseError> {
+        let s = spec.trim();
+        let body = match s.find("pts={") {
+            Some(i) => {
+                let rest = &s[i + 5..];
+                rest.split('}').next().unwrap_or("")
+            }
+            None => s,
+        };
+        let mut pts = Vec::new();
+        for (index, v) in body.split(':').filter(|v| !v.trim().is_empty()).enumerate() {
+            let mut it = v.split(',').map(|t| t.trim().parse::<f64>());
+            match (it.next(), it.next()) {
+                (Some(Ok(x)), Some(Ok(y))) if x.is_finite() && y.is_finite() => pts.push((x, y)),
+                _ => return Err(PolygonParseError::BadVertex { index, text: v.to_string() }),
+            }
+        }
+        if pts.len() < 3 {
+            return Err(PolygonParseError::TooFew(pts.len()));
+        }
+        Ok(Polygon::new(&pts))
+    }
+
+    /// Number of vertices.
+    pub fn size(&self) -> usize {
+        self.vx.len()
+    }
+
+    /// Vertex `i`.
+    pub fn vertex(&self, i: usize) -> (f64, f64) {
+        (self.vx[i], self.vy[i])
+    }
+
+    /// All vertices.
+    pub fn vertices(&self) -> Vec<(f64, f64)> {
+        self.vx.iter().copied().zip(self.vy.iter().copied()).collect()
+    }
+
+    /// Convex with at least 3 vertices (`is_convex`).
+    pub fn is_convex(&self) -> bool {
+        self.convex
+    }
+
+    fn set_side(&mut self, ix: usize) {
+        let n = self.vx.len();
+        if n <= 2 {
+            if n >= 1 {
+                self.side[n - 1] = -1;
+            }
+            return;
+        }
+        let (x1, y1) = (self.vx[ix], self.vy[ix]);
+        let ixx = if ix == n - 1 { 0 } else { ix + 1 };
+        let (x2, y2) = (self.vx[ixx], self.vy[ixx]);
+        self.side[ix] = -1;
+        let mut fresh = true;
+        for j in 0..n {
+            if j != ix && j != ixx {
+                let s = side(x1, y1, x2, y2, self.vx[j], self.vy[j]);
+                if s != 2 {
+                    if fresh {
+                        self.side[ix] = s;
+                        fresh = false;
+                    } else if s != self.side[ix] {
+                        self.side[ix] = -1;
+                    }
+                }
+            }
+        }
+    }
+
+    fn determine_convexity(&mut self) {
+        for i in 0..self.vx.len() {
+            self.set_side(i);
+        }
+        self.convex = self.vx.len() >= 3 && self.side.iter().all(|&s| s != -1);
+    }
+
+    /// True if `(x, y)` is inside or on the polygon (`XYPolygon::contains`);
+    /// always false for a non-convex polygon.
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        if !self.convex {
+            return false;
+        }
+        let n = self.vx.len();
+        for ix in 0..n {
+            let (x1, y1) = (self.vx[ix], self.vy[ix]);
+            if x == x1 && y == y1 {
+                return true;
+            }
+            let ixx = if ix == n - 1 { 0 } else { ix + 1 };
+            let s = side(x1, y1, self.vx[ixx], self.vy[ixx], x, y);
+            if s != 2 && s != self.side[ix] {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Centre of the bounding box (`get_center_x/y`).
+    pub fn center(&self) -> (f64, f64) {
+        if self.vx.is_empty() {
+            return (0.0, 0.0);
+        }
+        let mm = |v: &[f64]| {
+            let mut lo = v[0];
+            let mut hi = v[0];
+            for &a in &v[1..] {
+                if a > hi {
+                    hi = a;
+                }
+                if a < lo {
+                    lo = a;
+                }
+            }
+            (hi + lo) / 2.0
+        };
+        (mm(&self.vx), mm(&self.vy))
+    }
+
+    /// Mean of the vertices (`get_centroid_x/y`).
+    pub fn centroid(&self) -> (f64, f64) {
+        let n = self.vx.len();
+        if n == 0 {
+            return (0.0, 0.0);
+        }
+        let mut sx = 0.0;
+        let mut sy = 0.0;
+        for i in 0..n {
+            sx += self.vx[i];
+            sy += self.vy[i];
+        }
+        (sx / n as f64, sy / n as f64)
+    }
+
+    /// Area (shoelace, absolute value).
+    pub fn area(&self) -> f64 {
+        let n = self.vx.len();
+        if n < 3 {
+            return 0.0;
+        }
+        let mut t = 0.0;
+        for i in 0..n - 1 {
+            t += self.vx[i] * self.vy[i + 1] - self.vx[i + 1] * self.vy[i];
+        }
+        t += self.vx[n - 1] * self.vy[0] - self.vx[0] * self.vy[n - 1];
+        (t / 2.0).abs()
+    }
+
+    /// Vertex order is clockwise, judged by the progression of bearings
+    /// from the bounding-box centre (`is_clockwise`).
+    pub fn is_clockwise(&self) -> bool {
+        let n = self.vx.len();
+        if n < 3 {
+            return false;
+        }
+        let (cx, cy) = self.center();
+        let (mut inc, mut dec) = (0, 0);
+        for i in 0..n {
+            let j = if i + 1 == n { 0 } else { i + 1 };
+            let a1 = rel_ang(cx, cy, self.vx[i], self.vy[i]);
+            let a2 = rel_ang(cx, cy, self.vx[j], self.vy[j]);
+            if a2 > a1 {
+                inc += 1;
+            } else {
+                dec += 1;
+            }
+        }
+        inc > dec
+    }
+
+    /// Distance from `(px, py)` to the nearest edge (`dist_to_poly(x,y)`);
+    /// 0 on an edge, positive also for inside points; −1 for an empty polygon.
+    pub fn dist_to_point(&self, px: f64, py: f64) -> f64 {
+        let n = self.vx.len();
+        match n {
+            0 => -1.0,
+            1 => dist_point_to_point(px, py, self.vx[0], self.vy[0]),
+            2 => dist_point_to_seg(self.vx[0], self.vy[0], self.vx[1], self.vy[1], px, py),
+            _ => {
+                let mut d = 0.0;
+                for ix in 0..n {
+                    let ixx = if ix == n - 1 { 0 } else { ix + 1 };
+                    let di = dist_point_to_seg(
+                        self.vx[ix],
+                        self.vy[ix],
+                        self.vx[ixx],
+                        self.vy[ixx],
+                        px,
+                        py,
+                    );
+                    if ix == 0 || di < d {
+                        d = di;
+                    }
+                }
+                d
+            }
+        }
+    }
+
+    /// Distance from `(px, py)` along compass direction `angle` to the
+    /// nearest edge crossing, −1 if the ray misses (`dist_to_poly(x,y,angle)`).
+    pub fn dist_along_ray(&self, px: f64, py: f64, angle: f64) -> f64 {
+        let n = self.vx.len();
+        match n {
+            0 => -1.0,
+            1 => {
+                dist_point_to_seg_ray(self.vx[0], self.vy[0], self.vx[0], self.vy[0], px, py, angle)
+            }
+            2 => {
+                dist_point_to_seg_ray(self.vx[0], self.vy[0], self.vx[1], self.vy[1], px, py, angle)
+            }
+            _ => {
+                let mut dist = -1.0;
+                let mut first = true;
+                for ix in 0..n {
+                    let ixx = if ix == n - 1 { 0 } else { ix + 1 };
+                    let d = dist_point_to_seg_ray(
+                        self.vx[ix],
+                        self.vy[ix],
+                        self.vx[ixx],
+                        self.vy[ixx],
+                        px,
+                        py,
+                        angle,
+                    );
+                    if d != -1.0 && (first || d < dist) {
+                        dist = d;
+                        first = false;
+                    }
+                }
+                dist
+            }
+        }
+    }
+
+    fn delete_vertex(&mut self, ix: usize) {
+        if ix >= self.vx.len() {
+            return;
+        }
+        self.vx.remove(ix);
+        self.vy.remove(ix);
+        self.side.remove(ix);
+        self.determine_convexity();
+    }
+
+    /// Index of the vertex with the smallest |cross product| with its
+    /// neighbours (`min_xproduct`); `None` below 3 vertices.
+    fn min_xproduct(&self) -> Option<usize> {
+        let n = self.vx.len();
+        if n < 3 {
+            return None;
+        }
+        let mut min = 0.0;
+        let mut mi = 0;
+        for i in 0..n {
+            let p = if i == 0 { n - 1 } else { i - 1 };
+            let q = if i == n - 1 { 0 } else { i + 1 };
+            let x = three_point_xproduct(
+                self.vx[p], self.vy[p], self.vx[i], self.vy[i], self.vx[q], self.vy[q],
+            )
+            .abs();
+            if i == 0 || x < min {
+                min = x;
+                mi = i;
+            }
+        }
+        Some(mi)
+    }
+
+    /// Removes the most colinear vertices until the polygon is convex
+    /// (`crossProductSettle`).
+    pub fn cross_product_settle(&self) -> Polygon {
+        let mut p = self.clone();
+        if p.convex || p.size() < 3 {
+            return p;
+        }
+        while let Some(ix) = p.min_xproduct() {
+            p.delete_vertex(ix);
+            if p.convex || p.size() < 3 {
+                break;
+            }
+        }
+        p
+    }
+
+    /// Outward buffer by `buff` metres with corner arcs every `deg_delta`
+    /// degrees (`XYPolyExpander::getBufferPoly`; `deg_delta` is clamped to
+    /// [0.2, 45]). Returns `None` for a non-convex input (the original
+    /// returns an empty polygon); if the result cannot be made convex the
+    /// original polygon is returned, as in MOOS-IvP.
+    pub fn buffered(&self, buff: f64, deg_delta: f64) -> Option<Polygon> {
+        if !self.convex {
+            return None;
+        }
+        let deg_delta = deg_delta.clamp(0.2, 45.0);
+        let n = self.size();
+        let (cx, cy) = self.centroid();
+        let mut px = Vec::with_capacity(2 * n);
+        let mut py = Vec::with_capacity(2 * n);
+        for i in 0..n {
+            let (vx1, vy1) = (self.vx[i], self.vy[i]);
+            let j = if i + 1 < n { i + 1 } else { 0 };
+            let (vx2, vy2) = (self.vx[j], self.vy[j]);
+            let b12 = rel_ang(vx1, vy1, vx2, vy2);
+            let b1c = rel_ang(vx1, vy1, cx, cy);
+            let bng1 = angle360(b12 - 90.0);
+            let bng2 = angle360(b12 + 90.0);
+            let d1 = angle_diff(bng1, b1c);
+            let d2 = angle_diff(bng2, b1c);
+            let bexp = if d1 < d2 { bng2 } else { bng1 };
+            let (nx1, ny1) = project_point(bexp, buff, vx1, vy1);
+            let (nx2, ny2) = project_point(bexp, buff, vx2, vy2);
+            px.push(nx1);
+            py.push(ny1);
+            px.push(nx2);
+            py.push(ny2);
+        }
+        // Shift by one so each pair belongs to one original vertex.
+        let m = px.len();
+        let mut npx = vec![px[m - 1]];
+        let mut npy = vec![py[m - 1]];
+        npx.extend_from_slice(&px[..m - 1]);
+        npy.extend_from_slice(&py[..m - 1]);
+        let clockwise = self.is_clockwise();
+        let mut out = Polygon { vx: Vec::new(), vy: Vec::new(), side: Vec::new(), convex: false };
+        let push = |p: &mut Polygon, x: f64, y: f64| {
+            p.vx.push(x);
+            p.vy.push(y);
+            p.side.push(-1);
+        };
+        for i in 0..n {
+            let (p1x, p1y, p2x, p2y) = (npx[2 * i], npy[2 * i], npx[2 * i + 1], npy[2 * i + 1]);
+            let (vx, vy) = (self.vx[i], self.vy[i]);
+            let ang1 = rel_ang(vx, vy, p1x, p1y);
+            let ang2 = rel_ang(vx, vy, p2x, p2y);
+            let delta = angle_diff(ang1, ang2);
+            let dsteps = (delta / deg_delta).max(0.0);
+            let steps = dsteps as usize;
+            push(&mut out, p1x, p1y);
+            for k in 1..steps {
+                let a = if clockwise {
+                    angle360(ang1 + k as f64 * deg_delta)
+                } else {
+                    angle360(ang1 - k as f64 * deg_delta)
+                };
+                let (nx, ny) = project_point(a, buff, vx, vy);
+                push(&mut out, nx, ny);
+            }
+            // add_vertex_delta(x, y, 1): skip if within 1 m of the last vertex
+            // (checked only once the polygon has at least 2 vertices).
+            let sz = out.vx.len();
+            let skip = sz > 1 && {
+                let (lx, ly) = (out.vx[sz - 1], out.vy[sz - 1]);
+                (lx == p2x && ly == p2y) || (p2x - lx).hypot(p2y - ly) <= 1.0
+            };
+            if !skip {
+                push(&mut out, p2x, p2y);
+            }
+        }
+        out.determine_convexity();
+        if !out.convex {
+            out = out.cross_product_settle();
+        }
+        if !out.convex {
+            return Some(self.clone());
+        }
+        Some(out)
+    }
+
+    /// MOOS polygon spec `pts={x,y:x,y:...}` with `precision` decimals.
+    pub fn spec(&self, precision: usize) -> String {
+        let v: Vec<String> = self
+            .vertices()
+            .iter()
+            .map(|(x, y)| format!("{x:.precision$},{y:.precision$}"))
+            .collect();
+        format!("pts={{{}}}", v.join(":"))
+    }
+}
+
+/// MOOS `linesCross`: intersection of the infinite lines through the two
+/// segments, `None` for distinct parallel lines.
+#[allow(clippy::too_many_arguments)]
+pub fn lines_cross(
+    x1: f64,
+    y1: f64,
+    x2: f64,
+    y2: f64,
+    x3: f64,
+    y3: f64,
+    x4: f64,
+    y4: f64,
+) -> Option<(f64, f64)> {
+    let l1v = x1 == x2;
+    let l1h = y1 == y2;
+    let l2v = x3 == x4;
+    let l2h = y3 == y4;
+    if l1v && l2v {
+        return if x1 == x3 { Some((x1, 0.0)) } else { None };
+    }
+    if l1h && l2h {
+        return if y1 == y3 { Some((0.0, y1)) } else { None };
+    }
+    if l1h && l2v {
+        return Some((x3, y1));
+    }
+    if l1v && l2h {
+        return Some((x1, y3));
+    }
+    if l1v && !l2h && !l2v {
+        let sb = (y4 - y3) / (x4 - x3);
+        let ib = y3 - sb * x3;
+        return Some((x1, sb * x1 + ib));
+    }
+    if l1h && !l2h && !l2v {
+        let sb = (y4 - y3) / (x4 - x3);
+        let ib = y3 - sb * x3;
+        return Some(((y1 - ib) / sb, y1));
+    }
+    if !l1v && !l1h && l2v {
+        let sa = (y2 - y1) / (x2 - x1);
+        let ia = y1 - sa * x1;
+        return Some((x3, sa * x3 + ia));
+    }
+    if !l1h && !l1v && l2h {
+        let sa = (y2 - y1) / (x2 - x1);
+        let ia = y1 - sa * x1;
+        return Some(((y3 - ia) / sa, y3));
+    }
+    let sa = (y2 - y1) / (x2 - x1);
+    let sb = (y4 - y3) / (x4 - x3);
+    let ia = y1 - sa * x1;
+    let ib = y3 - sb * x3;
+    if sa == sb {
+        return if ia == ib { Some((x1, y1)) } else { None };
+    }
+    let ix = (ia - ib) / (sb - sa);
+    Some((ix, sa * ix + ia))
+}
+
+/// MOOS `segmentsCross` (boolean result): do the closed segments
+/// (x1,y1)–(x2,y2) and (x3,y3)–(x4,y4) intersect?
+#[allow(clippy::too_many_arguments)]
+pub fn segments_cross(
+    x1: f64,
+    y1: f64,
+    x2: f64,
+    y2: f64,
+    x3: f64,
+    y3: f64,
+    x4: f64,
+    y4: f64,
+) -> bool {
+    if (x1 == x3 && y1 == y3)
+        || (x1 == x4 && y1 == y4)
+        || (x2 == x3 && y2 == y3)
+        || (x2 == x4 && y2 == y4)
+    {
+        return true;
+    }
+    let s1v = x1 == x2;
+    let s1h = y1 == y2;
+    let s2v = x3 == x4;
+    let s2h = y3 == y4;
+    if s1v && s2v {
+        if x1 != x3 {
+            return false;
+        }
+        if y1 < y2 {
+            return !((y3 > y2 && y4 > y2) || (y3 < y1 && y4 < y1));
+        }
+        return !((y3 > y1 && y4 > y1) || (y3 < y2 && y4 < y2));
+    }
+    if s1h && s2h {
+        if y1 != y3 {
+            return false;
+        }
+        if x1 < x2 {
+            return !((x3 > x2 && x4 > x2) || (x3 < x1 && x4 < x1));
+        }
+        return !((x3 > x1 && x4 > x1) || (x3 < x2 && x4 < x2));
+    }
+    if s1h && s2v {
+        return !((y1 > y3 && y1 > y4)
+            || (y1 < y3 && y1 < y4)
+            || (x1 < x3 && x2 < x3)
+            || (x1 > x3 && x2 > x3));
+    }
+    if s1v && s2h {
+        return !((y3 > y1 && y3 > y2)
+            || (y3 < y1 && y3 < y2)
+            || (x3 < x1 && x4 < x1)
+            || (x3 > x1 && x4 > x1));
+    }
+    if s1v && !s2v && !s2h {
+        if (x1 > x3 && x1 > x4) || (x1 < x3 && x1 < x4) {
+            return false;
+        }
+        let slope = (y4 - y3) / (x4 - x3);
+        let icpt = y4 - slope * x4;
+        let iy = slope * x1 + icpt;
+        return !((iy > y1 && iy > y2) || (iy < y1 && iy < y2));
+    }
+    if s1h && !s2v && !s2h {
+        if (y1 > y3 && y1 > y4) || (y1 < y3 && y1 < y4) {
+            return false;
+        }
+        let slope = (y4 - y3) / (x4 - x3);
+        let icpt = y4 - slope * x4;
+        let ix = (y1 - icpt) / slope;
+        return !((ix > x1 && ix > x2) || (ix < x1 && ix < x2));
+    }
+    if !s1v && !s1h && s2v {
+        if (x3 > x1 && x3 > x2) || (x3 < x1 && x3 < x2) {
+            return false;
+        }
+        let slope = (y2 - y1) / (x2 - x1);
+        let icpt = y2 - slope * x2;
+        let iy = slope * x3 + icpt;
+        return !((iy > y3 && iy > y4) || (iy < y3 && iy < y4));
+    }
+    if !s1v && !s1h && s2h {
+        if (y3 < y1 && y3 < y2) || (y3 > y1 && y3 > y2) {
+            return false;
+        }
+        let slope = (y2 - y1) / (x2 - x1);
+        let icpt = y2 - slope * x2;
+        let ix = (y3 - icpt) / slope;
+        return !((ix > x3 && ix > x4) || (ix < x3 && ix < x4));
+    }
+    if !s1v && !s1h && !s2v && !s2h {
+        let s1 = (y2 - y1) / (x2 - x1);
+        let i1 = y2 - s1 * x2;
+        let s2 = (y4 - y3) / (x4 - x3);
+        let i2 = y4 - s2 * x4;
+        if s1 == s2 {
+            if i1 != i2 {
+                return false;
+            }
+            let (mn, mx) = if x1 > x2 { (x2, x1) } else { (x1, x2) };
+            return !((x3 < mn && x4 < mn) || (x3 > mx && x4 > mx));
+        }
+        let ix = (i2 - i1) / (s1 - s2);
+        return !((ix < x1 && ix < x2)
+            || (ix > x1 && ix > x2)
+            || (ix < x3 && ix < x4)
+            || (ix > x3 && ix > x4));
+    }
+    false
+}
+
+/// Distance from `(px, py)` along compass `angle` to the segment
+/// (x1,y1)–(x2,y2), −1 if the ray misses (MOOS `distPointToSeg(..., angle)`).
+#[allow(clippy::too_many_arguments)]
+pub fn dist_point_to_seg_ray(
+    x1: f64,
+    y1: f64,
+    x2: f64,
+    y2: f64,
+    px: f64,
+    py: f64,
+    angle: f64,
+) -> f64 {
+    let d1 = dist_point_to_point(x1, y1, px, py);
+    let d2 = dist_point_to_point(x2, y2, px, py);
+    let max = if d2 > d1 { d2 } else { d1 };
+    let (px2, py2) = project_point(angle, max * 2.0, px, py);
+    if !segments_cross(x1, y1, x2, y2, px, py, px2, py2) {
+        return -1.0;
+    }
+    match lines_cross(x1, y1, x2, y2, px, py, px2, py2) {
+        Some((ix, iy)) => dist_point_to_point(px, py, ix, iy),
+        // Deviation: the original would use (0,0) left by linesCross; a
+        // crossing pair of segments always yields an intersection here.
+        None => -1.0,
+    }
+}
+
+/// Per-course ray distances to a polygon and their normalisation
+/// (BHV_OpRegionV24 recovery, behaviors.md §7.4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RangeCache {
+    /// D(h): distance along the ray at integer course h, −1 if it misses.
+    pub dist: Vec<f64>,
+    /// N(h) = 100·(Dmax − D(h))/(Dmax − Dmin) for hitting rays, else 0
+    /// (all zero if no ray hits or Dmin ≥ Dmax).
+    pub norm: Vec<f64>,
+    /// Smallest hit distance (−1 if none).
+    pub min_dist: f64,
+    /// Largest hit distance (−1 if none).
+    pub max_dist: f64,
+}
+
+impl RangeCache {
+    /// Computes the cache for ownship at `(osx, osy)` and courses `0..courses`
+    /// (360 in the mission's 1° domain; course k is `k·360/courses`).
+    pub fn new(poly: &Polygon, osx: f64, osy: f64, courses: usize) -> RangeCache {
+        let mut dist = Vec::with_capacity(courses);
+        let mut min_dist = -1.0;
+        let mut max_dist = -1.0;
+        for k in 0..courses {
+            let h = k as f64 * 360.0 / courses as f64;
+            let d = poly.dist_along_ray(osx, osy, h);
+            if d >= 0.0 {
+                if min_dist < 0.0 || d < min_dist {
+                    min_dist = d;
+                }
+                if max_dist < 0.0 || d > max_dist {
+                    max_dist = d;
+                }
+            }
+            dist.push(d);
+        }
+        let mut norm = vec![0.0; courses];
+        if min_dist >= 0.0 && min_dist < max_dist {
+            for (n, d) in norm.iter_mut().zip(&dist) {
+                if *d >= 0.0 {
+                    *n = 100.0 * (max_dist - d) / (max_dist - min_dist);
+                }
+            }
+        }
+        RangeCache { dist, norm, min_dist, max_dist }
+    }
+
+    /// Courses (indices) whose ray hits the polygon.
+    pub fn hitting(&self) -> impl Iterator<Item = usize> + '_ {
+        self.dist.iter().enumerate().filter(|(_, d)| **d >= 0.0).map(|(i, _)| i)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn square_basics() {
+        let sq = Polygon::parse("pts={0,0:10,0:10,10:0,10}").expect("parse");
+        assert!(sq.is_convex());
+        assert!(sq.contains(5.0, 5.0) && sq.contains(0.0, 5.0) && !sq.contains(11.0, 5.0));
+        assert_eq!(sq.dist_to_point(13.0, 5.0), 3.0);
+        assert_eq!(sq.dist_along_ray(-5.0, 5.0, 90.0), 5.0);
+        assert_eq!(sq.dist_along_ray(-5.0, 5.0, 270.0), -1.0);
+        assert_eq!(sq.area(), 100.0);
+        assert!(!sq.is_clockwise());
+        let b = sq.buffered(1.0, 15.0).expect("buffer");
+        assert!(b.is_convex() && b.contains(-0.9, 5.0) && !b.contains(-1.1, 5.0));
+        let bowtie = Polygon::new(&[(0.0, 0.0), (10.0, 10.0), (10.0, 0.0), (0.0, 10.0)]);
+        assert!(!bowtie.is_convex() && !bowtie.contains(5.0, 5.0));
+        assert!(bowtie.buffered(1.0, 15.0).is_none());
+        assert!(Polygon::parse("0,0:1,1").is_err());
+        assert!(Polygon::parse("0,0:1,x:2,2").is_err());
+    }
+}
