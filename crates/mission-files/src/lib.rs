@@ -7,6 +7,8 @@
 //! Problems are reported as [`Diagnostic`]s; a hard problem makes the parse return
 //! [`ParseError`].
 
+pub mod bhv;
+pub mod logic;
 pub mod moos;
 pub mod nsplug;
 pub(crate) mod text;
