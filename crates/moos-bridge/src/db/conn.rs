@@ -106,12 +106,20 @@ pub(crate) async fn serve(shared: Arc<Shared>, stream: TcpStream, peer: SocketAd
         }
     };
     let writer = tokio::spawn(write_loop(wr, outbox.clone()));
-    let reason = read_loop(&shared, &mut rd, &mut dec, &name, &outbox).await;
-    // Stop the writer first (it may be blocked on a peer that does not read), then forget the
-    // client.
-    outbox.close(reason.clone());
-    writer.abort();
-    let _ = writer.await;
+    let (reason, orderly) = read_loop(&shared, &mut rd, &mut dec, &name, &outbox).await;
+    if orderly {
+        // Flush replies to the last packets (bounded wait), then close.
+        outbox.drain_and_finish();
+        let mut writer = writer;
+        if tokio::time::timeout(std::time::Duration::from_secs(1), &mut writer).await.is_err() {
+            writer.abort();
+        }
+    } else {
+        // Stop the writer first (it may be blocked on a peer that does not read).
+        outbox.close(reason.clone());
+        writer.abort();
+        let _ = writer.await;
+    }
     shared.core().remove(id, &name, &reason);
     debug!(%peer, conn = id, "connection task ended");
 }
@@ -122,7 +130,7 @@ async fn read_loop(
     dec: &mut PacketDecoder,
     name: &bytes::Bytes,
     outbox: &Outbox,
-) -> String {
+) -> (String, bool) {
     let mut stop = shared.shutdown.clone();
     loop {
         // Decode everything already buffered (bytes that came with the handshake included).
@@ -133,27 +141,27 @@ async fn read_loop(
                 Err(e) => {
                     let reason = format!("malformed packet: {e}");
                     warn!(client = %String::from_utf8_lossy(name), %reason, "closing connection");
-                    return reason;
+                    return (reason, false);
                 }
             }
         }
         tokio::select! {
             r = tokio::time::timeout(shared.cfg.client_timeout, rd.read_buf(dec.buffer_mut())) => match r {
-                Ok(Ok(0)) => return "peer closed the connection".to_string(),
+                Ok(Ok(0)) => return ("peer closed the connection".to_string(), true),
                 Ok(Ok(_)) => {}
-                Ok(Err(e)) => return format!("read error: {e}"),
+                Ok(Err(e)) => return (format!("read error: {e}"), false),
                 Err(_) => {
                     let reason = format!("silent for more than {:?}", shared.cfg.client_timeout);
                     info!(client = %String::from_utf8_lossy(name), %reason, "dropping client");
-                    return reason;
+                    return (reason, false);
                 }
             },
             _ = outbox.kill.notified() => {
                 let reason = outbox.lock().closed.clone().unwrap_or_else(|| "closed".to_string());
                 warn!(client = %String::from_utf8_lossy(name), %reason, "disconnecting client");
-                return reason;
+                return (reason, false);
             }
-            _ = stop.changed() => return "DB shutting down".to_string(),
+            _ = stop.changed() => return ("DB shutting down".to_string(), false),
         }
     }
 }

@@ -234,6 +234,9 @@ impl Core {
         let mut ev = b"connected=".to_vec();
         ev.extend_from_slice(&hs.name);
         self.publish_db("DB_EVENT", None, Some(Bytes::from(ev)), now);
+        // The client list changed: refresh the DB variables now (the C++ DB refreshes on the
+        // next packet once 2 s have passed, which on a running DB is usually at once).
+        self.refresh();
         Admission::Welcome { name: hs.name.clone() }
     }
 

@@ -24,6 +24,8 @@ pub(crate) struct OutboxInner {
     pub queued_bytes: usize,
     /// Set when the connection must end; the reason is logged once.
     pub closed: Option<String>,
+    /// Peer closed its side: the writer sends what is queued, then ends.
+    pub draining: bool,
 }
 
 /// The outbound side of one connection.
@@ -104,11 +106,22 @@ impl Outbox {
         self.wake.notify_one();
     }
 
-    /// Takes everything queued. `Err(reason)` once the outbox is closed.
+    /// Lets the writer flush what is queued and then end (orderly close by the peer: the
+    /// C++ DB still answers a heartbeat that arrives together with the FIN).
+    pub fn drain_and_finish(&self) {
+        self.lock().draining = true;
+        self.wake.notify_one();
+    }
+
+    /// Takes everything queued. `Err(reason)` once the outbox is closed, or once it is
+    /// draining and empty.
     pub fn take(&self, into: &mut VecDeque<Vec<Message>>) -> Result<(), String> {
         let mut g = self.lock();
         if let Some(r) = &g.closed {
             return Err(r.clone());
+        }
+        if g.draining && g.segments.is_empty() {
+            return Err("drained".to_string());
         }
         std::mem::swap(&mut g.segments, into);
         g.queued_bytes = 0;

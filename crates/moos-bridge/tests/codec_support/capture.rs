@@ -111,6 +111,8 @@ pub struct Block {
 #[derive(Debug, Clone, Default)]
 pub struct Connection {
     pub number: usize,
+    /// Time of the client's SYN (s since capture start).
+    pub syn: f64,
     pub blocks: Vec<Block>,
     /// comment lines about TCP events (`client sends TCP FIN`, `DB sends TCP RST`, ...)
     pub events: Vec<(f64, String)>,
@@ -180,7 +182,11 @@ pub fn parse(name: &str, text: &str) -> Capture {
                 cap.header.push(c.to_string());
                 continue;
             };
-            if let Some(r) = c.strip_prefix("t=") {
+            if let Some(p) = c.find("SYN at t=") {
+                let v: String =
+                    c[p + 9..].chars().take_while(|ch| ch.is_ascii_digit() || *ch == '.').collect();
+                conn.syn = v.parse().expect("SYN time");
+            } else if let Some(r) = c.strip_prefix("t=") {
                 let (ts, what) = r.split_once(' ').unwrap_or((r, ""));
                 t = ts.parse().expect("time");
                 if what.contains("TCP") {
