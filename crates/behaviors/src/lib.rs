@@ -9,6 +9,7 @@
 //! * [`network`]: the policy network, its CSV format and genome mapping.
 //! * [`follow_com`]: decisions of the baselines BHV_FollowCOM and BHV_MaxReading.
 //! * [`polygon`]: convex polygons, buffers and ray range caches for the op region.
+//! * [`waypoint_engine`]: BHV_Waypoint's arrival logic (`WaypointEngine`).
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
 pub mod cpa;
@@ -19,9 +20,11 @@ pub mod network;
 pub mod node_record;
 pub mod polygon;
 pub mod sensor;
+pub mod waypoint_engine;
 
 pub use cpa::CpaEngine;
 pub use extrapolation::{ContactFix, LinearExtrapolator};
 pub use network::{Network, NetworkError, NetworkFileError, PolicyOutput, WeightFormat};
 pub use polygon::{Polygon, RangeCache};
 pub use sensor::{SectorSense, SectorSenseConfig, SectorSensor};
+pub use waypoint_engine::{WaypointEngine, WaypointStatus};
