@@ -1,12 +1,26 @@
 //! World models (vehicle simulator, PID, node reports, comms, contacts, collisions, rescue),
 //! sans IO: exact, allocation-light re-implementations of the MOOS-IvP apps the mission
 //! uses. The MOOS apps and the in-process mission runner call these.
+//!
+//! * [`sim`]: uSimMarineV22 (vehicle model, thrust/turn maps, app iteration with embedded PID).
+//! * [`pid`]: `ScalarPID` / `PIDEngine` (embedded and pMarinePIDV22).
+//! * [`swim_file`], [`rescue`]: swim files and uFldRescueMgr.
+//! * [`termination`]: mission end conditions.
+//! * [`posting`]: the MOOS postings the models emit.
 
 pub mod pid;
+pub mod posting;
+pub mod rescue;
 pub mod sim;
+pub mod swim_file;
+pub mod termination;
 
 pub use pid::{PidConfig, PidEngine, PidGains, PidOutput, ScalarPid};
+pub use posting::{Flag, PostValue, Posting};
+pub use rescue::{RescueConfig, RescueMailError, RescueMgr, Swimmer, TrainerRescueCounter};
 pub use sim::{
     Actuation, NavOutput, SimApp, SimConfig, SimIteration, SimMail, StartPose, ThrustMap,
     TurnSpeedMap, VehicleSim, VehicleState,
 };
+pub use swim_file::{Polygon, SwimFile, SwimFileError, SwimmerKind, SwimmerSpec};
+pub use termination::{BoundsCondition, MissionMonitor, TerminationCause};

@@ -1,0 +1,438 @@
+//! Swim files (uFldRescueMgr / lib_swimmers format, sim.md §7.1) and the rescue region
+//! polygon.
+
+use std::collections::BTreeSet;
+
+use behaviors::node_record::double_to_string_x;
+use thiserror::Error;
+
+/// Why a swim file (or one of its lines) was rejected. Line numbers are 1-based.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SwimFileError {
+    /// The file could not be read.
+    #[error("swim file {path}: cannot read: {reason}")]
+    Io {
+        /// Path as given.
+        path: String,
+        /// OS error text.
+        reason: String,
+    },
+    /// The file has no non-comment content.
+    #[error("swim file {source_name}: empty (no swimmers, no region)")]
+    Empty {
+        /// Where the text came from.
+        source_name: String,
+    },
+    /// A line is not `param = value`.
+    #[error("swim file {source_name}:{line}: expected `param = value`, got {text:?}")]
+    NotAssignment {
+        /// Where the text came from.
+        source_name: String,
+        /// Line number.
+        line: usize,
+        /// The line.
+        text: String,
+    },
+    /// A parameter other than `swimmer`, `poly`, `region`.
+    #[error("swim file {source_name}:{line}: unknown parameter {param:?}")]
+    UnknownParam {
+        /// Where the text came from.
+        source_name: String,
+        /// Line number.
+        line: usize,
+        /// The parameter.
+        param: String,
+    },
+    /// A malformed swimmer specification.
+    #[error("swim file {source_name}:{line}: bad swimmer: {reason}")]
+    BadSwimmer {
+        /// Where the text came from.
+        source_name: String,
+        /// Line number.
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Two swimmers share a name.
+    #[error("swim file {source_name}:{line}: duplicate swimmer name {name:?}")]
+    DuplicateName {
+        /// Where the text came from.
+        source_name: String,
+        /// Line number.
+        line: usize,
+        /// The name.
+        name: String,
+    },
+    /// A malformed polygon specification.
+    #[error("swim file {source_name}:{line}: bad polygon: {reason}")]
+    BadPolygon {
+        /// Where the text came from.
+        source_name: String,
+        /// Line number.
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The rescue region is not convex (the original rejects the file).
+    #[error("swim file {source_name}:{line}: rescue region is not convex")]
+    NotConvex {
+        /// Where the text came from.
+        source_name: String,
+        /// Line number.
+        line: usize,
+    },
+}
+
+/// A polygon given by its vertices (x east, y north), as in `pts={x1,y1:x2,y2:...}`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polygon {
+    /// Vertices in order.
+    pub pts: Vec<(f64, f64)>,
+}
+
+impl Polygon {
+    /// Parses `pts={x1,y1:x2,y2:...}` (extra `,key=value` attributes after the braces, e.g.
+    /// `label=`, are ignored) or the bare `x1,y1:x2,y2:...` form.
+    pub fn parse(spec: &str) -> Result<Self, String> {
+        let s = spec.trim();
+        let body = if let Some(rest) = s.strip_prefix("pts=") {
+            let rest = rest.trim_start();
+            let inner = rest.strip_prefix('{').ok_or("pts= must be followed by {")?;
+            let end = inner.find('}').ok_or("missing closing } after pts={")?;
+            &inner[..end]
+        } else if s.starts_with('{') && s.ends_with('}') {
+            &s[1..s.len() - 1]
+        } else {
+            s
+        };
+        let mut pts = Vec::new();
+        for (i, v) in body.split(':').enumerate() {
+            let mut it = v.split(',');
+            let (Some(x), Some(y)) = (it.next(), it.next()) else {
+                return Err(format!("vertex #{i} {v:?} is not x,y"));
+            };
+            let x: f64 =
+                x.trim().parse().map_err(|_| format!("vertex #{i}: x {x:?} is not a number"))?;
+            let y: f64 =
+                y.trim().parse().map_err(|_| format!("vertex #{i}: y {y:?} is not a number"))?;
+            if !x.is_finite() || !y.is_finite() {
+                return Err(format!("vertex #{i} is not finite"));
+            }
+            pts.push((x, y));
+        }
+        Ok(Self { pts })
+    }
+
+    /// Convexity as MOOS `XYPolygon` understands it: at least 3 vertices, not all collinear,
+    /// and every vertex on the same side of every edge (points on an edge's line allowed).
+    pub fn is_convex(&self) -> bool {
+        let n = self.pts.len();
+        if n < 3 {
+            return false;
+        }
+        let mut sign = 0.0f64;
+        for i in 0..n {
+            let (x1, y1) = self.pts[i];
+            let (x2, y2) = self.pts[(i + 1) % n];
+            if x1 == x2 && y1 == y2 {
+                return false;
+            }
+            for (j, &(px, py)) in self.pts.iter().enumerate() {
+                if j == i || j == (i + 1) % n {
+                    continue;
+                }
+                let c = (x2 - x1) * (py - y1) - (y2 - y1) * (px - x1);
+                if c == 0.0 {
+                    continue;
+                }
+                if sign == 0.0 {
+                    sign = c.signum();
+                } else if c.signum() != sign {
+                    return false;
+                }
+            }
+        }
+        sign != 0.0
+    }
+
+    /// True if `(x, y)` is inside or on the boundary (convex polygons only; false otherwise).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        if !self.is_convex() {
+            return false;
+        }
+        let n = self.pts.len();
+        let mut sign = 0.0f64;
+        for i in 0..n {
+            let (x1, y1) = self.pts[i];
+            let (x2, y2) = self.pts[(i + 1) % n];
+            let c = (x2 - x1) * (y - y1) - (y2 - y1) * (x - x1);
+            if c == 0.0 {
+                continue;
+            }
+            if sign == 0.0 {
+                sign = c.signum();
+            } else if c.signum() != sign {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Distance from `(x, y)` to the polygon boundary (0 on it).
+    pub fn dist_to_boundary(&self, x: f64, y: f64) -> f64 {
+        let n = self.pts.len();
+        let mut best = f64::INFINITY;
+        for i in 0..n {
+            let (x1, y1) = self.pts[i];
+            let (x2, y2) = self.pts[(i + 1) % n];
+            let (dx, dy) = (x2 - x1, y2 - y1);
+            let len2 = dx * dx + dy * dy;
+            let t = if len2 > 0.0 {
+                (((x - x1) * dx + (y - y1) * dy) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let d = (x - (x1 + t * dx)).hypot(y - (y1 + t * dy));
+            best = best.min(d);
+        }
+        best
+    }
+
+    /// True if `(x, y)` lies within `offset` metres of the polygon (inside, or outside but
+    /// closer than `offset` to it): the polygon buffered outward by `offset`.
+    pub fn contains_buffered(&self, x: f64, y: f64, offset: f64) -> bool {
+        self.contains(x, y) || self.dist_to_boundary(x, y) <= offset
+    }
+
+    /// The spec MOOS `XYPolygon::get_spec()` posts (vertex precision 1 by default):
+    /// `pts={x1,y1:x2,y2:...}`.
+    pub fn spec(&self, precision: usize) -> String {
+        let mut s = String::from("pts={");
+        for (i, &(x, y)) in self.pts.iter().enumerate() {
+            if i > 0 {
+                s.push(':');
+            }
+            s.push_str(&double_to_string_x(x, precision));
+            s.push(',');
+            s.push_str(&double_to_string_x(y, precision));
+        }
+        s.push('}');
+        s
+    }
+}
+
+/// Registered (broadcast, counts for finishing) or unregistered (must be scouted).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SwimmerKind {
+    /// `type=reg` / `person` (default).
+    Reg,
+    /// `type=unreg` / `floater`.
+    Unreg,
+}
+
+impl SwimmerKind {
+    /// `reg` / `unreg`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SwimmerKind::Reg => "reg",
+            SwimmerKind::Unreg => "unreg",
+        }
+    }
+}
+
+/// One swimmer line of a swim file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwimmerSpec {
+    /// `name`.
+    pub name: String,
+    /// `type` (default reg).
+    pub kind: SwimmerKind,
+    /// Start x (`x` or `start_x`).
+    pub start_x: f64,
+    /// Start y.
+    pub start_y: f64,
+    /// Current x (`x` or `curr_x`).
+    pub curr_x: f64,
+    /// Current y.
+    pub curr_y: f64,
+    /// `id` if given.
+    pub id: Option<String>,
+    /// `state=rescued` if given.
+    pub rescued: bool,
+    /// `savior` if given.
+    pub savior: Option<String>,
+    /// `rescue_tries` if given.
+    pub rescue_tries: u32,
+    /// `scout_tries` if given.
+    pub scout_tries: u32,
+}
+
+impl SwimmerSpec {
+    /// Parses the value of a `swimmer = ...` line: comma-separated `key=value`, keys
+    /// case-insensitive, blanks trimmed. Requires a name and both coordinates.
+    ///
+    /// Deviation: unknown keys and non-numeric coordinates are errors (the original
+    /// ignores/atof's them).
+    pub fn parse(value: &str) -> Result<Self, String> {
+        let mut name = None;
+        let mut kind = SwimmerKind::Reg;
+        let (mut sx, mut sy, mut cx, mut cy) = (None, None, None, None);
+        let mut out_id = None;
+        let mut rescued = false;
+        let mut savior = None;
+        let (mut rt, mut st) = (0u32, 0u32);
+        for part in value.split(',') {
+            let part = part.trim();
+            if part.is_empty() {
+                continue;
+            }
+            let (k, v) =
+                part.split_once('=').ok_or_else(|| format!("field {part:?} is not key=value"))?;
+            let k = k.trim().to_ascii_lowercase();
+            let v = v.trim();
+            let num = |v: &str| -> Result<f64, String> {
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|f| f.is_finite())
+                    .ok_or_else(|| format!("{k}={v:?} is not a number"))
+            };
+            let count = |v: &str| -> Result<u32, String> {
+                v.parse::<u32>().map_err(|_| format!("{k}={v:?} is not a count"))
+            };
+            match k.as_str() {
+                "name" => name = Some(v.to_string()),
+                "x" => {
+                    let f = num(v)?;
+                    sx = Some(f);
+                    cx = Some(f);
+                }
+                "y" => {
+                    let f = num(v)?;
+                    sy = Some(f);
+                    cy = Some(f);
+                }
+                "start_x" => sx = Some(num(v)?),
+                "start_y" => sy = Some(num(v)?),
+                "curr_x" => cx = Some(num(v)?),
+                "curr_y" => cy = Some(num(v)?),
+                "type" => {
+                    kind = match v.to_ascii_lowercase().as_str() {
+                        "reg" | "person" => SwimmerKind::Reg,
+                        "unreg" | "floater" => SwimmerKind::Unreg,
+                        _ => return Err(format!("unknown type {v:?} (reg|unreg)")),
+                    }
+                }
+                "id" => out_id = Some(v.to_string()),
+                "state" => {
+                    rescued = match v.to_ascii_lowercase().as_str() {
+                        "rescued" => true,
+                        "swimming" => false,
+                        _ => return Err(format!("unknown state {v:?} (swimming|rescued)")),
+                    }
+                }
+                "savior" => savior = Some(v.to_string()),
+                "time_enter" | "time_rescued" => {
+                    num(v)?;
+                }
+                "rescue_tries" => rt = count(v)?,
+                "scout_tries" => st = count(v)?,
+                _ => return Err(format!("unknown key {k:?}")),
+            }
+        }
+        let name = name.filter(|n| !n.is_empty()).ok_or("missing name")?;
+        let (Some(sx), Some(sy)) = (sx.or(cx), sy.or(cy)) else {
+            return Err(format!("swimmer {name}: missing x/y"));
+        };
+        Ok(Self {
+            name,
+            kind,
+            start_x: sx,
+            start_y: sy,
+            curr_x: cx.unwrap_or(sx),
+            curr_y: cy.unwrap_or(sy),
+            id: out_id,
+            rescued,
+            savior,
+            rescue_tries: rt,
+            scout_tries: st,
+        })
+    }
+}
+
+/// A parsed swim file: optional rescue region and the swimmers in file order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwimFile {
+    /// The rescue region (`poly =` / `region =`), convex.
+    pub region: Option<Polygon>,
+    /// Swimmers in load order (unique names).
+    pub swimmers: Vec<SwimmerSpec>,
+}
+
+impl SwimFile {
+    /// Reads and parses a swim file from disk.
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self, SwimFileError> {
+        let p = path.as_ref();
+        let text = std::fs::read_to_string(p).map_err(|e| SwimFileError::Io {
+            path: p.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        Self::parse(&text, &p.display().to_string())
+    }
+
+    /// Parses swim-file text; `source_name` names it in errors. `//` starts a comment,
+    /// blank lines are skipped, each line is `param = value` split at the first '='.
+    pub fn parse(text: &str, source_name: &str) -> Result<Self, SwimFileError> {
+        let src = || source_name.to_string();
+        let mut region = None;
+        let mut swimmers: Vec<SwimmerSpec> = Vec::new();
+        let mut names = BTreeSet::new();
+        for (i, raw) in text.lines().enumerate() {
+            let line_no = i + 1;
+            let line = raw.split("//").next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let (param, value) =
+                line.split_once('=').ok_or_else(|| SwimFileError::NotAssignment {
+                    source_name: src(),
+                    line: line_no,
+                    text: raw.to_string(),
+                })?;
+            match param.trim() {
+                "swimmer" => {
+                    let s = SwimmerSpec::parse(value).map_err(|reason| {
+                        SwimFileError::BadSwimmer { source_name: src(), line: line_no, reason }
+                    })?;
+                    if !names.insert(s.name.clone()) {
+                        return Err(SwimFileError::DuplicateName {
+                            source_name: src(),
+                            line: line_no,
+                            name: s.name,
+                        });
+                    }
+                    swimmers.push(s);
+                }
+                "poly" | "region" => {
+                    let poly = Polygon::parse(value).map_err(|reason| {
+                        SwimFileError::BadPolygon { source_name: src(), line: line_no, reason }
+                    })?;
+                    if !poly.is_convex() {
+                        return Err(SwimFileError::NotConvex { source_name: src(), line: line_no });
+                    }
+                    region = Some(poly);
+                }
+                other => {
+                    return Err(SwimFileError::UnknownParam {
+                        source_name: src(),
+                        line: line_no,
+                        param: other.to_string(),
+                    })
+                }
+            }
+        }
+        if region.is_none() && swimmers.is_empty() {
+            return Err(SwimFileError::Empty { source_name: src() });
+        }
+        Ok(Self { region, swimmers })
+    }
+}
