@@ -5,9 +5,11 @@
 //! * [`sim`]: uSimMarineV22 (vehicle model, thrust/turn maps, app iteration with embedded PID).
 //! * [`pid`]: `ScalarPID` / `PIDEngine` (embedded and pMarinePIDV22).
 //! * [`swim_file`], [`rescue`]: swim files and uFldRescueMgr.
+//! * [`collision`]: uFldCollisionDetect and a continuous encounter metric.
 //! * [`termination`]: mission end conditions.
 //! * [`posting`]: the MOOS postings the models emit.
 
+pub mod collision;
 pub mod pid;
 pub mod posting;
 pub mod rescue;
@@ -15,6 +17,9 @@ pub mod sim;
 pub mod swim_file;
 pub mod termination;
 
+pub use collision::{
+    CollisionConfig, CollisionDetector, CollisionTotals, ContinuousCpa, CpaEvent, Rank,
+};
 pub use pid::{PidConfig, PidEngine, PidGains, PidOutput, ScalarPid};
 pub use posting::{Flag, PostValue, Posting};
 pub use rescue::{RescueConfig, RescueMailError, RescueMgr, Swimmer, TrainerRescueCounter};
