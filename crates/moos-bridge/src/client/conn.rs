@@ -58,6 +58,7 @@ pub(crate) async fn run(shared: Arc<Shared>) {
                     generation,
                     "connected to the MOOSDB"
                 );
+                open_link(&shared);
                 shared.set_status(ConnectionStatus::Connected(info));
                 let end = session(&shared, stream, decoder, info_flags, &mut shutdown).await;
                 match end {
@@ -74,12 +75,13 @@ pub(crate) async fn run(shared: Arc<Shared>) {
                     "the MOOSDB refused the handshake: {reason}"
                 );
                 *lock(&shared.last_error) = Some(ClientError::Refused(reason.clone()));
-                shared.set_status(ConnectionStatus::Refused(reason));
                 if !shared.config.retry_on_poison {
                     // libMOOS stops for good after a poison (§6.5): so do we, by default.
                     shared.terminate();
+                    shared.set_status(ConnectionStatus::Refused(reason));
                     return;
                 }
+                shared.set_status(ConnectionStatus::Refused(reason));
             }
             Err(ConnectError::Other(e)) => {
                 tracing::debug!(client = %shared.config.name, "connection attempt failed: {e}");
@@ -97,8 +99,8 @@ pub(crate) async fn run(shared: Arc<Shared>) {
             _ = shutdown_signal(&mut shutdown) => break,
         }
     }
-    shared.set_status(ConnectionStatus::Closed);
     shared.terminate();
+    shared.set_status(ConnectionStatus::Closed);
 }
 
 /// Resolves once a close was requested.
@@ -325,6 +327,32 @@ fn take_batch(shared: &Shared) -> Vec<Message> {
     batch
 }
 
+/// Queue every registration in front of the outbox and open the link for control messages.
+/// Done before the status says "connected", so a registration made by someone reacting to
+/// that status is queued exactly once (either replayed here or queued by the call itself).
+/// Deliberate: libMOOS leaves re-registration to the app's OnConnect callback. Control
+/// messages still queued from a previous connection are superseded by this replay.
+fn open_link(shared: &Shared) {
+    let mut st = lock(&shared.state);
+    st.outbox.retain(|m| m.kind == MsgType::Notify);
+    let now = shared.clock.moos_time();
+    let mut replay: Vec<Message> = Vec::new();
+    for (var, iv) in &st.registrations {
+        let mut m = Message::register(&shared.name, var, *iv, now);
+        m.id = shared.next_id();
+        replay.push(m);
+    }
+    for w in &st.wildcards {
+        let mut m = Message::wildcard_register(&shared.name, w, now);
+        m.id = shared.next_id();
+        replay.push(m);
+    }
+    for m in replay.into_iter().rev() {
+        st.outbox.push_front(m);
+    }
+    st.link_up = true;
+}
+
 async fn writer_loop(
     shared: &Shared,
     mut wr: OwnedWriteHalf,
@@ -332,28 +360,6 @@ async fn writer_loop(
     shutdown: &mut watch::Receiver<bool>,
 ) -> Result<(), String> {
     let cfg = &shared.config;
-    // Re-send all registrations first (deliberate: libMOOS leaves this to the app's OnConnect).
-    // Control messages still queued from a previous connection are superseded by this replay.
-    {
-        let mut st = lock(&shared.state);
-        st.outbox.retain(|m| m.kind == MsgType::Notify);
-        let now = shared.clock.moos_time();
-        let mut replay: Vec<Message> = Vec::new();
-        for (var, iv) in &st.registrations {
-            let mut m = Message::register(&shared.name, var, *iv, now);
-            m.id = shared.next_id();
-            replay.push(m);
-        }
-        for w in &st.wildcards {
-            let mut m = Message::wildcard_register(&shared.name, w, now);
-            m.id = shared.next_id();
-            replay.push(m);
-        }
-        for m in replay.into_iter().rev() {
-            st.outbox.push_front(m);
-        }
-        st.link_up = true;
-    }
     let mut last_timing: Option<Instant> = None;
     let mut buf = BytesMut::with_capacity(64 * 1024);
     loop {

@@ -686,9 +686,8 @@ impl ClientHandle {
                 if lock(&sh.inbox).terminated {
                     return;
                 }
-                if rx.changed().await.is_err() {
-                    return;
-                }
+                // Poll as well: the task marks itself terminated around its last status change.
+                let _ = tokio::time::timeout(Duration::from_millis(20), rx.changed()).await;
             }
         })
         .await;
