@@ -105,8 +105,7 @@ fn scripted_encounters_hand_counted() {
     assert_eq!(pv["k"].near_misses, 1);
     assert!(!pv.contains_key("i") && !pv.contains_key("g"));
     // Postings: totals, flags and reports.
-    let last_total =
-        posts.iter().filter(|p| p.var == "ENCOUNTER_TOTAL").last().and_then(|p| p.as_num());
+    let last_total = posts.iter().rfind(|p| p.var == "ENCOUNTER_TOTAL").and_then(|p| p.as_num());
     assert_eq!(last_total, Some(8.0));
     let collisions: Vec<f64> =
         posts.iter().filter(|p| p.var == "COLLISION").filter_map(|p| p.as_num()).collect();
