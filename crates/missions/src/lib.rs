@@ -6,10 +6,13 @@
 //! * [`pid`]: `ScalarPID` / `PIDEngine` (embedded and pMarinePIDV22).
 //! * [`swim_file`], [`rescue`]: swim files and uFldRescueMgr.
 //! * [`collision`]: uFldCollisionDetect and a continuous encounter metric.
+//! * [`comms`]: uFldNodeComms (node reports between vehicles); [`geodesy`]: lat/lon fill.
 //! * [`termination`]: mission end conditions.
 //! * [`posting`]: the MOOS postings the models emit.
 
 pub mod collision;
+pub mod comms;
+pub mod geodesy;
 pub mod pid;
 pub mod posting;
 pub mod rescue;
@@ -20,6 +23,8 @@ pub mod termination;
 pub use collision::{
     CollisionConfig, CollisionDetector, CollisionTotals, ContinuousCpa, CpaEvent, Rank,
 };
+pub use comms::{CommsConfig, CommsError, CommsMode, NodeComms};
+pub use geodesy::Geodesy;
 pub use pid::{PidConfig, PidEngine, PidGains, PidOutput, ScalarPid};
 pub use posting::{Flag, PostValue, Posting};
 pub use rescue::{RescueConfig, RescueMailError, RescueMgr, Swimmer, TrainerRescueCounter};
