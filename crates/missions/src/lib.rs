@@ -6,6 +6,7 @@
 //! * [`pid`]: `ScalarPID` / `PIDEngine` (embedded and pMarinePIDV22).
 //! * [`swim_file`], [`rescue`]: swim files and uFldRescueMgr.
 //! * [`collision`]: uFldCollisionDetect and a continuous encounter metric.
+//! * [`node_reporter`]: pNodeReporter's per-iteration logic.
 //! * [`comms`]: uFldNodeComms (node reports between vehicles); [`geodesy`]: lat/lon fill.
 //! * [`termination`]: mission end conditions.
 //! * [`posting`]: the MOOS postings the models emit.
@@ -13,6 +14,7 @@
 pub mod collision;
 pub mod comms;
 pub mod geodesy;
+pub mod node_reporter;
 pub mod pid;
 pub mod posting;
 pub mod rescue;
@@ -25,6 +27,7 @@ pub use collision::{
 };
 pub use comms::{CommsConfig, CommsError, CommsMode, NodeComms};
 pub use geodesy::Geodesy;
+pub use node_reporter::{NodeReporter, ReportPosted, ReporterConfig};
 pub use pid::{PidConfig, PidEngine, PidGains, PidOutput, ScalarPid};
 pub use posting::{Flag, PostValue, Posting};
 pub use rescue::{RescueConfig, RescueMailError, RescueMgr, Swimmer, TrainerRescueCounter};
