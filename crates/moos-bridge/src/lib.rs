@@ -3,6 +3,7 @@
 //! * [`codec`]: sans-IO encoding/decoding of banner, messages and packets.
 //! * [`db`]: our MOOSDB server.
 
+pub mod app;
 pub mod client;
 pub mod codec;
 pub mod db;
