@@ -43,10 +43,12 @@ impl MoosApp for Scripted {
         for m in mail {
             self.mail_times.push(m.time);
             if m.key.as_ref() == b"IN" {
-                match m.dval {
-                    v if v == -1.0 => out.push(Posting::SetAppError(Some("told to fail".into()))),
-                    v if v == -2.0 => out.push(Posting::Quit),
-                    v => self.pending.push(v),
+                if m.dval == -1.0 {
+                    out.push(Posting::SetAppError(Some("told to fail".into())));
+                } else if m.dval == -2.0 {
+                    out.push(Posting::Quit);
+                } else {
+                    self.pending.push(m.dval);
                 }
             }
         }
