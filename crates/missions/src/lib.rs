@@ -8,11 +8,13 @@
 //! * [`collision`]: uFldCollisionDetect and a continuous encounter metric.
 //! * [`node_reporter`]: pNodeReporter's per-iteration logic.
 //! * [`comms`]: uFldNodeComms (node reports between vehicles); [`geodesy`]: lat/lon fill.
+//! * [`contact_mgr`]: pContactMgrV20 (ledger, alerts, retirement, summaries).
 //! * [`termination`]: mission end conditions.
 //! * [`posting`]: the MOOS postings the models emit.
 
 pub mod collision;
 pub mod comms;
+pub mod contact_mgr;
 pub mod geodesy;
 pub mod node_reporter;
 pub mod pid;
@@ -26,6 +28,7 @@ pub use collision::{
     CollisionConfig, CollisionDetector, CollisionTotals, ContinuousCpa, CpaEvent, Rank,
 };
 pub use comms::{CommsConfig, CommsError, CommsMode, NodeComms};
+pub use contact_mgr::{Alert, ContactMgr, ContactMgrConfig, ContactMgrError};
 pub use geodesy::Geodesy;
 pub use node_reporter::{NodeReporter, ReportPosted, ReporterConfig};
 pub use pid::{PidConfig, PidEngine, PidGains, PidOutput, ScalarPid};
