@@ -2,12 +2,20 @@
 //!
 //! * [`moos`]: the `.moos` reader (global keys, `ProcessConfig` blocks, the ANTLER block), with the
 //!   reading rules of core-moos' `CMOOSFileReader` / `CProcessConfigReader`.
+//! * [`bhv`]: the `.bhv` reader (initialize, modes, behavior blocks with common parameters).
+//! * [`logic`]: logic conditions (parser, typed AST, evaluator over a [`logic::VarLookup`]).
+//! * [`nsplug`]: nsplug-compatible macro expansion (byte-exact output) and its command line.
+//! * [`config`]: typed extraction of an app's `ProcessConfig` block.
+//! * [`check`]: `mmocic check` (grammar, macros, conditions, duplicates; registries as extension
+//!   points).
 //!
 //! Every item carries a [`Location`] (`FILE:LINE:COL`, 1-based, columns count characters).
 //! Problems are reported as [`Diagnostic`]s; a hard problem makes the parse return
 //! [`ParseError`].
 
 pub mod bhv;
+pub mod check;
+pub mod config;
 pub mod logic;
 pub mod moos;
 pub mod nsplug;

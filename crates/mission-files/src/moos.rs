@@ -387,7 +387,9 @@ impl Parser<'_> {
                     all_pairs.push(e);
                 }
                 let here = self.loc(vl.line, col0);
-                if name.contains('{') {
+                let mut name = name;
+                let body_start;
+                if let Some(k) = name.find('{') {
                     let c = col_of(&vl.raw, vl.start + vl.text.find('{').unwrap_or(0));
                     self.err(
                         vl.line,
@@ -395,38 +397,52 @@ impl Parser<'_> {
                         "'{' must be on its own line after 'ProcessConfig = NAME' \
                          (the MOOS reader would look for an app named with the brace)",
                     );
-                    i += 1;
-                    continue;
+                    if name.len() > k + 1 {
+                        let c2 = c + 1;
+                        self.warn(vl.line, c2, "text after '{' is ignored by the MOOS reader");
+                    }
+                    name.truncate(k);
+                    // Recover: read the block as if the brace were on its own line.
+                    body_start = i + 1;
+                } else {
+                    // The next valid line must start with '{'.
+                    let Some(open) = lines.get(i + 1) else {
+                        self.err(
+                            vl.line,
+                            col0,
+                            format!("expected '{{' after 'ProcessConfig = {name}'"),
+                        );
+                        break;
+                    };
+                    if !open.text.starts_with('{') {
+                        let c = col_of(&open.raw, open.start);
+                        self.err(
+                            open.line,
+                            c,
+                            format!("expected '{{' to open the block of 'ProcessConfig = {name}'"),
+                        );
+                        if strip_prefix_nocase(&remove_blanks(&open.text), "processconfig=")
+                            .is_some()
+                        {
+                            i += 1;
+                            continue;
+                        }
+                        // Recover: read the block as if the brace were there.
+                        body_start = i + 1;
+                    } else {
+                        if open.text.len() > 1 {
+                            let c = col_of(&open.raw, open.start + 1);
+                            self.warn(open.line, c, "text after '{' is ignored by the MOOS reader");
+                        }
+                        body_start = i + 2;
+                    }
                 }
                 if name.is_empty() {
                     self.err(vl.line, col0, "ProcessConfig without a name");
                 }
-                // The next valid line must start with '{'.
-                let Some(open) = lines.get(i + 1) else {
-                    self.err(
-                        vl.line,
-                        col0,
-                        format!("expected '{{' after 'ProcessConfig = {name}'"),
-                    );
-                    break;
-                };
-                if !open.text.starts_with('{') {
-                    let c = col_of(&open.raw, open.start);
-                    self.err(
-                        open.line,
-                        c,
-                        format!("expected '{{' to open the block of 'ProcessConfig = {name}'"),
-                    );
-                    i += 1;
-                    continue;
-                }
-                if open.text.len() > 1 {
-                    let c = col_of(&open.raw, open.start + 1);
-                    self.warn(open.line, c, "text after '{' is ignored by the MOOS reader");
-                }
                 // Body.
                 let mut file_order: Vec<Entry> = Vec::new();
-                let mut j = i + 2;
+                let mut j = body_start;
                 let mut end = None;
                 while j < lines.len() {
                     let bl = &lines[j];
