@@ -415,6 +415,23 @@ impl CpaEngine {
         }
     }
 
+    /// CPA for every integer course `0..360` × every speed of `speeds`,
+    /// written course-major into `out` (`out[c * speeds.len() + s]`), i.e.
+    /// the helm's `course:0:359:360` × speed domain. `out` must hold
+    /// `360 * speeds.len()` values; shorter buffers are filled as far as
+    /// they go.
+    pub fn eval_cpa_grid(&self, speeds: &[f64], tol: f64, out: &mut [f64]) {
+        let ns = speeds.len();
+        if ns == 0 {
+            return;
+        }
+        for (i, chunk) in out.chunks_mut(ns).take(360).enumerate() {
+            for (o, &v) in chunk.iter_mut().zip(speeds) {
+                *o = self.eval_cpa_ix(i, v, tol);
+            }
+        }
+    }
+
     /// Time (s) of the CPA for `(osh, osv)`, clamped below at 0 and **not**
     /// clamped at any time-on-leg (`evalTimeCPA`; the `tol` argument of the
     /// original is unused and therefore omitted).
@@ -858,5 +875,9 @@ mod tests {
         assert_eq!(e.eval_cpa(0.9, 1.2, 120.0), e.eval_cpa(0.0, 1.2, 120.0));
         assert_eq!(heading_index(-0.5), 359);
         assert_eq!(heading_index(360.0), 0);
+        let speeds: Vec<f64> = (0..31).map(|i| i as f64 * 0.1).collect();
+        let mut grid = vec![0.0; 360 * 31];
+        e.eval_cpa_grid(&speeds, 120.0, &mut grid);
+        assert_eq!(grid[90 * 31 + 10], e.eval_cpa(90.0, 1.0, 120.0));
     }
 }

@@ -10,8 +10,10 @@
 //! * [`follow_com`]: decisions of the baselines BHV_FollowCOM and BHV_MaxReading.
 //! * [`polygon`]: convex polygons, buffers and ray range caches for the op region.
 //! * [`waypoint_engine`]: BHV_Waypoint's arrival logic (`WaypointEngine`).
+//! * [`contact_state`]: the per-iteration ownship/contact relations (IvPContactBehavior).
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
+pub mod contact_state;
 pub mod cpa;
 pub mod extrapolation;
 pub mod follow_com;
@@ -22,6 +24,7 @@ pub mod polygon;
 pub mod sensor;
 pub mod waypoint_engine;
 
+pub use contact_state::{ContactState, Pose};
 pub use cpa::CpaEngine;
 pub use extrapolation::{ContactFix, LinearExtrapolator};
 pub use network::{Network, NetworkError, NetworkFileError, PolicyOutput, WeightFormat};
