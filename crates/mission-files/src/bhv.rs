@@ -434,8 +434,11 @@ impl Reader {
             }
             self.physical_line(&joined, (first + 1) as u32);
         }
-        // End of input.
+        // End of input (after an error the reader is resynchronizing: no cascade).
         let eof = Location::new(&self.path, physical.len() as u32, 1);
+        if self.recovering {
+            return;
+        }
         match self.mode {
             Mode::SetDefinedIsh => self.close_set(None),
             Mode::BhvDeclared | Mode::BhvDefining => {
@@ -532,7 +535,8 @@ impl Reader {
                         Mode::MiscDefining => " inside a '{' block (blocks do not nest)",
                         _ => "",
                     };
-                    self.error(here, format!("unexpected '{{'{what}"));
+                    // Reported; the brace is ignored (no resynchronization needed).
+                    self.value_error(here, format!("unexpected '{{'{what}"));
                     return;
                 }
             };
@@ -620,10 +624,21 @@ impl Reader {
                 self.error(here, format!("unexpected line '{line}' after an ignored '{{ }}' block"))
             }
             Mode::BhvDeclared => {
-                self.error(here, format!("expected '{{' to open the behavior block, got '{line}'"))
+                self.value_error(
+                    here.clone(),
+                    format!("expected '{{' to open the behavior block, got '{line}'"),
+                );
+                // Recover as if the brace were there.
+                self.mode = Mode::BhvDefining;
+                self.param(&piece, &line, here);
             }
             Mode::SetDeclared => {
-                self.error(here, format!("expected '{{' to open the mode block, got '{line}'"))
+                self.value_error(
+                    here.clone(),
+                    format!("expected '{{' to open the mode block, got '{line}'"),
+                );
+                self.mode = Mode::SetDefining;
+                self.mode_condition(&line, here);
             }
         }
     }
@@ -756,10 +771,11 @@ impl Reader {
                     let l = p.value_location.clone();
                     self.value_error(l, format!("{}: {m}", p.raw_name));
                 }
-                Err(CommonError::Cond(e, text)) => {
+                Err(CommonError::Cond(e, text, base)) => {
                     let at = p.value_location.clone();
                     let (l, c) = (at.line, at.col);
-                    let off = text.get(..e.offset).map_or(0, |s| s.chars().count() as u32);
+                    let off = p.value.get(..base).map_or(0, |s| s.chars().count() as u32)
+                        + text.get(..e.offset).map_or(0, |s| s.chars().count() as u32);
                     self.value_error(
                         Location::new(&at.file, l, c + off),
                         format!("{}: bad condition '{text}': {}", p.raw_name, e.message),
@@ -911,7 +927,8 @@ pub fn is_common_name(name: &str) -> bool {
 
 enum CommonError {
     Msg(String),
-    Cond(ConditionError, String),
+    /// A condition error, the condition text and its byte offset in the parameter value.
+    Cond(ConditionError, String, usize),
 }
 
 impl From<String> for CommonError {
@@ -960,7 +977,7 @@ fn common_param(name: &str, v: &str) -> Result<CommonParam, CommonError> {
             let text = v.replace(',', "=");
             match LogicCondition::parse(&text) {
                 Ok(c) => CommonParam::Condition(c),
-                Err(e) => return Err(CommonError::Cond(e, text)),
+                Err(e) => return Err(CommonError::Cond(e, text, 0)),
             }
         }
         "updates" => CommonParam::Updates(v.to_string()),
@@ -1042,8 +1059,8 @@ fn common_param(name: &str, v: &str) -> Result<CommonParam, CommonError> {
 }
 
 /// Parse a flag value (VarDataPairUtils setVarDataPairOnString).
-fn parse_flag(s: &str) -> Result<Flag, CommonError> {
-    let mut s = strip_blank_ends(s);
+fn parse_flag(original: &str) -> Result<Flag, CommonError> {
+    let mut s = strip_blank_ends(original);
     if s.is_empty() {
         return Err("empty flag (expected VAR = VALUE)".to_string().into());
     }
@@ -1065,13 +1082,17 @@ fn parse_flag(s: &str) -> Result<Flag, CommonError> {
     let mut condition = None;
     if let Some(k) = s.rfind("[if]") {
         let c = strip_blank_ends(&s[k + 4..]);
-        s = strip_blank_ends(&s[..k]);
         if !c.is_empty() {
+            // Offset of the condition in the original value.
+            let orig = strip_blank_ends(original);
+            let base = orig.rfind("[if]").map(|j| j + 4).unwrap_or(0);
+            let base = base + orig[base..].find(c.as_str()).unwrap_or(0);
             match LogicCondition::parse(&c) {
                 Ok(lc) => condition = Some(lc),
-                Err(e) => return Err(CommonError::Cond(e, c)),
+                Err(e) => return Err(CommonError::Cond(e, c, base)),
             }
         }
+        s = strip_blank_ends(&s[..k]);
     }
     let var = crate::nsplug::bite_x(&mut s, '=');
     if var.is_empty() || s.is_empty() {

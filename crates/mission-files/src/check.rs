@@ -85,7 +85,9 @@ pub fn check_file(path: &Path, opts: &CheckOptions<'_>) -> Vec<Diagnostic> {
 pub fn looks_like_template(text: &str, kind: FileKind) -> bool {
     text.lines().any(|l| {
         let t = l.trim_start();
-        ["#include", "#define", "#ifdef", "#ifndef", "<tag>"].iter().any(|k| t.starts_with(k))
+        ["#include", "#define", "#ifdef", "#ifndef", "#else", "#endif", "<tag>"]
+            .iter()
+            .any(|k| t.starts_with(k))
             || (kind == FileKind::Moos && (l.contains("$(") || l.contains("%(")))
     })
 }
