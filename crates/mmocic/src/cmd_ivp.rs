@@ -173,6 +173,220 @@ fn solve(file: &PathBuf) -> anyhow::Result<ExitCode> {
 /// `mmocic ivp zaic ...`; `args[0]` is "zaic". Owned by the builders engineer: replace this
 /// function's body.
 fn zaic(args: &[String]) -> anyhow::Result<ExitCode> {
-    let _ = args;
-    bail!("zaic: not available yet")
+    use std::collections::BTreeMap;
+
+    use ivp_functions::builders::{ZaicHdg, ZaicHeq, ZaicLeq, ZaicPeak, ZaicSpd};
+    use ivp_functions::{encode, IvPDomain};
+
+    const HELP: &str = "\
+usage: mmocic ivp zaic peak|hdg|spd|leq|heq --domain DOMAIN [KEY=VALUE ...]
+
+Build a MOOS-IvP ZAIC function and print its IvP function string encoding.
+
+DOMAIN: helm form `name:low:high:points` (or `name:low:high:delta=D`), or the
+MOOS-IvP domain string `name,low,high,points[:name,low,high,points...]`.
+--domain may be repeated; with several variables give `var=NAME`.
+
+keys (MOOS-IvP setter names; defaults as in MOOS-IvP):
+  peak: summit peakwidth basewidth summitdelta minutil maxutil value_wrap summit_insist
+  hdg:  summit lowdelta highdelta lowdelta_util highdelta_util lminutil hminutil maxutil
+  spd:  med_spd low_spd hgh_spd low_spd_util hgh_spd_util min_spd_util max_spd_util max_util
+        (also medspd lowspd hghspd lowspd_util hghspd_util)
+  leq, heq: summit basewidth summit_delta (or summitdelta) minutil maxutil
+  all:  var=NAME (decision variable)  pwt=W (priority weight, default 10)
+";
+
+    let mut kind: Option<&str> = None;
+    let mut domain = IvPDomain::new();
+    let mut have_domain = false;
+    let mut kv: BTreeMap<String, String> = BTreeMap::new();
+    let mut it = args.iter().skip(1);
+    while let Some(a) = it.next() {
+        let a = a.as_str();
+        if a == "--help" || a == "-h" {
+            print!("{HELP}");
+            return Ok(ExitCode::SUCCESS);
+        }
+        let dom_text = if a == "--domain" {
+            Some(it.next().context("--domain needs a value")?.as_str())
+        } else {
+            a.strip_prefix("--domain=")
+        };
+        if let Some(text) = dom_text {
+            if text.contains(',') {
+                let d = IvPDomain::from_moos_string(text)
+                    .with_context(|| format!("--domain '{text}'"))?;
+                for v in d.vars() {
+                    domain
+                        .add_var(v.name(), v.low(), v.high(), v.points())
+                        .with_context(|| format!("--domain '{text}'"))?;
+                }
+            } else {
+                domain.add_helm_entry(text).with_context(|| format!("--domain '{text}'"))?;
+            }
+            have_domain = true;
+            continue;
+        }
+        if a.starts_with('-') {
+            bail!("unknown option '{a}' (see mmocic ivp zaic --help)");
+        }
+        if let Some((k, v)) = a.split_once('=') {
+            let k = k.trim().to_lowercase();
+            if kv.insert(k.clone(), v.trim().to_string()).is_some() {
+                bail!("parameter '{k}' given twice");
+            }
+            continue;
+        }
+        if kind.is_some() {
+            bail!("unexpected argument '{a}' (parameters are KEY=VALUE)");
+        }
+        kind = Some(a);
+    }
+    let Some(kind) = kind else {
+        eprint!("{HELP}");
+        return Ok(ExitCode::from(2));
+    };
+    if !have_domain {
+        bail!("--domain is required");
+    }
+
+    let var = match kv.remove("var") {
+        Some(v) => v,
+        None if domain.size() == 1 => domain.var_name(0).to_string(),
+        None => bail!(
+            "the domain has {} variables ({}); say which one with var=NAME",
+            domain.size(),
+            domain.to_short_string()
+        ),
+    };
+    let pwt = take(&mut kv, &["pwt"])?;
+    let flag = |kv: &mut BTreeMap<String, String>, n: &str| -> anyhow::Result<Option<bool>> {
+        match kv.remove(n) {
+            None => Ok(None),
+            Some(v) => match v.to_lowercase().as_str() {
+                "true" => Ok(Some(true)),
+                "false" => Ok(Some(false)),
+                _ => bail!("{n}={v}: expected true or false"),
+            },
+        }
+    };
+
+    let mut f = match kind {
+        "peak" => {
+            let mut z = ZaicPeak::new(&domain, &var)?;
+            let c = *z.component(0).context("ZAIC_PEAK has no component")?;
+            let summit = take(&mut kv, &["summit"])?;
+            let pw = take(&mut kv, &["peakwidth"])?;
+            let bw = take(&mut kv, &["basewidth"])?;
+            let sd = take(&mut kv, &["summitdelta"])?;
+            let min = take(&mut kv, &["minutil"])?;
+            let max = take(&mut kv, &["maxutil"])?;
+            let wrap = flag(&mut kv, "value_wrap")?;
+            let insist = flag(&mut kv, "summit_insist")?;
+            ensure_no_unknown(&kv, kind)?;
+            // MOOS-IvP setter order: summit, base width, peak width, min/max util, delta.
+            z.set_summit(summit.unwrap_or(c.summit), 0)?;
+            z.set_base_width(bw.unwrap_or(c.basewidth), 0)?;
+            z.set_peak_width(pw.unwrap_or(c.peakwidth), 0)?;
+            z.set_min_max_util(min.unwrap_or(c.minutil), max.unwrap_or(c.maxutil), 0)?;
+            z.set_summit_delta(sd.unwrap_or(c.summitdelta), 0)?;
+            if let Some(w) = wrap {
+                z.set_value_wrap(w);
+            }
+            if let Some(i) = insist {
+                z.set_summit_insist(i);
+            }
+            z.extract()?
+        }
+        "hdg" => {
+            let mut z = ZaicHdg::new(&domain, &var)?;
+            let vals = [
+                take(&mut kv, &["summit"])?.unwrap_or(0.0),
+                take(&mut kv, &["lowdelta"])?.unwrap_or(0.0),
+                take(&mut kv, &["highdelta"])?.unwrap_or(0.0),
+                take(&mut kv, &["lowdelta_util"])?.unwrap_or(50.0),
+                take(&mut kv, &["highdelta_util"])?.unwrap_or(50.0),
+                take(&mut kv, &["lminutil"])?.unwrap_or(0.0),
+                take(&mut kv, &["hminutil"])?.unwrap_or(0.0),
+                take(&mut kv, &["maxutil"])?.unwrap_or(100.0),
+            ];
+            ensure_no_unknown(&kv, kind)?;
+            let [s, ld, hd, lu, hu, lm, hm, mx] = vals;
+            z.set_params(s, ld, hd, lu, hu, lm, hm, mx)?;
+            z.extract()?
+        }
+        "spd" => {
+            let mut z = ZaicSpd::new(&domain, &var)?;
+            let ix = domain.index_of(&var).unwrap_or(0);
+            let (lo, hi) = (domain.low(ix), domain.high(ix));
+            let vals = [
+                take(&mut kv, &["med_spd", "medspd"])?.unwrap_or(0.0),
+                take(&mut kv, &["low_spd", "lowspd"])?.unwrap_or(lo),
+                take(&mut kv, &["hgh_spd", "hghspd"])?.unwrap_or(hi),
+                take(&mut kv, &["low_spd_util", "lowspd_util"])?.unwrap_or(0.0),
+                take(&mut kv, &["hgh_spd_util", "hghspd_util"])?.unwrap_or(0.0),
+                take(&mut kv, &["min_spd_util"])?.unwrap_or(0.0),
+                take(&mut kv, &["max_spd_util"])?.unwrap_or(0.0),
+                take(&mut kv, &["max_util", "maxutil"])?.unwrap_or(100.0),
+            ];
+            ensure_no_unknown(&kv, kind)?;
+            let [m, l, h, lu, hu, mn, mxs, mx] = vals;
+            // The return value only says whether an adjustment was made (MOOS-IvP semantics).
+            let _adjusted = z.set_params(m, l, h, lu, hu, mn, mxs, mx)?;
+            z.extract()?
+        }
+        "leq" | "heq" => {
+            let summit = take(&mut kv, &["summit"])?.unwrap_or(0.0);
+            let bw = take(&mut kv, &["basewidth"])?.unwrap_or(0.0);
+            let sd = take(&mut kv, &["summit_delta", "summitdelta"])?.unwrap_or(0.0);
+            let min = take(&mut kv, &["minutil"])?.unwrap_or(0.0);
+            let max = take(&mut kv, &["maxutil"])?.unwrap_or(100.0);
+            ensure_no_unknown(&kv, kind)?;
+            if kind == "leq" {
+                let mut z = ZaicLeq::new(&domain, &var)?;
+                z.set_summit(summit)?;
+                z.set_basewidth(bw)?;
+                z.set_summit_delta(sd)?;
+                z.set_min_max_util(min, max)?;
+                z.extract()?
+            } else {
+                let mut z = ZaicHeq::new(&domain, &var)?;
+                z.set_summit(summit)?;
+                z.set_basewidth(bw)?;
+                z.set_summit_delta(sd)?;
+                z.set_min_max_util(min, max)?;
+                z.extract()?
+            }
+        }
+        other => bail!("unknown ZAIC kind '{other}' (peak, hdg, spd, leq or heq)"),
+    };
+    if let Some(w) = pwt {
+        if w < 0.0 {
+            bail!("pwt={w}: must not be negative");
+        }
+        f.set_pwt(w);
+    }
+    println!("{}", encode(&f)?);
+    return Ok(ExitCode::SUCCESS);
+
+    /// Take a numeric key (the first of its aliases present), so leftovers are unknown keys.
+    fn take(kv: &mut BTreeMap<String, String>, names: &[&str]) -> anyhow::Result<Option<f64>> {
+        for n in names {
+            if let Some(v) = kv.remove(*n) {
+                let x: f64 = v.parse().with_context(|| format!("{n}={v}: not a number"))?;
+                if !x.is_finite() {
+                    bail!("{n}={v}: not a finite number");
+                }
+                return Ok(Some(x));
+            }
+        }
+        Ok(None)
+    }
+
+    fn ensure_no_unknown(kv: &BTreeMap<String, String>, kind: &str) -> anyhow::Result<()> {
+        if let Some(k) = kv.keys().next() {
+            bail!("unknown parameter '{k}' for zaic {kind} (see mmocic ivp zaic --help)");
+        }
+        Ok(())
+    }
 }

@@ -87,14 +87,31 @@ pub fn couple_with(
     }
     let domain = m1.domain().union(m2.domain());
     let core = |e: crate::pdmap::PdMapError| BuildError::Core { builder: B, reason: e.to_string() };
-    let e1 = m1.embed(&domain).map_err(core)?;
-    let e2 = m2.embed(&domain).map_err(core)?;
-    let mut boxes: Vec<IvPBox> = Vec::with_capacity(e1.len() * e2.len());
-    for p in e1.boxes() {
-        for q in e2.boxes() {
-            if let Some(x) = p.intersect(q) {
-                boxes.push(x);
-            }
+    let (d1, d2) = (m1.domain().size(), m2.domain().size());
+    let degree = m1.degree();
+    // Product pieces written directly: this is exactly what embedding both maps (ivp.md §3.4)
+    // and intersecting every pair (i outer, j inner) yields, including the weight sums
+    // (`s + 0.0`, `0.0 + s`, `b1 + b2`), without the intermediate embedded maps.
+    let mut boxes: Vec<IvPBox> = Vec::with_capacity(m1.len() * m2.len());
+    let mut bounds = Vec::with_capacity(d1 + d2);
+    for p in m1.boxes() {
+        for q in m2.boxes() {
+            bounds.clear();
+            bounds.extend_from_slice(p.bounds());
+            bounds.extend_from_slice(q.bounds());
+            let wts = if degree == 0 {
+                vec![p.weights()[0] + q.weights()[0]]
+            } else {
+                let (pw, qw) = (p.weights(), q.weights());
+                let mut w = Vec::with_capacity(d1 + d2 + 1);
+                w.extend(pw[..d1].iter().map(|&s| s + 0.0));
+                w.extend(qw[..d2].iter().map(|&s| 0.0 + s));
+                w.push(pw[d1] + qw[d2]);
+                w
+            };
+            let b = IvPBox::new(bounds.clone(), degree, wts)
+                .map_err(|e| BuildError::Core { builder: B, reason: e.to_string() })?;
+            boxes.push(b);
         }
     }
     let mut map = PdMap::new(domain, boxes).map_err(core)?;

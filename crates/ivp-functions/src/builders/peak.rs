@@ -39,6 +39,28 @@ impl Default for PeakComponent {
     }
 }
 
+/// Per-component constants of the evaluation (computed once instead of per point; the same
+/// operands give the same bits).
+struct Prepared {
+    loc_summit_delta: f64,
+    peak_slope: f64,
+    edge: f64,
+    flank_slope: f64,
+}
+
+impl Prepared {
+    fn new(c: &PeakComponent) -> Self {
+        let loc_summit_delta = if c.peakwidth <= 0.0 { 0.0 } else { c.summitdelta };
+        let edge = c.maxutil - loc_summit_delta;
+        Prepared {
+            loc_summit_delta,
+            peak_slope: loc_summit_delta / c.peakwidth,
+            edge,
+            flank_slope: (edge - c.minutil) / c.basewidth,
+        }
+    }
+}
+
 /// MOOS-IvP `ZAIC_PEAK`: a piecewise-linear "peak" utility over one variable, with optional
 /// value wrap (headings) and several components combined by max or sum.
 ///
@@ -236,10 +258,11 @@ impl ZaicPeak {
         }
     }
 
-    /// Utility of component `sx` at index `ix` (MOOS `evalPoint(sx, ix)`).
-    fn eval_component(&self, c: &PeakComponent, ix: u32) -> f64 {
+    /// Utility of component `c` at index `ix` (MOOS `evalPoint(sx, ix)`), with the per-component
+    /// constants of [`Prepared`] (the same divisions MOOS-IvP performs per point, hoisted).
+    #[inline]
+    fn eval_component(&self, c: &PeakComponent, k: &Prepared, ix: u32) -> f64 {
         let a = &self.axis;
-        let loc_summit_delta = if c.peakwidth <= 0.0 { 0.0 } else { c.summitdelta };
         let dval = a.val(ix);
         let dist = if !self.value_wrap {
             if c.summit >= dval {
@@ -262,16 +285,13 @@ impl ZaicPeak {
             }
         };
         let mut r = if dist <= c.peakwidth {
-            if loc_summit_delta <= 0.0 {
+            if k.loc_summit_delta <= 0.0 {
                 c.maxutil
             } else {
-                let slope = loc_summit_delta / c.peakwidth;
-                c.maxutil - slope * dist
+                c.maxutil - k.peak_slope * dist
             }
         } else if dist <= c.peakwidth + c.basewidth {
-            let edge = c.maxutil - loc_summit_delta;
-            let slope = (edge - c.minutil) / c.basewidth;
-            edge - slope * (dist - c.peakwidth)
+            k.edge - k.flank_slope * (dist - c.peakwidth)
         } else {
             c.minutil
         };
@@ -286,17 +306,28 @@ impl ZaicPeak {
     pub fn sample_values(&self, maxval: bool) -> Vec<f64> {
         let n = self.axis.points;
         let mut v = Vec::with_capacity(n as usize);
-        for ix in 0..n {
-            let mut maximum = 0.0;
-            let mut total = 0.0;
-            for (sx, c) in self.comps.iter().enumerate() {
-                let d = self.eval_component(c, ix);
-                if sx == 0 || d > maximum {
-                    maximum = d;
-                }
-                total += d;
+        let prep: Vec<Prepared> = self.comps.iter().map(Prepared::new).collect();
+        if self.comps.len() == 1 {
+            let (c, k) = (&self.comps[0], &prep[0]);
+            for ix in 0..n {
+                let d = self.eval_component(c, k, ix);
+                // One component: its value is both the maximum and the sum (0.0 + d == d
+                // except for the sign of a zero, which the sum keeps as MOOS-IvP does).
+                v.push(if maxval { d } else { 0.0 + d });
             }
-            v.push(if maxval { maximum } else { total });
+        } else {
+            for ix in 0..n {
+                let mut maximum = 0.0;
+                let mut total = 0.0;
+                for (sx, (c, k)) in self.comps.iter().zip(&prep).enumerate() {
+                    let d = self.eval_component(c, k, ix);
+                    if sx == 0 || d > maximum {
+                        maximum = d;
+                    }
+                    total += d;
+                }
+                v.push(if maxval { maximum } else { total });
+            }
         }
         if self.summit_insist {
             for c in &self.comps {

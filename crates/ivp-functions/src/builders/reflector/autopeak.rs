@@ -71,8 +71,8 @@ pub(super) fn auto_peak<A: Aof + ?Sized>(
             let plat = pcs.plat[ti];
             pcs.push(&nlo, &nhi, plat);
             let ni = pcs.len() - 1;
-            fit_piece(reg, pcs, ti, aof, wtc);
-            fit_piece(reg, pcs, ni, aof, wtc);
+            fit_piece(reg, pcs, ti, aof, wtc, false);
+            fit_piece(reg, pcs, ni, aof, wtc, false);
             pq.insert(top, piece_max(pcs, ti));
             pq.insert(ni as i64, piece_max(pcs, ni));
             added += 1;

@@ -438,7 +438,7 @@ impl Reflector {
         let mut reg = Regressor::new(aof, tables, self.degree, p.strict_range);
         let wtc = pcs.wtc;
         for i in 0..pcs.len() {
-            let err = fit_piece(&mut reg, &mut pcs, i, aof, wtc);
+            let err = fit_piece(&mut reg, &mut pcs, i, aof, wtc, smart);
             pq.insert(i as i64, err);
         }
 
@@ -468,8 +468,8 @@ impl Reflector {
                         let plat = pcs.plat[wi];
                         pcs.push(&nlo, &nhi, plat);
                         let ni = pcs.len() - 1;
-                        let err1 = fit_piece(&mut reg, &mut pcs, wi, aof, wtc);
-                        let err2 = fit_piece(&mut reg, &mut pcs, ni, aof, wtc);
+                        let err1 = fit_piece(&mut reg, &mut pcs, wi, aof, wtc, true);
+                        let err2 = fit_piece(&mut reg, &mut pcs, ni, aof, wtc, true);
                         if !pcs.ibox(wi).is_point() {
                             pq.insert(worst, err1);
                         }
@@ -611,6 +611,7 @@ fn fit_piece<A: Aof + ?Sized>(
     i: usize,
     aof: &A,
     wtc: usize,
+    feedback: bool,
 ) -> f64 {
     let dim = pcs.dim;
     let known = match pcs.plat[i] {
@@ -626,7 +627,7 @@ fn fit_piece<A: Aof + ?Sized>(
     }
     let lo = &pcs.lo[i * dim..(i + 1) * dim];
     let hi = &pcs.hi[i * dim..(i + 1) * dim];
-    reg.fit(lo, hi, w)
+    reg.fit(lo, hi, w, feedback)
 }
 
 /// MOOS-IvP `genUnifBox`: edge lengths giving about `amount` uniform pieces (ivp.md §6.8.3).

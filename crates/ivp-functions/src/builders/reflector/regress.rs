@@ -8,8 +8,10 @@ pub(crate) struct Regressor<'a, A: Aof + ?Sized> {
     dim: usize,
     degree: u8,
     strict_range: bool,
-    /// Native value of every index, per dimension (`low + delta * j`).
-    tables: Vec<Vec<f64>>,
+    /// Native value of every index, all dimensions concatenated (`low + delta * j`).
+    table: Vec<f64>,
+    /// Start of each dimension in `table`.
+    offset: Vec<usize>,
     corners: usize,
     corner_pt: Vec<i32>,
     corner_val: Vec<f64>,
@@ -25,12 +27,19 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
     pub(crate) fn new(aof: &'a A, tables: Vec<Vec<f64>>, degree: u8, strict_range: bool) -> Self {
         let dim = tables.len();
         let corners = 1usize << dim;
+        let mut offset = Vec::with_capacity(dim);
+        let mut table = Vec::with_capacity(tables.iter().map(Vec::len).sum());
+        for t in &tables {
+            offset.push(table.len());
+            table.extend_from_slice(t);
+        }
         Regressor {
             aof,
             dim,
             degree,
             strict_range,
-            tables,
+            table,
+            offset,
             corners,
             corner_pt: vec![0; corners * dim],
             corner_val: vec![0.0; corners],
@@ -46,7 +55,7 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
     #[inline]
     fn eval_idx(&mut self) -> f64 {
         for d in 0..self.dim {
-            self.nat[d] = self.tables[d][self.idx[d] as usize];
+            self.nat[d] = self.table[self.offset[d] + self.idx[d] as usize];
         }
         self.evals += 1;
         let v = self.aof.eval(&self.idx, &self.nat);
@@ -101,8 +110,8 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
     }
 
     /// Fit the piece `[lo, hi]`, write its weights (`dim + 1` for degree 1, one for degree 0)
-    /// into `w`, and return the fit error.
-    pub(crate) fn fit(&mut self, lo: &[i32], hi: &[i32], w: &mut [f64]) -> f64 {
+    /// into `w`, and return the fit error if `feedback` (else 0, as MOOS-IvP).
+    pub(crate) fn fit(&mut self, lo: &[i32], hi: &[i32], w: &mut [f64], feedback: bool) -> f64 {
         self.set_corners(lo, hi);
         let center_flag = self.center(lo, hi);
         let mut center_val = 0.0;
@@ -111,7 +120,7 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
             center_val = self.eval_idx();
         }
         if self.degree == 0 {
-            return self.fit0(center_flag, center_val, w);
+            return self.fit0(center_flag, center_val, w, feedback);
         }
         let dim = self.dim;
         let corners = self.corners;
@@ -205,6 +214,9 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
         }
         w[..dim].copy_from_slice(&self.slopes);
         w[dim] = avg;
+        if !feedback {
+            return 0.0;
+        }
         let mut err = 0.0;
         for i in 0..corners {
             let mut lin = avg;
@@ -225,7 +237,7 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
         err.sqrt() / count as f64
     }
 
-    fn fit0(&mut self, center_flag: bool, center_val: f64, w: &mut [f64]) -> f64 {
+    fn fit0(&mut self, center_flag: bool, center_val: f64, w: &mut [f64], feedback: bool) -> f64 {
         let mut val = 0.0;
         for i in 0..self.corners {
             val += self.corner_val[i];
@@ -237,6 +249,9 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
         }
         val /= denom;
         w[0] = val;
+        if !feedback {
+            return 0.0;
+        }
         let mut err = 0.0;
         for i in 0..self.corners {
             let d = self.corner_val[i] - val;
