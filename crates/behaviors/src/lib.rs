@@ -14,20 +14,28 @@
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
 pub mod contact_state;
+pub mod behavior;
 pub mod cpa;
 pub mod extrapolation;
 pub mod follow_com;
 pub mod geom;
+pub mod helm;
+pub mod info_buffer;
 pub mod network;
 pub mod node_record;
 pub mod polygon;
+pub mod registry;
 pub mod sensor;
 pub mod waypoint_engine;
 
 pub use contact_state::{ContactState, Pose};
+pub use behavior::{Behavior, BehaviorCore, HelmContext, ParamError};
 pub use cpa::CpaEngine;
 pub use extrapolation::{ContactFix, LinearExtrapolator};
+pub use helm::{BehaviorSet, Helm, HelmConfig, Mail, Posting};
+pub use info_buffer::{InfoBuffer, Value};
 pub use network::{Network, NetworkError, NetworkFileError, PolicyOutput, WeightFormat};
 pub use polygon::{Polygon, RangeCache};
+pub use registry::Registry;
 pub use sensor::{SectorSense, SectorSenseConfig, SectorSensor};
 pub use waypoint_engine::{WaypointEngine, WaypointStatus};
