@@ -161,6 +161,12 @@ struct Workspace {
     gr: Vec<(i32, i32)>,
     odo: Vec<i32>,
     pt: Vec<i32>,
+    /// Rasterized best total per grid point, per-point coverage stamp, scratch.
+    raster: Vec<f64>,
+    cov: Vec<u32>,
+    scratch: Vec<f64>,
+    /// Candidate leaves (piece tuples, flattened n per leaf).
+    cand: Vec<u32>,
 }
 
 impl IvPProblem {
@@ -336,9 +342,51 @@ impl IvPProblem {
     pub fn solve(&mut self) -> Result<Decision, SolveError> {
         self.prepare()?;
         let ws = &mut self.ws;
-        build_cells(ws);
-        let seed = seed_value(ws, &self.hints);
         let n = ws.aligned.len();
+        match raster_search(ws) {
+            Some(true) => {}
+            Some(false) => return Err(SolveError::Infeasible),
+            None => self::dfs_search(ws, &self.hints),
+        }
+        if !ws.have_best {
+            return Err(SolveError::Infeasible);
+        }
+        // Would the original's cheaper bound have kept the winning path? (ivp.md §7.2)
+        if !path_survives_cheap_bounds(ws, n) {
+            tracing::debug!("IvP solve: winning path is at the edge of the original bound; running the faithful solver");
+            reference_search(ws);
+            let mut d = decision(ws)?;
+            d.used_reference = true;
+            return Ok(d);
+        }
+        decision(ws)
+    }
+
+    /// Like [`solve`](Self::solve) but always with the pruned depth-first search (no grid
+    /// rasterization). Same result; exposed for tests and benchmarks.
+    pub fn solve_dfs(&mut self) -> Result<Decision, SolveError> {
+        self.prepare()?;
+        let ws = &mut self.ws;
+        let n = ws.aligned.len();
+        self::dfs_search(ws, &self.hints);
+        if !ws.have_best {
+            return Err(SolveError::Infeasible);
+        }
+        if !path_survives_cheap_bounds(ws, n) {
+            reference_search(ws);
+            let mut d = decision(ws)?;
+            d.used_reference = true;
+            return Ok(d);
+        }
+        decision(ws)
+    }
+}
+
+/// Pruned DFS in the original order (cell suffix bounds, seed).
+fn dfs_search(ws: &mut Workspace, hints: &[Vec<f64>]) {
+    {
+        build_cells(ws);
+        let seed = seed_value(ws, hints);
         let found = match seed {
             Some(s) => {
                 ws.best_v = s;
@@ -355,20 +403,10 @@ impl IvPProblem {
             ws.strict = true;
             fast_level1(ws);
         }
-        if !ws.have_best {
-            return Err(SolveError::Infeasible);
-        }
-        // Would the original's cheaper bound have kept the winning path? (ivp.md §7.2)
-        if !path_survives_cheap_bounds(ws, n) {
-            tracing::debug!("IvP solve: winning path is at the edge of the original bound; running the faithful solver");
-            reference_search(ws);
-            let mut d = decision(ws)?;
-            d.used_reference = true;
-            return Ok(d);
-        }
-        decision(ws)
     }
+}
 
+impl IvPProblem {
     /// Faithful emulation of MOOS-IvP's branch and bound (ivp.md §7.2).
     pub fn solve_reference(&mut self) -> Result<Decision, SolveError> {
         self.prepare()?;
@@ -983,4 +1021,279 @@ fn decision(ws: &Workspace) -> Result<Decision, SolveError> {
         pieces,
         used_reference: false,
     })
+}
+
+// ------------------------------------------------------------------------------------------
+// Exact search by rasterization (used when every bound is inclusive and the grid is small)
+
+/// Largest grid rasterized by [`raster_search`].
+const RASTER_MAX_POINTS: f64 = 4.0e6;
+
+/// Exact search through the grid points: rasterize `S(p)` = sum over functions of the best
+/// piece value at `p`; every leaf attaining the maximum has its `maxPt` corner among the
+/// points within the rounding margin of `max S`; enumerate the leaves through those points,
+/// compute their values exactly as the original does, and keep the first one in the
+/// original's DFS order among those with the largest value.
+///
+/// Returns None when not applicable (exclusive bounds, whose `maxVal` corner may lie outside
+/// the box; grid too large; too many candidate leaves), Some(false) if no point is covered by
+/// every function, Some(true) with the winner recorded in the workspace.
+fn raster_search(ws: &mut Workspace) -> Option<bool> {
+    let dim = ws.dom.size();
+    let n = ws.aligned.len();
+    let total = ws.dom.total_points();
+    if dim == 0 || total > RASTER_MAX_POINTS {
+        return None;
+    }
+    let total = total as usize;
+    if ws
+        .aligned
+        .iter()
+        .any(|m| m.boxes().iter().any(|b| b.bounds().iter().any(|x| !x.lo_incl || !x.hi_incl)))
+    {
+        return None;
+    }
+    let pts: Vec<usize> = (0..dim).map(|d| ws.dom.points(d) as usize).collect();
+    let mut stride = vec![1usize; dim];
+    for d in (0..dim - 1).rev() {
+        stride[d] = stride[d + 1] * pts[d + 1];
+    }
+    ws.raster.clear();
+    ws.raster.resize(total, 0.0);
+    ws.cov.clear();
+    ws.cov.resize(total, 0);
+    let mut scale = 1.0f64;
+    for (fi, m) in ws.aligned.iter().enumerate() {
+        scale += m.max_wt().abs().max(m.min_wt().abs());
+        let area: usize = m
+            .boxes()
+            .iter()
+            .map(|b| b.bounds().iter().map(|x| (x.hi - x.lo + 1) as usize).product::<usize>())
+            .sum();
+        let stamp = fi as u32 + 1;
+        if area == total {
+            // Likely an exact partition: add directly, checking for double coverage.
+            let mut overlap = false;
+            for b in m.boxes() {
+                fill_box(b, &stride, |idx, v| {
+                    if ws.cov[idx] == stamp {
+                        overlap = true;
+                    }
+                    ws.cov[idx] = stamp;
+                    ws.raster[idx] += v;
+                });
+                if overlap {
+                    return None;
+                }
+            }
+        } else {
+            // Overlaps and/or gaps: per-point max of this function, uncovered = -inf.
+            ws.scratch.clear();
+            ws.scratch.resize(total, f64::NEG_INFINITY);
+            for b in m.boxes() {
+                let sc = &mut ws.scratch;
+                fill_box(b, &stride, |idx, v| {
+                    if v > sc[idx] {
+                        sc[idx] = v;
+                    }
+                });
+            }
+            for (r, v) in ws.raster.iter_mut().zip(&ws.scratch) {
+                *r += *v;
+            }
+        }
+    }
+    let max = ws.raster.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if max == f64::NEG_INFINITY {
+        return Some(false);
+    }
+    let margin = scale * 1e-11;
+    let thr = max - margin;
+    // Candidate leaves: every tuple of pieces containing a near-maximal point.
+    ws.cand.clear();
+    let mut p = vec![0i32; dim];
+    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for idx in 0..total {
+        if ws.raster[idx] < thr {
+            continue;
+        }
+        let mut rem = idx;
+        for d in 0..dim {
+            p[d] = (rem / stride[d]) as i32;
+            rem %= stride[d];
+        }
+        let mut combos = 1usize;
+        for (k, m) in ws.aligned.iter().enumerate() {
+            lists[k].clear();
+            let g = m.grid();
+            let mut gi = 0usize;
+            for d in 0..dim {
+                gi += (p[d] / g.edge[d]) as usize * g.stride[d];
+            }
+            for &pi in g.gel_items(gi) {
+                if m.boxes()[pi as usize].contains(&p) {
+                    lists[k].push(pi);
+                }
+            }
+            combos = combos.saturating_mul(lists[k].len());
+        }
+        if combos == 0 {
+            continue;
+        }
+        if combos > 4096 || ws.cand.len() / n > 1 << 16 {
+            return None;
+        }
+        let mut sel = vec![0usize; n];
+        loop {
+            for k in 0..n {
+                ws.cand.push(lists[k][sel[k]]);
+            }
+            let mut k = n;
+            let mut more = false;
+            while k > 0 {
+                k -= 1;
+                if sel[k] + 1 < lists[k].len() {
+                    sel[k] += 1;
+                    more = true;
+                    break;
+                }
+                sel[k] = 0;
+            }
+            if !more {
+                break;
+            }
+        }
+    }
+    if ws.cand.is_empty() {
+        return None;
+    }
+    // Deduplicate tuples.
+    let mut tuples: Vec<&[u32]> = ws.cand.chunks(n).collect();
+    tuples.sort_unstable();
+    tuples.dedup();
+    let tuples: Vec<Vec<u32>> = tuples.into_iter().map(|t| t.to_vec()).collect();
+    // Exact value of each candidate leaf, as the original computes it.
+    let mut best: Vec<Vec<u32>> = Vec::new();
+    let mut best_v = f64::NEG_INFINITY;
+    for t in &tuples {
+        let Some(v) = leaf_value(ws, t) else { continue };
+        if best.is_empty() || v > best_v {
+            best.clear();
+            best.push(t.clone());
+            best_v = v;
+        } else if v == best_v {
+            best.push(t.clone());
+        }
+    }
+    if best.is_empty() {
+        return None;
+    }
+    // First in the original's DFS order.
+    let mut winner = best[0].clone();
+    for t in &best[1..] {
+        if dfs_before(ws, t, &winner) {
+            winner = t.clone();
+        }
+    }
+    // Record it like the search does.
+    let v = leaf_value(ws, &winner)?;
+    ws.path.copy_from_slice(&winner);
+    record_leaf(ws, v);
+    Some(true)
+}
+
+/// Visit every grid point of box `b` (inclusive bounds) with its flattened index and the
+/// piece's value there.
+#[inline]
+fn fill_box(b: &IvPBox, stride: &[usize], mut f: impl FnMut(usize, f64)) {
+    let bb = b.bounds();
+    let dim = bb.len();
+    let w0 = b.intercept();
+    if dim == 2 {
+        let (s0, s1) = (b.slope(0), b.slope(1));
+        for x in bb[0].lo..=bb[0].hi {
+            let base = w0 + s0 * f64::from(x);
+            let row = x as usize * stride[0];
+            for y in bb[1].lo..=bb[1].hi {
+                f(row + y as usize, base + s1 * f64::from(y));
+            }
+        }
+        return;
+    }
+    let mut cur: Vec<i32> = bb.iter().map(|x| x.lo).collect();
+    loop {
+        let mut v = w0;
+        let mut idx = 0usize;
+        for d in 0..dim {
+            v += b.slope(d) * f64::from(cur[d]);
+            idx += cur[d] as usize * stride[d];
+        }
+        f(idx, v);
+        let mut d = dim;
+        let mut more = false;
+        while d > 0 {
+            d -= 1;
+            if cur[d] < bb[d].hi {
+                cur[d] += 1;
+                more = true;
+                break;
+            }
+            cur[d] = bb[d].lo;
+        }
+        if !more {
+            return;
+        }
+    }
+}
+
+/// Value of the leaf made of the given pieces (one per function), computed as the original:
+/// node boxes intersected in function order, weights summed node-first, then `maxVal`.
+/// Leaves the leaf box in node level `n`. None if the sequence does not intersect.
+fn leaf_value(ws: &mut Workspace, t: &[u32]) -> Option<f64> {
+    let dim = ws.dom.size();
+    let n = ws.aligned.len();
+    {
+        let q = &ws.aligned[0].boxes()[t[0] as usize];
+        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+        load_level1(nb, nw, dim, q);
+    }
+    for k in 1..n {
+        let q = &ws.aligned[k].boxes()[t[k] as usize];
+        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+        if !intersect_into(nb, nw, dim, k, q) {
+            return None;
+        }
+    }
+    Some(box_max_val(&ws.nb[n * dim..(n + 1) * dim], &ws.nw[n * (dim + 1)..(n + 1) * (dim + 1)]))
+}
+
+/// True if leaf `a` comes before leaf `b` in the original's DFS order.
+fn dfs_before(ws: &mut Workspace, a: &[u32], b: &[u32]) -> bool {
+    let Some(k) = (0..a.len()).find(|&k| a[k] != b[k]) else { return false };
+    if k == 0 {
+        return a[0] < b[0];
+    }
+    // Same prefix: rebuild node k and compare positions in F_k's query for it.
+    let dim = ws.dom.size();
+    {
+        let q = &ws.aligned[0].boxes()[a[0] as usize];
+        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+        load_level1(nb, nw, dim, q);
+    }
+    for j in 1..k {
+        let q = &ws.aligned[j].boxes()[a[j] as usize];
+        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+        if !intersect_into(nb, nw, dim, j, q) {
+            return false;
+        }
+    }
+    query(ws, k, k);
+    let kids = &ws.kids[k];
+    let pa = kids.iter().position(|&x| x == a[k]);
+    let pb = kids.iter().position(|&x| x == b[k]);
+    match (pa, pb) {
+        (Some(x), Some(y)) => x < y,
+        (Some(_), None) => true,
+        _ => false,
+    }
 }
