@@ -386,3 +386,33 @@ fn all_fixture_files_are_covered() {
         "a new fixture file appeared: add a structural test for it"
     );
 }
+
+/// `mmocic check` semantics on the fixtures: no errors with the launch macro values.
+#[test]
+fn check_reports_no_errors_on_fixtures() {
+    use mission_files::check::{check_file, CheckOptions};
+    let d = common::data_dir();
+    let cases: Vec<(PathBuf, &[&str])> = vec![
+        (d.join("missions-moos-ivp/s1_alpha/alpha.moos"), &[]),
+        (d.join("missions-moos-ivp/s1_alpha/alpha.bhv"), &[]),
+        (learn_dir().join("meta_vehicle.moos"), VEHICLE),
+        (learn_dir().join("meta_vehicle.bhv"), VEHICLE),
+        (learn_dir().join("meta_shoreside.moos"), SHORE),
+    ];
+    for (f, macros) in cases {
+        let opts = CheckOptions {
+            macros: macros.iter().map(|s| s.to_string()).collect(),
+            ..CheckOptions::default()
+        };
+        let diags = check_file(&f, &opts);
+        let errors: Vec<String> =
+            diags.iter().filter(|d| d.is_error()).map(|d| d.to_string()).collect();
+        assert!(errors.is_empty(), "{}: {errors:#?}", f.display());
+    }
+    // Without the macros the vehicle template has undefined macros: errors at the template lines.
+    let diags = check_file(&learn_dir().join("meta_vehicle.moos"), &CheckOptions::default());
+    let port = diags.iter().find(|d| d.message.contains("MOOS_PORT")).unwrap();
+    assert!(port.is_error());
+    assert_eq!(port.location.line, 2);
+    assert!(port.location.file.ends_with("meta_vehicle.moos"));
+}
