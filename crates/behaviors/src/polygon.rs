@@ -12,7 +12,7 @@
 //!   used by the op-region recovery objective.
 
 use crate::geom::{
-    angle360, angle_diff, dist_point_to_point, dist_point_to_seg, project_point, rel_ang,
+    angle360, angle_diff, dist_point_to_point, dist_point_to_seg, port_turn, project_point, rel_ang,
 };
 use thiserror::Error;
 
@@ -672,11 +672,25 @@ pub fn dist_point_to_seg_ray(
     }
 }
 
+/// Direction of the recovery turn BHV_OpRegionV24 commits to while its
+/// current heading does not point at the save polygon.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TurnCommitment {
+    /// No commitment (the current heading's ray hits the polygon).
+    None,
+    /// Committed to a port turn: starboard-turn courses are masked.
+    Left,
+    /// Committed to a starboard turn: port-turn courses are masked.
+    Right,
+}
+
 /// Per-course ray distances to a polygon and their normalisation
-/// (BHV_OpRegionV24 recovery, behaviors.md §7.4).
+/// (BHV_OpRegionV24 `updateRangeCache`, behaviors.md §7.4).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RangeCache {
-    /// D(h): distance along the ray at integer course h, −1 if it misses.
+    /// The evaluated course values (the helm's course domain values).
+    pub headings: Vec<f64>,
+    /// D(h): distance along the ray at each course, −1 if it misses.
     pub dist: Vec<f64>,
     /// N(h) = 100·(Dmax − D(h))/(Dmax − Dmin) for hitting rays, else 0
     /// (all zero if no ray hits or Dmin ≥ Dmax).
@@ -688,39 +702,112 @@ pub struct RangeCache {
 }
 
 impl RangeCache {
-    /// Computes the cache for ownship at `(osx, osy)` and courses `0..courses`
-    /// (360 in the mission's 1° domain; course k is `k·360/courses`).
-    pub fn new(poly: &Polygon, osx: f64, osy: f64, courses: usize) -> RangeCache {
-        let mut dist = Vec::with_capacity(courses);
+    /// Computes the cache for ownship at `(osx, osy)` over the mission's
+    /// course domain `course:0:359:360` (integer courses 0..359).
+    pub fn new(poly: &Polygon, osx: f64, osy: f64) -> RangeCache {
+        let headings: Vec<f64> = (0..360).map(|k| k as f64).collect();
+        Self::with_headings(poly, osx, osy, &headings)
+    }
+
+    /// Computes the cache for arbitrary course values (the domain's `getVal`s).
+    pub fn with_headings(poly: &Polygon, osx: f64, osy: f64, headings: &[f64]) -> RangeCache {
+        let dist: Vec<f64> = headings.iter().map(|&h| poly.dist_along_ray(osx, osy, h)).collect();
         let mut min_dist = -1.0;
         let mut max_dist = -1.0;
-        for k in 0..courses {
-            let h = k as f64 * 360.0 / courses as f64;
-            let d = poly.dist_along_ray(osx, osy, h);
-            if d >= 0.0 {
-                if min_dist < 0.0 || d < min_dist {
+        for &d in &dist {
+            if d != -1.0 {
+                if min_dist == -1.0 || d < min_dist {
                     min_dist = d;
                 }
-                if max_dist < 0.0 || d > max_dist {
+                if max_dist == -1.0 || d > max_dist {
                     max_dist = d;
                 }
             }
-            dist.push(d);
         }
-        let mut norm = vec![0.0; courses];
-        if min_dist >= 0.0 && min_dist < max_dist {
+        let mut norm = vec![0.0; headings.len()];
+        if min_dist != -1.0 && max_dist != -1.0 && min_dist < max_dist {
+            let range = max_dist - min_dist;
             for (n, d) in norm.iter_mut().zip(&dist) {
-                if *d >= 0.0 {
-                    *n = 100.0 * (max_dist - d) / (max_dist - min_dist);
+                if *d != -1.0 {
+                    *n = 100.0 * (max_dist - d) / range;
                 }
             }
         }
-        RangeCache { dist, norm, min_dist, max_dist }
+        RangeCache { headings: headings.to_vec(), dist, norm, min_dist, max_dist }
     }
 
-    /// Courses (indices) whose ray hits the polygon.
+    /// Indices of the courses whose ray hits the polygon.
     pub fn hitting(&self) -> impl Iterator<Item = usize> + '_ {
-        self.dist.iter().enumerate().filter(|(_, d)| **d >= 0.0).map(|(i, _)| i)
+        self.dist.iter().enumerate().filter(|(_, d)| **d != -1.0).map(|(i, _)| i)
+    }
+
+    /// `norm` with every port turn from `osh` masked to 0 (`norm_no_lft`).
+    pub fn norm_no_left(&self, osh: f64) -> Vec<f64> {
+        self.headings
+            .iter()
+            .zip(&self.norm)
+            .map(|(&h, &n)| if port_turn(osh, h) { 0.0 } else { n })
+            .collect()
+    }
+
+    /// `norm` with every starboard turn from `osh` masked to 0 (`norm_no_rgt`).
+    pub fn norm_no_right(&self, osh: f64) -> Vec<f64> {
+        self.headings
+            .iter()
+            .zip(&self.norm)
+            .map(|(&h, &n)| if port_turn(osh, h) { n } else { 0.0 })
+            .collect()
+    }
+
+    /// The turn toward the hitting course closest to `osh`
+    /// (`determineInitialTurn`; first such course on ties). With no hitting
+    /// course the original compares against course 0.
+    pub fn initial_turn(&self, osh: f64) -> TurnCommitment {
+        let mut lowest = -1.0;
+        let mut hdg = 0.0;
+        for i in self.hitting() {
+            let h = self.headings[i];
+            let d = angle_diff(osh, h);
+            if lowest == -1.0 || d < lowest {
+                lowest = d;
+                hdg = h;
+            }
+        }
+        let right = if osh < hdg { hdg - osh < 180.0 } else { osh - hdg >= 180.0 };
+        if right {
+            TurnCommitment::Right
+        } else {
+            TurnCommitment::Left
+        }
+    }
+
+    /// One iteration of the commitment rule: if the current heading's ray
+    /// hits `poly`, no commitment; else keep an existing commitment or
+    /// commit to [`Self::initial_turn`].
+    pub fn update_commitment(
+        &self,
+        poly: &Polygon,
+        osx: f64,
+        osy: f64,
+        osh: f64,
+        current: TurnCommitment,
+    ) -> TurnCommitment {
+        if poly.dist_along_ray(osx, osy, osh) != -1.0 {
+            TurnCommitment::None
+        } else if current == TurnCommitment::None {
+            self.initial_turn(osh)
+        } else {
+            current
+        }
+    }
+
+    /// The course values of the recovery heading function for a commitment.
+    pub fn course_values(&self, osh: f64, commitment: TurnCommitment) -> Vec<f64> {
+        match commitment {
+            TurnCommitment::Left => self.norm_no_right(osh),
+            TurnCommitment::Right => self.norm_no_left(osh),
+            TurnCommitment::None => self.norm.clone(),
+        }
     }
 }
 

@@ -4,7 +4,7 @@
 
 mod core_common;
 
-use behaviors::polygon::{Polygon, RangeCache};
+use behaviors::polygon::{Polygon, RangeCache, TurnCommitment};
 use core_common::{close_printed, read_golden};
 
 /// The core polygon the golden was generated with. Its printed bounding-box
@@ -80,7 +80,7 @@ fn opregion_geometry_golden() {
     assert!(close_printed(save.dist_to_point(ox, oy), raw.parse().expect("d"), 4), "dist_to_poly");
 
     // Range cache from (70,10) toward the save polygon.
-    let rc = RangeCache::new(&save, ox, oy, 360);
+    let rc = RangeCache::new(&save, ox, oy);
     let l = lines.iter().find(|l| l.starts_with("closest=")).expect("closest line");
     assert!(
         close_printed(rc.min_dist, after(l, "closest=").parse().expect("c"), 4),
@@ -108,4 +108,15 @@ fn opregion_geometry_golden() {
         n += 1;
     }
     assert_eq!(n, 10);
+
+    // Turn commitment: heading 45 (driving out NE) misses the polygon; the
+    // closest hitting course is 160 (a starboard turn of 115 deg).
+    assert_eq!(save.dist_along_ray(ox, oy, 45.0), -1.0);
+    let c = rc.update_commitment(&save, ox, oy, 45.0, TurnCommitment::None);
+    assert_eq!(c, TurnCommitment::Right);
+    let v = rc.course_values(45.0, c);
+    assert_eq!(v[250], 0.0, "port turn from 45 masked");
+    assert!(rc.norm[250] > 0.0);
+    assert_eq!(v[200], rc.norm[200], "starboard turn from 45 kept");
+    assert_eq!(rc.update_commitment(&save, ox, oy, 200.0, c), TurnCommitment::None);
 }
