@@ -217,23 +217,6 @@ fn remainder(p: &IBox, r: &IBox, out: &mut Vec<IBox>) {
     out[start..].reverse();
 }
 
-/// Pieces of `p` outside every region of `regions` (applied in order).
-fn remainder_all(p: &IBox, regions: &[IBox]) -> Vec<IBox> {
-    let mut parts = vec![p.clone()];
-    for r in regions {
-        let mut next = Vec::with_capacity(parts.len() + 4);
-        for q in &parts {
-            if q.intersects(r) {
-                remainder(q, r, &mut next);
-            } else {
-                next.push(q.clone());
-            }
-        }
-        parts = next;
-    }
-    parts
-}
-
 /// Split `b` along dimension `d` at `lo + (len + 1) / 2`: `b` keeps the lower part, the upper
 /// part is returned. None if that edge has a single point.
 fn cut(lo: &mut [i32], hi: &mut [i32], d: usize) -> Option<(Vec<i32>, Vec<i32>)> {
@@ -534,26 +517,32 @@ impl Reflector {
                 }
             }
         }
-        let regions: Vec<IBox> = accepted.iter().map(|(r, _)| r.clone()).collect();
+        // As RT_UniformX: subtract every plateau, then every basin, from the whole piece list
+        // in turn; pieces touching the region are removed and their remainders outside it are
+        // appended at the end of the list; then one piece per plateau, one per basin.
         let dim = pcs.dim;
-        let mut out = Pieces::new(dim, self.degree, pcs.len() + regions.len() * 4);
-        let mut tail: Vec<IBox> = Vec::new();
-        for i in 0..pcs.len() {
-            if regions.iter().any(|r| pcs.touches(i, r)) {
-                tail.extend(remainder_all(&pcs.ibox(i), &regions));
-            } else {
-                out.push(pcs.lo(i), pcs.hi(i), 0);
-            }
-        }
-        for t in &tail {
-            out.push(&t.lo, &t.hi, 0);
-        }
-        for want in [1i8, -1i8] {
-            for (r, plat) in &accepted {
-                if *plat == want {
-                    out.push(&r.lo, &r.hi, *plat);
+        let mut list: Vec<IBox> = (0..pcs.len()).map(|i| pcs.ibox(i)).collect();
+        let mut order: Vec<&(IBox, i8)> = accepted.iter().filter(|(_, p)| *p > 0).collect();
+        order.extend(accepted.iter().filter(|(_, p)| *p < 0));
+        for (r, _) in &order {
+            let mut keep = Vec::with_capacity(list.len());
+            let mut rem = Vec::new();
+            for b in list {
+                if b.intersects(r) {
+                    remainder(&b, r, &mut rem);
+                } else {
+                    keep.push(b);
                 }
             }
+            keep.extend(rem);
+            list = keep;
+        }
+        let mut out = Pieces::new(dim, self.degree, list.len() + order.len());
+        for b in &list {
+            out.push(&b.lo, &b.hi, 0);
+        }
+        for (r, plat) in order {
+            out.push(&r.lo, &r.hi, *plat);
         }
         Ok(out)
     }
