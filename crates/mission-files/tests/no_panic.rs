@@ -94,12 +94,7 @@ fn mutate(rng: &mut ChaCha8Rng, text: &str) -> String {
             }
             1 => {
                 let a = pick(rng);
-                let b = boundaries
-                    .iter()
-                    .copied()
-                    .filter(|b| *b >= a && *b <= a + 24)
-                    .last()
-                    .unwrap_or(a);
+                let b = boundaries.iter().copied().rfind(|b| *b >= a && *b <= a + 24).unwrap_or(a);
                 s.replace_range(a..b, "");
             }
             2 | 3 | 5 => {
