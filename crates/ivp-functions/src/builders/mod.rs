@@ -17,6 +17,37 @@
 //! | `ZAIC_Vector` | [`ZaicVector`] |
 //! | `OF_Coupler` | [`couple`] |
 //! | `OF_Reflector` | [`Reflector`] with an [`Aof`] |
+//!
+//! # Typical helm-side use
+//!
+//! A COLREGs-style behavior parses its build info once and, every iteration, hands the reflector
+//! a cheap closure over native `(course, speed)` values that captures the iteration's geometry
+//! (no allocation per sample: the reflector passes reusable slices):
+//!
+//! ```
+//! use ivp_functions::builders::{AofNative, Reflector};
+//! use ivp_functions::IvPDomain;
+//!
+//! let helm = IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").unwrap();
+//! let mut refl = Reflector::new(&helm).unwrap();
+//! refl.set_params("uniform_grid = course:9,speed:6 # uniform_piece = discrete@course:3,speed:3")
+//!     .unwrap();
+//! // Per iteration: state computed once, captured by reference.
+//! let (cn_bearing, min_util, max_util) = (40.0_f64, 10.0, 13.0);
+//! let aof = AofNative(|v: &[f64]| {
+//!     // stand-in for a CPA distance as a function of candidate course v[0], speed v[1]
+//!     let off = (v[0] - cn_bearing).abs().min(360.0 - (v[0] - cn_bearing).abs());
+//!     let cpa = off / 10.0 + v[1];
+//!     if cpa < min_util { 0.0 } else if cpa > max_util { 100.0 }
+//!     else { 25.0 + 75.0 * (cpa - min_util) / (max_util - min_util) }
+//! });
+//! let mut f = refl.build(&aof, true).unwrap(); // normalized to [0, 100]
+//! f.set_pwt(175.0);
+//! assert_eq!(f.pdmap().len(), 120 * 11);
+//! ```
+//!
+//! `Reflector::build` takes `&self`, so one parsed reflector can serve several threads; the
+//! helm's ~11 reflector functions per iteration can be built in parallel by the caller.
 
 use thiserror::Error;
 
