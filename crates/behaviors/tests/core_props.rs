@@ -8,6 +8,7 @@ use behaviors::sensor::SectorSensor;
 use proptest::prelude::*;
 
 /// CPA over [0, tol] computed directly from the relative motion.
+#[allow(clippy::too_many_arguments)]
 fn direct_cpa(
     osx: f64,
     osy: f64,
