@@ -190,6 +190,19 @@ fn heq_top_leaves_last_index_uncovered_as_moos() {
 }
 
 #[test]
+fn leq_summit_at_zero_leaves_index_zero_uncovered_as_moos() {
+    // The public ZAIC_LEQ source builds its first piece only if the summit index is > 0.
+    let mut z = ZaicLeq::new(&helm(), "speed").unwrap();
+    z.set_summit(0.0).unwrap();
+    z.set_basewidth(0.5).unwrap();
+    let f = z.extract().unwrap();
+    let cov = coverage(&f);
+    assert_eq!(cov[0], 0);
+    assert!(cov[1..].iter().all(|&c| c == 1));
+    assert!((f.eval(&[1]) - 80.0).abs() < 1e-9);
+}
+
+#[test]
 fn vector_validation() {
     let dom = helm();
     let mut z = ZaicVector::new(&dom, "speed").unwrap();

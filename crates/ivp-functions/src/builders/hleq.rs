@@ -118,13 +118,24 @@ impl Hleq {
         let b = self.idx(self.summit + self.basewidth);
         let a = self.idx(self.summit).min(b);
         let mut out = Vec::with_capacity(4);
-        let mut p1 = LinearPiece { lo: 0, hi: a, slope: BREAK_TIES, intercept: self.maxutil };
-        let point = (self.summit_delta > 0.0 && a > 1).then(|| {
-            p1.hi = a - 1;
-            LinearPiece { lo: a, hi: a, slope: 0.0, intercept: self.maxutil + self.summit_delta }
-        });
-        out.push(p1);
-        out.extend(point);
+        // MOOS-IvP compatibility (defect reproduced; ivp.md §6.5 omits the condition, the
+        // public source has it): the first piece exists only when the summit index is above 0,
+        // so a summit mapping to index 0 leaves index 0 covered by no piece (mirror image of
+        // ZAIC_HEQ's uncovered top index).
+        if a > 0 {
+            let mut p1 = LinearPiece { lo: 0, hi: a, slope: BREAK_TIES, intercept: self.maxutil };
+            let point = (self.summit_delta > 0.0 && a > 1).then(|| {
+                p1.hi = a - 1;
+                LinearPiece {
+                    lo: a,
+                    hi: a,
+                    slope: 0.0,
+                    intercept: self.maxutil + self.summit_delta,
+                }
+            });
+            out.push(p1);
+            out.extend(point);
+        }
         if a < b {
             let slope = -(self.maxutil - self.minutil) / self.ibw();
             let intercept = if a > 0 {
@@ -239,7 +250,7 @@ hleq_type!(
     /// 1e-5 downward tilt).
     ///
     /// MOOS-IvP compatibility: indices ignore the domain low (correct for domains starting at 0
-    /// only), as in the original.
+    /// only), and a summit on index 0 leaves that index uncovered, as in the original.
     ///
     /// ```
     /// use ivp_functions::builders::ZaicLeq;

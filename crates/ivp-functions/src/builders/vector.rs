@@ -110,9 +110,20 @@ impl ZaicVector {
         }
         let mut pairs: Vec<(f64, f64)> =
             self.domain_vals.iter().copied().zip(self.range_vals.iter().copied()).collect();
-        if pairs.windows(2).any(|w| w[1].0 < w[0].0) {
-            // Stable: equal values keep their order (the original's selection of the first
-            // smallest remaining).
+        // As MOOS-IvP: the order is checked on the values clamped into the domain (the raw
+        // values are kept); if unsorted, the pairs are sorted by raw value, stably (the
+        // original's selection of the first smallest remaining).
+        let (lo, hi) = (self.axis.low, self.axis.high);
+        let mut prev = pairs[0].0;
+        let mut sort_needed = false;
+        for &(v, _) in &pairs[1..] {
+            let c = v.clamp(lo, hi);
+            if c < prev {
+                sort_needed = true;
+            }
+            prev = c;
+        }
+        if sort_needed {
             pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
         let top = self.axis.points as i32 - 1;
