@@ -8,7 +8,7 @@ use mission_files::check::{check_file, has_errors, CheckOptions};
 
 /// Parse and validate .moos and .bhv files (nsplug macros expanded when present).
 #[derive(Debug, Parser)]
-#[command(name = "mmocic check")]
+#[command(name = "mmocic check", bin_name = "mmocic check")]
 struct CheckArgs {
     /// Check the grammar only (files for apps/behaviors we do not provide still pass).
     #[arg(long)]
