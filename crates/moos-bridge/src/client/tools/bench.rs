@@ -44,8 +44,12 @@ pub struct BenchConfig {
     pub drain: Duration,
     /// Time allowed to connect and synchronise all clients.
     pub setup_timeout: Duration,
-    /// Outbox bound of each publisher (back-pressure point in flood mode).
+    /// Outbox bound of each publisher.
     pub publisher_outbox: usize,
+    /// Flood mode only: most messages in flight (posted, not yet received by every
+    /// subscriber) over all publishers. Keeps the DB's queues short so latencies measure the
+    /// DB, not a backlog; 0 = unbounded (pure flood, latency = queueing).
+    pub window: u64,
 }
 
 impl Default for BenchConfig {
@@ -61,6 +65,7 @@ impl Default for BenchConfig {
             drain: Duration::from_secs(3),
             setup_timeout: Duration::from_secs(30),
             publisher_outbox: 256,
+            window: 1000,
         }
     }
 }
@@ -278,6 +283,8 @@ pub async fn run(cfg: BenchConfig) -> Result<BenchReport, BenchError> {
     let stop = Arc::new(AtomicBool::new(false));
     let published_total = Arc::new(AtomicU64::new(0));
     let publishing_done = Arc::new(AtomicBool::new(false));
+    let delivered_total = Arc::new(AtomicU64::new(0));
+    let progress = Arc::new(tokio::sync::Notify::new());
 
     // Event-loop lag monitor.
     let lag_max_us = Arc::new(AtomicU64::new(0));
@@ -307,6 +314,8 @@ pub async fn run(cfg: BenchConfig) -> Result<BenchReport, BenchError> {
         let done = publishing_done.clone();
         let total = published_total.clone();
         let drain = cfg.drain;
+        let delivered_total = delivered_total.clone();
+        let progress = progress.clone();
         sub_tasks.push(tokio::spawn(async move {
             let mut sets: Vec<SeqSet> = (0..n_pubs).map(|_| SeqSet::default()).collect();
             let mut r = SubResult {
@@ -342,6 +351,7 @@ pub async fn run(cfg: BenchConfig) -> Result<BenchReport, BenchError> {
                     let Some(set) = sets.get_mut(p as usize) else { continue };
                     let (fresh, late) = set.insert(seq);
                     if fresh {
+                        delivered_total.fetch_add(1, Ordering::AcqRel);
                         r.delivered += 1;
                         r.latencies.push(now.saturating_sub(sent));
                         r.last_rx_us = now;
@@ -352,6 +362,7 @@ pub async fn run(cfg: BenchConfig) -> Result<BenchReport, BenchError> {
                         r.out_of_order += 1;
                     }
                 }
+                progress.notify_waiters();
             }
             r.inbox_dropped = h.stats().inbox_dropped;
             h.close(Duration::from_secs(1)).await;
@@ -367,6 +378,10 @@ pub async fn run(cfg: BenchConfig) -> Result<BenchReport, BenchError> {
         let total = published_total.clone();
         let rate = cfg.rate;
         let size = cfg.payload;
+        let window = if rate > 0.0 { 0 } else { cfg.window };
+        let subs_n = cfg.subscribers as u64;
+        let delivered_total = delivered_total.clone();
+        let progress = progress.clone();
         pub_tasks.push(tokio::spawn(async move {
             let mut r =
                 PubResult { published: 0, offered: 0, blocked: Duration::ZERO, first_us: None };
@@ -383,6 +398,19 @@ pub async fn run(cfg: BenchConfig) -> Result<BenchReport, BenchError> {
                 for _ in 0..due {
                     if stop.load(Ordering::Relaxed) {
                         break;
+                    }
+                    // Flood mode: keep at most `window` messages in flight.
+                    while window > 0 && !stop.load(Ordering::Relaxed) {
+                        let moved = progress.notified();
+                        tokio::pin!(moved);
+                        moved.as_mut().enable();
+                        let in_flight = total
+                            .load(Ordering::Acquire)
+                            .saturating_sub(delivered_total.load(Ordering::Acquire) / subs_n);
+                        if in_flight < window {
+                            break;
+                        }
+                        let _ = tokio::time::timeout(Duration::from_millis(50), moved).await;
                     }
                     let sent = us_since(origin);
                     r.first_us.get_or_insert(sent);
