@@ -2,7 +2,7 @@
 
 use super::convert::function_1d;
 use super::sampled::{pieces_from_samples, LinearPiece, SAMPLE_TOLERANCE};
-use super::{finite, Axis, BuildError};
+use super::{check_samples, finite, Axis, BuildError};
 use crate::domain::IvPDomain;
 use crate::function::IvPFunction;
 
@@ -277,6 +277,7 @@ impl ZaicHdg {
 
     /// MOOS `extractIvPFunction()`.
     pub fn extract(&self) -> Result<IvPFunction, BuildError> {
+        check_samples(B, &self.axis)?;
         function_1d(B, &self.axis, &self.pieces())
     }
 }

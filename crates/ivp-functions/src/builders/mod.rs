@@ -171,6 +171,21 @@ pub(crate) fn finite(builder: &'static str, param: &str, v: f64) -> Result<f64, 
     }
 }
 
+/// Most grid points a sampling ZAIC (PEAK, HDG) evaluates.
+pub(crate) const MAX_SAMPLES: u32 = 50_000_000;
+
+/// Refuse absurdly large sampled domains instead of aborting on allocation failure
+/// (deviation: MOOS-IvP would try).
+pub(crate) fn check_samples(builder: &'static str, axis: &Axis) -> Result<(), BuildError> {
+    if axis.points > MAX_SAMPLES {
+        return Err(BuildError::Domain {
+            builder,
+            reason: format!("{} points (at most {MAX_SAMPLES})", axis.points),
+        });
+    }
+    Ok(())
+}
+
 /// The one variable a 1-D builder works on, with the numbers it needs.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Axis {

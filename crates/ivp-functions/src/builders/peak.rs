@@ -2,7 +2,7 @@
 
 use super::convert::function_1d;
 use super::sampled::{pieces_from_samples, LinearPiece, SAMPLE_TOLERANCE};
-use super::{finite, Axis, BuildError};
+use super::{check_samples, finite, Axis, BuildError};
 use crate::domain::IvPDomain;
 use crate::function::IvPFunction;
 
@@ -369,6 +369,7 @@ impl ZaicPeak {
     /// The pieces (ivp.md §5) of the function `extract_with(maxval)` would produce.
     pub fn pieces(&self, maxval: bool) -> Result<Vec<LinearPiece>, BuildError> {
         self.state_ok()?;
+        check_samples(B, &self.axis)?;
         Ok(pieces_from_samples(&self.sample_values(maxval), SAMPLE_TOLERANCE))
     }
 

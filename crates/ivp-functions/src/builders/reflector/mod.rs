@@ -17,6 +17,9 @@ use regress::Regressor;
 
 const B: &str = "OF_Reflector";
 
+/// Most pieces a reflector build may produce in its uniform stage.
+pub(crate) const MAX_PIECES: u64 = 4_000_000;
+
 /// An analytic objective function ("AOF") the [`Reflector`] samples.
 ///
 /// The reflector calls [`eval`](Aof::eval) at grid points, handing both the grid indices and
@@ -363,6 +366,17 @@ impl Reflector {
         // Native lengths may exceed the point count; tiling with the capped length is identical.
         let edge: Vec<i32> = edge_raw.iter().zip(&points).map(|(&e, &n)| e.min(n)).collect();
         let mut gel_hi: Vec<i32> = gel.iter().map(|&g| g - 1).collect();
+        // Deviation guard: MOOS-IvP would try to allocate any number of pieces; we refuse more
+        // than MAX_PIECES instead of aborting on allocation failure.
+        let tiles: u64 = (0..dim)
+            .map(|d| ((points[d] + edge[d] - 1) / edge[d]) as u64)
+            .fold(1u64, |a, x| a.saturating_mul(x));
+        if tiles > MAX_PIECES {
+            return Err(BuildError::NoFunction {
+                builder: B,
+                reason: format!("{tiles} uniform pieces requested (limit {MAX_PIECES})"),
+            });
+        }
         let est: usize =
             (0..dim).map(|d| ((points[d] + edge[d] - 1) / edge[d]) as usize).product::<usize>()
                 + (p.smart_amount as usize).min(1 << 16);
@@ -408,6 +422,17 @@ impl Reflector {
             }
             let rpiece: Vec<i32> =
                 (0..dim).map(|d| rpiece[d].min(region.hi[d] - region.lo[d] + 1)).collect();
+            let rtiles: u64 = (0..dim)
+                .map(|d| ((region.hi[d] - region.lo[d] + rpiece[d]) / rpiece[d]) as u64)
+                .fold(1u64, |a, x| a.saturating_mul(x));
+            if rtiles.saturating_add(next.len() as u64) > MAX_PIECES {
+                return Err(BuildError::NoFunction {
+                    builder: B,
+                    reason: format!(
+                        "refine pair {k} asks for {rtiles} pieces (limit {MAX_PIECES})"
+                    ),
+                });
+            }
             push_tiles(&mut next, region, &rpiece, 0);
             pcs = next;
             gel_hi = points.iter().map(|&n| n - 1).collect();
@@ -639,7 +664,7 @@ fn gen_unif_box(points: &[i32], amount: u32) -> Vec<i32> {
         }
         let Some(d) = pick else { break };
         splits[d] += 1;
-        let prod: i64 = splits.iter().product();
+        let prod: i64 = splits.iter().fold(1i64, |a, &x| a.saturating_mul(x));
         if prod > i64::from(amount) {
             splits[d] -= 1;
             maxed[d] = true;
