@@ -305,6 +305,50 @@ impl BhvFile {
         BhvFile::parse(&text, path)
     }
 
+    /// Expand a template with nsplug (strict, in the file's folder, see
+    /// [`crate::expand_template`]) and parse the result; locations point into the template.
+    pub fn read_template(path: &Path, macros: &[&str]) -> Result<BhvFile, ParseError> {
+        let e = crate::expand_template(path, macros)?;
+        let (file, diags) = BhvFile::parse_diagnostics(&e.to_text(), path);
+        let warnings = ParseError::from_diagnostics(crate::remap_all(&e, diags))?;
+        let mut file = BhvFile { warnings, ..file };
+        file.map_locations(&|l| e.remap(l));
+        Ok(file)
+    }
+
+    /// Rewrite every location (e.g. from expanded text back to a template).
+    pub fn map_locations(&mut self, f: &dyn Fn(&Location) -> Location) {
+        for i in &mut self.initializes {
+            i.location = f(&i.location);
+        }
+        for m in &mut self.modes {
+            m.location = f(&m.location);
+            for c in &mut m.conditions {
+                c.location = f(&c.location);
+            }
+        }
+        for b in &mut self.behaviors {
+            b.location = f(&b.location);
+            b.end = f(&b.end);
+            for p in &mut b.params {
+                p.location = f(&p.location);
+                p.value_location = f(&p.value_location);
+            }
+        }
+        for w in &mut self.warnings {
+            w.location = f(&w.location);
+        }
+    }
+
+    /// Read several files in the helm's order (byte-wise ascending file name, duplicates
+    /// removed), as `behaviors = ...` lines of pHelmIvP name them.
+    pub fn read_all(paths: &[PathBuf]) -> Result<Vec<BhvFile>, ParseError> {
+        let mut v: Vec<&PathBuf> = paths.iter().collect();
+        v.sort_by(|a, b| a.as_os_str().as_encoded_bytes().cmp(b.as_os_str().as_encoded_bytes()));
+        v.dedup();
+        v.into_iter().map(|p| BhvFile::read(p)).collect()
+    }
+
     /// Parse; the first error aborts (as the helm does), warnings are kept in `warnings`.
     pub fn parse(text: &str, path: &Path) -> Result<BhvFile, ParseError> {
         let (file, diags) = BhvFile::parse_diagnostics(text, path);

@@ -115,6 +115,52 @@ impl ParseError {
     }
 }
 
+/// Expand a template the way the launch scripts do (`nsplug FILE OUT MACROS...` run in the
+/// file's folder), in strict mode: an undefined macro is an error naming its line. Macros are
+/// `NAME=VALUE`, `NAME=` or `NAME` strings.
+pub fn expand_template(path: &Path, macros: &[&str]) -> Result<nsplug::Expansion, ParseError> {
+    let base = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut n = nsplug::Nsplug::new().with_base_dir(base);
+    n.undefined = nsplug::UndefinedMacros::Strict;
+    for m in macros {
+        n.define_arg(m);
+    }
+    let name = PathBuf::from(path.file_name().unwrap_or(path.as_os_str()));
+    tracing::debug!(file = %path.display(), macros = macros.len(), "nsplug expansion");
+    match n.expand_file(&name) {
+        Ok(mut e) => {
+            for l in &mut e.lines {
+                l.file = base.join(&l.file);
+            }
+            Ok(e)
+        }
+        Err(nsplug::NsplugError::Io { path: p, source }) => {
+            Err(ParseError::Io { path: base.join(p), source })
+        }
+        Err(nsplug::NsplugError::At(mut d)) => {
+            if d.location.file.is_relative() {
+                d.location.file = base.join(&d.location.file);
+            }
+            Err(ParseError::Syntax { first: d.clone(), all: vec![d] })
+        }
+        Err(other) => {
+            let d = Diagnostic::error(Location::new(path, 1, 1), other.to_string());
+            Err(ParseError::Syntax { first: d.clone(), all: vec![d] })
+        }
+    }
+}
+
+/// Map parser diagnostics on expanded text back to the template lines.
+pub(crate) fn remap_all(e: &nsplug::Expansion, diags: Vec<Diagnostic>) -> Vec<Diagnostic> {
+    diags
+        .into_iter()
+        .map(|mut d| {
+            d.location = e.remap(&d.location);
+            d
+        })
+        .collect()
+}
+
 /// Read a whole file as UTF-8 (invalid bytes are replaced, like a byte-oriented C++ reader
 /// would pass them through; a NUL-free text file is expected).
 pub(crate) fn read_text(path: &Path) -> Result<String, ParseError> {

@@ -211,6 +211,44 @@ impl MoosFile {
         MoosFile::parse(&text, path)
     }
 
+    /// Expand a template with nsplug (strict, in the file's folder, see
+    /// [`crate::expand_template`]) and parse the result; locations point into the template and
+    /// its includes.
+    pub fn read_template(path: &Path, macros: &[&str]) -> Result<MoosFile, ParseError> {
+        let e = crate::expand_template(path, macros)?;
+        let (file, diags) =
+            MoosFile::parse_diagnostics(&e.to_text(), path, &ReadOptions::default());
+        let warnings = ParseError::from_diagnostics(crate::remap_all(&e, diags))?;
+        let mut file = MoosFile { warnings, ..file };
+        file.map_locations(&|l| e.remap(l));
+        Ok(file)
+    }
+
+    /// Rewrite every location (e.g. from expanded text back to a template).
+    pub fn map_locations(&mut self, f: &dyn Fn(&Location) -> Location) {
+        let fe = |e: &mut Entry| {
+            e.location = f(&e.location);
+            e.value_location = f(&e.value_location);
+        };
+        self.all_pairs.iter_mut().for_each(fe);
+        self.globals.iter_mut().for_each(fe);
+        self.defines.iter_mut().for_each(fe);
+        for p in &mut self.processes {
+            p.entries.iter_mut().for_each(fe);
+            p.location = f(&p.location);
+            p.end = f(&p.end);
+        }
+        if let Some(a) = &mut self.antler {
+            a.location = f(&a.location);
+            for r in &mut a.runs {
+                r.location = f(&r.location);
+            }
+        }
+        for w in &mut self.warnings {
+            w.location = f(&w.location);
+        }
+    }
+
     /// Parse text; `path` is used for locations only.
     pub fn parse(text: &str, path: &Path) -> Result<MoosFile, ParseError> {
         Self::parse_with(text, path, &ReadOptions::default())

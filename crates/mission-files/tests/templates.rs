@@ -416,3 +416,26 @@ fn check_reports_no_errors_on_fixtures() {
     assert_eq!(port.location.line, 2);
     assert!(port.location.file.ends_with("meta_vehicle.moos"));
 }
+
+#[test]
+fn read_template_helpers() {
+    let dir = learn_dir();
+    let m = MoosFile::read_template(&dir.join("meta_vehicle.moos"), VEHICLE).unwrap();
+    assert_eq!(m.global("Community").unwrap().value, "abe");
+    // Strict: a missing macro is an error at its template line.
+    let e = MoosFile::read_template(&dir.join("meta_vehicle.moos"), &["VNAME=abe"]).unwrap_err();
+    let first = &e.diagnostics()[0];
+    assert_eq!(first.location.line, 2);
+    assert!(first.location.file.ends_with("meta_vehicle.moos"));
+    let b = BhvFile::read_template(&dir.join("meta_vehicle.bhv"), VEHICLE).unwrap();
+    assert_eq!(b.behaviors.len(), 5);
+    // Locations of the expanded file point into the template.
+    assert_eq!(b.behavior("opreg").unwrap().location.line, 213);
+    assert!(b.behavior("opreg").unwrap().location.file.ends_with("meta_vehicle.bhv"));
+    let all = BhvFile::read_all(&[
+        common::data_file("missions-moos-ivp/s1_alpha/alpha.bhv"),
+        common::data_file("missions-moos-ivp/s1_alpha/alpha.bhv"),
+    ])
+    .unwrap();
+    assert_eq!(all.len(), 1);
+}
