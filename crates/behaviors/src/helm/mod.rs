@@ -236,7 +236,7 @@ impl Helm {
         let has_control = cfg.start_engaged && status != HelmStatus::Malconfig;
         let hold_seen = vec![false; cfg.hold_on_apps.len()];
         Helm {
-            problem: IvPProblem::with_domain(cfg.domain.clone()),
+            problem: IvPProblem::with_helm_domain(cfg.domain.clone()),
             cfg,
             set,
             info: InfoBuffer::new(),

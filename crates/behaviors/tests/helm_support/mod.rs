@@ -103,6 +103,10 @@ impl Behavior for TestBhv {
         &mut self.core
     }
     fn set_param(&mut self, param: &str, value: &str) -> Result<bool, ParamError> {
+        // Like a real behavior, the common parameters are not ours (updates try us first).
+        if mission_files::bhv::is_common_name(param) {
+            return Ok(false);
+        }
         if param == "contact" {
             self.core.contact = value.to_string();
         }
@@ -125,6 +129,11 @@ impl Behavior for TestBhv {
         if let Some(v) = self.params.get("test_error_var") {
             if ctx.info.string(v) == Some("true") {
                 self.core.post_error("test error");
+                return None;
+            }
+        }
+        if let Some(v) = self.params.get("test_silent_var") {
+            if ctx.info.string(v) == Some("true") {
                 return None;
             }
         }
