@@ -6,7 +6,7 @@
 //! depend on the candidate ownship course/speed, plus 360-entry per-degree
 //! tables. Queries for a candidate `(osh, osv)` are then O(1).
 //!
-//! **Integer-degree truncation [exact][quirk]:** as in the original, every
+//! **Integer-degree truncation (exact, quirk):** as in the original, every
 //! ownship-heading dependent quantity is looked up in a table indexed by
 //! `floor(angle360(osh))`, so `eval_cpa(123.7, ..)` uses 123°. The contact
 //! heading is never truncated. Degrees → radians inside the engine use

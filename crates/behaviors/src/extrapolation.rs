@@ -187,7 +187,7 @@ impl Default for LedgerExtrapolation {
 }
 
 /// Course over ground between two consecutive reported positions:
-/// `relAng(prev → cur)`. Identical positions give 0 (north) [quirk].
+/// `relAng(prev → cur)`. Identical positions give 0 (north), a quirk of the original.
 pub fn course_over_ground(prev_x: f64, prev_y: f64, x: f64, y: f64) -> f64 {
     rel_ang(prev_x, prev_y, x, y)
 }

@@ -1,5 +1,5 @@
 //! The authors' policy network (`src/neural_network/network.h`,
-//! mmocic.md §4, §4.1 [verified]) and its CSV file format.
+//! mmocic.md §4, §4.1, verified) and its CSV file format.
 //!
 //! * Fully connected MLP, **tanh on every layer including the output**.
 //! * Flat weight order ("CSV weight order", also the genome order of the

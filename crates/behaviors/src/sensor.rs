@@ -1,5 +1,5 @@
 //! Sector sensor of the authors' `pSectorSense` / `SectorSensor`
-//! (mmocic.md §2, §3 [verified]).
+//! (mmocic.md §2, §3, verified).
 //!
 //! For one entity class (swimmers or vehicles) and an ego pose, every entity
 //! within the sensor radius contributes `c(d)` (1 inside the saturation

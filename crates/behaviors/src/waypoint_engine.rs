@@ -1,5 +1,5 @@
 //! Waypoint arrival logic of MOOS-IvP's `lib_bhvutil/WaypointEngine`
-//! (behaviors.md §8.2 [exact]), used by BHV_Waypoint (and BHV_Loiter).
+//! (behaviors.md §8.2, exact), used by BHV_Waypoint (and BHV_Loiter).
 
 use crate::geom::{angle_from_three_points, dist_point_to_point};
 
