@@ -3,6 +3,7 @@
 //! This file only dispatches on the first argument; each area owns one module that parses its
 //! own flags (so MOOS-style flags such as `--moos_port=N` can be accepted verbatim).
 
+mod cmd_db;
 mod cmd_files;
 mod cmd_ivp;
 mod cmd_moos;
