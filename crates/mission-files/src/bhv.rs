@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 
 use crate::logic::{atof, is_number, is_quoted, strip_quotes, ConditionError, LogicCondition};
 use crate::nsplug::{bite, parse_string, strip_blank_ends};
-use crate::text::{col_of, strip_prefix_nocase};
+use crate::text::col_of;
 use crate::{Diagnostic, Location, ParseError};
 
 /// A value posted by the helm, typed the way MOOS-IvP's "auto" VarDataPair types it.
@@ -553,12 +553,9 @@ impl Reader {
             return;
         }
 
+        let head = head(&line);
         if self.recovering {
-            let kw = starts_nocase(&line, "initialize ")
-                || starts_nocase(&line, "initialize_ ")
-                || starts_nocase(&line, "behavior")
-                || starts_nocase(&line, "set ");
-            if !kw {
+            if head == Head::Other {
                 return;
             }
             self.recovering = false;
@@ -604,7 +601,7 @@ impl Reader {
 
         let ish = matches!(self.mode, Mode::MiscDefinedIsh | Mode::SetDefinedIsh);
         if self.mode == Mode::Top || ish {
-            if starts_nocase(&line, "initialize ") || starts_nocase(&line, "initialize_ ") {
+            if head == Head::Initialize {
                 if self.mode == Mode::SetDefinedIsh {
                     self.close_set(None);
                 }
@@ -612,7 +609,7 @@ impl Reader {
                 self.initialize(&piece, &line);
                 return;
             }
-            if starts_nocase(&line, "behavior") {
+            if head == Head::Behavior {
                 if self.mode == Mode::SetDefinedIsh {
                     self.close_set(None);
                 }
@@ -632,7 +629,7 @@ impl Reader {
                 self.mode = Mode::BhvDeclared;
                 return;
             }
-            if starts_nocase(&line, "set ") {
+            if head == Head::Set {
                 if self.mode == Mode::SetDefinedIsh {
                     self.close_set(None);
                 }
@@ -777,7 +774,7 @@ impl Reader {
     }
 
     fn param(&mut self, piece: &Piece<'_>, line: &str, here: Location) {
-        if starts_nocase(line, "behavior") && line.contains('=') {
+        if head(line) == Head::Behavior && line.contains('=') {
             let b = self.cur_bhv.as_ref().map(|b| b.location.to_string()).unwrap_or_default();
             self.error(
                 here,
@@ -883,8 +880,29 @@ impl Reader {
     }
 }
 
-fn starts_nocase(s: &str, prefix: &str) -> bool {
-    strip_prefix_nocase(s, prefix).is_some()
+/// Top-level statement keywords (case-insensitive; `initialize` and `set` need a following blank,
+/// as the C++ reader matches them), a small nom grammar.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Head {
+    Initialize,
+    Behavior,
+    Set,
+    Other,
+}
+
+fn head(line: &str) -> Head {
+    use nom::branch::alt;
+    use nom::bytes::complete::tag_no_case;
+    use nom::combinator::value;
+    use nom::IResult;
+
+    let r: IResult<&str, Head> = alt((
+        value(Head::Initialize, tag_no_case("initialize ")),
+        value(Head::Initialize, tag_no_case("initialize_ ")),
+        value(Head::Behavior, tag_no_case("behavior")),
+        value(Head::Set, tag_no_case("set ")),
+    ))(line);
+    r.map(|(_, h)| h).unwrap_or(Head::Other)
 }
 
 /// How the helm matches parameter names: lower-cased, one leading `_` removed.

@@ -35,10 +35,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use crate::text::{
-    col_of, eq_nocase, is_blank, lines, remove_blanks, skip_blanks, strip_prefix_nocase,
-    trim_blanks,
-};
+use crate::text::{col_of, eq_nocase, is_blank, lines, remove_blanks, skip_blanks, trim_blanks};
 use crate::{Diagnostic, Location, ParseError};
 
 /// One `KEY = VALUE` line.
@@ -419,7 +416,7 @@ impl Parser<'_> {
             let vl = &lines[i];
             let compact = remove_blanks(&vl.text);
             let col0 = col_of(&vl.raw, vl.start);
-            if let Some(name) = strip_prefix_nocase(&compact, "processconfig=") {
+            if let LineKind::ProcessConfig(name) = classify(&compact) {
                 let name = name.to_string();
                 if let Some(e) = self.pair_entry(vl, &vl.text, vl.start) {
                     all_pairs.push(e);
@@ -452,16 +449,17 @@ impl Parser<'_> {
                         );
                         break;
                     };
-                    if !open.text.starts_with('{') {
+                    if !matches!(classify(&remove_blanks(&open.text)), LineKind::Open(_)) {
                         let c = col_of(&open.raw, open.start);
                         self.err(
                             open.line,
                             c,
                             format!("expected '{{' to open the block of 'ProcessConfig = {name}'"),
                         );
-                        if strip_prefix_nocase(&remove_blanks(&open.text), "processconfig=")
-                            .is_some()
-                        {
+                        if matches!(
+                            classify(&remove_blanks(&open.text)),
+                            LineKind::ProcessConfig(_)
+                        ) {
                             i += 1;
                             continue;
                         }
@@ -486,8 +484,9 @@ impl Parser<'_> {
                     let bl = &lines[j];
                     let bcompact = remove_blanks(&bl.text);
                     let bcol = col_of(&bl.raw, bl.start);
-                    if bcompact.starts_with('}') {
-                        if bcompact.len() > 1 {
+                    let kind = classify(&bcompact);
+                    if let LineKind::Close(after) = kind {
+                        if !after.is_empty() {
                             self.warn(
                                 bl.line,
                                 bcol + 1,
@@ -497,7 +496,7 @@ impl Parser<'_> {
                         end = Some(self.loc(bl.line, bcol));
                         break;
                     }
-                    if bcompact.starts_with('{') {
+                    if matches!(kind, LineKind::Open(_)) {
                         self.err(
                             bl.line,
                             bcol,
@@ -506,7 +505,7 @@ impl Parser<'_> {
                         j += 1;
                         continue;
                     }
-                    if strip_prefix_nocase(&bcompact, "processconfig=").is_some() {
+                    if matches!(kind, LineKind::ProcessConfig(_)) {
                         self.err(
                             bl.line,
                             bcol,
@@ -516,8 +515,8 @@ impl Parser<'_> {
                         );
                         break;
                     }
-                    match bl.text.find('=') {
-                        None => {
+                    match kind {
+                        LineKind::Other => {
                             if bcompact.contains('[') || bcompact.contains(']') {
                                 // Kept by GetConfiguration as a key without value.
                                 let loc = self.loc(bl.line, bcol);
@@ -537,7 +536,7 @@ impl Parser<'_> {
                                 );
                             }
                         }
-                        Some(_) => {
+                        _ => {
                             if let Some(e) = self.pair_entry(bl, &bl.text, bl.start) {
                                 all_pairs.push(e.clone());
                                 if e.key.is_empty() {
@@ -592,10 +591,11 @@ impl Parser<'_> {
                 continue;
             }
             // Top level.
-            if vl.text.starts_with('{') || vl.text.starts_with('}') {
-                let b = &vl.text[..1];
+            let top = classify(&compact);
+            if let LineKind::Open(_) | LineKind::Close(_) = top {
+                let b = if matches!(top, LineKind::Open(_)) { '{' } else { '}' };
                 self.err(vl.line, col0, format!("stray '{b}' outside a ProcessConfig block"));
-            } else if vl.text.contains('=') {
+            } else if let LineKind::Pair(..) = top {
                 if let Some(e) = self.pair_entry(vl, &vl.text, vl.start) {
                     if e.key.is_empty() {
                         self.warn(vl.line, col0, "global entry without a key");
@@ -711,6 +711,41 @@ impl Parser<'_> {
             .filter(|v| !eq_nocase(v, "SYSTEMPATH") && !v.is_empty());
         Antler { runs, ms_between_launches, executable_path, location: pc.location.clone() }
     }
+}
+
+/// How the MOOS reader sees a line, given with all blanks removed (a small nom grammar; the
+/// alternatives are tried in the order the C++ reader tests them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum LineKind<'a> {
+    /// `ProcessConfig=NAME` (case-insensitive keyword).
+    ProcessConfig(&'a str),
+    /// A line starting with `{`: the text after it.
+    Open(&'a str),
+    /// A line starting with `}`: the text after it.
+    Close(&'a str),
+    /// `KEY=VALUE`, split at the first `=` (the key may be empty).
+    Pair(&'a str, &'a str),
+    /// Anything else (no `=`).
+    Other,
+}
+
+fn classify(compact: &str) -> LineKind<'_> {
+    use nom::branch::alt;
+    use nom::bytes::complete::{tag_no_case, take_till};
+    use nom::character::complete::char;
+    use nom::combinator::{map, rest};
+    use nom::sequence::{preceded, separated_pair};
+    use nom::IResult;
+
+    let parsed: IResult<&str, LineKind<'_>> = alt((
+        map(preceded(tag_no_case("processconfig="), rest), LineKind::ProcessConfig),
+        map(preceded(char('{'), rest), LineKind::Open),
+        map(preceded(char('}'), rest), LineKind::Close),
+        map(separated_pair(take_till(|c| c == '='), char('='), rest), |(k, v)| {
+            LineKind::Pair(k, v)
+        }),
+    ))(compact);
+    parsed.map(|(_, k)| k).unwrap_or(LineKind::Other)
 }
 
 /// A parsed `Run` value: (program, options, alias, args).
@@ -835,6 +870,18 @@ mod tests {
 
     fn p(text: &str) -> MoosFile {
         MoosFile::parse(text, Path::new("t.moos")).unwrap()
+    }
+
+    #[test]
+    fn line_classes() {
+        assert_eq!(classify("ProcessConfig=A"), LineKind::ProcessConfig("A"));
+        assert_eq!(classify("processconfig=A{"), LineKind::ProcessConfig("A{"));
+        assert_eq!(classify("{x"), LineKind::Open("x"));
+        assert_eq!(classify("}"), LineKind::Close(""));
+        assert_eq!(classify("a=b=c"), LineKind::Pair("a", "b=c"));
+        assert_eq!(classify("=b"), LineKind::Pair("", "b"));
+        assert_eq!(classify("word"), LineKind::Other);
+        assert_eq!(classify(""), LineKind::Other);
     }
 
     #[test]

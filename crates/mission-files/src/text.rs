@@ -20,18 +20,6 @@ pub(crate) fn eq_nocase(a: &str, b: &str) -> bool {
     a.eq_ignore_ascii_case(b)
 }
 
-/// ASCII case-insensitive prefix test; returns the rest after the prefix.
-pub(crate) fn strip_prefix_nocase<'a>(s: &'a str, prefix: &str) -> Option<&'a str> {
-    if s.len() >= prefix.len()
-        && s.is_char_boundary(prefix.len())
-        && s[..prefix.len()].eq_ignore_ascii_case(prefix)
-    {
-        Some(&s[prefix.len()..])
-    } else {
-        None
-    }
-}
-
 /// 1-based character column of byte offset `byte` in `line`.
 pub(crate) fn col_of(line: &str, byte: usize) -> u32 {
     let byte = byte.min(line.len());
