@@ -1,10 +1,13 @@
-//! Decision rules of the authors' baseline behaviors BHV_FollowCOM and
-//! BHV_MaxReading (mmocic.md §6), without the IvP objective (which is built
-//! from the returned summit exactly like the network behavior's, §5.1–5.3).
+//! Decision rules of the authors' sensor-driven behaviors, without the IvP
+//! objective (built from the returned summits, mmocic.md §5.1–5.3):
+//! BHV_Neural_Network ([`NeuralPolicy`], §4–5), and the baselines
+//! BHV_FollowCOM and BHV_MaxReading (§6).
 
 use crate::geom::{angle360, rel_ang};
+use crate::network::{Network, NetworkError, NetworkFileError};
 use crate::sensor::parse_reading_string;
 use std::f64::consts::PI;
+use std::path::Path;
 use thiserror::Error;
 
 /// Why a baseline behavior produces no objective this iteration.
@@ -26,10 +29,11 @@ pub enum DecisionError {
     Empty,
 }
 
-/// The decision of a baseline behavior: the summits of its objective.
+/// The decision of a sensor-driven behavior: the summits of its objective.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Decision {
-    /// Desired heading change relative to the current heading (deg, `[0, 360)`).
+    /// Desired heading change relative to the current heading (deg):
+    /// `[0, 360)` for FollowCOM / MaxReading, `(−180, 180)` for the network.
     pub delta_heading: f64,
     /// Desired course `angle360(delta_heading + nav_heading)` (course ZAIC summit).
     pub course: f64,
@@ -148,6 +152,114 @@ pub fn max_reading_decision(
     Ok(Decision { delta_heading: dh, course: angle360(dh + nav_heading), speed })
 }
 
+/// Sensor configuration of BHV_Neural_Network (`swimmer_sectors`,
+/// `vehicle_sectors`, `sense_vehicles`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SensorLayout {
+    /// `swimmer_sectors`.
+    pub swimmer_sectors: usize,
+    /// `vehicle_sectors`.
+    pub vehicle_sectors: usize,
+    /// `sense_vehicles`.
+    pub sense_vehicles: bool,
+}
+
+impl SensorLayout {
+    /// Expected length of SECTOR_SENSOR_READING (and network input size).
+    pub fn expected_size(&self) -> usize {
+        self.swimmer_sectors + if self.sense_vehicles { self.vehicle_sectors } else { 0 }
+    }
+}
+
+/// Why a network policy could not be set up.
+#[derive(Debug, Error)]
+pub enum NeuralPolicyError {
+    /// The network file is unreadable or malformed.
+    #[error(transparent)]
+    File(#[from] NetworkFileError),
+    /// The network input size does not match the sensor layout.
+    #[error("network input size mismatch: network expects {network} inputs, but the sensor configuration expects {expected} (swimmer_sectors={swimmer}, vehicle_sectors={vehicle}, sense_vehicles={sense})")]
+    InputMismatch {
+        /// Network input size.
+        network: usize,
+        /// Expected reading size.
+        expected: usize,
+        /// swimmer_sectors.
+        swimmer: usize,
+        /// vehicle_sectors.
+        vehicle: usize,
+        /// sense_vehicles.
+        sense: bool,
+    },
+}
+
+/// BHV_Neural_Network's decision logic: a loaded network plus the sensor
+/// layout it must match.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NeuralPolicy {
+    network: Network,
+    layout: SensorLayout,
+}
+
+impl NeuralPolicy {
+    /// Wraps a network, checking its input size against the layout (the
+    /// original's `onSetParamComplete` check).
+    pub fn new(network: Network, layout: SensorLayout) -> Result<Self, NeuralPolicyError> {
+        if network.input_size() != layout.expected_size() {
+            return Err(NeuralPolicyError::InputMismatch {
+                network: network.input_size(),
+                expected: layout.expected_size(),
+                swimmer: layout.swimmer_sectors,
+                vehicle: layout.vehicle_sectors,
+                sense: layout.sense_vehicles,
+            });
+        }
+        Ok(NeuralPolicy { network, layout })
+    }
+
+    /// Loads the network file (`csv_directory`, in fact one CSV file).
+    pub fn load(path: impl AsRef<Path>, layout: SensorLayout) -> Result<Self, NeuralPolicyError> {
+        Self::new(Network::load(path)?, layout)
+    }
+
+    /// The network.
+    pub fn network(&self) -> &Network {
+        &self.network
+    }
+
+    /// The sensor layout.
+    pub fn layout(&self) -> SensorLayout {
+        self.layout
+    }
+
+    /// Decision from numeric readings and the current heading: speed =
+    /// scaled output 0, course = `angle360(output 1 + nav_heading)`.
+    pub fn decide(&self, readings: &[f64], nav_heading: f64) -> Result<Decision, DecisionError> {
+        let expected = self.layout.expected_size();
+        if readings.len() != expected {
+            return Err(DecisionError::SizeMismatch { expected, got: readings.len() });
+        }
+        let out = self.network.policy(readings).map_err(|e| match e {
+            NetworkError::InputSize { expected, got } => {
+                DecisionError::SizeMismatch { expected, got }
+            }
+            _ => DecisionError::Empty,
+        })?;
+        Ok(Decision {
+            delta_heading: out.delta_heading,
+            course: out.desired_course(nav_heading),
+            speed: out.speed,
+        })
+    }
+
+    /// [`Self::decide`] from the SECTOR_SENSOR_READING string.
+    pub fn decide_str(&self, reading: &str, nav_heading: f64) -> Result<Decision, DecisionError> {
+        let r = parse_reading_string(reading)
+            .ok_or_else(|| DecisionError::BadReading(reading.into()))?;
+        self.decide(&r, nav_heading)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,6 +284,23 @@ mod tests {
         let d = follow_com_decision(&cfg16, &r16, 0.0).expect("ok");
         assert_eq!(d.delta_heading, 0.0);
         assert!(follow_com_decision_str(&cfg, "0,0,x,0,0,0,0,0", 0.0).is_err());
+    }
+
+    #[test]
+    fn neural_policy_checks_sizes() {
+        let g: Vec<f64> = (0..112).map(|i| (i as f64 * 0.1).cos()).collect();
+        let net = Network::from_genome(&[8, 10, 2], &g).expect("net");
+        let lay = SensorLayout { swimmer_sectors: 8, vehicle_sectors: 8, sense_vehicles: true };
+        assert!(NeuralPolicy::new(net.clone(), lay).is_err());
+        let lay = SensorLayout { sense_vehicles: false, ..lay };
+        let p = NeuralPolicy::new(net.clone(), lay).expect("policy");
+        let d = p.decide(&[0.1; 8], 350.0).expect("ok");
+        let y = net.forward(&[0.1; 8]).expect("fwd");
+        assert_eq!(d.speed, y[0]);
+        assert_eq!(d.course, angle360(y[1] + 350.0));
+        assert!(p.decide(&[0.1; 16], 0.0).is_err());
+        assert!(p.decide_str("0,0,0,0,0,0,0,0", 0.0).is_ok());
+        assert!(p.decide_str("0,0,0,0,0,0,0", 0.0).is_err());
     }
 
     #[test]

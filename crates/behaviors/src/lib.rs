@@ -7,14 +7,14 @@
 //! * [`extrapolation`]: `LinearExtrapolator` and ledger-style contact extrapolation.
 //! * [`sensor`]: the authors' sector sensor (pSectorSense) and its reading string.
 //! * [`network`]: the policy network, its CSV format and genome mapping.
-//! * [`follow_com`]: decisions of the baselines BHV_FollowCOM and BHV_MaxReading.
+//! * [`follow_com`]: decisions of BHV_Neural_Network (`NeuralPolicy`), BHV_FollowCOM and BHV_MaxReading.
 //! * [`polygon`]: convex polygons, buffers and ray range caches for the op region.
 //! * [`waypoint_engine`]: BHV_Waypoint's arrival logic (`WaypointEngine`).
 //! * [`contact_state`]: the per-iteration ownship/contact relations (IvPContactBehavior).
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
-pub mod contact_state;
 pub mod behavior;
+pub mod contact_state;
 pub mod cpa;
 pub mod extrapolation;
 pub mod follow_com;
@@ -28,10 +28,11 @@ pub mod registry;
 pub mod sensor;
 pub mod waypoint_engine;
 
-pub use contact_state::{ContactState, Pose};
 pub use behavior::{Behavior, BehaviorCore, HelmContext, ParamError};
+pub use contact_state::{ContactState, Pose};
 pub use cpa::CpaEngine;
 pub use extrapolation::{ContactFix, LinearExtrapolator};
+pub use follow_com::{Decision, NeuralPolicy, SensorLayout};
 pub use helm::{BehaviorSet, Helm, HelmConfig, Mail, Posting};
 pub use info_buffer::{InfoBuffer, Value};
 pub use network::{Network, NetworkError, NetworkFileError, PolicyOutput, WeightFormat};
