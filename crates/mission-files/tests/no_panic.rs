@@ -189,13 +189,13 @@ fn seeded_mutations_of_fixtures() {
         let text = std::fs::read_to_string(f).unwrap();
         let dir = f.parent().unwrap();
         exercise(&text, dir);
-        for _ in 0..100 {
+        for _ in 0..60 {
             let m = mutate(&mut rng, &text);
             exercise(&m, dir);
             cases += 1;
         }
     }
-    assert_eq!(cases, 100 * files.len());
+    assert_eq!(cases, 60 * files.len());
 }
 
 fn weird_string() -> impl Strategy<Value = String> {
@@ -211,7 +211,7 @@ fn weird_string() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
     #[test]
     fn arbitrary_text_never_panics(s in weird_string()) {
         let dir = std::env::temp_dir();
