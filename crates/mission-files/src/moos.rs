@@ -139,6 +139,26 @@ impl AntlerRun {
     pub fn inhibit_moos_params(&self) -> bool {
         self.option("InhibitMOOSParams").is_some_and(|v| eq_nocase(v, "true"))
     }
+
+    /// The extra argv entries named by `ExtraProcessParams = PARAM`: the comma-separated value
+    /// of `PARAM` in the ANTLER block (empty if absent).
+    pub fn extra_process_params(&self, file: &MoosFile) -> Vec<String> {
+        let Some(param) = self.option("ExtraProcessParams") else {
+            return Vec::new();
+        };
+        let Some(block) = file.process_config("ANTLER") else {
+            return Vec::new();
+        };
+        match block.get(param) {
+            Some(e) => e
+                .spaced
+                .split(',')
+                .map(|s| s.trim().to_string())
+                .filter(|s| !s.is_empty())
+                .collect(),
+            None => Vec::new(),
+        }
+    }
 }
 
 /// The ANTLER block, interpreted.
@@ -905,6 +925,13 @@ mod tests {
         assert_eq!(a.get("x").unwrap().location.to_string(), "t.moos:5:2");
         assert_eq!(f.global("x").unwrap().value, "1");
         assert_eq!(f.warnings().len(), 1);
+    }
+
+    #[test]
+    fn extra_params() {
+        let f = p("ProcessConfig = ANTLER\n{\n Run = pX @ ExtraProcessParams = XP ~ x1\n XP = --a=1, --b\n}\n");
+        let run = &f.antler().unwrap().runs[0];
+        assert_eq!(run.extra_process_params(&f), ["--a=1", "--b"]);
     }
 
     #[test]

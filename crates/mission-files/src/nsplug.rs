@@ -188,11 +188,13 @@ impl Nsplug {
 
     /// Define a macro; `None` = defined without value (a bare `NAME` argument).
     pub fn define(&mut self, name: &str, value: Option<&str>) {
-        self.macros.insert(name.to_string(), value.unwrap_or(DEFINED).to_string());
+        self.macros.insert(to_l1(name), value.map(to_l1).unwrap_or_else(|| DEFINED.to_string()));
     }
 
     /// A command-line style definition: `NAME=VALUE`, `NAME=` or `NAME`.
     pub fn define_arg(&mut self, arg: &str) {
+        let arg = to_l1(arg);
+        let arg = arg.as_str();
         let mut rest = arg.to_string();
         if arg.contains('=') {
             let name = bite_x(&mut rest, '=');
@@ -281,7 +283,8 @@ impl Nsplug {
         let mut run = Run::new(self, None);
         let latin: String = text.bytes().map(|b| b as char).collect();
         let mut macros = self.macros.clone();
-        let lines = run.expand_lines(&latin, path, &mut macros, &strip_chevrons(&self.tag))?;
+        let lines =
+            run.expand_lines(&latin, path, &mut macros, &strip_chevrons(&to_l1(&self.tag)))?;
         Ok(run.finish(lines))
     }
 }
@@ -304,7 +307,8 @@ impl<'a> Run<'a> {
             .map_err(|source| NsplugError::Io { path: path.to_path_buf(), source })?;
         self.stack.push(std::fs::canonicalize(&full).unwrap_or(full));
         let mut macros = self.cfg.macros.clone();
-        let lines = self.expand_lines(&text, path, &mut macros, &strip_chevrons(&self.cfg.tag))?;
+        let lines =
+            self.expand_lines(&text, path, &mut macros, &strip_chevrons(&to_l1(&self.cfg.tag)))?;
         Ok(self.finish(lines))
     }
 
@@ -418,6 +422,7 @@ impl<'a> Run<'a> {
                     if is_quoted(&file_str) {
                         file_str = strip_quotes(&file_str);
                     }
+                    let file_str = from_l1(&file_str);
                     let Some(full) = self.find_in_path(&file_str) else {
                         return Err(at(loc, format!("#include file \"{file_str}\" not found")));
                     };
@@ -465,7 +470,12 @@ impl<'a> Run<'a> {
                     if let Some(old) = macros.get(&name) {
                         self.warnings.push(Diagnostic::warning(
                             loc.clone(),
-                            format!("macro \"{name}\" redefined from \"{old}\" to \"{value}\""),
+                            format!(
+                                "macro \"{}\" redefined from \"{}\" to \"{}\"",
+                                from_l1(&name),
+                                from_l1(old),
+                                from_l1(&value)
+                            ),
                         ));
                     }
                     macros.insert(name, value);
@@ -514,7 +524,7 @@ impl<'a> Run<'a> {
         if disj && conj {
             let d = Diagnostic::warning(
                 loc.clone(),
-                format!("mixed '||' and '&&' in #ifdef {entry}: evaluates to false"),
+                format!("mixed '||' and '&&' in #ifdef {}: evaluates to false", from_l1(entry)),
             );
             if self.cfg.undefined == UndefinedMacros::Strict {
                 return Err(NsplugError::At(Diagnostic { severity: crate::Severity::Error, ..d }));
@@ -609,14 +619,14 @@ impl<'a> Run<'a> {
                     .unwrap_or(loc.col);
                 let d = Diagnostic::warning(
                     Location::new(&loc.file, loc.line, col),
-                    format!("undefined macro in line: {}", strip_blank_ends(&newline)),
+                    format!("undefined macro in line: {}", from_l1(&strip_blank_ends(&newline))),
                 );
                 if self.cfg.undefined == UndefinedMacros::Strict {
                     return Err(NsplugError::At(Diagnostic {
                         severity: crate::Severity::Error,
                         message: format!(
                             "undefined macro (strict mode): {}",
-                            strip_blank_ends(&newline)
+                            from_l1(&strip_blank_ends(&newline))
                         ),
                         ..d
                     }));
@@ -657,6 +667,17 @@ fn check_ifndef(entry: &str, macros: &BTreeMap<String, String>) -> bool {
             return false;
         }
     }
+}
+
+/// UTF-8 text to the one-char-per-byte form.
+fn to_l1(s: &str) -> String {
+    s.bytes().map(|b| b as char).collect()
+}
+
+/// The one-char-per-byte form back to text (invalid UTF-8 replaced), for messages and paths.
+fn from_l1(s: &str) -> String {
+    let bytes: Vec<u8> = s.chars().map(|c| c as u32 as u8).collect();
+    String::from_utf8_lossy(&bytes).into_owned()
 }
 
 /// Read a file, one char per byte.
@@ -1088,6 +1109,21 @@ mod tests {
         assert_eq!(exp("#ifdef A\nyes\n#else\nno\n#endif", &["A"]), "yes\n");
         assert_eq!(exp("#ifdef A\nyes\n#else\nno\n#endif", &["A="]), "no\n");
         assert_eq!(exp("#ifndef A B\nyes\n#endif", &[]), "yes\n");
+    }
+
+    #[test]
+    fn bytes_pass_through() {
+        let dir = std::env::temp_dir().join(format!("mmocic-mf-bytes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let input: &[u8] = b"a = $(A)\r\n\xff\xfe caf\xc3\xa9 \t\n#ifdef A\nx\n#endif";
+        std::fs::write(dir.join("in.txt"), input).unwrap();
+        let mut n = Nsplug::new().with_base_dir(&dir);
+        n.define_arg("A=\u{e9}");
+        let out = n.expand_file(Path::new("in.txt")).unwrap().to_bytes();
+        // CR kept, invalid UTF-8 kept, tab kept, UTF-8 macro value inserted as its bytes,
+        // no trailing empty line (no final newline).
+        assert_eq!(out, b"a = \xc3\xa9\r\n\xff\xfe caf\xc3\xa9 \t\nx\n".to_vec());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
