@@ -83,16 +83,32 @@ fn fold_abs(mut delta: f64) -> f64 {
 }
 
 /// Per-heading tables of one engine (boxed so that engines move cheaply).
+///
+/// The tables the CPA evaluation needs (`k1`, `k2`, `vthresh`) are built
+/// eagerly; the others are built on first use. Each entry is computed by
+/// exactly the same expression as in the original's eager caches, so the
+/// laziness is not observable (it only saves the ~1,400 cosines an engine
+/// used solely for `eval_cpa` would otherwise compute).
 #[derive(Clone, Debug)]
 struct Caches {
     k1: [f64; 360],
     k2: [f64; 360],
     vthresh: [f64; 360],
-    os_cn_relbng: [f64; 360],
-    os_cn_relbng_cos: [f64; 360],
-    os_tn_cos: [f64; 360],
-    os_gam_cos: [f64; 360],
-    os_cnh_cos: [f64; 360],
+    os_cn_relbng: OnceLock<Box<[f64; 360]>>,
+    os_cn_relbng_cos: OnceLock<Box<[f64; 360]>>,
+    os_tn_cos: OnceLock<Box<[f64; 360]>>,
+    os_gam_cos: OnceLock<Box<[f64; 360]>>,
+    os_cnh_cos: OnceLock<Box<[f64; 360]>>,
+}
+
+/// Cosine table of `|fold(i − theta)|` with the exact-zero special case at 90°.
+fn folded_cos_table(theta: f64) -> Box<[f64; 360]> {
+    let mut t = Box::new([0.0; 360]);
+    for (i, v) in t.iter_mut().enumerate() {
+        let delta = fold_abs(i as f64 - theta);
+        *v = if delta != 90.0 { deg_to_rad_x(delta).cos() } else { 0.0 };
+    }
+    t
 }
 
 /// The CPA engine for one (contact, ownship position) pair.
@@ -186,20 +202,17 @@ impl CpaEngine {
                 k1: [0.0; 360],
                 k2: [0.0; 360],
                 vthresh: [999.0; 360],
-                os_cn_relbng: [0.0; 360],
-                os_cn_relbng_cos: [0.0; 360],
-                os_tn_cos: [0.0; 360],
-                os_gam_cos: [0.0; 360],
-                os_cnh_cos: [0.0; 360],
+                os_cn_relbng: OnceLock::new(),
+                os_cn_relbng_cos: OnceLock::new(),
+                os_tn_cos: OnceLock::new(),
+                os_gam_cos: OnceLock::new(),
+                os_cnh_cos: OnceLock::new(),
             }),
         };
         e.set_static();
         e.init_k1_k2_caches();
         e.init_rate_cache();
-        e.init_relbng_cache();
-        e.init_tangent_cache();
-        e.init_gamma_cache();
-        e.init_cnh_cos_cache();
+        e.init_gamma_ranges();
         e
     }
 
@@ -317,33 +330,53 @@ impl CpaEngine {
         }
     }
 
-    fn init_relbng_cache(&mut self) {
-        let ang = rel_ang(self.osx, self.osy, self.cnx, self.cny);
-        for i in 0..360 {
-            let mut rb = ang - i as f64;
-            if rb < 0.0 {
-                rb += 360.0;
-            } else if rb >= 360.0 {
-                rb -= 360.0;
+    /// Relative bearing of the contact for every ownship heading index.
+    fn relbng_tab(&self) -> &[f64; 360] {
+        self.caches.os_cn_relbng.get_or_init(|| {
+            // relAng(os -> cn), as `initOSCNRelBngCache` computes it.
+            let ang = self.abs_bng_os_cn;
+            let mut t = Box::new([0.0; 360]);
+            for (i, v) in t.iter_mut().enumerate() {
+                let mut rb = ang - i as f64;
+                if rb < 0.0 {
+                    rb += 360.0;
+                } else if rb >= 360.0 {
+                    rb -= 360.0;
+                }
+                *v = rb;
             }
-            self.caches.os_cn_relbng[i] = rb;
-            self.caches.os_cn_relbng_cos[i] =
-                if rb != 90.0 && rb != 270.0 { deg_to_rad_x(rb).cos() } else { 0.0 };
-        }
+            t
+        })
     }
 
-    fn init_tangent_cache(&mut self) {
-        for i in 0..360 {
-            let delta = fold_abs(i as f64 - self.theta_tn);
-            self.caches.os_tn_cos[i] = if delta != 90.0 { deg_to_rad_x(delta).cos() } else { 0.0 };
-        }
+    /// cos of the relative bearing (exactly 0 at 90/270).
+    fn relbng_cos_tab(&self) -> &[f64; 360] {
+        self.caches.os_cn_relbng_cos.get_or_init(|| {
+            let rbs = self.relbng_tab();
+            let mut t = Box::new([0.0; 360]);
+            for (v, &rb) in t.iter_mut().zip(rbs.iter()) {
+                *v = if rb != 90.0 && rb != 270.0 { deg_to_rad_x(rb).cos() } else { 0.0 };
+            }
+            t
+        })
     }
 
-    fn init_gamma_cache(&mut self) {
-        for i in 0..360 {
-            let delta = fold_abs(i as f64 - self.theta_os_gam);
-            self.caches.os_gam_cos[i] = if delta != 90.0 { deg_to_rad_x(delta).cos() } else { 0.0 };
-        }
+    /// Ownship cosines toward the tangent direction (`initOSCNTangentCache`).
+    fn tn_cos_tab(&self) -> &[f64; 360] {
+        self.caches.os_tn_cos.get_or_init(|| folded_cos_table(self.theta_tn))
+    }
+
+    /// Ownship cosines toward the contact's bow–stern line (`initOSGammaCache`).
+    fn gam_cos_tab(&self) -> &[f64; 360] {
+        self.caches.os_gam_cos.get_or_init(|| folded_cos_table(self.theta_os_gam))
+    }
+
+    /// Ownship cosines along the contact heading (`initOSCNHCosCache`).
+    fn cnh_cos_tab(&self) -> &[f64; 360] {
+        self.caches.os_cnh_cos.get_or_init(|| folded_cos_table(self.cnh))
+    }
+
+    fn init_gamma_ranges(&mut self) {
         let rb180 = fold_abs(self.rel_bng_cn_os);
         if rb180 == 0.0 || rb180 == 180.0 {
             self.range_gam = 0.0;
@@ -356,13 +389,6 @@ impl CpaEngine {
         let g2 = self.range_gam * self.range_gam;
         // Deviation: clamp a rounding-negative radicand (original: NaN).
         self.range_eps = (r2 - g2).max(0.0).sqrt();
-    }
-
-    fn init_cnh_cos_cache(&mut self) {
-        for i in 0..360 {
-            let delta = fold_abs(i as f64 - self.cnh);
-            self.caches.os_cnh_cos[i] = if delta != 90.0 { deg_to_rad_x(delta).cos() } else { 0.0 };
-        }
     }
 
     // ------------------------------------------------------------------
@@ -476,21 +502,21 @@ impl CpaEngine {
     /// Rate of closure (m/s, positive = closing) for `(osh, osv)` (`evalROC`).
     pub fn eval_roc(&self, osh: f64, osv: f64) -> f64 {
         let ix = heading_index(osh);
-        self.caches.os_cn_relbng_cos[ix] * osv + self.cn_to_os_spd
+        self.relbng_cos_tab()[ix] * osv + self.cn_to_os_spd
     }
 
     /// Bearing rate (deg/s, positive = the bearing from ownship to the
     /// contact increases clockwise) for `(osh, osv)` (`bearingRate`).
     pub fn bearing_rate(&self, osh: f64, osv: f64) -> f64 {
         let ix = heading_index(osh);
-        let os_spd_at_tangent = self.caches.os_tn_cos[ix] * -osv;
+        let os_spd_at_tangent = self.tn_cos_tab()[ix] * -osv;
         (os_spd_at_tangent + self.spd_cn_at_tangent) * self.tn_constant
     }
 
     /// Relative bearing of the contact from ownship on heading `osh`
     /// (truncated), `[0, 360)` (`ownshipContactRelBearing`).
     pub fn ownship_contact_rel_bearing(&self, osh: f64) -> f64 {
-        self.caches.os_cn_relbng[heading_index(osh)]
+        self.relbng_tab()[heading_index(osh)]
     }
 
     /// Minimum and maximum rate of closure over `heading_clicks` evenly
@@ -632,7 +658,7 @@ impl CpaEngine {
         if osv <= 0.0 {
             return false;
         }
-        self.caches.os_gam_cos[heading_index(osh)] > 0.00001
+        self.gam_cos_tab()[heading_index(osh)] > 0.00001
     }
 
     /// Will ownship on `(osh, osv)` cross ahead of the contact (`crossesBow`)?
@@ -643,7 +669,7 @@ impl CpaEngine {
         if osv <= 0.0 {
             return false;
         }
-        if self.caches.os_gam_cos[heading_index(osh)] <= 0.0 {
+        if self.gam_cos_tab()[heading_index(osh)] <= 0.0 {
             return false;
         }
         let br = self.bearing_rate(osh, osv);
@@ -662,7 +688,7 @@ impl CpaEngine {
         if osv <= 0.0 {
             return false;
         }
-        if self.caches.os_gam_cos[heading_index(osh)] <= 0.0 {
+        if self.gam_cos_tab()[heading_index(osh)] <= 0.0 {
             return false;
         }
         let br = self.bearing_rate(osh, osv);
@@ -683,13 +709,13 @@ impl CpaEngine {
             return -1.0;
         }
         let ix = heading_index(osh);
-        let spd_gam = self.caches.os_gam_cos[ix] * osv;
+        let spd_gam = self.gam_cos_tab()[ix] * osv;
         if spd_gam <= 0.0 {
             return -1.0;
         }
         let t = self.range_gam / spd_gam;
         let xcn = t * self.cnv;
-        let spd_cnh = self.caches.os_cnh_cos[ix] * osv;
+        let spd_cnh = self.cnh_cos_tab()[ix] * osv;
         let xos = t * spd_cnh;
         let mut xdist = xos - xcn;
         if self.os_fore_of_cn {
@@ -713,13 +739,13 @@ impl CpaEngine {
             return -1.0;
         }
         let ix = heading_index(osh);
-        let spd_gam = self.caches.os_gam_cos[ix] * osv;
+        let spd_gam = self.gam_cos_tab()[ix] * osv;
         if spd_gam <= 0.0 {
             return -1.0;
         }
         let t = self.range_gam / spd_gam;
         let xcn = t * self.cnv;
-        let spd_cnh = self.caches.os_cnh_cos[ix] * osv;
+        let spd_cnh = self.cnh_cos_tab()[ix] * osv;
         let xos = t * spd_cnh;
         let mut xdist = xcn;
         if self.os_fore_of_cn {
@@ -737,7 +763,7 @@ impl CpaEngine {
     /// Ownship speed component toward the contact's beam line (v_ε).
     #[inline]
     fn v_os_eps(&self, ix: usize, osv: f64) -> f64 {
-        let v_os_cnh = self.caches.os_cnh_cos[ix] * osv;
+        let v_os_cnh = self.cnh_cos_tab()[ix] * osv;
         if self.os_aft_of_cn {
             v_os_cnh - self.cnv
         } else {
@@ -803,7 +829,7 @@ impl CpaEngine {
             return -1.0;
         }
         let t = self.range_eps / v_eps;
-        let spd_gam = self.caches.os_gam_cos[ix] * osv;
+        let spd_gam = self.gam_cos_tab()[ix] * osv;
         let gam_dist = t * spd_gam;
         let mut xdist = -1.0;
         if same_side && gam_dist <= self.range_gam {
@@ -827,17 +853,17 @@ impl CpaEngine {
 
     /// Ownship speed along the contact heading for course `osh` (truncated).
     pub fn os_speed_in_cn_heading(&self, osh: f64, osv: f64) -> f64 {
-        self.caches.os_cnh_cos[heading_index(osh)] * osv
+        self.cnh_cos_tab()[heading_index(osh)] * osv
     }
 
     /// v_γ: ownship speed toward the contact's bow–stern line.
     pub fn os_speed_gamma(&self, osh: f64, osv: f64) -> f64 {
-        self.caches.os_gam_cos[heading_index(osh)] * osv
+        self.gam_cos_tab()[heading_index(osh)] * osv
     }
 
     /// v_ε as reported by `getOSSpeedEpsilon` (sign chosen by fore-of-contact).
     pub fn os_speed_epsilon(&self, osh: f64, osv: f64) -> f64 {
-        let v = self.caches.os_cnh_cos[heading_index(osh)] * osv;
+        let v = self.cnh_cos_tab()[heading_index(osh)] * osv;
         if self.os_fore_of_cn {
             self.cnv - v
         } else {
