@@ -916,7 +916,7 @@ pub struct NsplugArgs {
 }
 
 /// Parse nsplug's command line (`args` without the program name): `IN OUT` must be the first two
-/// arguments that are not flags, as in nsplug (which takes argv[1] and argv[2]).
+/// arguments that are not flags, as in nsplug (which takes `argv[1]` and `argv[2]`).
 pub fn parse_args(args: &[String]) -> Result<NsplugArgs, NsplugError> {
     let mut a = NsplugArgs::default();
     parse_args_into(args, &mut a)?;
