@@ -730,6 +730,16 @@ impl Reader {
             self.error(loc, format!("mode variable '{var}' must not contain blanks"));
             return;
         }
+        if value.contains(['{', '}']) {
+            // The helm reads this as a mode value containing braces and then waits for '{'.
+            let loc = piece.loc_of(&self.path, &value);
+            self.error(
+                loc,
+                "a mode block cannot be written on one line: put '{', the conditions and '}' \
+                 on their own lines",
+            );
+            return;
+        }
         self.cur_set = Some(ModeEntry {
             var,
             value,
