@@ -56,9 +56,6 @@ struct Var {
     subscribers: HashMap<Bytes, Sub>,
     /// Everyone who ever wrote it (wildcard app patterns are matched against all of them).
     writers: HashSet<Bytes>,
-    /// Writers already checked against the wildcard filters of generation `checked_gen`.
-    checked_writers: HashSet<Bytes>,
-    checked_gen: u64,
 }
 
 impl Var {
@@ -77,8 +74,6 @@ impl Var {
             freq: 0.0,
             subscribers: HashMap::new(),
             writers: HashSet::new(),
-            checked_writers: HashSet::new(),
-            checked_gen: 0,
         }
     }
 
@@ -146,7 +141,6 @@ pub(crate) struct Core {
     vars: HashMap<Bytes, Var>,
     names: HashMap<Bytes, NameRec>,
     conns: HashMap<Bytes, Conn>,
-    filter_gen: u64,
     last_refresh: f64,
 }
 
@@ -169,7 +163,6 @@ impl Core {
             vars: HashMap::new(),
             names: HashMap::new(),
             conns: HashMap::new(),
-            filter_gen: 1,
             last_refresh: 0.0,
         };
         let now = core.now();
@@ -203,6 +196,8 @@ impl Core {
             let text = String::from_utf8_lossy(&reason).into_owned();
             return Admission::Poison(Packet::single(poison_message(reason, now)), text);
         }
+        // Deviation (spec §6.3 step 1): no deliberate 100 ms pause before the welcome; the
+        // skew we report is the plain clock difference.
         let welcome = Welcome {
             hostname: Bytes::from(self.cfg.hostname.clone()),
             community: self.community.clone(),
@@ -247,14 +242,14 @@ impl Core {
             _ => return,
         }
         self.conns.remove(name);
-        if let Some(rec) = self.names.remove(name) {
-            for key in &rec.subscribed {
-                if let Some(v) = self.vars.get_mut(key) {
+        if let Some(rec) = self.names.get_mut(name) {
+            // Subscriptions and filters go; what it published stays part of the variables'
+            // history (and of PROC_SUMMARY if it comes back).
+            rec.filters.clear();
+            for key in std::mem::take(&mut rec.subscribed) {
+                if let Some(v) = self.vars.get_mut(&key) {
                     v.subscribers.remove(name);
                 }
-            }
-            if !rec.filters.is_empty() {
-                self.filter_gen += 1;
             }
         }
         info!(client = %String::from_utf8_lossy(name), conn = conn_id, reason, "client disconnected");
@@ -326,6 +321,9 @@ impl Core {
     }
 
     /// Delivers `msg` to subscriber `who` (or holds it for a legacy client).
+    ///
+    /// A subscription filed under a name with no live connection (a register whose `source`
+    /// names someone else, §8.1) receives nothing: we do not hold mail for absent names.
     fn deliver(conns: &mut HashMap<Bytes, Conn>, who: &Bytes, msg: Message) {
         if let Some(c) = conns.get_mut(who) {
             if c.asynchronous {
@@ -371,11 +369,13 @@ impl Core {
         var.time = msg.time;
         var.written_time = now;
         var.write_count += 1;
+        // Steady state (a known writer) costs one set lookup here; bookkeeping and wildcard
+        // matching happen only when somebody writes this variable for the first time.
         if !var.writers.contains(&msg.source) {
             var.writers.insert(msg.source.clone());
+            self.names.entry(msg.source.clone()).or_default().published.insert(key.clone());
+            self.apply_filters_on_new_writer(&key, &msg.source);
         }
-        self.names.entry(msg.source.clone()).or_default().published.insert(key.clone());
-        self.apply_filters_on_write(&key, &msg.source, now);
         let Some(var) = self.vars.get_mut(&key) else {
             return;
         };
@@ -389,41 +389,37 @@ impl Core {
     }
 
     /// Deviation (spec §7.3): the C++ DB checks wildcard app patterns only against the writer
-    /// of a variable's *first* write. We check every writer the first time it writes the
-    /// variable (and again after filters change), so a filter for app B picks up X when B
-    /// writes X even if A created it. Cost on the steady-state path: one set lookup.
-    fn apply_filters_on_write(&mut self, key: &Bytes, writer: &Bytes, now: f64) {
-        let gen = self.filter_gen;
+    /// of a variable's *first* write, so a filter for app B never picks up X if A created X.
+    /// We check each writer the first time it writes the variable, so B's first write of X
+    /// subscribes B's followers. (Filters added later are applied to existing variables at
+    /// registration, against all their past writers.) A consequence: after an explicit `'U'`
+    /// of a variable that one of its filters matches, a *new* writer of it re-subscribes the
+    /// client.
+    fn apply_filters_on_new_writer(&mut self, key: &Bytes, writer: &Bytes) {
         let Some(var) = self.vars.get_mut(key) else {
             return;
         };
-        if var.checked_gen != gen {
-            var.checked_gen = gen;
-            var.checked_writers.clear();
-        }
-        if var.checked_writers.contains(writer) {
-            return;
-        }
-        var.checked_writers.insert(writer.clone());
         let mut matches = Vec::new();
         for (client, rec) in &self.names {
-            for f in &rec.filters {
-                if wildcard_match(f.var_pattern.as_bytes(), key)
+            if var.subscribers.contains_key(client) {
+                continue;
+            }
+            if let Some(f) = rec.filters.iter().find(|f| {
+                wildcard_match(f.var_pattern.as_bytes(), key)
                     && wildcard_match(f.app_pattern.as_bytes(), writer)
-                    && !var.subscribers.contains_key(client)
-                {
-                    matches.push((client.clone(), f.interval));
-                    break;
-                }
+            }) {
+                matches.push((client.clone(), f.interval));
             }
         }
         for (client, interval) in matches {
             // The value being written reaches it through the fan-out that follows.
             var.subscribers.insert(
                 client.clone(),
-                Sub { interval: interval.max(0.0), last_sent: f64::NEG_INFINITY },
+                Sub {
+                    interval: if interval.is_finite() { interval.max(0.0) } else { 0.0 },
+                    last_sent: f64::NEG_INFINITY,
+                },
             );
-            let _ = now;
             self.names.entry(client).or_default().subscribed.insert(key.clone());
         }
     }
@@ -493,7 +489,6 @@ impl Core {
         if register {
             if !rec.filters.iter().any(same) {
                 rec.filters.push(spec.clone());
-                self.filter_gen += 1;
             }
             for key in matching {
                 self.subscribe(&who, &key, spec.interval, now);
@@ -502,11 +497,7 @@ impl Core {
             // Deviation (spec §7.4): the C++ DB keeps the filter after `/`, so variables
             // created later are still subscribed. We remove it: unregistering a pattern stops
             // it, which is what a client asks for.
-            let before = rec.filters.len();
             rec.filters.retain(|f| !same(f));
-            if rec.filters.len() != before {
-                self.filter_gen += 1;
-            }
             for key in matching {
                 if let Some(v) = self.vars.get_mut(&key) {
                     v.subscribers.remove(&who);
@@ -583,7 +574,6 @@ impl Core {
                 v.write_count = 0;
                 v.freq = 0.0;
                 v.writers.clear();
-                v.checked_writers.clear();
                 v.dval = -1.0;
                 v.sval = Bytes::new();
             }

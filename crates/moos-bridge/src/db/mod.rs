@@ -6,6 +6,14 @@
 //! single mutex held only while a packet is processed, never across an `.await`. Mail is pushed
 //! to subscribers as soon as it is produced (spec §9 allows sooner delivery), and each writer
 //! batches everything queued into as few packets and writes as possible.
+//!
+//! Deliberate deviations from the C++ MOOSDB are commented where they are implemented; in
+//! short: strict packet validation (a malformed packet closes that connection), per-connection
+//! handshake timeout (banner included) and banners accepted in pieces, no 100 ms handshake
+//! pause, immediate mail push, DB variables refreshed every 2 s by a timer (not only when
+//! packets arrive) and named `MOOSDB_<community>` from the start, wildcard app patterns
+//! checked for every new writer, `'/'` removing its filter, bounded outboxes (a client that
+//! stops reading is dropped) and UTC times in DB_VARSUMMARY.
 
 mod conn;
 mod core;
