@@ -6,6 +6,8 @@
 //!
 //! * `solve`: add the 13 prebuilt functions (addOF: normalize, weight) and solve.
 //! * `build_and_solve`: build the 13 functions with the builders, then add and solve.
+//! * `solve_dfs`, `reference_moos_emulation`: the same decision by the pruned depth-first
+//!   search and by the faithful emulation of MOOS-IvP's solver, for comparison.
 
 use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion};
 use ivp_functions::builders::{couple, AofNative, Reflector, ZaicPeak};
@@ -59,6 +61,25 @@ fn bench(c: &mut Criterion) {
     let pieces: usize = funcs.iter().map(|f| f.pdmap().len()).sum();
     eprintln!("solve_helm_like: {} functions, {pieces} pieces", funcs.len());
     let mut problem = IvPProblem::with_domain(dom.clone());
+    {
+        for f in funcs.clone() {
+            problem.add_function(f);
+        }
+        let d = problem.solve().unwrap();
+        let mut r = IvPProblem::with_domain(dom.clone());
+        for f in funcs.clone() {
+            r.add_function(f);
+        }
+        let rd = r.solve_reference().unwrap();
+        assert_eq!(
+            (d.point.clone(), d.utility.to_bits()),
+            (rd.point.clone(), rd.utility.to_bits())
+        );
+        eprintln!(
+            "decision {:?} utility {} (reference fallback: {})",
+            d.values, d.utility, d.used_reference
+        );
+    }
     c.bench_function("solve_helm_like/solve", |b| {
         b.iter_batched(
             || funcs.clone(),
@@ -80,6 +101,19 @@ fn bench(c: &mut Criterion) {
             }
             black_box(problem.solve().unwrap())
         })
+    });
+    c.bench_function("solve_helm_like/solve_dfs", |b| {
+        b.iter_batched(
+            || funcs.clone(),
+            |fs| {
+                problem.clear();
+                for f in fs {
+                    problem.add_function(f);
+                }
+                black_box(problem.solve_dfs().unwrap())
+            },
+            BatchSize::SmallInput,
+        )
     });
     let mut reference = IvPProblem::with_domain(dom.clone());
     c.bench_function("solve_helm_like/reference_moos_emulation", |b| {

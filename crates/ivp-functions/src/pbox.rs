@@ -36,7 +36,15 @@ pub enum BoxError {
     /// An embedding map that does not fit.
     #[error("invalid dimension mapping: {0}")]
     BadMapping(String),
+    /// More dimensions than [`MAX_DIM`].
+    #[error("{0} dimensions exceed the supported maximum of {MAX_DIM}")]
+    TooManyDims(usize),
 }
+
+/// Most dimensions a box (and so a solvable domain) may have. Pieces are stored inline (no
+/// heap allocation per piece), which is what makes building and solving fast. MOOS-IvP has
+/// no fixed limit; helm domains use 2 or 3 variables (deliberate deviation).
+pub const MAX_DIM: usize = 4;
 
 /// Integer interval of one dimension, in index units, with inclusivity flags.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -110,16 +118,30 @@ impl Bound {
 ///
 /// Weights: degree 1 = `[slope_0, ..., slope_{dim-1}, intercept]` (slopes per index step);
 /// degree 0 = `[constant]`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct IvPBox {
-    bounds: Vec<Bound>,
+    dim: u8,
     degree: u8,
-    wts: Vec<f64>,
+    bnd: [Bound; MAX_DIM],
+    w: [f64; MAX_DIM + 1],
 }
+
+impl PartialEq for IvPBox {
+    fn eq(&self, o: &Self) -> bool {
+        self.degree == o.degree && self.bounds() == o.bounds() && self.weights() == o.weights()
+    }
+}
+
+const ZERO_BOUND: Bound = Bound { lo: 0, hi: 0, lo_incl: true, hi_incl: true };
 
 impl IvPBox {
     /// A box with the given bounds, degree and weights (`degree * dim + 1` of them).
     pub fn new(bounds: Vec<Bound>, degree: u8, wts: Vec<f64>) -> Result<Self, BoxError> {
+        Self::from_slices(&bounds, degree, &wts)
+    }
+
+    /// [`new`](Self::new) from slices (no allocation).
+    pub fn from_slices(bounds: &[Bound], degree: u8, wts: &[f64]) -> Result<Self, BoxError> {
         if degree > 1 {
             return Err(BoxError::UnsupportedDegree(degree));
         }
@@ -128,33 +150,53 @@ impl IvPBox {
         if wts.len() != expected {
             return Err(BoxError::WeightCount { dim, degree, expected, got: wts.len() });
         }
+        if dim > MAX_DIM {
+            return Err(BoxError::TooManyDims(dim));
+        }
         for (d, b) in bounds.iter().enumerate() {
             if b.is_empty() {
                 return Err(BoxError::EmptyInterval { dim: d, lo: b.lo, hi: b.hi });
             }
         }
-        Ok(Self { bounds, degree, wts })
+        let mut bnd = [ZERO_BOUND; MAX_DIM];
+        bnd[..dim].copy_from_slice(bounds);
+        let mut w = [0.0; MAX_DIM + 1];
+        w[..wts.len()].copy_from_slice(wts);
+        Ok(Self { dim: dim as u8, degree, bnd, w })
     }
 
     /// A linear piece `intercept + sum_d slopes[d] * p[d]` on the inclusive intervals
     /// `ranges[d] = (lo, hi)`.
     pub fn linear(ranges: &[(i32, i32)], slopes: &[f64], intercept: f64) -> Result<Self, BoxError> {
-        let bounds = ranges.iter().map(|&(lo, hi)| Bound::incl(lo, hi)).collect();
-        let mut wts = slopes.to_vec();
-        wts.push(intercept);
-        Self::new(bounds, 1, wts)
+        if ranges.len() > MAX_DIM || slopes.len() > MAX_DIM {
+            return Err(BoxError::TooManyDims(ranges.len().max(slopes.len())));
+        }
+        let mut b = [ZERO_BOUND; MAX_DIM];
+        for (d, &(lo, hi)) in ranges.iter().enumerate() {
+            b[d] = Bound::incl(lo, hi);
+        }
+        let mut w = [0.0; MAX_DIM + 1];
+        w[..slopes.len()].copy_from_slice(slopes);
+        w[slopes.len()] = intercept;
+        Self::from_slices(&b[..ranges.len()], 1, &w[..slopes.len() + 1])
     }
 
     /// A constant piece on the inclusive intervals `ranges[d] = (lo, hi)`.
     pub fn constant(ranges: &[(i32, i32)], value: f64) -> Result<Self, BoxError> {
-        let bounds = ranges.iter().map(|&(lo, hi)| Bound::incl(lo, hi)).collect();
-        Self::new(bounds, 0, vec![value])
+        if ranges.len() > MAX_DIM {
+            return Err(BoxError::TooManyDims(ranges.len()));
+        }
+        let mut b = [ZERO_BOUND; MAX_DIM];
+        for (d, &(lo, hi)) in ranges.iter().enumerate() {
+            b[d] = Bound::incl(lo, hi);
+        }
+        Self::from_slices(&b[..ranges.len()], 0, &[value])
     }
 
     /// Number of dimensions.
     #[inline]
     pub fn dim(&self) -> usize {
-        self.bounds.len()
+        usize::from(self.dim)
     }
 
     /// 0 = constant, 1 = linear.
@@ -166,50 +208,57 @@ impl IvPBox {
     /// All per-dimension intervals.
     #[inline]
     pub fn bounds(&self) -> &[Bound] {
-        &self.bounds
+        &self.bnd[..usize::from(self.dim)]
     }
 
     /// Interval of dimension `d`.
     #[inline]
     pub fn bound(&self, d: usize) -> Bound {
-        self.bounds[d]
+        self.bounds()[d]
     }
 
     /// Replace the interval of dimension `d`.
     pub fn set_bound(&mut self, d: usize, b: Bound) -> Result<(), BoxError> {
-        if d >= self.bounds.len() {
-            return Err(BoxError::DimMismatch(d, self.bounds.len()));
+        if d >= self.dim() {
+            return Err(BoxError::DimMismatch(d, self.dim()));
         }
         if b.is_empty() {
             return Err(BoxError::EmptyInterval { dim: d, lo: b.lo, hi: b.hi });
         }
-        self.bounds[d] = b;
+        self.bnd[d] = b;
         Ok(())
     }
 
     /// Weights (see the type docs for the layout).
     #[inline]
     pub fn weights(&self) -> &[f64] {
-        &self.wts
+        &self.w[..self.wtc()]
+    }
+
+    /// Weight count `degree * dim + 1`.
+    #[inline]
+    pub fn wtc(&self) -> usize {
+        usize::from(self.degree) * usize::from(self.dim) + 1
     }
 
     /// Mutable weights (the layout cannot change).
     #[inline]
     pub fn weights_mut(&mut self) -> &mut [f64] {
-        &mut self.wts
+        let n = self.wtc();
+        &mut self.w[..n]
     }
 
     /// The intercept (degree 1) or constant (degree 0).
     #[inline]
     pub fn intercept(&self) -> f64 {
-        self.wts[self.wts.len() - 1]
+        self.w[self.wtc() - 1]
     }
 
     /// Slope of dimension `d` (0 for a constant box).
     #[inline]
     pub fn slope(&self, d: usize) -> f64 {
         if self.degree == 1 {
-            self.wts[d]
+            self.w[d]
         } else {
             0.0
         }
@@ -218,7 +267,7 @@ impl IvPBox {
     /// True if the integer point lies in the box (`p.len()` must be `dim`).
     #[inline]
     pub fn contains(&self, p: &[i32]) -> bool {
-        p.len() == self.bounds.len() && self.bounds.iter().zip(p).all(|(b, &x)| b.contains(x))
+        p.len() == self.dim() && self.bounds().iter().zip(p).all(|(b, &x)| b.contains(x))
     }
 
     /// Value of the interior function at integer point `p`, regardless of containment:
@@ -226,48 +275,44 @@ impl IvPBox {
     #[inline]
     pub fn eval(&self, p: &[i32]) -> f64 {
         if self.degree == 0 {
-            return self.wts[0];
+            return self.w[0];
         }
-        let dim = self.bounds.len();
-        let mut v = self.wts[dim];
+        let dim = self.dim();
+        let mut v = self.w[dim];
         for d in 0..dim {
-            v += self.wts[d] * f64::from(p[d]);
+            v += self.w[d] * f64::from(p[d]);
         }
         v
     }
 
     /// Maximum of the interior function over the box (inclusivity ignored, as MOOS-IvP).
+    #[inline]
     pub fn max_val(&self) -> f64 {
         if self.degree == 0 {
-            return self.wts[0];
+            return self.w[0];
         }
-        let dim = self.bounds.len();
-        let mut v = self.wts[dim];
+        let dim = self.dim();
+        let mut v = self.w[dim];
         for d in 0..dim {
-            let w = self.wts[d];
-            v += if w >= 0.0 {
-                w * f64::from(self.bounds[d].hi)
-            } else {
-                w * f64::from(self.bounds[d].lo)
-            };
+            let w = self.w[d];
+            v +=
+                if w < 0.0 { w * f64::from(self.bnd[d].lo) } else { w * f64::from(self.bnd[d].hi) };
         }
         v
     }
 
     /// Minimum of the interior function over the box (inclusivity ignored).
+    #[inline]
     pub fn min_val(&self) -> f64 {
         if self.degree == 0 {
-            return self.wts[0];
+            return self.w[0];
         }
-        let dim = self.bounds.len();
-        let mut v = self.wts[dim];
+        let dim = self.dim();
+        let mut v = self.w[dim];
         for d in 0..dim {
-            let w = self.wts[d];
-            v += if w >= 0.0 {
-                w * f64::from(self.bounds[d].lo)
-            } else {
-                w * f64::from(self.bounds[d].hi)
-            };
+            let w = self.w[d];
+            v +=
+                if w < 0.0 { w * f64::from(self.bnd[d].hi) } else { w * f64::from(self.bnd[d].lo) };
         }
         v
     }
@@ -276,10 +321,10 @@ impl IvPBox {
     /// per dimension `lo` if the slope is negative, else `hi` (a zero slope picks the high end);
     /// a constant box gives the integer midpoint `lo + (hi - lo) / 2`.
     pub fn max_pt(&self, out: &mut [i32]) {
-        for (d, b) in self.bounds.iter().enumerate() {
+        for (d, b) in self.bounds().iter().enumerate() {
             out[d] = if self.degree == 0 {
                 b.lo + (b.hi - b.lo) / 2
-            } else if self.wts[d] < 0.0 {
+            } else if self.w[d] < 0.0 {
                 b.lo
             } else {
                 b.hi
@@ -290,8 +335,8 @@ impl IvPBox {
     /// MOOS-IvP `isPtBox`: every dimension is `[x, x]` (both inclusive) or `(x-1, x)` (both
     /// exclusive).
     pub fn is_point(&self) -> bool {
-        !self.bounds.is_empty()
-            && self.bounds.iter().all(|b| {
+        self.dim > 0
+            && self.bounds().iter().all(|b| {
                 (b.lo == b.hi && b.lo_incl && b.hi_incl)
                     || (b.hi == b.lo + 1 && !b.lo_incl && !b.hi_incl)
             })
@@ -300,8 +345,7 @@ impl IvPBox {
     /// True if the two boxes overlap in every dimension (equal boundaries overlap only if both
     /// touching ends are inclusive).
     pub fn intersects(&self, o: &IvPBox) -> bool {
-        self.bounds.len() == o.bounds.len()
-            && self.bounds.iter().zip(&o.bounds).all(|(a, b)| a.overlaps(b))
+        self.dim == o.dim && self.bounds().iter().zip(o.bounds()).all(|(a, b)| a.overlaps(b))
     }
 
     /// The intersection box (tighter bounds) carrying the **sum** of both weight vectors; None if
@@ -311,30 +355,37 @@ impl IvPBox {
         if !self.intersects(o) {
             return None;
         }
-        let bounds = self.bounds.iter().zip(&o.bounds).map(|(a, b)| a.tighten(b)).collect();
-        let (degree, wts) = if self.degree == o.degree {
-            (self.degree, self.wts.iter().zip(&o.wts).map(|(a, b)| a + b).collect())
+        let mut r = *self;
+        for d in 0..self.dim() {
+            r.bnd[d] = self.bnd[d].tighten(&o.bnd[d]);
+        }
+        if self.degree == o.degree {
+            for i in 0..self.wtc() {
+                r.w[i] = self.w[i] + o.w[i];
+            }
         } else {
             let (lin, con) = if self.degree == 1 { (self, o) } else { (o, self) };
-            let mut w = lin.wts.clone();
-            let n = w.len();
-            w[n - 1] += con.wts[0];
-            (1, w)
-        };
-        Some(IvPBox { bounds, degree, wts })
+            r.degree = 1;
+            r.w = lin.w;
+            let n = lin.wtc();
+            r.w[n - 1] += con.w[0];
+        }
+        Some(r)
     }
 
     /// Multiply every weight by `k`.
+    #[inline]
     pub fn scale(&mut self, k: f64) {
-        for w in &mut self.wts {
+        for w in self.weights_mut() {
             *w *= k;
         }
     }
 
     /// Add `c` to the intercept / constant.
+    #[inline]
     pub fn add_scalar(&mut self, c: f64) {
-        let n = self.wts.len();
-        self.wts[n - 1] += c;
+        let n = self.wtc();
+        self.w[n - 1] += c;
     }
 
     /// Embed into a larger domain ("transDomain", ivp.md §3.4): `map[d]` is the new position of
@@ -342,14 +393,17 @@ impl IvPBox {
     /// get the full inclusive range and zero slope; the intercept is kept.
     pub fn embed(&self, map: &[usize], new_points: &[u32]) -> Result<IvPBox, BoxError> {
         let nd = new_points.len();
-        if map.len() != self.bounds.len() {
+        if nd > MAX_DIM {
+            return Err(BoxError::TooManyDims(nd));
+        }
+        if map.len() != self.dim() {
             return Err(BoxError::BadMapping(format!(
                 "{} entries for a {}-D box",
                 map.len(),
-                self.bounds.len()
+                self.dim()
             )));
         }
-        let mut used = vec![false; nd];
+        let mut used = [false; MAX_DIM];
         for &m in map {
             if m >= nd || used[m] {
                 return Err(BoxError::BadMapping(format!(
@@ -358,28 +412,31 @@ impl IvPBox {
             }
             used[m] = true;
         }
-        let mut bounds: Vec<Bound> = new_points
-            .iter()
-            .map(|&p| Bound::incl(0, i32::try_from(p).unwrap_or(i32::MAX).saturating_sub(1)))
-            .collect();
-        for (d, &m) in map.iter().enumerate() {
-            bounds[m] = self.bounds[d];
-        }
-        let wts = if self.degree == 0 {
-            vec![self.wts[0]]
-        } else {
-            let mut w = vec![0.0; nd + 1];
-            for (d, &m) in map.iter().enumerate() {
-                w[m] = self.wts[d];
-            }
-            w[nd] = self.wts[self.bounds.len()];
-            w
+        let mut r = IvPBox {
+            dim: nd as u8,
+            degree: self.degree,
+            bnd: [ZERO_BOUND; MAX_DIM],
+            w: [0.0; MAX_DIM + 1],
         };
-        Ok(IvPBox { bounds, degree: self.degree, wts })
+        for (e, &p) in new_points.iter().enumerate() {
+            r.bnd[e] = Bound::incl(0, i32::try_from(p).unwrap_or(i32::MAX).saturating_sub(1));
+        }
+        for (d, &m) in map.iter().enumerate() {
+            r.bnd[m] = self.bnd[d];
+        }
+        if self.degree == 0 {
+            r.w[0] = self.w[0];
+        } else {
+            for (d, &m) in map.iter().enumerate() {
+                r.w[m] = self.w[d];
+            }
+            r.w[nd] = self.w[self.dim()];
+        }
+        Ok(r)
     }
 
     /// True if all weights are finite.
     pub fn is_finite(&self) -> bool {
-        self.wts.iter().all(|w| w.is_finite())
+        self.weights().iter().all(|w| w.is_finite())
     }
 }

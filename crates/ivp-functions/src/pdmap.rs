@@ -51,8 +51,9 @@ pub enum PdMapError {
     Box(#[from] BoxError),
 }
 
-/// Acceleration grid: the domain cut into gels of `edge[d]` points; each gel lists the pieces
-/// overlapping it (piece-array order) and an upper bound of their `max_val`.
+/// Acceleration grid layout: the domain cut into gels of `edge[d]` points, with an upper bound
+/// of the pieces' `max_val` per gel. The per-gel piece lists ([`GelItems`]) are built
+/// separately, on demand.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Grid {
     /// Gel edge length per dimension.
@@ -61,14 +62,19 @@ pub(crate) struct Grid {
     pub(crate) count: Vec<i32>,
     /// Flattening strides (last dimension fastest).
     pub(crate) stride: Vec<usize>,
-    /// CSR offsets into `items`, one more than the gel count.
-    pub(crate) offsets: Vec<u32>,
-    /// Piece indices per gel.
-    pub(crate) items: Vec<u32>,
     /// Per-gel max of `max_val` over its pieces (NEG_INFINITY for an empty gel).
     pub(crate) upper: Vec<f64>,
     /// Some piece is registered in more than one gel (the original's `dup_flag`).
     pub(crate) multi: bool,
+    /// Total registrations (sum over pieces of the gels they overlap).
+    regs: usize,
+}
+
+/// Per-gel piece lists in registration (piece-array) order, CSR layout.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct GelItems {
+    offsets: Vec<u32>,
+    items: Vec<u32>,
 }
 
 impl Grid {
@@ -87,34 +93,77 @@ impl Grid {
             stride[d] = stride[d + 1] * count[d + 1] as usize;
         }
         let ngels: usize = count.iter().map(|&c| c as usize).product();
-        // Count pass, then fill pass (CSR).
-        let mut cnt = vec![0u32; ngels + 1];
-        let mut ranges = vec![(0i32, 0i32); dim];
+        let mut ranges = [(0i32, 0i32); crate::pbox::MAX_DIM];
+        let ranges = &mut ranges[..dim];
         let mut multi = false;
-        for b in boxes {
-            gel_ranges(&edge, &count, b.bounds(), &mut ranges);
-            multi |= ranges.iter().any(|&(a, z)| a != z);
-            for_each_gel(&ranges, &stride, |g| cnt[g] += 1);
-        }
-        let mut offsets = vec![0u32; ngels + 1];
-        for g in 0..ngels {
-            offsets[g + 1] = offsets[g] + cnt[g];
-        }
-        let mut fill = offsets.clone();
-        let mut items = vec![0u32; offsets[ngels] as usize];
+        let mut regs = 0usize;
         let mut upper = vec![f64::NEG_INFINITY; ngels];
-        for (i, b) in boxes.iter().enumerate() {
+        for b in boxes {
             let mv = b.max_val();
-            gel_ranges(&edge, &count, b.bounds(), &mut ranges);
-            for_each_gel(&ranges, &stride, |g| {
-                items[fill[g] as usize] = i as u32;
-                fill[g] += 1;
+            gel_ranges(&edge, &count, b.bounds(), ranges);
+            multi |= ranges.iter().any(|&(a, z)| a != z);
+            for_each_gel(ranges, &stride, |g| {
+                regs += 1;
                 if mv > upper[g] {
                     upper[g] = mv;
                 }
             });
         }
-        Grid { edge, count, stride, offsets, items, upper, multi }
+        Grid { edge, count, stride, upper, multi, regs }
+    }
+
+    fn build_items(&self, boxes: &[IvPBox]) -> GelItems {
+        let dim = self.edge.len();
+        let ngels = self.upper.len();
+        let mut ranges = [(0i32, 0i32); crate::pbox::MAX_DIM];
+        let ranges = &mut ranges[..dim];
+        let mut offsets = vec![0u32; ngels + 1];
+        if !self.multi {
+            // One gel per piece: count, prefix-sum, fill.
+            let mut gel_of_piece = Vec::with_capacity(boxes.len());
+            for b in boxes {
+                gel_ranges(&self.edge, &self.count, b.bounds(), ranges);
+                let mut g = 0usize;
+                for d in 0..dim {
+                    g += ranges[d].0 as usize * self.stride[d];
+                }
+                gel_of_piece.push(g as u32);
+                offsets[g + 1] += 1;
+            }
+            for g in 0..ngels {
+                offsets[g + 1] += offsets[g];
+            }
+            let mut fill = offsets.clone();
+            let mut items = vec![0u32; boxes.len()];
+            for (i, &g) in gel_of_piece.iter().enumerate() {
+                items[fill[g as usize] as usize] = i as u32;
+                fill[g as usize] += 1;
+            }
+            return GelItems { offsets, items };
+        }
+        for b in boxes {
+            gel_ranges(&self.edge, &self.count, b.bounds(), ranges);
+            for_each_gel(ranges, &self.stride, |g| offsets[g + 1] += 1);
+        }
+        for g in 0..ngels {
+            offsets[g + 1] += offsets[g];
+        }
+        let mut fill = offsets.clone();
+        let mut items = vec![0u32; self.regs];
+        for (i, b) in boxes.iter().enumerate() {
+            gel_ranges(&self.edge, &self.count, b.bounds(), ranges);
+            for_each_gel(ranges, &self.stride, |g| {
+                items[fill[g] as usize] = i as u32;
+                fill[g] += 1;
+            });
+        }
+        GelItems { offsets, items }
+    }
+
+    /// True if gel `g` holds no piece.
+    #[inline]
+    pub(crate) fn gel_empty(&self, g: usize) -> bool {
+        self.upper[g] == f64::NEG_INFINITY
     }
 
     #[inline]
@@ -133,9 +182,11 @@ impl Grid {
         }
         Some(g)
     }
+}
 
+impl GelItems {
     #[inline]
-    pub(crate) fn gel_items(&self, g: usize) -> &[u32] {
+    pub(crate) fn gel(&self, g: usize) -> &[u32] {
         &self.items[self.offsets[g] as usize..self.offsets[g + 1] as usize]
     }
 }
@@ -160,10 +211,15 @@ fn for_each_gel(ranges: &[(i32, i32)], stride: &[usize], mut f: impl FnMut(usize
         f(0);
         return;
     }
-    // Small fixed odometer; dimension count is tiny in practice.
-    let mut cur: Vec<i32> = ranges.iter().map(|r| r.0).collect();
+    let mut cur = [0i32; crate::pbox::MAX_DIM];
+    for d in 0..dim {
+        cur[d] = ranges[d].0;
+    }
     loop {
-        let g: usize = cur.iter().zip(stride).map(|(&c, &s)| c as usize * s).sum();
+        let mut g = 0usize;
+        for d in 0..dim {
+            g += cur[d] as usize * stride[d];
+        }
         f(g);
         let mut d = dim;
         loop {
@@ -190,6 +246,7 @@ pub struct PdMap {
     gel_hi: Vec<i32>,
     /// Built on first use (point evaluation, solver); reset by every mutation.
     grid: OnceLock<Grid>,
+    items: OnceLock<GelItems>,
 }
 
 impl PdMap {
@@ -198,6 +255,9 @@ impl PdMap {
     /// built lazily, on first use.
     pub fn new(domain: IvPDomain, boxes: Vec<IvPBox>) -> Result<PdMap, PdMapError> {
         let dim = domain.size();
+        if dim > crate::pbox::MAX_DIM {
+            return Err(PdMapError::Box(BoxError::TooManyDims(dim)));
+        }
         for (i, b) in boxes.iter().enumerate() {
             if b.dim() != dim {
                 return Err(PdMapError::PieceDim { piece: i, got: b.dim(), expected: dim });
@@ -217,7 +277,7 @@ impl PdMap {
             }
         }
         let gel_hi = (0..dim).map(|d| domain.points(d) as i32 - 1).collect();
-        Ok(PdMap { domain, boxes, gel_hi, grid: OnceLock::new() })
+        Ok(PdMap { domain, boxes, gel_hi, grid: OnceLock::new(), items: OnceLock::new() })
     }
 
     /// The domain.
@@ -262,16 +322,21 @@ impl PdMap {
         }
         self.gel_hi = gel_hi;
         self.grid = OnceLock::new();
+        self.items = OnceLock::new();
         Ok(())
     }
 
     /// Build the acceleration grid now (it is otherwise built on first use).
     pub fn update_grid(&self) {
-        let _ = self.grid();
+        let _ = self.items();
     }
 
     pub(crate) fn grid(&self) -> &Grid {
         self.grid.get_or_init(|| Grid::build(&self.domain, &self.gel_hi, &self.boxes))
+    }
+
+    pub(crate) fn items(&self) -> &GelItems {
+        self.items.get_or_init(|| self.grid().build_items(&self.boxes))
     }
 
     /// Value at an integer grid point if exactly one piece contains it (MOOS-IvP grid-based
@@ -292,9 +357,8 @@ impl PdMap {
             }
             true
         };
-        let g = self.grid();
-        let gi = g.gel_of(p)?;
-        for &i in g.gel_items(gi) {
+        let gi = self.grid().gel_of(p)?;
+        for &i in self.items().gel(gi) {
             if !check(i as usize) {
                 return None;
             }
@@ -362,8 +426,44 @@ impl PdMap {
         self.refresh_bounds();
     }
 
+    /// MOOS-IvP `IvPProblem::addOF` on this map, in two passes: if `max_wt - min_wt > 100`,
+    /// `normalize(0, 100)`; then `apply_weight(pwt)`. Every weight sees the same floating
+    /// operations, in the same order, as the separate calls would apply.
+    pub fn add_of_transform(&mut self, pwt: f64) {
+        let mut it = self.boxes.iter();
+        let (mut mn, mut mx) = match it.next() {
+            Some(b) => (b.min_val(), b.max_val()),
+            None => (0.0, 0.0),
+        };
+        for b in it {
+            let (lo, hi) = (b.min_val(), b.max_val());
+            if lo < mn {
+                mn = lo;
+            }
+            if hi > mx {
+                mx = hi;
+            }
+        }
+        let r = mx - mn;
+        if r > 100.0 {
+            let c = 0.0 - mn;
+            let k = 100.0 / r;
+            for b in &mut self.boxes {
+                b.add_scalar(c);
+                b.scale(k);
+                b.scale(pwt);
+            }
+        } else {
+            for b in &mut self.boxes {
+                b.scale(pwt);
+            }
+        }
+        self.refresh_bounds();
+    }
+
     fn refresh_bounds(&mut self) {
         self.grid = OnceLock::new();
+        self.items = OnceLock::new();
     }
 
     /// Embed into `target` ("transDomain", ivp.md §3.4): every variable of this map must exist in
@@ -400,7 +500,13 @@ impl PdMap {
         for (d, &m) in map.iter().enumerate() {
             gel_hi[m] = self.gel_hi[d];
         }
-        Ok(PdMap { domain: target.clone(), boxes, gel_hi, grid: OnceLock::new() })
+        Ok(PdMap {
+            domain: target.clone(),
+            boxes,
+            gel_hi,
+            grid: OnceLock::new(),
+            items: OnceLock::new(),
+        })
     }
 
     /// True if all weights are finite.

@@ -205,12 +205,7 @@ impl IvPProblem {
         if pwt.is_nan() || pwt <= 0.0 {
             return false;
         }
-        let m = f.pdmap_mut();
-        let range = m.max_wt() - m.min_wt();
-        if range > 100.0 {
-            m.normalize(0.0, 100.0);
-        }
-        m.apply_weight(pwt);
+        f.pdmap_mut().add_of_transform(pwt);
         let vars = f
             .domain()
             .vars()
@@ -302,7 +297,6 @@ impl IvPProblem {
                     source: e,
                 })?;
             }
-            m.update_grid();
         }
         let n = ws.aligned.len();
         let dim = dom.size();
@@ -519,6 +513,7 @@ fn query(ws: &mut Workspace, f: usize, level: usize) {
     let dim = ws.dom.size();
     let m = &ws.aligned[f];
     let g = m.grid();
+    let items = m.items();
     let node = &ws.nb[level * dim..(level + 1) * dim];
     gel_ranges(&g.edge, &g.count, node, &mut ws.gr);
     let kids = &mut ws.kids[level];
@@ -544,7 +539,7 @@ fn query(ws: &mut Workspace, f: usize, level: usize) {
         for d in 0..dim {
             gi += ws.odo[d] as usize * g.stride[d];
         }
-        for &pi in g.gel_items(gi) {
+        for &pi in items.gel(gi) {
             let q = &boxes[pi as usize];
             let qb = q.bounds();
             let mut hit = true;
@@ -599,7 +594,7 @@ fn cheap_gel_bound(ws: &mut Workspace, f: usize, node: &[Bound]) -> f64 {
         for d in 0..dim {
             gi += ws.odo[d] as usize * g.stride[d];
         }
-        let empty = g.offsets[gi] == g.offsets[gi + 1];
+        let empty = g.gel_empty(gi);
         if !empty && (first || g.upper[gi] > result) {
             result = g.upper[gi];
         }
@@ -664,7 +659,7 @@ fn reference_search(ws: &mut Workspace) {
     let dim = ws.dom.size();
     let n0 = ws.aligned[0].len();
     for i in 0..n0 {
-        let q = ws.aligned[0].boxes()[i].clone();
+        let q = ws.aligned[0].boxes()[i];
         load_level1(&mut ws.nb, &mut ws.nw, dim, &q);
         ws.path[0] = i as u32;
         if !ws.have_best || cheap_bound(ws, 1) > ws.best_v {
@@ -970,6 +965,36 @@ fn path_survives_cheap_bounds(ws: &mut Workspace, n: usize) -> bool {
     let dim = ws.dom.size();
     let target = ws.best_v;
     let path = ws.best_path.clone();
+    // Quick sufficient test without the gel grids: each per-gel bound the original adds is at
+    // least the `maxVal` of the path's own piece (that piece is registered in a gel the node
+    // overlaps), and floating addition is monotone, so if these smaller sums already reach the
+    // winning value the original's bounds do too.
+    let mut quick = true;
+    {
+        let q = &ws.aligned[0].boxes()[path[0] as usize];
+        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+        load_level1(nb, nw, dim, q);
+    }
+    for k in 1..n {
+        let mut b =
+            box_max_val(&ws.nb[k * dim..(k + 1) * dim], &ws.nw[k * (dim + 1)..(k + 1) * (dim + 1)]);
+        for i in k..n {
+            b += ws.aligned[i].boxes()[path[i] as usize].max_val();
+        }
+        if b < target {
+            quick = false;
+            break;
+        }
+        let q = &ws.aligned[k].boxes()[path[k] as usize];
+        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
+        if !intersect_into(nb, nw, dim, k, q) {
+            quick = false;
+            break;
+        }
+    }
+    if quick {
+        return true;
+    }
     {
         let q = &ws.aligned[0].boxes()[path[0] as usize];
         let (nb, nw) = (&mut ws.nb, &mut ws.nw);
@@ -996,7 +1021,10 @@ fn path_survives_cheap_bounds(ws: &mut Workspace, n: usize) -> bool {
 
 fn decision(ws: &Workspace) -> Result<Decision, SolveError> {
     let dim = ws.dom.size();
-    let all_const = ws.aligned.iter().all(|m| m.boxes().iter().all(|b| b.degree() == 0));
+    // The original's leaf box has the degree of the first function's pieces; a leaf made only
+    // of constant pieces picks the integer midpoint.
+    let all_const =
+        ws.aligned.iter().zip(&ws.best_path).all(|(m, &p)| m.boxes()[p as usize].degree() == 0);
     let mut point = vec![0i32; dim];
     for d in 0..dim {
         let b = ws.best_b[d];
@@ -1071,8 +1099,29 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
             .map(|b| b.bounds().iter().map(|x| (x.hi - x.lo + 1) as usize).product::<usize>())
             .sum();
         let stamp = fi as u32 + 1;
-        if area == total {
+        if area == total && dim == 2 {
             // Likely an exact partition: add directly, checking for double coverage.
+            let mut overlap = false;
+            for b in m.boxes() {
+                let bb = b.bounds();
+                let (s0, s1, w0) = (b.slope(0), b.slope(1), b.intercept());
+                let (y0, y1) = (bb[1].lo as usize, bb[1].hi as usize);
+                for x in bb[0].lo..=bb[0].hi {
+                    let base = w0 + s0 * f64::from(x);
+                    let row = x as usize * stride[0];
+                    let rs = &mut ws.raster[row + y0..=row + y1];
+                    let cs = &mut ws.cov[row + y0..=row + y1];
+                    for (k, (r, c)) in rs.iter_mut().zip(cs.iter_mut()).enumerate() {
+                        overlap |= *c == stamp;
+                        *c = stamp;
+                        *r += base + s1 * f64::from((y0 + k) as i32);
+                    }
+                }
+                if overlap {
+                    return None;
+                }
+            }
+        } else if area == total {
             let mut overlap = false;
             for b in m.boxes() {
                 fill_box(b, &stride, |idx, v| {
@@ -1109,6 +1158,7 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
     }
     let margin = scale * 1e-11;
     let thr = max - margin;
+    let near = ws.raster.iter().filter(|&&v| v >= thr).count();
     // Candidate leaves: every tuple of pieces containing a near-maximal point.
     ws.cand.clear();
     let mut p = vec![0i32; dim];
@@ -1125,14 +1175,23 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
         let mut combos = 1usize;
         for (k, m) in ws.aligned.iter().enumerate() {
             lists[k].clear();
-            let g = m.grid();
-            let mut gi = 0usize;
-            for d in 0..dim {
-                gi += (p[d] / g.edge[d]) as usize * g.stride[d];
-            }
-            for &pi in g.gel_items(gi) {
-                if m.boxes()[pi as usize].contains(&p) {
-                    lists[k].push(pi);
+            if near <= 4 {
+                // Few points: a scan is cheaper than building the gel lists.
+                for (pi, b) in m.boxes().iter().enumerate() {
+                    if b.contains(&p) {
+                        lists[k].push(pi as u32);
+                    }
+                }
+            } else {
+                let g = m.grid();
+                let mut gi = 0usize;
+                for d in 0..dim {
+                    gi += (p[d] / g.edge[d]) as usize * g.stride[d];
+                }
+                for &pi in m.items().gel(gi) {
+                    if m.boxes()[pi as usize].contains(&p) {
+                        lists[k].push(pi);
+                    }
                 }
             }
             combos = combos.saturating_mul(lists[k].len());
@@ -1220,7 +1279,10 @@ fn fill_box(b: &IvPBox, stride: &[usize], mut f: impl FnMut(usize, f64)) {
         }
         return;
     }
-    let mut cur: Vec<i32> = bb.iter().map(|x| x.lo).collect();
+    let mut cur = [0i32; crate::pbox::MAX_DIM];
+    for d in 0..dim {
+        cur[d] = bb[d].lo;
+    }
     loop {
         let mut v = w0;
         let mut idx = 0usize;

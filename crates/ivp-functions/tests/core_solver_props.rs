@@ -67,7 +67,7 @@ fn random_function_ext(
         }
         if rng.gen_bool(0.3) {
             let i = rng.gen_range(0..boxes.len());
-            let mut b = boxes[i].clone();
+            let mut b = boxes[i];
             b.weights_mut().iter_mut().for_each(|w| *w += f64::from(rng.gen_range(-2..=2)));
             let j = rng.gen_range(0..=boxes.len());
             boxes.insert(j, b);
