@@ -7,15 +7,19 @@
 //! * [`swim_file`], [`rescue`]: swim files and uFldRescueMgr.
 //! * [`collision`]: uFldCollisionDetect and a continuous encounter metric.
 //! * [`node_reporter`]: pNodeReporter's per-iteration logic.
+//! * [`ledger`]: the receiving contact ledger.
 //! * [`comms`]: uFldNodeComms (node reports between vehicles); [`geodesy`]: lat/lon fill.
 //! * [`contact_mgr`]: pContactMgrV20 (ledger, alerts, retirement, summaries).
 //! * [`termination`]: mission end conditions.
 //! * [`posting`]: the MOOS postings the models emit.
 
+#![warn(missing_docs)]
+
 pub mod collision;
 pub mod comms;
 pub mod contact_mgr;
 pub mod geodesy;
+pub mod ledger;
 pub mod node_reporter;
 pub mod pid;
 pub mod posting;
@@ -30,8 +34,9 @@ pub use collision::{
 pub use comms::{CommsConfig, CommsError, CommsMode, NodeComms};
 pub use contact_mgr::{Alert, ContactMgr, ContactMgrConfig, ContactMgrError};
 pub use geodesy::Geodesy;
+pub use ledger::{LedgerEntry, LedgerError, NodeLedger};
 pub use node_reporter::{NodeReporter, ReportPosted, ReporterConfig};
-pub use pid::{PidConfig, PidEngine, PidGains, PidOutput, ScalarPid};
+pub use pid::{MarinePidApp, MarinePidPost, PidConfig, PidEngine, PidGains, PidOutput, ScalarPid};
 pub use posting::{Flag, PostValue, Posting};
 pub use rescue::{RescueConfig, RescueMailError, RescueMgr, Swimmer, TrainerRescueCounter};
 pub use sim::{

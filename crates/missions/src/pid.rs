@@ -573,3 +573,80 @@ impl PidEngine {
         elev
     }
 }
+
+/// What pMarinePIDV22 posts in one iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MarinePidPost {
+    /// Has control: post DESIRED_RUDDER / DESIRED_THRUST (/ DESIRED_ELEVATOR with depth).
+    Actuate(PidOutput),
+    /// Override or stale: post zeros (once per change into this state).
+    AllStop,
+    /// Nothing to post.
+    Nothing,
+}
+
+/// pMarinePIDV22 (hardware mode, M300), sans IO: NAV_* and DESIRED_* mail into the engine,
+/// one [`MarinePidApp::iterate`] per app tick (sim.md §3.3).
+///
+/// Quirk kept: PID_THRUST_CAP is accepted but the **uncapped** thrust is posted.
+#[derive(Debug, Clone)]
+pub struct MarinePidApp {
+    engine: PidEngine,
+    ignore_nav_yaw: bool,
+    allstop_posted: bool,
+    thrust_cap: Option<f64>,
+}
+
+impl MarinePidApp {
+    /// A new app; `ignore_nav_yaw` as the config key.
+    pub fn new(cfg: PidConfig, ignore_nav_yaw: bool) -> Self {
+        Self {
+            engine: PidEngine::new(cfg),
+            ignore_nav_yaw,
+            allstop_posted: false,
+            thrust_cap: None,
+        }
+    }
+
+    /// The engine (for DESIRED_* / NAV_* setters and the override).
+    pub fn engine_mut(&mut self) -> &mut PidEngine {
+        &mut self.engine
+    }
+
+    /// The engine.
+    pub fn engine(&self) -> &PidEngine {
+        &self.engine
+    }
+
+    /// NAV_YAW mail: overrides the heading unless `ignore_nav_yaw`.
+    pub fn set_nav_yaw(&mut self, yaw: f64) {
+        if !self.ignore_nav_yaw {
+            self.engine.set_current_yaw(yaw);
+        }
+    }
+
+    /// PID_THRUST_CAP (20..100); stored and reported, never applied (original quirk).
+    pub fn set_thrust_cap(&mut self, cap: f64) {
+        self.thrust_cap = Some(cap.clamp(20.0, 100.0));
+    }
+
+    /// The stored (unused) thrust cap.
+    pub fn thrust_cap(&self) -> Option<f64> {
+        self.thrust_cap
+    }
+
+    /// One iteration at `now`.
+    pub fn iterate(&mut self, now: f64) -> MarinePidPost {
+        self.engine.update_time(now);
+        let out = self.engine.compute();
+        if self.engine.has_control() {
+            self.allstop_posted = false;
+            MarinePidPost::Actuate(out)
+        } else if !self.allstop_posted {
+            self.allstop_posted = true;
+            MarinePidPost::AllStop
+        } else {
+            MarinePidPost::Nothing
+        }
+    }
+}

@@ -353,11 +353,20 @@ impl<R: Rng> RescueMgr<R> {
         format!("{v:02}")
     }
 
+    /// The RESCUE_REGION value: `XYPolygon::get_spec()` of the swim-file region, i.e. the
+    /// vertices at the default precision 1 plus the drawing hints the swimmer set applies
+    /// (edge gray90, vertex dodger_blue, vertex size 5). Read from the source, not verified
+    /// by running it.
+    pub fn region_spec(&self) -> Option<String> {
+        let p = self.region.as_ref()?;
+        p.is_convex().then(|| {
+            format!("{},edge_color=gray90,vertex_color=dodger_blue,vertex_size=5", p.spec(1))
+        })
+    }
+
     fn post_region(&mut self) {
-        if let Some(p) = &self.region {
-            if p.is_convex() {
-                self.out.push(Posting::str("RESCUE_REGION", p.spec(1)));
-            }
+        if let Some(s) = self.region_spec() {
+            self.out.push(Posting::str("RESCUE_REGION", s));
         }
     }
 

@@ -67,7 +67,7 @@ fn worked_example_mit_00() {
     let mut m =
         RescueMgr::new(RescueConfig::mission(), Some(&sf), 0.0, ChaCha8Rng::seed_from_u64(1));
     let start = m.take_postings();
-    assert_eq!(values(&start, "RESCUE_REGION"), ["pts={60,10:-75.5,-54.3:-37,-135.6:98.6,-71.3}"]);
+    assert_eq!(values(&start, "RESCUE_REGION"), ["pts={60,10:-75.5,-54.3:-37,-135.6:98.6,-71.3},edge_color=gray90,vertex_color=dodger_blue,vertex_size=5"]);
     m.deploy_all(1.0);
     // First report of the first vehicle: the broadcast happens before it is known.
     m.handle_node_report(&report("abe1", 63.0, -38.0)).unwrap();
