@@ -400,7 +400,7 @@ impl CpaEngine {
     /// its integer degree.
     #[inline]
     pub fn eval_cpa(&self, osh: f64, osv: f64, tol: f64) -> f64 {
-        self.eval_cpa_ix(heading_index(osh), osv, tol)
+        self.eval_cpa_at(heading_index(osh), osv, tol)
     }
 
     /// [`Self::eval_cpa`] for an already-truncated heading index `0..360`
@@ -408,7 +408,13 @@ impl CpaEngine {
     /// ≥ 360 is reduced modulo 360.
     #[inline]
     pub fn eval_cpa_ix(&self, ix: usize, osv: f64, tol: f64) -> f64 {
-        let ix = ix % 360;
+        let ix = if ix < 360 { ix } else { ix % 360 };
+        self.eval_cpa_at(ix, osv, tol)
+    }
+
+    /// CPA for a heading index known to be `< 360`.
+    #[inline(always)]
+    fn eval_cpa_at(&self, ix: usize, osv: f64, tol: f64) -> f64 {
         let c = &*self.caches;
         if self.cn_to_os_closing {
             if osv > self.cn_to_os_spd && osv >= c.vthresh[ix] {
@@ -453,7 +459,7 @@ impl CpaEngine {
         }
         for (i, chunk) in out.chunks_mut(ns).take(360).enumerate() {
             for (o, &v) in chunk.iter_mut().zip(speeds) {
-                *o = self.eval_cpa_ix(i, v, tol);
+                *o = self.eval_cpa_at(i, v, tol);
             }
         }
     }
