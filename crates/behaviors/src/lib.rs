@@ -9,6 +9,7 @@
 //! * [`network`]: the policy network, its CSV format and genome mapping.
 //! * [`follow_com`]: decisions of BHV_Neural_Network (`NeuralPolicy`), BHV_FollowCOM and BHV_MaxReading.
 //! * [`polygon`]: convex polygons, buffers and ray range caches for the op region.
+//! * [`opregion`]: BHV_OpRegionV24 polygons and halt/save state logic.
 //! * [`waypoint_engine`]: BHV_Waypoint's arrival logic (`WaypointEngine`).
 //! * [`contact_state`]: the per-iteration ownship/contact relations (IvPContactBehavior).
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
@@ -23,6 +24,7 @@ pub mod helm;
 pub mod info_buffer;
 pub mod network;
 pub mod node_record;
+pub mod opregion;
 pub mod polygon;
 pub mod registry;
 pub mod sensor;
