@@ -90,7 +90,7 @@ fn bench(c: &mut Criterion) {
                 }
                 black_box(problem.solve().unwrap())
             },
-            BatchSize::SmallInput,
+            BatchSize::PerIteration,
         )
     });
     c.bench_function("solve_helm_like/build_and_solve", |b| {
@@ -112,7 +112,7 @@ fn bench(c: &mut Criterion) {
                 }
                 black_box(problem.solve_dfs().unwrap())
             },
-            BatchSize::SmallInput,
+            BatchSize::PerIteration,
         )
     });
     let mut reference = IvPProblem::with_domain(dom.clone());
@@ -126,7 +126,7 @@ fn bench(c: &mut Criterion) {
                 }
                 black_box(reference.solve_reference().unwrap())
             },
-            BatchSize::SmallInput,
+            BatchSize::PerIteration,
         )
     });
 }

@@ -204,6 +204,24 @@ pub(crate) fn gel_ranges(edge: &[i32], count: &[i32], bounds: &[Bound], out: &mu
     }
 }
 
+/// `(min over pieces of min_val, max over pieces of max_val)`, (0, 0) for no piece; same
+/// comparisons and order as MOOS-IvP's `getMinWT` / `getMaxWT`.
+fn scan_min_max(boxes: &[IvPBox]) -> (f64, f64) {
+    let mut it = boxes.iter();
+    let Some(b) = it.next() else { return (0.0, 0.0) };
+    let (mut mn, mut mx) = (b.min_val(), b.max_val());
+    for b in it {
+        let (lo, hi) = (b.min_val(), b.max_val());
+        if lo < mn {
+            mn = lo;
+        }
+        if hi > mx {
+            mx = hi;
+        }
+    }
+    (mn, mx)
+}
+
 /// Visit the flattened index of every gel in the ranges (any order; used for registration).
 fn for_each_gel(ranges: &[(i32, i32)], stride: &[usize], mut f: impl FnMut(usize)) {
     let dim = ranges.len();
@@ -247,6 +265,11 @@ pub struct PdMap {
     /// Built on first use (point evaluation, solver); reset by every mutation.
     grid: OnceLock<Grid>,
     items: OnceLock<GelItems>,
+    /// `(min_wt, max_wt)` if known: recorded by the passes that rewrite every weight, so a
+    /// later range check needs no extra pass. Reset when unknown.
+    minmax: Option<(f64, f64)>,
+    /// Set with `minmax`: every piece's min/max value was finite.
+    finite_vals: bool,
 }
 
 impl PdMap {
@@ -277,7 +300,15 @@ impl PdMap {
             }
         }
         let gel_hi = (0..dim).map(|d| domain.points(d) as i32 - 1).collect();
-        Ok(PdMap { domain, boxes, gel_hi, grid: OnceLock::new(), items: OnceLock::new() })
+        Ok(PdMap {
+            domain,
+            boxes,
+            gel_hi,
+            grid: OnceLock::new(),
+            items: OnceLock::new(),
+            minmax: None,
+            finite_vals: false,
+        })
     }
 
     /// The domain.
@@ -379,85 +410,87 @@ impl PdMap {
 
     /// Minimum over pieces of `min_val` (0 for an empty map).
     pub fn min_wt(&self) -> f64 {
-        let mut it = self.boxes.iter().map(|b| b.min_val());
-        let first = it.next().unwrap_or(0.0);
-        it.fold(first, |a, v| if v < a { v } else { a })
+        self.min_max().0
     }
 
     /// Maximum over pieces of `max_val` (0 for an empty map).
     pub fn max_wt(&self) -> f64 {
-        let mut it = self.boxes.iter().map(|b| b.max_val());
-        let first = it.next().unwrap_or(0.0);
-        it.fold(first, |a, v| if v > a { v } else { a })
+        self.min_max().1
+    }
+
+    /// `(min_wt, max_wt)` in one pass (or from the value recorded by the last transform).
+    pub fn min_max(&self) -> (f64, f64) {
+        if let Some(mm) = self.minmax {
+            return mm;
+        }
+        scan_min_max(&self.boxes)
     }
 
     /// Multiply every weight of every piece by `k`.
     pub fn apply_weight(&mut self, k: f64) {
-        for b in &mut self.boxes {
-            b.scale(k);
-        }
-        self.refresh_bounds();
+        self.transform(|b| b.scale(k));
     }
 
     /// Add `c` to every intercept.
     pub fn apply_scalar(&mut self, c: f64) {
-        for b in &mut self.boxes {
-            b.add_scalar(c);
-        }
-        self.refresh_bounds();
+        self.transform(|b| b.add_scalar(c));
     }
 
     /// MOOS-IvP `normalize(base, range)`: with `mn`/`mx` the min/max weights and `r = mx - mn`,
-    /// do nothing if `r <= 0`, else `apply_scalar(base - mn)` then `apply_weight(range / r)`.
+    /// do nothing if `r <= 0`, else `apply_scalar(base - mn)` then `apply_weight(range / r)`
+    /// (done in one pass, with the same floating operations per weight).
     pub fn normalize(&mut self, base: f64, range: f64) {
-        let mn = self.min_wt();
-        let mx = self.max_wt();
+        let (mn, mx) = self.min_max();
         let r = mx - mn;
         if r <= 0.0 {
             return;
         }
-        for b in &mut self.boxes {
-            b.add_scalar(base - mn);
-        }
+        let c = base - mn;
         let k = range / r;
-        for b in &mut self.boxes {
+        self.transform(|b| {
+            b.add_scalar(c);
             b.scale(k);
-        }
-        self.refresh_bounds();
+        });
     }
 
-    /// MOOS-IvP `IvPProblem::addOF` on this map, in two passes: if `max_wt - min_wt > 100`,
-    /// `normalize(0, 100)`; then `apply_weight(pwt)`. Every weight sees the same floating
-    /// operations, in the same order, as the separate calls would apply.
+    /// MOOS-IvP `IvPProblem::addOF` on this map: if `max_wt - min_wt > 100`,
+    /// `normalize(0, 100)`; then `apply_weight(pwt)`. One pass over the pieces (plus one to
+    /// find the range if it is not known); every weight sees the same floating operations, in
+    /// the same order, as the separate calls would apply.
     pub fn add_of_transform(&mut self, pwt: f64) {
-        let mut it = self.boxes.iter();
-        let (mut mn, mut mx) = match it.next() {
-            Some(b) => (b.min_val(), b.max_val()),
-            None => (0.0, 0.0),
-        };
-        for b in it {
-            let (lo, hi) = (b.min_val(), b.max_val());
-            if lo < mn {
-                mn = lo;
-            }
-            if hi > mx {
-                mx = hi;
-            }
-        }
+        let (mn, mx) = self.min_max();
         let r = mx - mn;
         if r > 100.0 {
             let c = 0.0 - mn;
             let k = 100.0 / r;
-            for b in &mut self.boxes {
+            self.transform(|b| {
                 b.add_scalar(c);
                 b.scale(k);
                 b.scale(pwt);
-            }
+            });
         } else {
-            for b in &mut self.boxes {
-                b.scale(pwt);
+            self.transform(|b| b.scale(pwt));
+        }
+    }
+
+    /// Rewrite every piece with `f`, recording the new min/max in the same pass.
+    fn transform(&mut self, mut f: impl FnMut(&mut IvPBox)) {
+        let mut mn = 0.0;
+        let mut mx = 0.0;
+        let mut finite = true;
+        for (i, b) in self.boxes.iter_mut().enumerate() {
+            f(b);
+            let (lo, hi) = (b.min_val(), b.max_val());
+            finite &= lo.is_finite() && hi.is_finite();
+            if i == 0 || lo < mn {
+                mn = lo;
+            }
+            if i == 0 || hi > mx {
+                mx = hi;
             }
         }
+        self.minmax = Some((mn, mx));
+        self.finite_vals = finite;
         self.refresh_bounds();
     }
 
@@ -506,11 +539,17 @@ impl PdMap {
             gel_hi,
             grid: OnceLock::new(),
             items: OnceLock::new(),
+            minmax: None,
+            finite_vals: false,
         })
     }
 
-    /// True if all weights are finite.
+    /// True if all weights are finite (a NaN or infinite weight always makes a piece's min or
+    /// max value non-finite, which the last transform recorded; otherwise scan).
     pub fn is_finite(&self) -> bool {
+        if self.minmax.is_some() && self.finite_vals {
+            return true;
+        }
         self.boxes.iter().all(|b| b.is_finite())
     }
 
