@@ -22,8 +22,23 @@
 //! * [`IvPFunction`]: `IvPFunction::new(pdmap)` with pwt 10 and empty context;
 //!   `set_pwt` / `with_pwt`, `set_context`, `eval`.
 //!
-//! All fallible operations return typed errors ([`DomainError`], [`BoxError`],
-//! [`PdMapError`]); nothing on an input path panics.
+//! * Encoding ([`encoding`]): [`encode`] / [`decode`] MOOS-IvP's function string
+//!   (`H,..,D,..,G,..,F,..`, byte-exact), [`packetize`] / [`unpacketize`] the helm's `BHV_IPF`
+//!   packets. Decoding errors carry the byte offset.
+//! * Solving ([`solver`]): `let mut p = IvPProblem::with_domain(helm_domain);` (or
+//!   `with_helm_domain` for the helm's "used variables" rule, or `new()` for the union of the
+//!   functions' variables), `p.add_function(f)` in behavior-name order (MOOS-IvP `addOF`:
+//!   normalization above range 100, pwt weighting), then `p.solve()?` gives a [`Decision`]:
+//!   `point` (indices), `values` (native), `utility` (the original's total), per-function
+//!   `contributions` and winning `pieces`. The decision equals MOOS-IvP's, ties included.
+//!   `solve_reference()` is a faithful emulation of the original search and
+//!   `solve_brute_force()` the grid-point oracle. Reuse one `IvPProblem` per vehicle
+//!   (`clear()` between ticks) so its buffers are kept.
+//!
+//! Pieces are stored inline (at most [`pbox::MAX_DIM`] dimensions), evaluation never
+//! allocates. All fallible operations return typed errors ([`DomainError`], [`BoxError`],
+//! [`PdMapError`], [`DecodeError`], [`EncodeError`], [`SolveError`]); nothing on an input path
+//! panics.
 
 // Index loops mirror the original operation order (bit-exactness); keep them explicit.
 #![allow(clippy::needless_range_loop)]

@@ -165,6 +165,19 @@ impl IvPBox {
         Ok(Self { dim: dim as u8, degree, bnd, w })
     }
 
+    /// The whole-domain box with zero weights (MOOS-IvP `domainToBox`), degree 1.
+    pub fn universe(domain: &crate::domain::IvPDomain) -> Result<Self, BoxError> {
+        let dim = domain.size();
+        if dim > MAX_DIM {
+            return Err(BoxError::TooManyDims(dim));
+        }
+        let mut b = [ZERO_BOUND; MAX_DIM];
+        for d in 0..dim {
+            b[d] = Bound::incl(0, domain.points(d) as i32 - 1);
+        }
+        Self::from_slices(&b[..dim], 1, &[0.0; MAX_DIM + 1][..dim + 1])
+    }
+
     /// A linear piece `intercept + sum_d slopes[d] * p[d]` on the inclusive intervals
     /// `ranges[d] = (lo, hi)`.
     pub fn linear(ranges: &[(i32, i32)], slopes: &[f64], intercept: f64) -> Result<Self, BoxError> {

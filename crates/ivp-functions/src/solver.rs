@@ -199,7 +199,9 @@ impl IvPProblem {
 
     /// MOOS-IvP `addOF`: returns false (function dropped) if `pwt <= 0`. Otherwise, if
     /// `max_wt - min_wt > 100` the function is normalized to [0, 100]; then every weight is
-    /// multiplied by `pwt`. The function is kept in added order.
+    /// multiplied by `pwt`. The function is kept in added order (the helm adds them in
+    /// behavior-name order). The function is taken by value; see
+    /// [`take_functions`](Self::take_functions) to get the mutated functions back.
     pub fn add_function(&mut self, mut f: IvPFunction) -> bool {
         let pwt = f.pwt();
         if pwt.is_nan() || pwt <= 0.0 {
@@ -216,6 +218,26 @@ impl IvPProblem {
         self.meta.push(FuncMeta { context: f.context().to_string(), pwt, vars, non_finite });
         self.ws.aligned.push(f.into_pdmap());
         true
+    }
+
+    /// Remove and return the functions as the solver left them: normalized (if their range
+    /// exceeded 100), multiplied by their pwt and, after a solve, embedded into the problem
+    /// domain. This is the state MOOS-IvP leaves a function in (its `addOF` and alignment
+    /// mutate the caller's object), so a behavior that re-submits its previous function, as the
+    /// COLREGs behaviors do, should add this one back (ivp.md §11.8).
+    pub fn take_functions(&mut self) -> Vec<IvPFunction> {
+        let maps = std::mem::take(&mut self.ws.aligned);
+        let out = maps
+            .into_iter()
+            .zip(self.meta.drain(..))
+            .map(|(m, meta)| {
+                let mut f = IvPFunction::new(m).with_pwt(meta.pwt);
+                f.set_context(meta.context);
+                f
+            })
+            .collect();
+        self.hints.clear();
+        out
     }
 
     /// Number of functions kept (added with a positive pwt).
