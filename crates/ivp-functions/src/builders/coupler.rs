@@ -2,7 +2,7 @@
 
 use super::BuildError;
 use crate::function::IvPFunction;
-use crate::pbox::IvPBox;
+use crate::pbox::{IvPBox, MAX_DIM};
 use crate::pdmap::PdMap;
 
 const B: &str = "OF_Coupler";
@@ -86,6 +86,12 @@ pub fn couple_with(
         });
     }
     let domain = m1.domain().union(m2.domain());
+    if domain.size() > MAX_DIM {
+        return Err(BuildError::NoFunction {
+            builder: B,
+            reason: format!("{} dimensions (pieces support at most {MAX_DIM})", domain.size()),
+        });
+    }
     let core = |e: crate::pdmap::PdMapError| BuildError::Core { builder: B, reason: e.to_string() };
     let (d1, d2) = (m1.domain().size(), m2.domain().size());
     let degree = m1.degree();
@@ -99,17 +105,22 @@ pub fn couple_with(
             bounds.clear();
             bounds.extend_from_slice(p.bounds());
             bounds.extend_from_slice(q.bounds());
-            let wts = if degree == 0 {
-                vec![p.weights()[0] + q.weights()[0]]
+            let (pw, qw) = (p.weights(), q.weights());
+            let mut w = [0.0; MAX_DIM + 1];
+            let n = if degree == 0 {
+                w[0] = pw[0] + qw[0];
+                1
             } else {
-                let (pw, qw) = (p.weights(), q.weights());
-                let mut w = Vec::with_capacity(d1 + d2 + 1);
-                w.extend(pw[..d1].iter().map(|&s| s + 0.0));
-                w.extend(qw[..d2].iter().map(|&s| 0.0 + s));
-                w.push(pw[d1] + qw[d2]);
-                w
+                for d in 0..d1 {
+                    w[d] = pw[d] + 0.0;
+                }
+                for d in 0..d2 {
+                    w[d1 + d] = 0.0 + qw[d];
+                }
+                w[d1 + d2] = pw[d1] + qw[d2];
+                d1 + d2 + 1
             };
-            let b = IvPBox::new(bounds.clone(), degree, wts)
+            let b = IvPBox::from_slices(&bounds, degree, &w[..n])
                 .map_err(|e| BuildError::Core { builder: B, reason: e.to_string() })?;
             boxes.push(b);
         }

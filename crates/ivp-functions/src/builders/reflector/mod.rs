@@ -8,7 +8,7 @@ mod regress;
 use super::BuildError;
 use crate::domain::IvPDomain;
 use crate::function::IvPFunction;
-use crate::pbox::{Bound, IvPBox};
+use crate::pbox::{Bound, IvPBox, MAX_DIM};
 use crate::pdmap::PdMap;
 
 pub use parse::ReflectorParams;
@@ -259,10 +259,10 @@ impl Reflector {
         if domain.is_empty() {
             return Err(BuildError::Domain { builder: B, reason: "empty domain".into() });
         }
-        if domain.size() > 16 {
+        if domain.size() > MAX_DIM {
             return Err(BuildError::Domain {
                 builder: B,
-                reason: format!("{} dimensions (at most 16 supported)", domain.size()),
+                reason: format!("{} dimensions (pieces support at most {MAX_DIM})", domain.size()),
             });
         }
         Ok(Reflector { domain: domain.clone(), params: ReflectorParams::default(), degree: 1 })
@@ -321,8 +321,8 @@ impl Reflector {
             for d in 0..dim {
                 bounds.push(Bound::incl(lo[d], hi[d]));
             }
-            let w = pieces.wts[i * pieces.wtc..(i + 1) * pieces.wtc].to_vec();
-            let b = IvPBox::new(bounds.clone(), self.degree, w)
+            let w = &pieces.wts[i * pieces.wtc..(i + 1) * pieces.wtc];
+            let b = IvPBox::from_slices(&bounds, self.degree, w)
                 .map_err(|e| BuildError::Core { builder: B, reason: e.to_string() })?;
             boxes.push(b);
         }
