@@ -1,19 +1,455 @@
 //! `mmocic db | poke | scope | bench-db` (cli.md, "MOOS plumbing").
 
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Duration;
 
-pub fn db(_args: &[String]) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not available in this build yet")
+use anyhow::{bail, Context};
+use clap::Parser;
+use mission_files::moos::MoosFile;
+use moos_bridge::client::tools::bench::{self, BenchConfig};
+use moos_bridge::client::tools::{display_value, parse_poke_word, PokeArg, PokeValue};
+use moos_bridge::client::{Client, ClientConfig, ClientHandle, MailReceiver, Value};
+use moos_bridge::codec::Message;
+
+pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
+    crate::cmd_db::db(args)
 }
 
-pub fn poke(_args: &[String]) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not available in this build yet")
+/// Logs to stderr (`RUST_LOG` overrides the level).
+fn init_logging(default: &str) {
+    let _ = tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default)),
+        )
+        .try_init();
 }
 
-pub fn scope(_args: &[String]) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not available in this build yet")
+fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")
 }
 
-pub fn bench_db(_args: &[String]) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("not available in this build yet")
+/// Parse with clap; `--help` / `--version` print and succeed, bad usage exits 2.
+fn parse_args<T: Parser>(args: &[String]) -> Result<T, ExitCode> {
+    match T::try_parse_from(args) {
+        Ok(a) => Ok(a),
+        Err(e) => {
+            let code = if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
+            let _ = e.print();
+            Err(code)
+        }
+    }
+}
+
+/// Where the DB is: `--host/--port` flags, then `host=`/`port=` words (poke), then the
+/// mission's ServerHost/ServerPort, then `localhost:9000` (CMOOSApp's defaults).
+fn db_address(
+    mission: Option<&Path>,
+    host: Option<String>,
+    port: Option<u16>,
+) -> anyhow::Result<(String, u16, f64)> {
+    let mut h = "localhost".to_string();
+    let mut p = 9000u16;
+    let mut warp = 1.0;
+    if let Some(m) = mission {
+        let f = MoosFile::read(m).with_context(|| format!("reading {}", m.display()))?;
+        if let Some(e) = f.global("ServerHost") {
+            h = e.value.clone();
+        }
+        if let Some(e) = f.global("ServerPort") {
+            p = e.value.parse::<u16>().ok().filter(|p| *p > 0).with_context(|| {
+                format!("{}: ServerPort {:?} is not a port", e.value_location, e.value)
+            })?;
+        }
+        if let Some(e) = f.global("MOOSTimeWarp") {
+            warp = e
+                .value
+                .parse::<f64>()
+                .ok()
+                .filter(|w| w.is_finite() && *w > 0.0 && *w <= 400.0)
+                .with_context(|| {
+                    format!("{}: MOOSTimeWarp {:?} must be in (0, 400]", e.value_location, e.value)
+                })?;
+        }
+    }
+    if let Some(x) = host {
+        h = x;
+    }
+    if let Some(x) = port {
+        p = x;
+    }
+    Ok((h, p, warp))
+}
+
+async fn connect_tool(
+    cfg: ClientConfig,
+    wait: Duration,
+) -> anyhow::Result<(ClientHandle, MailReceiver)> {
+    let what = format!("{}:{}", cfg.host, cfg.port);
+    match tokio::time::timeout(wait, Client::connect(cfg)).await {
+        Ok(Ok(c)) => Ok(c),
+        Ok(Err(e)) => Err(e).with_context(|| format!("connecting to the MOOSDB at {what}")),
+        Err(_) => bail!("no MOOSDB answered at {what} within {:.1} s", wait.as_secs_f64()),
+    }
+}
+
+fn is_mission_word(w: &str) -> bool {
+    w.ends_with(".moos") || w.ends_with(".moos++")
+}
+
+/// Write variables to a MOOSDB, like MOOS-IvP's uPokeDB.
+///
+/// Each VAR=VALUE posts a double when VALUE is a number, else a string; VAR:=VALUE always posts
+/// a string; a double-quoted VALUE is a string; VALUE @MOOSTIME posts the MOOS time. Words
+/// `server_host=H` / `server_port=P` (uPokeDB style) also set the DB address. Prints the
+/// variables before and after poking.
+#[derive(Debug, Parser)]
+#[command(name = "mmocic poke", bin_name = "mmocic poke", version)]
+struct PokeArgs {
+    /// [MISSION.moos] VAR=VALUE ... (the mission gives ServerHost / ServerPort / MOOSTimeWarp).
+    #[arg(required = true, allow_hyphen_values = true)]
+    words: Vec<String>,
+    /// DB host (overrides the mission).
+    #[arg(long)]
+    host: Option<String>,
+    /// DB port (overrides the mission).
+    #[arg(long)]
+    port: Option<u16>,
+    /// MOOS name to connect with.
+    #[arg(long, default_value = "uPokeDB")]
+    name: String,
+    /// Seconds to wait for the DB to answer.
+    #[arg(long, default_value_t = 5.0)]
+    timeout: f64,
+}
+
+struct Seen {
+    source: String,
+    value: String,
+    time: f64,
+}
+
+fn print_poke_report(title: &str, vars: &[String], seen: &HashMap<String, Seen>, t0: f64) {
+    println!("\n{title}");
+    println!("  {:<22} {:<16} {:<10} VarValue", "VarName", "(S)ource", "(T)ime");
+    println!("  {:<22} {:<16} {:<10} --------", "-------", "--------", "------");
+    for v in vars {
+        match seen.get(v) {
+            Some(s) => println!("  {v:<22} {:<16} {:<10.2} {}", s.source, s.time - t0, s.value),
+            None => println!("  {v:<22} {:<16} {:<10} n/a", "", ""),
+        }
+    }
+}
+
+pub fn poke(args: &[String]) -> anyhow::Result<ExitCode> {
+    let a = match parse_args::<PokeArgs>(args) {
+        Ok(a) => a,
+        Err(code) => return Ok(code),
+    };
+    init_logging("warn");
+    let mut mission: Option<PathBuf> = None;
+    let mut word_host = None;
+    let mut word_port = None;
+    let mut pokes: Vec<(String, PokeValue)> = Vec::new();
+    for w in &a.words {
+        if is_mission_word(w) {
+            mission = Some(PathBuf::from(w));
+            continue;
+        }
+        match parse_poke_word(w)? {
+            Some(PokeArg::Assign { var, value }) => pokes.push((var, value)),
+            Some(PokeArg::Host(h)) => word_host = Some(h),
+            Some(PokeArg::Port(p)) => word_port = Some(p),
+            None => bail!("{w:?} is neither VAR=VALUE nor a .moos mission file"),
+        }
+    }
+    if pokes.is_empty() {
+        bail!("nothing to poke: give at least one VAR=VALUE");
+    }
+    if !(a.timeout.is_finite() && a.timeout > 0.0) {
+        bail!("--timeout must be > 0");
+    }
+    let (host, port, warp) =
+        db_address(mission.as_deref(), a.host.clone().or(word_host), a.port.or(word_port))?;
+    let mut cfg = ClientConfig::new(host, port, a.name.clone()).with_time_warp(warp);
+    cfg.reconnect = false;
+    let wait = Duration::from_secs_f64(a.timeout);
+    runtime()?.block_on(async move {
+        let (h, mut mail) = connect_tool(cfg, wait).await?;
+        let t0 = h.moos_time();
+        let vars: Vec<String> = pokes.iter().map(|(v, _)| v.clone()).collect();
+        for v in &vars {
+            h.register(v, 0.0)?;
+        }
+        let mut seen: HashMap<String, Seen> = HashMap::new();
+        let record = |seen: &mut HashMap<String, Seen>, m: &Message| {
+            seen.insert(
+                m.key_str().into_owned(),
+                Seen {
+                    source: m.source_str().into_owned(),
+                    value: display_value(&Value::of(m)),
+                    time: m.time,
+                },
+            );
+        };
+        // Like uPokeDB's first iteration: give the current values a moment to arrive.
+        let until = tokio::time::Instant::now() + Duration::from_millis(300);
+        while let Ok(Some(m)) = tokio::time::timeout_at(until, mail.recv()).await {
+            record(&mut seen, &m);
+        }
+        print_poke_report("PRIOR to Poking the MOOSDB", &vars, &seen, t0);
+        let now = h.moos_time();
+        let mut expected: HashMap<String, Value> = HashMap::new();
+        for (var, value) in &pokes {
+            let v = value.value_at(now);
+            expected.insert(var.clone(), v.clone());
+            h.notify(var, v)?;
+        }
+        if !h.flush(wait).await {
+            bail!("the pokes could not be written to the MOOSDB");
+        }
+        // Our own registrations echo the new values back (a type clash would be dropped by the
+        // DB, so do not wait forever for those).
+        let until = tokio::time::Instant::now() + Duration::from_secs(1);
+        let mut pending: Vec<String> = vars.clone();
+        while !pending.is_empty() {
+            match tokio::time::timeout_at(until, mail.recv()).await {
+                Ok(Some(m)) => {
+                    let k = m.key_str().into_owned();
+                    if m.source.as_ref() == a.name.as_bytes()
+                        && expected.get(&k) == Some(&Value::of(&m))
+                    {
+                        pending.retain(|p| *p != k);
+                    }
+                    record(&mut seen, &m);
+                }
+                _ => break,
+            }
+        }
+        print_poke_report("AFTER Poking the MOOSDB", &vars, &seen, t0);
+        h.close(Duration::from_secs(2)).await;
+        if !pending.is_empty() {
+            eprintln!(
+                "mmocic poke: warning: no echo for {} (type clash with the existing variable?)",
+                pending.join(", ")
+            );
+        }
+        Ok(ExitCode::SUCCESS)
+    })
+}
+
+/// Watch variables in a MOOSDB as they change, like uXMS.
+///
+/// Names with `*` or `?` are wildcard subscriptions (any writer). Prints one line per update:
+/// seconds since start, variable, source, value. Stops after --duration or on Ctrl-C.
+#[derive(Debug, Parser)]
+#[command(name = "mmocic scope", bin_name = "mmocic scope", version)]
+struct ScopeArgs {
+    /// [MISSION.moos] VAR ... (the mission gives ServerHost / ServerPort / MOOSTimeWarp).
+    #[arg(required = true)]
+    words: Vec<String>,
+    /// DB host (overrides the mission).
+    #[arg(long)]
+    host: Option<String>,
+    /// DB port (overrides the mission).
+    #[arg(long)]
+    port: Option<u16>,
+    /// MOOS name to connect with (default `uXMS_<pid>`).
+    #[arg(long)]
+    name: Option<String>,
+    /// Stop after this many seconds (default: run until Ctrl-C).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Minimum interval between updates of one variable, seconds (DB-side throttling).
+    #[arg(long, default_value_t = 0.0)]
+    interval: f64,
+    /// Seconds to wait for the DB to answer at start.
+    #[arg(long, default_value_t = 5.0)]
+    timeout: f64,
+}
+
+pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
+    let a = match parse_args::<ScopeArgs>(args) {
+        Ok(a) => a,
+        Err(code) => return Ok(code),
+    };
+    init_logging("warn");
+    let mut mission = None;
+    let mut vars = Vec::new();
+    for w in &a.words {
+        if is_mission_word(w) {
+            mission = Some(PathBuf::from(w));
+        } else {
+            vars.push(w.clone());
+        }
+    }
+    if vars.is_empty() {
+        bail!("nothing to scope: give at least one variable name or pattern");
+    }
+    if let Some(d) = a.duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration must be > 0");
+        }
+    }
+    if !(a.timeout.is_finite() && a.timeout > 0.0) {
+        bail!("--timeout must be > 0");
+    }
+    let (host, port, warp) = db_address(mission.as_deref(), a.host.clone(), a.port)?;
+    let name = a.name.clone().unwrap_or_else(|| format!("uXMS_{}", std::process::id()));
+    // A scope keeps watching across DB restarts (the client reconnects and re-registers).
+    let cfg = ClientConfig::new(host, port, name).with_time_warp(warp);
+    let wait = Duration::from_secs_f64(a.timeout);
+    runtime()?.block_on(async move {
+        let (h, mut mail) = connect_tool(cfg, wait).await?;
+        for v in &vars {
+            if v.contains('*') || v.contains('?') {
+                h.register_wildcard(v, "*", a.interval)?;
+            } else {
+                h.register(v, a.interval)?;
+            }
+        }
+        let t0 = h.moos_time();
+        let end = a.duration.map(|d| tokio::time::Instant::now() + Duration::from_secs_f64(d));
+        let stop = async move {
+            match end {
+                Some(t) => tokio::time::sleep_until(t).await,
+                None => std::future::pending::<()>().await,
+            }
+        };
+        tokio::pin!(stop);
+        let ctrl_c = tokio::signal::ctrl_c();
+        tokio::pin!(ctrl_c);
+        // Like every CMOOSApp (uXMS included), post `<NAME>_STATUS` every 2 s: besides telling
+        // who is watching, a notification makes a C++ DB push the mail it holds for us (§9),
+        // so a scope on a quiet community still sees DB_* variables.
+        let status_var = format!("{}_STATUS", h.name().to_uppercase());
+        let mut status_tick = tokio::time::interval(Duration::from_secs(2));
+        println!("{:>10}  {:<28} {:<20} VALUE", "TIME", "VARIABLE", "SOURCE");
+        let mut out = std::io::stdout();
+        loop {
+            tokio::select! {
+                _ = &mut stop => break,
+                _ = &mut ctrl_c => break,
+                _ = status_tick.tick() => {
+                    let uptime = h.moos_time() - t0;
+                    let subs: String = vars.iter().map(|v| format!("{v},")).collect();
+                    let text = format!(
+                        "AppErrorFlag=false,Uptime={uptime:.2},MOOSName={},Publishing=\"{status_var},\",Subscribing=\"{subs}\"",
+                        h.name()
+                    );
+                    h.notify(&status_var, text)?;
+                }
+                m = mail.recv() => match m {
+                    Some(m) => {
+                        let line = format!(
+                            "{:>10.3}  {:<28} {:<20} {}\n",
+                            m.time - t0,
+                            m.key_str(),
+                            m.source_str(),
+                            display_value(&Value::of(&m))
+                        );
+                        if out.write_all(line.as_bytes()).and_then(|_| out.flush()).is_err() {
+                            break; // stdout closed (e.g. piped into head)
+                        }
+                    }
+                    None => bail!("the connection to the MOOSDB ended"),
+                },
+            }
+        }
+        h.close(Duration::from_secs(1)).await;
+        Ok(ExitCode::SUCCESS)
+    })
+}
+
+/// Load generator for any MOOSDB (ours or the C++ one; standard protocol only).
+///
+/// N publishers post binary payloads (sequence number and send time inside) that M subscribers
+/// receive. Reports deliveries per second, latency percentiles and lost deliveries, and says
+/// when bench-db itself was the bottleneck. The last four lines are always
+/// `delivered_per_second`, `latency_p50_us`, `latency_p99_us`, `lost`.
+#[derive(Debug, Parser)]
+#[command(name = "mmocic bench-db", bin_name = "mmocic bench-db", version)]
+struct BenchArgs {
+    /// DB host.
+    #[arg(long, default_value = "127.0.0.1")]
+    host: String,
+    /// DB port.
+    #[arg(long, default_value_t = 9000)]
+    port: u16,
+    /// Publisher clients.
+    #[arg(long, default_value_t = 1)]
+    publishers: usize,
+    /// Subscriber clients (each subscribes to every publisher).
+    #[arg(long, default_value_t = 1)]
+    subscribers: usize,
+    /// Seconds of publishing.
+    #[arg(long, default_value_t = 5.0)]
+    seconds: f64,
+    /// Payload bytes per message (at least 20).
+    #[arg(long, default_value_t = 100)]
+    payload: usize,
+    /// Offered messages per second per publisher; 0 = as fast as the DB takes them.
+    #[arg(long, default_value_t = 0.0)]
+    rate: f64,
+    /// Flood mode: most messages in flight at once (0 = unbounded, latency = queueing).
+    #[arg(long, default_value_t = 1000)]
+    window: u64,
+}
+
+pub fn bench_db(args: &[String]) -> anyhow::Result<ExitCode> {
+    let a = match parse_args::<BenchArgs>(args) {
+        Ok(a) => a,
+        Err(code) => return Ok(code),
+    };
+    init_logging("warn");
+    let cfg = BenchConfig {
+        host: a.host.clone(),
+        port: a.port,
+        publishers: a.publishers,
+        subscribers: a.subscribers,
+        seconds: a.seconds,
+        payload: a.payload,
+        rate: a.rate,
+        window: a.window,
+        ..BenchConfig::default()
+    };
+    let r = runtime()?.block_on(bench::run(cfg))?;
+    let mode =
+        if a.rate > 0.0 { format!("{} msg/s per publisher", a.rate) } else { "flood".into() };
+    println!(
+        "bench-db {}:{}  publishers={} subscribers={} payload={} B seconds={} mode={mode}",
+        a.host, a.port, a.publishers, a.subscribers, a.payload, a.seconds
+    );
+    println!("published: {} (offered {})", r.published, r.offered);
+    println!("expected_deliveries: {}", r.expected);
+    println!(
+        "delivered: {} (duplicates {}, out_of_order {})",
+        r.delivered, r.duplicates, r.out_of_order
+    );
+    println!("window_seconds: {:.3}", r.window_seconds);
+    println!("latency_max_us: {:.0}", r.latency_max_us);
+    println!("publisher_backpressure_seconds: {:.3}", r.backpressure_seconds);
+    println!("bench_loop_lag_max_ms: {:.1}", r.loop_lag_max_ms);
+    println!("subscriber_backlog_max: {}  inbox_dropped: {}", r.max_inbox_backlog, r.inbox_dropped);
+    let bench_bound: Vec<&String> =
+        r.saturation.iter().filter(|s| !s.starts_with("note:")).collect();
+    for s in &r.saturation {
+        println!("{s}");
+    }
+    println!(
+        "saturated: {}",
+        if bench_bound.is_empty() { "no" } else { "yes (bench-db was a bottleneck)" }
+    );
+    println!("delivered_per_second: {:.1}", r.delivered_per_second);
+    println!("latency_p50_us: {:.0}", r.latency_p50_us);
+    println!("latency_p99_us: {:.0}", r.latency_p99_us);
+    println!("lost: {}", r.lost);
+    Ok(ExitCode::SUCCESS)
 }
