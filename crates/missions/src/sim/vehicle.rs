@@ -203,6 +203,9 @@ pub struct VehicleSim {
     thrust_right: f64,
     /// The engine's copy of the turn-speed map (full speed/rate overwritten every step).
     engine_turn_map: TurnSpeedMap,
+    /// (heading bits, sin, cos) of the last new heading: reused as the next step's prior
+    /// heading (bit-identical to recomputing; saves two libm calls per step).
+    trig_cache: (u64, f64, f64),
 }
 
 impl VehicleSim {
@@ -229,6 +232,7 @@ impl VehicleSim {
             elevator: 0.0,
             thrust_left: 0.0,
             thrust_right: 0.0,
+            trig_cache: (f64::NAN.to_bits(), 0.0, 0.0),
         }
     }
 
@@ -480,8 +484,17 @@ impl VehicleSim {
     fn propagate_position(&mut self, dt: f64, prior_hdg: f64, prior_spd: f64) {
         let st = &mut self.state;
         let speed = (st.speed + prior_spd) / 2.0;
-        let s = deg_to_rad(prior_hdg).sin() + deg_to_rad(st.heading).sin();
-        let c = deg_to_rad(prior_hdg).cos() + deg_to_rad(st.heading).cos();
+        let (ps, pc) = if self.trig_cache.0 == prior_hdg.to_bits() {
+            (self.trig_cache.1, self.trig_cache.2)
+        } else {
+            let r = deg_to_rad(prior_hdg);
+            (r.sin(), r.cos())
+        };
+        let r = deg_to_rad(st.heading);
+        let (ns, nc) = (r.sin(), r.cos());
+        self.trig_cache = (st.heading.to_bits(), ns, nc);
+        let s = ps + ns;
+        let c = pc + nc;
         let hdg_rad = s.atan2(c);
         let xdot = hdg_rad.sin() * speed;
         let ydot = hdg_rad.cos() * speed;
