@@ -41,6 +41,7 @@ async fn two_clients_every_type() {
     let info = a.wait_connected().await.expect("connected");
     assert_eq!(info.community, "ours");
     assert!(info.db_asynchronous);
+    assert!(!info.skew_correction, "same host: no skew correction (§6.4)");
 
     for v in ["T_D", "T_S", "T_B", "T_AUX"] {
         a.register(v, 0.0).unwrap();
@@ -226,4 +227,29 @@ async fn time_warp_stamps_and_real_time_heartbeats() {
     assert_eq!(b.stats().connections, 1, "never reconnected");
     a.close(WAIT).await;
     b.close(WAIT).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn skew_is_estimated_from_timing_echoes_of_a_remote_db() {
+    // A DB on "another host" whose clock is 100 s ahead.
+    let db = ScriptedDb::start_with_offset(0, 100.0).await;
+    let (h, _m) = connect(db.port(), "skewC").await;
+    let info = h.wait_connected().await.unwrap();
+    assert!(info.skew_correction, "other host: correction on");
+    assert_eq!(info.db_host, "scripthost");
+    // The welcome's crude skew is adopted at once, echoes refine it.
+    assert!((h.clock().skew() - 100.0).abs() < 1.0, "skew {}", h.clock().skew());
+    tokio::time::sleep(Duration::from_millis(2800)).await;
+    assert!((h.clock().skew() - 100.0).abs() < 0.5, "skew {}", h.clock().skew());
+    h.notify("SKEWED", 1.0).unwrap();
+    assert!(h.flush(WAIT).await);
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    let got = db.received("skewC");
+    let n = got.iter().find(|m| m.key.as_ref() == b"SKEWED").expect("notification received");
+    let unix = moos_bridge::client::unix_now();
+    assert!((n.time - unix - 100.0).abs() < 1.0, "stamped in DB time: {} vs {unix}", n.time);
+    // Heartbeats are stamped with local time, without skew (§6.6).
+    let t = got.iter().rev().find(|m| m.kind == MsgType::Timing).expect("heartbeats");
+    assert!((t.time - unix).abs() < 5.0, "heartbeat time {} is local", t.time);
+    h.close(WAIT).await;
 }

@@ -234,10 +234,16 @@ async fn reader_loop(
     mut dec: PacketDecoder,
     flags: Flags,
 ) -> Result<(), String> {
+    // libMOOS ignores the timing echo of the first packet it reads for its skew estimate
+    // (`GetNumPktsReceived() > 1`); so do we, per session.
+    let mut first = true;
     loop {
         loop {
             match dec.decode() {
-                Ok(Some(pkt)) => handle_packet(shared, pkt, flags),
+                Ok(Some(pkt)) => {
+                    handle_packet(shared, pkt, flags, !first);
+                    first = false;
+                }
                 Ok(None) => break,
                 Err(e) => return Err(format!("malformed data from the MOOSDB: {e}")),
             }
@@ -262,7 +268,7 @@ async fn reader_loop(
 
 /// Sort one received packet: timing echo (first message only, §17.5), server-request replies
 /// (`id -2`), mail.
-fn handle_packet(shared: &Shared, pkt: Packet, flags: Flags) {
+fn handle_packet(shared: &Shared, pkt: Packet, flags: Flags, use_for_skew: bool) {
     let c = &shared.counters;
     c.packets_received.fetch_add(1, Ordering::Relaxed);
     c.messages_received.fetch_add(pkt.messages.len() as u64, Ordering::Relaxed);
@@ -273,7 +279,7 @@ fn handle_packet(shared: &Shared, pkt: Packet, flags: Flags) {
         match m.kind {
             MsgType::Timing => {
                 if i == 0 {
-                    if flags.correction {
+                    if flags.correction && use_for_skew {
                         shared.clock.update_skew(m.time, m.dval, t_rx);
                     }
                     // Deliberate: the spacing request is obeyed whether or not skew correction
@@ -362,6 +368,10 @@ async fn writer_loop(
     let cfg = &shared.config;
     let mut last_timing: Option<Instant> = None;
     let mut buf = BytesMut::with_capacity(64 * 1024);
+    // libMOOS's writer waits 333 ms of *MOOS* time for new mail (so 33 ms real at warp 10)
+    // while its heartbeat check is real time: heartbeats come every ~1.33 s at warp 1 and
+    // every ~1.0 s at warp 10 (capture `timewarp`). Same here.
+    let wake = cfg.writer_wake.div_f64(shared.clock.warp()).max(Duration::from_millis(1));
     loop {
         let closing = shared.is_closing();
         let mut msgs = take_batch(shared);
@@ -416,10 +426,10 @@ async fn writer_loop(
 
         let empty = lock(&shared.state).outbox.is_empty();
         if empty {
-            let wake = shared.outbox_wake.notified();
+            let pushed = shared.outbox_wake.notified();
             tokio::select! {
-                _ = wake => {}
-                _ = tokio::time::sleep(cfg.writer_wake) => {}
+                _ = pushed => {}
+                _ = tokio::time::sleep(wake) => {}
                 _ = shutdown_signal(shutdown) => {}
             }
         }

@@ -138,6 +138,8 @@ struct DbState {
     filters: HashMap<Bytes, Vec<WildcardSpec>>,
     received: HashMap<Bytes, Vec<Message>>,
     raw: Vec<(Bytes, Vec<u8>)>,
+    /// Seconds added to the DB's clock (to test skew estimation).
+    offset: f64,
 }
 
 /// A small scripted MOOSDB (test double): immediate mail push, interval throttling, wildcard
@@ -153,9 +155,14 @@ pub const COMMUNITY: &str = "script";
 impl ScriptedDb {
     /// Listen on 127.0.0.1:`port` (0: any free port).
     pub async fn start(port: u16) -> ScriptedDb {
+        Self::start_with_offset(port, 0.0).await
+    }
+
+    /// A DB whose clock runs `offset` seconds ahead of ours.
+    pub async fn start_with_offset(port: u16, offset: f64) -> ScriptedDb {
         let listener = TcpListener::bind(("127.0.0.1", port)).await.expect("bind");
         let addr = listener.local_addr().expect("addr");
-        let state = Arc::new(Mutex::new(DbState::default()));
+        let state = Arc::new(Mutex::new(DbState { offset, ..DbState::default() }));
         let tasks: Arc<Mutex<Vec<JoinHandle<()>>>> = Arc::new(Mutex::new(Vec::new()));
         let st = state.clone();
         let tk = tasks.clone();
@@ -314,11 +321,12 @@ async fn serve(
             return;
         }
     }
+    let off = st.lock().unwrap().offset;
     let welcome = Welcome {
         hostname: Bytes::from_static(b"scripthost"),
         community: Bytes::from_static(COMMUNITY.as_bytes()),
-        time: now(),
-        skew: now() - h.time,
+        time: now() + off,
+        skew: now() + off - h.time,
         asynchronous: true,
     };
     let (mut rd, mut wr) = sock.into_split();
@@ -378,7 +386,7 @@ fn handle(
     s.received.entry(name.clone()).or_default().extend(pkt.messages.iter().cloned());
     for (i, m) in pkt.messages.iter().enumerate() {
         match m.kind {
-            MsgType::Timing if i == 0 => reply.push(m.timing_echo(now(), 0.0)),
+            MsgType::Timing if i == 0 => reply.push(m.timing_echo(now() + s.offset, 0.0)),
             MsgType::Register => subscribe(&mut s, &m.source, &m.key, m.dval, &mut out),
             MsgType::Unregister => {
                 if let Some(v) = s.vars.get_mut(&m.key) {
