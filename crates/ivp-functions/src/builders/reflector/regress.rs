@@ -112,6 +112,157 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
     /// Fit the piece `[lo, hi]`, write its weights (`dim + 1` for degree 1, one for degree 0)
     /// into `w`, and return the fit error if `feedback` (else 0, as MOOS-IvP).
     pub(crate) fn fit(&mut self, lo: &[i32], hi: &[i32], w: &mut [f64], feedback: bool) -> f64 {
+        if self.dim == 2 && self.degree == 1 {
+            return self.fit2(lo, hi, w, feedback);
+        }
+        self.fit_general(lo, hi, w, feedback)
+    }
+
+    /// AOF value at the 2-D grid point `(i0, i1)` (same fallback as `eval_idx`).
+    #[inline]
+    fn eval2(&mut self, i0: i32, i1: i32) -> f64 {
+        self.idx[0] = i0;
+        self.idx[1] = i1;
+        self.nat[0] = self.table[self.offset[0] + i0 as usize];
+        self.nat[1] = self.table[self.offset[1] + i1 as usize];
+        self.evals += 1;
+        let v = self.aof.eval(&self.idx, &self.nat);
+        if v == 0.0 {
+            return self.aof.eval_box(&self.idx, &self.nat);
+        }
+        v
+    }
+
+    /// [`fit_general`](Self::fit_general) unrolled for two dimensions, degree 1 (the helm's
+    /// course x speed case). Same samples, same operations in the same order, so the same bits
+    /// (checked against the general code by a unit test).
+    fn fit2(&mut self, lo: &[i32], hi: &[i32], w: &mut [f64], feedback: bool) -> f64 {
+        let (l0, l1, h0, h1) = (lo[0], lo[1], hi[0], hi[1]);
+        let px = [l0, h0, l0, h0];
+        let py = [l1, l1, h1, h1];
+        let emask = usize::from(h0 == l0) + 2 * usize::from(h1 == l1);
+        let mut cv = [0.0f64; 4];
+        cv[0] = self.eval2(l0, l1);
+        for i in 1..4 {
+            if emask & i != 0 {
+                cv[i] = cv[(emask & i) ^ i];
+            } else {
+                cv[i] = self.eval2(px[i], py[i]);
+            }
+        }
+        let (d0, d1) = (h0 - l0, h1 - l1);
+        let center_flag = d0 > 1 || d1 > 1;
+        let (c0, c1) = (l0 + d0 / 2, l1 + d1 / 2);
+        let center_val = if center_flag { self.eval2(c0, c1) } else { 0.0 };
+        let mut high_val = cv[0];
+        let mut low_val = cv[0];
+        for &v in &cv[1..] {
+            if v > high_val {
+                high_val = v;
+            }
+            if v < low_val {
+                low_val = v;
+            }
+        }
+        if center_flag {
+            if center_val > high_val {
+                high_val = center_val;
+            }
+            if center_val < low_val {
+                low_val = center_val;
+            }
+        }
+        let s0 = if d0 == 0 {
+            0.0
+        } else {
+            let mut rise = 0.0;
+            rise += cv[1] - cv[0];
+            rise += cv[3] - cv[2];
+            rise /= 4.0 / 2.0;
+            rise / f64::from(d0)
+        };
+        let s1 = if d1 == 0 {
+            0.0
+        } else {
+            let mut rise = 0.0;
+            rise += cv[2] - cv[0];
+            rise += cv[3] - cv[1];
+            rise /= 4.0 / 2.0;
+            rise / f64::from(d1)
+        };
+        let plane = |x: i32, y: i32| {
+            let mut p = 0.0;
+            p += s0 * f64::from(x);
+            p += s1 * f64::from(y);
+            p
+        };
+        let mut max_icpt = 0.0;
+        let mut min_icpt = 0.0;
+        let mut total = 0.0;
+        for i in 0..4 {
+            let pl = plane(px[i], py[i]);
+            total += cv[i] - pl;
+            if self.strict_range {
+                let imax = high_val - pl;
+                let imin = low_val - pl;
+                if i == 0 || imax < max_icpt {
+                    max_icpt = imax;
+                }
+                if i == 0 || imin > min_icpt {
+                    min_icpt = imin;
+                }
+            }
+        }
+        if center_flag {
+            let pl = plane(c0, c1);
+            total += center_val - pl;
+            if self.strict_range {
+                let cmax = high_val - pl;
+                let cmin = low_val - pl;
+                if cmax < max_icpt {
+                    max_icpt = cmax;
+                }
+                if cmin > min_icpt {
+                    min_icpt = cmin;
+                }
+            }
+        }
+        let count = if center_flag { 5.0 } else { 4.0 };
+        let mut avg = total / count;
+        if self.strict_range {
+            if avg > max_icpt {
+                avg = max_icpt;
+            }
+            if avg < min_icpt {
+                avg = min_icpt;
+            }
+        }
+        w[0] = s0;
+        w[1] = s1;
+        w[2] = avg;
+        if !feedback {
+            return 0.0;
+        }
+        let lin = |x: i32, y: i32| {
+            let mut l = avg;
+            l += s0 * f64::from(x);
+            l += s1 * f64::from(y);
+            l
+        };
+        let mut err = 0.0;
+        for i in 0..4 {
+            let delta = lin(px[i], py[i]) - cv[i];
+            err += delta * delta;
+        }
+        if center_flag {
+            let delta = lin(c0, c1) - center_val;
+            err += delta * delta;
+        }
+        err.sqrt() / count
+    }
+
+    /// The general-dimension fit (MOOS-IvP `setWeight1` / `setWeight0`).
+    fn fit_general(&mut self, lo: &[i32], hi: &[i32], w: &mut [f64], feedback: bool) -> f64 {
         self.set_corners(lo, hi);
         let center_flag = self.center(lo, hi);
         let mut center_val = 0.0;
@@ -258,5 +409,45 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
             err += d * d;
         }
         err.sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Regressor;
+    use crate::builders::reflector::AofNative;
+
+    /// The unrolled 2-D fit must give the same bits as the general one.
+    #[test]
+    fn fit2_matches_general_bit_for_bit() {
+        let f = AofNative(|v: &[f64]| {
+            let a = (v[0] * 0.37).sin() * 40.0 + v[1] * v[1] * 3.0;
+            if a.abs() < 5.0 {
+                0.0
+            } else {
+                a
+            }
+        });
+        let tables =
+            vec![(0..360).map(f64::from).collect(), (0..31).map(|j| 0.1 * f64::from(j)).collect()];
+        for strict in [true, false] {
+            let mut r = Regressor::new(&f, tables.clone(), 1, strict);
+            let mut seed = 12345u64;
+            let mut next = |m: i32| {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((seed >> 33) % m as u64) as i32
+            };
+            for _ in 0..5000 {
+                let (a, b) = (next(360), next(360));
+                let (c, d) = (next(31), next(31));
+                let lo = [a.min(b), c.min(d)];
+                let hi = [a.max(b), c.max(d)];
+                let (mut w1, mut w2) = ([0.0; 3], [0.0; 3]);
+                let e1 = r.fit2(&lo, &hi, &mut w1, true);
+                let e2 = r.fit_general(&lo, &hi, &mut w2, true);
+                assert_eq!(w1.map(f64::to_bits), w2.map(f64::to_bits), "{lo:?} {hi:?}");
+                assert_eq!(e1.to_bits(), e2.to_bits());
+            }
+        }
     }
 }
