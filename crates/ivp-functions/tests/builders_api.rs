@@ -471,3 +471,34 @@ proptest! {
         prop_assert!(f.is_finite());
     }
 }
+
+#[test]
+fn builders_are_send_and_sync() {
+    fn ok<T: Send + Sync>() {}
+    ok::<Reflector>();
+    ok::<ReflectorParams>();
+    ok::<ZaicPeak>();
+    ok::<ZaicHdg>();
+    ok::<ZaicSpd>();
+    ok::<ZaicLeq>();
+    ok::<ZaicHeq>();
+    ok::<ZaicVector>();
+    ok::<BuildError>();
+    // One parsed reflector shared by threads, each with its own AOF.
+    let dom = helm();
+    let mut r = Reflector::new(&dom).unwrap();
+    r.set_params("uniform_piece = discrete @ course:10,speed:5").unwrap();
+    let counts: Vec<usize> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..3)
+            .map(|k| {
+                let r = &r;
+                s.spawn(move || {
+                    let aof = AofNative(move |v: &[f64]| v[0] * f64::from(k) + v[1]);
+                    r.build(&aof, true).unwrap().pdmap().len()
+                })
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(counts, vec![36 * 7; 3]);
+}
