@@ -708,7 +708,8 @@ impl BehaviorCore {
 
     /// Post a double rounded to the nearest integer (`postIntMessage`).
     pub fn post_int_message(&mut self, var: &str, value: f64) {
-        self.post_message(var, (value + 0.5).floor());
+        // C++ `(int)(ddata + 0.5)`: truncation toward zero.
+        self.post_message(var, (value + 0.5).trunc());
     }
 
     /// Post `BHV_ERROR = <name>: msg` (repeatable). The helm halts this iteration's decision.
@@ -1254,9 +1255,16 @@ pub trait Behavior: Send {
     /// Disabled by BHV_ABLE_FILTER.
     fn on_disabled_state(&mut self, _ctx: &HelmContext<'_>) {}
     /// Whether [`on_run_state`](Behavior::on_run_state) must be called this iteration; if
-    /// false the helm reuses the previous iteration's function.
+    /// false the helm reuses the previous iteration's function. Only consulted when
+    /// [`may_skip_run`](Behavior::may_skip_run) is true.
     fn need_to_run(&mut self, _ctx: &HelmContext<'_>) -> bool {
         true
+    }
+    /// Opt in to function reuse: the helm then keeps a copy of this behavior's function for
+    /// the next iteration (a copy per tick, so leave it false unless `need_to_run` may be
+    /// false).
+    fn may_skip_run(&self) -> bool {
+        false
     }
     /// Conditions hold: produce an objective function (its pwt is normally the core pwt).
     fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction>;

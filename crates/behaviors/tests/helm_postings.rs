@@ -300,3 +300,14 @@ fn decisions_are_solved_in_name_order_with_ties() {
     let c = a.0.unwrap_or(-1.0);
     assert!((80.0..=100.0).contains(&c), "decision {c} lies on the plateau");
 }
+
+#[test]
+fn function_reuse_when_the_behavior_skips_running() {
+    let mut helm = started("Behavior = BHV_Neural_Network\n{\n  name = r\n  test_reuse = yes\n}\n");
+    let a = tick(&mut helm, vec![], 1.0);
+    let b = tick(&mut helm, vec![], 1.25);
+    assert_eq!(last_f64(&a, "DESIRED_HEADING"), Some(90.0));
+    assert_eq!(last_f64(&b, "DESIRED_HEADING"), Some(90.0), "previous function reused");
+    assert_eq!(helm.behaviors().state_of("r"), Some("active"));
+    assert_eq!(last_f64(&b, "IVPHELM_IPF_CNT"), Some(1.0));
+}

@@ -210,6 +210,10 @@ pub struct Helm {
     refresh_pending: bool,
     refresh_time: f64,
     comms_policy: String,
+    /// The set changed (spawn, death, successful update): recompute variable lists.
+    vars_dirty: bool,
+    /// A behavior died: recompute on the next iteration.
+    dirty_next: bool,
     out: Vec<Posting>,
 }
 
@@ -274,6 +278,8 @@ impl Helm {
             refresh_pending: false,
             refresh_time: 0.0,
             comms_policy: "open".to_string(),
+            vars_dirty: true,
+            dirty_next: false,
             out: Vec::new(),
         }
     }
@@ -749,8 +755,11 @@ impl Helm {
             self.refresh_time = now;
             self.refresh_pending = false;
         }
-        for v in self.set.info_vars() {
-            self.register(&v);
+        let dirty = self.vars_dirty;
+        if dirty {
+            for v in self.set.info_vars() {
+                self.register(&v);
+            }
         }
         self.post_mode_messages();
         self.post_behavior_messages(messages);
@@ -794,11 +803,14 @@ impl Helm {
                 }
             }
         }
-        let uv = self.update_var_summary();
-        if self.update_vars_summary.as_deref() != Some(uv.as_str()) {
-            self.update_vars_summary = Some(uv.clone());
-            self.notify("IVPHELM_UPDATEVARS", uv, "");
+        if dirty {
+            let uv = self.update_var_summary();
+            if self.update_vars_summary.as_deref() != Some(uv.as_str()) {
+                self.update_vars_summary = Some(uv.clone());
+                self.notify("IVPHELM_UPDATEVARS", uv, "");
+            }
         }
+        self.vars_dirty = std::mem::take(&mut self.dirty_next);
         if allstop != "clear" && self.cfg.allow_park && self.cfg.park_on_allstop {
             self.has_control = false;
         }
@@ -901,6 +913,8 @@ impl Helm {
         let mut messages: Vec<(String, Vec<BehaviorMessage>)> =
             Vec::with_capacity(self.set.entries.len());
         let post_ipfs = self.cfg.post_ipfs;
+        let mut any_update = false;
+        let mut reusers: Vec<String> = Vec::new();
         {
             let (info, domain, own, ledger) =
                 (&self.info, &self.cfg.domain, self.cfg.community.as_str(), &self.ledger);
@@ -908,7 +922,8 @@ impl Helm {
             for e in self.set.entries.iter_mut() {
                 e.bhv.core_mut().reset_state_ok();
                 let prev = self.prev_funcs.get(e.bhv.core().name());
-                let (ipf, state) = produce_of(e, &ctx, iteration, prev, post_ipfs);
+                let (ipf, state, updated) = produce_of(e, &ctx, iteration, prev, post_ipfs);
+                any_update |= updated;
                 let name = e.bhv.core().name().to_string();
                 let mut msgs = Vec::new();
                 drain_outbox(e.bhv.as_mut(), info, &mut msgs);
@@ -929,6 +944,9 @@ impl Helm {
                 }
                 let failed = !e.bhv.core().state_ok();
                 if let Some(f) = ipf {
+                    if e.bhv.may_skip_run() {
+                        reusers.push(name.clone());
+                    }
                     funcs.insert(name.clone(), f);
                 }
                 if failed {
@@ -945,6 +963,9 @@ impl Helm {
                 }
                 messages.push((name, msgs));
             }
+        }
+        if any_update {
+            self.vars_dirty = true;
         }
         self.prev_funcs.clear();
         if !report.halted {
@@ -964,8 +985,13 @@ impl Helm {
             report.total_pcs_formed = funcs.values().map(|f| f.pdmap().len()).sum();
             if !funcs.is_empty() {
                 self.problem.clear();
-                for f in funcs.values() {
-                    self.problem.add_function(f.clone());
+                // Functions go to the solver (which normalizes and weights them in place);
+                // a copy is kept only for behaviors that may ask for reuse.
+                for (name, f) in std::mem::take(&mut funcs) {
+                    if reusers.contains(&name) {
+                        self.prev_funcs.insert(name, f.clone());
+                    }
+                    self.problem.add_function(f);
                 }
                 match self.problem.solve() {
                     Ok(d) => {
@@ -978,7 +1004,13 @@ impl Helm {
                 }
             }
         }
-        self.prev_funcs = funcs.into_iter().collect();
+        if report.halted {
+            for (name, f) in funcs {
+                if reusers.contains(&name) {
+                    self.prev_funcs.insert(name, f);
+                }
+            }
+        }
         self.report = report;
         messages
     }
@@ -1029,6 +1061,7 @@ impl Helm {
                         self.set.entries.push(Entry { bhv, state: "", state_time_entered: now });
                         self.set.total_ever += 1;
                         self.set.templates[ti].spawns_made += 1;
+                        self.vars_dirty = true;
                     }
                     Err(e) => {
                         self.set.warnings.push(format!("Failed to spawn {full}: {e}"));
@@ -1108,10 +1141,12 @@ impl Helm {
                 }
             }
         }
-        let sv = self.state_space_vars();
-        if self.state_vars.as_deref() != Some(sv.as_str()) {
-            self.state_vars = Some(sv.clone());
-            self.notify("IVPHELM_STATEVARS", sv, "");
+        if self.vars_dirty {
+            let sv = self.state_space_vars();
+            if self.state_vars.as_deref() != Some(sv.as_str()) {
+                self.state_vars = Some(sv.clone());
+                self.notify("IVPHELM_STATEVARS", sv, "");
+            }
         }
         let pending = !self.report.completed.is_empty();
         let cp = if pending { "true" } else { "false" }.to_string();
@@ -1131,6 +1166,8 @@ impl Helm {
             }
         });
         for (bname, btype) in deaths {
+            // Completed behaviors are gone; the variable lists change next iteration.
+            self.dirty_next = true;
             self.prev_funcs.remove(&bname);
             self.set.life_events.push(LifeEvent {
                 iteration: iter,
@@ -1315,13 +1352,14 @@ fn produce_of(
     iteration: u64,
     prev: Option<&IvPFunction>,
     post_ipfs: bool,
-) -> (Option<IvPFunction>, &'static str) {
+) -> (Option<IvPFunction>, &'static str, bool) {
     let info = ctx.info;
     let now = info.now();
     let old = e.state;
     let bhv = e.bhv.as_mut();
     bhv.core_mut().bhv_iter += 1;
-    if BehaviorCore::check_updates(bhv, info) {
+    let updated = BehaviorCore::check_updates(bhv, info);
+    if updated {
         bhv.on_set_param_complete(ctx);
     }
     bhv.core_mut().check_for_duration_reset(info);
@@ -1372,7 +1410,7 @@ fn produce_of(
             bhv.on_idle_to_run_state(ctx);
         }
         let mut reused = false;
-        if bhv.need_to_run(ctx) {
+        if !bhv.may_skip_run() || bhv.need_to_run(ctx) {
             ipf = bhv.on_run_state(ctx);
         } else if let Some(p) = prev {
             ipf = Some(p.clone());
@@ -1437,7 +1475,7 @@ fn produce_of(
         e.state_time_entered = now;
     }
     e.state = state;
-    (ipf, state)
+    (ipf, state, updated)
 }
 
 /// Apply a `param = value` to a behavior as an update would (behavior-specific first).

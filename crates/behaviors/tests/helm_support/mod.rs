@@ -145,6 +145,15 @@ impl Behavior for TestBhv {
         }
         self.build(ctx.domain)
     }
+    fn may_skip_run(&self) -> bool {
+        self.params.contains_key("test_reuse")
+    }
+    fn need_to_run(&mut self, _ctx: &HelmContext<'_>) -> bool {
+        // With test_reuse: run once, then ask the helm to reuse the function.
+        let first = !self.params.contains_key("test_ran");
+        self.params.insert("test_ran".into(), "1".into());
+        first
+    }
     fn is_constraint(&self) -> bool {
         self.constraint
     }
