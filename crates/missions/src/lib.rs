@@ -15,6 +15,7 @@
 
 #![warn(missing_docs)]
 
+pub mod cbf;
 pub mod collision;
 pub mod comms;
 pub mod contact_mgr;
@@ -28,10 +29,14 @@ pub mod sim;
 pub mod swim_file;
 pub mod termination;
 
+pub use cbf::{CbfApp, CbfConfig, CbfFilter, ControlInput, EgoState, FilterStatus, OtherVehicle};
 pub use collision::{
     CollisionConfig, CollisionDetector, CollisionTotals, ContinuousCpa, CpaEvent, Rank,
 };
-pub use comms::{CommsConfig, CommsError, CommsMode, NodeComms};
+pub use comms::{
+    CommsConfig, CommsError, CommsMode, MessageConfig, MessageQueue, NodeComms, NodeMessage,
+    NodeMessageError,
+};
 pub use contact_mgr::{Alert, ContactMgr, ContactMgrConfig, ContactMgrError};
 pub use geodesy::Geodesy;
 pub use ledger::{LedgerEntry, LedgerError, NodeLedger};

@@ -139,3 +139,70 @@ fn drop_percentage_statistics() {
     let tol = 4.0 * (0.7f64 * 0.3 / n as f64).sqrt();
     assert!((frac - 0.7).abs() <= tol, "delivered {frac}");
 }
+
+#[test]
+fn node_messages_relay_rules() {
+    use missions::{MessageConfig, MessageQueue, NodeMessage, NodeMessageError};
+    let mut c = relay(CommsConfig::mission());
+    let mut q = MessageQueue::new(MessageConfig { min_msg_interval: 0.0, max_msg_length: 1000 });
+    c.handle_node_report(&(rpt("abe", 0.0, 0.0, 0.0, 1.0) + ",GROUP=red"), 1.0).unwrap();
+    c.handle_node_report(&(rpt("ben", 100.0, 0.0, 0.0, 1.0) + ",GROUP=red"), 1.0).unwrap();
+    c.handle_node_report(&(rpt("cal", 900.0, 0.0, 0.0, 1.0) + ",GROUP=red"), 1.0).unwrap();
+    q.handle_node_message("src_node=abe,dest_node=ben,var_name=FOO,string_val=bar").unwrap();
+    q.handle_node_message("src_node=abe,dest_group=red,var_name=N,double_val=3.25").unwrap();
+    q.handle_node_message("src_node=abe,dest_node=all,var_name=S,string_val=\"a,b\"").unwrap();
+    let mut out = Vec::new();
+    c.relay_messages(1.0, &mut q, &mut out);
+    let got: Vec<(String, String)> =
+        out.iter().map(|p| (p.var.clone(), p.as_str().unwrap().to_string())).collect();
+    assert_eq!(
+        got,
+        vec![
+            (
+                "NODE_MESSAGE_BEN".into(),
+                "src_node=abe,dest_node=ben,var_name=FOO,string_val=bar".into()
+            ),
+            (
+                "NODE_MESSAGE_BEN".into(),
+                "src_node=abe,dest_group=red,var_name=N,double_val=3.25".into()
+            ),
+            (
+                "NODE_MESSAGE_BEN".into(),
+                "src_node=abe,dest_node=all,var_name=S,string_val=\"a,b\"".into()
+            ),
+        ]
+    );
+    // cal is 900 m away (> 500, no critical override for messages): blocked, counted.
+    assert_eq!(q.blocks().too_far, 2);
+    // What ben's message handler posts.
+    let m = NodeMessage::parse(&got[1].1).unwrap();
+    assert_eq!(m.posting().as_num(), Some(3.25));
+    let m = NodeMessage::parse(&got[2].1).unwrap();
+    assert_eq!(m.posting().as_str(), Some("a,b"));
+    // Min interval (default 30 s): a second message 10 s later is blocked.
+    let mut q = MessageQueue::new(MessageConfig::default());
+    q.handle_node_message("src_node=abe,dest_node=ben,var_name=FOO,string_val=1").unwrap();
+    let mut out = Vec::new();
+    c.relay_messages(1.0, &mut q, &mut out);
+    q.handle_node_message("src_node=abe,dest_node=ben,var_name=FOO,string_val=2").unwrap();
+    c.relay_messages(2.0, &mut q, &mut out);
+    assert_eq!(out.len(), 1);
+    assert_eq!(q.blocks().too_quick, 1);
+    // Stale receiver.
+    q.handle_node_message("src_node=abe,dest_node=ben,var_name=FOO,string_val=3").unwrap();
+    c.relay_messages(40.0, &mut q, &mut out);
+    assert_eq!(q.blocks().stale, 1);
+    // Malformed messages.
+    assert!(matches!(
+        NodeMessage::parse("src_node=abe,var_name=FOO,string_val=1"),
+        Err(NodeMessageError::Invalid(_))
+    ));
+    assert!(matches!(
+        NodeMessage::parse("src_node=abe,dest_node=ben,var_name=X,double_val=x"),
+        Err(NodeMessageError::Malformed { .. })
+    ));
+    assert!(matches!(
+        NodeMessage::parse("src_node=abe,dest_node=ben,var_name=X,string_val=a,double_val=1"),
+        Err(NodeMessageError::Invalid(_))
+    ));
+}
