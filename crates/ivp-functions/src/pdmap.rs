@@ -474,7 +474,7 @@ impl PdMap {
     }
 
     /// Rewrite every piece with `f`, recording the new min/max in the same pass.
-    fn transform(&mut self, mut f: impl FnMut(&mut IvPBox)) {
+    pub(crate) fn transform(&mut self, mut f: impl FnMut(&mut IvPBox)) {
         let mut mn = 0.0;
         let mut mx = 0.0;
         let mut finite = true;

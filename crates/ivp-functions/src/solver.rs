@@ -108,6 +108,47 @@ pub struct IvPProblem {
     ws: Workspace,
 }
 
+/// A pending `addOF` transform (ivp.md §7.1 step 2), applied lazily: to piece copies on the
+/// fast path, in place (`materialize`) when a path needs the whole function. The operations and
+/// their order are those of `normalize(0, 100)` then `applyWeight(pwt)`, so results are
+/// bit-identical to applying them eagerly.
+#[derive(Debug, Clone, Copy)]
+struct Xf {
+    /// `(c, k)`: add `c` to the intercept, then scale by `k` (normalization), if applicable.
+    norm: Option<(f64, f64)>,
+    pwt: f64,
+}
+
+impl Xf {
+    #[inline]
+    fn apply(&self, b: &mut IvPBox) {
+        if let Some((c, k)) = self.norm {
+            b.add_scalar(c);
+            b.scale(k);
+        }
+        b.scale(self.pwt);
+    }
+}
+
+/// Piece `i` of function `f` with its pending transform applied.
+#[inline]
+fn pc(ws: &Workspace, f: usize, i: usize) -> IvPBox {
+    let mut b = ws.aligned[f].boxes()[i];
+    if let Some(x) = ws.xf[f] {
+        x.apply(&mut b);
+    }
+    b
+}
+
+/// Apply every pending transform in place.
+fn materialize(ws: &mut Workspace) {
+    for (m, x) in ws.aligned.iter_mut().zip(ws.xf.iter_mut()) {
+        if let Some(t) = x.take() {
+            m.transform(|b| t.apply(b));
+        }
+    }
+}
+
 /// How the problem domain is chosen.
 #[derive(Debug, Clone, Default)]
 enum DomainMode {
@@ -133,6 +174,8 @@ struct FuncMeta {
 struct Workspace {
     dom: IvPDomain,
     aligned: Vec<PdMap>,
+    /// Pending `addOF` transform per function.
+    xf: Vec<Option<Xf>>,
     /// Node boxes per level: bounds `(n+1)*dim`, weights `(n+1)*(dim+1)`.
     nb: Vec<Bound>,
     nw: Vec<f64>,
@@ -194,6 +237,7 @@ impl IvPProblem {
     pub fn clear(&mut self) {
         self.meta.clear();
         self.ws.aligned.clear();
+        self.ws.xf.clear();
         self.hints.clear();
     }
 
@@ -202,12 +246,15 @@ impl IvPProblem {
     /// multiplied by `pwt`. The function is kept in added order (the helm adds them in
     /// behavior-name order). The function is taken by value; see
     /// [`take_functions`](Self::take_functions) to get the mutated functions back.
-    pub fn add_function(&mut self, mut f: IvPFunction) -> bool {
+    pub fn add_function(&mut self, f: IvPFunction) -> bool {
         let pwt = f.pwt();
         if pwt.is_nan() || pwt <= 0.0 {
             return false;
         }
-        f.pdmap_mut().add_of_transform(pwt);
+        // Range test now (on the function as given, as the original), transform lazily.
+        let (mn, mx) = f.pdmap().min_max();
+        let r = mx - mn;
+        let norm = if r > 100.0 { Some((0.0 - mn, 100.0 / r)) } else { None };
         let vars = f
             .domain()
             .vars()
@@ -217,6 +264,7 @@ impl IvPProblem {
         let non_finite = !f.is_finite();
         self.meta.push(FuncMeta { context: f.context().to_string(), pwt, vars, non_finite });
         self.ws.aligned.push(f.into_pdmap());
+        self.ws.xf.push(Some(Xf { norm, pwt }));
         true
     }
 
@@ -226,6 +274,8 @@ impl IvPProblem {
     /// mutate the caller's object), so a behavior that re-submits its previous function, as the
     /// COLREGs behaviors do, should add this one back (ivp.md §11.8).
     pub fn take_functions(&mut self) -> Vec<IvPFunction> {
+        materialize(&mut self.ws);
+        self.ws.xf.clear();
         let maps = std::mem::take(&mut self.ws.aligned);
         let out = maps
             .into_iter()
@@ -252,7 +302,8 @@ impl IvPProblem {
 
     /// Piece map of function `i` as the solver uses it: normalized (if its range exceeded
     /// 100), multiplied by its pwt, and, after a solve, embedded into the problem domain.
-    pub fn pdmap(&self, i: usize) -> Option<&PdMap> {
+    pub fn pdmap(&mut self, i: usize) -> Option<&PdMap> {
+        materialize(&mut self.ws);
         self.ws.aligned.get(i)
     }
 
@@ -362,7 +413,10 @@ impl IvPProblem {
         match raster_search(ws) {
             Some(true) => {}
             Some(false) => return Err(SolveError::Infeasible),
-            None => self::dfs_search(ws, &self.hints),
+            None => {
+                materialize(ws);
+                self::dfs_search(ws, &self.hints)
+            }
         }
         if !ws.have_best {
             return Err(SolveError::Infeasible);
@@ -383,6 +437,7 @@ impl IvPProblem {
     pub fn solve_dfs(&mut self) -> Result<Decision, SolveError> {
         self.prepare()?;
         let ws = &mut self.ws;
+        materialize(ws);
         let n = ws.aligned.len();
         self::dfs_search(ws, &self.hints);
         if !ws.have_best {
@@ -426,6 +481,7 @@ impl IvPProblem {
     /// Faithful emulation of MOOS-IvP's branch and bound (ivp.md §7.2).
     pub fn solve_reference(&mut self) -> Result<Decision, SolveError> {
         self.prepare()?;
+        materialize(&mut self.ws);
         reference_search(&mut self.ws);
         if !self.ws.have_best {
             return Err(SolveError::Infeasible);
@@ -436,6 +492,7 @@ impl IvPProblem {
     /// Brute force (ivp.md §7.4): the weighted sum of point evaluations at every grid point.
     pub fn solve_brute_force(&mut self) -> Result<BruteForce, SolveError> {
         self.prepare()?;
+        materialize(&mut self.ws);
         let ws = &self.ws;
         let dom = &ws.dom;
         let total = dom.total_points();
@@ -993,23 +1050,21 @@ fn path_survives_cheap_bounds(ws: &mut Workspace, n: usize) -> bool {
     // winning value the original's bounds do too.
     let mut quick = true;
     {
-        let q = &ws.aligned[0].boxes()[path[0] as usize];
-        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
-        load_level1(nb, nw, dim, q);
+        let q = pc(ws, 0, path[0] as usize);
+        load_level1(&mut ws.nb, &mut ws.nw, dim, &q);
     }
     for k in 1..n {
         let mut b =
             box_max_val(&ws.nb[k * dim..(k + 1) * dim], &ws.nw[k * (dim + 1)..(k + 1) * (dim + 1)]);
         for i in k..n {
-            b += ws.aligned[i].boxes()[path[i] as usize].max_val();
+            b += pc(ws, i, path[i] as usize).max_val();
         }
         if b < target {
             quick = false;
             break;
         }
-        let q = &ws.aligned[k].boxes()[path[k] as usize];
-        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
-        if !intersect_into(nb, nw, dim, k, q) {
+        let q = pc(ws, k, path[k] as usize);
+        if !intersect_into(&mut ws.nb, &mut ws.nw, dim, k, &q) {
             quick = false;
             break;
         }
@@ -1017,6 +1072,8 @@ fn path_survives_cheap_bounds(ws: &mut Workspace, n: usize) -> bool {
     if quick {
         return true;
     }
+    // The exact check needs the gel bounds of the transformed functions.
+    materialize(ws);
     {
         let q = &ws.aligned[0].boxes()[path[0] as usize];
         let (nb, nw) = (&mut ws.nb, &mut ws.nw);
@@ -1047,6 +1104,7 @@ fn decision(ws: &Workspace) -> Result<Decision, SolveError> {
     // of constant pieces picks the integer midpoint.
     let all_const =
         ws.aligned.iter().zip(&ws.best_path).all(|(m, &p)| m.boxes()[p as usize].degree() == 0);
+    let n = ws.aligned.len();
     let mut point = vec![0i32; dim];
     for d in 0..dim {
         let b = ws.best_b[d];
@@ -1060,8 +1118,7 @@ fn decision(ws: &Workspace) -> Result<Decision, SolveError> {
     }
     let values = (0..dim).map(|d| ws.dom.val(d, point[d].max(0) as u32)).collect();
     let pieces: Vec<usize> = ws.best_path.iter().map(|&p| p as usize).collect();
-    let contributions =
-        ws.aligned.iter().zip(&pieces).map(|(m, &p)| m.boxes()[p].eval(&point)).collect();
+    let contributions = (0..n).map(|f| pc(ws, f, pieces[f]).eval(&point)).collect();
     Ok(Decision {
         domain: ws.dom.clone(),
         point,
@@ -1114,7 +1171,16 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
     ws.cov.resize(total, 0);
     let mut scale = 1.0f64;
     for (fi, m) in ws.aligned.iter().enumerate() {
-        scale += m.max_wt().abs().max(m.min_wt().abs());
+        let xf = ws.xf[fi];
+        let (mn, mx) = m.min_max();
+        // Magnitude after the pending transform (only used to size the rounding margin).
+        scale += match xf {
+            Some(Xf { norm: Some((c, k)), pwt }) => {
+                ((mn.abs().max(mx.abs()) + c.abs()) * k * pwt).abs()
+            }
+            Some(Xf { norm: None, pwt }) => mn.abs().max(mx.abs()) * pwt,
+            None => mn.abs().max(mx.abs()),
+        };
         let area: usize = m
             .boxes()
             .iter()
@@ -1124,7 +1190,11 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
         if area == total && dim == 2 {
             // Likely an exact partition: add directly, checking for double coverage.
             let mut overlap = false;
-            for b in m.boxes() {
+            for b0 in m.boxes() {
+                let mut b = *b0;
+                if let Some(x) = xf {
+                    x.apply(&mut b);
+                }
                 let bb = b.bounds();
                 let (s0, s1, w0) = (b.slope(0), b.slope(1), b.intercept());
                 let (y0, y1) = (bb[1].lo as usize, bb[1].hi as usize);
@@ -1145,8 +1215,12 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
             }
         } else if area == total {
             let mut overlap = false;
-            for b in m.boxes() {
-                fill_box(b, &stride, |idx, v| {
+            for b0 in m.boxes() {
+                let mut b = *b0;
+                if let Some(x) = xf {
+                    x.apply(&mut b);
+                }
+                fill_box(&b, &stride, |idx, v| {
                     if ws.cov[idx] == stamp {
                         overlap = true;
                     }
@@ -1161,9 +1235,13 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
             // Overlaps and/or gaps: per-point max of this function, uncovered = -inf.
             ws.scratch.clear();
             ws.scratch.resize(total, f64::NEG_INFINITY);
-            for b in m.boxes() {
+            for b0 in m.boxes() {
+                let mut b = *b0;
+                if let Some(x) = xf {
+                    x.apply(&mut b);
+                }
                 let sc = &mut ws.scratch;
-                fill_box(b, &stride, |idx, v| {
+                fill_box(&b, &stride, |idx, v| {
                     if v > sc[idx] {
                         sc[idx] = v;
                     }
@@ -1337,14 +1415,12 @@ fn leaf_value(ws: &mut Workspace, t: &[u32]) -> Option<f64> {
     let dim = ws.dom.size();
     let n = ws.aligned.len();
     {
-        let q = &ws.aligned[0].boxes()[t[0] as usize];
-        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
-        load_level1(nb, nw, dim, q);
+        let q = pc(ws, 0, t[0] as usize);
+        load_level1(&mut ws.nb, &mut ws.nw, dim, &q);
     }
     for k in 1..n {
-        let q = &ws.aligned[k].boxes()[t[k] as usize];
-        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
-        if !intersect_into(nb, nw, dim, k, q) {
+        let q = pc(ws, k, t[k] as usize);
+        if !intersect_into(&mut ws.nb, &mut ws.nw, dim, k, &q) {
             return None;
         }
     }
@@ -1360,14 +1436,12 @@ fn dfs_before(ws: &mut Workspace, a: &[u32], b: &[u32]) -> bool {
     // Same prefix: rebuild node k and compare positions in F_k's query for it.
     let dim = ws.dom.size();
     {
-        let q = &ws.aligned[0].boxes()[a[0] as usize];
-        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
-        load_level1(nb, nw, dim, q);
+        let q = pc(ws, 0, a[0] as usize);
+        load_level1(&mut ws.nb, &mut ws.nw, dim, &q);
     }
     for j in 1..k {
-        let q = &ws.aligned[j].boxes()[a[j] as usize];
-        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
-        if !intersect_into(nb, nw, dim, j, q) {
+        let q = pc(ws, j, a[j] as usize);
+        if !intersect_into(&mut ws.nb, &mut ws.nw, dim, j, &q) {
             return false;
         }
     }
