@@ -42,7 +42,7 @@ use std::collections::BTreeSet;
 
 pub use launch::{AppSettings, IterateMode, Launch};
 pub use mission_files::moos::{Entry, MoosFile, ProcessConfig};
-pub use runner::run_app;
+pub use runner::{run_app, termination_signal};
 
 use crate::client::{ClientError, Value};
 use crate::codec::{Message, MsgType};

@@ -139,6 +139,23 @@ pub async fn run_app<A: MoosApp>(
     result.map(|()| core.into_app())
 }
 
+/// Resolves on Ctrl-C (SIGINT) or SIGTERM (what pAntler sends its children): the usual
+/// `shutdown` argument of [`run_app`] for a real app.
+pub async fn termination_signal() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        if let Ok(mut term) = signal(SignalKind::terminate()) {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+            return;
+        }
+    }
+    let _ = tokio::signal::ctrl_c().await;
+}
+
 /// Carry out postings on the client.
 fn apply(h: &ClientHandle, posts: Vec<Posting>) -> Result<(), AppError> {
     for p in posts {

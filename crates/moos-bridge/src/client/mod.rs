@@ -54,8 +54,10 @@
 //!
 //! * Posting while disconnected queues instead of failing (libMOOS's `Post` returns false and
 //!   clears its outbox on disconnect).
-//! * Registrations are kept and replayed by the client itself on reconnect (libMOOS relies on
-//!   the app's OnConnect callback).
+//! * Every registration (plain and wildcard) is kept and replayed by the client itself on
+//!   reconnect, before anything else queued (libMOOS replays only the "recurrent
+//!   subscriptions" added with `AddRecurrentSubscription` and leaves the rest to the app's
+//!   OnConnect callback).
 //! * Registering an already registered variable with a *different* interval sends a new `'R'`
 //!   (libMOOS silently refuses); the same interval is a no-op.
 //! * Wildcard unregister is always sent (libMOOS sends nothing when no plain registrations are
@@ -67,6 +69,12 @@
 //!   [`ClientConfig::write_timeout`]. libMOOS would block forever.
 //! * Inbox overflow drops the oldest mail (libMOOS purges the whole inbox).
 //! * Message ids wrap from `i32::MAX` to 0 instead of overflowing.
+//! * The client refuses an empty MOOS name (the C++ DB accepts it but then refuses every
+//!   registration of that client, §15).
+//!
+//! As in libMOOS, the protocol has no acknowledgements: a notification written into a
+//! connection that dies right afterwards is lost; [`ClientHandle::close`] on a disconnected
+//! client drops what is still queued.
 
 pub mod clock;
 mod conn;
@@ -341,6 +349,17 @@ impl Client {
     /// Start the client in the background without waiting for the connection. Must be called
     /// inside a tokio runtime.
     pub fn start(config: ClientConfig) -> Result<(ClientHandle, MailReceiver), ClientError> {
+        if tokio::runtime::Handle::try_current().is_err() {
+            return Err(ClientError::BadConfig(
+                "the client must be started inside a tokio runtime".into(),
+            ));
+        }
+        if config.host.is_empty() || config.port == 0 {
+            return Err(ClientError::BadConfig(format!(
+                "bad MOOSDB address {:?}:{}",
+                config.host, config.port
+            )));
+        }
         if config.name.is_empty() {
             // The C++ DB accepts an empty name but then refuses its registrations (§15).
             return Err(ClientError::BadConfig("the client name must not be empty".into()));

@@ -211,12 +211,14 @@ impl Shared {
         self.mail_ready.notify_one();
     }
 
-    /// The task has stopped for good.
+    /// The task has stopped for good: later calls fail with `Closed`.
     pub fn terminate(&self) {
+        self.closing.store(true, Ordering::Release);
         lock(&self.inbox).terminated = true;
         self.mail_ready.notify_one();
         {
             let mut st = lock(&self.state);
+            st.closing = true;
             st.link_up = false;
             st.in_flight = false;
             st.pending_request = None;
