@@ -68,7 +68,7 @@ pub use hdg::ZaicHdg;
 pub use hleq::{ZaicHeq, ZaicLeq};
 pub use peak::{PeakComponent, ZaicPeak};
 pub use reflector::{Aof, AofIndex, AofNative, Reflector, ReflectorParams};
-pub use sampled::{pieces_from_samples, LinearPiece, SAMPLE_TOLERANCE};
+pub use sampled::{pieces_from_samples, pieces_from_samples_into, LinearPiece, SAMPLE_TOLERANCE};
 pub use spd::{pieces_from_control_points, ZaicSpd};
 pub use vector::ZaicVector;
 
