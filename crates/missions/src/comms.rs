@@ -426,8 +426,7 @@ impl NodeMessage {
         !self.src_node.is_empty()
             && (!self.dest_node.is_empty() || !self.dest_group.is_empty())
             && !self.var_name.is_empty()
-            && !(self.string_val.as_deref().is_some_and(|s| !s.is_empty())
-                && self.double_val.is_some())
+            && (self.string_val.as_deref().is_none_or(str::is_empty) || self.double_val.is_none())
     }
 
     /// Message length for `max_msg_length`: max(2, string length).

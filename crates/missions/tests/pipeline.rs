@@ -45,7 +45,7 @@ fn two_vehicles_head_on_with_one_swimmer() {
         NodeComms::new(CommsConfig::mission(), Geodesy::mission(), ChaCha8Rng::seed_from_u64(1));
     let mut ucd = CollisionDetector::new(CollisionConfig::mission());
     let mut buf = String::new();
-    let mut contact_info = vec![Vec::new(), Vec::new()];
+    let mut contact_info = [Vec::new(), Vec::new()];
     let mut rescued = Vec::new();
     let mut min_range = f64::INFINITY;
     for k in 1..=600u32 {
