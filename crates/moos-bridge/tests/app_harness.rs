@@ -228,3 +228,46 @@ async fn app_quits_on_request_and_reports_bad_config() {
     assert!(matches!(r, Err(AppError::Config { .. })), "missing gain is a config error");
     t.close(WAIT).await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn comms_driven_mode_iterates_on_mail() {
+    // AppTick 0.01: one regular tick per 100 s. Only IterateMode 1 (comms driven) can answer
+    // within the test's wait.
+    let db = OurDb::start(0).await;
+    let text = format!(
+        "ServerHost = 127.0.0.1\nServerPort = {}\nProcessConfig = pScripted\n{{\n  \
+         AppTick = 0.01\n  MaxAppTick = 50\n  IterateMode = 1\n  gain = 10\n}}\n",
+        db.port
+    );
+    let f = MoosFile::parse(&text, Path::new("mode1.moos")).unwrap();
+    let (settings, blk) =
+        Launch::from_args("pScripted", &[]).unwrap().settings_from(Some(&f)).unwrap();
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let task = tokio::spawn(run_app(Scripted::default(), settings, blk, async move {
+        let _ = stop_rx.await;
+    }));
+    let (t, mut mt) = timeout(WAIT, Client::connect(ClientConfig::new("127.0.0.1", db.port, "m1")))
+        .await
+        .unwrap()
+        .unwrap();
+    t.register("OUT", 0.0).unwrap();
+    t.register("CONNECTS", 0.0).unwrap();
+    assert!(recv_until(&mut mt, |m| m.key.as_ref() == b"CONNECTS").await, "app connected");
+    // Its IN registration went out with its first packet; post until an answer comes.
+    let got = timeout(WAIT, async {
+        loop {
+            t.notify("IN", 4.0).unwrap();
+            if let Ok(Some(m)) = timeout(Duration::from_millis(300), mt.recv()).await {
+                if m.key.as_ref() == b"OUT" {
+                    return m.dval;
+                }
+            }
+        }
+    })
+    .await
+    .expect("OUT arrives although AppTick is 0.01");
+    assert_eq!(got, 40.0);
+    let _ = stop_tx.send(());
+    timeout(WAIT, task).await.unwrap().unwrap().unwrap();
+    t.close(WAIT).await;
+}
