@@ -200,3 +200,44 @@ async fn db_restart_on_the_same_port_reconnects_and_reregisters() {
     sub.close(WAIT).await;
     publisher.close(WAIT).await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bounded_outbox_drops_oldest_or_waits_while_the_db_is_away() {
+    // A free port with nobody listening yet.
+    let port = {
+        let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        l.local_addr().unwrap().port()
+    };
+    let mut cfg = ClientConfig::new("127.0.0.1", port, "boundedPub");
+    cfg.outbox_capacity = 4;
+    cfg.reconnect_delay = Duration::from_millis(100);
+    let (h, _m) = Client::start(cfg).expect("start");
+    assert_eq!(h.status(), ConnectionStatus::Connecting);
+    for i in 0..10 {
+        h.notify("OB_X", i as f64).unwrap();
+    }
+    let st = h.stats();
+    assert_eq!(st.outbox_dropped, 6, "oldest dropped");
+    assert_eq!(st.outbox_len, 4);
+    // notify_wait does not drop: it waits for room.
+    let h2 = h.clone();
+    let waiter = tokio::spawn(async move { h2.notify_wait("OB_X", 10.0).await });
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert!(!waiter.is_finished(), "waits while the outbox is full");
+    assert_eq!(h.stats().outbox_dropped, 6);
+
+    let _db = OurDb::start(port).await;
+    timeout(WAIT, h.wait_connected()).await.expect("connects").expect("connected");
+    timeout(WAIT, waiter).await.expect("room after connecting").unwrap().unwrap();
+    assert!(h.flush(WAIT).await);
+    // The DB holds the newest value: the survivors were 6..9 and then 10.
+    let (s, mut ms) = connect(port, "boundedSub").await;
+    s.register("OB_X", 0.0).unwrap();
+    assert_eq!(collect(&mut ms, "OB_X", 1).await, vec![10.0]);
+    let all = s.server_request("ALL", WAIT).await.unwrap();
+    assert!(all.iter().any(|m| m.key.as_ref() == b"OB_X" && m.dval == 10.0));
+    h.close(WAIT).await;
+    s.close(WAIT).await;
+    // After close every call is a clean error.
+    assert_eq!(h.notify("OB_X", 1.0), Err(moos_bridge::client::ClientError::Closed));
+}
