@@ -311,3 +311,23 @@ fn function_reuse_when_the_behavior_skips_running() {
     assert_eq!(helm.behaviors().state_of("r"), Some("active"));
     assert_eq!(last_f64(&b, "IVPHELM_IPF_CNT"), Some(1.0));
 }
+
+#[test]
+fn summary_full_then_changes_only() {
+    let mut helm = started("Behavior = BHV_Neural_Network\n{\n  name = nn\n}\n");
+    let a = tick(&mut helm, vec![], 1.0);
+    let full = one_str(&a, "IVPHELM_SUMMARY").unwrap_or("").to_string();
+    assert!(full.starts_with("iter=1,utc_time=1.00,ofnum=1,total_pcs_formed="), "{full}");
+    assert!(full.contains(",var=course:90,var=speed:1.5,halted=false,"), "{full}");
+    assert!(
+        full.contains(",modes=none,running_bhvs=none,active_bhvs=nn$1.00$100.00000$"),
+        "{full}"
+    );
+    assert!(full.ends_with(",ivpdomain=\"course,0,359,360:speed,0,3,31\",halt_msg=none"), "{full}");
+    let b = tick(&mut helm, vec![], 1.25);
+    assert_eq!(one_str(&b, "IVPHELM_SUMMARY"), Some("iter=2,utc_time=1.25"));
+    // A rejournal request makes the next report full again.
+    let c = tick(&mut helm, vec![mail("IVPHELM_REJOURNAL", "true", 1.5)], 1.5);
+    let s = one_str(&c, "IVPHELM_SUMMARY").unwrap_or("");
+    assert!(s.starts_with("iter=3,utc_time=1.50,ofnum=1,") && s.contains("halt_msg=none"), "{s}");
+}

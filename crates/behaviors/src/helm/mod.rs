@@ -365,15 +365,18 @@ impl Helm {
                 (&self.info, &self.cfg.domain, self.cfg.community.as_str(), &self.ledger);
             let ctx = HelmContext { info, iteration: 0, domain, ownship: own, contacts: ledger };
             let mut templates = templates;
-            for t in templates.iter_mut() {
-                t.core_mut().set_time_of_creation(now);
-                t.on_helm_start(&ctx);
-                drain_outbox(t.as_mut(), info, &mut start_msgs);
-            }
-            for e in self.set.entries.iter_mut() {
-                e.bhv.core_mut().set_time_of_creation(now);
-                e.bhv.on_helm_start(&ctx);
-                drain_outbox(e.bhv.as_mut(), info, &mut start_msgs);
+            let n = self.set.entries.len();
+            for i in 0..=n {
+                for (_, t) in templates.iter_mut().filter(|(pos, _)| *pos == i) {
+                    t.core_mut().set_time_of_creation(now);
+                    t.on_helm_start(&ctx);
+                    drain_outbox(t.as_mut(), info, &mut start_msgs);
+                }
+                if let Some(e) = self.set.entries.get_mut(i) {
+                    e.bhv.core_mut().set_time_of_creation(now);
+                    e.bhv.on_helm_start(&ctx);
+                    drain_outbox(e.bhv.as_mut(), info, &mut start_msgs);
+                }
             }
             for e in self.set.entries.iter_mut() {
                 let _ = e.bhv.core_mut().set_param("us", own);
@@ -1218,6 +1221,8 @@ impl Helm {
         }
     }
 
+    /// IVPHELM_SUMMARY fields (HelmReport::getReportAsString): `(key, value)`; the decision
+    /// summary is one field whose value already holds its `var=` keys.
     fn summary_fields(&self) -> Vec<(String, String)> {
         let r = &self.report;
         let mut f: Vec<(String, String)> = vec![
@@ -1235,60 +1240,49 @@ impl Helm {
             ("max_loop_time".into(), "0.00".into()),
             ("loop_time".into(), "0.00".into()),
         ];
-        for v in self.cfg.domain.vars() {
-            let val = match r.decision(v.name()) {
-                Some(d) => format!("{}:{}", v.name(), compact(d, 6)),
-                None => format!("{}:varbalk", v.name()),
-            };
-            f.push((format!("var={}", v.name()), val));
-        }
-        let now = r.time;
-        let entered = |name: &str| -> String {
-            self.set
-                .entries
-                .iter()
-                .find(|e| e.bhv.core().name() == name)
-                .map(|e| fixed(now - e.state_time_entered, 2))
-                .unwrap_or_else(|| "0.00".into())
-        };
-        let upd = |name: &str| -> String {
-            self.set
-                .entries
-                .iter()
-                .find(|e| e.bhv.core().name() == name)
+        let dec: Vec<String> = self
+            .cfg
+            .domain
+            .vars()
+            .iter()
+            .map(|v| match r.decision(v.name()) {
+                Some(d) => format!("var={}:{}", v.name(), compact(d, 5)),
+                None => format!("var={}:varbalk", v.name()),
+            })
+            .collect();
+        f.push(("".into(), dec.join(",")));
+        let entry = |name: &str| self.set.entries.iter().find(|e| e.bhv.core().name() == name);
+        let entered =
+            |name: &str| fixed(entry(name).map(|e| e.state_time_entered).unwrap_or(0.0), 2);
+        let upd = |name: &str| {
+            entry(name)
                 .map(|e| e.bhv.core().update_summary().to_string())
                 .unwrap_or_else(|| "n/a".into())
         };
-        let join = |v: Vec<String>| if v.is_empty() { String::new() } else { v.join(":") };
+        let list = |v: Vec<String>| if v.is_empty() { "none".to_string() } else { v.join(":") };
+        let short = |v: &[String]| {
+            list(v.iter().map(|n| format!("{n}${}${}", entered(n), upd(n))).collect())
+        };
         f.push(("halted".into(), r.halted.to_string()));
         f.push(("active_goal".into(), r.active_goal.to_string()));
         f.push(("modes".into(), r.modes.clone()));
-        f.push((
-            "running_bhvs".into(),
-            join(r.running.iter().map(|n| format!("{n}${}${}", entered(n), upd(n))).collect()),
-        ));
-        f.push((
-            "active_bhvs".into(),
-            join(
-                r.active
-                    .iter()
-                    .map(|(n, pwt, pcs)| {
-                        format!("{n}${}${}${pcs}$0.00${}$1$$", entered(n), compact(*pwt, 2), upd(n))
-                    })
-                    .collect(),
-            ),
-        ));
-        f.push((
-            "disabled_bhvs".into(),
-            join(r.disabled.iter().map(|n| format!("{n}${}${}", entered(n), upd(n))).collect()),
-        ));
-        f.push((
-            "idle_bhvs".into(),
-            join(r.idle.iter().map(|n| format!("{n}${}${}", entered(n), upd(n))).collect()),
-        ));
-        f.push(("completed_bhvs".into(), join(r.completed.clone())));
+        f.push(("running_bhvs".into(), short(&r.running)));
+        let active = r
+            .active
+            .iter()
+            .map(|(n, pwt, pcs)| {
+                // name$time_entered$pwt$pieces$cpu$updates$ipfs$mode$submode (no behavior
+                // mode reporting yet: empty mode and submode).
+                format!("{n}${}${}${pcs}$0.00000${}$1$$", entered(n), fixed(*pwt, 5), upd(n))
+            })
+            .collect();
+        f.push(("active_bhvs".into(), list(active)));
+        f.push(("disabled_bhvs".into(), short(&r.disabled)));
+        f.push(("idle_bhvs".into(), short(&r.idle)));
+        f.push(("completed_bhvs".into(), short(&r.completed)));
         f.push(("ivpdomain".into(), format!("\"{}\"", self.cfg.domain.to_moos_string())));
-        f.push(("halt_msg".into(), r.halt_msg.clone()));
+        let halt = if r.halt_msg.is_empty() { "none".to_string() } else { r.halt_msg.clone() };
+        f.push(("halt_msg".into(), halt));
         f
     }
 
@@ -1303,9 +1297,8 @@ impl Helm {
                 None => true,
             };
             if full || i < 2 || changed {
-                if let Some(var) = k.strip_prefix("var=") {
-                    let _ = var;
-                    parts.push(format!("var={v}"));
+                if k.is_empty() {
+                    parts.push(v.clone());
                 } else {
                     parts.push(format!("{k}={v}"));
                 }

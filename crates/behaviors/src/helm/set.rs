@@ -143,7 +143,8 @@ pub struct BehaviorSet {
     pub(crate) warnings: Vec<String>,
     pub(crate) helm_start_msgs: Vec<BehaviorMessage>,
     /// Spawn-only template builds, kept until the helm starts for their helm-start hook.
-    pub(crate) start_only: Vec<Box<dyn Behavior>>,
+    /// Each with the number of live behaviors built before it (to keep the build order).
+    pub(crate) start_only: Vec<(usize, Box<dyn Behavior>)>,
 }
 
 impl std::fmt::Debug for BehaviorSet {
@@ -260,7 +261,8 @@ impl BehaviorSet {
     // Spawn-only templates still run their helm-start hook when the helm starts; they are
     // kept aside until then.
     fn start_entries_template(&mut self, bhv: Box<dyn Behavior>) {
-        self.start_only.push(bhv);
+        let pos = self.entries.len();
+        self.start_only.push((pos, bhv));
     }
 
     /// Build one behavior from a spec, then apply `update` (`param=value # ...`, spawning).
@@ -424,7 +426,7 @@ impl BehaviorSet {
         self.entries.iter().any(|e| e.bhv.core().name() == name)
     }
 
-    pub(crate) fn take_start_only(&mut self) -> Vec<Box<dyn Behavior>> {
+    pub(crate) fn take_start_only(&mut self) -> Vec<(usize, Box<dyn Behavior>)> {
         std::mem::take(&mut self.start_only)
     }
 
