@@ -594,7 +594,11 @@ impl ClientHandle {
                 }
             }
             msg.id = sh.next_id();
-            st.published.insert(msg.key_str().into_owned());
+            // (Checked first: no allocation per notification on the hot path.)
+            let key = msg.key_str();
+            if !st.published.contains(key.as_ref()) {
+                st.published.insert(key.into_owned());
+            }
             st.outbox.push_back(msg);
             st.notify_count += 1;
         }
