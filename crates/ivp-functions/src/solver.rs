@@ -1147,7 +1147,9 @@ const RASTER_MAX_POINTS: f64 = 4.0e6;
 /// every function, Some(true) with the winner recorded in the workspace.
 fn raster_search(ws: &mut Workspace) -> Option<bool> {
     let dim = ws.dom.size();
-    let n = ws.aligned.len();
+    if dim == 2 {
+        return raster_search_2d(ws);
+    }
     let total = ws.dom.total_points();
     if dim == 0 || total > RASTER_MAX_POINTS {
         return None;
@@ -1258,15 +1260,22 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
     }
     let margin = scale * 1e-11;
     let thr = max - margin;
-    let near = ws.raster.iter().filter(|&&v| v >= thr).count();
+    let near: Vec<usize> = (0..total).filter(|&i| ws.raster[i] >= thr).collect();
+    select_leaf(ws, &near, &stride)
+}
+
+/// From the grid points whose rasterized total is within the margin of the maximum, enumerate
+/// the leaves through them, compute their exact values and record the first (in the original's
+/// DFS order) of those with the largest value.
+fn select_leaf(ws: &mut Workspace, near_pts: &[usize], stride: &[usize]) -> Option<bool> {
+    let dim = ws.dom.size();
+    let n = ws.aligned.len();
+    let near = near_pts.len();
     // Candidate leaves: every tuple of pieces containing a near-maximal point.
     ws.cand.clear();
     let mut p = vec![0i32; dim];
     let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for idx in 0..total {
-        if ws.raster[idx] < thr {
-            continue;
-        }
+    for &idx in near_pts {
         let mut rem = idx;
         for d in 0..dim {
             p[d] = (rem / stride[d]) as i32;
@@ -1359,6 +1368,230 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
     ws.path.copy_from_slice(&winner);
     record_leaf(ws, v);
     Some(true)
+}
+
+/// Rounding-margin scale of function `fi` after its pending transform.
+fn fn_scale(ws: &Workspace, fi: usize) -> f64 {
+    let (mn, mx) = ws.aligned[fi].min_max();
+    let m = mn.abs().max(mx.abs());
+    match ws.xf[fi] {
+        Some(Xf { norm: Some((c, k)), pwt }) => ((m + c.abs()) * k * pwt).abs(),
+        Some(Xf { norm: None, pwt }) => m * pwt,
+        None => m,
+    }
+}
+
+/// [`raster_search`] for 2-D problems, with cell pruning: a pass over the pieces gives every
+/// function's best value per coarse cell (pieces clipped to the cell), hence an upper bound
+/// `T(c)` of the total in each cell; the cell with the largest bound is rasterized exactly to
+/// get a lower bound `LB` of the optimum; then only cells with `T(c) >= LB - margin` are
+/// rasterized. Points outside them cannot be within the margin of the maximum.
+fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
+    let n = ws.aligned.len();
+    let (p0, p1) = (ws.dom.points(0) as i32, ws.dom.points(1) as i32);
+    let total = (p0 as usize) * (p1 as usize);
+    if total as f64 > RASTER_MAX_POINTS {
+        return None;
+    }
+    // Cells of about 45 x 8 per domain.
+    let ce = [((p0 + 44) / 45).max(1), ((p1 + 7) / 8).max(1)];
+    let cc = [(p0 + ce[0] - 1) / ce[0], (p1 + ce[1] - 1) / ce[1]];
+    let ncells = (cc[0] * cc[1]) as usize;
+    let stride = [p1 as usize, 1usize];
+    // Phase A: cell upper bounds; exclusive bounds make the path inapplicable.
+    let mut tsum = vec![0.0f64; ncells];
+    let mut fub = vec![f64::NEG_INFINITY; ncells];
+    let mut scale = 1.0f64;
+    for fi in 0..n {
+        scale += fn_scale(ws, fi);
+        fub.iter_mut().for_each(|x| *x = f64::NEG_INFINITY);
+        let xf = ws.xf[fi];
+        for b0 in ws.aligned[fi].boxes() {
+            let bb = b0.bounds();
+            if !(bb[0].lo_incl && bb[0].hi_incl && bb[1].lo_incl && bb[1].hi_incl) {
+                return None;
+            }
+            let mut b = *b0;
+            if let Some(x) = xf {
+                x.apply(&mut b);
+            }
+            let (s0, s1, w0) = (b.slope(0), b.slope(1), b.intercept());
+            for cx in bb[0].lo / ce[0]..=bb[0].hi / ce[0] {
+                let (xl, xh) = (bb[0].lo.max(cx * ce[0]), bb[0].hi.min(cx * ce[0] + ce[0] - 1));
+                let vx = w0 + if s0 < 0.0 { s0 * f64::from(xl) } else { s0 * f64::from(xh) };
+                for cy in bb[1].lo / ce[1]..=bb[1].hi / ce[1] {
+                    let (yl, yh) =
+                        (bb[1].lo.max(cy * ce[1]), bb[1].hi.min(cy * ce[1] + ce[1] - 1));
+                    let v = vx + if s1 < 0.0 { s1 * f64::from(yl) } else { s1 * f64::from(yh) };
+                    let c = (cx * cc[1] + cy) as usize;
+                    if v > fub[c] {
+                        fub[c] = v;
+                    }
+                }
+            }
+        }
+        for (t, u) in tsum.iter_mut().zip(&fub) {
+            *t += *u;
+        }
+    }
+    let margin = scale * 1e-11;
+    // Phase B: exact raster of the most promising cell gives a lower bound.
+    let mut order: Vec<usize> = (0..ncells).filter(|&c| tsum[c] > f64::NEG_INFINITY).collect();
+    if order.is_empty() {
+        return Some(false);
+    }
+    order.sort_unstable_by(|&a, &b| tsum[b].total_cmp(&tsum[a]));
+    ws.raster.clear();
+    ws.raster.resize(total, f64::NEG_INFINITY);
+    ws.scratch.clear();
+    ws.scratch.resize(total, f64::NEG_INFINITY);
+    let mut done = vec![false; ncells];
+    let mut lb = f64::NEG_INFINITY;
+    // Rasterize cells in decreasing bound order, in batches, until the next bound is below
+    // the best exact value found (minus the margin).
+    let mut next = 0usize;
+    let mut batch: Vec<usize> = Vec::new();
+    while next < order.len() {
+        if tsum[order[next]] < lb - margin {
+            break;
+        }
+        batch.clear();
+        let want = if next == 0 { 1 } else { (order.len() - next).min(next.max(4)) };
+        while batch.len() < want && next < order.len() && tsum[order[next]] >= lb - margin {
+            batch.push(order[next]);
+            next += 1;
+        }
+        rasterize_cells(ws, &batch, ce, cc, stride, &mut done);
+        for &c in &batch {
+            let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
+            for x in cx * ce[0]..(cx * ce[0] + ce[0]).min(p0) {
+                for y in cy * ce[1]..(cy * ce[1] + ce[1]).min(p1) {
+                    let v = ws.raster[x as usize * stride[0] + y as usize];
+                    if v > lb {
+                        lb = v;
+                    }
+                }
+            }
+        }
+    }
+    if std::env::var_os("IVP_DBG").is_some() {
+        eprintln!("cells {} feasible {} rasterized {}", ncells, order.len(), next);
+    }
+    if lb == f64::NEG_INFINITY {
+        return Some(false);
+    }
+    let thr = lb - margin;
+    let mut near = Vec::new();
+    for c in 0..ncells {
+        if !done[c] {
+            continue;
+        }
+        let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
+        for x in cx * ce[0]..(cx * ce[0] + ce[0]).min(p0) {
+            for y in cy * ce[1]..(cy * ce[1] + ce[1]).min(p1) {
+                let idx = x as usize * stride[0] + y as usize;
+                if ws.raster[idx] >= thr {
+                    near.push(idx);
+                }
+            }
+        }
+    }
+    select_leaf(ws, &near, &stride)
+}
+
+/// Exact totals (sum over functions of the best covering piece's value, -inf if a function
+/// does not cover the point) on the points of the given cells.
+fn rasterize_cells(
+    ws: &mut Workspace,
+    cells: &[usize],
+    ce: [i32; 2],
+    cc: [i32; 2],
+    stride: [usize; 2],
+    done: &mut [bool],
+) {
+    let n = ws.aligned.len();
+    let (p0, p1) = (ws.dom.points(0) as i32, ws.dom.points(1) as i32);
+    let mut sel = vec![false; done.len()];
+    for &c in cells {
+        sel[c] = true;
+        done[c] = true;
+    }
+    let rect = |c: usize| {
+        let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
+        (cx * ce[0], (cx * ce[0] + ce[0]).min(p0) - 1, cy * ce[1], (cy * ce[1] + ce[1]).min(p1) - 1)
+    };
+    for &c in cells {
+        let (x0, x1, y0, y1) = rect(c);
+        for x in x0..=x1 {
+            for y in y0..=y1 {
+                ws.raster[x as usize * stride[0] + y as usize] = 0.0;
+            }
+        }
+    }
+    for fi in 0..n {
+        for &c in cells {
+            let (x0, x1, y0, y1) = rect(c);
+            for x in x0..=x1 {
+                for y in y0..=y1 {
+                    ws.scratch[x as usize * stride[0] + y as usize] = f64::NEG_INFINITY;
+                }
+            }
+        }
+        let xf = ws.xf[fi];
+        for b0 in ws.aligned[fi].boxes() {
+            let bb = b0.bounds();
+            let (cx0, cx1) = (bb[0].lo / ce[0], bb[0].hi / ce[0]);
+            let (cy0, cy1) = (bb[1].lo / ce[1], bb[1].hi / ce[1]);
+            let mut any = false;
+            'o: for cx in cx0..=cx1 {
+                for cy in cy0..=cy1 {
+                    if sel[(cx * cc[1] + cy) as usize] {
+                        any = true;
+                        break 'o;
+                    }
+                }
+            }
+            if !any {
+                continue;
+            }
+            let mut b = *b0;
+            if let Some(x) = xf {
+                x.apply(&mut b);
+            }
+            let (s0, s1, w0) = (b.slope(0), b.slope(1), b.intercept());
+            for cx in cx0..=cx1 {
+                for cy in cy0..=cy1 {
+                    if !sel[(cx * cc[1] + cy) as usize] {
+                        continue;
+                    }
+                    let xl = bb[0].lo.max(cx * ce[0]);
+                    let xh = bb[0].hi.min(cx * ce[0] + ce[0] - 1);
+                    let yl = bb[1].lo.max(cy * ce[1]);
+                    let yh = bb[1].hi.min(cy * ce[1] + ce[1] - 1);
+                    for x in xl..=xh {
+                        let base = w0 + s0 * f64::from(x);
+                        let row = x as usize * stride[0];
+                        for y in yl..=yh {
+                            let v = base + s1 * f64::from(y);
+                            let t = &mut ws.scratch[row + y as usize];
+                            if v > *t {
+                                *t = v;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        for &c in cells {
+            let (x0, x1, y0, y1) = rect(c);
+            for x in x0..=x1 {
+                for y in y0..=y1 {
+                    let i = x as usize * stride[0] + y as usize;
+                    ws.raster[i] += ws.scratch[i];
+                }
+            }
+        }
+    }
 }
 
 /// Visit every grid point of box `b` (inclusive bounds) with its flattened index and the

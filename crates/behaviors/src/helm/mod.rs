@@ -996,6 +996,21 @@ impl Helm {
                     }
                     self.problem.add_function(f);
                 }
+                // The previous decision (helm-domain order) as a search hint: it only speeds
+                // the solver up and never changes its result (ignored if the sizes differ).
+                let prev = &self.report.decisions;
+                if !prev.is_empty() && prev.len() == self.cfg.domain.size() {
+                    let hint: Option<Vec<f64>> = self
+                        .cfg
+                        .domain
+                        .vars()
+                        .iter()
+                        .map(|v| self.report.decision(v.name()))
+                        .collect();
+                    if let Some(h) = hint {
+                        self.problem.add_hint(h);
+                    }
+                }
                 match self.problem.solve() {
                     Ok(d) => {
                         report.utility = Some(d.utility);
