@@ -100,7 +100,6 @@ impl Var {
 #[derive(Debug, Default)]
 struct NameRec {
     subscribed: BTreeSet<Bytes>,
-    published: BTreeSet<Bytes>,
     filters: Vec<WildcardSpec>,
 }
 
@@ -243,8 +242,8 @@ impl Core {
         }
         self.conns.remove(name);
         if let Some(rec) = self.names.get_mut(name) {
-            // Subscriptions and filters go; what it published stays part of the variables'
-            // history (and of PROC_SUMMARY if it comes back).
+            // Subscriptions and filters go; what it published stays in the variables' writer
+            // lists (as in the C++ DB).
             rec.filters.clear();
             for key in std::mem::take(&mut rec.subscribed) {
                 if let Some(v) = self.vars.get_mut(&key) {
@@ -373,7 +372,6 @@ impl Core {
         // matching happen only when somebody writes this variable for the first time.
         if !var.writers.contains(&msg.source) {
             var.writers.insert(msg.source.clone());
-            self.names.entry(msg.source.clone()).or_default().published.insert(key.clone());
             self.apply_filters_on_new_writer(&key, &msg.source);
         }
         let Some(var) = self.vars.get_mut(&key) else {
@@ -547,27 +545,31 @@ impl Core {
                     sval: v.sval.clone(),
                 });
             }
+        } else if contains(b"PROC_SUMMARY") {
+            // (checked before VAR_SUMMARY, in the C++ DB's order)
+            let rw = self.rw_sets();
+            let mut names: Vec<&Bytes> = self.conns.keys().collect();
+            names.sort_unstable();
+            for n in names {
+                let mut s = n.to_vec();
+                s.extend_from_slice(b":SUBSCRIBED=");
+                let (subs, pubs) = rw.get(n).cloned().unwrap_or_default();
+                for k in subs {
+                    s.push(b',');
+                    s.extend_from_slice(k);
+                }
+                s.extend_from_slice(b",PUBLISHED=");
+                for k in pubs {
+                    s.push(b',');
+                    s.extend_from_slice(k);
+                }
+                out.push(self.db_reply(b"PROC_SUMMARY", now - self.start_time, Bytes::from(s)));
+            }
         } else if contains(b"VAR_SUMMARY") {
             let mut keys: Vec<&Bytes> = self.vars.keys().collect();
             keys.sort_unstable();
             let joined = keys.iter().map(|k| k.as_ref()).collect::<Vec<_>>().join(&b","[..]);
             out.push(self.db_reply(b"VAR_SUMMARY", now, Bytes::from(joined)));
-        } else if contains(b"PROC_SUMMARY") {
-            let mut names: Vec<&Bytes> = self.conns.keys().collect();
-            names.sort_unstable();
-            for n in names {
-                let mut s = n.to_vec();
-                s.extend_from_slice(b":SUBSCRIBED=,");
-                let rec = self.names.get(n);
-                let join = |set: Option<&BTreeSet<Bytes>>| {
-                    set.map(|s| s.iter().map(|k| k.as_ref()).collect::<Vec<_>>().join(&b","[..]))
-                        .unwrap_or_default()
-                };
-                s.extend(join(rec.map(|r| &r.subscribed)));
-                s.extend_from_slice(b",PUBLISHED=,");
-                s.extend(join(rec.map(|r| &r.published)));
-                out.push(self.db_reply(b"PROC_SUMMARY", now - self.start_time, Bytes::from(s)));
-            }
         } else if contains(b"DB_CLEAR") {
             for v in self.vars.values_mut() {
                 v.written = false;
@@ -632,6 +634,7 @@ impl Core {
         }
         let mut qos = Vec::new();
         let mut rw: Vec<Vec<u8>> = Vec::new();
+        let rw_sets = self.rw_sets();
         for n in &names {
             let c = &self.conns[*n];
             let q = &c.qos;
@@ -650,17 +653,10 @@ impl Core {
             );
             let mut e = n.to_vec();
             e.push(b'=');
-            if let Some(rec) = self.names.get(*n) {
-                e.extend(
-                    rec.subscribed.iter().map(|k| k.as_ref()).collect::<Vec<_>>().join(&b":"[..]),
-                );
-                e.push(b'&');
-                e.extend(
-                    rec.published.iter().map(|k| k.as_ref()).collect::<Vec<_>>().join(&b":"[..]),
-                );
-            } else {
-                e.push(b'&');
-            }
+            let (subs, pubs) = rw_sets.get(*n).cloned().unwrap_or_default();
+            e.extend(subs.iter().map(|k| k.as_ref()).collect::<Vec<_>>().join(&b":"[..]));
+            e.push(b'&');
+            e.extend(pubs.iter().map(|k| k.as_ref()).collect::<Vec<_>>().join(&b":"[..]));
             rw.push(e);
         }
         let summary = self.var_summary(now);
@@ -668,6 +664,24 @@ impl Core {
         self.publish_db("DB_VARSUMMARY", None, Some(Bytes::from(summary)), now);
         self.publish_db("DB_QOS", None, Some(Bytes::from(qos)), now);
         self.publish_db("DB_RWSUMMARY", None, Some(Bytes::from(rw.join(&b","[..]))), now);
+    }
+
+    /// Per name: the variables it subscribes to and those it has written, alphabetical
+    /// (derived from the variables, as the C++ DB does).
+    fn rw_sets(&self) -> HashMap<&Bytes, (Vec<&Bytes>, Vec<&Bytes>)> {
+        let mut keys: Vec<&Bytes> = self.vars.keys().collect();
+        keys.sort_unstable();
+        let mut out: HashMap<&Bytes, (Vec<&Bytes>, Vec<&Bytes>)> = HashMap::new();
+        for k in keys {
+            let v = &self.vars[k];
+            for who in v.subscribers.keys() {
+                out.entry(who).or_default().0.push(k);
+            }
+            for who in &v.writers {
+                out.entry(who).or_default().1.push(k);
+            }
+        }
+        out
     }
 
     /// Refresh if the last one is at least 2 s (DB time) old.
