@@ -15,6 +15,7 @@
 //! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 
 pub mod behavior;
+pub mod bhv;
 pub mod contact_state;
 pub mod cpa;
 pub mod extrapolation;

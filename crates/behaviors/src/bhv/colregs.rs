@@ -1,0 +1,1533 @@
+//! BHV_AvdColregsV22: COLREGs collision avoidance (behaviors.md §4).
+//!
+//! Built on [`ContactBase`] (IvPContactBehavior). Every run iteration it updates the contact
+//! state, determines the COLREGs mode (§4.3: overtaking, head-on, stand-on when overtaken,
+//! give-way, stand-on, cpa, with their sub-modes, in the original's order), grades the
+//! relevance (§4.4) and builds the mode's objective function (§4.5) with the OF_Reflector over
+//! the mode's analytic function ([`AofCpa`], [`AofR14`], [`AofR13`], [`AofR16`]) or, for
+//! stand-on, a ZAIC_HDG × ZAIC_SPD coupling. The function is normalized to [0, 100] and
+//! weighted with relevance × pwt.
+//!
+//! Register with [`register`] (type name `BHV_AvdColregsV22`).
+//!
+//! Deliberate deviations (also commented at the code):
+//! * **Refinery** (`use_refinery = true`): accepted, but no RefineryCPA plateau regions are
+//!   given to the reflector; the CPA function is built as with `use_refinery = false`. The
+//!   refinery changes only the piece layout, never the utility (§4.6: max 23.9, mean 0.014
+//!   utility points on the crossing golden).
+//! * The metric functions return 0 instead of NaN when the collision and all-clear distances
+//!   coincide (the original divides by zero in AOF_CPA/R13/R14).
+//! * The alert request is posted by any behavior with an `updates` variable that was not itself
+//!   spawned (the core does not tell us whether the block was a `templating = spawn` template).
+//! * `turnGap` (give-way bow test) is the distance from the starboard turn circle to the
+//!   contact's track line, clamped at 0 when they intersect.
+//! * No bearing lines (`VIEW_SEGLIST`) are posted (viewer output only).
+
+use std::collections::VecDeque;
+
+use ivp_functions::builders::{couple, Aof, Reflector, ZaicHdg, ZaicSpd};
+use ivp_functions::{IvPDomain, IvPFunction};
+
+use super::contact::{ContactBase, UpdateOutcome};
+use crate::behavior::{parse_f64, parse_flag_bool, Behavior, BehaviorCore, HelmContext, ParamError};
+use crate::contact_state::ContactState;
+use crate::cpa::CpaEngine;
+use crate::geom::{
+    abs_rel_bearing, angle360, perp_line_int_pt, project_point, rel_ang, rel_bearing,
+    speed_in_heading,
+};
+use crate::helm::util::{compact, is_number, parse_number};
+use crate::registry::Registry;
+
+/// The `.bhv` type name.
+pub const KIND: &str = "BHV_AvdColregsV22";
+
+/// Register BHV_AvdColregsV22 in `reg`.
+pub fn register(reg: &mut Registry) {
+    reg.register(KIND, |core| Box::new(AvdColregsV22::new(core)));
+}
+
+// ------------------------------------------------------------------------------------------
+// Analytic objective functions
+// ------------------------------------------------------------------------------------------
+
+/// The CPA utility metric shared by AOF_CPA, AOF_R14 and AOF_R16: 0 below the collision
+/// distance `c`, 100 above the all-clear distance `a`, else `25 + 75 (d − c)/(a − c)`.
+#[inline]
+pub fn cpa_metric(d: f64, c: f64, a: f64) -> f64 {
+    if d < c {
+        return 0.0;
+    }
+    if d > a {
+        return 100.0;
+    }
+    let range = a - c;
+    // Deviation: the original divides by zero here (NaN) when a == c.
+    if range <= 0.0 {
+        return 0.0;
+    }
+    25.0 + 75.0 * (d - c) / range
+}
+
+/// Where the course and speed are in the behavior's domain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CrsSpd {
+    /// Index of `course`.
+    pub crs: usize,
+    /// Index of `speed`.
+    pub spd: usize,
+}
+
+impl CrsSpd {
+    /// Look up `course` and `speed` in `domain`.
+    pub fn of(domain: &IvPDomain) -> Option<CrsSpd> {
+        Some(CrsSpd { crs: domain.index_of("course")?, spd: domain.index_of("speed")? })
+    }
+}
+
+/// AOF_CPA (cpa mode): `cpa_metric(CPA(crs, spd, tol))`.
+#[derive(Debug, Clone, Copy)]
+pub struct AofCpa<'a> {
+    /// Forward engine (contact = cn, ownship = os).
+    pub engine: &'a CpaEngine,
+    /// Time on leg (s).
+    pub tol: f64,
+    /// Collision distance.
+    pub collision: f64,
+    /// All-clear distance.
+    pub all_clear: f64,
+    /// Variable positions.
+    pub vars: CrsSpd,
+}
+
+impl Aof for AofCpa<'_> {
+    #[inline]
+    fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+        let d = self.engine.eval_cpa(native[self.vars.crs], native[self.vars.spd], self.tol);
+        cpa_metric(d, self.collision, self.all_clear)
+    }
+}
+
+/// AOF_R14 (head-on): zero for candidates that cross the contact's bow from its port side or
+/// pass starboard-to-starboard; otherwise the CPA metric plus a bearing-rate reward for a
+/// port-to-port pass (raw range 0..200).
+#[derive(Debug, Clone, Copy)]
+pub struct AofR14<'a> {
+    /// Forward engine.
+    pub engine: &'a CpaEngine,
+    /// Time on leg (s).
+    pub tol: f64,
+    /// Collision distance.
+    pub collision: f64,
+    /// All-clear distance.
+    pub all_clear: f64,
+    /// Ownship is port of the contact.
+    pub os_port_of_cn: bool,
+    /// Ownship and contact coincide.
+    pub on_contact: bool,
+    /// The reference ("initial maximum") bearing rate b0.
+    pub initial_bng_rate: f64,
+    /// Variable positions.
+    pub vars: CrsSpd,
+}
+
+impl<'a> AofR14<'a> {
+    /// The head-on AOF for ownship at (osx, osy) and the contact pose of `engine`.
+    pub fn new(
+        engine: &'a CpaEngine,
+        osx: f64,
+        osy: f64,
+        tol: f64,
+        collision: f64,
+        all_clear: f64,
+        vars: CrsSpd,
+    ) -> Self {
+        let (cnx, cny, cnv) = (engine.cnx(), engine.cny(), engine.cnv());
+        // b0: both vessels turn 90° right of the line of sight, ownship at the contact's
+        // speed (AOF_R14 calculateInitialMaxBngRate).
+        let os_right = angle360(rel_ang(osx, osy, cnx, cny) + 90.0);
+        let cn_right = angle360(rel_ang(cnx, cny, osx, osy) + 90.0);
+        let e0 = CpaEngine::new(cnx, cny, cn_right, cnv, osx, osy);
+        AofR14 {
+            engine,
+            tol,
+            collision,
+            all_clear,
+            os_port_of_cn: engine.os_port_of_cn(),
+            on_contact: osx == cnx && osy == cny,
+            initial_bng_rate: e0.bearing_rate(os_right, cnv),
+            vars,
+        }
+    }
+
+    #[inline]
+    fn metric3(&self, crs: f64, spd: f64) -> f64 {
+        if self.initial_bng_rate >= 0.0 {
+            return 0.0;
+        }
+        let b = self.engine.bearing_rate(crs, spd);
+        if b >= 0.0 {
+            return 0.0;
+        }
+        if b <= self.initial_bng_rate {
+            return 100.0;
+        }
+        100.0 * (-b / -self.initial_bng_rate)
+    }
+}
+
+impl Aof for AofR14<'_> {
+    #[inline]
+    fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+        if self.on_contact {
+            return 0.0;
+        }
+        let (crs, spd) = (native[self.vars.crs], native[self.vars.spd]);
+        if self.os_port_of_cn && self.engine.crosses_bow(crs, spd) {
+            return 0.0;
+        }
+        if self.engine.passes_star(crs, spd) {
+            return 0.0;
+        }
+        let d = self.engine.eval_cpa(crs, spd, self.tol);
+        cpa_metric(d, self.collision, self.all_clear) + self.metric3(crs, spd)
+    }
+}
+
+/// The side an overtaking vessel wants to pass the contact on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PassingSide {
+    /// Pass on the contact's port side.
+    Port,
+    /// Pass on the contact's starboard side.
+    Starboard,
+    /// Not set.
+    None,
+}
+
+/// AOF_R13 (overtaking): `15 + 85 (CPA − c)/(a − c)` between the distances, and 0 for
+/// candidates passing on the wrong side too closely.
+#[derive(Debug, Clone, Copy)]
+pub struct AofR13<'a> {
+    /// Forward engine.
+    pub engine: &'a CpaEngine,
+    /// Time on leg (s).
+    pub tol: f64,
+    /// Collision distance.
+    pub collision: f64,
+    /// All-clear distance.
+    pub all_clear: f64,
+    /// Wanted passing side.
+    pub side: PassingSide,
+    /// Variable positions.
+    pub vars: CrsSpd,
+}
+
+impl Aof for AofR13<'_> {
+    #[inline]
+    fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+        let (crs, spd) = (native[self.vars.crs], native[self.vars.spd]);
+        let d = self.engine.eval_cpa(crs, spd, self.tol);
+        let (c, a) = (self.collision, self.all_clear);
+        if d < c {
+            return 0.0;
+        }
+        let mut u = if d > a {
+            100.0
+        } else if a - c > 0.0 {
+            15.0 + 85.0 * (d - c) / (a - c)
+        } else {
+            // Deviation: no division by zero when the distances coincide.
+            0.0
+        };
+        if spd > 0.0 {
+            match self.side {
+                PassingSide::Port => {
+                    if self.engine.passes_star(crs, spd) && self.engine.passes_port_dist(crs, spd) < c
+                    {
+                        u = 0.0;
+                    }
+                }
+                PassingSide::Starboard => {
+                    if self.engine.passes_port(crs, spd) && self.engine.passes_star_dist(crs, spd) < c
+                    {
+                        u = 0.0;
+                    }
+                }
+                PassingSide::None => {}
+            }
+        }
+        u
+    }
+}
+
+/// AOF_R16 (give-way): maneuver restrictions for the stern or bow submode, then the CPA
+/// metric.
+#[derive(Debug, Clone, Copy)]
+pub struct AofR16<'a> {
+    /// Forward engine.
+    pub engine: &'a CpaEngine,
+    /// Time on leg (s).
+    pub tol: f64,
+    /// Collision distance.
+    pub collision: f64,
+    /// All-clear distance.
+    pub all_clear: f64,
+    /// Current ownship heading.
+    pub osh: f64,
+    /// Pass to the contact's stern (else to its bow).
+    pub pass_to_stern: bool,
+    /// `pts_port_turns_ok`.
+    pub port_turns_ok: bool,
+    /// Variable positions.
+    pub vars: CrsSpd,
+}
+
+impl Aof for AofR16<'_> {
+    #[inline]
+    fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+        let (crs, spd) = (native[self.vars.crs], native[self.vars.spd]);
+        let e = self.engine;
+        if self.pass_to_stern {
+            if e.crosses_bow(crs, spd) {
+                return 0.0;
+            }
+            if self.port_turns_ok {
+                if !CpaEngine::turns_right(self.osh, crs) && !e.crosses_stern(crs, spd) {
+                    return 0.0;
+                }
+            } else if !(e.crosses_stern(crs, spd) && !CpaEngine::turns_left(self.osh, crs)) {
+                return 0.0;
+            }
+        } else if CpaEngine::turns_right(self.osh, crs) && !e.crosses_bow(crs, spd) {
+            return 0.0;
+        }
+        cpa_metric(e.eval_cpa(crs, spd, self.tol), self.collision, self.all_clear)
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+// The behavior
+// ------------------------------------------------------------------------------------------
+
+/// Relevance grade (`pwt_grade`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grade {
+    /// d.
+    Linear,
+    /// d².
+    Quadratic,
+    /// d^1.5.
+    Quasi,
+}
+
+/// `velocity_filter = min_spd=..,max_spd=..,pct=..` (VelocityFilter).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityFilter {
+    /// Below this evaluation speed the percentage is `pct`.
+    pub min_spd: f64,
+    /// At or above this speed the filter returns 100 [quirk, see `filter_pct`].
+    pub max_spd: f64,
+    /// Percentage at `min_spd`.
+    pub pct: f64,
+}
+
+impl VelocityFilter {
+    /// Parse the parameter value.
+    pub fn parse(text: &str) -> Option<VelocityFilter> {
+        let (mut min, mut max, mut pct) = (-1.0, -1.0, -1.0);
+        for item in text.split(',') {
+            let (k, v) = crate::helm::util::bite(item, '=');
+            let v = parse_number(v.trim())?;
+            match k.trim().to_ascii_lowercase().as_str() {
+                "min_spd" => min = v,
+                "max_spd" => max = v,
+                "pct" => pct = v,
+                _ => return None,
+            }
+        }
+        let f = VelocityFilter { min_spd: min, max_spd: max, pct };
+        // valid(): as the original (which tests min_spd twice and never pct < 0).
+        if min < 0.0 || max < 0.0 || pct > 100.0 || min > max {
+            return None;
+        }
+        Some(f)
+    }
+
+    /// `getFilterPct` for the larger of the two speeds.
+    ///
+    /// [quirk] reproduced: outside the speed range the original returns the raw percentage
+    /// (100, or `pct`) instead of a fraction, which scales the utility distances by up to 100.
+    pub fn filter_pct(&self, osv: f64, cnv: f64) -> f64 {
+        let v = osv.max(cnv);
+        if v >= self.max_spd {
+            return 100.0;
+        }
+        if v <= self.min_spd {
+            return self.pct;
+        }
+        let rng = self.max_spd - self.min_spd;
+        if rng <= 0.0 {
+            return 100.0;
+        }
+        let p = (self.pct + (v - self.min_spd) / rng * (100.0 - self.pct)) / 100.0;
+        p.clamp(0.0, 1.0)
+    }
+}
+
+/// BHV_AvdColregsV22.
+pub struct AvdColregsV22 {
+    core: BehaviorCore,
+    /// The contact-behavior base.
+    pub base: ContactBase,
+    pwt_outer_dist: f64,
+    pwt_inner_dist: f64,
+    completed_dist: f64,
+    min_util_cpa_dist: f64,
+    max_util_cpa_dist: f64,
+    pwt_grade: Grade,
+    headon_only: bool,
+    use_refinery: bool,
+    giveway_bow_dist: f64,
+    turn_radius: f64,
+    pts_port_turns_ok: bool,
+    vfilter: Option<VelocityFilter>,
+    no_alert_request: bool,
+    contact_type_required: String,
+    post_status_info_on_idle: bool,
+    verbose: bool,
+    check_plateaus: bool,
+    check_validity: bool,
+    pcheck_thresh: f64,
+    can_disable: bool,
+    domain_ok: bool,
+
+    avoid_mode: &'static str,
+    avoid_submode: &'static str,
+    avoid_mode_ix: u32,
+    avoid_mode_start_time: f64,
+    avoid_submode_start_time: f64,
+    iterations: u64,
+    cn_crossed_os_port_star: bool,
+    standon_set: bool,
+    osh_orig_standon: f64,
+    spd_orig_standon: f64,
+    cn_headings: VecDeque<(f64, f64)>,
+    cn_rel_bngs: VecDeque<(f64, f64)>,
+    actual_pwt: f64,
+    relevance: f64,
+    reflector: Option<(String, Reflector)>,
+}
+
+const MEMORY_TIME: f64 = 5.0;
+const OVERTAKING_BNG_RANGE: f64 = 67.5;
+const HEADON_THRESH: f64 = 12.0;
+
+const MODES: [&str; 8] =
+    ["none", "cpa", "headon", "overtaking", "giveway", "standon", "standon_ot", "complete"];
+const SUBMODES: [&str; 14] = [
+    "none",
+    "cpa",
+    "port",
+    "starboard",
+    "stern",
+    "bow",
+    "bow_must",
+    "neither",
+    "unsure",
+    "unsure_bow",
+    "unsure_stern",
+    "inextremis",
+    "complete",
+    "unknown",
+];
+
+fn intern(list: &[&'static str], s: &str) -> Option<&'static str> {
+    list.iter().copied().find(|m| *m == s)
+}
+
+impl AvdColregsV22 {
+    /// Wrap a core prepared by the helm (defaults of behaviors.md §4.1).
+    pub fn new(mut core: BehaviorCore) -> Self {
+        // Not an input path: fixed, valid values.
+        let _ = core.set_param("build_info", "uniform_piece=discrete@course:3,speed:3");
+        let _ = core.set_param("build_info", "uniform_grid=course:9,speed:6");
+        let domain_ok = match core.domain.sub_domain(&["course", "speed"]) {
+            Some(d) => {
+                core.domain = d;
+                true
+            }
+            None => false,
+        };
+        core.add_info_vars("NAV_X, NAV_Y, NAV_SPEED, NAV_HEADING", false);
+        let mut base = ContactBase::default();
+        base.time_on_leg = 120.0;
+        AvdColregsV22 {
+            core,
+            base,
+            pwt_outer_dist: 100.0,
+            pwt_inner_dist: 90.0,
+            completed_dist: 100.0,
+            min_util_cpa_dist: 10.0,
+            max_util_cpa_dist: 75.0,
+            pwt_grade: Grade::Linear,
+            headon_only: false,
+            use_refinery: false,
+            giveway_bow_dist: -1.0,
+            turn_radius: 0.0,
+            pts_port_turns_ok: true,
+            vfilter: None,
+            no_alert_request: false,
+            contact_type_required: String::new(),
+            post_status_info_on_idle: false,
+            verbose: false,
+            check_plateaus: false,
+            check_validity: false,
+            pcheck_thresh: 0.001,
+            can_disable: false,
+            domain_ok,
+            avoid_mode: "none",
+            avoid_submode: "none",
+            avoid_mode_ix: 0,
+            avoid_mode_start_time: 0.0,
+            avoid_submode_start_time: 0.0,
+            iterations: 0,
+            cn_crossed_os_port_star: false,
+            standon_set: false,
+            osh_orig_standon: 0.0,
+            spd_orig_standon: 0.0,
+            cn_headings: VecDeque::new(),
+            cn_rel_bngs: VecDeque::new(),
+            actual_pwt: 0.0,
+            relevance: 0.0,
+            reflector: None,
+        }
+    }
+
+    /// Current mode (`none`, `cpa`, `headon`, `overtaking`, `giveway`, `standon`,
+    /// `standon_ot`, `complete`).
+    pub fn avoid_mode(&self) -> &str {
+        self.avoid_mode
+    }
+    /// Current submode.
+    pub fn avoid_submode(&self) -> &str {
+        self.avoid_submode
+    }
+    /// `mode#[submode]` as the traces print it.
+    pub fn full_mode(&self) -> String {
+        format!("{}#[{}]", self.avoid_mode, self.avoid_submode)
+    }
+    /// Numeric mode index (status).
+    pub fn avoid_mode_ix(&self) -> u32 {
+        self.avoid_mode_ix
+    }
+    /// Relevance of the last run iteration.
+    pub fn relevance(&self) -> f64 {
+        self.relevance
+    }
+    /// relevance × pwt of the last function built.
+    pub fn actual_pwt(&self) -> f64 {
+        self.actual_pwt
+    }
+    /// (inner, outer, completed, min_util, max_util) distances.
+    pub fn distances(&self) -> (f64, f64, f64, f64, f64) {
+        (
+            self.pwt_inner_dist,
+            self.pwt_outer_dist,
+            self.completed_dist,
+            self.min_util_cpa_dist,
+            self.max_util_cpa_dist,
+        )
+    }
+    /// The current contact state (after the last update).
+    pub fn state(&self) -> Option<&ContactState> {
+        self.base.state.as_ref()
+    }
+
+    fn cnos(&self) -> Option<&ContactState> {
+        self.base.state.as_ref()
+    }
+
+    fn reset_modes(&mut self, mode: &str, submode: &str) -> bool {
+        // resetAvoidModes: only these combinations are accepted.
+        let valid_mode = matches!(mode, "headon" | "giveway" | "none" | "overtaking" | "standon" | "cpa");
+        let valid = valid_mode
+            && match mode {
+                "giveway" => matches!(submode, "stern" | "bow" | "neither" | "none"),
+                "overtaking" => matches!(submode, "port" | "starboard" | "none"),
+                "standon" => {
+                    matches!(submode, "bow" | "stern" | "unsure" | "neither" | "none" | "inextremis")
+                }
+                _ => true,
+            };
+        if !valid {
+            return false;
+        }
+        let (Some(m), Some(s)) = (intern(&MODES, mode), intern(&SUBMODES, submode)) else {
+            return false;
+        };
+        self.avoid_mode = m;
+        self.avoid_submode = s;
+        true
+    }
+
+    fn reset(&mut self) {
+        self.avoid_mode = "none";
+        self.avoid_submode = "none";
+    }
+
+    fn per_contact(&self) -> bool {
+        self.base.post_per_contact_info
+    }
+
+    // ---------------------------------------------------------------------- parameters
+
+    fn safety_check(&mut self) {
+        if self.completed_dist < self.pwt_outer_dist {
+            self.completed_dist = self.pwt_outer_dist;
+        }
+    }
+
+    fn set_colregs_param(&mut self, param: &str, value: &str) -> Result<bool, ParamError> {
+        let v = value.trim();
+        let num = || parse_f64(param, v);
+        let non_neg = || -> Result<f64, ParamError> {
+            let d = parse_f64(param, v)?;
+            if d < 0.0 {
+                return Err(ParamError::bad(param, v, "must be non-negative"));
+            }
+            Ok(d)
+        };
+        match param {
+            // setMinPartOfPairOnString / setMaxPartOfPairOnString: return without the
+            // completed-distance safety check, as the original.
+            "pwt_inner_dist" => {
+                self.pwt_inner_dist = num()?;
+                if self.pwt_inner_dist > self.pwt_outer_dist {
+                    self.pwt_outer_dist = self.pwt_inner_dist;
+                }
+            }
+            "pwt_outer_dist" => {
+                self.pwt_outer_dist = num()?;
+                if self.pwt_outer_dist < self.pwt_inner_dist {
+                    self.pwt_inner_dist = self.pwt_outer_dist;
+                }
+            }
+            "min_util_cpa_dist" => {
+                self.min_util_cpa_dist = num()?;
+                if self.min_util_cpa_dist > self.max_util_cpa_dist {
+                    self.max_util_cpa_dist = self.min_util_cpa_dist;
+                }
+            }
+            "max_util_cpa_dist" => {
+                self.max_util_cpa_dist = num()?;
+                if self.max_util_cpa_dist < self.min_util_cpa_dist {
+                    self.min_util_cpa_dist = self.max_util_cpa_dist;
+                }
+            }
+            "completed_dist" => {
+                self.completed_dist = non_neg()?;
+                if self.completed_dist < self.pwt_outer_dist {
+                    self.pwt_outer_dist = self.completed_dist;
+                }
+                if self.completed_dist < self.pwt_inner_dist {
+                    self.pwt_inner_dist = self.completed_dist;
+                }
+                self.safety_check();
+            }
+            "giveway_bow_dist" => {
+                let d = non_neg()?;
+                self.giveway_bow_dist = d.max(self.min_util_cpa_dist).min(self.max_util_cpa_dist);
+                self.safety_check();
+            }
+            "turn_radius" => {
+                self.turn_radius = non_neg()?;
+                self.safety_check();
+            }
+            "avoid_mode" => {
+                let sub = self.avoid_submode;
+                if !self.reset_modes(v, sub) && !self.reset_modes(v, "none") {
+                    return Err(ParamError::bad(param, v, "unknown avoid mode"));
+                }
+            }
+            "avoid_submode" => {
+                let m = self.avoid_mode;
+                if !self.reset_modes(m, v) {
+                    return Err(ParamError::bad(param, v, "submode not valid for the mode"));
+                }
+            }
+            "no_alert_request" => {
+                self.no_alert_request = parse_flag_bool(param, self.no_alert_request, v)?
+            }
+            "headon_only" => self.headon_only = parse_flag_bool(param, self.headon_only, v)?,
+            "contact_type_required" => {
+                if v.is_empty() {
+                    return Ok(false);
+                }
+                self.contact_type_required = v.to_ascii_lowercase();
+            }
+            "verbose" => self.verbose = parse_flag_bool(param, self.verbose, v)?,
+            "use_refinery" => self.use_refinery = parse_flag_bool(param, self.use_refinery, v)?,
+            "check_plateaus" => {
+                self.check_plateaus = parse_flag_bool(param, self.check_plateaus, v)?
+            }
+            "check_validity" => {
+                self.check_validity = parse_flag_bool(param, self.check_validity, v)?
+            }
+            "pcheck_thresh" => self.pcheck_thresh = non_neg()?,
+            "eval_tol" => {
+                let d = num()?;
+                if !(5.0..=300.0).contains(&d) {
+                    return Err(ParamError::bad(param, v, "must be in [5, 300]"));
+                }
+                self.base.time_on_leg = d;
+            }
+            "velocity_filter" => match VelocityFilter::parse(v) {
+                Some(f) => self.vfilter = Some(f),
+                None => return Err(ParamError::bad(param, v, "min_spd=..,max_spd=..,pct=..")),
+            },
+            "post_status_info_on_idle" => {
+                self.post_status_info_on_idle =
+                    parse_flag_bool(param, self.post_status_info_on_idle, v)?
+            }
+            "pts_port_turns_ok" => {
+                self.pts_port_turns_ok = parse_flag_bool(param, self.pts_port_turns_ok, v)?
+            }
+            "pwt_grade" => {
+                self.pwt_grade = match v.to_ascii_lowercase().as_str() {
+                    "linear" => Grade::Linear,
+                    "quadratic" => Grade::Quadratic,
+                    "quasi" => Grade::Quasi,
+                    _ => return Err(ParamError::bad(param, v, "linear, quadratic or quasi")),
+                }
+            }
+            "can_disable" => {
+                self.can_disable = parse_flag_bool(param, self.can_disable, v)?;
+                let c = self.can_disable;
+                self.core.set_can_disable(c);
+            }
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    // ---------------------------------------------------------------------- histories
+
+    fn add_heading(&mut self, h: f64, t: f64) {
+        self.cn_headings.push_back((h, t));
+        while let Some(&(_, ft)) = self.cn_headings.front() {
+            if t - ft < MEMORY_TIME {
+                break;
+            }
+            self.cn_headings.pop_front();
+        }
+    }
+
+    fn add_rel_bng(&mut self, b: f64, t: f64) {
+        self.cn_rel_bngs.push_back((b, t));
+        while let Some(&(_, ft)) = self.cn_rel_bngs.front() {
+            if t - ft < MEMORY_TIME {
+                break;
+            }
+            self.cn_rel_bngs.pop_front();
+        }
+    }
+
+    /// Contact turn rate (deg/s) over the heading history, if it spans at least `min_secs`.
+    fn heading_rate(&self, min_secs: f64) -> Option<f64> {
+        if self.cn_headings.len() <= 1 {
+            return None;
+        }
+        let (front, back) = (self.cn_headings.front()?, self.cn_headings.back()?);
+        let total_time = back.1 - front.1;
+        if total_time < min_secs {
+            return None;
+        }
+        let mut total = 0.0;
+        let mut prev: Option<f64> = None;
+        for &(h, _) in &self.cn_headings {
+            if let Some(p) = prev {
+                let mut d = h - p;
+                if d < -180.0 {
+                    d += 360.0;
+                } else if d > 180.0 {
+                    d -= 360.0;
+                }
+                total += d;
+            }
+            prev = Some(h);
+        }
+        Some(total / total_time)
+    }
+
+    // ---------------------------------------------------------------------- modes
+
+    fn update_avoid_mode(&mut self, now: f64) {
+        let prev_mode = self.avoid_mode;
+        let prev_sub = self.avoid_submode;
+        let m = |s: &Self, own: &str| matches!(s.avoid_mode, "none" | "cpa") || s.avoid_mode == own;
+        if m(self, "overtaking") {
+            self.check_overtaking();
+        }
+        if m(self, "headon") {
+            self.check_headon();
+        }
+        if m(self, "standon_ot") {
+            self.check_standon_ot();
+        }
+        if m(self, "giveway") {
+            self.check_giveway();
+        }
+        if m(self, "standon") {
+            self.check_standon();
+        }
+        if matches!(self.avoid_mode, "none" | "cpa") {
+            self.check_cpa();
+        }
+        if prev_mode != self.avoid_mode {
+            self.avoid_mode_start_time = now;
+        }
+        if prev_mode != self.avoid_mode || prev_sub != self.avoid_submode {
+            self.avoid_submode_start_time = now;
+        }
+        let is_so = |s: &str| s == "standon" || s == "standon_ot";
+        if !is_so(prev_mode) && is_so(self.avoid_mode) {
+            if !self.standon_set {
+                self.osh_orig_standon = self.base.os.heading;
+                self.spd_orig_standon = self.base.os.speed;
+                self.standon_set = true;
+            }
+        } else {
+            self.standon_set = false;
+        }
+        if self.headon_only
+            && matches!(self.avoid_mode, "overtaking" | "giveway" | "standon_ot" | "standon")
+        {
+            self.avoid_mode = "cpa";
+            self.avoid_submode = "none";
+        }
+        self.set_mode_index();
+    }
+
+    fn set_mode_index(&mut self) {
+        let sub = self.avoid_submode;
+        self.avoid_mode_ix = match self.avoid_mode {
+            "complete" => 3,
+            "headon" => 10,
+            "giveway" => match sub {
+                "stern" => 20,
+                "bow" => 22,
+                "bow_must" => 25,
+                _ => 0,
+            },
+            "standon" => match sub {
+                "stern" => 30,
+                "inextremis" => 31,
+                "bow" => 32,
+                "unsure_stern" => 34,
+                "unsure_bow" => 36,
+                "unsure" => 38,
+                "neither" => 39,
+                _ => 0,
+            },
+            "overtaking" => {
+                if sub == "port" {
+                    43
+                } else {
+                    47
+                }
+            }
+            "cpa" => 50,
+            _ => 0,
+        };
+    }
+
+    fn check_overtaking(&mut self) {
+        let Some(s) = self.cnos().cloned() else { return };
+        let range = self.base.contact_range;
+        if range >= self.pwt_outer_dist || s.rate_of_closure < 0.0 {
+            self.reset();
+            return;
+        }
+        if self.avoid_mode == "overtaking" {
+            if s.cn_os_rel_bng > 337.5 || s.cn_os_rel_bng < 22.5 {
+                self.reset_modes("cpa", "cpa");
+            }
+            let thrash = 5.0;
+            if self.avoid_submode == "port" {
+                if s.os_cn_rel_bng > 180.0 && s.os_cn_rel_bng < 360.0 - thrash {
+                    self.avoid_submode = "starboard";
+                }
+            } else if s.os_cn_rel_bng < thrash {
+                self.avoid_submode = "port";
+            }
+            return;
+        }
+        let (lo, hi) = (180.0 - OVERTAKING_BNG_RANGE, 180.0 + OVERTAKING_BNG_RANGE);
+        if s.cn_os_rel_bng < lo || s.cn_os_rel_bng > hi || !s.os_passes_cn {
+            self.reset();
+            return;
+        }
+        self.avoid_mode = "overtaking";
+        self.avoid_submode = if s.cn_port_of_os { "starboard" } else { "port" };
+    }
+
+    fn headon_debug(&mut self, msg: &str) {
+        if self.per_contact() {
+            let var = format!("HEADON_DEBUG_{}", self.core.us().to_ascii_uppercase());
+            let text = format!("contact={},{msg}", self.base.contact);
+            self.core.post_message(&var, text);
+        }
+    }
+
+    fn check_headon(&mut self) {
+        let Some(s) = self.cnos().cloned() else { return };
+        let range = self.base.contact_range;
+        if self.avoid_mode == "headon" {
+            if range > self.min_util_cpa_dist && s.rate_of_closure < 0.0 {
+                self.headon_debug("release due to opening range");
+                self.reset();
+            }
+            if s.os_aft_of_cn {
+                self.headon_debug("release due to os aft of cn");
+                self.reset();
+            }
+            if s.os_star_of_cn && s.cn_star_of_os {
+                let os_extra = s.os_cn_rel_bng - HEADON_THRESH;
+                let cn_extra = s.cn_os_rel_bng - HEADON_THRESH;
+                if os_extra > 5.0 || cn_extra > 5.0 || os_extra + cn_extra > 7.5 {
+                    self.reset();
+                    self.headon_debug("release due to passing to port");
+                }
+            }
+            return;
+        }
+        if range >= self.pwt_outer_dist * 2.0 {
+            self.reset();
+            self.headon_debug("not entered due to range");
+            return;
+        }
+        let (os, cn) = (self.base.os, self.base.cn);
+        let os_abs = abs_rel_bearing(os.x, os.y, os.heading, cn.x, cn.y);
+        let cn_abs = abs_rel_bearing(cn.x, cn.y, cn.heading, os.x, os.y);
+        if os_abs > HEADON_THRESH || cn_abs > HEADON_THRESH {
+            self.headon_debug("not entered due to rel bearing");
+            self.reset();
+            return;
+        }
+        self.headon_debug("entered head-on mode");
+        self.avoid_mode = "headon";
+        self.avoid_submode = "none";
+    }
+
+    fn check_standon_ot(&mut self) {
+        let Some(s) = self.cnos().cloned() else { return };
+        let range = self.base.contact_range;
+        if range >= self.pwt_outer_dist {
+            self.reset();
+            return;
+        }
+        if self.avoid_mode == "standon_ot" {
+            if self.cn_crossed_os_port_star || s.rate_of_closure < 0.0 {
+                self.reset();
+                return;
+            }
+        } else if s.os_cn_rel_bng < 112.5
+            || s.os_cn_rel_bng > 247.5
+            || !s.cn_passes_os
+            || s.os_curr_cpa_dist > self.max_util_cpa_dist
+        {
+            self.reset();
+            return;
+        }
+        self.avoid_mode = "standon_ot";
+        // The submode is reset just before its guard, so the "keep inextremis" guard never
+        // triggers [quirk]: it is recomputed every iteration.
+        self.avoid_submode = if range <= self.max_util_cpa_dist
+            && s.os_curr_cpa_dist <= self.min_util_cpa_dist
+        {
+            "inextremis"
+        } else if s.cn_port_of_os {
+            "port"
+        } else {
+            "starboard"
+        };
+    }
+
+    fn turn_gap(&self) -> f64 {
+        let (os, cn) = (self.base.os, self.base.cn);
+        let (cx2, cy2) = project_point(cn.heading, 100.0, cn.x, cn.y);
+        let ang = angle360(os.heading + 90.0);
+        let (ccx, ccy) = project_point(ang, self.turn_radius, os.x, os.y);
+        let (px, py) = perp_line_int_pt(cn.x, cn.y, cx2, cy2, ccx, ccy);
+        // Deviation (approximation of distCircleToLine): 0 when the circle meets the line.
+        ((px - ccx).hypot(py - ccy) - self.turn_radius).max(0.0)
+    }
+
+    fn check_giveway(&mut self) {
+        let Some(s) = self.cnos().cloned() else { return };
+        let range = self.base.contact_range;
+        if range >= self.pwt_outer_dist {
+            self.reset();
+            return;
+        }
+        if self.avoid_mode == "giveway" {
+            if range > self.min_util_cpa_dist && s.rate_of_closure < 0.0 {
+                self.reset_modes("cpa", "none");
+            }
+            if s.os_star_of_cn {
+                self.reset_modes("cpa", "none");
+            }
+            return;
+        }
+        if s.cn_os_rel_bng < 247.5 || s.os_cn_rel_bng > 112.5 {
+            self.reset();
+            return;
+        }
+        self.avoid_mode = "giveway";
+        self.avoid_submode = "stern";
+        if self.per_contact() {
+            let var = format!("XCN_BOW_DIST_{}", self.base.contact.to_ascii_uppercase());
+            self.core.post_message(&var, s.os_crosses_cn_bow_dist);
+        }
+        if s.os_crosses_cn_bow {
+            let mut acceptable = (2.0 * self.max_util_cpa_dist + self.min_util_cpa_dist) / 3.0;
+            if self.giveway_bow_dist > 0.0 {
+                acceptable = self.giveway_bow_dist;
+            }
+            if s.os_crosses_cn_bow_dist > acceptable {
+                self.avoid_submode = "bow";
+            }
+            let gap = self.turn_gap();
+            if gap < acceptable {
+                self.avoid_submode = "bow";
+            }
+            if self.per_contact() {
+                let var = format!("XCN_BOW_TURN_GAP_{}", self.base.contact.to_ascii_uppercase());
+                self.core.post_message(&var, gap);
+            }
+        }
+        let os = self.base.os;
+        if !s.os_crosses_cn_bow_or_stern
+            && speed_in_heading(os.heading, os.speed, self.base.cn.heading) > 0.0
+        {
+            self.avoid_submode = "bow";
+        }
+    }
+
+    fn check_standon(&mut self) {
+        let Some(s) = self.cnos().cloned() else { return };
+        let range = self.base.contact_range;
+        if range >= self.pwt_outer_dist {
+            self.reset();
+            return;
+        }
+        if self.avoid_mode == "standon" {
+            if self.cn_crossed_os_port_star {
+                self.reset();
+                return;
+            }
+            if range > self.min_util_cpa_dist && s.rate_of_closure < 0.0 {
+                self.reset();
+                return;
+            }
+        }
+        // Entry/refresh: failing returns without a reset.
+        if s.os_cn_rel_bng < 247.5 || s.cn_os_rel_bng > 112.5 {
+            return;
+        }
+        if !s.cn_crosses_os_bow_or_stern || s.rate_of_closure < 0.0 {
+            return;
+        }
+        self.avoid_mode = "standon";
+        self.avoid_submode = "unsure";
+        // [quirk] the submode was just reset to "unsure": the keep-bow/stern/neither/
+        // inextremis guards of the original never trigger.
+        let (min_u, max_u) = (self.min_util_cpa_dist, self.max_util_cpa_dist);
+        if range <= max_u && s.os_curr_cpa_dist <= min_u {
+            self.avoid_submode = "inextremis";
+            return;
+        }
+        if s.os_port_of_cn {
+            self.avoid_submode = "neither";
+            return;
+        }
+        let rate = self.heading_rate(4.0);
+        let lt = |x: f64| rate.is_some_and(|r| r < x);
+        let half = (max_u + min_u) / 2.0;
+        let b = s.os_cn_rel_bng;
+        let d = s.cn_crosses_os_bow_dist;
+        self.avoid_submode = if b > 350.0 {
+            if d >= min_u {
+                if lt(0.0) {
+                    "bow"
+                } else {
+                    "unsure_bow"
+                }
+            } else if d > 0.0 {
+                if lt(0.0) {
+                    "unsure_bow"
+                } else {
+                    "unsure"
+                }
+            } else {
+                "unsure_stern"
+            }
+        } else if b > 315.0 {
+            if d >= half {
+                if lt(3.0) {
+                    "bow"
+                } else {
+                    "unsure_bow"
+                }
+            } else if d >= min_u {
+                if lt(0.1) {
+                    "bow"
+                } else {
+                    "unsure_bow"
+                }
+            } else if d > 0.0 {
+                if lt(0.0) {
+                    "unsure_bow"
+                } else {
+                    "unsure"
+                }
+            } else {
+                "stern"
+            }
+        } else if b >= 270.0 {
+            if d >= max_u {
+                "bow"
+            } else if d >= half {
+                if lt(0.1) {
+                    "bow"
+                } else {
+                    "unsure_bow"
+                }
+            } else if d > 0.0 {
+                if lt(0.0) {
+                    "unsure_bow"
+                } else {
+                    "unsure"
+                }
+            } else {
+                "stern"
+            }
+        } else if d >= half {
+            if lt(0.1) {
+                "unsure_bow"
+            } else {
+                "unsure"
+            }
+        } else if d > 0.0 {
+            "unsure"
+        } else {
+            "stern"
+        };
+    }
+
+    fn check_cpa(&mut self) {
+        if !matches!(self.avoid_mode, "none" | "cpa") {
+            return;
+        }
+        if self.base.contact_range > self.pwt_outer_dist {
+            self.reset();
+            return;
+        }
+        self.avoid_mode = "cpa";
+        self.avoid_submode = "none";
+    }
+
+    /// Relevance (§4.4) for the current range.
+    pub fn compute_relevance(&self) -> f64 {
+        let (os, cn) = (self.base.os, self.base.cn);
+        let range = (os.x - cn.x).hypot(os.y - cn.y);
+        let (outer, inner) = (self.pwt_outer_dist, self.pwt_inner_dist);
+        if range >= outer {
+            return 0.0;
+        }
+        if range <= inner {
+            return 1.0;
+        }
+        let d = ((outer - self.base.contact_range) / (outer - inner)).clamp(0.0, 1.0);
+        let g = match self.pwt_grade {
+            Grade::Linear => d,
+            Grade::Quadratic => d * d,
+            Grade::Quasi => d.powf(1.5),
+        };
+        g.clamp(0.0, 1.0)
+    }
+
+    // ---------------------------------------------------------------------- functions
+
+    fn reflector(&mut self) -> Result<&Reflector, String> {
+        let info = self.core.build_info().to_string();
+        let stale = !matches!(&self.reflector, Some((s, _)) if *s == info);
+        if stale {
+            let mut r = Reflector::new(&self.core.domain).map_err(|e| e.to_string())?;
+            r.set_params(&info).map_err(|e| e.to_string())?;
+            self.reflector = Some((info, r));
+        }
+        match &self.reflector {
+            Some((_, r)) => Ok(r),
+            None => Err("no reflector".to_string()),
+        }
+    }
+
+    fn collision_dist(&self) -> f64 {
+        if self.base.contact_range <= self.min_util_cpa_dist {
+            self.base.contact_range / 2.0
+        } else {
+            self.min_util_cpa_dist
+        }
+    }
+
+    /// Build the function of the current mode (without the final weighting). `None` if the
+    /// mode has no function or the build failed (a warning or error is posted).
+    pub fn build_mode_function(&mut self) -> Option<IvPFunction> {
+        let vars = CrsSpd::of(&self.core.domain)?;
+        let engine = self.base.engine.clone()?;
+        let c = self.collision_dist();
+        let a = self.max_util_cpa_dist;
+        let tol_leg = self.base.time_on_leg;
+        let (osx, osy, osh) = (self.base.os.x, self.base.os.y, self.base.os.heading);
+        let mode = self.avoid_mode;
+        let sub = self.avoid_submode;
+        if matches!(mode, "standon" | "standon_ot") && sub != "inextremis" {
+            return self.build_standon();
+        }
+        let pass_to_stern = sub != "bow";
+        let side = match sub {
+            "port" => PassingSide::Port,
+            "starboard" => PassingSide::Starboard,
+            _ => PassingSide::None,
+        };
+        let port_ok = self.pts_port_turns_ok;
+        let refl = match self.reflector() {
+            Ok(r) => r,
+            Err(e) => {
+                self.core.post_error(&format!("OF_Reflector: {e}"));
+                return None;
+            }
+        };
+        let res = match mode {
+            "headon" => {
+                let aof = AofR14::new(&engine, osx, osy, tol_leg, c, a, vars);
+                refl.build(&aof, true)
+            }
+            "overtaking" => {
+                let aof = AofR13 { engine: &engine, tol: tol_leg, collision: c, all_clear: a, side, vars };
+                refl.build(&aof, true)
+            }
+            "giveway" => {
+                let aof = AofR16 {
+                    engine: &engine,
+                    tol: 120.0,
+                    collision: c,
+                    all_clear: a,
+                    osh,
+                    pass_to_stern,
+                    port_turns_ok: port_ok,
+                    vars,
+                };
+                refl.build(&aof, true)
+            }
+            "cpa" | "standon" | "standon_ot" => {
+                // Deviation: use_refinery adds no RefineryCPA plateau regions (module docs).
+                let aof = AofCpa { engine: &engine, tol: 120.0, collision: c, all_clear: a, vars };
+                refl.build(&aof, true)
+            }
+            _ => return None,
+        };
+        match res {
+            Ok(f) => Some(f),
+            Err(e) => {
+                self.core.post_error(&format!("Unable to build the {mode} function: {e}"));
+                None
+            }
+        }
+    }
+
+    fn build_standon(&mut self) -> Option<IvPFunction> {
+        let dom = self.core.domain.clone();
+        let med = self.spd_orig_standon;
+        let spd = (|| {
+            let mut z = ZaicSpd::new(&dom, "speed")?;
+            z.set_med_speed(med)?;
+            z.set_low_speed(0.1)?;
+            z.set_hgh_speed(med + 0.4)?;
+            z.set_low_speed_util(50.0)?;
+            z.set_hgh_speed_util(50.0)?;
+            z.extract()
+        })();
+        let summit = self.osh_orig_standon;
+        let crs = (|| {
+            let mut z = ZaicHdg::new(&dom, "course")?;
+            z.set_summit(summit)?;
+            z.set_low_delta(20.0)?;
+            z.set_high_delta(20.0)?;
+            z.set_low_delta_util(25.0)?;
+            z.set_high_delta_util(25.0)?;
+            z.extract()
+        })();
+        let (crs, spd) = match (crs, spd) {
+            (Ok(c), Ok(s)) => (c, s),
+            (Err(e), _) => {
+                self.core.post_warning(&format!("Failure on the CRS ZAIC: {e}"));
+                return None;
+            }
+            (_, Err(e)) => {
+                self.core.post_warning(&format!("Failure on the SPD ZAIC: {e}"));
+                return None;
+            }
+        };
+        match couple(crs, spd, 0.5, 0.5) {
+            Ok(f) => Some(f),
+            Err(e) => {
+                self.core.post_warning(&format!("Failure on the CRS_SPD COUPLER: {e}"));
+                None
+            }
+        }
+    }
+
+    fn post_status_info(&mut self) {
+        if !self.per_contact() {
+            return;
+        }
+        let Some(s) = self.cnos().cloned() else { return };
+        let mut full = self.avoid_mode.to_string();
+        if self.avoid_submode != "none" {
+            full.push(':');
+            full.push_str(self.avoid_submode);
+        }
+        let suffix = format!("_{}", self.base.contact.to_ascii_uppercase());
+        let b = |v: bool| if v { 1.0 } else { 0.0 };
+        let core = &mut self.core;
+        core.post_message(&format!("CN_FORE_OF_OS{suffix}"), b(s.cn_fore_of_os));
+        // [quirk] the original's variable name has a doubled underscore.
+        core.post_message(&format!("CN_PORT_OF_OS_{suffix}"), b(s.cn_port_of_os));
+        core.post_message(
+            &format!("CN_CROSSED_OS_PORT_STAR{suffix}"),
+            b(self.cn_crossed_os_port_star),
+        );
+        core.post_message(&format!("AVDCOL_RANGE{suffix}"), self.base.contact_range);
+        core.post_message(&format!("COLREGS_AVOID_MODE{suffix}"), full);
+        core.post_message(
+            &format!("COLREGS_SUMMARY{suffix}"),
+            format!("mode={}:{}", self.avoid_mode, self.avoid_submode),
+        );
+        core.post_repeatable(&format!("COLREGS_AVOID_IX{suffix}"), f64::from(self.avoid_mode_ix));
+        core.post_repeatable(&format!("COLREGS_AVOID_PWT{suffix}"), self.actual_pwt);
+        core.post_message(&format!("COLREGS_CONTACT_HDG{suffix}"), self.base.cn.heading);
+    }
+
+    fn complete_range(&self) -> bool {
+        self.base.contact_range >= self.completed_dist * 1.1
+    }
+}
+
+impl Behavior for AvdColregsV22 {
+    fn core(&self) -> &BehaviorCore {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut BehaviorCore {
+        &mut self.core
+    }
+
+    fn set_param(&mut self, param: &str, value: &str) -> Result<bool, ParamError> {
+        // IvPContactBehavior::setParam first, then the subclass (as the original).
+        if self.base.set_param(&mut self.core, param, value)? {
+            return Ok(true);
+        }
+        self.set_colregs_param(param, value)
+    }
+
+    fn check_config(&self) -> Result<(), String> {
+        if !self.domain_ok {
+            return Err("BHV_AvdColregsV22 needs a domain with course and speed".to_string());
+        }
+        Ok(())
+    }
+
+    fn on_helm_start(&mut self, _ctx: &HelmContext<'_>) {
+        if self.no_alert_request || self.core.update_var().is_empty() || self.core.is_spawned() {
+            return;
+        }
+        let mut req = format!(
+            "id={}, on_flag={}=name=$[VNAME] # contact=$[VNAME],alert_range={}, cpa_range={}",
+            self.core.name(),
+            self.core.update_var(),
+            crate::node_record::double_to_string_x(self.pwt_outer_dist, 1),
+            crate::node_record::double_to_string_x(self.completed_dist, 1),
+        );
+        req.push_str(&self.base.filter_summary());
+        self.core.post_message("BCM_ALERT_REQUEST", req);
+    }
+
+    fn on_every_state(&mut self, ctx: &HelmContext<'_>, _state: &str) {
+        if self.base.cnflags.is_empty() || self.base.state.is_none() {
+            return;
+        }
+        for f in self.base.triggered_flags() {
+            let v = self.expand_macros(f.value.clone());
+            let v = self.core.expand_macros(ctx.info, &v);
+            if is_number(&v) {
+                self.core.post_message(&f.var, parse_number(&v).unwrap_or(0.0));
+            } else {
+                self.core.post_message(&f.var, v);
+            }
+        }
+    }
+
+    fn on_idle_state(&mut self, ctx: &HelmContext<'_>) {
+        if !self.base.update_platform_info(&mut self.core, ctx).ok() {
+            return;
+        }
+        if self.post_status_info_on_idle {
+            self.post_status_info();
+        }
+        if !self.base.filter_check_holds() || self.complete_range() {
+            self.core.set_complete();
+        }
+    }
+
+    fn on_disabled_state(&mut self, _ctx: &HelmContext<'_>) {
+        if !self.base.filter_check_holds() || self.complete_range() {
+            self.core.set_complete();
+        }
+    }
+
+    fn on_complete_state(&mut self, _ctx: &HelmContext<'_>) {
+        self.avoid_mode = "complete";
+        self.set_mode_index();
+        self.post_status_info();
+    }
+
+    fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction> {
+        self.iterations += 1;
+        let prev_cn_port = self.cnos().is_some_and(|s| s.cn_port_of_os);
+        let outcome = self.base.update_platform_info(&mut self.core, ctx);
+        if outcome != UpdateOutcome::Updated {
+            return None;
+        }
+        let cn_port = self.cnos().is_some_and(|s| s.cn_port_of_os);
+        self.cn_crossed_os_port_star = self.iterations > 1 && cn_port != prev_cn_port;
+        if !self.base.filter_check_holds() || self.complete_range() {
+            self.core.set_complete();
+            return None;
+        }
+        let now = ctx.now();
+        let (os, cn) = (self.base.os, self.base.cn);
+        self.add_heading(cn.heading, now);
+        self.add_rel_bng(rel_bearing(os.x, os.y, os.heading, cn.x, cn.y), now);
+        self.update_avoid_mode(now);
+        let relevance = self.compute_relevance();
+        self.relevance = relevance;
+        let upper = self.base.contact.to_ascii_uppercase();
+        if self.per_contact() {
+            self.core.post_message(&format!("COL22_RELEVANCE_{upper}"), relevance);
+        }
+        let held = (self.min_util_cpa_dist, self.max_util_cpa_dist);
+        if let Some(f) = self.vfilter {
+            let pct = f.filter_pct(os.speed, cn.speed);
+            self.min_util_cpa_dist *= pct;
+            self.max_util_cpa_dist *= pct;
+        }
+        let mut ipf = None;
+        if relevance > 0.0 {
+            ipf = self.build_mode_function();
+        }
+        if self.per_contact() {
+            let m = self.avoid_mode;
+            self.core.post_message(&format!("COL22_AVOID_MODE_{upper}"), m);
+        }
+        (self.min_util_cpa_dist, self.max_util_cpa_dist) = held;
+        if let Some(f) = ipf.as_mut() {
+            self.actual_pwt = relevance * self.core.pwt();
+            f.normalize(0.0, 100.0);
+            f.set_pwt(self.actual_pwt);
+        }
+        self.post_status_info();
+        ipf
+    }
+
+    fn is_contact_behavior(&self) -> bool {
+        true
+    }
+
+    fn is_constraint(&self) -> bool {
+        true
+    }
+
+    fn expand_macros(&mut self, text: String) -> String {
+        let mut s = self.base.expand_macros(text);
+        if !s.contains("$[") {
+            return s;
+        }
+        let full = format!("{}:{}", self.avoid_mode, self.avoid_submode);
+        for (k, v) in [
+            ("AVD_MODE", self.avoid_mode.to_string()),
+            ("AVD_SMODE", self.avoid_submode.to_string()),
+            ("APWT", compact(self.actual_pwt, 3)),
+            ("MODE_ID", self.avoid_mode_ix.to_string()),
+            ("FULL_MODE", full),
+        ] {
+            let pat = format!("$[{k}]");
+            if s.contains(&pat) {
+                s = s.replace(&pat, &v);
+            }
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bhv() -> AvdColregsV22 {
+        let dom = IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").expect("domain");
+        AvdColregsV22::new(BehaviorCore::new(KIND, dom))
+    }
+
+    #[test]
+    fn mission_parameter_coupling() {
+        let mut b = bhv();
+        for (p, v) in [
+            ("pwt_outer_dist", "20"),
+            ("pwt_inner_dist", "10"),
+            ("completed_dist", "30"),
+            ("min_util_cpa_dist", "10"),
+            ("max_util_cpa_dist", "13"),
+        ] {
+            assert_eq!(b.set_param(p, v), Ok(true), "{p}");
+        }
+        assert_eq!(b.distances(), (10.0, 20.0, 30.0, 10.0, 13.0));
+        let mut b = bhv();
+        assert_eq!(b.set_param("pwt_inner_dist", "150"), Ok(true));
+        assert_eq!(b.distances().1, 150.0);
+        assert_eq!(b.set_param("completed_dist", "50"), Ok(true));
+        assert_eq!(b.distances(), (50.0, 50.0, 50.0, 10.0, 75.0));
+        assert!(b.set_param("pwt_grade", "cubic").is_err());
+        assert!(b.set_param("eval_tol", "400").is_err());
+        assert!(b.set_param("completed_dist", "-3").is_err());
+        assert_eq!(b.set_param("bogus", "1"), Ok(false));
+    }
+
+    #[test]
+    fn metric_examples() {
+        assert_eq!(cpa_metric(11.5, 10.0, 13.0), 62.5);
+        assert_eq!(cpa_metric(9.99, 10.0, 13.0), 0.0);
+        assert_eq!(cpa_metric(13.01, 10.0, 13.0), 100.0);
+        assert_eq!(cpa_metric(10.0, 10.0, 10.0), 0.0);
+    }
+
+    #[test]
+    fn velocity_filter_quirk() {
+        let f = VelocityFilter::parse("min_spd=0.5,max_spd=1.5,pct=50").expect("valid");
+        assert_eq!(f.filter_pct(1.0, 0.2), 0.75);
+        assert_eq!(f.filter_pct(2.0, 0.0), 100.0);
+        assert_eq!(f.filter_pct(0.1, 0.1), 50.0);
+        assert!(VelocityFilter::parse("min_spd=2,max_spd=1,pct=5").is_none());
+    }
+}
