@@ -3,34 +3,79 @@
 
 mod helm_support;
 
-use behaviors::helm::{Helm, Posting};
+use behaviors::bhv::nn::sensor_objective;
+use behaviors::geom::angle360;
+use behaviors::helm::{BehaviorSet, Helm, Posting};
 use behaviors::info_buffer::Value;
+use behaviors::network::Network;
+use behaviors::registry::Registry;
 use helm_support::*;
 use mission_files::nsplug::Nsplug;
 
 /// The rescue-vehicle .bhv as the launch script expands it for vehicle `abe` with the
 /// neural-network policy (weights 100 / 350).
 fn alpha_learn_bhv() -> String {
+    alpha_learn_bhv_with(&[
+        ("PRIMARY_BEHAVIOR", "NeuralNetwork"),
+        ("NEURAL_NETWORK_CONFIG", "neural_network_abe1.csv"),
+    ])
+}
+
+/// The .bhv expanded with the launch script's macros for `abe` plus `extra` (later wins).
+fn alpha_learn_bhv_with(extra: &[(&str, &str)]) -> String {
     let path = data_dir().join("moos-ivp-learn/missions/alpha_learn/meta_vehicle.bhv");
     assert!(path.is_file(), "missing fixture {}", path.display());
     let mut n = Nsplug::new();
-    for (k, v) in [
+    let base = [
         ("VNAME", "abe"),
         ("VROLE", "rescue"),
-        ("PRIMARY_BEHAVIOR", "NeuralNetwork"),
         ("PRIMARY_BEHAVIOR_WEIGHT", "100"),
         ("COLREGS_WEIGHT", "350"),
-        ("NEURAL_NETWORK_CONFIG", "neural_network_abe1.csv"),
         ("SWIMMER_SECTORS", "8"),
         ("VEHICLE_SECTORS", "8"),
         ("START_POS", "0,0"),
-    ] {
+    ];
+    for (k, v) in base.iter().chain(extra.iter()) {
         n.define(k, Some(v));
     }
     match n.expand_file(&path) {
         Ok(e) => e.to_text(),
         Err(e) => panic!("nsplug failed on {}: {e}", path.display()),
     }
+}
+
+/// The standard registry (the real behaviors); kinds not provided yet fall back to the test
+/// stand-ins of `helm_support` so the mission still loads.
+fn real_registry() -> (Registry, Vec<String>) {
+    let mut reg = behaviors::bhv::standard_registry();
+    let stubs = mission_registry();
+    let mut stubbed = Vec::new();
+    for kind in stubs.kinds() {
+        if !reg.contains(kind) {
+            stubbed.push(kind.to_string());
+        }
+    }
+    for kind in &stubbed {
+        let stubs = stubs.clone();
+        let k = kind.clone();
+        reg.register(kind, move |core| match stubs.create(&k, core) {
+            Some(b) => b,
+            None => unreachable!("stub registry lost {k}"),
+        });
+    }
+    (reg, stubbed)
+}
+
+fn real_helm(text: &str) -> Helm {
+    let mut cfg = config();
+    cfg.goals_mandatory = true;
+    let files = vec![bhv(text, "abe.bhv")];
+    let (reg, _) = real_registry();
+    let set = match BehaviorSet::build(&files, reg, &cfg.domain, &cfg.community) {
+        Ok(s) => s,
+        Err(e) => panic!("the alpha_learn .bhv does not build with the standard registry: {e}"),
+    };
+    Helm::new(cfg, set)
 }
 
 fn mission_helm() -> Helm {
@@ -276,4 +321,110 @@ fn contact_spawning_and_death() {
     assert!(!has(&out, "IVPHELM_BHV_CNT"));
     let out = tick(&mut helm, vec![], 192.25);
     assert_eq!(last_f64(&out, "IVPHELM_BHV_CNT"), Some(4.0));
+}
+
+/// The authors' policy behaviors are the real ones of the standard registry.
+#[test]
+fn standard_registry_has_the_policy_behaviors() {
+    let (reg, stubbed) = real_registry();
+    for k in ["BHV_Neural_Network", "BHV_FollowCOM", "BHV_MaxReading", "BHV_AvdColregsV22"] {
+        assert!(reg.contains(k), "{k} missing");
+        assert!(!stubbed.iter().any(|s| s == k), "{k} is stubbed");
+    }
+}
+
+/// Each policy variant of the .bhv builds with the standard registry: every behavior it
+/// names, with every parameter, is accepted.
+#[test]
+fn every_policy_variant_builds_with_the_standard_registry() {
+    let net = data_dir()
+        .join("moos-ivp-learn/missions/alpha_learn/net-bv/2025_09_09/neural_network_abe1.csv");
+    let net = net.display().to_string();
+    let variants: [(&str, Vec<(&str, &str)>, &str); 4] = [
+        ("NeuralNetwork", vec![("NEURAL_NETWORK_CONFIG", net.as_str())], "neural_network_bhv1"),
+        (
+            "NeuralNetwork",
+            vec![("NEURAL_NETWORK_CONFIG", net.as_str()), ("R_SENSE_VEHICLES", "yes")],
+            "neural_network_bhv1",
+        ),
+        ("FollowCOM", vec![("R_SENSE_VEHICLES", "yes")], "follow_com_bhv1"),
+        ("MaxReading", vec![], "max_reading_bhv1"),
+    ];
+    for (primary, extra, first) in variants {
+        let mut macros = vec![("PRIMARY_BEHAVIOR", primary)];
+        macros.extend(extra);
+        let helm = real_helm(&alpha_learn_bhv_with(&macros));
+        assert_eq!(
+            helm.behaviors().names(),
+            [first, "station-keep", "waypt_return", "opreg"],
+            "{primary}"
+        );
+    }
+}
+
+/// The mission with the 8-vehicle hardware team's network: after deploy, the helm's decision
+/// is the NN behavior's, i.e. the grid maximum of the coupled objective built from the
+/// network output for the sensor reading.
+#[test]
+fn helm_decision_is_the_network_decision() {
+    let file = data_dir()
+        .join("moos-ivp-learn/missions/alpha_learn/net-bv/2025_09_09/neural_network_abe1.csv");
+    let text = alpha_learn_bhv_with(&[
+        ("PRIMARY_BEHAVIOR", "NeuralNetwork"),
+        ("NEURAL_NETWORK_CONFIG", &file.display().to_string()),
+        ("R_SENSE_VEHICLES", "yes"),
+    ]);
+    let mut helm = real_helm(&text);
+    helm.start(100.0);
+    let reading = "0.947368,0,0,0,0.2,0,0,0,0,0,0,0.5,0,0,0,0";
+    let heading = 181.0;
+    // Inside the op region, away from its edges.
+    let m = vec![
+        mail("NAV_X", 15.0, 101.0),
+        mail("NAV_Y", -60.0, 101.0),
+        mail("NAV_HEADING", heading, 101.0),
+        mail("NAV_SPEED", 0.0, 101.0),
+        mail("SECTOR_SENSOR_READING", reading, 101.0),
+        mail("MOOS_MANUAL_OVERRIDE", "false", 101.0),
+        mail("DEPLOY", "true", 101.0),
+    ];
+    let out = tick(&mut helm, m, 101.0);
+    assert_eq!(one_str(&out, "IVPHELM_STATE"), Some("DRIVE"));
+    let active = one_str(&out, "IVPHELM_BHV_ACTIVE").unwrap_or("");
+    assert!(
+        active.split(',').any(|b| b == "neural_network_bhv1"),
+        "active: {active:?}; {:?}",
+        out.iter().map(|p| format!("{}={}", p.var, p.value)).collect::<Vec<_>>()
+    );
+
+    // The same decision computed outside the helm.
+    let net = Network::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    let inputs: Vec<f64> = reading.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+    let y = net.policy(&inputs).unwrap_or_else(|e| panic!("{e}"));
+    let course = angle360(y.delta_heading + heading);
+    let f = sensor_objective(&domain(), course, y.speed, 100.0).unwrap_or_else(|e| panic!("{e}"));
+    let mut best = (f64::NEG_INFINITY, 0, 0);
+    for c in 0..360 {
+        for s in 0..31 {
+            let v = f.eval(&[c, s]);
+            if v > best.0 {
+                best = (v, c, s);
+            }
+        }
+    }
+    // Far from the op region's edges and without contacts the NN is the only objective.
+    assert_eq!(active, "neural_network_bhv1");
+    assert_eq!(last_f64(&out, "DESIRED_HEADING"), Some(best.1 as f64));
+    let spd = last_f64(&out, "DESIRED_SPEED").unwrap_or(f64::NAN);
+    assert!((spd - best.2 as f64 * 0.1).abs() < 1e-9, "speed {spd} vs index {}", best.2);
+    // A new reading changes the decision with the next iteration.
+    let reading2 = "0,0,0,0,0,0,0.9,0,0,0,0,0,0,0,0,0";
+    let out = tick(&mut helm, vec![mail("SECTOR_SENSOR_READING", reading2, 101.25)], 101.25);
+    let inputs: Vec<f64> = reading2.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+    let y2 = net.policy(&inputs).unwrap_or_else(|e| panic!("{e}"));
+    let course2 = angle360(y2.delta_heading + heading);
+    let h = last_f64(&out, "DESIRED_HEADING").unwrap_or(f64::NAN);
+    let d = (h - course2).abs();
+    assert!(d.min(360.0 - d) <= 0.5 + 1e-9, "heading {h} vs summit {course2}");
+    assert!((h - best.1 as f64).abs() > 1.0, "the decision did not change");
 }
