@@ -29,7 +29,9 @@ use ivp_functions::builders::{couple, Aof, Reflector, ZaicHdg, ZaicSpd};
 use ivp_functions::{IvPDomain, IvPFunction};
 
 use super::contact::{ContactBase, UpdateOutcome};
-use crate::behavior::{parse_f64, parse_flag_bool, Behavior, BehaviorCore, HelmContext, ParamError};
+use crate::behavior::{
+    parse_f64, parse_flag_bool, Behavior, BehaviorCore, HelmContext, ParamError,
+};
 use crate::contact_state::ContactState;
 use crate::cpa::CpaEngine;
 use crate::geom::{
@@ -243,13 +245,15 @@ impl Aof for AofR13<'_> {
         if spd > 0.0 {
             match self.side {
                 PassingSide::Port => {
-                    if self.engine.passes_star(crs, spd) && self.engine.passes_port_dist(crs, spd) < c
+                    if self.engine.passes_star(crs, spd)
+                        && self.engine.passes_port_dist(crs, spd) < c
                     {
                         u = 0.0;
                     }
                 }
                 PassingSide::Starboard => {
-                    if self.engine.passes_port(crs, spd) && self.engine.passes_star_dist(crs, spd) < c
+                    if self.engine.passes_port(crs, spd)
+                        && self.engine.passes_star_dist(crs, spd) < c
                     {
                         u = 0.0;
                     }
@@ -296,7 +300,7 @@ impl Aof for AofR16<'_> {
                 if !CpaEngine::turns_right(self.osh, crs) && !e.crosses_stern(crs, spd) {
                     return 0.0;
                 }
-            } else if !(e.crosses_stern(crs, spd) && !CpaEngine::turns_left(self.osh, crs)) {
+            } else if !e.crosses_stern(crs, spd) || CpaEngine::turns_left(self.osh, crs) {
                 return 0.0;
             }
         } else if CpaEngine::turns_right(self.osh, crs) && !e.crosses_bow(crs, spd) {
@@ -550,13 +554,17 @@ impl AvdColregsV22 {
 
     fn reset_modes(&mut self, mode: &str, submode: &str) -> bool {
         // resetAvoidModes: only these combinations are accepted.
-        let valid_mode = matches!(mode, "headon" | "giveway" | "none" | "overtaking" | "standon" | "cpa");
+        let valid_mode =
+            matches!(mode, "headon" | "giveway" | "none" | "overtaking" | "standon" | "cpa");
         let valid = valid_mode
             && match mode {
                 "giveway" => matches!(submode, "stern" | "bow" | "neither" | "none"),
                 "overtaking" => matches!(submode, "port" | "starboard" | "none"),
                 "standon" => {
-                    matches!(submode, "bow" | "stern" | "unsure" | "neither" | "none" | "inextremis")
+                    matches!(
+                        submode,
+                        "bow" | "stern" | "unsure" | "neither" | "none" | "inextremis"
+                    )
                 }
                 _ => true,
             };
@@ -943,15 +951,14 @@ impl AvdColregsV22 {
         self.avoid_mode = "standon_ot";
         // The submode is reset just before its guard, so the "keep inextremis" guard never
         // triggers [quirk]: it is recomputed every iteration.
-        self.avoid_submode = if range <= self.max_util_cpa_dist
-            && s.os_curr_cpa_dist <= self.min_util_cpa_dist
-        {
-            "inextremis"
-        } else if s.cn_port_of_os {
-            "port"
-        } else {
-            "starboard"
-        };
+        self.avoid_submode =
+            if range <= self.max_util_cpa_dist && s.os_curr_cpa_dist <= self.min_util_cpa_dist {
+                "inextremis"
+            } else if s.cn_port_of_os {
+                "port"
+            } else {
+                "starboard"
+            };
     }
 
     fn turn_gap(&self) -> f64 {
@@ -1216,7 +1223,14 @@ impl AvdColregsV22 {
                 refl.build(&aof, true)
             }
             "overtaking" => {
-                let aof = AofR13 { engine: &engine, tol: tol_leg, collision: c, all_clear: a, side, vars };
+                let aof = AofR13 {
+                    engine: &engine,
+                    tol: tol_leg,
+                    collision: c,
+                    all_clear: a,
+                    side,
+                    vars,
+                };
                 refl.build(&aof, true)
             }
             "giveway" => {
@@ -1364,8 +1378,15 @@ impl Behavior for AvdColregsV22 {
         self.core.post_message("BCM_ALERT_REQUEST", req);
     }
 
-    fn on_every_state(&mut self, ctx: &HelmContext<'_>, _state: &str) {
-        if self.base.cnflags.is_empty() || self.base.state.is_none() {
+    fn on_every_state(&mut self, ctx: &HelmContext<'_>, state: &str) {
+        // IvPContactBehavior::onEveryState updates the platform info on every iteration, in
+        // every state, before the state hooks (which update it again). [quirk] reproduced:
+        // onRunState reads `cn_port_of_os` as its "previous" value *after* this update, so
+        // `cn_crossed_os_port_star` only fires if the contact moved between the two updates
+        // of one iteration, i.e. practically never (verified: the stand-on golden trace keeps
+        // standon#[inextremis] after the contact crossed ahead of ownship).
+        let _ = self.base.update_platform_info(&mut self.core, ctx);
+        if state != "running" || self.base.cnflags.is_empty() || self.base.state.is_none() {
             return;
         }
         for f in self.base.triggered_flags() {
