@@ -73,7 +73,7 @@ fn rows() -> Vec<Row> {
     for l in text.lines().filter(|l| l.trim_start().starts_with("t=")) {
         let field = |k: &str| -> String {
             let i = l.find(k).unwrap_or_else(|| panic!("{k} in {l}")) + k.len();
-            l[i..].trim_start().split_whitespace().next().unwrap_or("").to_string()
+            l[i..].split_whitespace().next().unwrap_or("").to_string()
         };
         let pos = field("pos=");
         let pos = pos.trim_start_matches('(').trim_end_matches(')');

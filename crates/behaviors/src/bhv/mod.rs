@@ -6,6 +6,7 @@ pub mod follow_com;
 pub mod max_reading;
 pub mod nn;
 pub mod opregion;
+pub mod waypoint;
 
 use std::path::PathBuf;
 
@@ -25,6 +26,7 @@ pub fn register_standard_in(reg: &mut Registry, base_dir: Option<PathBuf>) {
     follow_com::register(reg);
     max_reading::register(reg);
     opregion::register(reg);
+    waypoint::register(reg);
 }
 
 /// A registry with every standard behavior type ([`register_standard`]).
