@@ -1,1 +1,24 @@
-//! Cooperative coevolution (CCEA with difference rewards) and the zero-shot weight sweep.
+//! Cooperative coevolution (CCEA with difference rewards) as the authors of
+//! MMOCIC ran it (`../shared/spec/mmocic.md` §9–§11), and the zero-shot
+//! weight sweep (§13).
+//!
+//! * [`config`]: the authors' YAML keys plus ours, every key checked;
+//! * [`fitness`]: G and D_k from recorded trajectories;
+//! * [`ccea`]: team formation, selection, mutation, the seed schedule;
+//! * [`rollout`]: the [`Rollouts`] trait a mission simulator implements,
+//!   swimmer placement;
+//! * [`run`]: generations, run directory, checkpoints, resumption;
+//! * [`kinematic`]: a simplified point-mass rollout model.
+
+pub mod ccea;
+pub mod config;
+pub mod fitness;
+pub mod kinematic;
+pub mod rollout;
+pub mod run;
+
+pub use config::{ConfigError, Pose, Shaping, SwimmerSpawner, TrainConfig};
+pub use fitness::{rollout_fitness, team_fitness, RolloutFitness, Sample, Scoring, Trajectories};
+pub use kinematic::KinematicRollouts;
+pub use rollout::{spawn_swimmers, RolloutError, RolloutSpec, Rollouts};
+pub use run::{train, GenerationReport, RunOptions, RunSummary, TrainError};

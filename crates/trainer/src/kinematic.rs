@@ -1,0 +1,92 @@
+//! A simplified rollout model (`rollout_model: kinematic`): point-mass
+//! vehicles that turn instantly to the network's course and move at its
+//! speed, the authors' sector sensor and network, capture within 5 m. No
+//! helm, PID, COLREGs or op region: it is for tests, benches of the trainer
+//! itself and quick experiments, not a replica of the MOOS mission (that is
+//! the mission runner).
+
+use crate::fitness::{Sample, Trajectories, CAPTURE_RADIUS};
+use crate::rollout::{RolloutError, RolloutSpec, Rollouts};
+use behaviors::geom::angle360;
+use behaviors::SectorSensor;
+
+/// The kinematic model; `dt` is the step (s), positions are logged every step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KinematicRollouts {
+    /// Time step (s); 0.25 s = the 4 Hz node-report rate.
+    pub dt: f64,
+    /// Sensor saturation radius (m).
+    pub saturation_radius: f64,
+}
+
+impl Default for KinematicRollouts {
+    fn default() -> Self {
+        KinematicRollouts { dt: 0.25, saturation_radius: 5.0 }
+    }
+}
+
+impl Rollouts for KinematicRollouts {
+    fn rollout(&self, spec: &RolloutSpec<'_>) -> Result<Trajectories, RolloutError> {
+        let n = spec.networks.len();
+        if n != spec.poses.len() {
+            return Err(RolloutError(format!("{} networks for {} poses", n, spec.poses.len())));
+        }
+        if self.dt.is_nan() || self.dt <= 0.0 {
+            return Err(RolloutError(format!("time step must be positive, got {}", self.dt)));
+        }
+        let sectors = spec.networks.first().map_or(8, |net| {
+            if spec.sense_vehicles {
+                net.input_size() / 2
+            } else {
+                net.input_size()
+            }
+        });
+        let sensor =
+            SectorSensor::dynamic(spec.observation_radius, self.saturation_radius, sectors)
+                .map_err(|e| RolloutError(e.to_string()))?;
+        let mut state: Vec<(f64, f64, f64)> =
+            spec.poses.iter().map(|p| (p.x, p.y, p.heading)).collect();
+        let mut rescued = vec![false; spec.swimmers.len()];
+        let mut traj = Trajectories { vehicles: vec![Vec::new(); n] };
+        let steps = (spec.max_time / self.dt).floor() as usize;
+        let mut input = Vec::with_capacity(2 * sectors);
+        for step in 0..=steps {
+            let t = step as f64 * self.dt;
+            for (k, &(x, y, _)) in state.iter().enumerate() {
+                traj.vehicles[k].push(Sample { t, x, y });
+                for (j, &(sx, sy)) in spec.swimmers.iter().enumerate() {
+                    if (x - sx).hypot(y - sy) < CAPTURE_RADIUS {
+                        rescued[j] = true;
+                    }
+                }
+            }
+            if rescued.iter().all(|&r| r) || step == steps {
+                break;
+            }
+            let open: Vec<(f64, f64)> =
+                spec.swimmers.iter().zip(&rescued).filter(|(_, r)| !**r).map(|(p, _)| *p).collect();
+            let positions: Vec<(f64, f64)> = state.iter().map(|s| (s.0, s.1)).collect();
+            for (k, s) in state.iter_mut().enumerate() {
+                input.clear();
+                input.extend(sensor.query(&open, s.0, s.1, s.2));
+                if spec.sense_vehicles {
+                    let others: Vec<(f64, f64)> = positions
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| *i != k)
+                        .map(|(_, p)| *p)
+                        .collect();
+                    input.extend(sensor.query(&others, s.0, s.1, s.2));
+                }
+                let out =
+                    spec.networks[k].policy(&input).map_err(|e| RolloutError(e.to_string()))?;
+                let course = out.desired_course(s.2);
+                let rad = course.to_radians();
+                s.0 += out.speed * self.dt * rad.sin();
+                s.1 += out.speed * self.dt * rad.cos();
+                s.2 = angle360(course);
+            }
+        }
+        Ok(traj)
+    }
+}

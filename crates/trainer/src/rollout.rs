@@ -1,0 +1,127 @@
+//! What the trainer needs from a mission simulator, and the per-rollout
+//! swimmer placement (mmocic.md §8.4).
+
+use crate::config::{Pose, SwimmerSpawner};
+use crate::fitness::Trajectories;
+use behaviors::{Network, Polygon};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use thiserror::Error;
+
+/// One mission to run.
+#[derive(Debug, Clone, Copy)]
+pub struct RolloutSpec<'a> {
+    /// Policy per vehicle (team order; vehicle k is `abe{k+1}`).
+    pub networks: &'a [Network],
+    /// Start pose per vehicle.
+    pub poses: &'a [Pose],
+    /// Swimmer positions.
+    pub swimmers: &'a [(f64, f64)],
+    /// Rollout seed (everything random in the mission derives from it).
+    pub seed: u64,
+    /// Mission duration cap (s).
+    pub max_time: f64,
+    /// Whether the COLREGs behaviors are active.
+    pub colregs: bool,
+    /// Sensor observation radius (m).
+    pub observation_radius: f64,
+    /// Whether the networks also see vehicle sectors.
+    pub sense_vehicles: bool,
+}
+
+/// A rollout that could not run.
+#[derive(Debug, Error)]
+#[error("rollout failed: {0}")]
+pub struct RolloutError(pub String);
+
+/// A mission simulator usable by the trainer. Must be deterministic in
+/// `spec` (same spec → same trajectories), whatever thread runs it.
+pub trait Rollouts: Sync {
+    /// Runs one mission and returns the logged positions.
+    fn rollout(&self, spec: &RolloutSpec<'_>) -> Result<Trajectories, RolloutError>;
+}
+
+/// A bad swimmer spawner.
+#[derive(Debug, Error)]
+pub enum SpawnError {
+    /// The polygon could not be parsed.
+    #[error("swimmer polygon: {0}")]
+    Polygon(String),
+    /// Rejection sampling found no point (degenerate polygon).
+    #[error("no point found inside the swimmer polygon after {0} draws")]
+    Exhausted(usize),
+}
+
+const MAX_DRAWS: usize = 1_000_000;
+
+/// Swimmers of rollout `rollout_id` with rollout seed `seed`.
+pub fn spawn_swimmers(
+    spawner: &SwimmerSpawner,
+    rollout_id: usize,
+    seed: u64,
+) -> Result<Vec<(f64, f64)>, SpawnError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    match spawner {
+        SwimmerSpawner::Fixed(p) => Ok(p.clone()),
+        SwimmerSpawner::Rotate(sets) => Ok(sets[rollout_id % sets.len()].clone()),
+        SwimmerSpawner::Uniform { num, polygon } => {
+            let poly = Polygon::parse(polygon).map_err(|e| SpawnError::Polygon(e.to_string()))?;
+            let vs = poly.vertices();
+            let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+            for &(x, y) in &vs {
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x);
+                y1 = y1.max(y);
+            }
+            let mut out = Vec::with_capacity(*num);
+            let mut draws = 0;
+            while out.len() < *num {
+                if draws >= MAX_DRAWS {
+                    return Err(SpawnError::Exhausted(draws));
+                }
+                draws += 1;
+                let x = x0 + (x1 - x0) * rng.gen::<f64>();
+                let y = y0 + (y1 - y0) * rng.gen::<f64>();
+                if poly.contains(x, y) {
+                    out.push((x, y));
+                }
+            }
+            Ok(out)
+        }
+        SwimmerSpawner::Circle { num, center, radius } => Ok((0..*num)
+            .map(|_| {
+                let r = radius * rng.gen::<f64>().sqrt();
+                let th = std::f64::consts::TAU * rng.gen::<f64>();
+                (center.0 + r * th.cos(), center.1 + r * th.sin())
+            })
+            .collect()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::PAV90;
+
+    #[test]
+    fn uniform_swimmers_are_inside_and_seeded() {
+        let sp = SwimmerSpawner::Uniform { num: 20, polygon: PAV90.into() };
+        let a = spawn_swimmers(&sp, 0, 7).unwrap();
+        let b = spawn_swimmers(&sp, 3, 7).unwrap();
+        let c = spawn_swimmers(&sp, 0, 8).unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        let poly = Polygon::parse(PAV90).unwrap();
+        assert!(a.iter().all(|&(x, y)| poly.contains(x, y)));
+    }
+
+    #[test]
+    fn rotate_and_circle() {
+        let sp = SwimmerSpawner::Rotate(vec![vec![(1.0, 2.0)], vec![(3.0, 4.0)]]);
+        assert_eq!(spawn_swimmers(&sp, 3, 0).unwrap(), vec![(3.0, 4.0)]);
+        let c = SwimmerSpawner::Circle { num: 50, center: (41.0, -38.0), radius: 30.0 };
+        let p = spawn_swimmers(&c, 0, 1).unwrap();
+        assert!(p.iter().all(|&(x, y)| (x - 41.0).hypot(y + 38.0) <= 30.0));
+    }
+}

@@ -1,0 +1,732 @@
+//! A training run: generations, rollouts in parallel, the run directory
+//! (resolved config, seeds, checkpoints, fitness.csv, best networks, log)
+//! and resumption.
+//!
+//! Run directory `OUT/`:
+//! * `config.json`: the resolved configuration (a resume refuses a changed
+//!   configuration, except `num_generations` and the thread count);
+//! * `trial_<t>/fitness.csv`: the authors' column layout (`generation`, then
+//!   per team i in formation order `team_i_team_fitness`,
+//!   `team_i_agent_a_shaped_fitness`, per rollout j `team_i_rollout_j_team_fitness`,
+//!   `team_i_rollout_j_agent_a_shaped_fitness`), numbers as Python prints them;
+//! * `trial_<t>/seeds.csv`: `generation,generation_seed,rollout_seeds`;
+//! * `trial_<t>/checkpoint_<g>.json`: populations and team summaries after
+//!   generation g, floats stored as their IEEE bits (exact);
+//! * `trial_<t>/gen_<g>/neural_network_abe<k>.csv` and `trial_<t>/best/…`:
+//!   the best team of generation g / of the newest generation, in the
+//!   authors' network format (3 decimals) with a `# Source:` line;
+//! * `trial_<t>/trial.log`: selection and rollout details.
+//!
+//! Determinism: every rollout's seed comes from its index (team t, rollout r
+//! uses the generation's r-th rollout seed); results are collected in index
+//! order, so the run is identical for any thread count, and a run resumed
+//! from a checkpoint continues bit-identically (every generation reseeds).
+
+use crate::ccea::{
+    form_teams, generation_rng, generation_seed, random_populations, rank_teams, rollout_seeds,
+    select_and_mutate, Genome, Team, TeamSummary,
+};
+use crate::config::TrainConfig;
+use crate::fitness::{rollout_fitness, RolloutFitness, Scoring};
+use crate::rollout::{spawn_swimmers, RolloutSpec, Rollouts};
+use behaviors::{Network, WeightFormat};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use thiserror::Error;
+
+/// Fitness given to a rollout whose mission failed (the authors give
+/// −(100 + i) for failing pipeline step i; ours has one step).
+pub const FAILED_ROLLOUT_FITNESS: f64 = -100.0;
+
+/// Errors of a training run.
+#[derive(Debug, Error)]
+pub enum TrainError {
+    /// File system problem, naming the path.
+    #[error("{path}: {reason}")]
+    Io {
+        /// Path.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// The run directory holds a run of another configuration.
+    #[error(
+        "{path} was written with a different configuration; use another --out or the same config"
+    )]
+    ConfigChanged {
+        /// The stored config.
+        path: String,
+    },
+    /// Checkpoints exist but resuming was not asked for.
+    #[error("{path} already holds checkpoints; pass --resume (or load_checkpoint: true) or use another --out")]
+    NotResuming {
+        /// The trial directory.
+        path: String,
+    },
+    /// A checkpoint that cannot be used.
+    #[error("checkpoint {path}: {reason}")]
+    BadCheckpoint {
+        /// File.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// A genome that is not a valid network for the configuration.
+    #[error("network: {0}")]
+    Network(String),
+    /// Swimmer placement failed.
+    #[error("{0}")]
+    Spawn(#[from] crate::rollout::SpawnError),
+    /// The thread pool could not be built.
+    #[error("thread pool: {0}")]
+    Pool(String),
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> TrainError {
+    TrainError::Io { path: path.display().to_string(), reason: e.to_string() }
+}
+
+/// How to run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Run directory.
+    pub out: PathBuf,
+    /// Resume from the newest checkpoint (also when `load_checkpoint` is set).
+    pub resume: bool,
+    /// Stop (as if killed) after this generation's checkpoint is written.
+    pub stop_after: Option<usize>,
+    /// Worker threads (default: the config's).
+    pub threads: Option<usize>,
+}
+
+/// Progress after one generation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenerationReport {
+    /// Trial.
+    pub trial: usize,
+    /// Generation.
+    pub generation: usize,
+    /// Last generation of the run.
+    pub num_generations: usize,
+    /// Mean G of the best team.
+    pub best_g: f64,
+    /// Mean over teams of their mean G.
+    pub mean_g: f64,
+    /// Missions in this generation.
+    pub missions: usize,
+    /// Missions per second of wall time in this generation.
+    pub missions_per_second: f64,
+}
+
+impl GenerationReport {
+    /// The progress line printed on stderr.
+    pub fn line(&self) -> String {
+        format!(
+            "trial {} gen {}/{}: best_G {:.4} mean_G {:.4} missions {} missions/s {:.2}",
+            self.trial,
+            self.generation,
+            self.num_generations,
+            self.best_g,
+            self.mean_g,
+            self.missions,
+            self.missions_per_second
+        )
+    }
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunSummary {
+    /// Missions simulated by this invocation.
+    pub missions: usize,
+    /// Wall time spent in rollouts (s).
+    pub rollout_seconds: f64,
+    /// Whether `stop_after` ended the run early.
+    pub stopped: bool,
+    /// Generations evaluated by this invocation.
+    pub generations: usize,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Checkpoint {
+    trial: usize,
+    generation: usize,
+    /// `populations[k][i]` = genome bits.
+    populations: Vec<Vec<Vec<u64>>>,
+    teams: Vec<CheckpointTeam>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct CheckpointTeam {
+    team: Team,
+    team_fitness: Vec<u64>,
+    shaped: Vec<Vec<u64>>,
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+fn unbits(v: &[u64]) -> Vec<f64> {
+    v.iter().map(|&b| f64::from_bits(b)).collect()
+}
+
+/// A float as Python's `repr` prints it (pandas' `to_csv` default).
+pub fn py_float(v: f64) -> String {
+    if v.is_nan() {
+        return "nan".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if v == 0.0 {
+        return if v.is_sign_negative() { "-0.0".into() } else { "0.0".into() };
+    }
+    let e_form = format!("{:e}", v.abs());
+    let (mant, exp) = e_form.split_once('e').unwrap_or((&e_form, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let digits: String = mant.chars().filter(|c| c.is_ascii_digit()).collect();
+    let sign = if v < 0.0 { "-" } else { "" };
+    if (-4..16).contains(&exp) {
+        let body = if exp >= 0 {
+            let e = exp as usize;
+            if digits.len() <= e + 1 {
+                format!("{}{}.0", digits, "0".repeat(e + 1 - digits.len()))
+            } else {
+                format!("{}.{}", &digits[..e + 1], &digits[e + 1..])
+            }
+        } else {
+            format!("0.{}{}", "0".repeat((-exp - 1) as usize), digits)
+        };
+        format!("{sign}{body}")
+    } else {
+        let m =
+            if digits.len() > 1 { format!("{}.{}", &digits[..1], &digits[1..]) } else { digits };
+        let es = if exp < 0 { '-' } else { '+' };
+        format!("{sign}{m}e{es}{:02}", exp.abs())
+    }
+}
+
+/// The header of fitness.csv.
+pub fn fitness_header(teams: usize, agents: usize, rollouts: usize) -> String {
+    let mut cols = vec!["generation".to_string()];
+    for i in 0..teams {
+        cols.push(format!("team_{i}_team_fitness"));
+        for a in 0..agents {
+            cols.push(format!("team_{i}_agent_{a}_shaped_fitness"));
+        }
+        for j in 0..rollouts {
+            cols.push(format!("team_{i}_rollout_{j}_team_fitness"));
+            for a in 0..agents {
+                cols.push(format!("team_{i}_rollout_{j}_agent_{a}_shaped_fitness"));
+            }
+        }
+    }
+    cols.join(",")
+}
+
+/// One fitness.csv row.
+pub fn fitness_row(generation: usize, summaries: &[TeamSummary]) -> String {
+    let mut s = generation.to_string();
+    for t in summaries {
+        let _ = write!(s, ",{}", py_float(t.mean_team()));
+        for a in 0..t.team.members.len() {
+            let _ = write!(s, ",{}", py_float(t.mean_shaped(a)));
+        }
+        for r in &t.rollouts {
+            let _ = write!(s, ",{}", py_float(r.team));
+            for d in &r.shaped {
+                let _ = write!(s, ",{}", py_float(*d));
+            }
+        }
+    }
+    s
+}
+
+/// A genome as the deployed network: weights rounded to 3 decimals as the
+/// authors' CSV writer does (the helm loads that file).
+pub fn phenotype(cfg: &TrainConfig, genome: &[f64]) -> Result<Network, TrainError> {
+    let w: Vec<f64> =
+        genome.iter().map(|g| format!("{g:.3}").parse::<f64>().unwrap_or(*g)).collect();
+    Network::new(&cfg.structure, w, cfg.action_bounds.clone())
+        .map_err(|e| TrainError::Network(e.to_string()))
+}
+
+/// Evaluates every team on the generation's rollouts, in parallel on
+/// `pool`; results in (team, rollout) order. Failed missions get
+/// [`FAILED_ROLLOUT_FITNESS`] and are returned as log lines.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(
+    cfg: &TrainConfig,
+    rollouts: &dyn Rollouts,
+    pool: &rayon::ThreadPool,
+    pops: &[Vec<Genome>],
+    teams: &[Team],
+    seeds: &[u64],
+    swimmers: &[Vec<(f64, f64)>],
+) -> Result<(Vec<TeamSummary>, Vec<String>), TrainError> {
+    let nets: Vec<Vec<Network>> = teams
+        .iter()
+        .map(|t| t.members.iter().enumerate().map(|(a, &m)| phenotype(cfg, &pops[a][m])).collect())
+        .collect::<Result<_, _>>()?;
+    let r = seeds.len();
+    let scoring = Scoring { time_bonus: cfg.time_bonus, max_time: cfg.max_db_uptime };
+    let difference = cfg.shaping == crate::config::Shaping::Difference;
+    let k = cfg.team_size();
+    let results: Vec<(RolloutFitness, Option<String>)> = pool.install(|| {
+        (0..teams.len() * r)
+            .into_par_iter()
+            .map(|j| {
+                let (t, ri) = (j / r, j % r);
+                let spec = RolloutSpec {
+                    networks: &nets[t],
+                    poses: &cfg.vehicle_poses,
+                    swimmers: &swimmers[ri],
+                    seed: seeds[ri],
+                    max_time: cfg.max_db_uptime,
+                    colregs: cfg.colregs,
+                    observation_radius: cfg.observation_radius,
+                    sense_vehicles: cfg.sense_vehicles,
+                };
+                match rollouts.rollout(&spec) {
+                    Ok(traj) => (rollout_fitness(&traj, &swimmers[ri], scoring, difference), None),
+                    Err(e) => (
+                        RolloutFitness {
+                            team: FAILED_ROLLOUT_FITNESS,
+                            shaped: vec![FAILED_ROLLOUT_FITNESS; k],
+                        },
+                        Some(format!("team {t} rollout {ri} (seed {}): {e}", seeds[ri])),
+                    ),
+                }
+            })
+            .collect()
+    });
+    let mut failures = Vec::new();
+    let mut iter = results.into_iter();
+    let mut summaries = Vec::with_capacity(teams.len());
+    for team in teams {
+        let mut rs = Vec::with_capacity(r);
+        for _ in 0..r {
+            if let Some((f, err)) = iter.next() {
+                failures.extend(err);
+                rs.push(f);
+            }
+        }
+        summaries.push(TeamSummary { team: team.clone(), rollouts: rs });
+    }
+    Ok((summaries, failures))
+}
+
+/// The comparable part of a configuration (what a resume must not change).
+fn config_identity(cfg: &TrainConfig) -> String {
+    let mut c = cfg.clone();
+    c.num_generations = 0;
+    c.threads = 0;
+    c.load_checkpoint = false;
+    c.delete_previous_checkpoint = false;
+    c.to_json()
+}
+
+/// Generation, populations and team summaries read from a checkpoint.
+type Resumed = (usize, Vec<Vec<Genome>>, Vec<TeamSummary>);
+
+struct Trial<'a> {
+    cfg: &'a TrainConfig,
+    dir: PathBuf,
+    trial: usize,
+    log: std::fs::File,
+}
+
+fn write_atomic(path: &Path, text: &str) -> Result<(), TrainError> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text).map_err(|e| io_err(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+}
+
+/// Keeps the lines of a CSV whose first field (generation) is ≤ `gen`.
+fn truncate_csv(path: &Path, gen: usize) -> Result<(), TrainError> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(io_err(path, e)),
+    };
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let keep = i == 0
+            || line
+                .split(',')
+                .next()
+                .and_then(|g| g.parse::<usize>().ok())
+                .is_some_and(|g| g <= gen);
+        if keep {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    write_atomic(path, &out)
+}
+
+fn append_line(path: &Path, line: &str) -> Result<(), TrainError> {
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(|e| io_err(path, e))?;
+    writeln!(f, "{line}").map_err(|e| io_err(path, e))
+}
+
+impl Trial<'_> {
+    fn log(&mut self, msg: &str) {
+        // The log is informational; a failing write must not stop training.
+        let _ = writeln!(self.log, "{msg}");
+        tracing::debug!(trial = self.trial, "{msg}");
+    }
+
+    fn checkpoints(&self) -> Result<Vec<(usize, PathBuf)>, TrainError> {
+        let rd = std::fs::read_dir(&self.dir).map_err(|e| io_err(&self.dir, e))?;
+        let mut v = Vec::new();
+        for e in rd.flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            if let Some(g) = name
+                .strip_prefix("checkpoint_")
+                .and_then(|s| s.strip_suffix(".json"))
+                .and_then(|s| s.parse::<usize>().ok())
+            {
+                v.push((g, e.path()));
+            }
+        }
+        v.sort();
+        Ok(v)
+    }
+
+    fn save_checkpoint(
+        &self,
+        g: usize,
+        pops: &[Vec<Genome>],
+        sums: &[TeamSummary],
+    ) -> Result<(), TrainError> {
+        let ck = Checkpoint {
+            trial: self.trial,
+            generation: g,
+            populations: pops.iter().map(|p| p.iter().map(|gn| bits(gn)).collect()).collect(),
+            teams: sums
+                .iter()
+                .map(|s| CheckpointTeam {
+                    team: s.team.clone(),
+                    team_fitness: s.rollouts.iter().map(|r| r.team.to_bits()).collect(),
+                    shaped: s.rollouts.iter().map(|r| bits(&r.shaped)).collect(),
+                })
+                .collect(),
+        };
+        let path = self.dir.join(format!("checkpoint_{g}.json"));
+        let text = serde_json::to_string(&ck).map_err(|e| io_err(&path, e))?;
+        write_atomic(&path, &text)?;
+        if self.cfg.delete_previous_checkpoint {
+            for (pg, p) in self.checkpoints()? {
+                if pg < g {
+                    std::fs::remove_file(&p).map_err(|e| io_err(&p, e))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn load_checkpoint(&self, path: &Path) -> Result<Resumed, TrainError> {
+        let bad =
+            |reason: String| TrainError::BadCheckpoint { path: path.display().to_string(), reason };
+        let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
+        let ck: Checkpoint = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        let (k, n, len) = (self.cfg.team_size(), self.cfg.population_size, self.cfg.genome_len());
+        let pops: Vec<Vec<Genome>> =
+            ck.populations.iter().map(|p| p.iter().map(|g| unbits(g)).collect()).collect();
+        if pops.len() != k || pops.iter().any(|p| p.len() != n || p.iter().any(|g| g.len() != len))
+        {
+            return Err(bad(format!("expected {k} populations of {n} genomes of {len} genes")));
+        }
+        let sums: Vec<TeamSummary> = ck
+            .teams
+            .iter()
+            .map(|t| TeamSummary {
+                team: t.team.clone(),
+                rollouts: t
+                    .team_fitness
+                    .iter()
+                    .zip(&t.shaped)
+                    .map(|(&g, d)| RolloutFitness { team: f64::from_bits(g), shaped: unbits(d) })
+                    .collect(),
+            })
+            .collect();
+        if sums.len() != n
+            || sums
+                .iter()
+                .any(|s| s.team.members.len() != k || s.team.members.iter().any(|&m| m >= n))
+        {
+            return Err(bad(format!("expected {n} teams of {k} members")));
+        }
+        Ok((ck.generation, pops, sums))
+    }
+
+    fn write_best(
+        &self,
+        g: usize,
+        pops: &[Vec<Genome>],
+        sums: &[TeamSummary],
+    ) -> Result<(), TrainError> {
+        let Some(&best) = rank_teams(sums).first() else { return Ok(()) };
+        let team = &sums[best].team;
+        let inds: Vec<String> = team.members.iter().map(|m| m.to_string()).collect();
+        let source = format!(
+            "# Source: trial_{}/gen_{g}/team_{}_inds_{} (mean G {})",
+            self.trial,
+            team.team_id,
+            inds.join("_"),
+            py_float(sums[best].mean_team())
+        );
+        let gen_dir = self.dir.join(format!("gen_{g}"));
+        let best_dir = self.dir.join("best");
+        for d in [&gen_dir, &best_dir] {
+            std::fs::create_dir_all(d).map_err(|e| io_err(d, e))?;
+        }
+        for (a, &m) in team.members.iter().enumerate() {
+            let mut net = Network::new(
+                &self.cfg.structure,
+                pops[a][m].clone(),
+                self.cfg.action_bounds.clone(),
+            )
+            .map_err(|e| TrainError::Network(e.to_string()))?;
+            net.set_comments(vec![source.clone()]);
+            let text = net.to_csv_string(WeightFormat::Fixed3);
+            let name = format!("neural_network_abe{}.csv", a + 1);
+            write_atomic(&gen_dir.join(&name), &text)?;
+            write_atomic(&best_dir.join(&name), &text)?;
+        }
+        Ok(())
+    }
+
+    fn log_selection(&mut self, g: usize, sums: &[TeamSummary]) {
+        let order = rank_teams(sums);
+        let ids: Vec<String> = order.iter().map(|&t| sums[t].team.team_id.to_string()).collect();
+        let fits: Vec<String> = order.iter().map(|&t| py_float(sums[t].mean_team())).collect();
+        self.log(&format!("gen {g}: teams by fitness: ids [{}]", ids.join(", ")));
+        self.log(&format!("gen {g}: team fits [{}]", fits.join(", ")));
+        for s in sums {
+            let d: Vec<String> =
+                (0..s.team.members.len()).map(|a| py_float(s.mean_shaped(a))).collect();
+            self.log(&format!(
+                "gen {g}: team_id {} inds {:?} G {} shaped [{}]",
+                s.team.team_id,
+                s.team.members,
+                py_float(s.mean_team()),
+                d.join(", ")
+            ));
+        }
+    }
+}
+
+/// Runs (or resumes) the configured trials with `rollouts`; `progress` is
+/// called after every generation.
+pub fn train(
+    cfg: &TrainConfig,
+    rollouts: &dyn Rollouts,
+    opts: &RunOptions,
+    progress: &mut dyn FnMut(&GenerationReport),
+) -> Result<RunSummary, TrainError> {
+    if cfg.n_team_elites + cfg.n_individual_elites + cfg.n_tourn_teams > cfg.population_size {
+        return Err(TrainError::Network(format!(
+            "n_team_elites + n_individual_elites + n_tourn_teams ({}) exceed population_size ({})",
+            cfg.n_team_elites + cfg.n_individual_elites + cfg.n_tourn_teams,
+            cfg.population_size
+        )));
+    }
+    let threads = opts.threads.unwrap_or(cfg.threads).max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| TrainError::Pool(e.to_string()))?;
+    std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
+    let resume = opts.resume || cfg.load_checkpoint;
+    let cfg_path = opts.out.join("config.json");
+    let identity_path = opts.out.join(".config-identity.json");
+    let identity = config_identity(cfg);
+    match std::fs::read_to_string(&identity_path) {
+        Ok(old) if old != identity => {
+            return Err(TrainError::ConfigChanged { path: cfg_path.display().to_string() })
+        }
+        Ok(_) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            write_atomic(&identity_path, &identity)?
+        }
+        Err(e) => return Err(io_err(&identity_path, e)),
+    }
+    write_atomic(&cfg_path, &cfg.to_json())?;
+
+    let mut summary = RunSummary::default();
+    let (k, n, r) = (cfg.team_size(), cfg.population_size, cfg.rollouts_per_team);
+    for trial in 0..cfg.num_trials {
+        let dir = opts.out.join(format!("trial_{trial}"));
+        std::fs::create_dir_all(&dir).map_err(|e| io_err(&dir, e))?;
+        let log_path = dir.join("trial.log");
+        let log = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&log_path)
+            .map_err(|e| io_err(&log_path, e))?;
+        let mut tr = Trial { cfg, dir: dir.clone(), trial, log };
+        let fitness_path = dir.join("fitness.csv");
+        let seeds_path = dir.join("seeds.csv");
+
+        let cks = tr.checkpoints()?;
+        let (mut g, mut pops, mut sums) = match cks.last() {
+            Some((_, path)) if resume => {
+                let (g, pops, sums) = tr.load_checkpoint(path)?;
+                truncate_csv(&fitness_path, g)?;
+                truncate_csv(&seeds_path, g)?;
+                tr.log(&format!("resumed from {} (generation {g})", path.display()));
+                (g, pops, sums)
+            }
+            Some(_) => return Err(TrainError::NotResuming { path: dir.display().to_string() }),
+            None => {
+                write_atomic(&fitness_path, &(fitness_header(n, k, r) + "\n"))?;
+                write_atomic(&seeds_path, "generation,generation_seed,rollout_seeds\n")?;
+                tr.log(&format!("starting trial {trial}"));
+                let s = generation_seed(cfg, trial, 0);
+                let mut rng = generation_rng(s);
+                let pops = random_populations(&mut rng, k, n, cfg.genome_len());
+                let teams = form_teams(&mut rng, k, n);
+                let sums = run_generation(
+                    &mut tr,
+                    rollouts,
+                    &pool,
+                    0,
+                    s,
+                    &pops,
+                    &teams,
+                    &mut summary,
+                    progress,
+                )?;
+                tr.save_checkpoint(0, &pops, &sums)?;
+                if opts.stop_after == Some(0) {
+                    summary.stopped = true;
+                    return Ok(summary);
+                }
+                (0, pops, sums)
+            }
+        };
+        while g < cfg.num_generations {
+            g += 1;
+            let s = generation_seed(cfg, trial, g);
+            let mut rng = generation_rng(s);
+            tr.log_selection(g - 1, &sums);
+            pops = select_and_mutate(&mut rng, cfg, &pops, &sums);
+            let teams = form_teams(&mut rng, k, n);
+            sums = run_generation(
+                &mut tr,
+                rollouts,
+                &pool,
+                g,
+                s,
+                &pops,
+                &teams,
+                &mut summary,
+                progress,
+            )?;
+            tr.save_checkpoint(g, &pops, &sums)?;
+            if opts.stop_after == Some(g) {
+                summary.stopped = true;
+                return Ok(summary);
+            }
+        }
+    }
+    Ok(summary)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_generation(
+    tr: &mut Trial<'_>,
+    rollouts: &dyn Rollouts,
+    pool: &rayon::ThreadPool,
+    g: usize,
+    seed: u64,
+    pops: &[Vec<Genome>],
+    teams: &[Team],
+    summary: &mut RunSummary,
+    progress: &mut dyn FnMut(&GenerationReport),
+) -> Result<Vec<TeamSummary>, TrainError> {
+    let cfg = tr.cfg;
+    let seeds = rollout_seeds(seed, cfg.rollouts_per_team);
+    let swimmers: Vec<Vec<(f64, f64)>> = seeds
+        .iter()
+        .enumerate()
+        .map(|(ri, &s)| spawn_swimmers(&cfg.swimmers, ri, s))
+        .collect::<Result<_, _>>()?;
+    let start = Instant::now();
+    let (sums, failures) = evaluate(cfg, rollouts, pool, pops, teams, &seeds, &swimmers)?;
+    let secs = start.elapsed().as_secs_f64();
+    for f in &failures {
+        tracing::warn!("{f}");
+        tr.log(&format!("gen {g}: FAILED {f}"));
+    }
+    let missions = teams.len() * seeds.len();
+    summary.missions += missions;
+    summary.rollout_seconds += secs;
+    summary.generations += 1;
+    append_line(&tr.dir.join("fitness.csv"), &fitness_row(g, &sums))?;
+    let seed_list: Vec<String> = seeds.iter().map(u64::to_string).collect();
+    append_line(&tr.dir.join("seeds.csv"), &format!("{g},{seed},{}", seed_list.join(" ")))?;
+    tr.write_best(g, pops, &sums)?;
+    let order = rank_teams(&sums);
+    let best_g = order.first().map_or(0.0, |&t| sums[t].mean_team());
+    let mean_g = if sums.is_empty() {
+        0.0
+    } else {
+        sums.iter().map(TeamSummary::mean_team).sum::<f64>() / sums.len() as f64
+    };
+    let report = GenerationReport {
+        trial: tr.trial,
+        generation: g,
+        num_generations: cfg.num_generations,
+        best_g,
+        mean_g,
+        missions,
+        missions_per_second: if secs > 0.0 { missions as f64 / secs } else { 0.0 },
+    };
+    tr.log(&report.line());
+    progress(&report);
+    Ok(sums)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn python_float_repr() {
+        assert_eq!(py_float(0.0), "0.0");
+        assert_eq!(py_float(1.0), "1.0");
+        assert_eq!(py_float(0.5), "0.5");
+        assert_eq!(py_float(1.0 / 3.0), "0.3333333333333333");
+        assert_eq!(py_float(-100.0), "-100.0");
+        assert_eq!(py_float(0.0001), "0.0001");
+        assert_eq!(py_float(0.00001), "1e-05");
+        assert_eq!(py_float(1.5e-7), "1.5e-07");
+        assert_eq!(py_float(1e16), "1e+16");
+        assert_eq!(py_float(123456.789), "123456.789");
+        assert_eq!(py_float(0.05), "0.05");
+    }
+
+    #[test]
+    fn header_layout() {
+        let h = fitness_header(2, 2, 1);
+        assert_eq!(
+            h,
+            "generation,team_0_team_fitness,team_0_agent_0_shaped_fitness,team_0_agent_1_shaped_fitness,\
+team_0_rollout_0_team_fitness,team_0_rollout_0_agent_0_shaped_fitness,team_0_rollout_0_agent_1_shaped_fitness,\
+team_1_team_fitness,team_1_agent_0_shaped_fitness,team_1_agent_1_shaped_fitness,\
+team_1_rollout_0_team_fitness,team_1_rollout_0_agent_0_shaped_fitness,team_1_rollout_0_agent_1_shaped_fitness"
+        );
+    }
+}

@@ -1,0 +1,74 @@
+//! Config parsing: the authors' example files and key/value errors.
+
+use trainer::{Shaping, SwimmerSpawner, TrainConfig};
+
+fn data(rel: &str) -> String {
+    format!("{}/../../../shared/data/{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn authors_ccea_example_parses() {
+    let c = TrainConfig::load(data("evo-mariners/examples/ccea-config.yaml")).expect("parses");
+    assert_eq!(c.population_size, 50);
+    assert_eq!(c.rollouts_per_team, 5);
+    assert_eq!(c.num_generations, 10);
+    assert_eq!(
+        (c.n_team_elites, c.n_individual_elites, c.n_tourn_teams, c.tournament_size),
+        (3, 3, 10, 3)
+    );
+    assert_eq!((c.mut_indpb, c.mut_std), (0.2, 1.0));
+    assert_eq!(c.structure, vec![8, 10, 5, 2]);
+    assert_eq!(c.team_size(), 3);
+    assert_eq!(c.vehicle_poses[1].x, 15.0);
+    assert_eq!(c.max_db_uptime, 120.0);
+    assert_eq!(c.threads, 20);
+    assert!(!c.increment_seed_every_trial);
+    assert_eq!(c.shaping, Shaping::Global);
+    assert!(matches!(c.swimmers, SwimmerSpawner::Uniform { num: 1, .. }));
+    assert_eq!(c.genome_len(), 157);
+}
+
+#[test]
+fn authors_single_agent_example_parses() {
+    let c = TrainConfig::load(data("evo-mariners/examples/24core-config.yaml")).expect("parses");
+    assert_eq!(c.rollouts_per_team, 100);
+    assert_eq!(c.n_individual_elites, 5);
+    assert_eq!((c.n_team_elites, c.n_tourn_teams), (0, 0));
+    assert_eq!(c.team_size(), 1);
+    assert_eq!(c.swimmers, SwimmerSpawner::Circle { num: 1, center: (41.0, -38.0), radius: 30.0 });
+}
+
+fn err(text: &str) -> String {
+    TrainConfig::parse(text, "t.yaml").expect_err("must fail").to_string()
+}
+
+#[test]
+fn errors_name_the_key() {
+    assert!(err("populaton_size: 5\n").contains("unknown config key 'populaton_size'"));
+    assert!(err("population_size: -3\n").contains("'population_size'"));
+    assert!(err("population_size: many\n").contains("'population_size'"));
+    assert!(err("mut_indpb: 1.5\n").contains("'mut_indpb'"));
+    assert!(err("rewards.same: shaped\n").contains("'rewards.same'"));
+    assert!(err("neural_network_structure: [16, 10, 2]\n").contains("'neural_network_structure'"));
+    assert!(err("config_seed: null\n").contains("'config_seed'"));
+    assert!(err("swimmer_spawner: random\nswimmer_spawner.random.distribution: blob\n")
+        .contains("'swimmer_spawner.random.distribution'"));
+    assert!(err("vehicle_spawner.fixed.vehicle_poses:\n  - x: 1\n    y: 2\n")
+        .contains("'vehicle_spawner.fixed.vehicle_poses'"));
+    assert!(err("launch_timeout: soon\n").contains("'launch_timeout'"));
+    assert!(err("- a\n- b\n").contains("mapping"));
+}
+
+#[test]
+fn our_keys_and_auto_structure() {
+    let c = TrainConfig::parse(
+        "sense_vehicles: true\nneural_network_structure: [auto, 10, 5, 2]\nrewards.same: difference\nablation: true\n",
+        "t.yaml",
+    )
+    .expect("parses");
+    assert_eq!(c.structure, vec![16, 10, 5, 2]);
+    assert_eq!(c.shaping, Shaping::Difference);
+    assert!(!c.colregs && c.time_bonus);
+    let c = TrainConfig::parse("use_multiprocessing: false\nnum_processes: 8\n", "t.yaml").unwrap();
+    assert_eq!(c.threads, 1);
+}
