@@ -19,9 +19,7 @@
 use crate::behavior::{parse_f64, parse_flag_bool, BehaviorCore, HelmContext, ParamError};
 use crate::contact_state::{ContactState, Pose};
 use crate::cpa::CpaEngine;
-use crate::extrapolation::{
-    course_over_ground, extrapolate_fix, ContactFix, LedgerExtrapolation,
-};
+use crate::extrapolation::{course_over_ground, extrapolate_fix, ContactFix, LedgerExtrapolation};
 use crate::geom::angle360;
 use crate::helm::util::compact;
 
@@ -540,10 +538,7 @@ mod tests {
         let f = ContactFlag::parse("@<12 NEAR=$[CONTACT]").expect("parses");
         assert_eq!(f.trigger, CnFlagTrigger::CrossBelow(12.0));
         assert_eq!((f.var.as_str(), f.value.as_str()), ("NEAR", "$[CONTACT]"));
-        assert_eq!(
-            ContactFlag::parse("@cpa X=1").map(|f| f.trigger),
-            Ok(CnFlagTrigger::Cpa)
-        );
+        assert_eq!(ContactFlag::parse("@cpa X=1").map(|f| f.trigger), Ok(CnFlagTrigger::Cpa));
         assert!(ContactFlag::parse("@bogus X=1").is_err());
         assert!(ContactFlag::parse("<abc X=1").is_err());
         assert!(ContactFlag::parse("<5").is_err());
