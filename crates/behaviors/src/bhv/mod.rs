@@ -6,6 +6,7 @@ pub mod follow_com;
 pub mod max_reading;
 pub mod nn;
 pub mod opregion;
+pub mod stationkeep;
 pub mod waypoint;
 
 use std::path::PathBuf;
@@ -26,6 +27,7 @@ pub fn register_standard_in(reg: &mut Registry, base_dir: Option<PathBuf>) {
     follow_com::register(reg);
     max_reading::register(reg);
     opregion::register(reg);
+    stationkeep::register(reg);
     waypoint::register(reg);
 }
 
