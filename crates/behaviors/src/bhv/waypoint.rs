@@ -23,8 +23,9 @@
 //! expand the common macros. Both are posted as repeatable.
 //!
 //! Deviations (also at the code): `VIEW_POINT` / `VIEW_SEGLIST` specs carry coordinates, label
-//! and `active` only (viewer hints are stored, not rendered); `polygon=` input is traversed in
-//! the given vertex order.
+//! and `active` only (viewer hints are stored, not rendered); only vertex-list specs
+//! (`x,y:...`, `pts={...}`) are read, the MOOS polygon generator formats (`format=radial`,
+//! `ellipse`, ...) are refused with a parameter error.
 
 use ivp_functions::builders::{couple, AofNative, Reflector, ZaicPeak, ZaicSpd};
 use ivp_functions::IvPFunction;
