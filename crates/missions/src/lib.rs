@@ -23,6 +23,7 @@ pub mod geodesy;
 pub mod ledger;
 pub mod node_reporter;
 pub mod pid;
+pub mod plot;
 pub mod posting;
 pub mod rescue;
 pub mod sim;
