@@ -213,7 +213,7 @@ pub struct Waypoint {
     lead_distance: f64,
     lead_damper: f64,
     lead_to_start: bool,
-    lead_condition: Option<ConditionRef>,
+    lead_conditions: Vec<ConditionRef>,
     efficiency_measure: String,
     ipf_type: String,
     var_report: String,
@@ -249,6 +249,8 @@ pub struct Waypoint {
     time_total_odo: f64,
     time_total_linear: f64,
     last_status: Option<WaypointStatus>,
+    prev_cycle_index: u32,
+    prev_waypt_index: Option<usize>,
 }
 
 impl Waypoint {
@@ -269,7 +271,7 @@ impl Waypoint {
             lead_distance: -1.0,
             lead_damper: -1.0,
             lead_to_start: false,
-            lead_condition: None,
+            lead_conditions: Vec::new(),
             efficiency_measure: "off".to_string(),
             ipf_type: "zaic".to_string(),
             var_report: "WPT_STAT".to_string(),
@@ -304,6 +306,8 @@ impl Waypoint {
             time_total_odo: 0.0,
             time_total_linear: 0.0,
             last_status: None,
+            prev_cycle_index: 0,
+            prev_waypt_index: None,
         }
     }
 
@@ -522,7 +526,8 @@ impl Waypoint {
         let Some(next) = self.engine.curr_point() else { return false };
         self.nextpt = next;
         self.trackpt = next;
-        let lead_ok = self.lead_condition.as_ref().is_none_or(|c| c.eval(info as &dyn VarLookup));
+        // checkLeadConditions: every lead condition must hold.
+        let lead_ok = self.lead_conditions.iter().all(|c| c.eval(info as &dyn VarLookup));
         if self.lead_distance >= 0.0 && lead_ok {
             let cur = self.engine.curr_index();
             let pts = self.engine.points();
@@ -577,7 +582,11 @@ impl Waypoint {
             let v = self.var_name(&self.var_report.clone());
             self.core.post_message(&v, stat);
         }
-        if !self.var_index.eq_ignore_ascii_case("silent") {
+        // Posted on change only (and the helm de-duplicates as well).
+        if !self.var_index.eq_ignore_ascii_case("silent")
+            && self.prev_waypt_index != Some(e.curr_index())
+        {
+            self.prev_waypt_index = Some(self.engine.curr_index());
             let v = self.var_name(&self.var_index.clone());
             self.core.post_message(&v, ix);
         }
@@ -797,8 +806,8 @@ impl Behavior for Waypoint {
                 let c = parse_condition(&value.replace(',', "="))
                     .map_err(|e| ParamError::bad(param, value, e))?;
                 let vars = c.var_names().join(",");
-                self.core.add_info_vars(&vars, false);
-                self.lead_condition = Some(c);
+                self.core.add_info_vars(&vars, true);
+                self.lead_conditions.push(c);
             }
             "order" => match value {
                 "reverse" | "reversed" | "normal" => {
@@ -927,9 +936,12 @@ impl Behavior for Waypoint {
                 self.post_wpt_flags(info, tx, ty);
             }
         }
-        if !self.var_cyindex.eq_ignore_ascii_case("silent") {
+        // Posted on change only; nothing before the first cycle.
+        let cycles = self.engine.cycle_count();
+        if !self.var_cyindex.eq_ignore_ascii_case("silent") && cycles != self.prev_cycle_index {
+            self.prev_cycle_index = cycles;
             let v = self.var_name(&self.var_cyindex.clone());
-            self.core.post_message(&v, self.engine.cycle_count() as f64);
+            self.core.post_message(&v, cycles as f64);
         }
         if !next_point {
             let s = self.point_spec(self.nextpt, "next waypoint", false);
