@@ -256,3 +256,65 @@ Behavior = BHV_Waypoint
         all.iter().rev().find(|(_, p)| p.var == "DNEXT").map(|(t, p)| (*t, p.value.clone()));
     assert_eq!(last_next, Some((2.0, Value::Double(5.0))), "reset on idle (else 15: index 1)");
 }
+
+fn function_at(params: &[(&str, &str)], x: f64, y: f64, h: f64) -> ivp_functions::IvPFunction {
+    let dom = domain();
+    let mut b = Waypoint::new(BehaviorCore::new(KIND, dom.clone()));
+    for (p, v) in params {
+        assert_eq!(b.set_param(p, v), Ok(true), "{p}={v}");
+    }
+    let mut info = InfoBuffer::new();
+    info.set_now(1.0);
+    for (v, d) in [("NAV_X", x), ("NAV_Y", y), ("NAV_HEADING", h), ("NAV_SPEED", 1.0)] {
+        info.set_double(v, d, 1.0);
+    }
+    let ledger = ContactLedger::default();
+    let ctx =
+        HelmContext { info: &info, iteration: 1, domain: &dom, ownship: "abe", contacts: &ledger };
+    b.on_run_state(&ctx).expect("function")
+}
+
+fn argmax(f: &ivp_functions::IvPFunction) -> (i32, i32) {
+    let mut best = (0, 0);
+    let mut bu = f64::MIN;
+    for c in 0..360 {
+        for s in 0..31 {
+            let u = f.eval(&[c, s]);
+            if u > bu {
+                bu = u;
+                best = (c, s);
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn roc_and_zaic_spd_objectives() {
+    // Point due east; the rate-of-closure function peaks at course 90 and the desired speed.
+    let f =
+        function_at(&[("points", "100,0"), ("speed", "1.5"), ("ipf_type", "roc")], 0.0, 0.0, 0.0);
+    assert!(f.pdmap().len() >= 600, "600 uniform + smart pieces: {}", f.pdmap().len());
+    let (c, s) = argmax(&f);
+    assert!((80..=100).contains(&c), "roc course {c}");
+    assert!((13..=17).contains(&s), "roc speed index {s}");
+    // zaic_spd: ZAIC_SPD(1.5, 0.1, 1.9, 70, 20) -> the speed peak is at 1.5.
+    let f = function_at(
+        &[("points", "0,100"), ("speed", "1.5"), ("ipf_type", "zaic_spd")],
+        0.0,
+        0.0,
+        0.0,
+    );
+    assert_eq!(argmax(&f), (0, 15));
+    // crs_spd_zaic_ratio 80: course weighs more than speed.
+    let f = function_at(
+        &[("points", "0,100"), ("speed", "1"), ("crs_spd_zaic_ratio", "80")],
+        0.0,
+        0.0,
+        0.0,
+    );
+    let drop_crs = f.eval(&[0, 10]) - f.eval(&[90, 10]);
+    let g = function_at(&[("points", "0,100"), ("speed", "1")], 0.0, 0.0, 0.0);
+    let drop_crs_50 = g.eval(&[0, 10]) - g.eval(&[90, 10]);
+    assert!(drop_crs > drop_crs_50, "{drop_crs} vs {drop_crs_50}");
+}
