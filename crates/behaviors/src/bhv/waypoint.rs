@@ -363,9 +363,10 @@ impl Waypoint {
             let tour = greedy_path(self.engine.points(), x, y);
             self.set_route(&tour);
         }
-        match v {
-            Some(v) => self.core.osv = v,
-            None => self.core.post_warning("No ownship speed info in info_buffer"),
+        // A missing NAV_SPEED reads as 0 (the buffer query's default), with a warning.
+        self.core.osv = v.unwrap_or(0.0);
+        if v.is_none() {
+            self.core.post_warning("No ownship speed info in info_buffer");
         }
         true
     }
