@@ -15,6 +15,7 @@
 
 #![warn(missing_docs)]
 
+pub mod apps;
 pub mod cbf;
 pub mod collision;
 pub mod comms;

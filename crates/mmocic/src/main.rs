@@ -3,6 +3,7 @@
 //! This file only dispatches on the first argument; each area owns one module that parses its
 //! own flags (so MOOS-style flags such as `--moos_port=N` can be accepted verbatim).
 
+mod cmd_apps;
 mod cmd_db;
 mod cmd_files;
 mod cmd_ivp;
@@ -45,20 +46,25 @@ const COMMANDS: &[Command] = &[
         run: cmd_files::nsplug,
     },
     Command { name: "ivp", summary: "IvP function tools: eval, solve, zaic", run: cmd_ivp::run },
+    Command { name: "sim", summary: "uSimMarineV22 stand-in", run: cmd_apps::sim },
+    Command { name: "pid", summary: "pMarinePIDV22 stand-in", run: cmd_apps::pid },
+    Command { name: "report", summary: "pNodeReporter stand-in", run: cmd_apps::report },
+    Command { name: "contacts", summary: "pContactMgrV20 stand-in", run: cmd_apps::contacts },
+    Command { name: "comms", summary: "uFldNodeComms stand-in", run: cmd_apps::comms },
+    Command { name: "rescue", summary: "uFldRescueMgr stand-in", run: cmd_apps::rescue },
+    Command {
+        name: "collisions",
+        summary: "uFldCollisionDetect stand-in",
+        run: cmd_apps::collisions,
+    },
+    Command { name: "cbf", summary: "pCBF stand-in", run: cmd_apps::cbf },
+    Command { name: "bridge", summary: "pMOOSBridge stand-in", run: cmd_apps::bridge },
 ];
 
 /// Subcommands of the command-line contract that this build does not provide yet.
 const PLANNED: &[(&str, &str)] = &[
     ("helm", "pHelmIvP-like helm"),
-    ("sim", "uSimMarineV22 stand-in"),
     ("sense", "pSectorSense stand-in"),
-    ("report", "pNodeReporter stand-in"),
-    ("contacts", "pContactMgrV20 stand-in"),
-    ("comms", "uFldNodeComms stand-in"),
-    ("rescue", "uFldRescueMgr stand-in"),
-    ("collisions", "uFldCollisionDetect stand-in"),
-    ("cbf", "pCBF stand-in"),
-    ("bridge", "pMOOSBridge stand-in"),
     ("launch", "pAntler-like mission launcher"),
     ("run", "fast in-process missions"),
     ("train", "cooperative coevolution"),
