@@ -320,6 +320,8 @@ impl OpRegionV24 {
         let h = self.core.buffer_double(info, "NAV_HEADING");
         let v = self.core.buffer_double(info, "NAV_SPEED");
         let (Some(x), Some(y), Some(h), Some(v)) = (x, y, h, v) else {
+            // Deviation: the exact text of IvPBehavior::updatePlatformInfo's error was not
+            // verified; the contact-behavior text is used.
             self.core.post_error("ownship x,y,heading, or speed info not found.");
             return false;
         };
@@ -651,6 +653,8 @@ impl Behavior for OpRegionV24 {
             return None;
         }
         let (x, y) = (self.core.osx, self.core.osy);
+        // Deviation: the ownship status polygons of `draw_save_status` / `draw_halt_status`
+        // (small regular polygons around ownship, viewer output only) are not posted.
         if self.save_poly.as_ref().is_some_and(|p| p.contains(x, y)) {
             self.committed = TurnCommitment::None;
             self.heading_to_poly = false;
