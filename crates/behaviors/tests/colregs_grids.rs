@@ -161,11 +161,7 @@ fn cpa_crossing_t10_refinery_grid() {
     cpa_aof_check(&d, &grid);
     let st = compare(&f, &grid);
     eprintln!("cpa refinery ipf: max {} at {:?}, mean {}", st.max, st.worst, st.mean);
-    assert!(st.max <= 24.0 && st.mean <= 0.02, "max {} mean {}", st.max, st.mean);
-    // Our refinery-on function is the no-refinery function (deviation, see the module docs).
-    let nr = read_grid("colregs_cpa_crossing_t10_norefinery.csv");
-    let st2 = compare(&f, &nr);
-    assert!(st2.max <= 1e-4, "refinery-on build differs from the no-refinery golden: {}", st2.max);
+    assert!(st.max <= 1e-4, "cpa refinery ipf max diff {} at {:?}", st.max, st.worst);
 }
 
 #[test]

@@ -6,8 +6,10 @@
 //! off-second rows must equal the set of off-second instants where our mode changed.
 //!
 //! Tolerances are the golden's print precision (2 decimals for positions/range/pwt, 3 for the
-//! relevance), plus a little float slack. The argmax is compared exactly, except where the
-//! original's RefineryCPA plateau changes it (see `refinery_argmax_exception`).
+//! relevance), plus a little float slack. The argmax is compared exactly (ties within 1e-9 go
+//! to the lowest course, then speed, as the harness resolved exact ties); with the refinery on
+//! (all traces but `*_norefinery`) it depends on the RefineryCPA plateau pieces, e.g. (0°, 1.2)
+//! instead of (0°, 1.4) in `crossing_headon_only` at t = 9..18.
 
 mod colregs_support;
 
@@ -26,8 +28,6 @@ struct Row {
     rel: f64,
     pwt: f64,
     argmax: (i32, f64),
-    /// Our maximum minus our value at the golden's argmax (rows with a golden function).
-    golden_gap: Option<f64>,
     state: String,
 }
 
@@ -54,16 +54,12 @@ fn run_trace(tr: &Trace) -> Vec<Row> {
         let state = if d.bhv.core().is_completed() { "completed" } else { "running" };
         let row = tr.rows.iter().find(|r| (r.t - t).abs() < 1e-9);
         // The argmax is expensive on a debug build: only where it is compared or followed.
-        let (mut argmax, mut pwt, mut gap) = ((-1, -1.0), 0.0, None);
+        let (mut argmax, mut pwt) = ((-1, -1.0), 0.0);
         if let Some(f) = &f {
             pwt = f.pwt();
             if row.is_some() || tr.follow {
-                let (c, s, v) = argmax_tied(f, 1e-9);
+                let (c, s, _) = argmax_tied(f, 1e-9);
                 argmax = (c, s as f64 / 10.0);
-                if let Some(g) = row.filter(|g| g.argmax.0 >= 0) {
-                    let gs = (g.argmax.1 * 10.0).round() as i32;
-                    gap = Some(v - f.eval(&[g.argmax.0, gs]));
-                }
             }
         }
         let r = Row {
@@ -74,18 +70,11 @@ fn run_trace(tr: &Trace) -> Vec<Row> {
             rel: d.bhv.relevance(),
             pwt,
             argmax,
-            golden_gap: gap,
             state: state.to_string(),
         };
         if tr.follow && f.is_some() {
-            // Where the refinery exception applies, steer as the original did so that the
-            // rest of the trace stays comparable.
-            let steer = match row {
-                Some(g) if refinery_argmax_exception(refinery, g, &r) => g.argmax,
-                _ => argmax,
-            };
-            os.heading = steer.0 as f64;
-            os.speed = steer.1;
+            os.heading = argmax.0 as f64;
+            os.speed = argmax.1;
         }
         out.push(r);
         os = advance(os, 0.25);
@@ -94,32 +83,12 @@ fn run_trace(tr: &Trace) -> Vec<Row> {
     out
 }
 
-/// Largest change of a utility value the refinery makes on a built function near the argmax.
-/// behaviors.md §4.6 measured max 23.9 on the t = 10 crossing grid (we see 23.87 in
-/// `colregs_grids`); one second later (R = 12.45 < max_util, so RefineryCPA shrinks its
-/// all-clear distance to R) the plateau lifts (0°, 1.2) from 50 to 100.
-const REFINERY_EFFECT: f64 = 50.0 + 1e-6;
-
-/// Rows where the golden's argmax comes from the original's RefineryCPA plateau pieces (our
-/// documented deviation builds the cpa function without them): the refinery is on, the mode is
-/// cpa, and in our function the golden's choice is within the refinery effect of our maximum.
-/// Example: crossing with headon_only at t = 9, 10 the plateau makes (0°, 1.2) an exact 100
-/// where the plain fit peaks at (0°, 1.4) — and the no-refinery trace of the same geometry
-/// prints (0, 1.4), which is what we produce there (checked exactly).
-fn refinery_argmax_exception(refinery: bool, golden: &TraceRow, ours: &Row) -> bool {
-    refinery
-        && golden.mode == "cpa#[none]"
-        && ours.mode == "cpa#[none]"
-        && ours.golden_gap.is_some_and(|g| (0.0..=REFINERY_EFFECT).contains(&g))
-}
-
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
 }
 
-fn check_trace(tr: &Trace) -> usize {
+fn check_trace(tr: &Trace) {
     let ours = run_trace(tr);
-    let mut exceptions = 0;
     for g in &tr.rows {
         let Some(o) = ours.iter().find(|o| (o.t - g.t).abs() < 1e-9) else {
             panic!("{}: no iteration at t={}", tr.name, g.t);
@@ -134,12 +103,7 @@ fn check_trace(tr: &Trace) -> usize {
         assert!(close(o.rel, g.rel, 0.00051), "relevance {ctx}");
         assert!(close(o.pwt, g.pwt, 0.0051), "pwt {ctx}");
         assert_eq!(o.state, g.state, "state {ctx}");
-        if o.argmax != g.argmax {
-            let refinery = !tr.name.contains("norefinery");
-            assert!(refinery_argmax_exception(refinery, g, o), "argmax {ctx}");
-            eprintln!("{} t={}: refinery argmax exception, gap {:?}", tr.name, g.t, o.golden_gap);
-            exceptions += 1;
-        }
+        assert_eq!(o.argmax, g.argmax, "argmax {ctx}");
     }
     // Mode changes at off-second instants are exactly the golden's off-second rows.
     let off = |t: f64| (t - t.round()).abs() > 1e-9;
@@ -151,7 +115,6 @@ fn check_trace(tr: &Trace) -> usize {
         .filter(|&t| off(t))
         .collect();
     assert_eq!(ours_off, golden_off, "{}: off-second mode changes", tr.name);
-    exceptions
 }
 
 fn trace(name: &str) -> Trace {
@@ -182,48 +145,45 @@ fn every_trace_in_the_golden_is_covered() {
 
 #[test]
 fn headon_trace() {
-    assert_eq!(check_trace(&trace("headon")), 0);
+    check_trace(&trace("headon"));
 }
 
 #[test]
 fn headon_follow_trace() {
-    // t = 11: cpa mode after the head-on release, golden (1, 1.1) from the plateau.
-    assert!(check_trace(&trace("headon_follow")) <= 1);
+    check_trace(&trace("headon_follow"));
 }
 
 #[test]
 fn headon_norefinery_trace() {
-    assert_eq!(check_trace(&trace("headon_norefinery")), 0);
+    check_trace(&trace("headon_norefinery"));
 }
 
 #[test]
 fn crossing_giveway_full_trace() {
-    assert_eq!(check_trace(&trace("crossing_giveway_full")), 0);
+    check_trace(&trace("crossing_giveway_full"));
 }
 
 #[test]
 fn crossing_headon_only_trace() {
-    // t = 8 .. 18: golden (0, 1.2) from the refinery plateau.
-    let n = check_trace(&trace("crossing_headon_only"));
-    assert!(n <= 11, "{n} refinery exceptions");
+    check_trace(&trace("crossing_headon_only"));
 }
 
 #[test]
 fn crossing_headon_only_follow_trace() {
-    assert_eq!(check_trace(&trace("crossing_headon_only_follow")), 0);
+    check_trace(&trace("crossing_headon_only_follow"));
 }
 
 #[test]
 fn crossing_norefinery_trace() {
-    assert_eq!(check_trace(&trace("crossing_norefinery")), 0);
+    check_trace(&trace("crossing_norefinery"));
 }
 
 #[test]
 fn overtaking_full_trace() {
-    assert_eq!(check_trace(&trace("overtaking_full")), 0);
+    check_trace(&trace("overtaking_full"));
 }
 
 #[test]
 fn standon_full_trace() {
-    assert_eq!(check_trace(&trace("standon_full")), 0);
+    check_trace(&trace("standon_full"));
 }

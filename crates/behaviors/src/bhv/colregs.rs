@@ -11,10 +11,8 @@
 //! Register with [`register`] (type name `BHV_AvdColregsV22`).
 //!
 //! Deliberate deviations (also commented at the code):
-//! * **Refinery** (`use_refinery = true`): accepted, but no RefineryCPA plateau regions are
-//!   given to the reflector; the CPA function is built as with `use_refinery = false`. The
-//!   refinery changes only the piece layout, never the utility (§4.6: max 23.9, mean 0.014
-//!   utility points on the crossing golden).
+//! With `use_refinery = true` the cpa-mode function gets the plateau regions of
+//! [`refinery::RefineryCpa`] (a port of RefineryCPA), as the original.
 //! * The metric functions return 0 instead of NaN when the collision and all-clear distances
 //!   coincide (the original divides by zero in AOF_CPA/R13/R14).
 //! * The alert request is posted by any behavior with an `updates` variable that was not itself
@@ -28,6 +26,9 @@ use std::collections::VecDeque;
 use ivp_functions::builders::{couple, Aof, Reflector, ZaicHdg, ZaicSpd};
 use ivp_functions::{IvPDomain, IvPFunction};
 
+pub mod refinery;
+
+use self::refinery::{RefineryCpa, RefineryInput};
 use super::contact::{ContactBase, UpdateOutcome};
 use crate::behavior::{
     parse_f64, parse_flag_bool, Behavior, BehaviorCore, HelmContext, ParamError,
@@ -1167,7 +1168,7 @@ impl AvdColregsV22 {
 
     // ---------------------------------------------------------------------- functions
 
-    fn reflector(&mut self) -> Result<&Reflector, String> {
+    fn reflector(&mut self) -> Result<&mut Reflector, String> {
         let info = self.core.build_info().to_string();
         let stale = !matches!(&self.reflector, Some((s, _)) if *s == info);
         if stale {
@@ -1175,7 +1176,7 @@ impl AvdColregsV22 {
             r.set_params(&info).map_err(|e| e.to_string())?;
             self.reflector = Some((info, r));
         }
-        match &self.reflector {
+        match &mut self.reflector {
             Some((_, r)) => Ok(r),
             None => Err("no reflector".to_string()),
         }
@@ -1210,6 +1211,24 @@ impl AvdColregsV22 {
             _ => PassingSide::None,
         };
         let port_ok = self.pts_port_turns_ok;
+        let cpa_like = matches!(mode, "cpa" | "standon" | "standon_ot");
+        let plateaus = if self.use_refinery && cpa_like {
+            let cn = self.base.cn;
+            let inp = RefineryInput {
+                osx,
+                osy,
+                cnx: cn.x,
+                cny: cn.y,
+                cnh: cn.heading,
+                cnv: cn.speed,
+                tol: tol_leg,
+                min_util: self.min_util_cpa_dist,
+                max_util: self.max_util_cpa_dist,
+            };
+            RefineryCpa::new(inp, &self.core.domain, &engine).map(|r| r.regions())
+        } else {
+            None
+        };
         let refl = match self.reflector() {
             Ok(r) => r,
             Err(e) => {
@@ -1247,9 +1266,21 @@ impl AvdColregsV22 {
                 refl.build(&aof, true)
             }
             "cpa" | "standon" | "standon_ot" => {
-                // Deviation: use_refinery adds no RefineryCPA plateau regions (module docs).
                 let aof = AofCpa { engine: &engine, tol: 120.0, collision: c, all_clear: a, vars };
-                refl.build(&aof, true)
+                let p = refl.params_mut();
+                p.clear_plateaus_and_basins();
+                let mut bad = None;
+                for b in plateaus.iter().flatten() {
+                    if let Err(e) = p.add_plateau(&b.lo, &b.hi) {
+                        bad = Some(e);
+                    }
+                }
+                let res = match bad {
+                    Some(e) => Err(e),
+                    None => refl.build(&aof, true),
+                };
+                refl.params_mut().clear_plateaus_and_basins();
+                res
             }
             _ => return None,
         };
