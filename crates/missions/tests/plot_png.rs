@@ -1,7 +1,7 @@
 //! PNG output of `missions::plot`: decoded with an independent inflate/PNG reader written
 //! here (all three deflate block types, CRC and Adler checks, all five row filters).
 
-use missions::plot::{Anchor, Chart, Color, Figure, LegendPos, Marker, PlotError, Style};
+use missions::plot::{Anchor, Chart, Color, Figure, Marker, PlotError, Style};
 
 // ---------------------------------------------------------------- a small PNG decoder
 
@@ -328,10 +328,12 @@ fn map_chart() -> Chart {
 }
 
 fn pareto_chart(t: u32) -> Chart {
+    // A deterministic cloud: golden-angle spiral inside a quarter disc.
     let pts: Vec<(f64, f64)> = (0..60)
         .map(|i| {
-            let a = f64::from(i) * 0.37 + f64::from(t) * 0.01;
-            (10.0 * (a.sin() + 1.2) * f64::from(t) / 100.0, 20.0 * (a.cos() * 0.7 + 1.1))
+            let r = (f64::from(i) / 60.0).sqrt();
+            let a = f64::from(i) * 2.399_963 % std::f64::consts::FRAC_PI_2;
+            (r * a.cos() * f64::from(t) / 10.0, -10.0 + 10.0 * r * a.sin())
         })
         .collect();
     let mut front: Vec<(f64, f64)> = pts
@@ -341,7 +343,7 @@ fn pareto_chart(t: u32) -> Chart {
         .collect();
     front.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut c = Chart::new(format!("Pareto front at {t} s"));
-    c.size(560, 460).x_label("rescued").y_label("-collisions").legend(LegendPos::BottomLeft);
+    c.size(560, 460).x_label("swimmers rescued").y_label("-(collision count)");
     c.scatter(&pts, Style::new(Color::palette(7)).size(6.0).label("teams"));
     c.line(&front, Style::new(Color::RED).width(2.0).label("front"));
     c.scatter(&front, Style::new(Color::RED).marker(Marker::Diamond).size(9.0));

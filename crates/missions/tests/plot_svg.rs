@@ -140,11 +140,13 @@ fn maps_and_figures_are_well_formed() {
     ] {
         map.scatter(&[(10.0, -10.0)], Style::new(Color::BLUE).marker(m).label(format!("{m:?}")));
     }
+    map.circle((60.0, -25.0), 5.0, Style::new(Color::RED).label("swimmer"));
     map.vline(30.0, Style::new(Color::GREEN));
     let svg = map.to_svg().unwrap();
     let names = check_well_formed(&svg).unwrap();
     assert!(names.iter().any(|n| n == "circle") && names.iter().any(|n| n == "path"));
     assert!(svg.contains(">Triangle<") && svg.contains(">region<"));
+    assert_eq!(svg.matches(">swimmer<").count(), 1, "one legend entry per label");
 
     let mut f = Figure::new("three");
     f.push(curve()).push(map).push(Chart::new("empty"));

@@ -112,8 +112,101 @@ struct Layout {
     yticks: Vec<f64>,
     ystep: f64,
     legend: Vec<(String, Swatch)>,
-    legend_w: f64,
+    /// Where the legend box goes (`None` without entries).
+    legend_rect: Option<Rect>,
     title_scale: u32,
+}
+
+/// Legend row height for a text scale.
+fn legend_row(s: u32) -> f64 {
+    f64::from(LINE * s) + 8.0
+}
+
+fn legend_box(pos: LegendPos, a: &PlotArea, lw: f64, lh: f64, cap: f64) -> Rect {
+    let bottom = a.top + a.height;
+    let (x, y) = match pos {
+        LegendPos::Right | LegendPos::Auto => (a.left + a.width + 8.0 + cap, a.top),
+        LegendPos::TopRight => (a.left + a.width - lw - 8.0, a.top + 8.0),
+        LegendPos::TopLeft => (a.left + 8.0, a.top + 8.0),
+        LegendPos::BottomRight => (a.left + a.width - lw - 8.0, bottom - lh - 8.0),
+        LegendPos::BottomLeft | LegendPos::None => (a.left + 8.0, bottom - lh - 8.0),
+    };
+    Rect { x: x.round(), y: y.round(), w: lw, h: lh }
+}
+
+/// Calls `f` with points (px) along everything the chart draws, at most ~3 px apart; stops
+/// early when `f` returns true. Returns whether it did.
+fn any_drawn_point(chart: &Chart, a: &PlotArea, f: &mut dyn FnMut(f64, f64) -> bool) -> bool {
+    fn along(pts: &[(f64, f64)], closed: bool, f: &mut dyn FnMut(f64, f64) -> bool) -> bool {
+        let n = pts.len();
+        let segs = if closed && n > 2 { n } else { n.saturating_sub(1) };
+        for i in 0..segs {
+            let (p, q) = (pts[i], pts[(i + 1) % n]);
+            let len = ((q.0 - p.0).powi(2) + (q.1 - p.1).powi(2)).sqrt();
+            let k = ((len / 3.0).ceil() as usize).clamp(1, 100_000);
+            for j in 0..=k {
+                let t = j as f64 / k as f64;
+                if f(p.0 + (q.0 - p.0) * t, p.1 + (q.1 - p.1) * t) {
+                    return true;
+                }
+            }
+        }
+        n == 1 && f(pts[0].0, pts[0].1)
+    }
+    for item in &chart.items {
+        let hit = match item {
+            Item::Line { pts, .. } => finite_runs(a, pts).iter().any(|r| along(r, false, f)),
+            Item::Band { xs, lo, hi, .. } => xs.iter().zip(lo).zip(hi).any(|((&x, &l), &h)| {
+                x.is_finite()
+                    && l.is_finite()
+                    && h.is_finite()
+                    && along(&[a.to_px(x, l), a.to_px(x, h)], false, f)
+            }),
+            Item::Scatter { pts, style } => {
+                let r = style.marker_size / 2.0;
+                pts.iter().filter(|(x, y)| x.is_finite() && y.is_finite()).any(|&(x, y)| {
+                    let (px, py) = a.to_px(x, y);
+                    f(px - r, py - r) || f(px + r, py - r) || f(px - r, py + r) || f(px + r, py + r)
+                })
+            }
+            Item::Polygon { pts, .. } => finite_runs(a, pts).iter().any(|r| along(r, true, f)),
+            Item::Circle { center, radius, .. } => {
+                let r = radius.abs();
+                center.0.is_finite() && center.1.is_finite() && r.is_finite() && {
+                    let poly: Vec<_> = (0..36)
+                        .map(|k| {
+                            let t = f64::from(k) * std::f64::consts::TAU / 36.0;
+                            a.to_px(center.0 + r * t.cos(), center.1 + r * t.sin())
+                        })
+                        .collect();
+                    along(&poly, true, f)
+                }
+            }
+            Item::HLine { y, .. } => {
+                y.is_finite() && {
+                    let py = a.to_px(0.0, *y).1;
+                    along(&[(a.left, py), (a.left + a.width, py)], false, f)
+                }
+            }
+            Item::VLine { x, .. } => {
+                x.is_finite() && {
+                    let px = a.to_px(*x, 0.0).0;
+                    along(&[(px, a.top), (px, a.top + a.height)], false, f)
+                }
+            }
+            Item::Text { at, text, .. } => {
+                at.0.is_finite() && at.1.is_finite() && {
+                    let (px, py) = a.to_px(at.0, at.1);
+                    let w = f64::from(font::text_width(text) * chart.text_scale);
+                    along(&[(px - w, py), (px + w, py)], false, f)
+                }
+            }
+        };
+        if hit {
+            return true;
+        }
+    }
+    false
 }
 
 const PAD: f64 = 10.0;
@@ -142,7 +235,8 @@ fn legend_entries(chart: &Chart) -> Vec<(String, Swatch)> {
             Item::Text { .. } => continue,
         };
         if let Some(l) = &style.label {
-            if !l.is_empty() {
+            // One entry per label: items labelled alike (e.g. every swimmer) share it.
+            if !l.is_empty() && !out.iter().any(|(o, _)| o == l) {
                 out.push((l.clone(), swatch));
             }
         }
@@ -234,6 +328,32 @@ fn x_ticks(xr: (f64, f64), pw: f64, scale: u32) -> (Vec<f64>, f64) {
 }
 
 fn compute_layout(chart: &Chart, ox: f64, oy: f64) -> Layout {
+    if chart.legend != LegendPos::Auto {
+        return compute_with(chart, ox, oy, chart.legend);
+    }
+    let mut inside = compute_with(chart, ox, oy, LegendPos::TopRight);
+    let Some(r0) = inside.legend_rect else {
+        return inside;
+    };
+    let s = f64::from(CAP * chart.text_scale);
+    for pos in
+        [LegendPos::TopRight, LegendPos::TopLeft, LegendPos::BottomRight, LegendPos::BottomLeft]
+    {
+        let r = legend_box(pos, &inside.area, r0.w, r0.h, s);
+        let m = 4.0;
+        let fits = r.w + 16.0 <= inside.area.width && r.h + 16.0 <= inside.area.height;
+        let covered = any_drawn_point(chart, &inside.area, &mut |x, y| {
+            x >= r.x - m && x <= r.x + r.w + m && y >= r.y - m && y <= r.y + r.h + m
+        });
+        if fits && !covered {
+            inside.legend_rect = Some(r);
+            return inside;
+        }
+    }
+    compute_with(chart, ox, oy, LegendPos::Right)
+}
+
+fn compute_with(chart: &Chart, ox: f64, oy: f64, legend_pos: LegendPos) -> Layout {
     let s = chart.text_scale;
     let cap = f64::from(CAP * s);
     let w = f64::from(chart.width);
@@ -259,7 +379,7 @@ fn compute_layout(chart: &Chart, ox: f64, oy: f64) -> Layout {
     let legend_w = if legend.is_empty() { 0.0 } else { legend_text_w + 28.0 + 8.0 + 16.0 };
     let right = PAD
         + cap * 2.0
-        + if chart.legend == LegendPos::Right && !legend.is_empty() { legend_w + 8.0 } else { 0.0 };
+        + if legend_pos == LegendPos::Right && !legend.is_empty() { legend_w + 8.0 } else { 0.0 };
     let ph = (h - top - bottom).max(10.0);
     let ytarget = ((ph / 70.0) as usize).clamp(2, 10);
     let y_label_w = if chart.y_label.is_empty() { 0.0 } else { cap + 12.0 };
@@ -281,23 +401,19 @@ fn compute_layout(chart: &Chart, ox: f64, oy: f64) -> Layout {
     }
     let (yticks, ystep) = ticks::ticks(yr.0, yr.1, ytarget);
     let (xticks, xstep) = x_ticks(xr, pw, s);
-    Layout {
-        area: PlotArea {
-            left: ox + left,
-            top: (oy + top).round(),
-            width: pw,
-            height: ph.round(),
-            x_range: xr,
-            y_range: yr,
-        },
-        xticks,
-        xstep,
-        yticks,
-        ystep,
-        legend,
-        legend_w,
-        title_scale,
-    }
+    let area = PlotArea {
+        left: ox + left,
+        top: (oy + top).round(),
+        width: pw,
+        height: ph.round(),
+        x_range: xr,
+        y_range: yr,
+    };
+    let legend_rect = (!legend.is_empty()).then(|| {
+        let lh = legend_row(s) * legend.len() as f64 + 8.0;
+        legend_box(legend_pos, &area, legend_w, lh, cap)
+    });
+    Layout { area, xticks, xstep, yticks, ystep, legend, legend_rect, title_scale }
 }
 
 /// The plot area of a chart placed at `(ox, oy)`.
@@ -534,19 +650,9 @@ fn draw_chart(chart: &Chart, ox: f64, oy: f64, cw: f64, ch: f64, c: &mut dyn Can
         c.text(&t);
     }
     // Legend.
-    if !lay.legend.is_empty() {
-        let row = f64::from(LINE * s) + 8.0;
-        let lh = row * lay.legend.len() as f64 + 8.0;
-        let lw = lay.legend_w;
-        let (lx, ly) = match chart.legend {
-            LegendPos::Right => (a.left + a.width + 8.0 + cap * 2.0 - cap, a.top),
-            LegendPos::TopRight => (a.left + a.width - lw - 8.0, a.top + 8.0),
-            LegendPos::TopLeft => (a.left + 8.0, a.top + 8.0),
-            LegendPos::BottomRight => (a.left + a.width - lw - 8.0, x_bottom - lh - 8.0),
-            LegendPos::BottomLeft | LegendPos::None => (a.left + 8.0, x_bottom - lh - 8.0),
-        };
-        let (lx, ly) = (lx.round(), ly.round());
-        let r = Rect { x: lx, y: ly, w: lw, h: lh };
+    if let Some(r) = lay.legend_rect {
+        let row = legend_row(s);
+        let Rect { x: lx, y: ly, w: lw, h: lh } = r;
         c.fill_rect(r, Color::rgba(255, 255, 255, 230));
         let border = [
             (lx + 0.5, ly + 0.5),

@@ -4,7 +4,8 @@
 //! fresh machine with no fonts, libraries or external programs.
 //!
 //! A [`Chart`] is one pair of data-space axes with "nice" ticks, tick labels, axis labels, a
-//! title, a legend (from the series' labels) and optional equal aspect (for maps). It holds
+//! title, a legend (from the series' labels; items labelled alike share one entry; placed in
+//! a free inside corner, else right of the plot) and optional equal aspect (for maps). It holds
 //! line series (optionally dashed), filled bands (mean ± standard error), scatter points with
 //! [`Marker`]s, polygons (an op region), circles in data units (swimmers, rescue radii),
 //! horizontal/vertical reference lines (a baseline) and free text. A [`Figure`] lays several
@@ -196,8 +197,11 @@ pub enum Marker {
 /// Where the legend goes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum LegendPos {
-    /// Right of the plot area (never covers data).
+    /// Inside the first corner (top-right, top-left, bottom-right, bottom-left) where it
+    /// covers no data, else right of the plot area.
     #[default]
+    Auto,
+    /// Right of the plot area (never covers data).
     Right,
     /// Inside the plot area, top-right corner.
     TopRight,
@@ -317,7 +321,7 @@ pub struct Chart {
 }
 
 impl Chart {
-    /// An empty 900x600 chart with a title, grid on, legend right.
+    /// An empty 900x600 chart with a title, grid on, legend placed automatically.
     pub fn new(title: impl Into<String>) -> Self {
         Self {
             title: title.into(),
@@ -329,7 +333,7 @@ impl Chart {
             x_range: None,
             y_range: None,
             grid: true,
-            legend: LegendPos::Right,
+            legend: LegendPos::Auto,
             text_scale: 2,
             items: Vec::new(),
         }

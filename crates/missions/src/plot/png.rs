@@ -154,7 +154,10 @@ pub fn deflate(data: &[u8]) -> Vec<u8> {
         }
         if best_len >= 3 {
             write_match(&mut w, best_len, best_dist);
-            for k in i..i + best_len {
+            // Like zlib's max_insert_length: inside long matches (runs of background) only
+            // the first positions are hashed, which keeps flat images cheap.
+            let hashed = if best_len <= 32 { best_len } else { 4 };
+            for k in i..i + hashed {
                 insert(k, &mut head, &mut prev);
             }
             i += best_len;
@@ -203,34 +206,39 @@ pub fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
     let stride = width as usize * 3;
     let mut filtered = Vec::with_capacity((stride + 1) * height as usize);
     let zero = vec![0u8; stride];
-    let mut cand = vec![0u8; stride];
     let mut best = vec![0u8; stride];
     for y in 0..height as usize {
         let row = &rgb[y * stride..(y + 1) * stride];
         let up = if y == 0 { &zero[..] } else { &rgb[(y - 1) * stride..y * stride] };
-        // Minimum sum of absolute differences heuristic over the five filters.
+        let filt = |kind: u8, x: usize| {
+            let a = if x >= 3 { row[x - 3] } else { 0 };
+            let b = up[x];
+            let c = if x >= 3 { up[x - 3] } else { 0 };
+            let pred = match kind {
+                0 => 0,
+                1 => a,
+                2 => b,
+                3 => ((u16::from(a) + u16::from(b)) / 2) as u8,
+                _ => paeth(a, b, c),
+            };
+            row[x].wrapping_sub(pred)
+        };
+        // Minimum sum of absolute differences heuristic over the five filters, estimated on
+        // every 5th byte.
         let mut best_kind = 0u8;
         let mut best_score = u64::MAX;
         for kind in 0..5u8 {
-            for x in 0..stride {
-                let a = if x >= 3 { row[x - 3] } else { 0 };
-                let b = up[x];
-                let c = if x >= 3 { up[x - 3] } else { 0 };
-                let pred = match kind {
-                    0 => 0,
-                    1 => a,
-                    2 => b,
-                    3 => ((u16::from(a) + u16::from(b)) / 2) as u8,
-                    _ => paeth(a, b, c),
-                };
-                cand[x] = row[x].wrapping_sub(pred);
-            }
-            let score: u64 = cand.iter().map(|&v| u64::from((v as i8).unsigned_abs())).sum();
+            let score: u64 = (0..stride)
+                .step_by(5)
+                .map(|x| u64::from((filt(kind, x) as i8).unsigned_abs()))
+                .sum();
             if score < best_score {
                 best_score = score;
                 best_kind = kind;
-                std::mem::swap(&mut best, &mut cand);
             }
+        }
+        for (x, v) in best.iter_mut().enumerate() {
+            *v = filt(best_kind, x);
         }
         filtered.push(best_kind);
         filtered.extend_from_slice(&best);

@@ -1,13 +1,13 @@
-//! The PNG backend: a small scanline rasterizer on a 3x3 supersampled RGB buffer (non-zero
-//! winding fills, strokes as unions of segment quads and round joins, bitmap-font text), box
-//! filtered down to the output size.
+//! The PNG backend: a small scanline rasterizer (non-zero winding fills with 4x4 coverage
+//! anti-aliasing, strokes as unions of segment quads and round joins, bitmap-font text) on
+//! an RGB buffer of the output size.
 
 use super::font::{self, ADVANCE};
 use super::layout::{Canvas, Rect, TextSpec};
 use super::{Color, Marker};
 
-/// Supersampling factor per axis.
-const SS: usize = 3;
+/// Coverage samples per pixel and axis.
+const SS: usize = 4;
 
 /// An 8-bit RGB image (row-major, 3 bytes per pixel).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -36,13 +36,13 @@ impl RgbImage {
 }
 
 pub(crate) struct Raster {
-    out_w: usize,
-    out_h: usize,
     w: usize,
     h: usize,
     buf: Vec<u8>,
-    /// Clip in subpixels: x0, y0, x1, y1 (exclusive).
+    /// Clip in pixels: x0, y0, x1, y1 (exclusive).
     clip: (usize, usize, usize, usize),
+    /// Per-pixel sample counts of the pixel row being filled.
+    cov: Vec<u16>,
 }
 
 #[derive(Clone, Copy)]
@@ -152,70 +152,71 @@ fn dashes(pts: &[(f64, f64)], on: f64, off: f64) -> Vec<Vec<(f64, f64)>> {
 
 impl Raster {
     pub fn new(w: u32, h: u32) -> Self {
-        let (out_w, out_h) = (w as usize, h as usize);
-        let (w, h) = (out_w * SS, out_h * SS);
-        Self { out_w, out_h, w, h, buf: vec![255; w * h * 3], clip: (0, 0, w, h) }
+        let (w, h) = (w as usize, h as usize);
+        Self { w, h, buf: vec![255; w * h * 3], clip: (0, 0, w, h), cov: vec![0; w] }
     }
 
     pub fn finish(self) -> RgbImage {
-        let mut data = vec![0u8; self.out_w * self.out_h * 3];
-        let n = (SS * SS) as u32;
-        for oy in 0..self.out_h {
-            for ox in 0..self.out_w {
-                let mut acc = [0u32; 3];
-                for sy in 0..SS {
-                    let row = (oy * SS + sy) * self.w;
-                    for sx in 0..SS {
-                        let i = (row + ox * SS + sx) * 3;
-                        acc[0] += u32::from(self.buf[i]);
-                        acc[1] += u32::from(self.buf[i + 1]);
-                        acc[2] += u32::from(self.buf[i + 2]);
-                    }
-                }
-                let o = (oy * self.out_w + ox) * 3;
-                for k in 0..3 {
-                    data[o + k] = ((acc[k] + n / 2) / n) as u8;
-                }
-            }
-        }
-        RgbImage { width: self.out_w as u32, height: self.out_h as u32, data }
+        RgbImage { width: self.w as u32, height: self.h as u32, data: self.buf }
     }
 
-    fn blend_span(&mut self, y: usize, x0: usize, x1: usize, c: Color) {
-        let row = y * self.w;
-        if c.a == 255 {
-            for x in x0..x1 {
-                let i = (row + x) * 3;
-                self.buf[i] = c.r;
-                self.buf[i + 1] = c.g;
-                self.buf[i + 2] = c.b;
+    /// Blends `c` at alpha `a` over pixels `x0..x1` of row `y`.
+    fn blend_span(&mut self, y: usize, x0: usize, x1: usize, c: Color, a: u32) {
+        let row = &mut self.buf[(y * self.w + x0) * 3..(y * self.w + x1) * 3];
+        if a >= 255 {
+            for p in row.chunks_exact_mut(3) {
+                p.copy_from_slice(&[c.r, c.g, c.b]);
             }
         } else {
-            let a = u32::from(c.a);
             let mix = |dst: u8, src: u8| {
                 ((u32::from(src) * a + u32::from(dst) * (255 - a) + 127) / 255) as u8
             };
-            for x in x0..x1 {
-                let i = (row + x) * 3;
-                self.buf[i] = mix(self.buf[i], c.r);
-                self.buf[i + 1] = mix(self.buf[i + 1], c.g);
-                self.buf[i + 2] = mix(self.buf[i + 2], c.b);
+            for p in row.chunks_exact_mut(3) {
+                p[0] = mix(p[0], c.r);
+                p[1] = mix(p[1], c.g);
+                p[2] = mix(p[2], c.b);
             }
         }
     }
 
-    /// Fills a rectangle given in subpixels (clipped).
-    fn fill_sub_rect(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, c: Color) {
+    /// Fills a rectangle given in pixels (rounded to whole pixels, clipped).
+    fn fill_px_rect(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, c: Color) {
         let (cx0, cy0, cx1, cy1) = self.clip;
-        let cl = |v: f64, lo: usize, hi: usize| (v.round().max(0.0) as usize).clamp(lo, hi);
+        let cl = |v: f64, lo: usize, hi: usize| (v.round().clamp(0.0, 1e9) as usize).clamp(lo, hi);
         let (xa, xb) = (cl(x0, cx0, cx1), cl(x1, cx0, cx1));
         let (ya, yb) = (cl(y0, cy0, cy1), cl(y1, cy0, cy1));
-        for y in ya..yb {
-            self.blend_span(y, xa, xb, c);
+        if xb > xa {
+            for y in ya..yb {
+                self.blend_span(y, xa, xb, c, u32::from(c.a));
+            }
         }
     }
 
-    /// Fills the union (non-zero winding) of closed subpaths given in output pixels.
+    /// Blends the accumulated coverage of pixel row `y` over `x0..=x1` and clears it.
+    fn flush_row(&mut self, y: usize, x0: usize, x1: usize, c: Color) {
+        const FULL: u32 = (SS * SS) as u32;
+        let mut x = x0;
+        while x <= x1 {
+            let n = u32::from(self.cov[x]);
+            if n == 0 {
+                x += 1;
+                continue;
+            }
+            // Runs of equal coverage blend together (full runs are the common case).
+            let mut e = x + 1;
+            while e <= x1 && self.cov[e] == self.cov[x] {
+                e += 1;
+            }
+            let a = (u32::from(c.a) * n.min(FULL) + FULL / 2) / FULL;
+            if a > 0 {
+                self.blend_span(y, x, e, c, a);
+            }
+            self.cov[x..e].fill(0);
+            x = e;
+        }
+    }
+
+    /// Fills the union (non-zero winding) of closed subpaths given in pixels.
     fn fill_paths(&mut self, paths: &[Vec<(f64, f64)>], c: Color) {
         if c.a == 0 {
             return;
@@ -250,46 +251,64 @@ impl Raster {
         }
         edges.sort_by(|a, b| a.y0.total_cmp(&b.y0));
         let (cx0, cy0, cx1, cy1) = self.clip;
-        let row0 = ((ymin - 0.5).ceil().max(cy0 as f64)) as usize;
-        let row1 = ((ymax - 0.5).ceil().min(cy1 as f64).max(row0 as f64)) as usize;
+        if cx1 <= cx0 {
+            return;
+        }
+        let (sx0, sx1) = ((cx0 * SS) as f64, (cx1 * SS) as f64);
+        let row0 = ((ymin / s).floor().max(cy0 as f64)) as usize;
+        let row1 = ((ymax / s).ceil().min(cy1 as f64).max(row0 as f64)) as usize;
         let mut next = 0;
         let mut active: Vec<Edge> = Vec::new();
         let mut xs: Vec<(f64, i32)> = Vec::new();
         for row in row0..row1 {
-            let yc = row as f64 + 0.5;
-            while next < edges.len() && edges[next].y0 <= yc {
-                active.push(edges[next]);
-                next += 1;
-            }
-            active.retain(|e| e.y1 > yc);
-            if active.is_empty() {
-                if next >= edges.len() {
-                    break;
+            let (mut lo, mut hi) = (usize::MAX, 0usize);
+            for k in 0..SS {
+                let yc = (row * SS + k) as f64 + 0.5;
+                while next < edges.len() && edges[next].y0 <= yc {
+                    active.push(edges[next]);
+                    next += 1;
                 }
-                continue;
-            }
-            xs.clear();
-            for e in &active {
-                if e.y0 <= yc {
-                    let x = e.x0 + (yc - e.y0) * (e.x1 - e.x0) / (e.y1 - e.y0);
-                    xs.push((x, e.dir));
-                }
-            }
-            xs.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let mut wind = 0;
-            let mut start = 0.0;
-            for &(x, d) in &xs {
-                let was = wind;
-                wind += d;
-                if was == 0 && wind != 0 {
-                    start = x;
-                } else if was != 0 && wind == 0 {
-                    let a = (start - 0.5).ceil().clamp(cx0 as f64, cx1 as f64) as usize;
-                    let b = (x - 0.5).ceil().clamp(cx0 as f64, cx1 as f64) as usize;
-                    if b > a {
-                        self.blend_span(row, a, b, c);
+                active.retain(|e| e.y1 > yc);
+                xs.clear();
+                for e in &active {
+                    if e.y0 <= yc {
+                        xs.push((e.x0 + (yc - e.y0) * (e.x1 - e.x0) / (e.y1 - e.y0), e.dir));
                     }
                 }
+                xs.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let mut wind = 0;
+                let mut start = 0.0;
+                for &(x, d) in &xs {
+                    let was = wind;
+                    wind += d;
+                    if was == 0 && wind != 0 {
+                        start = x;
+                    } else if was != 0 && wind == 0 {
+                        // Samples whose centres lie in [start, x).
+                        let a = (start - 0.5).ceil().clamp(sx0, sx1) as usize;
+                        let b = (x - 0.5).ceil().clamp(sx0, sx1) as usize;
+                        if b > a {
+                            let (pa, pb) = (a / SS, (b - 1) / SS);
+                            if pa == pb {
+                                self.cov[pa] += (b - a) as u16;
+                            } else {
+                                self.cov[pa] += (SS - a % SS) as u16;
+                                for v in &mut self.cov[pa + 1..pb] {
+                                    *v += SS as u16;
+                                }
+                                self.cov[pb] += ((b - 1) % SS + 1) as u16;
+                            }
+                            lo = lo.min(pa);
+                            hi = hi.max(pb);
+                        }
+                    }
+                }
+            }
+            if lo <= hi {
+                self.flush_row(row, lo, hi, c);
+            }
+            if active.is_empty() && next >= edges.len() {
+                break;
             }
         }
     }
@@ -328,8 +347,7 @@ impl Raster {
 
 impl Canvas for Raster {
     fn fill_rect(&mut self, r: Rect, c: Color) {
-        let s = SS as f64;
-        self.fill_sub_rect(r.x * s, r.y * s, (r.x + r.w) * s, (r.y + r.h) * s, c);
+        self.fill_px_rect(r.x, r.y, r.x + r.w, r.y + r.h, c);
     }
 
     fn stroke(&mut self, pts: &[(f64, f64)], c: Color, width: f64, dashed: bool, closed: bool) {
@@ -375,7 +393,6 @@ impl Canvas for Raster {
     fn text(&mut self, t: &TextSpec<'_>) {
         let (u, v) = t.box_offsets();
         let sc = f64::from(t.scale);
-        let s = SS as f64;
         let (x, y) = (t.x.round(), t.y.round());
         for (ci, ch) in t.text.chars().enumerate() {
             let g = font::glyph(ch);
@@ -392,24 +409,18 @@ impl Canvas for Raster {
                     } else {
                         (x + along, y + across)
                     };
-                    self.fill_sub_rect(px * s, py * s, (px + sc) * s, (py + sc) * s, t.color);
+                    self.fill_px_rect(px, py, px + sc, py + sc, t.color);
                 }
             }
         }
     }
 
     fn clip(&mut self, r: Option<Rect>) {
-        let s = SS as f64;
         self.clip = match r {
             None => (0, 0, self.w, self.h),
             Some(r) => {
-                let cl = |v: f64, hi: usize| (v.round().max(0.0) as usize).min(hi);
-                (
-                    cl(r.x * s, self.w),
-                    cl(r.y * s, self.h),
-                    cl((r.x + r.w) * s, self.w),
-                    cl((r.y + r.h) * s, self.h),
-                )
+                let cl = |v: f64, hi: usize| (v.round().clamp(0.0, 1e9) as usize).min(hi);
+                (cl(r.x, self.w), cl(r.y, self.h), cl(r.x + r.w, self.w), cl(r.y + r.h, self.h))
             }
         };
     }
