@@ -6,19 +6,21 @@
 //! relevance (§4.4) and builds the mode's objective function (§4.5) with the OF_Reflector over
 //! the mode's analytic function ([`AofCpa`], [`AofR14`], [`AofR13`], [`AofR16`]) or, for
 //! stand-on, a ZAIC_HDG × ZAIC_SPD coupling. The function is normalized to [0, 100] and
-//! weighted with relevance × pwt.
+//! weighted with relevance × pwt. With `use_refinery = true` the cpa-mode function (also
+//! stand-on in extremis) gets the plateau regions of [`refinery::RefineryCpa`], a port of
+//! RefineryCPA, as the original (it moves the argmax by up to 50 utility points near the
+//! all-clear distance).
+//!
+//! As IvPContactBehavior, the platform info is updated in `onEveryState` (every iteration, every
+//! state) and again in the state hook; see the [quirk] noted in `on_every_state`.
 //!
 //! Register with [`register`] (type name `BHV_AvdColregsV22`).
 //!
 //! Deliberate deviations (also commented at the code):
-//! With `use_refinery = true` the cpa-mode function gets the plateau regions of
-//! [`refinery::RefineryCpa`] (a port of RefineryCPA), as the original.
-//! * The metric functions return 0 instead of NaN when the collision and all-clear distances
-//!   coincide (the original divides by zero in AOF_CPA/R13/R14).
+//! * The CPA metric (AOF_CPA, R14, R16) returns 0 instead of NaN when the CPA equals both the
+//!   collision and the all-clear distance (the original divides 0 by 0).
 //! * The alert request is posted by any behavior with an `updates` variable that was not itself
 //!   spawned (the core does not tell us whether the block was a `templating = spawn` template).
-//! * `turnGap` (give-way bow test) is the distance from the starboard turn circle to the
-//!   contact's track line, clamped at 0 when they intersect.
 //! * No bearing lines (`VIEW_SEGLIST`) are posted (viewer output only).
 
 use std::collections::VecDeque;
@@ -240,7 +242,7 @@ impl Aof for AofR13<'_> {
         } else if a - c > 0.0 {
             15.0 + 85.0 * (d - c) / (a - c)
         } else {
-            // Deviation: no division by zero when the distances coincide.
+            // As AOF_R13::metricCPA: 0 when the distances coincide.
             0.0
         };
         if spd > 0.0 {
@@ -968,7 +970,7 @@ impl AvdColregsV22 {
         let ang = angle360(os.heading + 90.0);
         let (ccx, ccy) = project_point(ang, self.turn_radius, os.x, os.y);
         let (px, py) = perp_line_int_pt(cn.x, cn.y, cx2, cy2, ccx, ccy);
-        // Deviation (approximation of distCircleToLine): 0 when the circle meets the line.
+        // distCircleToLine: the gap beyond the radius, 0 when the circle meets the line.
         ((px - ccx).hypot(py - ccy) - self.turn_radius).max(0.0)
     }
 
