@@ -7,6 +7,7 @@ mod cmd_apps;
 mod cmd_db;
 mod cmd_files;
 mod cmd_ivp;
+mod cmd_launch;
 mod cmd_moos;
 
 use std::process::ExitCode;
@@ -59,13 +60,13 @@ const COMMANDS: &[Command] = &[
     },
     Command { name: "cbf", summary: "pCBF stand-in", run: cmd_apps::cbf },
     Command { name: "bridge", summary: "pMOOSBridge stand-in", run: cmd_apps::bridge },
+    Command { name: "launch", summary: "pAntler-like mission launcher", run: cmd_launch::launch },
 ];
 
 /// Subcommands of the command-line contract that this build does not provide yet.
 const PLANNED: &[(&str, &str)] = &[
     ("helm", "pHelmIvP-like helm"),
     ("sense", "pSectorSense stand-in"),
-    ("launch", "pAntler-like mission launcher"),
     ("run", "fast in-process missions"),
     ("train", "cooperative coevolution"),
     ("sweep", "zero-shot weight sweep"),
