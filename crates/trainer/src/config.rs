@@ -172,6 +172,9 @@ pub struct TrainConfig {
     /// mission runner) or `kinematic` (the simplified point-mass model of
     /// [`crate::kinematic`]).
     pub rollout_model: String,
+    /// Ours: the mission of the `mission` model (`scenario`): a built-in name
+    /// (`train-pav90`, the authors' training mission) or a scenario file.
+    pub scenario: String,
 }
 
 impl Default for TrainConfig {
@@ -205,6 +208,7 @@ impl Default for TrainConfig {
             colregs: true,
             time_bonus: false,
             rollout_model: "mission".to_string(),
+            scenario: "train-pav90".to_string(),
         }
     }
 }
@@ -428,6 +432,7 @@ impl TrainConfig {
                 "ablation" => ablation = as_bool(key, v)?,
                 "num_threads" => processes = as_usize(key, v)?,
                 "rollout_model" => c.rollout_model = as_str(key, v)?.to_string(),
+                "scenario" => c.scenario = as_str(key, v)?.to_string(),
                 _ => return Err(ConfigError::UnknownKey { key: key.to_string() }),
             }
         }

@@ -14,8 +14,10 @@ pub mod ccea;
 pub mod config;
 pub mod fitness;
 pub mod kinematic;
+pub mod report;
 pub mod rollout;
 pub mod run;
+pub mod sweep;
 
 pub use config::{ConfigError, Pose, Shaping, SwimmerSpawner, TrainConfig};
 pub use fitness::{rollout_fitness, team_fitness, RolloutFitness, Sample, Scoring, Trajectories};

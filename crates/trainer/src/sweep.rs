@@ -1,0 +1,319 @@
+//! Zero-shot weight sweep (mmocic.md §13): the same team at different
+//! NN / COLREGs priority weights, missions per setting with common seeds,
+//! mean swimmers rescued and near misses at several times, Pareto fronts.
+
+use rayon::prelude::*;
+use serde::Serialize;
+use std::fmt::Write as _;
+use thiserror::Error;
+
+/// A sweep that cannot run.
+#[derive(Debug, Error)]
+pub enum SweepError {
+    /// A mission failed.
+    #[error(
+        "sweep mission (colregs weight {colregs_weight}, time {time} s, seed {seed}): {reason}"
+    )]
+    Mission {
+        /// COLREGs weight.
+        colregs_weight: f64,
+        /// Time limit.
+        time: f64,
+        /// Seed.
+        seed: u64,
+        /// Why.
+        reason: String,
+    },
+    /// Bad settings.
+    #[error("sweep: {0}")]
+    Settings(String),
+}
+
+/// What one sweep mission reports at its time limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepOutcome {
+    /// Swimmers rescued.
+    pub rescued: f64,
+    /// Near misses (< 4 m).
+    pub near_misses: f64,
+}
+
+/// A mission simulator for the sweep; deterministic in its arguments.
+pub trait SweepMissions: Sync {
+    /// Runs one mission with the given priority weights, ending at
+    /// `time_limit` (s), with `seed`.
+    fn run(
+        &self,
+        nn_weight: f64,
+        colregs_weight: f64,
+        time_limit: f64,
+        seed: u64,
+    ) -> Result<SweepOutcome, String>;
+}
+
+/// The sweep's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepSettings {
+    /// NN weight + COLREGs weight (the authors: 450).
+    pub total_weight: f64,
+    /// COLREGs share of the total, one per setting.
+    pub colregs_fractions: Vec<f64>,
+    /// Missions per setting.
+    pub missions: usize,
+    /// Evaluation times (s).
+    pub times: Vec<f64>,
+    /// Mission i of every setting uses seed `seed + i`.
+    pub seed: u64,
+}
+
+impl SweepSettings {
+    /// The paper's steps: COLREGs 0 %, 10 %, …, 100 %.
+    pub fn ten_percent_steps() -> Vec<f64> {
+        (0..=10).map(|i| f64::from(i) / 10.0).collect()
+    }
+
+    /// The authors' script: NN weight 450, 425, …, 0 of 450 (19 settings).
+    pub fn authors_steps() -> Vec<f64> {
+        (0..=18).map(|i| f64::from(i) * 25.0 / 450.0).collect()
+    }
+}
+
+/// One setting at one time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepPoint {
+    /// Policy label (coevolved / baseline).
+    pub policy: String,
+    /// COLREGs share.
+    pub colregs_fraction: f64,
+    /// NN (primary behavior) weight.
+    pub nn_weight: f64,
+    /// COLREGs weight.
+    pub colregs_weight: f64,
+    /// Evaluation time (s).
+    pub time: f64,
+    /// Missions.
+    pub missions: usize,
+    /// Mean swimmers rescued.
+    pub rescued_mean: f64,
+    /// Its standard error.
+    pub rescued_se: f64,
+    /// Mean near misses.
+    pub near_misses_mean: f64,
+    /// Its standard error.
+    pub near_misses_se: f64,
+    /// On the Pareto front of its policy and time (max rescued, min near misses).
+    pub pareto: bool,
+}
+
+/// Mean and standard error (sample standard deviation / √n; 0 for n < 2).
+pub fn mean_se(v: &[f64]) -> (f64, f64) {
+    let n = v.len();
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    let m = v.iter().sum::<f64>() / n as f64;
+    if n < 2 {
+        return (m, 0.0);
+    }
+    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64;
+    (m, (var / n as f64).sqrt())
+}
+
+/// Non-dominated flags for points `(rescued, near_misses)`: a point is
+/// dominated if another has rescued ≥ and near misses ≤, one strictly.
+pub fn pareto_front(points: &[(f64, f64)]) -> Vec<bool> {
+    points
+        .iter()
+        .map(|&(r, n)| !points.iter().any(|&(r2, n2)| r2 >= r && n2 <= n && (r2 > r || n2 < n)))
+        .collect()
+}
+
+/// Runs the sweep for one policy (missions in parallel on `pool`, results in
+/// index order: identical for any thread count).
+pub fn run_sweep(
+    settings: &SweepSettings,
+    policy: &str,
+    missions: &dyn SweepMissions,
+    pool: &rayon::ThreadPool,
+) -> Result<Vec<SweepPoint>, SweepError> {
+    if settings.missions == 0 || settings.times.is_empty() || settings.colregs_fractions.is_empty()
+    {
+        return Err(SweepError::Settings("needs missions, times and settings".into()));
+    }
+    if let Some(f) = settings.colregs_fractions.iter().find(|f| !(0.0..=1.0).contains(*f)) {
+        return Err(SweepError::Settings(format!("COLREGs share {f} is not in [0, 1]")));
+    }
+    let (ns, nt, nm) = (settings.colregs_fractions.len(), settings.times.len(), settings.missions);
+    let weights = |s: usize| {
+        let c = settings.total_weight * settings.colregs_fractions[s];
+        (settings.total_weight - c, c)
+    };
+    let outcomes: Vec<Result<SweepOutcome, SweepError>> = pool.install(|| {
+        (0..ns * nt * nm)
+            .into_par_iter()
+            .map(|j| {
+                let (s, t, m) = (j / (nt * nm), (j / nm) % nt, j % nm);
+                let (nn, col) = weights(s);
+                let seed = settings.seed.wrapping_add(m as u64);
+                let time = settings.times[t];
+                missions.run(nn, col, time, seed).map_err(|reason| SweepError::Mission {
+                    colregs_weight: col,
+                    time,
+                    seed,
+                    reason,
+                })
+            })
+            .collect()
+    });
+    let outcomes: Vec<SweepOutcome> = outcomes.into_iter().collect::<Result<_, _>>()?;
+    let mut points = Vec::with_capacity(ns * nt);
+    for s in 0..ns {
+        for t in 0..nt {
+            let chunk = &outcomes[(s * nt + t) * nm..(s * nt + t + 1) * nm];
+            let (rm, rse) = mean_se(&chunk.iter().map(|o| o.rescued).collect::<Vec<_>>());
+            let (nmn, nse) = mean_se(&chunk.iter().map(|o| o.near_misses).collect::<Vec<_>>());
+            let (nn, col) = weights(s);
+            points.push(SweepPoint {
+                policy: policy.to_string(),
+                colregs_fraction: settings.colregs_fractions[s],
+                nn_weight: nn,
+                colregs_weight: col,
+                time: settings.times[t],
+                missions: nm,
+                rescued_mean: rm,
+                rescued_se: rse,
+                near_misses_mean: nmn,
+                near_misses_se: nse,
+                pareto: false,
+            });
+        }
+    }
+    for &time in &settings.times {
+        let idx: Vec<usize> = (0..points.len()).filter(|&i| points[i].time == time).collect();
+        let pts: Vec<(f64, f64)> =
+            idx.iter().map(|&i| (points[i].rescued_mean, points[i].near_misses_mean)).collect();
+        for (&i, p) in idx.iter().zip(pareto_front(&pts)) {
+            points[i].pareto = p;
+        }
+    }
+    Ok(points)
+}
+
+/// The CSV header of `sweep.csv`.
+pub const SWEEP_CSV_HEADER: &str = "policy,colregs_fraction,nn_weight,colregs_weight,time,missions,rescued_mean,rescued_se,near_misses_mean,near_misses_se,pareto";
+
+/// Points as `sweep.csv` rows (with header).
+pub fn to_csv(points: &[SweepPoint]) -> String {
+    let mut s = String::from(SWEEP_CSV_HEADER);
+    s.push('\n');
+    for p in points {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            p.policy,
+            p.colregs_fraction,
+            p.nn_weight,
+            p.colregs_weight,
+            p.time,
+            p.missions,
+            p.rescued_mean,
+            p.rescued_se,
+            p.near_misses_mean,
+            p.near_misses_se,
+            p.pareto
+        );
+    }
+    s
+}
+
+/// Parses `sweep.csv` (as written by [`to_csv`]).
+pub fn from_csv(text: &str) -> Result<Vec<SweepPoint>, String> {
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 11 {
+            return Err(format!("line {}: expected 11 fields, got {}", i + 1, f.len()));
+        }
+        let num = |k: usize| -> Result<f64, String> {
+            f[k].parse::<f64>()
+                .map_err(|_| format!("line {}: field {} {:?} is not a number", i + 1, k + 1, f[k]))
+        };
+        out.push(SweepPoint {
+            policy: f[0].to_string(),
+            colregs_fraction: num(1)?,
+            nn_weight: num(2)?,
+            colregs_weight: num(3)?,
+            time: num(4)?,
+            missions: f[5].parse().map_err(|_| format!("line {}: bad mission count", i + 1))?,
+            rescued_mean: num(6)?,
+            rescued_se: num(7)?,
+            near_misses_mean: num(8)?,
+            near_misses_se: num(9)?,
+            pareto: f[10] == "true",
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pareto_keeps_non_dominated() {
+        let pts = [(10.0, 5.0), (8.0, 2.0), (8.0, 3.0), (10.0, 5.0), (5.0, 2.0), (12.0, 9.0)];
+        assert_eq!(pareto_front(&pts), vec![true, true, false, true, false, true]);
+    }
+
+    #[test]
+    fn steps() {
+        let t = SweepSettings::ten_percent_steps();
+        assert_eq!(t.len(), 11);
+        assert_eq!(t[10], 1.0);
+        let a = SweepSettings::authors_steps();
+        assert_eq!(a.len(), 19);
+        assert!((a[18] - 1.0).abs() < 1e-12);
+    }
+
+    /// More COLREGs weight: fewer rescues and fewer near misses, linearly.
+    struct Linear;
+    impl SweepMissions for Linear {
+        fn run(&self, nn: f64, col: f64, t: f64, seed: u64) -> Result<SweepOutcome, String> {
+            let noise = (seed % 3) as f64;
+            Ok(SweepOutcome {
+                rescued: nn / 45.0 * t / 100.0 + noise,
+                near_misses: nn / 90.0 + col * 0.0,
+            })
+        }
+    }
+
+    #[test]
+    fn sweep_is_ordered_and_thread_independent() {
+        let s = SweepSettings {
+            total_weight: 450.0,
+            colregs_fractions: SweepSettings::ten_percent_steps(),
+            missions: 6,
+            times: vec![100.0, 200.0],
+            seed: 1,
+        };
+        let p1 = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let p2 = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let a = run_sweep(&s, "coevolved", &Linear, &p1).unwrap();
+        let b = run_sweep(&s, "coevolved", &Linear, &p2).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(a.len(), 22);
+        assert_eq!(a[0].nn_weight, 450.0);
+        assert_eq!(a[0].time, 100.0);
+        assert_eq!(a[1].time, 200.0);
+        // Seeds 1..=6: noise 1,2,0,1,2,0 → mean 1, and rescued 10 at t=100.
+        assert!((a[0].rescued_mean - 11.0).abs() < 1e-12);
+        // A linear trade-off: every setting is on the front.
+        assert!(a.iter().all(|p| p.pareto));
+        let back = from_csv(&to_csv(&a)).unwrap();
+        assert_eq!(back.len(), a.len());
+        assert_eq!(back[3].colregs_weight, a[3].colregs_weight);
+    }
+}
