@@ -315,7 +315,7 @@ fn equalize(xr: (f64, f64), yr: (f64, f64), pw: f64, ph: f64) -> ((f64, f64), (f
 }
 
 fn x_ticks(xr: (f64, f64), pw: f64, scale: u32) -> (Vec<f64>, f64) {
-    let mut target = ((pw / 110.0) as usize).clamp(2, 10);
+    let mut target = ((pw / 90.0) as usize).clamp(3, 10);
     loop {
         let (t, step) = ticks::ticks(xr.0, xr.1, target);
         let lw = label_width(&t, step, scale) + 14.0;
@@ -362,7 +362,8 @@ fn compute_with(chart: &Chart, ox: f64, oy: f64, legend_pos: LegendPos) -> Layou
     let xr0 = chart.x_range.unwrap_or_else(|| ticks::padded_range(bx.0, bx.1, 0.04));
     let yr0 = chart.y_range.unwrap_or_else(|| ticks::padded_range(by.0, by.1, 0.04));
 
-    let mut title_scale = s + 1;
+    // A larger title where the chart is wide enough for it.
+    let mut title_scale = if w >= 600.0 { s + 1 } else { s };
     while title_scale > 1 && f64::from(font::text_width(&chart.title) * title_scale) > w - 2.0 * PAD
     {
         title_scale -= 1;
@@ -381,7 +382,7 @@ fn compute_with(chart: &Chart, ox: f64, oy: f64, legend_pos: LegendPos) -> Layou
         + cap * 2.0
         + if legend_pos == LegendPos::Right && !legend.is_empty() { legend_w + 8.0 } else { 0.0 };
     let ph = (h - top - bottom).max(10.0);
-    let ytarget = ((ph / 70.0) as usize).clamp(2, 10);
+    let ytarget = ((ph / 60.0) as usize).clamp(3, 10);
     let y_label_w = if chart.y_label.is_empty() { 0.0 } else { cap + 12.0 };
 
     let mut xr = xr0;

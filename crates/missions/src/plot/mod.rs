@@ -369,7 +369,8 @@ impl Chart {
         self.legend = pos;
         self
     }
-    /// Text size: 1 = 7 px capitals, 2 (default) = 14 px; the title is one step larger.
+    /// Text size: 1 = 7 px capitals, 2 (default) = 14 px; the title is one step larger on
+    /// charts at least 600 px wide.
     pub fn text_scale(&mut self, s: u32) -> &mut Self {
         self.text_scale = s.clamp(1, 8);
         self
