@@ -12,6 +12,7 @@
 //! * [`contact_mgr`]: pContactMgrV20 (ledger, alerts, retirement, summaries).
 //! * [`termination`]: mission end conditions.
 //! * [`posting`]: the MOOS postings the models emit.
+//! * [`helm_app`], [`sense_app`]: pHelmIvP and pSectorSense as MOOS apps.
 
 #![warn(missing_docs)]
 
@@ -21,12 +22,14 @@ pub mod collision;
 pub mod comms;
 pub mod contact_mgr;
 pub mod geodesy;
+pub mod helm_app;
 pub mod ledger;
 pub mod node_reporter;
 pub mod pid;
 pub mod plot;
 pub mod posting;
 pub mod rescue;
+pub mod sense_app;
 pub mod sim;
 pub mod swim_file;
 pub mod termination;

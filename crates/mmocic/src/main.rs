@@ -6,6 +6,7 @@
 mod cmd_apps;
 mod cmd_db;
 mod cmd_files;
+mod cmd_helm;
 mod cmd_ivp;
 mod cmd_launch;
 mod cmd_moos;
@@ -60,13 +61,13 @@ const COMMANDS: &[Command] = &[
     },
     Command { name: "cbf", summary: "pCBF stand-in", run: cmd_apps::cbf },
     Command { name: "bridge", summary: "pMOOSBridge stand-in", run: cmd_apps::bridge },
+    Command { name: "helm", summary: "pHelmIvP-like IvP helm", run: cmd_helm::helm },
+    Command { name: "sense", summary: "pSectorSense stand-in", run: cmd_helm::sense },
     Command { name: "launch", summary: "pAntler-like mission launcher", run: cmd_launch::launch },
 ];
 
 /// Subcommands of the command-line contract that this build does not provide yet.
 const PLANNED: &[(&str, &str)] = &[
-    ("helm", "pHelmIvP-like helm"),
-    ("sense", "pSectorSense stand-in"),
     ("run", "fast in-process missions"),
     ("train", "cooperative coevolution"),
     ("sweep", "zero-shot weight sweep"),
