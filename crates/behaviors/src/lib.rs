@@ -16,6 +16,7 @@
 
 pub mod behavior;
 pub mod bhv;
+pub mod check_registry;
 pub mod contact_state;
 pub mod cpa;
 pub mod extrapolation;
@@ -32,6 +33,7 @@ pub mod sensor;
 pub mod waypoint_engine;
 
 pub use behavior::{Behavior, BehaviorCore, HelmContext, ParamError};
+pub use check_registry::CheckRegistry;
 pub use contact_state::{ContactState, Pose};
 pub use cpa::CpaEngine;
 pub use extrapolation::{ContactFix, LinearExtrapolator};

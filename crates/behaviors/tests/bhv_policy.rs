@@ -170,9 +170,12 @@ fn every_network_file_of_the_mission_loads_and_decides() {
 }
 
 /// The coupled rows of zaic_golden.csv: (course summit, speed summit) -> (course, speed, value).
-fn coupled_golden() -> Vec<((f64, f64), Vec<(i32, i32, f64)>)> {
+type Summit = (f64, f64);
+type GridValues = Vec<(i32, i32, f64)>;
+
+fn coupled_golden() -> Vec<(Summit, GridValues)> {
     let text = read(&learn().join("golden/zaic_golden.csv"));
-    let mut out: Vec<((f64, f64), Vec<(i32, i32, f64)>)> = Vec::new();
+    let mut out: Vec<(Summit, GridValues)> = Vec::new();
     for line in text.lines() {
         let f: Vec<&str> = line.split(',').collect();
         if f[0] != "coupled" {

@@ -340,7 +340,8 @@ fn every_policy_variant_builds_with_the_standard_registry() {
     let net = data_dir()
         .join("moos-ivp-learn/missions/alpha_learn/net-bv/2025_09_09/neural_network_abe1.csv");
     let net = net.display().to_string();
-    let variants: [(&str, Vec<(&str, &str)>, &str); 4] = [
+    type Variant<'a> = (&'a str, Vec<(&'a str, &'a str)>, &'a str);
+    let variants: [Variant<'_>; 4] = [
         ("NeuralNetwork", vec![("NEURAL_NETWORK_CONFIG", net.as_str())], "neural_network_bhv1"),
         (
             "NeuralNetwork",

@@ -1,10 +1,16 @@
 //! `mmocic check | nsplug` (cli.md, "Mission files").
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use behaviors::helm::HelmConfig;
+use behaviors::CheckRegistry;
 use clap::Parser;
-use mission_files::check::{check_file, has_errors, CheckOptions};
+use ivp_functions::IvPDomain;
+use mission_files::check::{check_file, has_errors, looks_like_template, CheckOptions, FileKind};
+use mission_files::moos::{MoosFile, ReadOptions};
+use mission_files::nsplug::Nsplug;
+use mission_files::{Diagnostic, Location};
 
 /// Parse and validate .moos and .bhv files (nsplug macros expanded when present).
 #[derive(Debug, Parser)]
@@ -44,8 +50,18 @@ pub fn check(args: &[String]) -> anyhow::Result<ExitCode> {
     if files.is_empty() {
         anyhow::bail!("no file to check (usage: mmocic check [--syntax] [VAR=VAL ...] FILE ...)");
     }
-    let opts =
-        CheckOptions { syntax_only: a.syntax, macros, paths: a.paths, behaviors: None, apps: None };
+    // Behavior types and parameters are validated by the helm's own behaviors (over the
+    // mission's default domain unless a pHelmIvP block names one).
+    let registry = CheckRegistry::standard();
+    let opts = CheckOptions {
+        syntax_only: a.syntax,
+        macros: macros.clone(),
+        paths: a.paths.clone(),
+        behaviors: Some(&registry),
+        apps: None,
+    };
+    let given: Vec<PathBuf> = files.iter().map(|f| canonical(f)).collect();
+    let mut followed: Vec<PathBuf> = Vec::new();
     let mut any_error = false;
     for f in &files {
         let diags = check_file(f, &opts);
@@ -54,8 +70,110 @@ pub fn check(args: &[String]) -> anyhow::Result<ExitCode> {
         }
         any_error |= has_errors(&diags);
         tracing::debug!(file = %f.display(), problems = diags.len(), "checked");
+        if a.syntax || FileKind::of(f) != Some(FileKind::Moos) || has_errors(&diags) {
+            continue;
+        }
+        // The .bhv files a pHelmIvP block names, checked over that helm's domain.
+        for target in helm_behavior_files(f, &macros, &a.paths) {
+            match target {
+                HelmBhv::Missing(d) => println!("{d}"),
+                HelmBhv::File(path, domain) => {
+                    let key = canonical(&path);
+                    if given.contains(&key) || followed.contains(&key) {
+                        continue;
+                    }
+                    followed.push(key);
+                    let reg = registry.with_domain(domain);
+                    let o = CheckOptions {
+                        syntax_only: false,
+                        macros: macros.clone(),
+                        paths: a.paths.clone(),
+                        behaviors: Some(&reg),
+                        apps: None,
+                    };
+                    let diags = check_file(&path, &o);
+                    for d in &diags {
+                        println!("{d}");
+                    }
+                    any_error |= has_errors(&diags);
+                    tracing::debug!(file = %path.display(), problems = diags.len(), "checked (behaviors of pHelmIvP)");
+                }
+            }
+        }
     }
     Ok(if any_error { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+}
+
+fn canonical(p: &Path) -> PathBuf {
+    std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())
+}
+
+/// A `behaviors = FILE` of a pHelmIvP block.
+enum HelmBhv {
+    /// The file (relative names are relative to the .moos file's folder, where pHelmIvP is
+    /// launched) and the helm's domain.
+    File(PathBuf, IvPDomain),
+    /// The file does not exist (a warning: launch scripts often generate it).
+    Missing(Diagnostic),
+}
+
+/// The behavior files named by the pHelmIvP block of `moos` (after nsplug with `macros` when
+/// the file is a template). Problems of the .moos file itself were already reported.
+fn helm_behavior_files(moos: &Path, macros: &[String], paths: &[String]) -> Vec<HelmBhv> {
+    let Ok(bytes) = std::fs::read(moos) else { return Vec::new() };
+    let text = String::from_utf8_lossy(&bytes).into_owned();
+    let dir = moos.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut expansion = None;
+    let source = if looks_like_template(&text, FileKind::Moos) || !macros.is_empty() {
+        let mut n = Nsplug::new().with_base_dir(dir);
+        for m in macros {
+            n.define_arg(m);
+        }
+        for p in paths {
+            n.add_path(p);
+        }
+        match n.expand_str(&text, moos) {
+            Ok(e) => {
+                let t = e.to_text();
+                expansion = Some(e);
+                t
+            }
+            Err(_) => return Vec::new(),
+        }
+    } else {
+        text
+    };
+    let opts = ReadOptions { use_env: true, ..ReadOptions::default() };
+    let (file, _) = MoosFile::parse_diagnostics(&source, moos, &opts);
+    let Some(pc) = file.process_config("pHelmIvP") else { return Vec::new() };
+    let cfg = HelmConfig::from_process_config(pc);
+    let domain = if cfg.domain.is_empty() {
+        behaviors::check_registry::default_domain()
+    } else {
+        cfg.domain.clone()
+    };
+    let mut out = Vec::new();
+    for e in pc.get_all("behaviors") {
+        let name = e.spaced.trim();
+        if name.is_empty() {
+            continue;
+        }
+        let path = if Path::new(name).is_absolute() { PathBuf::from(name) } else { dir.join(name) };
+        if path.is_file() {
+            out.push(HelmBhv::File(path, domain.clone()));
+        } else {
+            let loc = match &expansion {
+                Some(x) => x.remap(&e.location),
+                None => e.location.clone(),
+            };
+            let loc = Location::new(moos, loc.line, loc.col);
+            out.push(HelmBhv::Missing(Diagnostic::warning(
+                loc,
+                format!("behaviors file '{}' not found; not checked", path.display()),
+            )));
+        }
+    }
+    out
 }
 
 /// `mmocic nsplug IN OUT [VAR=VAL ...] [--path DIR ...] [-f]`: drop-in for MOOS-IvP's nsplug
