@@ -436,3 +436,83 @@ fn collisions_app_counts_as_the_detector() {
     assert_eq!(all.len(), want_all.len());
     assert!(all.iter().any(|(v, _)| v == "UCD_REPORT"));
 }
+
+/// Every `--example` block is a valid configuration of its app: it parses, has no unknown
+/// keys, and the app starts with it.
+#[test]
+fn example_blocks_configure_their_apps() {
+    use mission_files::config::extract_strict;
+    use missions::apps::{bridge, collisions, comms, contacts, pid, report, rescue, sim};
+    let swim = common::data_dir().join("moos-ivp-learn/missions/alpha_learn/mit_00.txt");
+    let check = |name: &str, text: String| -> MoosFile {
+        let text =
+            text.replace("swim_file = mit_00.txt", &format!("swim_file = {}", swim.display()));
+        let f = mission(&format!("{VEHICLE}{text}"));
+        assert!(f.process_config(name).is_some(), "{name}: {text}");
+        f
+    };
+    let f = check("uSimMarineV22", sim::example_block());
+    let b = f.process_config("uSimMarineV22").expect("block");
+    extract_strict::<sim::SimAppConfig>(b).expect("sim example strict");
+    let f = check("pMarinePIDV22", pid::example_block());
+    extract_strict::<pid::PidAppConfig>(f.process_config("pMarinePIDV22").expect("b"))
+        .expect("pid example strict");
+    let f = check("pNodeReporter", report::example_block());
+    extract_strict::<ReporterConfig>(f.process_config("pNodeReporter").expect("b"))
+        .expect("report example strict");
+    let f = check("pContactMgrV20", contacts::example_block());
+    extract_strict::<contacts::ContactsConfig>(f.process_config("pContactMgrV20").expect("b"))
+        .expect("contacts example strict");
+    let f = check("uFldNodeComms", comms::example_block());
+    extract_strict::<comms::CommsAppConfig>(f.process_config("uFldNodeComms").expect("b"))
+        .expect("comms example strict");
+    let f = check("uFldRescueMgr", rescue::example_block());
+    extract_strict::<rescue::RescueAppConfig>(f.process_config("uFldRescueMgr").expect("b"))
+        .expect("rescue example strict");
+    let mut c = core(
+        RescueApp::new(MissionContext::from_file(Some(&f)).expect("ctx")),
+        &f,
+        "uFldRescueMgr",
+        0.0,
+    );
+    assert!(notes(c.tick(0.25, None)).iter().any(|(v, _)| v == "RESCUE_REGION"));
+    let f = check("uFldCollisionDetect", collisions::example_block());
+    extract_strict::<collisions::CollisionsAppConfig>(
+        f.process_config("uFldCollisionDetect").expect("b"),
+    )
+    .expect("collisions example strict");
+    // (Run in a vehicle community on its own port: the short form leaves this mission's DB.)
+    let f = check("pMOOSBridge", format!("ServerPort = 9001\n{}", bridge::example_block()));
+    let cfg =
+        bridge::BridgeConfig::from_mission(Some(&f), f.process_config("pMOOSBridge").expect("b"))
+            .expect("bridge example");
+    assert_eq!(cfg.routes.len(), 3, "{:?}", cfg.routes);
+    // And each app starts with its example.
+    core(
+        SimMoosApp::new(MissionContext::default()),
+        &check("uSimMarineV22", sim::example_block()),
+        "uSimMarineV22",
+        0.0,
+    );
+    core(PidApp::new(), &check("pMarinePIDV22", pid::example_block()), "pMarinePIDV22", 0.0);
+    let f = check("pContactMgrV20", contacts::example_block());
+    core(
+        ContactsApp::new(MissionContext::from_file(Some(&f)).expect("ctx")),
+        &f,
+        "pContactMgrV20",
+        0.0,
+    );
+    let f = check("uFldNodeComms", comms::example_block());
+    core(
+        CommsApp::new(MissionContext::from_file(Some(&f)).expect("ctx")),
+        &f,
+        "uFldNodeComms",
+        0.0,
+    );
+    core(
+        CollisionsApp::new(),
+        &check("uFldCollisionDetect", collisions::example_block()),
+        "uFldCollisionDetect",
+        0.0,
+    );
+}

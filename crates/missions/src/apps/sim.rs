@@ -85,7 +85,8 @@ impl FromProcessConfig for SimAppConfig {
                     _ => false,
                 };
                 if !ok {
-                    r.error_at(e, format!("{k}: {:?} is not an accepted value", e.value));
+                    // As the original: a value the map refuses is reported and ignored.
+                    r.warn_at(e, format!("{k}: {:?} is not accepted, ignored", e.value));
                 }
             }
         }
@@ -382,7 +383,7 @@ pub fn example_block() -> String {
          thrust_reflect = false\n  \
          max_speed     = {}\n  \
          max_rudder_degs_per_sec = {}\n  \
-         turn_spd_map_full_speed = 1\n  turn_spd_map_null_speed = 0\n  \
+         turn_spd_map_full_speed = 1\n  //turn_spd_map_null_speed = 0.5  (must be > 0)\n  \
          turn_spd_map_full_rate  = 100\n  turn_spd_map_null_rate  = 0\n  \
          rotate_speed  = {}\n  drift_x = {}\n  drift_y = {}\n  //drift_vector = 45,0.5\n  \
          buoyancy_rate = {}\n  max_depth_rate = {}\n  max_depth_rate_speed = {}\n  \
