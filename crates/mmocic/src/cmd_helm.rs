@@ -101,6 +101,7 @@ Arguments:
 Options:
   --alias=NAME      run under this MOOS name and read this ProcessConfig block
   --strict          refuse to start (exit 1) instead of running MALCONFIG
+  --verbose=SETTING accepted for pHelmIvP compatibility (terminal output only; ignored)
   --example, -e     print an example ProcessConfig block
   --interface, -i   print the subscriptions and publications
   --help, -h        this text
@@ -153,6 +154,8 @@ pub fn helm(args: &[String]) -> anyhow::Result<ExitCode> {
     for a in args {
         if a == "--strict" {
             strict = true;
+        } else if a.starts_with("--verbose=") {
+            // pHelmIvP's terminal verbosity; this helm reports through stderr logging only.
         } else if !a.starts_with('-') && a.ends_with(".bhv") {
             opts.extra_bhv_files.push(PathBuf::from(&a));
         } else if is_macro_word(&a) {
@@ -219,4 +222,37 @@ pub fn sense(args: &[String]) -> anyhow::Result<ExitCode> {
     };
     let geo = Geodesy::new(origin("LatOrigin")?, origin("LongOrigin")?);
     run(SenseApp::new(geo), settings, block)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn words(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn flags_and_words() {
+        match common_flags(&words(&["m.moos", "--alias=helm2"]), "H", "E", "I", "pHelmIvP") {
+            Action::Run(a) => {
+                assert_eq!(a, words(&["m.moos", "--moos_app_name=helm2", "--moos_name=helm2"]))
+            }
+            Action::Print(_) => panic!("expected a run"),
+        }
+        for (flag, want) in [("-e", "E"), ("--interface", "I"), ("--help", "H")] {
+            match common_flags(&words(&["m.moos", flag]), "H", "E", "I", "pHelmIvP") {
+                Action::Print(s) => assert_eq!(s, want),
+                Action::Run(_) => panic!("expected a print for {flag}"),
+            }
+        }
+        assert!(is_macro_word("VNAME=abe") && is_macro_word("SPD="));
+        assert!(!is_macro_word("--moos_port=9000") && !is_macro_word("m.moos"));
+        assert!(!is_macro_word("a b=c"));
+        let l = Launch::from_args("pHelmIvP", &words(&["m.moos", "pHelmIvP_abe"])).expect("args");
+        assert_eq!(l.app_name, "pHelmIvP_abe");
+        assert!(check_extra(&l, "helm").is_ok());
+        let l = Launch::from_args("pHelmIvP", &words(&["--nope"])).expect("args");
+        assert!(check_extra(&l, "helm").is_err());
+    }
 }
