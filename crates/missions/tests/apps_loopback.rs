@@ -268,3 +268,205 @@ async fn bridge_forwards_between_three_communities() {
         h.close(Duration::from_millis(500)).await;
     }
 }
+
+/// Starts `app` on the harness against `path`'s DB; returns its stop switch and task.
+fn start_app<A: moos_bridge::app::MoosApp + 'static>(
+    app: A,
+    path: &std::path::Path,
+    name: &str,
+) -> (oneshot::Sender<()>, tokio::task::JoinHandle<Result<(), moos_bridge::app::AppError>>) {
+    let launch = Launch::from_args(name, &[path.display().to_string()]).expect("args");
+    let (settings, block) = launch.load().expect("settings");
+    let (tx, rx) = oneshot::channel::<()>();
+    let task = tokio::spawn(async move {
+        run_app(app, settings, block, async move {
+            let _ = rx.await;
+        })
+        .await
+        .map(|_| ())
+    });
+    (tx, task)
+}
+
+async fn stop_app(
+    stop: oneshot::Sender<()>,
+    task: tokio::task::JoinHandle<Result<(), moos_bridge::app::AppError>>,
+) {
+    let _ = stop.send(());
+    timeout(WAIT, task).await.expect("app stops in time").expect("join").expect("clean stop");
+}
+
+fn text_of(m: &Message) -> String {
+    String::from_utf8_lossy(&m.sval).into_owned()
+}
+
+fn header(port: u16, community: &str) -> String {
+    format!(
+        "ServerHost = 127.0.0.1\nServerPort = {port}\nCommunity = {community}\n\
+         LatOrigin = 42.358436\nLongOrigin = -71.087448\n\n"
+    )
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn shoreside_apps_over_the_db() {
+    use missions::apps::collisions::CollisionsApp;
+    use missions::apps::comms::CommsApp;
+    use missions::apps::rescue::RescueApp;
+    let db = Db::start("shoreside", 1.0).await;
+    let swim = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
+        .join("moos-ivp-learn/missions/alpha_learn/mit_00.txt");
+    assert!(swim.exists(), "{} missing", swim.display());
+    let text = format!(
+        "{}ProcessConfig = uFldNodeComms\n{{\n  AppTick = 10\n  comms_range = 500\n}}\n\n\
+         ProcessConfig = uFldRescueMgr\n{{\n  AppTick = 10\n  swim_file = {}\n  \
+         rescue_rng_min = 3\n  rescue_rng_max = 5\n  rescue_rng_pd = 1.0\n}}\n\n\
+         ProcessConfig = uFldCollisionDetect\n{{\n  AppTick = 20\n  collision_range = 4\n  \
+         near_miss_range = 8\n  collision_flag = COLLISION = $CPA\n}}\n",
+        header(db.port, "shoreside"),
+        swim.display()
+    );
+    let path = temp_mission("shoreside.moos", &text);
+    let ctx = MissionContext::from_file(Some(&MoosFile::read(&path).expect("m"))).expect("ctx");
+    let (s1, t1) = start_app(CommsApp::new(ctx.clone()), &path, "uFldNodeComms");
+    let (s2, t2) = start_app(RescueApp::new(ctx), &path, "uFldRescueMgr");
+    let (s3, t3) = start_app(CollisionsApp::new(), &path, "uFldCollisionDetect");
+    let (h, mut mail) = client(db.port, "test_vehicles", 1.0).await;
+    for v in ["NODE_REPORT_ABE2", "RESCUED_SWIMMER", "COLLISION", "COLLISION_TOTAL"] {
+        h.register(v, 0.0).expect("register");
+    }
+
+    // uFldNodeComms relays abe1's report to abe2.
+    let report = |name: &str, x: f64, y: f64| {
+        format!("NAME={name},X={x},Y={y},SPD=1,HDG=90,TYPE=KAYAK,TIME={}", h.moos_time())
+    };
+    let m = wait_for(
+        &mut mail,
+        |m| m.key.as_ref() == b"NODE_REPORT_ABE2",
+        || {
+            let _ = h.notify("NODE_REPORT", report("abe1", 10.0, 0.0).as_str());
+            let _ = h.notify("NODE_REPORT", report("abe2", 30.0, 0.0).as_str());
+        },
+    )
+    .await;
+    assert!(text_of(&m).starts_with("NAME=abe1,X=10,Y=0"), "{}", text_of(&m));
+
+    // uFldRescueMgr: abe1 next to p01 (64.7, -39.7) asks for a rescue.
+    let m = wait_for(
+        &mut mail,
+        |m| m.key.as_ref() == b"RESCUED_SWIMMER",
+        || {
+            let _ = h.notify("NODE_REPORT", report("abe1", 63.0, -38.0).as_str());
+            let _ = h.notify("RESCUE_REQUEST", "vname=abe1");
+        },
+    )
+    .await;
+    assert!(text_of(&m).ends_with(", finder=abe1"), "{}", text_of(&m));
+
+    // uFldCollisionDetect: abe3 passes 2 m from a stationary abe4 (after a 2 m opening swing).
+    let mut step = 0usize;
+    let mut last = Instant::now() - Duration::from_secs(1);
+    let m = wait_for(
+        &mut mail,
+        |m| m.key.as_ref() == b"COLLISION_TOTAL" && m.dval >= 1.0,
+        || {
+            if last.elapsed() < Duration::from_millis(60) {
+                return;
+            }
+            last = Instant::now();
+            let k = step.min(80);
+            step += 1;
+            let x = if k < 5 { 25.0 + 0.5 * k as f64 } else { 27.0 - 0.8 * (k - 5) as f64 };
+            let _ = h.notify("NODE_REPORT", report("abe4", 200.0, 200.0).as_str());
+            let _ = h.notify("NODE_REPORT", report("abe3", 200.0 + x, 202.0).as_str());
+        },
+    )
+    .await;
+    assert_eq!(m.dval, 1.0);
+
+    stop_app(s1, t1).await;
+    stop_app(s2, t2).await;
+    stop_app(s3, t3).await;
+    h.close(Duration::from_millis(300)).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn vehicle_apps_over_the_db() {
+    use missions::apps::contacts::ContactsApp;
+    use missions::apps::pid::PidApp;
+    use missions::CbfApp;
+    let db = Db::start("abe1", 1.0).await;
+    let text = format!(
+        "{}ProcessConfig = pContactMgrV20\n{{\n  AppTick = 10\n  hold_alerts_for_helm = true\n}}\n\n\
+         ProcessConfig = pMarinePIDV22\n{{\n  AppTick = 10\n  active_start = true\n  \
+         simulation = true\n  depth_control = false\n  yaw_pid_kp = 0.9\n  speed_pid_kp = 1.0\n  \
+         speed_pid_integral_limit = 0.07\n}}\n\n\
+         ProcessConfig = pCBF\n{{\n  AppTick = 10\n  stale_thresh = 100\n  \
+         own_control_stale_thresh = 100\n  state_window_size = 100\n  input_window_size = 100\n}}\n",
+        header(db.port, "abe1")
+    );
+    let path = temp_mission("vehicle_apps.moos", &text);
+    let ctx = MissionContext::from_file(Some(&MoosFile::read(&path).expect("m"))).expect("ctx");
+    let (s1, t1) = start_app(ContactsApp::new(ctx.clone()), &path, "pContactMgrV20");
+    let (s2, t2) = start_app(PidApp::new(), &path, "pMarinePIDV22");
+    let (s3, t3) = start_app(CbfApp::new(ctx.community.clone()), &path, "pCBF");
+    let (h, mut mail) = client(db.port, "test_helm", 1.0).await;
+    for v in ["CONTACT_INFO", "DESIRED_THRUST", "DESIRED_RUDDER", "VIEW_CIRCLE"] {
+        h.register(v, 0.0).expect("register");
+    }
+    let own = |h: &ClientHandle| {
+        let _ = h.notify("NAV_X", 0.0);
+        let _ = h.notify("NAV_Y", 0.0);
+        let _ = h.notify("NAV_HEADING", 0.0);
+        let _ = h.notify("NAV_SPEED", 0.0);
+    };
+
+    // pContactMgrV20: ben 25 m ahead, head-on → the alert's on-flag.
+    let req = "id=avd, var=CONTACT_INFO, val=\"name=$[VNAME] # contact=$[VNAME]\", \
+               alert_range=20, cpa_range=30";
+    let m = wait_for(
+        &mut mail,
+        |m| m.key.as_ref() == b"CONTACT_INFO",
+        || {
+            own(&h);
+            let _ = h.notify("IVPHELM_STATE", "DRIVE");
+            let _ = h.notify("BCM_ALERT_REQUEST", req);
+            let rpt =
+                format!("NAME=ben,X=0,Y=25,SPD=1.2,HDG=180,TYPE=KAYAK,TIME={}", h.moos_time());
+            let _ = h.notify("NODE_REPORT", rpt.as_str());
+        },
+    )
+    .await;
+    assert_eq!(text_of(&m), "name=ben # contact=ben");
+
+    // pMarinePIDV22: desired 90° and 1.2 m/s from rest at heading 0 → thrust up, rudder to
+    // starboard.
+    let m = wait_for(
+        &mut mail,
+        |m| m.key.as_ref() == b"DESIRED_RUDDER" && m.dval > 0.0,
+        || {
+            own(&h);
+            let _ = h.notify("DESIRED_HEADING", 90.0);
+            let _ = h.notify("DESIRED_SPEED", 1.2);
+        },
+    )
+    .await;
+    assert!(m.dval <= 100.0);
+
+    // pCBF: a nominal input is published as DESIRED_* with its safety circle.
+    let m = wait_for(
+        &mut mail,
+        |m| m.key.as_ref() == b"VIEW_CIRCLE",
+        || {
+            own(&h);
+            let _ = h.notify("DESIRED_THRUST_PRECBF", 40.0);
+            let _ = h.notify("DESIRED_RUDDER_PRECBF", 0.0);
+        },
+    )
+    .await;
+    assert!(text_of(&m).contains("label=cbf_abe1"), "{}", text_of(&m));
+
+    stop_app(s1, t1).await;
+    stop_app(s2, t2).await;
+    stop_app(s3, t3).await;
+    h.close(Duration::from_millis(300)).await;
+}
