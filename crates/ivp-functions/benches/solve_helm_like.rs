@@ -9,7 +9,7 @@
 //! * `solve_dfs`, `reference_moos_emulation`: the same decision by the pruned depth-first
 //!   search and by the faithful emulation of MOOS-IvP's solver, for comparison.
 
-use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::{black_box, criterion_group, BatchSize, Criterion};
 use ivp_functions::builders::{couple, AofNative, Reflector, ZaicPeak};
 use ivp_functions::{IvPDomain, IvPFunction, IvPProblem};
 
@@ -136,4 +136,42 @@ criterion_group! {
     config = Criterion::default().sample_size(30);
     targets = bench
 }
-criterion_main!(benches);
+
+/// `IVP_PROFILE=<phase>[:<iterations>]` runs one phase a fixed number of times without
+/// criterion (for `valgrind --tool=callgrind`, whose instruction counts are repeatable on a
+/// loaded machine). Phases: `build` (the 13 functions), `solve`, `build_and_solve`, `dfs`.
+fn profile(spec: &str) {
+    let (phase, n) = match spec.split_once(':') {
+        Some((p, n)) => (p, n.parse::<usize>().unwrap_or(10)),
+        None => (spec, 10),
+    };
+    let dom = domain();
+    let funcs = functions(&dom);
+    let mut problem = IvPProblem::with_domain(dom.clone());
+    let mut acc = 0.0;
+    for _ in 0..n {
+        match phase {
+            "build" => acc += functions(&dom).len() as f64,
+            "solve" | "dfs" | "build_and_solve" => {
+                let fs = if phase == "build_and_solve" { functions(&dom) } else { funcs.clone() };
+                problem.clear();
+                for f in fs {
+                    problem.add_function(f);
+                }
+                let d = if phase == "dfs" { problem.solve_dfs() } else { problem.solve() };
+                acc += d.unwrap().utility;
+            }
+            other => panic!("unknown IVP_PROFILE phase '{other}'"),
+        }
+    }
+    println!("{phase} x{n}: {acc}");
+}
+
+fn main() {
+    if let Ok(spec) = std::env::var("IVP_PROFILE") {
+        profile(&spec);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -165,6 +165,24 @@ impl IvPBox {
         Ok(Self { dim: dim as u8, degree, bnd, w })
     }
 
+    /// An inclusive box `[lo[d], hi[d]]` with the given weights, for builders whose boxes are
+    /// valid by construction (`lo[d] <= hi[d]`, `lo.len() == hi.len() <= MAX_DIM`, degree 0
+    /// or 1, `degree * dim + 1` weights); checked only in debug builds.
+    #[inline]
+    pub(crate) fn incl_unchecked(lo: &[i32], hi: &[i32], degree: u8, wts: &[f64]) -> Self {
+        let dim = lo.len();
+        debug_assert!(dim <= MAX_DIM && hi.len() == dim && degree <= 1);
+        debug_assert_eq!(wts.len(), usize::from(degree) * dim + 1);
+        debug_assert!((0..dim).all(|d| lo[d] <= hi[d]));
+        let mut bnd = [ZERO_BOUND; MAX_DIM];
+        for d in 0..dim {
+            bnd[d] = Bound::incl(lo[d], hi[d]);
+        }
+        let mut w = [0.0; MAX_DIM + 1];
+        w[..wts.len()].copy_from_slice(wts);
+        Self { dim: dim as u8, degree, bnd, w }
+    }
+
     /// The whole-domain box with zero weights (MOOS-IvP `domainToBox`), degree 1.
     pub fn universe(domain: &crate::domain::IvPDomain) -> Result<Self, BoxError> {
         let dim = domain.size();

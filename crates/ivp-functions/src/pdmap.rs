@@ -311,6 +311,32 @@ impl PdMap {
         })
     }
 
+    /// A piece map from pieces known to be valid for `domain` (right dimension, inside the
+    /// index range) and a gel box of the domain's dimension, as builders produce them; with
+    /// the `(min_wt, max_wt)` the builder computed exactly as [`min_max`](Self::min_max) would.
+    pub(crate) fn from_valid_parts(
+        domain: IvPDomain,
+        boxes: Vec<IvPBox>,
+        gel_hi: Vec<i32>,
+        minmax: Option<(f64, f64)>,
+    ) -> PdMap {
+        debug_assert_eq!(gel_hi.len(), domain.size());
+        debug_assert!(boxes.iter().all(|b| b.dim() == domain.size()
+            && (0..b.dim())
+                .all(|d| b.bound(d).lo >= 0 && b.bound(d).hi < domain.points(d) as i32)));
+        debug_assert!(minmax.is_none_or(|mm| mm.0.to_bits() == scan_min_max(&boxes).0.to_bits()
+            && mm.1.to_bits() == scan_min_max(&boxes).1.to_bits()));
+        PdMap {
+            domain,
+            boxes,
+            gel_hi,
+            grid: OnceLock::new(),
+            items: OnceLock::new(),
+            minmax,
+            finite_vals: false,
+        }
+    }
+
     /// The domain.
     #[inline]
     pub fn domain(&self) -> &IvPDomain {

@@ -311,25 +311,14 @@ impl Reflector {
         aof: &A,
         normalize: bool,
     ) -> Result<IvPFunction, BuildError> {
-        let (pieces, gel_hi) = self.create(aof)?;
-        let dim = self.domain.size();
-        let mut boxes = Vec::with_capacity(pieces.len());
-        let mut bounds = Vec::with_capacity(dim);
-        for i in 0..pieces.len() {
-            bounds.clear();
-            let (lo, hi) = (pieces.lo(i), pieces.hi(i));
-            for d in 0..dim {
-                bounds.push(Bound::incl(lo[d], hi[d]));
-            }
-            let w = &pieces.wts[i * pieces.wtc..(i + 1) * pieces.wtc];
-            let b = IvPBox::from_slices(&bounds, self.degree, w)
-                .map_err(|e| BuildError::Core { builder: B, reason: e.to_string() })?;
-            boxes.push(b);
-        }
         let core =
             |e: crate::pdmap::PdMapError| BuildError::Core { builder: B, reason: e.to_string() };
-        let mut map = PdMap::new(self.domain.clone(), boxes).map_err(core)?;
-        map.set_gel_box(gel_hi).map_err(core)?;
+        let mut map = if self.uniform_only() {
+            self.create_uniform(aof)?
+        } else {
+            let (pieces, gel_hi) = self.create(aof)?;
+            self.pieces_to_map(pieces, gel_hi).map_err(core)?
+        };
         if normalize {
             map.normalize(0.0, 100.0);
         }
@@ -343,21 +332,50 @@ impl Reflector {
         Ok(IvPFunction::new(map))
     }
 
-    /// The number of pieces [`build`](Self::build) would produce (MOOS-IvP `create()`'s
-    /// return value).
-    pub fn create_count<A: Aof + ?Sized>(&self, aof: &A) -> Result<usize, BuildError> {
-        Ok(self.create(aof)?.0.len())
+    /// Pieces of the general path into a map with the given gel box.
+    fn pieces_to_map(
+        &self,
+        pieces: Pieces,
+        gel_hi: Vec<i32>,
+    ) -> Result<PdMap, crate::pdmap::PdMapError> {
+        let dim = self.domain.size();
+        let mut boxes = Vec::with_capacity(pieces.len());
+        let mut bounds = Vec::with_capacity(dim);
+        for i in 0..pieces.len() {
+            bounds.clear();
+            let (lo, hi) = (pieces.lo(i), pieces.hi(i));
+            for d in 0..dim {
+                bounds.push(Bound::incl(lo[d], hi[d]));
+            }
+            let w = &pieces.wts[i * pieces.wtc..(i + 1) * pieces.wtc];
+            boxes.push(IvPBox::from_slices(&bounds, self.degree, w)?);
+        }
+        let mut map = PdMap::new(self.domain.clone(), boxes)?;
+        map.set_gel_box(gel_hi)?;
+        Ok(map)
     }
 
-    fn create<A: Aof + ?Sized>(&self, aof: &A) -> Result<(Pieces, Vec<i32>), BuildError> {
+    /// True if only the uniform stage applies (no plateau / basin, no refine pair, no smart
+    /// refinement, no auto peak): the common behavior case, built by
+    /// [`create_uniform`](Self::create_uniform).
+    fn uniform_only(&self) -> bool {
+        let p = &self.params;
+        p.plateaus.is_empty()
+            && p.basins.is_empty()
+            && p.refine_regions.len().min(p.refine_pieces.len()) == 0
+            && p.smart_amount == 0
+            && p.smart_percent == 0
+            && !p.auto_peak
+    }
+
+    /// Stage 1 layout: point counts, tile edge lengths (capped at the point counts), gel box
+    /// and tile count.
+    fn uniform_layout(&self) -> Result<Layout, BuildError> {
         let p = &self.params;
         let dom = &self.domain;
         let dim = dom.size();
         let points: Vec<i32> = (0..dim).map(|d| dom.points(d) as i32).collect();
         validate(p, &points)?;
-        let universe = IBox { lo: vec![0; dim], hi: points.iter().map(|&n| n - 1).collect() };
-
-        // Stage 1: uniform pieces.
         let edge_raw = match &p.uniform_piece {
             Some(e) => e.clone(),
             None => gen_unif_box(&points, p.uniform_amount),
@@ -365,7 +383,7 @@ impl Reflector {
         let gel = p.uniform_grid.clone().unwrap_or_else(|| edge_raw.clone());
         // Native lengths may exceed the point count; tiling with the capped length is identical.
         let edge: Vec<i32> = edge_raw.iter().zip(&points).map(|(&e, &n)| e.min(n)).collect();
-        let mut gel_hi: Vec<i32> = gel.iter().map(|&g| g - 1).collect();
+        let gel_hi: Vec<i32> = gel.iter().map(|&g| g - 1).collect();
         // Deviation guard: MOOS-IvP would try to allocate any number of pieces; we refuse more
         // than MAX_PIECES instead of aborting on allocation failure.
         let tiles: u64 = (0..dim)
@@ -377,6 +395,79 @@ impl Reflector {
                 reason: format!("{tiles} uniform pieces requested (limit {MAX_PIECES})"),
             });
         }
+        Ok(Layout { points, edge, gel_hi, tiles })
+    }
+
+    /// [`create`](Self::create) for [`uniform_only`](Self::uniform_only) parameters, straight
+    /// into the piece map: the same tiles in the same order, fitted in that order with the
+    /// same samples and arithmetic (so the same AOF calls and the same bits), without the
+    /// intermediate piece list, and with the map's min/max recorded on the way.
+    fn create_uniform<A: Aof + ?Sized>(&self, aof: &A) -> Result<PdMap, BuildError> {
+        let Layout { points, edge, gel_hi, tiles } = self.uniform_layout()?;
+        let dom = &self.domain;
+        let dim = dom.size();
+        let total = tiles as usize;
+        let tables: Vec<Vec<f64>> =
+            (0..dim).map(|d| (0..dom.points(d)).map(|j| dom.val(d, j)).collect()).collect();
+        let mut reg = Regressor::new(aof, tables, self.degree, self.params.strict_range);
+        let wtc = if self.degree == 0 { 1 } else { dim + 1 };
+        let mut boxes = Vec::with_capacity(total);
+        let mut counts = [0i32; MAX_DIM];
+        let mut t = [0i32; MAX_DIM];
+        for d in 0..dim {
+            counts[d] = (points[d] + edge[d] - 1) / edge[d];
+            t[d] = counts[d] - 1;
+        }
+        let (mut lo, mut hi) = ([0i32; MAX_DIM], [0i32; MAX_DIM]);
+        let mut w = [0.0f64; MAX_DIM + 1];
+        let (mut mn, mut mx) = (0.0f64, 0.0f64);
+        // As push_tiles: walk the generation order (dimension 0 fastest) backwards.
+        for i in 0..total {
+            for d in 0..dim {
+                lo[d] = t[d] * edge[d];
+                hi[d] = (lo[d] + edge[d] - 1).min(points[d] - 1);
+            }
+            reg.fit(&lo[..dim], &hi[..dim], &mut w[..wtc], false);
+            let b = IvPBox::incl_unchecked(&lo[..dim], &hi[..dim], self.degree, &w[..wtc]);
+            // Same comparisons, same order as PdMap::min_max.
+            let (bl, bh) = (b.min_val(), b.max_val());
+            if i == 0 {
+                (mn, mx) = (bl, bh);
+            } else {
+                if bl < mn {
+                    mn = bl;
+                }
+                if bh > mx {
+                    mx = bh;
+                }
+            }
+            boxes.push(b);
+            for d in 0..dim {
+                if t[d] > 0 {
+                    t[d] -= 1;
+                    break;
+                }
+                t[d] = counts[d] - 1;
+            }
+        }
+        tracing::trace!(target: "ivp_functions::builders", pieces = total, evals = reg.evals, "OF_Reflector built (uniform)");
+        let mm = if total == 0 { None } else { Some((mn, mx)) };
+        Ok(PdMap::from_valid_parts(dom.clone(), boxes, gel_hi, mm))
+    }
+
+    /// The number of pieces [`build`](Self::build) would produce (MOOS-IvP `create()`'s
+    /// return value).
+    pub fn create_count<A: Aof + ?Sized>(&self, aof: &A) -> Result<usize, BuildError> {
+        Ok(self.create(aof)?.0.len())
+    }
+
+    fn create<A: Aof + ?Sized>(&self, aof: &A) -> Result<(Pieces, Vec<i32>), BuildError> {
+        let p = &self.params;
+        let dom = &self.domain;
+        let dim = dom.size();
+        // Stage 1: uniform pieces.
+        let Layout { points, edge, mut gel_hi, .. } = self.uniform_layout()?;
+        let universe = IBox { lo: vec![0; dim], hi: points.iter().map(|&n| n - 1).collect() };
         let est: usize =
             (0..dim).map(|d| ((points[d] + edge[d] - 1) / edge[d]) as usize).product::<usize>()
                 + (p.smart_amount as usize).min(1 << 16);
@@ -573,6 +664,14 @@ impl Reflector {
     }
 }
 
+/// Stage 1 layout (see [`Reflector::uniform_layout`]).
+struct Layout {
+    points: Vec<i32>,
+    edge: Vec<i32>,
+    gel_hi: Vec<i32>,
+    tiles: u64,
+}
+
 /// Check typed parameters against the domain before any indexing.
 fn validate(p: &ReflectorParams, points: &[i32]) -> Result<(), BuildError> {
     let dim = points.len();
@@ -683,6 +782,70 @@ fn gen_unif_box(points: &[i32], amount: u32) -> Vec<i32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The direct uniform path gives the general path's pieces, bit for bit, and the same
+    /// AOF calls in the same order.
+    #[test]
+    fn uniform_fast_path_matches_general() {
+        use std::cell::RefCell;
+        let doms = [
+            "x,0,10,11",
+            "course,0,359,360:speed,0,3,31",
+            "course,0,359,360:speed,0,4,41",
+            "a,-5,5,21:b,0,1,3:c,0,2,5",
+        ];
+        let params = [
+            "uniform_piece = discrete @ course:3,speed:3 # uniform_grid = discrete @ course:9,speed:6",
+            "uniform_amount = 60",
+            "uniform_amount = 1",
+            "uniform_amount = 7 # strict_range = false",
+            "uniform_amount = 1000",
+        ];
+        for ds in doms {
+            let dom = IvPDomain::from_moos_string(ds).unwrap();
+            let log = RefCell::new(Vec::new());
+            let aof = AofIndex(|p: &[i32]| {
+                log.borrow_mut().extend_from_slice(p);
+                let mut v = 3.0;
+                for (d, &x) in p.iter().enumerate() {
+                    v += ((f64::from(x) * 0.71 + d as f64).sin() * 17.0).round() * 0.37;
+                }
+                if v.abs() < 1.0 {
+                    0.0
+                } else {
+                    v
+                }
+            });
+            for ps in params {
+                let mut r = Reflector::new(&dom).unwrap();
+                if ds.starts_with("course") || !ps.contains("course") {
+                    r.set_params(ps).unwrap();
+                }
+                for degree in [1u8, 0] {
+                    r.set_degree(degree).unwrap();
+                    assert!(r.uniform_only());
+                    log.borrow_mut().clear();
+                    let fast = r.create_uniform(&aof).unwrap();
+                    let calls_fast = std::mem::take(&mut *log.borrow_mut());
+                    let (pcs, gel) = r.create(&aof).unwrap();
+                    let calls_gen = std::mem::take(&mut *log.borrow_mut());
+                    let general = r.pieces_to_map(pcs, gel).unwrap();
+                    assert_eq!(calls_fast, calls_gen, "{ds} {ps} degree {degree}");
+                    assert_eq!(fast.gel_box(), general.gel_box());
+                    assert_eq!(fast.len(), general.len());
+                    for (a, b) in fast.boxes().iter().zip(general.boxes()) {
+                        assert_eq!(a.bounds(), b.bounds());
+                        let bits = |x: &IvPBox| {
+                            x.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>()
+                        };
+                        assert_eq!(bits(a), bits(b), "{ds} {ps} degree {degree}");
+                    }
+                    let (m1, m2) = (fast.min_max(), general.min_max());
+                    assert_eq!((m1.0.to_bits(), m1.1.to_bits()), (m2.0.to_bits(), m2.1.to_bits()));
+                }
+            }
+        }
+    }
 
     #[test]
     fn unif_box_example() {
