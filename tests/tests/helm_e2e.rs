@@ -227,6 +227,7 @@ async fn helm_app_decisions_equal_the_in_process_helm() {
     }
     t.register("IVPHELM_DOMAIN", 0.0).expect("register");
     t.register("BHV_IPF", 0.0).expect("register");
+    t.register("PHELMIVP_PID", 0.0).expect("register");
     let (stop, task) = spawn_helm(&path);
 
     // Publish the inputs until the helm drives, then collect a few decisions.
@@ -237,6 +238,7 @@ async fn helm_app_decisions_equal_the_in_process_helm() {
     let mut saw_drive = false;
     let mut domain = String::new();
     let mut ipf_from_nn = false;
+    let mut pid: Option<f64> = None;
     let mut tick = tokio::time::interval(Duration::from_millis(100));
     let collected = timeout(WAIT, async {
         loop {
@@ -259,6 +261,7 @@ async fn helm_app_decisions_equal_the_in_process_helm() {
                         b"IVPHELM_STATE" => saw_drive |= m.sval.as_ref() == b"DRIVE",
                         b"IVPHELM_ALLSTOP" => saw_clear |= m.sval.as_ref() == b"clear",
                         b"IVPHELM_DOMAIN" => domain = String::from_utf8_lossy(&m.sval).into(),
+                        b"PHELMIVP_PID" => pid = Some(m.dval),
                         b"BHV_IPF" => ipf_from_nn |= m.source_aux.as_ref().ends_with(b"neural_network_bhv1"),
                         _ => {}
                     }
@@ -279,6 +282,7 @@ async fn helm_app_decisions_equal_the_in_process_helm() {
     // pHelmIvP's reversed domain order (helm.md §2).
     assert_eq!(domain, "speed,0,3,31:course,0,359,360");
     assert!(ipf_from_nn, "BHV_IPF packets of the network behavior, aux naming it");
+    assert_eq!(pid, Some(f64::from(std::process::id())), "PHELMIVP_PID at start-up");
     for (h, s) in &got {
         assert_eq!((*h, *s), (want_hdg, want_spd), "app decision vs in-process helm: {got:?}");
     }

@@ -359,7 +359,11 @@ impl MoosApp for HelmApp {
         let Some(helm) = self.helm.as_mut() else { return Vec::new() };
         if self.connects == 1 {
             let p = helm.start(now);
-            return self.convert(p);
+            // OnStartUp step 1 (helm.md §4): the process id, which the sans-IO helm cannot
+            // know.
+            let mut out = vec![Posting::notify("PHELMIVP_PID", f64::from(std::process::id()))];
+            out.extend(self.convert(p));
+            return out;
         }
         // Reconnection (pHelmIvP's OnConnectToServer): registrations are replayed by the
         // client; the helm re-announces them and re-requests the behavior-file copies.

@@ -12,6 +12,7 @@
 //! * [`contact_mgr`]: pContactMgrV20 (ledger, alerts, retirement, summaries).
 //! * [`termination`]: mission end conditions.
 //! * [`posting`]: the MOOS postings the models emit.
+//! * [`runner`]: the in-process mission runner (`mmocic run`, the trainer's rollouts).
 //! * [`helm_app`], [`sense_app`]: pHelmIvP and pSectorSense as MOOS apps.
 
 #![warn(missing_docs)]
@@ -29,6 +30,7 @@ pub mod pid;
 pub mod plot;
 pub mod posting;
 pub mod rescue;
+pub mod runner;
 pub mod sense_app;
 pub mod sim;
 pub mod swim_file;

@@ -10,6 +10,7 @@ mod cmd_helm;
 mod cmd_ivp;
 mod cmd_launch;
 mod cmd_moos;
+mod cmd_run;
 
 use std::process::ExitCode;
 
@@ -63,12 +64,16 @@ const COMMANDS: &[Command] = &[
     Command { name: "bridge", summary: "pMOOSBridge stand-in", run: cmd_apps::bridge },
     Command { name: "helm", summary: "pHelmIvP-like IvP helm", run: cmd_helm::helm },
     Command { name: "sense", summary: "pSectorSense stand-in", run: cmd_helm::sense },
+    Command {
+        name: "run",
+        summary: "fast in-process missions with the paper's metrics",
+        run: cmd_run::run,
+    },
     Command { name: "launch", summary: "pAntler-like mission launcher", run: cmd_launch::launch },
 ];
 
 /// Subcommands of the command-line contract that this build does not provide yet.
 const PLANNED: &[(&str, &str)] = &[
-    ("run", "fast in-process missions"),
     ("train", "cooperative coevolution"),
     ("sweep", "zero-shot weight sweep"),
     ("plot", "training curves, Pareto fronts, trajectories"),

@@ -1,0 +1,251 @@
+//! The in-process mission runner: whole rescue missions without sockets or threads.
+//!
+//! One mission = N vehicle communities (our sans-IO helm [`behaviors::Helm`] built from the
+//! scenario's `.bhv` templates through nsplug and [`behaviors::BehaviorSet::build`], exactly
+//! as `mmocic helm` builds it; pSectorSense; uSimMarineV22 with its PID, optionally the CBF
+//! filter; pNodeReporter; pContactMgrV20 so that one BHV_AvdColregsV22 is spawned per
+//! contact) and the shoreside (uFldNodeComms, uFldCollisionDetect, uFldRescueMgr with a seeded
+//! RNG, pMissionMonitor), stepped in MOOS-time order on a fixed schedule (see `world`).
+//! A mission ends when every swimmer is rescued, every vehicle is out of bounds, or at the
+//! scenario's time limit.
+//!
+//! ```ignore
+//! use missions::runner::{run_mission, Policy, Scenario};
+//! let sc = Scenario::builtin("train-pav90")?;
+//! // A trainer's team: one network per rescue vehicle, in memory.
+//! let policy = Policy::Networks(team.iter().cloned().map(std::sync::Arc::new).collect());
+//! let r = run_mission(&sc, &policy, seed)?;
+//! let g = r.team_fitness(5.0);           // mmocic.md §9: fraction of swimmers passed < 5 m
+//! let d0 = r.difference_fitness(0, 5.0); // D_k with vehicle 0's positions removed
+//! ```
+//!
+//! * Deterministic: everything random (swimmers, rescue rolls, comms drops, disruptive tours)
+//!   comes from ChaCha8 streams of `seed`; no clocks, no threads, no hash-order iteration.
+//!   [`run_missions`] runs seeds in parallel with rayon and returns them in seed order, so the
+//!   result is the same for any thread count.
+//! * Cheap: a [`Scenario`] is plain data (`Clone + Send + Sync`); [`Policy`] shares networks
+//!   through `Arc`. Everything else is built inside [`run_mission`].
+//! * Trajectories: every rescue vehicle's node-report positions (4 Hz, what the authors'
+//!   trainer logs and scores), with [`MissionResult::team_fitness`] /
+//!   [`MissionResult::difference_fitness`] implementing G and D_k.
+//! * Metrics (cli.md `mmocic run`): swimmers rescued (uFldRescueMgr's rule), time to rescue
+//!   all, total distance of the rescue vehicles, close encounters (< 8 m) and near misses
+//!   (< 4 m) counted by the uFldCollisionDetect monitor on node reports (its *near_miss* and
+//!   *collision* ranks, sim.md §6), rescue vehicles ever out of bounds (outside the region
+//!   buffered by `evaluation_area_offset`, pMissionMonitor's test), and the minimum true
+//!   separation of any two vehicles. The continuous encounter counts are reported alongside.
+
+mod policy;
+pub mod scenario;
+pub(crate) mod world;
+
+use std::path::PathBuf;
+
+use rayon::prelude::*;
+use thiserror::Error;
+
+pub use policy::{InMemoryNeuralNetwork, Policy};
+pub use scenario::{Scenario, ScenarioError, BUILTIN_NAMES};
+
+pub use crate::termination::TerminationCause;
+
+/// Why a mission could not be run.
+#[derive(Debug, Error)]
+pub enum RunError {
+    /// The scenario is inconsistent.
+    #[error("scenario: {0}")]
+    Scenario(String),
+    /// A behavior file does not expand, parse or build.
+    #[error("behaviors: {0}")]
+    Behaviors(String),
+    /// A network could not be loaded.
+    #[error("network {path}: {reason}")]
+    Network {
+        /// File.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// A model refused a message another model produced (a bug, reported not hidden).
+    #[error("model: {0}")]
+    Model(String),
+}
+
+/// One vehicle's recorded path: `(time, x, y)` at every node report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Vehicle name.
+    pub name: String,
+    /// A rescue vehicle (else a disruptive agent).
+    pub rescue: bool,
+    /// `(t, x, y)` samples.
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// Per-vehicle figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleResult {
+    /// Name.
+    pub name: String,
+    /// Rescue vehicle (else disruptive).
+    pub rescue: bool,
+    /// Distance travelled (m, true simulator path).
+    pub distance: f64,
+    /// Ever outside the buffered region.
+    pub out_of_bounds: bool,
+    /// Rescues credited by the rescue manager.
+    pub rescues: u32,
+}
+
+/// The outcome of one mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionResult {
+    /// The mission seed.
+    pub seed: u64,
+    /// Swimmer positions.
+    pub swimmers: Vec<(f64, f64)>,
+    /// Per swimmer (same order): rescued by the end of the mission.
+    pub swimmer_rescued: Vec<bool>,
+    /// Swimmers rescued (uFldRescueMgr).
+    pub rescued: usize,
+    /// `(time, swimmer id, finder)` per rescue.
+    pub rescue_events: Vec<(f64, String, String)>,
+    /// Time of the last rescue if all were rescued.
+    pub time_to_rescue_all: Option<f64>,
+    /// When the mission ended (s after deployment).
+    pub duration: f64,
+    /// Why it ended.
+    pub cause: TerminationCause,
+    /// Total distance of the rescue vehicles (m).
+    pub distance: f64,
+    /// Close encounters (< 8 m): the collision detector's near-miss events.
+    pub close_encounters: u32,
+    /// Near misses (< 4 m): the collision detector's collision events.
+    pub near_misses: u32,
+    /// All encounter events (< 20 m).
+    pub encounters: u32,
+    /// Close encounters by the continuous metric (true positions every simulator step).
+    pub continuous_close_encounters: u32,
+    /// Near misses by the continuous metric.
+    pub continuous_near_misses: u32,
+    /// Rescue vehicles that were ever out of bounds.
+    pub out_of_bounds: usize,
+    /// Smallest true distance between any two vehicles (∞ with one vehicle).
+    pub min_separation: f64,
+    /// Per-vehicle figures (all vehicles, index order).
+    pub vehicles: Vec<VehicleResult>,
+    /// Trajectories of the rescue vehicles (and of the disruptive agents when asked).
+    pub trajectories: Vec<Trajectory>,
+}
+
+impl MissionResult {
+    /// Team fitness G (mmocic.md §9): the fraction of swimmers that some rescue vehicle's
+    /// recorded position came strictly closer than `radius` to.
+    pub fn team_fitness(&self, radius: f64) -> f64 {
+        fitness_without(&self.trajectories, &self.swimmers, None, radius)
+    }
+
+    /// Difference fitness D_k = G(T) − G(T without rescue vehicle `k`'s positions).
+    pub fn difference_fitness(&self, k: usize, radius: f64) -> f64 {
+        self.team_fitness(radius)
+            - fitness_without(&self.trajectories, &self.swimmers, Some(k), radius)
+    }
+}
+
+/// G over the rescue trajectories, leaving out the `skip`-th rescue vehicle.
+pub fn fitness_without(
+    trajectories: &[Trajectory],
+    swimmers: &[(f64, f64)],
+    skip: Option<usize>,
+    radius: f64,
+) -> f64 {
+    if swimmers.is_empty() {
+        return 0.0;
+    }
+    let r2 = radius * radius;
+    let rescue: Vec<&Trajectory> = trajectories.iter().filter(|t| t.rescue).collect();
+    let found = swimmers
+        .iter()
+        .filter(|&&(sx, sy)| {
+            rescue.iter().enumerate().filter(|(i, _)| Some(*i) != skip).any(|(_, t)| {
+                t.points.iter().any(|&(_, x, y)| (x - sx) * (x - sx) + (y - sy) * (y - sy) < r2)
+            })
+        })
+        .count();
+    found as f64 / swimmers.len() as f64
+}
+
+/// Runs one mission of `scenario` with `policy` and `seed`; trajectories of the rescue
+/// vehicles only.
+pub fn run_mission(
+    scenario: &Scenario,
+    policy: &Policy,
+    seed: u64,
+) -> Result<MissionResult, RunError> {
+    world::run(scenario, policy, seed, false)
+}
+
+/// As [`run_mission`], also recording the disruptive agents' trajectories (for plots).
+pub fn run_mission_full(
+    scenario: &Scenario,
+    policy: &Policy,
+    seed: u64,
+) -> Result<MissionResult, RunError> {
+    world::run(scenario, policy, seed, true)
+}
+
+/// Runs one mission per seed in parallel (rayon's current pool) and returns the results in
+/// the order of `seeds`.
+pub fn run_missions(
+    scenario: &Scenario,
+    policy: &Policy,
+    seeds: &[u64],
+    full_trajectories: bool,
+) -> Vec<Result<MissionResult, RunError>> {
+    seeds.par_iter().map(|&s| world::run(scenario, policy, s, full_trajectories)).collect()
+}
+
+/// Means over missions of the cli.md metrics (`time_to_rescue_all` averaged over the
+/// missions that rescued everyone; `None` if none did).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Missions.
+    pub missions: usize,
+    /// Mean swimmers rescued.
+    pub rescued: f64,
+    /// Mean swimmers.
+    pub swimmers: f64,
+    /// Mean time to rescue all (over the missions that did).
+    pub time_to_rescue_all: Option<f64>,
+    /// Mean total distance.
+    pub distance: f64,
+    /// Mean close encounters.
+    pub close_encounters: f64,
+    /// Mean near misses.
+    pub near_misses: f64,
+    /// Mean vehicles out of bounds.
+    pub out_of_bounds: f64,
+    /// Mean minimum separation.
+    pub min_separation: f64,
+}
+
+impl Summary {
+    /// Averages `results`.
+    pub fn of(results: &[MissionResult]) -> Summary {
+        let n = results.len().max(1) as f64;
+        let mean = |f: &dyn Fn(&MissionResult) -> f64| results.iter().map(f).sum::<f64>() / n;
+        let done: Vec<f64> = results.iter().filter_map(|r| r.time_to_rescue_all).collect();
+        Summary {
+            missions: results.len(),
+            rescued: mean(&|r| r.rescued as f64),
+            swimmers: mean(&|r| r.swimmers.len() as f64),
+            time_to_rescue_all: (!done.is_empty())
+                .then(|| done.iter().sum::<f64>() / done.len() as f64),
+            distance: mean(&|r| r.distance),
+            close_encounters: mean(&|r| f64::from(r.close_encounters)),
+            near_misses: mean(&|r| f64::from(r.near_misses)),
+            out_of_bounds: mean(&|r| r.out_of_bounds as f64),
+            min_separation: mean(&|r| r.min_separation),
+        }
+    }
+}

@@ -1,0 +1,306 @@
+//! `mmocic run SCENARIO [--policy coevolved|baseline] [--nets DIR] [--missions N] [--seed S]
+//! [--json] [--plot DIR] [--threads N] [--time-limit T] [--bench]` (cli.md "Simulation and
+//! learning"): in-process missions with the paper's metrics.
+//!
+//! Missions run in parallel (rayon) with seeds S, S+1, ..., S+N−1 and are reported in seed
+//! order, so the output does not depend on the thread count. The human output is a table with
+//! the paper's columns; `--json` prints the cli.md object. `--plot DIR` writes one trajectory
+//! map per mission (`DIR/<scenario>_seed<S>.svg` and `.png`). `--bench` times one mission
+//! (the first seed) repeatedly and prints the median wall time.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use clap::{Parser, ValueEnum};
+use missions::plot::{Chart, Color, Marker, Style};
+use missions::runner::{run_missions, MissionResult, Policy, Scenario, Summary};
+use serde_json::{json, Value};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PolicyArg {
+    /// BHV_Neural_Network with the networks of --nets DIR.
+    Coevolved,
+    /// BHV_FollowCOM at 1 m/s.
+    Baseline,
+}
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "mmocic run",
+    bin_name = "mmocic run",
+    about = "fast in-process missions (no sockets) with the paper's metrics",
+    after_help = "SCENARIO is a scenario .moos file (missions/*.moos) or a built-in name: \
+                  paper-8v, paper-4v-adv1, paper-12v, train-pav90."
+)]
+struct Cli {
+    /// A scenario file or built-in name.
+    scenario: String,
+    /// Primary behavior of the rescue vehicles (default: coevolved if networks are given,
+    /// else baseline).
+    #[arg(long, value_enum)]
+    policy: Option<PolicyArg>,
+    /// Directory with neural_network_abe<k>.csv, one per rescue vehicle.
+    #[arg(long)]
+    nets: Option<PathBuf>,
+    /// Number of missions.
+    #[arg(long, default_value_t = 10)]
+    missions: u64,
+    /// Seed of the first mission (mission i uses seed S + i).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print one JSON object (cli.md) instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Write a trajectory map per mission (SVG and PNG) into DIR.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+    /// Worker threads (default: rayon's choice, one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Override the scenario's time limit (MOOS seconds).
+    #[arg(long)]
+    time_limit: Option<f64>,
+    /// Time one mission (the first seed) this many times and print the median wall time.
+    #[arg(long, value_name = "REPEATS", num_args = 0..=1, default_missing_value = "5")]
+    bench: Option<usize>,
+}
+
+/// Entry point; `args[0]` is "run".
+pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = e.exit_code();
+            let _ = e.print();
+            return Ok(if code == 0 { ExitCode::SUCCESS } else { ExitCode::from(2) });
+        }
+    };
+    let mut sc = Scenario::load(&cli.scenario)?;
+    if let Some(t) = cli.time_limit {
+        if !(t.is_finite() && t > 0.0) {
+            bail!("--time-limit {t}: must be a positive number of seconds");
+        }
+        sc.time_limit = t;
+    }
+    let nets = cli.nets.clone().or_else(|| sc.nets.clone());
+    let policy = match (cli.policy, nets) {
+        (Some(PolicyArg::Baseline), _) | (None, None) => Policy::Baseline,
+        (Some(PolicyArg::Coevolved), None) => {
+            bail!("--policy coevolved needs --nets DIR (neural_network_abe<k>.csv per rescue vehicle)")
+        }
+        (_, Some(dir)) => {
+            check_nets(&dir, sc.rescue_vehicles)?;
+            Policy::NetworkDir(dir)
+        }
+    };
+    if cli.missions == 0 {
+        bail!("--missions must be at least 1");
+    }
+    let pool = match cli.threads {
+        Some(0) => bail!("--threads must be at least 1"),
+        Some(n) => rayon::ThreadPoolBuilder::new().num_threads(n).build()?,
+        None => rayon::ThreadPoolBuilder::new().build()?,
+    };
+    if let Some(repeats) = cli.bench {
+        return bench(&sc, &policy, cli.seed, repeats.max(1));
+    }
+    let seeds: Vec<u64> = (0..cli.missions).map(|i| cli.seed.wrapping_add(i)).collect();
+    let with_plot = cli.plot.is_some();
+    let results = pool.install(|| run_missions(&sc, &policy, &seeds, with_plot));
+    let mut ok = Vec::with_capacity(results.len());
+    for (seed, r) in seeds.iter().zip(results) {
+        ok.push(r.with_context(|| format!("mission with seed {seed}"))?);
+    }
+    if let Some(dir) = &cli.plot {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for r in &ok {
+            plot_mission(&sc, r, dir)?;
+        }
+    }
+    if cli.json {
+        println!("{}", serde_json::to_string(&json_report(&sc, &policy, &ok))?);
+    } else {
+        print!("{}", table(&sc, &policy, &ok));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn check_nets(dir: &Path, n: usize) -> anyhow::Result<()> {
+    if !dir.is_dir() {
+        bail!("--nets {}: not a directory", dir.display());
+    }
+    for k in 1..=n {
+        let f = dir.join(format!("neural_network_abe{k}.csv"));
+        behaviors::Network::load(&f).with_context(|| format!("network of abe{k}"))?;
+    }
+    Ok(())
+}
+
+fn bench(sc: &Scenario, policy: &Policy, seed: u64, repeats: usize) -> anyhow::Result<ExitCode> {
+    let mut times = Vec::with_capacity(repeats);
+    let mut last = None;
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        let r = missions::runner::run_mission(sc, policy, seed)?;
+        times.push(t0.elapsed().as_secs_f64());
+        last = Some(r);
+    }
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    if let Some(r) = last {
+        println!(
+            "scenario: {}  policy: {}  seed: {seed}  simulated: {:.1} s  rescued: {}/{}",
+            sc.name,
+            policy.label(),
+            r.duration,
+            r.rescued,
+            r.swimmers.len()
+        );
+    }
+    println!("repeats: {repeats}");
+    println!("mission_wall_ms_median: {:.3}", median * 1000.0);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+fn mission_json(r: &MissionResult) -> Value {
+    json!({
+        "seed": r.seed,
+        "rescued": r.rescued,
+        "swimmers": r.swimmers.len(),
+        "time_to_rescue_all": r.time_to_rescue_all.map_or(Value::Null, num),
+        "distance": num(r.distance),
+        "close_encounters": r.close_encounters,
+        "near_misses": r.near_misses,
+        "out_of_bounds": r.out_of_bounds,
+        "min_separation": num(r.min_separation),
+    })
+}
+
+fn json_report(sc: &Scenario, policy: &Policy, results: &[MissionResult]) -> Value {
+    let s = Summary::of(results);
+    let n = results.len().max(1) as f64;
+    let mean_seed = results.iter().map(|r| r.seed as f64).sum::<f64>() / n;
+    json!({
+        "scenario": sc.name,
+        "policy": policy.label(),
+        "missions": results.iter().map(mission_json).collect::<Vec<_>>(),
+        "mean": {
+            "seed": mean_seed,
+            "rescued": s.rescued,
+            "swimmers": s.swimmers,
+            "time_to_rescue_all": s.time_to_rescue_all.map_or(Value::Null, num),
+            "distance": num(s.distance),
+            "close_encounters": s.close_encounters,
+            "near_misses": s.near_misses,
+            "out_of_bounds": s.out_of_bounds,
+            "min_separation": num(s.min_separation),
+        },
+    })
+}
+
+fn table(sc: &Scenario, policy: &Policy, results: &[MissionResult]) -> String {
+    let mut out = format!(
+        "scenario: {}  policy: {}  vehicles: {} rescue + {} disruptive  time limit: {} s\n",
+        sc.name,
+        policy.label(),
+        sc.rescue_vehicles,
+        sc.disruptive_vehicles,
+        sc.time_limit
+    );
+    let head = format!(
+        "{:>8} {:>12} {:>18} {:>16} {:>16} {:>15} {:>15} {:>11}\n",
+        "seed",
+        format!("rescued/{}s", sc.time_limit),
+        "time_rescue_all_s",
+        "total_distance_m",
+        "close_enc_<8m",
+        "near_miss_<4m",
+        "out_of_bounds",
+        "min_sep_m"
+    );
+    out.push_str(&head);
+    let fmt_opt = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.1}"));
+    for r in results {
+        out.push_str(&format!(
+            "{:>8} {:>12} {:>18} {:>16.1} {:>16} {:>15} {:>15} {:>11.2}\n",
+            r.seed,
+            format!("{}/{}", r.rescued, r.swimmers.len()),
+            fmt_opt(r.time_to_rescue_all),
+            r.distance,
+            r.close_encounters,
+            r.near_misses,
+            r.out_of_bounds,
+            r.min_separation
+        ));
+    }
+    let s = Summary::of(results);
+    let done = results.iter().filter(|r| r.time_to_rescue_all.is_some()).count();
+    out.push_str(&format!(
+        "{:>8} {:>12} {:>18} {:>16.1} {:>16.2} {:>15.2} {:>15.2} {:>11.2}\n",
+        "mean",
+        format!("{:.2}/{:.0}", s.rescued, s.swimmers),
+        fmt_opt(s.time_to_rescue_all),
+        s.distance,
+        s.close_encounters,
+        s.near_misses,
+        s.out_of_bounds,
+        s.min_separation
+    ));
+    out.push_str(&format!(
+        "missions: {}  (time to rescue all averaged over the {done} that rescued everyone)\n",
+        results.len()
+    ));
+    out
+}
+
+fn plot_mission(sc: &Scenario, r: &MissionResult, dir: &Path) -> anyhow::Result<()> {
+    let title = format!(
+        "{} seed {}: {}/{} rescued in {:.0} s",
+        sc.name,
+        r.seed,
+        r.rescued,
+        r.swimmers.len(),
+        r.duration
+    );
+    let mut map = Chart::new(title);
+    map.x_label("x (m)").y_label("y (m)").equal_aspect(true);
+    map.polygon(
+        &sc.region.pts,
+        Style::new(Color::GRAY).fill(Color::rgba(128, 128, 128, 30)).label("op region"),
+    );
+    let (saved, lost): (Vec<_>, Vec<_>) =
+        r.swimmers.iter().zip(&r.swimmer_rescued).partition(|(_, &ok)| ok);
+    for (i, (p, _)) in saved.iter().enumerate() {
+        let st = Style::new(Color::GREEN).fill(Color::rgba(44, 160, 44, 90));
+        map.circle(**p, 1.5, if i == 0 { st.label("rescued swimmer") } else { st });
+    }
+    for (i, (p, _)) in lost.iter().enumerate() {
+        let st = Style::new(Color::RED).fill(Color::rgba(214, 39, 40, 90));
+        map.circle(**p, 1.5, if i == 0 { st.label("swimmer") } else { st });
+    }
+    for (k, t) in r.trajectories.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = t.points.iter().map(|&(_, x, y)| (x, y)).collect();
+        let color = if t.rescue { Color::palette(k) } else { Color::BLACK };
+        let mut style = Style::new(color).width(1.5).label(t.name.clone());
+        if !t.rescue {
+            style = style.dashed();
+        }
+        map.line(&pts, style);
+        if let Some(first) = pts.first() {
+            map.scatter(&[*first], Style::new(color).marker(Marker::Square).size(6.0));
+        }
+    }
+    let stem = dir.join(format!("{}_seed{}", sc.name, r.seed));
+    map.save(&stem).with_context(|| format!("writing {}", stem.display()))?;
+    Ok(())
+}
