@@ -23,6 +23,7 @@
 //!   spawned (the core does not tell us whether the block was a `templating = spawn` template).
 //! * No bearing lines (`VIEW_SEGLIST`) are posted (viewer output only).
 
+use std::cell::Cell;
 use std::collections::VecDeque;
 
 use ivp_functions::builders::{couple, Aof, Reflector, ZaicHdg, ZaicSpd};
@@ -313,6 +314,56 @@ impl Aof for AofR16<'_> {
     }
 }
 
+/// Memoizes an AOF on the integer grid of a two-variable domain (`points1` points in the
+/// second variable). The reflector samples each piece's four corners and its centre, and an
+/// interior corner is shared by four pieces, so about 60% of the samples are repeats. The
+/// values are the inner AOF's own (same function, same bits). Points outside the grid, other
+/// dimensions and NaN results go straight to the inner AOF.
+pub struct GridMemo<'a, A: Aof + ?Sized> {
+    inner: &'a A,
+    points1: usize,
+    vals: &'a [Cell<f64>],
+}
+
+impl<'a, A: Aof + ?Sized> GridMemo<'a, A> {
+    /// Wrap `inner`; `vals` (one cell per grid point, row-major in the first variable) must
+    /// hold NaN for "not yet evaluated".
+    pub fn new(inner: &'a A, points1: usize, vals: &'a [Cell<f64>]) -> Self {
+        GridMemo { inner, points1, vals }
+    }
+
+    #[inline]
+    fn slot(&self, index: &[i32]) -> Option<&Cell<f64>> {
+        if index.len() != 2 || index[0] < 0 || index[1] < 0 || index[1] as usize >= self.points1 {
+            return None;
+        }
+        self.vals.get(index[0] as usize * self.points1 + index[1] as usize)
+    }
+}
+
+impl<A: Aof + ?Sized> Aof for GridMemo<'_, A> {
+    #[inline]
+    fn eval(&self, index: &[i32], native: &[f64]) -> f64 {
+        let Some(c) = self.slot(index) else { return self.inner.eval(index, native) };
+        let v = c.get();
+        if !v.is_nan() {
+            return v;
+        }
+        let v = self.inner.eval(index, native);
+        c.set(v);
+        v
+    }
+    fn eval_box(&self, index: &[i32], native: &[f64]) -> f64 {
+        self.inner.eval_box(index, native)
+    }
+    fn known_max(&self) -> Option<f64> {
+        self.inner.known_max()
+    }
+    fn known_min(&self) -> Option<f64> {
+        self.inner.known_min()
+    }
+}
+
 // ------------------------------------------------------------------------------------------
 // The behavior
 // ------------------------------------------------------------------------------------------
@@ -424,6 +475,10 @@ pub struct AvdColregsV22 {
     actual_pwt: f64,
     relevance: f64,
     reflector: Option<(String, Reflector)>,
+    /// Reusable [`GridMemo`] cells (one per domain grid point).
+    memo: Vec<Cell<f64>>,
+    /// (helm iteration, time bits, outcome) of the update made in `on_every_state`.
+    every_state_update: Option<(u64, u64, UpdateOutcome)>,
 }
 
 const MEMORY_TIME: f64 = 5.0;
@@ -508,6 +563,8 @@ impl AvdColregsV22 {
             actual_pwt: 0.0,
             relevance: 0.0,
             reflector: None,
+            every_state_update: None,
+            memo: Vec::new(),
         }
     }
 
@@ -1184,6 +1241,20 @@ impl AvdColregsV22 {
         }
     }
 
+    /// The state hooks' `updatePlatformInfo`. The original repeats the update made moments
+    /// before in `onEveryState`; with the same info buffer and ledger in one helm iteration
+    /// the result is identical (the archived previous state then equals the current one, which
+    /// is what makes `cn_crossed_os_port_star` false), so the second update is skipped: same
+    /// state, same flags, half the CPA-engine constructions.
+    fn platform_update(&mut self, ctx: &HelmContext<'_>) -> UpdateOutcome {
+        if let Some((it, t, outcome)) = self.every_state_update.take() {
+            if it == ctx.iteration && t == ctx.now().to_bits() {
+                return outcome;
+            }
+        }
+        self.base.update_platform_info(&mut self.core, ctx)
+    }
+
     fn collision_dist(&self) -> f64 {
         if self.base.contact_range <= self.min_util_cpa_dist {
             self.base.contact_range / 2.0
@@ -1195,8 +1266,23 @@ impl AvdColregsV22 {
     /// Build the function of the current mode (without the final weighting). `None` if the
     /// mode has no function or the build failed (a warning or error is posted).
     pub fn build_mode_function(&mut self) -> Option<IvPFunction> {
+        // Borrow the engine out of the base for the build (no copy of its caches).
+        let engine = self.base.engine.take()?;
+        let mut memo = std::mem::take(&mut self.memo);
+        let f = self.build_with(&engine, &mut memo);
+        self.memo = memo;
+        self.base.engine = Some(engine);
+        f
+    }
+
+    fn build_with(&mut self, engine: &CpaEngine, memo: &mut Vec<Cell<f64>>) -> Option<IvPFunction> {
         let vars = CrsSpd::of(&self.core.domain)?;
-        let engine = self.base.engine.clone()?;
+        let dom = &self.core.domain;
+        let points1 = if dom.size() == 2 { dom.points(1) as usize } else { 0 };
+        let cells = if dom.size() == 2 { dom.points(0) as usize * points1 } else { 0 };
+        memo.clear();
+        memo.resize(cells, Cell::new(f64::NAN));
+        let memo: &[Cell<f64>] = memo;
         let c = self.collision_dist();
         let a = self.max_util_cpa_dist;
         let tol_leg = self.base.time_on_leg;
@@ -1227,7 +1313,7 @@ impl AvdColregsV22 {
                 min_util: self.min_util_cpa_dist,
                 max_util: self.max_util_cpa_dist,
             };
-            RefineryCpa::new(inp, &self.core.domain, &engine).map(|r| r.regions())
+            RefineryCpa::new(inp, &self.core.domain, engine).map(|r| r.regions())
         } else {
             None
         };
@@ -1240,23 +1326,16 @@ impl AvdColregsV22 {
         };
         let res = match mode {
             "headon" => {
-                let aof = AofR14::new(&engine, osx, osy, tol_leg, c, a, vars);
-                refl.build(&aof, true)
+                let aof = AofR14::new(engine, osx, osy, tol_leg, c, a, vars);
+                refl.build(&GridMemo::new(&aof, points1, memo), true)
             }
             "overtaking" => {
-                let aof = AofR13 {
-                    engine: &engine,
-                    tol: tol_leg,
-                    collision: c,
-                    all_clear: a,
-                    side,
-                    vars,
-                };
-                refl.build(&aof, true)
+                let aof = AofR13 { engine, tol: tol_leg, collision: c, all_clear: a, side, vars };
+                refl.build(&GridMemo::new(&aof, points1, memo), true)
             }
             "giveway" => {
                 let aof = AofR16 {
-                    engine: &engine,
+                    engine,
                     tol: 120.0,
                     collision: c,
                     all_clear: a,
@@ -1265,10 +1344,10 @@ impl AvdColregsV22 {
                     port_turns_ok: port_ok,
                     vars,
                 };
-                refl.build(&aof, true)
+                refl.build(&GridMemo::new(&aof, points1, memo), true)
             }
             "cpa" | "standon" | "standon_ot" => {
-                let aof = AofCpa { engine: &engine, tol: 120.0, collision: c, all_clear: a, vars };
+                let aof = AofCpa { engine, tol: 120.0, collision: c, all_clear: a, vars };
                 let p = refl.params_mut();
                 p.clear_plateaus_and_basins();
                 let mut bad = None;
@@ -1279,7 +1358,7 @@ impl AvdColregsV22 {
                 }
                 let res = match bad {
                     Some(e) => Err(e),
-                    None => refl.build(&aof, true),
+                    None => refl.build(&GridMemo::new(&aof, points1, memo), true),
                 };
                 refl.params_mut().clear_plateaus_and_basins();
                 res
@@ -1418,7 +1497,8 @@ impl Behavior for AvdColregsV22 {
         // `cn_crossed_os_port_star` only fires if the contact moved between the two updates
         // of one iteration, i.e. practically never (verified: the stand-on golden trace keeps
         // standon#[inextremis] after the contact crossed ahead of ownship).
-        let _ = self.base.update_platform_info(&mut self.core, ctx);
+        let outcome = self.platform_update(ctx);
+        self.every_state_update = Some((ctx.iteration, ctx.now().to_bits(), outcome));
         if state != "running" || self.base.cnflags.is_empty() || self.base.state.is_none() {
             return;
         }
@@ -1434,7 +1514,7 @@ impl Behavior for AvdColregsV22 {
     }
 
     fn on_idle_state(&mut self, ctx: &HelmContext<'_>) {
-        if !self.base.update_platform_info(&mut self.core, ctx).ok() {
+        if !self.platform_update(ctx).ok() {
             return;
         }
         if self.post_status_info_on_idle {
@@ -1460,7 +1540,7 @@ impl Behavior for AvdColregsV22 {
     fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction> {
         self.iterations += 1;
         let prev_cn_port = self.cnos().is_some_and(|s| s.cn_port_of_os);
-        let outcome = self.base.update_platform_info(&mut self.core, ctx);
+        let outcome = self.platform_update(ctx);
         if outcome != UpdateOutcome::Updated {
             return None;
         }
