@@ -506,6 +506,60 @@ mod tests {
     }
 
     #[test]
+    fn app_core_flow_without_sockets() {
+        use moos_bridge::app::{AppCore, AppSettings};
+        let dir = std::env::temp_dir().join(format!("mmocic_helm_app_unit_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(
+            dir.join("f.bhv"),
+            "Behavior = BHV_FollowCOM\n{\n  name = fcom\n  speed = 1\n  swimmer_sectors = 8\n}\n",
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let path = dir.join("m.moos");
+        let text =
+            "Community = abe\nLatOrigin = 0\nLongOrigin = 0\nProcessConfig = pHelmIvP\n{\n  \
+                    behaviors = f.bhv\n  domain = course:0:359:360\n  domain = speed:0:3:31\n  \
+                    start_in_drive = true\n}\n";
+        let m = MoosFile::parse(text, &path).unwrap_or_else(|e| panic!("{e}"));
+        let block = m.process_config(APP_NAME).cloned().unwrap_or_else(|| unreachable!());
+        let app = HelmApp::new(m, APP_NAME, APP_NAME, HelmAppOptions::default());
+        let mut core = AppCore::new(app, AppSettings::new(APP_NAME));
+        assert_eq!(core.startup(&block, 100.0).unwrap_or_else(|e| panic!("{e}")), vec![]);
+        let first = core.connected(100.0);
+        assert!(matches!(&first[0], Posting::Notify { var, .. } if var == "PHELMIVP_PID"));
+        let subs: Vec<&Posting> =
+            first.iter().filter(|p| matches!(p, Posting::Subscribe(_))).collect();
+        for v in ["NAV_X", "NAV_HEADING", "SECTOR_SENSOR_READING", "IVPHELM_STATE"] {
+            assert!(subs.contains(&&Posting::Subscribe(Subscription::var(v, 0.0))), "{v}");
+        }
+        // Reconnection: the registrations are re-announced, nothing subscribed twice.
+        let again = core.connected(101.0);
+        assert!(again.iter().all(|p| !matches!(p, Posting::Subscribe(_))));
+        assert!(again.contains(&Posting::notify("IVPHELM_REGISTER", "NAV_X")));
+        assert!(again.contains(&Posting::notify(
+            "PLOGGER_CMD",
+            format!("COPY_FILE_REQUEST = {}", dir.join("f.bhv").display())
+        )));
+        let mut mail: Vec<Message> = [("NAV_X", 0.0), ("NAV_Y", 0.0), ("NAV_HEADING", 90.0)]
+            .iter()
+            .map(|(k, v)| Message::notify_double("uSim", k, *v, 101.0))
+            .collect();
+        mail.push(Message::notify_double("uSim", "NAV_SPEED", 1.0, 101.0));
+        mail.push(Message::notify_string("pS", "SECTOR_SENSOR_READING", "0,0,1,0,0,0,0,0", 101.0));
+        core.mail(mail, 101.0);
+        let out = core.tick(101.5, None);
+        let hdg = out.iter().find_map(|p| match p {
+            Posting::Notify { var, value: Value::Double(d), .. } if var == "DESIRED_HEADING" => {
+                Some(*d)
+            }
+            _ => None,
+        });
+        // All the reading is in sector 2 (starboard beam): FollowCOM turns 90 deg to the right.
+        assert_eq!(hdg, Some(180.0), "{out:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn paths_and_conversions() {
         assert_eq!(
             resolve_bhv_path(Path::new("/a/b/m.moos"), Path::new("x.bhv")),
