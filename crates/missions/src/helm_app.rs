@@ -560,6 +560,41 @@ mod tests {
     }
 
     #[test]
+    fn template_bhv_files_are_expanded_with_the_macros() {
+        let dir = std::env::temp_dir().join(format!("mmocic_helm_app_tpl_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::write(
+            dir.join("t.bhv"),
+            "#ifdef VROLE rescue\nBehavior = BHV_FollowCOM\n{\n  name = fcom_$(VNAME)\n  \
+             speed = $(SPD=0.5)\n}\n#endif\n",
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let text = "LatOrigin = 0\nLongOrigin = 0\nProcessConfig = pHelmIvP\n{\n  \
+                    behaviors = t.bhv\n  domain = course:0:359:360\n  domain = speed:0:3:31\n}\n";
+        let m = MoosFile::parse(text, &dir.join("m.moos")).unwrap_or_else(|e| panic!("{e}"));
+        let opts = HelmAppOptions {
+            macros: vec!["VROLE=rescue".into(), "VNAME=abe".into()],
+            ..HelmAppOptions::default()
+        };
+        let b = build_helm(&m, APP_NAME, APP_NAME, &opts, standard_registry(None))
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(b.warnings.is_empty(), "{:?}", b.warnings);
+        assert_eq!(b.helm.behaviors().names(), vec!["fcom_abe".to_string()]);
+        // Without VROLE the block is not part of the expansion.
+        let none = HelmAppOptions::default();
+        let b = build_helm(&m, APP_NAME, APP_NAME, &none, standard_registry(None))
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(b.warnings.is_empty() && b.helm.behaviors().is_empty());
+        // An undefined macro fails the (strict) expansion, naming the template line.
+        let opts = HelmAppOptions { macros: vec!["VROLE=rescue".into()], ..none };
+        let b = build_helm(&m, APP_NAME, APP_NAME, &opts, standard_registry(None))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let w: Vec<String> = b.warnings.iter().map(|w| w.to_string()).collect();
+        assert!(w.len() == 1 && w[0].contains("t.bhv:4"), "{w:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn paths_and_conversions() {
         assert_eq!(
             resolve_bhv_path(Path::new("/a/b/m.moos"), Path::new("x.bhv")),
