@@ -12,13 +12,11 @@
 //! Tolerances:
 //! * `aof_raw`: 2e-6 — the golden prints 6 decimals; our AOFs are the exact utilities on the
 //!   exact CPA engine.
-//! * `ipf_normalized` without the refinery: 1e-4 — the reflector reproduces MOOS-IvP's piece
-//!   layout and regression, so the only differences are floating-point summation order and the
-//!   6-decimal print.
-//! * with the refinery (golden made with `use_refinery = true`, we build without plateau
-//!   regions, a documented deviation): the refinery only changes the piece layout; the spec
-//!   measured its effect on this very grid as max 23.9 / mean 0.014 utility points, so we
-//!   require max ≤ 24 and mean ≤ 0.02, and that our function equals the no-refinery golden.
+//! * `ipf_normalized`, with and without the refinery: 1e-4 — the reflector reproduces
+//!   MOOS-IvP's piece layout and regression and the RefineryCPA port its plateau boxes, so the
+//!   only differences are floating-point summation order and the 6-decimal print (we measure
+//!   5e-7). Without the plateau boxes the refinery golden is missed by up to 23.87 (the spec's
+//!   "max 23.9"), so the refinery test can fail.
 
 mod colregs_support;
 
