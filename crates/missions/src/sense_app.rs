@@ -14,7 +14,7 @@
 //! a valid record in a ledger fed by NODE_REPORT, at its last reported position (no
 //! extrapolation, no retirement).
 
-use behaviors::sensor::{format_g, SectorSense, SectorSenseConfig};
+use behaviors::sensor::{SectorSense, SectorSenseConfig};
 use mission_files::config::{extract, ConfigReader, FromProcessConfig};
 use moos_bridge::app::{AppError, MoosApp, Posting, ProcessConfig, Subscription};
 use moos_bridge::codec::{DataType, Message};
@@ -170,8 +170,8 @@ impl SenseApp {
                         fmt_x(y + radius * a.sin(), 1)
                     ));
                 }
-                // Deviation: the field order and colour spelling of XYPolygon::get_spec are
-                // not reproduced exactly (visual only); every field the original sets is here.
+                // XYPolygon::get_spec: vertices with 1 decimal, then label, msg, the colours
+                // (ColorPack(r,g,b) prints as r:g:b), fill_transparency with 2 decimals.
                 Posting::notify(
                     VIEW_POLYGON,
                     format!(
@@ -179,7 +179,7 @@ impl SenseApp {
                          vertex_color={color},fill_color={color},fill_transparency={}",
                         pts.join(":"),
                         fmt_fixed(*r, 2),
-                        format_g(r * 0.5, 6)
+                        fmt_x((r * 0.5).clamp(0.0, 1.0), 2)
                     ),
                 )
             })
@@ -295,14 +295,14 @@ impl MoosApp for SenseApp {
         self.last_reading = behaviors::sensor::readings_to_string(&readings);
         let mut out = vec![Posting::notify(SECTOR_SENSOR_READING, self.last_reading.clone())];
         if self.cfg.visualize_swim_sectors {
-            out.extend(self.wedges(&readings[..nswim], "sector", "reading", "green"));
+            out.extend(self.wedges(&readings[..nswim], "sector", "reading", "0:1:0"));
         }
         if self.cfg.visualize_vehicle_sectors && self.cfg.sensor.sense_vehicles {
             out.extend(self.wedges(
                 &readings[nswim..],
                 "vehicle_sector",
                 "vehicle_reading",
-                "blue",
+                "0:0:1",
             ));
         }
         out
@@ -400,6 +400,12 @@ mod tests {
         let moos_bridge::client::Value::String(s) = value else { unreachable!() };
         assert!(s.starts_with("pts={0,0:"), "{s}");
         assert!(s.contains("label=vehicle_sector_1,msg=vehicle_reading=0.84"), "{s}");
+        assert!(
+            s.ends_with(
+                ",edge_color=0:0:1,vertex_color=0:0:1,fill_color=0:0:1,fill_transparency=0.42"
+            ),
+            "{s}"
+        );
     }
 
     #[test]
