@@ -323,6 +323,22 @@ impl IvPBox {
             return self.w[0];
         }
         let dim = self.dim();
+        if dim == 2 {
+            // The helm's case, unrolled (same operations, same order).
+            let (w0, w1) = (self.w[0], self.w[1]);
+            let mut v = self.w[2];
+            v += if w0 < 0.0 {
+                w0 * f64::from(self.bnd[0].lo)
+            } else {
+                w0 * f64::from(self.bnd[0].hi)
+            };
+            v += if w1 < 0.0 {
+                w1 * f64::from(self.bnd[1].lo)
+            } else {
+                w1 * f64::from(self.bnd[1].hi)
+            };
+            return v;
+        }
         let mut v = self.w[dim];
         for d in 0..dim {
             let w = self.w[d];
@@ -339,6 +355,21 @@ impl IvPBox {
             return self.w[0];
         }
         let dim = self.dim();
+        if dim == 2 {
+            let (w0, w1) = (self.w[0], self.w[1]);
+            let mut v = self.w[2];
+            v += if w0 < 0.0 {
+                w0 * f64::from(self.bnd[0].hi)
+            } else {
+                w0 * f64::from(self.bnd[0].lo)
+            };
+            v += if w1 < 0.0 {
+                w1 * f64::from(self.bnd[1].hi)
+            } else {
+                w1 * f64::from(self.bnd[1].lo)
+            };
+            return v;
+        }
         let mut v = self.w[dim];
         for d in 0..dim {
             let w = self.w[d];
@@ -407,6 +438,12 @@ impl IvPBox {
     /// Multiply every weight by `k`.
     #[inline]
     pub fn scale(&mut self, k: f64) {
+        if self.wtc() == 3 {
+            self.w[0] *= k;
+            self.w[1] *= k;
+            self.w[2] *= k;
+            return;
+        }
         for w in self.weights_mut() {
             *w *= k;
         }

@@ -210,6 +210,9 @@ struct Workspace {
     scratch: Vec<f64>,
     /// Candidate leaves (piece tuples, flattened n per leaf).
     cand: Vec<u32>,
+    /// 2-D raster: per function, the pieces overlapping the rasterized cells (sorted, unique
+    /// once the raster is done); every piece containing a rasterized point is listed.
+    touched: Vec<Vec<u32>>,
 }
 
 impl IvPProblem {
@@ -1261,16 +1264,27 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
     let margin = scale * 1e-11;
     let thr = max - margin;
     let near: Vec<usize> = (0..total).filter(|&i| ws.raster[i] >= thr).collect();
-    select_leaf(ws, &near, &stride)
+    select_leaf(ws, &near, &stride, false)
 }
 
 /// From the grid points whose rasterized total is within the margin of the maximum, enumerate
 /// the leaves through them, compute their exact values and record the first (in the original's
 /// DFS order) of those with the largest value.
-fn select_leaf(ws: &mut Workspace, near_pts: &[usize], stride: &[usize]) -> Option<bool> {
+///
+/// With `use_touched` (2-D raster), `ws.touched` lists, per function, every piece that can
+/// contain a near point; they are scanned instead of the whole piece arrays when that is
+/// cheaper than the gel lists.
+fn select_leaf(
+    ws: &mut Workspace,
+    near_pts: &[usize],
+    stride: &[usize],
+    use_touched: bool,
+) -> Option<bool> {
     let dim = ws.dom.size();
     let n = ws.aligned.len();
     let near = near_pts.len();
+    let use_touched =
+        use_touched && near * ws.touched.iter().map(Vec::len).sum::<usize>() <= 1 << 18;
     // Candidate leaves: every tuple of pieces containing a near-maximal point.
     ws.cand.clear();
     let mut p = vec![0i32; dim];
@@ -1284,7 +1298,14 @@ fn select_leaf(ws: &mut Workspace, near_pts: &[usize], stride: &[usize]) -> Opti
         let mut combos = 1usize;
         for (k, m) in ws.aligned.iter().enumerate() {
             lists[k].clear();
-            if near <= 4 {
+            if use_touched {
+                // Ascending piece order, as the scan below.
+                for &pi in &ws.touched[k] {
+                    if m.boxes()[pi as usize].contains(&p) {
+                        lists[k].push(pi);
+                    }
+                }
+            } else if near <= 4 {
                 // Few points: a scan is cheaper than building the gel lists.
                 for (pi, b) in m.boxes().iter().enumerate() {
                     if b.contains(&p) {
@@ -1393,35 +1414,46 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
     if total as f64 > RASTER_MAX_POINTS {
         return None;
     }
-    // Cells of about 45 x 8 per domain.
-    let ce = [((p0 + 44) / 45).max(1), ((p1 + 7) / 8).max(1)];
+    // Cells of about 45 x 8 per domain, with power-of-two edges (shifts, not divisions).
+    let ce = [
+        (((p0 + 44) / 45).max(1) as u32).next_power_of_two() as i32,
+        (((p1 + 7) / 8).max(1) as u32).next_power_of_two() as i32,
+    ];
+    let sh = [ce[0].trailing_zeros(), ce[1].trailing_zeros()];
     let cc = [(p0 + ce[0] - 1) / ce[0], (p1 + ce[1] - 1) / ce[1]];
     let ncells = (cc[0] * cc[1]) as usize;
     let stride = [p1 as usize, 1usize];
-    // Phase A: cell upper bounds; exclusive bounds make the path inapplicable.
+    // Phase A: cell upper bounds; exclusive bounds make the path inapplicable. A function's
+    // best value per cell is taken on the untransformed pieces (clipped to the cell) and the
+    // pending addOF transform, increasing and affine, applied to that maximum: equal to the
+    // maximum of the transformed pieces up to rounding, far inside the margin.
     let mut tsum = vec![0.0f64; ncells];
     let mut fub = vec![f64::NEG_INFINITY; ncells];
     let mut scale = 1.0f64;
     for fi in 0..n {
         scale += fn_scale(ws, fi);
         fub.iter_mut().for_each(|x| *x = f64::NEG_INFINITY);
-        let xf = ws.xf[fi];
-        for b0 in ws.aligned[fi].boxes() {
-            let bb = b0.bounds();
+        for b in ws.aligned[fi].boxes() {
+            let bb = b.bounds();
             if !(bb[0].lo_incl && bb[0].hi_incl && bb[1].lo_incl && bb[1].hi_incl) {
                 return None;
             }
-            let mut b = *b0;
-            if let Some(x) = xf {
-                x.apply(&mut b);
+            let (cx0, cx1) = (bb[0].lo >> sh[0], bb[0].hi >> sh[0]);
+            let (cy0, cy1) = (bb[1].lo >> sh[1], bb[1].hi >> sh[1]);
+            if cx0 == cx1 && cy0 == cy1 {
+                let c = (cx0 * cc[1] + cy0) as usize;
+                let v = b.max_val();
+                if v > fub[c] {
+                    fub[c] = v;
+                }
+                continue;
             }
             let (s0, s1, w0) = (b.slope(0), b.slope(1), b.intercept());
-            for cx in bb[0].lo / ce[0]..=bb[0].hi / ce[0] {
+            for cx in cx0..=cx1 {
                 let (xl, xh) = (bb[0].lo.max(cx * ce[0]), bb[0].hi.min(cx * ce[0] + ce[0] - 1));
                 let vx = w0 + if s0 < 0.0 { s0 * f64::from(xl) } else { s0 * f64::from(xh) };
-                for cy in bb[1].lo / ce[1]..=bb[1].hi / ce[1] {
-                    let (yl, yh) =
-                        (bb[1].lo.max(cy * ce[1]), bb[1].hi.min(cy * ce[1] + ce[1] - 1));
+                for cy in cy0..=cy1 {
+                    let (yl, yh) = (bb[1].lo.max(cy * ce[1]), bb[1].hi.min(cy * ce[1] + ce[1] - 1));
                     let v = vx + if s1 < 0.0 { s1 * f64::from(yl) } else { s1 * f64::from(yh) };
                     let c = (cx * cc[1] + cy) as usize;
                     if v > fub[c] {
@@ -1430,8 +1462,18 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
                 }
             }
         }
+        let xf = ws.xf[fi];
         for (t, u) in tsum.iter_mut().zip(&fub) {
-            *t += *u;
+            let mut v = *u;
+            if let Some(x) = xf {
+                if v > f64::NEG_INFINITY {
+                    if let Some((c, k)) = x.norm {
+                        v = (v + c) * k;
+                    }
+                    v *= x.pwt;
+                }
+            }
+            *t += v;
         }
     }
     let margin = scale * 1e-11;
@@ -1447,6 +1489,8 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
     ws.scratch.resize(total, f64::NEG_INFINITY);
     let mut done = vec![false; ncells];
     let mut lb = f64::NEG_INFINITY;
+    ws.touched.resize_with(n, Vec::new);
+    ws.touched.iter_mut().for_each(Vec::clear);
     // Rasterize cells in decreasing bound order, in batches, until the next bound is below
     // the best exact value found (minus the margin).
     let mut next = 0usize;
@@ -1461,7 +1505,7 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
             batch.push(order[next]);
             next += 1;
         }
-        rasterize_cells(ws, &batch, ce, cc, stride, &mut done);
+        rasterize_cells(ws, &batch, ce, sh, cc, stride, &mut done);
         for &c in &batch {
             let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
             for x in cx * ce[0]..(cx * ce[0] + ce[0]).min(p0) {
@@ -1480,6 +1524,10 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
     if lb == f64::NEG_INFINITY {
         return Some(false);
     }
+    for t in ws.touched.iter_mut() {
+        t.sort_unstable();
+        t.dedup();
+    }
     let thr = lb - margin;
     let mut near = Vec::new();
     for c in 0..ncells {
@@ -1496,15 +1544,17 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
             }
         }
     }
-    select_leaf(ws, &near, &stride)
+    select_leaf(ws, &near, &stride, true)
 }
 
 /// Exact totals (sum over functions of the best covering piece's value, -inf if a function
-/// does not cover the point) on the points of the given cells.
+/// does not cover the point) on the points of the given cells; the pieces met are added to
+/// `ws.touched`.
 fn rasterize_cells(
     ws: &mut Workspace,
     cells: &[usize],
     ce: [i32; 2],
+    sh: [u32; 2],
     cc: [i32; 2],
     stride: [usize; 2],
     done: &mut [bool],
@@ -1512,9 +1562,13 @@ fn rasterize_cells(
     let n = ws.aligned.len();
     let (p0, p1) = (ws.dom.points(0) as i32, ws.dom.points(1) as i32);
     let mut sel = vec![false; done.len()];
+    // Bounding rectangle of the cells (in cell units): pieces outside it are skipped cheaply.
+    let (mut bx0, mut bx1, mut by0, mut by1) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
     for &c in cells {
         sel[c] = true;
         done[c] = true;
+        let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
+        (bx0, bx1, by0, by1) = (bx0.min(cx), bx1.max(cx), by0.min(cy), by1.max(cy));
     }
     let rect = |c: usize| {
         let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
@@ -1538,10 +1592,14 @@ fn rasterize_cells(
             }
         }
         let xf = ws.xf[fi];
-        for b0 in ws.aligned[fi].boxes() {
+        let touched = &mut ws.touched[fi];
+        for (pi, b0) in ws.aligned[fi].boxes().iter().enumerate() {
             let bb = b0.bounds();
-            let (cx0, cx1) = (bb[0].lo / ce[0], bb[0].hi / ce[0]);
-            let (cy0, cy1) = (bb[1].lo / ce[1], bb[1].hi / ce[1]);
+            let (cx0, cx1) = (bb[0].lo >> sh[0], bb[0].hi >> sh[0]);
+            let (cy0, cy1) = (bb[1].lo >> sh[1], bb[1].hi >> sh[1]);
+            if cx1 < bx0 || cx0 > bx1 || cy1 < by0 || cy0 > by1 {
+                continue;
+            }
             let mut any = false;
             'o: for cx in cx0..=cx1 {
                 for cy in cy0..=cy1 {
@@ -1554,6 +1612,7 @@ fn rasterize_cells(
             if !any {
                 continue;
             }
+            touched.push(pi as u32);
             let mut b = *b0;
             if let Some(x) = xf {
                 x.apply(&mut b);
@@ -1686,5 +1745,90 @@ fn dfs_before(ws: &mut Workspace, a: &[u32], b: &[u32]) -> bool {
         (Some(x), Some(y)) => x < y,
         (Some(_), None) => true,
         _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A tiling of `dom` (2-D) with random tile sizes, random linear or constant pieces whose
+    /// values often exceed the [0, 100] range (so addOF normalizes) and are quantized (ties).
+    fn tiled(rng: &mut ChaCha8Rng, dom: &IvPDomain) -> IvPFunction {
+        let (p0, p1) = (dom.points(0) as i32, dom.points(1) as i32);
+        let (e0, e1) = (rng.gen_range(1..12), rng.gen_range(1..6));
+        let amp = [50.0, 100.0, 400.0][rng.gen_range(0..3)];
+        let mut boxes = Vec::new();
+        let mut x = 0;
+        while x < p0 {
+            let mut y = 0;
+            while y < p1 {
+                let r = [(x, (x + e0 - 1).min(p0 - 1)), (y, (y + e1 - 1).min(p1 - 1))];
+                let c = (rng.gen_range(0..8) as f64) * amp / 8.0;
+                let b = if rng.gen_bool(0.3) {
+                    IvPBox::constant(&r, c).unwrap()
+                } else {
+                    let s = [
+                        f64::from(rng.gen_range(-3..4)) * 0.25,
+                        f64::from(rng.gen_range(-3..4)) * 0.5,
+                    ];
+                    IvPBox::linear(&r, &s, c).unwrap()
+                };
+                boxes.push(b);
+                y += e1;
+            }
+            x += e0;
+        }
+        if rng.gen_bool(0.5) {
+            boxes.reverse();
+        }
+        let mut m = PdMap::new(dom.clone(), boxes).unwrap();
+        m.set_gel_box(vec![rng.gen_range(1..20), rng.gen_range(1..8)]).unwrap();
+        IvPFunction::new(m).with_pwt(f64::from(rng.gen_range(1..200)))
+    }
+
+    /// Helm-sized 2-D problems (cells of several points, normalization, embedded 1-D
+    /// functions): the raster path returns the faithful emulation's decision, bit for bit.
+    #[test]
+    fn raster_2d_equals_reference_on_helm_sized_domains() {
+        let mut fallbacks = 0;
+        for seed in 0..40u64 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let p0 = rng.gen_range(40..200);
+            let p1 = rng.gen_range(8..32);
+            let dom = IvPDomain::new()
+                .with_var("course", 0.0, f64::from(p0 - 1), p0)
+                .unwrap()
+                .with_var("speed", 0.0, 3.0, p1)
+                .unwrap();
+            let mut p = IvPProblem::with_domain(dom.clone());
+            for _ in 0..rng.gen_range(1..6) {
+                p.add_function(tiled(&mut rng, &dom));
+            }
+            if rng.gen_bool(0.5) {
+                let d1 = IvPDomain::new().with_var("course", 0.0, f64::from(p0 - 1), p0).unwrap();
+                let k = rng.gen_range(1..9);
+                let mut bs = Vec::new();
+                let mut x = 0;
+                while x < p0 as i32 {
+                    let r = [(x, (x + k - 1).min(p0 as i32 - 1))];
+                    bs.push(
+                        IvPBox::linear(&r, &[0.5], f64::from(rng.gen_range(0..5)) * 10.0).unwrap(),
+                    );
+                    x += k;
+                }
+                let f = IvPFunction::new(PdMap::new(d1, bs).unwrap()).with_pwt(50.0);
+                p.add_function(f);
+            }
+            let fast = p.solve().unwrap();
+            let reference = p.solve_reference().unwrap();
+            assert_eq!(fast.point, reference.point, "seed {seed}");
+            assert_eq!(fast.utility.to_bits(), reference.utility.to_bits(), "seed {seed}");
+            assert_eq!(fast.pieces, reference.pieces, "seed {seed}");
+            fallbacks += usize::from(fast.used_reference);
+        }
+        assert!(fallbacks < 10, "the fast path fell back to the reference {fallbacks}/40 times");
     }
 }

@@ -410,48 +410,15 @@ impl Reflector {
         let tables: Vec<Vec<f64>> =
             (0..dim).map(|d| (0..dom.points(d)).map(|j| dom.val(d, j)).collect()).collect();
         let mut reg = Regressor::new(aof, tables, self.degree, self.params.strict_range);
-        let wtc = if self.degree == 0 { 1 } else { dim + 1 };
         let mut boxes = Vec::with_capacity(total);
-        let mut counts = [0i32; MAX_DIM];
-        let mut t = [0i32; MAX_DIM];
-        for d in 0..dim {
-            counts[d] = (points[d] + edge[d] - 1) / edge[d];
-            t[d] = counts[d] - 1;
-        }
-        let (mut lo, mut hi) = ([0i32; MAX_DIM], [0i32; MAX_DIM]);
-        let mut w = [0.0f64; MAX_DIM + 1];
-        let (mut mn, mut mx) = (0.0f64, 0.0f64);
-        // As push_tiles: walk the generation order (dimension 0 fastest) backwards.
-        for i in 0..total {
-            for d in 0..dim {
-                lo[d] = t[d] * edge[d];
-                hi[d] = (lo[d] + edge[d] - 1).min(points[d] - 1);
-            }
-            reg.fit(&lo[..dim], &hi[..dim], &mut w[..wtc], false);
-            let b = IvPBox::incl_unchecked(&lo[..dim], &hi[..dim], self.degree, &w[..wtc]);
-            // Same comparisons, same order as PdMap::min_max.
-            let (bl, bh) = (b.min_val(), b.max_val());
-            if i == 0 {
-                (mn, mx) = (bl, bh);
-            } else {
-                if bl < mn {
-                    mn = bl;
-                }
-                if bh > mx {
-                    mx = bh;
-                }
-            }
-            boxes.push(b);
-            for d in 0..dim {
-                if t[d] > 0 {
-                    t[d] -= 1;
-                    break;
-                }
-                t[d] = counts[d] - 1;
-            }
-        }
+        let (e, n) = (&edge[..], &points[..]);
+        let mm = match dim {
+            1 => uniform_tiles::<1, A>(&mut reg, n, e, self.degree, &mut boxes),
+            2 => uniform_tiles::<2, A>(&mut reg, n, e, self.degree, &mut boxes),
+            3 => uniform_tiles::<3, A>(&mut reg, n, e, self.degree, &mut boxes),
+            _ => uniform_tiles::<MAX_DIM, A>(&mut reg, n, e, self.degree, &mut boxes),
+        };
         tracing::trace!(target: "ivp_functions::builders", pieces = total, evals = reg.evals, "OF_Reflector built (uniform)");
-        let mm = if total == 0 { None } else { Some((mn, mx)) };
         Ok(PdMap::from_valid_parts(dom.clone(), boxes, gel_hi, mm))
     }
 
@@ -662,6 +629,68 @@ impl Reflector {
         }
         Ok(out)
     }
+}
+
+/// The tiles of the whole domain (`D` dimensions) in push_tiles order, each fitted as it is
+/// made and appended to `boxes`; returns `(min_wt, max_wt)` computed as `PdMap::min_max`.
+fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
+    reg: &mut Regressor<'_, A>,
+    points: &[i32],
+    edge: &[i32],
+    degree: u8,
+    boxes: &mut Vec<IvPBox>,
+) -> Option<(f64, f64)> {
+    let wtc = if degree == 0 { 1 } else { D + 1 };
+    let mut counts = [0i32; D];
+    let mut t = [0i32; D];
+    let mut total = 1usize;
+    for d in 0..D {
+        counts[d] = (points[d] + edge[d] - 1) / edge[d];
+        t[d] = counts[d] - 1;
+        total *= counts[d] as usize;
+    }
+    let (mut lo, mut hi) = ([0i32; D], [0i32; D]);
+    let mut w = [0.0f64; MAX_DIM + 1];
+    let (mut mn, mut mx) = (0.0f64, 0.0f64);
+    // As push_tiles: walk the generation order (dimension 0 fastest) backwards.
+    for i in 0..total {
+        for d in 0..D {
+            lo[d] = t[d] * edge[d];
+            hi[d] = (lo[d] + edge[d] - 1).min(points[d] - 1);
+        }
+        reg.fit(&lo, &hi, &mut w[..wtc], false);
+        // IvPBox::min_val / max_val, then PdMap::min_max's comparisons in its order.
+        let (bl, bh) = if degree == 0 {
+            (w[0], w[0])
+        } else {
+            let (mut bl, mut bh) = (w[D], w[D]);
+            for d in 0..D {
+                let s = w[d];
+                bl += if s < 0.0 { s * f64::from(hi[d]) } else { s * f64::from(lo[d]) };
+                bh += if s < 0.0 { s * f64::from(lo[d]) } else { s * f64::from(hi[d]) };
+            }
+            (bl, bh)
+        };
+        if i == 0 {
+            (mn, mx) = (bl, bh);
+        } else {
+            if bl < mn {
+                mn = bl;
+            }
+            if bh > mx {
+                mx = bh;
+            }
+        }
+        boxes.push(IvPBox::incl_unchecked(&lo, &hi, degree, &w[..wtc]));
+        for d in 0..D {
+            if t[d] > 0 {
+                t[d] -= 1;
+                break;
+            }
+            t[d] = counts[d] - 1;
+        }
+    }
+    (total > 0).then_some((mn, mx))
 }
 
 /// Stage 1 layout (see [`Reflector::uniform_layout`]).

@@ -118,42 +118,47 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
         self.fit_general(lo, hi, w, feedback)
     }
 
-    /// AOF value at the 2-D grid point `(i0, i1)` (same fallback as `eval_idx`).
-    #[inline]
-    fn eval2(&mut self, i0: i32, i1: i32) -> f64 {
-        self.idx[0] = i0;
-        self.idx[1] = i1;
-        self.nat[0] = self.table[self.offset[0] + i0 as usize];
-        self.nat[1] = self.table[self.offset[1] + i1 as usize];
-        self.evals += 1;
-        let v = self.aof.eval(&self.idx, &self.nat);
-        if v == 0.0 {
-            return self.aof.eval_box(&self.idx, &self.nat);
-        }
-        v
-    }
-
     /// [`fit_general`](Self::fit_general) unrolled for two dimensions, degree 1 (the helm's
-    /// course x speed case). Same samples, same operations in the same order, so the same bits
-    /// (checked against the general code by a unit test).
+    /// course x speed case). Same samples in the same order, same operations in the same
+    /// order, so the same bits (checked against the general code by a unit test).
     fn fit2(&mut self, lo: &[i32], hi: &[i32], w: &mut [f64], feedback: bool) -> f64 {
         let (l0, l1, h0, h1) = (lo[0], lo[1], hi[0], hi[1]);
+        let aof = self.aof;
+        let (t0, t1) = self.table.split_at(self.offset[1]);
+        // AOF value at a grid point (MOOS-IvP's "exactly 0.0 means ask evalBox" fallback).
+        let sample = |i0: i32, i1: i32| -> f64 {
+            let idx = [i0, i1];
+            let nat = [t0[i0 as usize], t1[i1 as usize]];
+            let v = aof.eval(&idx, &nat);
+            if v == 0.0 {
+                return aof.eval_box(&idx, &nat);
+            }
+            v
+        };
         let px = [l0, h0, l0, h0];
         let py = [l1, l1, h1, h1];
         let emask = usize::from(h0 == l0) + 2 * usize::from(h1 == l1);
         let mut cv = [0.0f64; 4];
-        cv[0] = self.eval2(l0, l1);
+        let mut evals = 1u64;
+        cv[0] = sample(l0, l1);
         for i in 1..4 {
             if emask & i != 0 {
                 cv[i] = cv[(emask & i) ^ i];
             } else {
-                cv[i] = self.eval2(px[i], py[i]);
+                cv[i] = sample(px[i], py[i]);
+                evals += 1;
             }
         }
         let (d0, d1) = (h0 - l0, h1 - l1);
         let center_flag = d0 > 1 || d1 > 1;
         let (c0, c1) = (l0 + d0 / 2, l1 + d1 / 2);
-        let center_val = if center_flag { self.eval2(c0, c1) } else { 0.0 };
+        let center_val = if center_flag {
+            evals += 1;
+            sample(c0, c1)
+        } else {
+            0.0
+        };
+        self.evals += evals;
         let mut high_val = cv[0];
         let mut low_val = cv[0];
         for &v in &cv[1..] {
