@@ -210,6 +210,8 @@ struct Workspace {
     scratch: Vec<f64>,
     /// Candidate leaves (piece tuples, flattened n per leaf).
     cand: Vec<u32>,
+    /// 2-D raster: cell of every index, per dimension.
+    cell_of: [Vec<i32>; 2],
     /// 2-D raster: per function, the pieces overlapping the rasterized cells (sorted, unique
     /// once the raster is done); every piece containing a rasterized point is listed.
     touched: Vec<Vec<u32>>,
@@ -1402,6 +1404,22 @@ fn fn_scale(ws: &Workspace, fi: usize) -> f64 {
     }
 }
 
+/// Cell edge lengths for [`raster_search_2d`]: the gel box of the function with the most
+/// pieces when it gives between 64 and 4096 cells (builders align their pieces with their
+/// gels, so most pieces then fall in a single cell), else cells of about 45 x 8 per domain.
+fn cell_edges(ws: &Workspace, p0: i32, p1: i32) -> [i32; 2] {
+    let default = [((p0 + 44) / 45).max(1), ((p1 + 7) / 8).max(1)];
+    let Some(m) = ws.aligned.iter().max_by_key(|m| m.len()) else { return default };
+    let g = m.gel_box();
+    let e = [(g[0].saturating_add(1)).clamp(1, p0), (g[1].saturating_add(1)).clamp(1, p1)];
+    let cells = i64::from((p0 + e[0] - 1) / e[0]) * i64::from((p1 + e[1] - 1) / e[1]);
+    if (64..=4096).contains(&cells) {
+        e
+    } else {
+        default
+    }
+}
+
 /// [`raster_search`] for 2-D problems, with cell pruning: a pass over the pieces gives every
 /// function's best value per coarse cell (pieces clipped to the cell), hence an upper bound
 /// `T(c)` of the total in each cell; the cell with the largest bound is rasterized exactly to
@@ -1414,13 +1432,14 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
     if total as f64 > RASTER_MAX_POINTS {
         return None;
     }
-    // Cells of about 45 x 8 per domain, with power-of-two edges (shifts, not divisions).
-    let ce = [
-        (((p0 + 44) / 45).max(1) as u32).next_power_of_two() as i32,
-        (((p1 + 7) / 8).max(1) as u32).next_power_of_two() as i32,
-    ];
-    let sh = [ce[0].trailing_zeros(), ce[1].trailing_zeros()];
+    let ce = cell_edges(ws, p0, p1);
     let cc = [(p0 + ce[0] - 1) / ce[0], (p1 + ce[1] - 1) / ce[1]];
+    // Cell of every index (lookups, not divisions).
+    ws.cell_of[0].clear();
+    ws.cell_of[0].extend((0..p0).map(|x| x / ce[0]));
+    ws.cell_of[1].clear();
+    ws.cell_of[1].extend((0..p1).map(|y| y / ce[1]));
+    let [cx_of, cy_of] = std::mem::take(&mut ws.cell_of);
     let ncells = (cc[0] * cc[1]) as usize;
     let stride = [p1 as usize, 1usize];
     // Phase A: cell upper bounds; exclusive bounds make the path inapplicable. A function's
@@ -1435,11 +1454,13 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
         fub.iter_mut().for_each(|x| *x = f64::NEG_INFINITY);
         for b in ws.aligned[fi].boxes() {
             let bb = b.bounds();
-            if !(bb[0].lo_incl && bb[0].hi_incl && bb[1].lo_incl && bb[1].hi_incl) {
+            if !(bb[0].lo_incl & bb[0].hi_incl & bb[1].lo_incl & bb[1].hi_incl) {
+                ws.cell_of = [cx_of, cy_of];
                 return None;
             }
-            let (cx0, cx1) = (bb[0].lo >> sh[0], bb[0].hi >> sh[0]);
-            let (cy0, cy1) = (bb[1].lo >> sh[1], bb[1].hi >> sh[1]);
+            // Pieces lie inside the domain (PdMap invariant), so the lookups are in range.
+            let (cx0, cx1) = (cx_of[bb[0].lo as usize], cx_of[bb[0].hi as usize]);
+            let (cy0, cy1) = (cy_of[bb[1].lo as usize], cy_of[bb[1].hi as usize]);
             if cx0 == cx1 && cy0 == cy1 {
                 let c = (cx0 * cc[1] + cy0) as usize;
                 let v = b.max_val();
@@ -1480,6 +1501,7 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
     // Phase B: exact raster of the most promising cell gives a lower bound.
     let mut order: Vec<usize> = (0..ncells).filter(|&c| tsum[c] > f64::NEG_INFINITY).collect();
     if order.is_empty() {
+        ws.cell_of = [cx_of, cy_of];
         return Some(false);
     }
     order.sort_unstable_by(|&a, &b| tsum[b].total_cmp(&tsum[a]));
@@ -1505,7 +1527,7 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
             batch.push(order[next]);
             next += 1;
         }
-        rasterize_cells(ws, &batch, ce, sh, cc, stride, &mut done);
+        rasterize_cells(ws, &batch, ce, [&cx_of, &cy_of], cc, stride, &mut done);
         for &c in &batch {
             let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
             for x in cx * ce[0]..(cx * ce[0] + ce[0]).min(p0) {
@@ -1518,9 +1540,8 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
             }
         }
     }
-    if std::env::var_os("IVP_DBG").is_some() {
-        eprintln!("cells {} feasible {} rasterized {}", ncells, order.len(), next);
-    }
+    ws.cell_of = [cx_of, cy_of];
+    tracing::trace!(cells = ncells, feasible = order.len(), rasterized = next, "IvP 2-D raster");
     if lb == f64::NEG_INFINITY {
         return Some(false);
     }
@@ -1554,7 +1575,7 @@ fn rasterize_cells(
     ws: &mut Workspace,
     cells: &[usize],
     ce: [i32; 2],
-    sh: [u32; 2],
+    cell_of: [&[i32]; 2],
     cc: [i32; 2],
     stride: [usize; 2],
     done: &mut [bool],
@@ -1570,6 +1591,9 @@ fn rasterize_cells(
         let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
         (bx0, bx1, by0, by1) = (bx0.min(cx), bx1.max(cx), by0.min(cy), by1.max(cy));
     }
+    // The same rectangle in points.
+    let (rx0, rx1, ry0, ry1) =
+        (bx0 * ce[0], (bx1 + 1) * ce[0] - 1, by0 * ce[1], (by1 + 1) * ce[1] - 1);
     let rect = |c: usize| {
         let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
         (cx * ce[0], (cx * ce[0] + ce[0]).min(p0) - 1, cy * ce[1], (cy * ce[1] + ce[1]).min(p1) - 1)
@@ -1595,11 +1619,11 @@ fn rasterize_cells(
         let touched = &mut ws.touched[fi];
         for (pi, b0) in ws.aligned[fi].boxes().iter().enumerate() {
             let bb = b0.bounds();
-            let (cx0, cx1) = (bb[0].lo >> sh[0], bb[0].hi >> sh[0]);
-            let (cy0, cy1) = (bb[1].lo >> sh[1], bb[1].hi >> sh[1]);
-            if cx1 < bx0 || cx0 > bx1 || cy1 < by0 || cy0 > by1 {
+            if bb[0].hi < rx0 || bb[0].lo > rx1 || bb[1].hi < ry0 || bb[1].lo > ry1 {
                 continue;
             }
+            let (cx0, cx1) = (cell_of[0][bb[0].lo as usize], cell_of[0][bb[0].hi as usize]);
+            let (cy0, cy1) = (cell_of[1][bb[1].lo as usize], cell_of[1][bb[1].hi as usize]);
             let mut any = false;
             'o: for cx in cx0..=cx1 {
                 for cy in cy0..=cy1 {

@@ -8,7 +8,7 @@ mod regress;
 use super::BuildError;
 use crate::domain::IvPDomain;
 use crate::function::IvPFunction;
-use crate::pbox::{Bound, IvPBox, MAX_DIM};
+use crate::pbox::{IvPBox, MAX_DIM};
 use crate::pdmap::PdMap;
 
 pub use parse::ReflectorParams;
@@ -220,6 +220,48 @@ fn remainder(p: &IBox, r: &IBox, out: &mut Vec<IBox>) {
     out[start..].reverse();
 }
 
+/// An inclusive index box of at most [`MAX_DIM`] dimensions, by value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct FBox {
+    lo: [i32; MAX_DIM],
+    hi: [i32; MAX_DIM],
+}
+
+impl FBox {
+    fn new(lo: &[i32], hi: &[i32]) -> Self {
+        let mut b = FBox { lo: [0; MAX_DIM], hi: [0; MAX_DIM] };
+        b.lo[..lo.len()].copy_from_slice(lo);
+        b.hi[..hi.len()].copy_from_slice(hi);
+        b
+    }
+
+    #[inline]
+    fn intersects(&self, o: &FBox, dim: usize) -> bool {
+        (0..dim).all(|d| self.lo[d] <= o.hi[d] && o.lo[d] <= self.hi[d])
+    }
+
+    /// [`remainder`] on fixed-size boxes (same parts, same order).
+    fn remainder(&self, r: &FBox, dim: usize, out: &mut Vec<FBox>) {
+        let mut cur = *self;
+        let start = out.len();
+        for d in 0..dim {
+            if cur.hi[d] > r.hi[d] {
+                let mut part = cur;
+                part.lo[d] = r.hi[d] + 1;
+                out.push(part);
+            }
+            if cur.lo[d] < r.lo[d] {
+                let mut part = cur;
+                part.hi[d] = r.lo[d] - 1;
+                out.push(part);
+            }
+            cur.lo[d] = cur.lo[d].max(r.lo[d]);
+            cur.hi[d] = cur.hi[d].min(r.hi[d]);
+        }
+        out[start..].reverse();
+    }
+}
+
 /// Split `b` along dimension `d` at `lo + (len + 1) / 2`: `b` keeps the lower part, the upper
 /// part is returned. None if that edge has a single point.
 fn cut(lo: &mut [i32], hi: &mut [i32], d: usize) -> Option<(Vec<i32>, Vec<i32>)> {
@@ -332,27 +374,39 @@ impl Reflector {
         Ok(IvPFunction::new(map))
     }
 
-    /// Pieces of the general path into a map with the given gel box.
+    /// Pieces of the general path into a map with the given gel box. The pieces are valid by
+    /// construction (tiles, remainders and splits of tiles, validated regions), so they go in
+    /// unchecked, with the map's min/max recorded on the way.
     fn pieces_to_map(
         &self,
         pieces: Pieces,
         gel_hi: Vec<i32>,
     ) -> Result<PdMap, crate::pdmap::PdMapError> {
         let dim = self.domain.size();
-        let mut boxes = Vec::with_capacity(pieces.len());
-        let mut bounds = Vec::with_capacity(dim);
-        for i in 0..pieces.len() {
-            bounds.clear();
-            let (lo, hi) = (pieces.lo(i), pieces.hi(i));
-            for d in 0..dim {
-                bounds.push(Bound::incl(lo[d], hi[d]));
-            }
-            let w = &pieces.wts[i * pieces.wtc..(i + 1) * pieces.wtc];
-            boxes.push(IvPBox::from_slices(&bounds, self.degree, w)?);
+        if gel_hi.len() != dim {
+            return Err(crate::pdmap::PdMapError::GelDim { got: gel_hi.len(), expected: dim });
         }
-        let mut map = PdMap::new(self.domain.clone(), boxes)?;
-        map.set_gel_box(gel_hi)?;
-        Ok(map)
+        let mut boxes = Vec::with_capacity(pieces.len());
+        let (mut mn, mut mx) = (0.0f64, 0.0f64);
+        for i in 0..pieces.len() {
+            let w = &pieces.wts[i * pieces.wtc..(i + 1) * pieces.wtc];
+            let b = IvPBox::incl_unchecked(pieces.lo(i), pieces.hi(i), self.degree, w);
+            // PdMap::min_max's comparisons, in its order.
+            let (bl, bh) = (b.min_val(), b.max_val());
+            if i == 0 {
+                (mn, mx) = (bl, bh);
+            } else {
+                if bl < mn {
+                    mn = bl;
+                }
+                if bh > mx {
+                    mx = bh;
+                }
+            }
+            boxes.push(b);
+        }
+        let mm = (!boxes.is_empty()).then_some((mn, mx));
+        Ok(PdMap::from_valid_parts(self.domain.clone(), boxes, gel_hi, mm))
     }
 
     /// True if only the uniform stage applies (no plateau / basin, no refine pair, no smart
@@ -604,25 +658,29 @@ impl Reflector {
         // in turn; pieces touching the region are removed and their remainders outside it are
         // appended at the end of the list; then one piece per plateau, one per basin.
         let dim = pcs.dim;
-        let mut list: Vec<IBox> = (0..pcs.len()).map(|i| pcs.ibox(i)).collect();
+        // Fixed-size boxes: no allocation per piece.
+        let mut list: Vec<FBox> = (0..pcs.len()).map(|i| FBox::new(pcs.lo(i), pcs.hi(i))).collect();
         let mut order: Vec<&(IBox, i8)> = accepted.iter().filter(|(_, p)| *p > 0).collect();
         order.extend(accepted.iter().filter(|(_, p)| *p < 0));
+        let mut keep: Vec<FBox> = Vec::with_capacity(list.len() + 64);
+        let mut rem: Vec<FBox> = Vec::new();
         for (r, _) in &order {
-            let mut keep = Vec::with_capacity(list.len());
-            let mut rem = Vec::new();
-            for b in list {
-                if b.intersects(r) {
-                    remainder(&b, r, &mut rem);
+            let r = FBox::new(&r.lo, &r.hi);
+            keep.clear();
+            rem.clear();
+            for b in &list {
+                if b.intersects(&r, dim) {
+                    b.remainder(&r, dim, &mut rem);
                 } else {
-                    keep.push(b);
+                    keep.push(*b);
                 }
             }
-            keep.extend(rem);
-            list = keep;
+            keep.extend_from_slice(&rem);
+            std::mem::swap(&mut list, &mut keep);
         }
         let mut out = Pieces::new(dim, self.degree, list.len() + order.len());
         for b in &list {
-            out.push(&b.lo, &b.hi, 0);
+            out.push(&b.lo[..dim], &b.hi[..dim], 0);
         }
         for (r, plat) in order {
             out.push(&r.lo, &r.hi, *plat);
@@ -879,6 +937,39 @@ mod tests {
     #[test]
     fn unif_box_example() {
         assert_eq!(gen_unif_box(&[360, 31], 60), vec![12, 16]);
+    }
+
+    #[test]
+    fn fixed_remainder_matches() {
+        let mut seed = 7u64;
+        let mut next = |m: i32| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) % m as u64) as i32
+        };
+        for _ in 0..2000 {
+            let dim = 1 + next(3) as usize;
+            let mk = |next: &mut dyn FnMut(i32) -> i32| {
+                let mut b = IBox { lo: vec![0; dim], hi: vec![0; dim] };
+                for d in 0..dim {
+                    let (a, z) = (next(20), next(20));
+                    (b.lo[d], b.hi[d]) = (a.min(z), a.max(z));
+                }
+                b
+            };
+            let (p, r) = (mk(&mut next), mk(&mut next));
+            if !p.intersects(&r) {
+                continue;
+            }
+            let mut a = Vec::new();
+            remainder(&p, &r, &mut a);
+            let mut b = Vec::new();
+            FBox::new(&p.lo, &p.hi).remainder(&FBox::new(&r.lo, &r.hi), dim, &mut b);
+            let b: Vec<IBox> = b
+                .iter()
+                .map(|f| IBox { lo: f.lo[..dim].to_vec(), hi: f.hi[..dim].to_vec() })
+                .collect();
+            assert_eq!(a, b);
+        }
     }
 
     #[test]
