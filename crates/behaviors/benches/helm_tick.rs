@@ -1,262 +1,197 @@
-//! One helm tick (pHelmIvP Iterate) for a training-like vehicle: an NN-like coupled function
-//! (OF_Coupler of two ZAIC_PEAKs), 11 spawned COLREGs-like contact behaviors (OF_Reflector over
-//! a CPA closure, uniform pieces course:3 x speed:3) and an op-region-like coupled function,
-//! domain course:0:359:360 x speed:0:3:31.
+//! One helm decision (pHelmIvP Iterate) of a rescue vehicle with the real behaviors of the
+//! standard registry on the authors' alpha_learn `.bhv` (nsplug-expanded with the launch
+//! script's macros, vehicle sensing on): BHV_Neural_Network with the 8-vehicle hardware
+//! team's network (16,10,5,2), 11 spawned BHV_AvdColregsV22 instances (one per contact) and
+//! BHV_OpRegionV24, over course:0:359:360 x speed:0:3:31. Target: < 200 us per decision.
 //!
-//! * `full`: the behaviors build their functions every tick (reflectors included), no BHV_IPF.
-//! * `engine`: the behaviors hand out pre-built functions: helm bookkeeping + solver only.
-//! * `full+bhv_ipf`: as `full`, with BHV_IPF encoding and packetizing (pHelmIvP default).
+//! * `mission`: every behavior builds its function every tick, no BHV_IPF (the trainer's
+//!   in-process setting).
+//! * `mission+bhv_ipf`: the same with BHV_IPF encoding and packetizing (pHelmIvP default).
+//! * `nn_only`: the same helm inside the region without contacts: only the NN's function.
+//!
+//! Each tick feeds a fresh SECTOR_SENSOR_READING and NAV_HEADING (alternating between two
+//! values) so the NN recomputes; the contacts' reports are refreshed as a contact manager
+//! would. Set `HELM_TICK_ONLY=mission` to run one variant. Needs `../shared/data`.
 
-use std::path::Path;
+use std::path::PathBuf;
 
-use behaviors::behavior::{Behavior, BehaviorCore, HelmContext, ParamError};
-use behaviors::cpa::CpaEngine;
 use behaviors::helm::{BehaviorSet, Helm, HelmConfig, Mail};
-use behaviors::registry::Registry;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use ivp_functions::builders::{couple, AofNative, Reflector, ZaicPeak};
-use ivp_functions::{IvPDomain, IvPFunction};
+use ivp_functions::IvPDomain;
 use mission_files::bhv::BhvFile;
+use mission_files::nsplug::Nsplug;
 
-const BHV: &str = "
-initialize AVOID = true
-initialize DEPLOY = true
-set MODE = ACTIVE {
-  DEPLOY = true
-} INACTIVE
-Behavior = BHV_Neural_Network
-{
-  name = neural_network_bhv1
-  pwt = 100
-  condition = MODE==ACTIVE
-}
-Behavior = BHV_OpRegionV24
-{
-  name = opreg
-  pwt = 300
-  condition = MODE==ACTIVE
-}
-Behavior = BHV_AvdColregsV22
-{
-  name = avdcol_
-  pwt = 350
-  condition = AVOID = true
-  condition = MODE==ACTIVE
-  updates = CONTACT_INFO
-  templating = spawn
-}
-";
-
-fn peak(domain: &IvPDomain, course: f64, speed: f64) -> Option<IvPFunction> {
-    let mut c = ZaicPeak::new(domain, "course").ok()?;
-    c.set_params(course, 10.0, 120.0, 20.0, 0.0, 100.0, 0).ok()?;
-    c.set_value_wrap(true);
-    let mut s = ZaicPeak::new(domain, "speed").ok()?;
-    s.set_params(speed, 0.2, 1.5, 20.0, 0.0, 100.0, 0).ok()?;
-    couple(c.extract().ok()?, s.extract().ok()?, 50.0, 50.0).ok()
+fn learn_dir() -> PathBuf {
+    let p = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/moos-ivp-learn/missions/alpha_learn"
+    ));
+    assert!(p.is_dir(), "bench data not found at {} (../shared/data)", p.display());
+    p
 }
 
-#[derive(Clone, Copy, PartialEq)]
-enum Kind {
-    Nn,
-    OpRegion,
-    Colregs,
-}
-
-struct BenchBhv {
-    core: BehaviorCore,
-    kind: Kind,
-    cached: Option<Option<IvPFunction>>,
-    use_cache: bool,
-    /// Contact behaviors build a small coupled function instead of a reflector.
-    small: bool,
-}
-
-impl BenchBhv {
-    fn make(&self, ctx: &HelmContext<'_>) -> Option<IvPFunction> {
-        let d = ctx.domain;
-        let f = match self.kind {
-            Kind::Nn => peak(d, 137.0, 1.4),
-            Kind::OpRegion => peak(d, 250.0, 0.8),
-            Kind::Colregs if self.small => {
-                ctx.contacts.get(&self.core.contact)?;
-                peak(d, 20.0 * (self.core.name().len() as f64), 2.0)
-            }
-            Kind::Colregs => {
-                // Contact position from the ledger; utility ramps with the CPA distance.
-                let c = ctx.contacts.get(&self.core.contact)?;
-                let (cx, cy) = (c.record.x?, c.record.y?);
-                let (ch, cv) = (c.record.heading.unwrap_or(0.0), c.record.speed.unwrap_or(0.0));
-                let cpa = CpaEngine::new(cx, cy, ch, cv, 0.0, 0.0);
-                let aof = AofNative(|x: &[f64]| {
-                    let d = cpa.eval_cpa(x[0], x[1], 120.0);
-                    ((d - 10.0) / 3.0).clamp(0.0, 1.0) * 100.0
-                });
-                let mut r = Reflector::new(d).ok()?;
-                r.set_params(
-                    "uniform_piece=discrete@course:3,speed:3 # uniform_grid=course:9,speed:6",
-                )
-                .ok()?;
-                r.build(&aof, true).ok()
-            }
-        }?;
-        Some(f.with_pwt(self.core.pwt()))
-    }
-}
-
-impl Behavior for BenchBhv {
-    fn core(&self) -> &BehaviorCore {
-        &self.core
-    }
-    fn core_mut(&mut self) -> &mut BehaviorCore {
-        &mut self.core
-    }
-    fn set_param(&mut self, param: &str, value: &str) -> Result<bool, ParamError> {
-        if param == "contact" {
-            self.core.contact = value.to_string();
-            return Ok(true);
-        }
-        Ok(false)
-    }
-    fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction> {
-        if self.use_cache {
-            if self.cached.is_none() {
-                self.cached = Some(self.make(ctx));
-            }
-            return self.cached.clone().flatten();
-        }
-        self.make(ctx)
-    }
-    fn is_constraint(&self) -> bool {
-        self.kind == Kind::Colregs
-    }
-    fn is_contact_behavior(&self) -> bool {
-        self.kind == Kind::Colregs
-    }
-}
-
-fn registry(use_cache: bool, small: bool) -> Registry {
-    let mut r = Registry::new();
-    for (name, kind) in [
-        ("BHV_Neural_Network", Kind::Nn),
-        ("BHV_OpRegionV24", Kind::OpRegion),
-        ("BHV_AvdColregsV22", Kind::Colregs),
+fn mission_bhv() -> BhvFile {
+    let dir = learn_dir();
+    let net = dir.join("net-bv/2025_09_09/neural_network_abe1.csv");
+    let mut n = Nsplug::new();
+    let net_s = net.display().to_string();
+    for (k, v) in [
+        ("VNAME", "abe"),
+        ("VROLE", "rescue"),
+        ("PRIMARY_BEHAVIOR", "NeuralNetwork"),
+        ("PRIMARY_BEHAVIOR_WEIGHT", "100"),
+        ("COLREGS_WEIGHT", "350"),
+        ("NEURAL_NETWORK_CONFIG", net_s.as_str()),
+        ("SWIMMER_SECTORS", "8"),
+        ("VEHICLE_SECTORS", "8"),
+        ("R_SENSE_VEHICLES", "yes"),
+        ("START_POS", "13,-20"),
     ] {
-        r.register(name, move |core| {
-            Box::new(BenchBhv { core, kind, cached: None, use_cache, small })
-        });
+        n.define(k, Some(v));
     }
-    r
+    let path = dir.join("meta_vehicle.bhv");
+    let text = n.expand_file(&path).expect("nsplug of meta_vehicle.bhv").to_text();
+    BhvFile::parse(&text, &path).expect("alpha_learn .bhv parses")
 }
 
-fn helm(use_cache: bool, post_ipfs: bool, small: bool) -> (Helm, f64) {
+/// Ownship during the ticks: 5 m outside the first edge of the training region (beyond the
+/// op region's save distance, inside its halt distance) and still heading out, at 1 m/s, so
+/// BHV_OpRegionV24 builds its recovery objective.
+const OWN: (f64, f64, f64) = (-9.91, -17.61, 334.6);
+/// Where ownship starts (inside the region, so the op region arms its save-polygon logic).
+const OWN_IN: (f64, f64) = (-2.6, -33.0);
+
+fn contact_report(k: usize, t: f64) -> String {
+    // Contacts ahead within 12..20 m, heading roughly back at ownship (head-on encounters).
+    let bearing = OWN.2 - 50.0 + 10.0 * k as f64;
+    let range = 12.0 + (k % 4) as f64 * 2.5;
+    let (x, y) =
+        (OWN.0 + range * bearing.to_radians().sin(), OWN.1 + range * bearing.to_radians().cos());
+    let hdg = (bearing + 180.0 + (k as f64 - 5.0) * 2.0).rem_euclid(360.0);
+    format!("NAME=c{k:02},X={x:.1},Y={y:.1},SPD=1.2,HDG={hdg:.0},TYPE=kayak,LENGTH=3,TIME={t}")
+}
+
+fn nav(t: f64, pos: (f64, f64), heading: f64, reading: &str) -> Vec<Mail> {
+    vec![
+        Mail::new("NAV_X", pos.0, t),
+        Mail::new("NAV_Y", pos.1, t),
+        Mail::new("NAV_HEADING", heading, t),
+        Mail::new("NAV_SPEED", 1.0, t),
+        Mail::new("SECTOR_SENSOR_READING", reading, t),
+    ]
+}
+
+const READINGS: [&str; 2] = [
+    "0.947368,0,0,0,0.2,0,0,0,0.0909091,0.0909091,0.0909091,0,0,0,0.0909091,0.0909091",
+    "0,0.5,0,0,0,0,0.3,0,0.0909091,0,0.0909091,0.0909091,0,0.0909091,0,0.0909091",
+];
+
+/// A helm after deploy with the 11 contact instances spawned; returns it and the next time.
+fn helm(post_ipfs: bool, full: bool) -> (Helm, f64) {
+    let pos = if full { (OWN.0, OWN.1) } else { OWN_IN };
+    let contacts = if full { 11 } else { 0 };
     let mut d = IvPDomain::new();
     d.add_var("course", 0.0, 359.0, 360).expect("course");
     d.add_var("speed", 0.0, 3.0, 31).expect("speed");
     let mut cfg = HelmConfig::new(d, "abe");
-    cfg.start_engaged = true;
     cfg.goals_mandatory = true;
     cfg.post_ipfs = post_ipfs;
-    let file = BhvFile::parse(BHV, Path::new("bench.bhv")).expect("bench .bhv parses");
-    let set =
-        BehaviorSet::build(&[file], registry(use_cache, small), &cfg.domain, "abe").expect("set");
+    let reg = behaviors::bhv::standard_registry();
+    let set = BehaviorSet::build(&[mission_bhv()], reg, &cfg.domain, "abe").expect("set");
     let mut helm = Helm::new(cfg, set);
     let t0 = 1000.0;
     helm.start(t0);
-    let mut mails: Vec<Mail> = ["NAV_X", "NAV_Y", "NAV_HEADING", "NAV_SPEED"]
-        .iter()
-        .map(|v| Mail::new(v, 0.0, t0 + 1.0))
-        .collect();
-    for k in 0..11 {
-        let name = format!("c{k:02}");
-        let a = k as f64 * 32.7;
-        let (x, y) = (25.0 * a.to_radians().sin(), 25.0 * a.to_radians().cos());
-        let report = format!(
-            "NAME={name},X={x:.1},Y={y:.1},SPD=1.2,HDG={:.0},TIME={}",
-            (a + 180.0) % 360.0,
-            t0 + 1.0
-        );
-        mails.push(Mail::new("NODE_REPORT", report, t0 + 1.0));
-        mails.push(Mail::new("CONTACT_INFO", format!("name={name} # contact={name}"), t0 + 1.0));
+    let mut t = t0 + 1.0;
+    // First iteration inside the region (the op region arms), then out with the contacts.
+    let mut mails = nav(t, OWN_IN, OWN.2, READINGS[0]);
+    mails.push(Mail::new("MOOS_MANUAL_OVERRIDE", "false", t));
+    mails.push(Mail::new("DEPLOY", "true", t));
+    for i in 0..3 {
+        helm.on_mail(&mails, t);
+        let out = helm.iterate(t);
+        helm.echo(&out, t);
+        t += 0.25;
+        mails = nav(t, pos, OWN.2, READINGS[0]);
+        for k in 0..contacts {
+            mails.push(Mail::new("NODE_REPORT", contact_report(k, t), t));
+            if i == 0 {
+                let info = format!("name=c{k:02} # contact=c{k:02}");
+                mails.push(Mail::new("CONTACT_INFO", info, t));
+            }
+        }
     }
-    helm.on_mail(&mails, t0 + 1.0);
-    let out = helm.iterate(t0 + 1.0);
-    helm.echo(&out, t0 + 1.0);
-    assert_eq!(helm.behaviors().len(), 13, "11 contact instances + NN + op region");
-    assert_eq!(helm.report().ofnum, 13, "every behavior produces a function");
-    (helm, t0 + 1.25)
+    let spawned = helm.behaviors().names().iter().filter(|n| n.starts_with("avdcol_")).count();
+    assert_eq!(spawned, contacts, "contact instances: {:?}", helm.behaviors().names());
+    let r = helm.report();
+    let active: Vec<&str> = r.active.iter().map(|a| a.0.as_str()).collect();
+    let pieces: Vec<String> = r.active.iter().map(|a| format!("{}:{}", a.0, a.2)).collect();
+    eprintln!("helm_tick pieces per function: {}", pieces.join(" "));
+    let want: &[&str] =
+        if full { &["neural_network_bhv1", "opreg"] } else { &["neural_network_bhv1"] };
+    for b in want {
+        assert!(active.contains(b), "{b} not active: {active:?}");
+    }
+    eprintln!(
+        "helm_tick workload: {} behaviors, {} objective functions ({} pieces), active: {}",
+        helm.behaviors().len(),
+        r.ofnum,
+        r.total_pcs_formed,
+        active.join(",")
+    );
+    (helm, t)
 }
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("helm_tick");
     let only = std::env::var("HELM_TICK_ONLY").unwrap_or_default();
-    for (label, cache, ipf, small) in [
-        ("full", false, false, false),
-        ("engine", true, false, false),
-        ("full+bhv_ipf", false, true, false),
-        ("small_functions", false, false, true),
-    ] {
+    for (label, ipf, full) in
+        [("mission", false, true), ("mission+bhv_ipf", true, true), ("nn_only", false, false)]
+    {
         if !only.is_empty() && !only.split(',').any(|o| o == label) {
             continue;
         }
-        let (mut h, t) = helm(cache, ipf, small);
+        let (mut h, mut t) = helm(ipf, full);
+        let (pos, contacts, fns) = if full { ((OWN.0, OWN.1), 11, 13) } else { (OWN_IN, 0, 1) };
+        let mut k = 0usize;
         g.bench_function(label, |b| {
             b.iter(|| {
+                // A new sensor reading and heading every tick; contact reports every tick.
+                let i = k % 2;
+                let mut mails = nav(t, pos, OWN.2 + i as f64, READINGS[i]);
+                for c in 0..contacts {
+                    mails.push(Mail::new("NODE_REPORT", contact_report(c, t), t));
+                }
+                h.on_mail(&mails, t);
                 let out = h.iterate(black_box(t));
-                black_box(out.len())
+                let n = out.len();
+                h.echo(&out, t);
+                k += 1;
+                // Time stands still (0.25 s steps would move contacts out of range over
+                // millions of iterations); the fresh mail still forces a full decision.
+                t += 1e-9;
+                black_box(n)
             })
         });
+        // The workload held for every measured tick (nothing completed or went idle).
+        let r = h.report();
+        assert_eq!((r.ofnum, r.halted), (fns, false), "{label}: workload changed while measuring");
     }
-    // The solver alone on the same 13 functions (the engine's own cost is the difference).
-    for (label, small) in [("solver_only", false), ("solver_only_small", true)] {
-        if !only.is_empty() && !only.split(',').any(|o| o == label) {
-            continue;
-        }
-        let (h, _) = helm(true, false, small);
-        let fns = solved_functions(&h, small);
-        g.bench_function(label, |b| {
-            let mut p = ivp_functions::IvPProblem::with_helm_domain(h.config().domain.clone());
+    // The NN behavior's own objective (course x speed ZAIC_PEAKs coupled 50/50).
+    if only.is_empty() || only.split(',').any(|o| o == "nn_objective") {
+        let mut d = IvPDomain::new();
+        d.add_var("course", 0.0, 359.0, 360).expect("course");
+        d.add_var("speed", 0.0, 3.0, 31).expect("speed");
+        let mut k = 0u32;
+        g.bench_function("nn_objective", |b| {
             b.iter(|| {
-                p.clear();
-                for f in &fns {
-                    p.add_function(f.clone());
-                }
-                black_box(p.solve().map(|d| d.utility).unwrap_or(0.0))
+                k = k.wrapping_add(1);
+                let course = 10.4 + (k % 7) as f64;
+                let f = behaviors::bhv::nn::sensor_objective(&d, course, 0.37, 100.0);
+                black_box(f.map(|f| f.pdmap().len()).unwrap_or(0))
             })
         });
     }
     g.finish();
-}
-
-/// The functions of the last tick, rebuilt exactly as the behaviors build them.
-fn solved_functions(h: &Helm, small: bool) -> Vec<IvPFunction> {
-    let d = h.config().domain.clone();
-    let mut out = vec![];
-    let mut names: Vec<String> = h.behaviors().names();
-    names.sort();
-    for n in names {
-        let b = h.behaviors().behavior(&n).expect("behavior");
-        let bench = BenchBhv {
-            core: b.core().clone(),
-            kind: if n.starts_with("avdcol_") {
-                Kind::Colregs
-            } else if n == "opreg" {
-                Kind::OpRegion
-            } else {
-                Kind::Nn
-            },
-            cached: None,
-            use_cache: false,
-            small,
-        };
-        let info = h.info();
-        let ctx =
-            HelmContext { info, iteration: 1, domain: &d, ownship: "abe", contacts: h.ledger() };
-        if let Some(f) = bench.make(&ctx) {
-            out.push(f);
-        }
-    }
-    out
 }
 
 criterion_group!(benches, bench);
