@@ -9,8 +9,13 @@
 //! desired speed and relative heading, and build the coupled objective of §5
 //! ([`sensor_objective`]): course ZAIC_PEAK (wrap) + speed ZAIC_PEAK coupled 50/50, pwt = `pwt`.
 //!
-//! Postings as the original: `BHV_EVENT`s along the iteration, `BHV_WARNING` when the reading or
-//! the heading is missing / malformed or the network could not be loaded (then no function).
+//! Postings as the original: `BHV_EVENT`s along the iteration and while loading the network
+//! (after all parameters are set, and again after each accepted update), `BHV_WARNING` when the
+//! reading or the heading is missing / malformed or the network file is missing, unreadable or
+//! of the wrong input size, `BHV_ERROR` when the network refuses its structure, weights or
+//! bounds; in every failure case no function. A load failure is sticky, as in the original.
+//! Relative `csv_directory` paths are relative to the helm's working directory (or to the base
+//! directory given to [`register`]).
 
 use std::path::{Path, PathBuf};
 
