@@ -158,6 +158,18 @@ fn maps_and_figures_are_well_formed() {
 }
 
 #[test]
+fn long_legend_labels_are_shortened() {
+    let mut c = Chart::new("t");
+    c.size(400, 300);
+    let long = "a very long legend label that would squeeze the plot area to nothing at all";
+    c.line(&[(0.0, 0.0), (1.0, 1.0)], Style::new(Color::RED).label(long));
+    let svg = c.to_svg().unwrap();
+    assert!(!svg.contains(long));
+    assert!(svg.contains(">a very...<"), "{svg}");
+    assert!(c.plot_area().unwrap().width > 150.0);
+}
+
+#[test]
 fn empty_and_non_finite_svg_is_sensible() {
     let svg = Chart::new("").to_svg().unwrap();
     check_well_formed(&svg).unwrap();

@@ -374,7 +374,15 @@ fn compute_with(chart: &Chart, ox: f64, oy: f64, legend_pos: LegendPos) -> Layou
         PAD + f64::from(CAP * title_scale) + 2.0 * PAD
     };
     let bottom = TICK + 6.0 + cap + if chart.x_label.is_empty() { 0.0 } else { 12.0 + cap } + PAD;
-    let legend = if chart.legend == LegendPos::None { Vec::new() } else { legend_entries(chart) };
+    let mut legend =
+        if chart.legend == LegendPos::None { Vec::new() } else { legend_entries(chart) };
+    // Labels longer than ~40% of the chart width are shortened with "...".
+    let max_chars = (((w * 0.4 - 52.0) / f64::from(font::ADVANCE * s)) as usize).max(6);
+    for (l, _) in &mut legend {
+        if l.chars().count() > max_chars {
+            *l = l.chars().take(max_chars - 3).chain("...".chars()).collect();
+        }
+    }
     let legend_text_w =
         legend.iter().map(|(l, _)| f64::from(font::text_width(l) * s)).fold(0.0, f64::max);
     let legend_w = if legend.is_empty() { 0.0 } else { legend_text_w + 28.0 + 8.0 + 16.0 };
