@@ -11,6 +11,7 @@ mod cmd_ivp;
 mod cmd_launch;
 mod cmd_moos;
 mod cmd_run;
+mod cmd_train;
 
 use std::process::ExitCode;
 
@@ -70,14 +71,17 @@ const COMMANDS: &[Command] = &[
         run: cmd_run::run,
     },
     Command { name: "launch", summary: "pAntler-like mission launcher", run: cmd_launch::launch },
+    Command { name: "train", summary: "cooperative coevolution", run: cmd_train::train },
+    Command { name: "sweep", summary: "zero-shot weight sweep", run: cmd_train::sweep },
+    Command {
+        name: "plot",
+        summary: "training curves, Pareto fronts, trajectories",
+        run: cmd_train::plot,
+    },
 ];
 
 /// Subcommands of the command-line contract that this build does not provide yet.
-const PLANNED: &[(&str, &str)] = &[
-    ("train", "cooperative coevolution"),
-    ("sweep", "zero-shot weight sweep"),
-    ("plot", "training curves, Pareto fronts, trajectories"),
-];
+const PLANNED: &[(&str, &str)] = &[];
 
 fn usage() -> String {
     let mut s = String::from(

@@ -26,7 +26,7 @@ pub const PAV90: &str = "pts={60,10:-75.5402,-54.2561:-36.9866,-135.58:98.5536,-
 #[derive(Debug, Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("cannot read config {file}: {source}")]
+    #[error("cannot read config {file}")]
     Io {
         /// File name.
         file: String,

@@ -1,0 +1,542 @@
+//! `mmocic train | sweep | plot` (cli.md, "Simulation and learning").
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use clap::Parser;
+use missions::plot::{Chart, Color, Figure, Marker, Style};
+use missions::runner::{Policy, Scenario};
+use trainer::report::{fixed_policy_fitness, training_curve};
+use trainer::sweep::{run_sweep, SweepSettings};
+use trainer::{
+    train as run_training, KinematicRollouts, MissionRollouts, MissionSweep, Rollouts, RunOptions,
+    TrainConfig,
+};
+
+fn parse<T: Parser>(args: &[String]) -> Result<T, ExitCode> {
+    T::try_parse_from(args).map_err(|e| {
+        let _ = e.print();
+        if e.use_stderr() {
+            ExitCode::from(2)
+        } else {
+            ExitCode::SUCCESS
+        }
+    })
+}
+
+fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .context("building the thread pool")
+}
+
+/// The mission of a config: a built-in name, else a file relative to the config.
+fn load_scenario(cfg: &TrainConfig, config_path: &Path) -> anyhow::Result<Scenario> {
+    if missions::runner::BUILTIN_NAMES.contains(&cfg.scenario.as_str()) {
+        return Ok(Scenario::builtin(&cfg.scenario)?);
+    }
+    let p = PathBuf::from(&cfg.scenario);
+    let p =
+        if p.is_relative() { config_path.parent().unwrap_or(Path::new(".")).join(p) } else { p };
+    Ok(Scenario::from_file(&p)?)
+}
+
+fn rollouts_for(cfg: &TrainConfig, config_path: &Path) -> anyhow::Result<Box<dyn Rollouts>> {
+    Ok(match cfg.rollout_model.as_str() {
+        "kinematic" => Box::new(KinematicRollouts::default()),
+        _ => Box::new(MissionRollouts::new(load_scenario(cfg, config_path)?)),
+    })
+}
+
+/// Cooperative coevolution (CCEA with difference rewards) of one network per vehicle.
+#[derive(Debug, Parser)]
+#[command(name = "mmocic train", bin_name = "mmocic train")]
+struct TrainArgs {
+    /// YAML configuration (the authors' coevolve.py keys, plus ours).
+    config: PathBuf,
+    /// Run directory (default: ./<config stem>.run).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Continue from the newest checkpoint in the run directory.
+    #[arg(long)]
+    resume: bool,
+    /// Run a fixed short workload (2 generations, 8 teams, 2 rollouts each) and print
+    /// `missions_per_second: X` as the last line.
+    #[arg(long)]
+    bench: bool,
+    /// Worker threads (default: the config's num_processes). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Stop after this generation (its checkpoint written), as if interrupted.
+    #[arg(long, value_name = "GEN")]
+    stop_after: Option<usize>,
+}
+
+/// `mmocic train CONFIG [--out DIR] [--resume] [--bench]`.
+pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
+    let a = match parse::<TrainArgs>(args) {
+        Ok(a) => a,
+        Err(code) => return Ok(code),
+    };
+    let mut cfg = TrainConfig::load(&a.config)?;
+    let rollouts = rollouts_for(&cfg, &a.config)?;
+    let stem = a.config.file_stem().map_or("train".into(), |s| s.to_string_lossy().to_string());
+    let mut temp_out = None;
+    let out = if a.bench {
+        // The fixed workload: the config's mission, a small population.
+        cfg.num_trials = 1;
+        cfg.num_generations = 1;
+        cfg.population_size = 8;
+        cfg.rollouts_per_team = 2;
+        cfg.n_team_elites = cfg.n_team_elites.min(2);
+        cfg.n_individual_elites = cfg.n_individual_elites.min(2);
+        cfg.n_tourn_teams = cfg.n_tourn_teams.min(2);
+        cfg.load_checkpoint = false;
+        match a.out.clone() {
+            Some(o) => o,
+            None => {
+                let d =
+                    std::env::temp_dir().join(format!("mmocic-train-bench-{}", std::process::id()));
+                let _ = std::fs::remove_dir_all(&d);
+                temp_out = Some(d.clone());
+                d
+            }
+        }
+    } else {
+        a.out.clone().unwrap_or_else(|| PathBuf::from(format!("{stem}.run")))
+    };
+    let opts = RunOptions {
+        out: out.clone(),
+        resume: a.resume,
+        stop_after: a.stop_after,
+        threads: a.threads,
+    };
+    let threads = a.threads.unwrap_or(cfg.threads);
+    eprintln!(
+        "mmocic train: {} vehicles, population {}, {} rollouts/team, generations 0..={}, {} threads, model {} ({}), out {}",
+        cfg.team_size(),
+        cfg.population_size,
+        cfg.rollouts_per_team,
+        cfg.num_generations,
+        threads,
+        cfg.rollout_model,
+        cfg.scenario,
+        out.display()
+    );
+    let start = Instant::now();
+    let summary = run_training(&cfg, rollouts.as_ref(), &opts, &mut |r| eprintln!("{}", r.line()))?;
+    let wall = start.elapsed().as_secs_f64();
+    if let Some(d) = temp_out {
+        let _ = std::fs::remove_dir_all(d);
+    }
+    println!("generations: {}", summary.generations);
+    println!("missions: {}", summary.missions);
+    println!("seconds: {wall:.3}");
+    if summary.stopped {
+        println!("stopped: after generation {}", a.stop_after.unwrap_or(0));
+    } else if !a.bench {
+        println!("run_dir: {}", out.display());
+    }
+    let mps = if summary.rollout_seconds > 0.0 {
+        summary.missions as f64 / summary.rollout_seconds
+    } else {
+        0.0
+    };
+    println!("missions_per_second: {mps:.3}");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Zero-shot weight sweep: NN vs COLREGs priority weights, Pareto fronts of
+/// swimmers rescued vs near misses.
+#[derive(Debug, Parser)]
+#[command(name = "mmocic sweep", bin_name = "mmocic sweep")]
+struct SweepArgs {
+    /// Scenario (built-in name or file); default paper-12v (4 rescue vehicles + 8 COLREGs
+    /// disruptive agents, 20 swimmers: the paper's ablation experiment).
+    #[arg(long, default_value = "paper-12v")]
+    scenario: String,
+    /// Directory of neural_network_abe<k>.csv files (the coevolved team); default: the
+    /// scenario's `nets`.
+    #[arg(long)]
+    nets: Option<PathBuf>,
+    /// Which policies: coevolved, baseline (FollowCOM) or both.
+    #[arg(long, default_value = "both")]
+    policy: String,
+    /// Missions per setting.
+    #[arg(long, default_value_t = 50)]
+    missions: usize,
+    /// The authors' script steps (NN weight 450, 425, ..., 0) instead of 10 % steps.
+    #[arg(long)]
+    authors_steps: bool,
+    /// NN + COLREGs weight.
+    #[arg(long, default_value_t = 450.0)]
+    total: f64,
+    /// Evaluation times (s), comma-separated.
+    #[arg(long, default_value = "100,200,300")]
+    times: String,
+    /// Mission i of every setting uses seed SEED + i.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output directory (sweep.csv, pareto.svg/png).
+    #[arg(long, default_value = "sweep.run")]
+    out: PathBuf,
+    /// Worker threads.
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// `mmocic sweep ...`.
+pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
+    let a = match parse::<SweepArgs>(args) {
+        Ok(a) => a,
+        Err(code) => return Ok(code),
+    };
+    let scenario = Scenario::load(&a.scenario)?;
+    let times: Vec<f64> = a
+        .times
+        .split(',')
+        .map(|t| t.trim().parse::<f64>().with_context(|| format!("--times: {t:?} is not a number")))
+        .collect::<anyhow::Result<_>>()?;
+    if times.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
+        bail!("--times must be positive seconds");
+    }
+    let settings = SweepSettings {
+        total_weight: a.total,
+        colregs_fractions: if a.authors_steps {
+            SweepSettings::authors_steps()
+        } else {
+            SweepSettings::ten_percent_steps()
+        },
+        missions: a.missions,
+        times,
+        seed: a.seed,
+    };
+    let mut policies: Vec<(&str, Policy)> = Vec::new();
+    if matches!(a.policy.as_str(), "coevolved" | "both") {
+        let nets = a.nets.clone().or_else(|| scenario.nets.clone()).context(
+            "the coevolved policy needs --nets DIR (neural_network_abe<k>.csv files), or use --policy baseline",
+        )?;
+        policies.push(("coevolved", Policy::NetworkDir(nets)));
+    }
+    if matches!(a.policy.as_str(), "baseline" | "both") {
+        policies.push(("baseline", Policy::Baseline));
+    }
+    if policies.is_empty() {
+        bail!("--policy must be coevolved, baseline or both, got {:?}", a.policy);
+    }
+    let threads =
+        a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = pool(threads)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let mut points = Vec::new();
+    let start = Instant::now();
+    for (name, policy) in policies {
+        eprintln!(
+            "mmocic sweep: {name}: {} settings x {} times x {} missions",
+            settings.colregs_fractions.len(),
+            settings.times.len(),
+            settings.missions
+        );
+        let m = MissionSweep { scenario: scenario.clone(), policy };
+        points.extend(run_sweep(&settings, name, &m, &pool)?);
+    }
+    let csv_path = a.out.join("sweep.csv");
+    std::fs::write(&csv_path, trainer::sweep::to_csv(&points))
+        .with_context(|| format!("writing {}", csv_path.display()))?;
+    println!("policy     colregs%  nn_w    col_w   time  rescued(se)      near_misses(se)  pareto");
+    for p in &points {
+        println!(
+            "{:<10} {:>7.1}  {:>6.1}  {:>6.1}  {:>4}  {:>6.2} ({:>5.2})  {:>6.2} ({:>5.2})   {}",
+            p.policy,
+            100.0 * p.colregs_fraction,
+            p.nn_weight,
+            p.colregs_weight,
+            p.time,
+            p.rescued_mean,
+            p.rescued_se,
+            p.near_misses_mean,
+            p.near_misses_se,
+            if p.pareto { "*" } else { "" }
+        );
+    }
+    let (svg, _) = pareto_figure(&points)?.save(a.out.join("pareto"))?;
+    println!("sweep_csv: {}", csv_path.display());
+    println!("pareto_plot: {}", svg.display());
+    println!("seconds: {:.3}", start.elapsed().as_secs_f64());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn pareto_figure(points: &[trainer::sweep::SweepPoint]) -> anyhow::Result<Figure> {
+    let mut times: Vec<f64> = points.iter().map(|p| p.time).collect();
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let mut policies: Vec<&str> = points.iter().map(|p| p.policy.as_str()).collect();
+    policies.dedup();
+    let mut fig = Figure::new("Zero-shot weight sweep: Pareto fronts");
+    fig.columns(times.len().max(1));
+    for &t in &times {
+        let mut c = Chart::new(format!("t = {t} s"));
+        c.x_label("near misses (< 4 m)").y_label("swimmers rescued");
+        for (i, pol) in policies.iter().enumerate() {
+            let at: Vec<_> = points.iter().filter(|p| p.time == t && p.policy == *pol).collect();
+            let all: Vec<(f64, f64)> =
+                at.iter().map(|p| (p.near_misses_mean, p.rescued_mean)).collect();
+            let mut front: Vec<(f64, f64)> = at
+                .iter()
+                .filter(|p| p.pareto)
+                .map(|p| (p.near_misses_mean, p.rescued_mean))
+                .collect();
+            front.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let color = Color::palette(i);
+            c.scatter(
+                &all,
+                Style::new(color).marker(Marker::Circle).size(6.0).label(format!("{pol} settings")),
+            );
+            c.line(&front, Style::new(color).width(2.0).label(format!("{pol} Pareto front")));
+        }
+        fig.push(c);
+    }
+    Ok(fig)
+}
+
+/// Training curves, Pareto fronts and trajectories of a run directory.
+#[derive(Debug, Parser)]
+#[command(name = "mmocic plot", bin_name = "mmocic plot")]
+struct PlotArgs {
+    /// A `mmocic train` run directory (config.json, trial_<t>/fitness.csv) or a `mmocic
+    /// sweep` output directory (sweep.csv).
+    run_dir: PathBuf,
+    /// Compute the FollowCOM baseline on every generation's swimmer configurations (cached
+    /// in trial_<t>/baseline.csv; an existing file is always drawn).
+    #[arg(long)]
+    baseline: bool,
+    /// Skip the trajectory map (it re-runs one mission of the best team).
+    #[arg(long)]
+    no_trajectories: bool,
+    /// Worker threads for the baseline missions.
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// `mmocic plot RUN_DIR`.
+pub fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
+    let a = match parse::<PlotArgs>(args) {
+        Ok(a) => a,
+        Err(code) => return Ok(code),
+    };
+    let dir = &a.run_dir;
+    let mut made = Vec::new();
+    let sweep_csv = dir.join("sweep.csv");
+    if sweep_csv.exists() {
+        let text = std::fs::read_to_string(&sweep_csv)
+            .with_context(|| format!("reading {}", sweep_csv.display()))?;
+        let points = trainer::sweep::from_csv(&text)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", sweep_csv.display()))?;
+        let (svg, png) = pareto_figure(&points)?.save(dir.join("pareto"))?;
+        made.extend([svg, png]);
+    }
+    let cfg_path = dir.join("config.json");
+    if cfg_path.exists() {
+        let text = std::fs::read_to_string(&cfg_path)
+            .with_context(|| format!("reading {}", cfg_path.display()))?;
+        let cfg: TrainConfig = serde_json::from_str(&text)
+            .with_context(|| format!("parsing {}", cfg_path.display()))?;
+        let threads = a.threads.unwrap_or(cfg.threads);
+        for t in 0..cfg.num_trials {
+            let tdir = dir.join(format!("trial_{t}"));
+            let fpath = tdir.join("fitness.csv");
+            if !fpath.exists() {
+                continue;
+            }
+            let ftext = std::fs::read_to_string(&fpath)
+                .with_context(|| format!("reading {}", fpath.display()))?;
+            let curve =
+                training_curve(&ftext).map_err(|e| anyhow::anyhow!("{}: {e}", fpath.display()))?;
+            let base_path = tdir.join("baseline.csv");
+            if a.baseline && !base_path.exists() {
+                let b = baseline(&cfg, dir, &tdir, threads)?;
+                std::fs::write(&base_path, b)
+                    .with_context(|| format!("writing {}", base_path.display()))?;
+            }
+            let base = if base_path.exists() { Some(read_baseline(&base_path)?) } else { None };
+            let mut c = Chart::new(format!("Training curve (trial {t})"));
+            c.x_label("generation").y_label("G of the best team (mean ± s.e.)");
+            let gens: Vec<f64> = curve.iter().map(|p| p.generation as f64).collect();
+            let mean: Vec<f64> = curve.iter().map(|p| p.mean).collect();
+            let se: Vec<f64> = curve.iter().map(|p| p.se).collect();
+            c.line_band(
+                &gens,
+                &mean,
+                &se,
+                Style::new(Color::palette(0)).width(2.0).label("best team"),
+            )?;
+            let pm: Vec<(f64, f64)> =
+                curve.iter().map(|p| (p.generation as f64, p.population_mean)).collect();
+            c.line(&pm, Style::new(Color::palette(1)).dashed().label("mean of all teams"));
+            if let Some(b) = base {
+                let bx: Vec<f64> = b.iter().map(|p| p.0).collect();
+                let bm: Vec<f64> = b.iter().map(|p| p.1).collect();
+                let bs: Vec<f64> = b.iter().map(|p| p.2).collect();
+                c.line_band(
+                    &bx,
+                    &bm,
+                    &bs,
+                    Style::new(Color::palette(2)).width(2.0).label("FollowCOM baseline"),
+                )?;
+            }
+            let stem = if t == 0 {
+                dir.join("training_curve")
+            } else {
+                dir.join(format!("training_curve_trial_{t}"))
+            };
+            let (svg, png) = c.save(stem)?;
+            made.extend([svg, png]);
+            if !a.no_trajectories {
+                if let Some(files) = trajectory_map(&cfg, dir, &tdir, t)? {
+                    made.extend(files);
+                }
+            }
+        }
+    }
+    if made.is_empty() {
+        bail!("{}: neither a training run (config.json + trial_<t>/fitness.csv) nor a sweep (sweep.csv)", dir.display());
+    }
+    for m in made {
+        println!("{}", m.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Rollout seeds of every generation from seeds.csv.
+fn read_seeds(tdir: &Path) -> anyhow::Result<Vec<(usize, Vec<u64>)>> {
+    let p = tdir.join("seeds.csv");
+    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 3 {
+            bail!("{}:{}: expected generation,generation_seed,rollout_seeds", p.display(), i + 1);
+        }
+        let g =
+            f[0].parse().with_context(|| format!("{}:{}: bad generation", p.display(), i + 1))?;
+        let seeds = f[2]
+            .split_whitespace()
+            .map(|s| {
+                s.parse::<u64>()
+                    .with_context(|| format!("{}:{}: bad seed {s:?}", p.display(), i + 1))
+            })
+            .collect::<anyhow::Result<_>>()?;
+        out.push((g, seeds));
+    }
+    Ok(out)
+}
+
+fn run_dir_scenario(cfg: &TrainConfig, dir: &Path) -> anyhow::Result<Scenario> {
+    // Scenario files are resolved as the config did; config.json sits in the run dir, so a
+    // relative scenario path is tried from the current directory too.
+    load_scenario(cfg, &dir.join("config.json"))
+        .or_else(|_| Ok::<_, anyhow::Error>(Scenario::load(&cfg.scenario)?))
+}
+
+/// FollowCOM on each generation's rollout seeds: `generation,mean,se` lines.
+fn baseline(cfg: &TrainConfig, dir: &Path, tdir: &Path, threads: usize) -> anyhow::Result<String> {
+    if cfg.rollout_model == "kinematic" {
+        bail!("the FollowCOM baseline needs the mission model (this run used rollout_model: kinematic)");
+    }
+    let mut m = MissionRollouts::new(run_dir_scenario(cfg, dir)?);
+    m.baseline = true;
+    let pool = pool(threads)?;
+    let mut s = String::from("generation,mean,se\n");
+    for (g, seeds) in read_seeds(tdir)? {
+        let gs = fixed_policy_fitness(cfg, &m, &pool, &[], &seeds)
+            .map_err(|e| anyhow::anyhow!("baseline gen {g}: {e}"))?;
+        let (mean, se) = trainer::sweep::mean_se(&gs);
+        eprintln!("baseline gen {g}: G {mean:.4} ± {se:.4}");
+        s.push_str(&format!("{g},{mean},{se}\n"));
+    }
+    Ok(s)
+}
+
+fn read_baseline(p: &Path) -> anyhow::Result<Vec<(f64, f64, f64)>> {
+    let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .enumerate()
+        .map(|(i, l)| {
+            let f: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
+            match f.as_slice() {
+                [g, m, s] => Ok((*g, *m, *s)),
+                _ => bail!("{}:{}: expected generation,mean,se", p.display(), i + 2),
+            }
+        })
+        .collect()
+}
+
+/// The best team of the newest generation on that generation's first rollout.
+fn trajectory_map(
+    cfg: &TrainConfig,
+    dir: &Path,
+    tdir: &Path,
+    trial: usize,
+) -> anyhow::Result<Option<[PathBuf; 2]>> {
+    let Some((g, seeds)) = read_seeds(tdir)?.into_iter().last() else { return Ok(None) };
+    let Some(&seed) = seeds.first() else { return Ok(None) };
+    let nets: Vec<behaviors::Network> = (1..=cfg.team_size())
+        .map(|k| behaviors::Network::load(tdir.join(format!("gen_{g}/neural_network_abe{k}.csv"))))
+        .collect::<Result<_, _>>()?;
+    let swimmers = trainer::spawn_swimmers(&cfg.swimmers, 0, seed)?;
+    let spec = trainer::RolloutSpec {
+        networks: &nets,
+        poses: &cfg.vehicle_poses,
+        swimmers: &swimmers,
+        seed,
+        max_time: cfg.max_db_uptime,
+        colregs: cfg.colregs,
+        observation_radius: cfg.observation_radius,
+        sense_vehicles: cfg.sense_vehicles,
+    };
+    let (traj, region) = if cfg.rollout_model == "kinematic" {
+        (KinematicRollouts::default().rollout(&spec)?, None)
+    } else {
+        let sc = run_dir_scenario(cfg, dir)?;
+        let region = sc.region.pts.clone();
+        (MissionRollouts::new(sc).rollout(&spec)?, Some(region))
+    };
+    let g_val = trainer::team_fitness(
+        &traj,
+        &swimmers,
+        trainer::Scoring { time_bonus: cfg.time_bonus, max_time: cfg.max_db_uptime },
+    );
+    let mut c =
+        Chart::new(format!("Best team of generation {g}, rollout 0 (seed {seed}): G = {g_val:.3}"));
+    c.x_label("x (m)").y_label("y (m)").equal_aspect(true);
+    if let Some(r) = region {
+        c.polygon(&r, Style::new(Color::GRAY).fill(Color::rgba(128, 128, 128, 30)).label("region"));
+    }
+    for (k, v) in traj.vehicles.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = v.iter().map(|s| (s.x, s.y)).collect();
+        c.line(&pts, Style::new(Color::palette(k)).width(1.5).label(format!("abe{}", k + 1)));
+        if let Some(&last) = pts.last() {
+            c.scatter(&[last], Style::new(Color::palette(k)).marker(Marker::Triangle).size(8.0));
+        }
+    }
+    for (j, &s) in swimmers.iter().enumerate() {
+        let st = Style::new(Color::RED).fill(Color::rgba(214, 39, 40, 90));
+        c.circle(
+            s,
+            trainer::fitness::CAPTURE_RADIUS,
+            if j == 0 { st.label("swimmer (5 m)") } else { st },
+        );
+    }
+    let stem = if trial == 0 {
+        dir.join("trajectories")
+    } else {
+        dir.join(format!("trajectories_trial_{trial}"))
+    };
+    let (svg, png) = c.save(stem)?;
+    Ok(Some([svg, png]))
+}

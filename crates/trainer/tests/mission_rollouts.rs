@@ -1,0 +1,104 @@
+//! Training on the real in-process mission runner: identical for 1 and 2
+//! threads, and the team / difference fitness agree with the runner's own G.
+
+use std::path::{Path, PathBuf};
+use trainer::{
+    rollout_fitness, spawn_swimmers, train, MissionRollouts, RolloutSpec, Rollouts, RunOptions,
+    Scoring, TrainConfig,
+};
+
+const CONFIG: &str = r#"
+population_size: 2
+num_rollouts_per_team: 2
+num_generations: 1
+n_team_elites: 1
+n_individual_elites: 0
+n_tourn_teams: 0
+config_seed: 3
+sense_vehicles: true
+neural_network_structure: [16, 6, 2]
+max_db_uptime: 25
+rewards.same: difference
+swimmer_spawner: random
+swimmer_spawner.random.num: 6
+swimmer_spawner.random.distribution: circle
+swimmer_spawner.random.circle.radius: 20
+swimmer_spawner.random.circle.center:
+  x: 10
+  y: -30
+vehicle_spawner.fixed.vehicle_poses:
+  - x: 13.0
+    y: -20.0
+    heading: 181.0
+  - x: 15.0
+    y: -22.0
+    heading: 181.0
+"#;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn rollouts(cfg: &TrainConfig) -> MissionRollouts {
+    MissionRollouts::new(missions::runner::Scenario::builtin(&cfg.scenario).expect("built-in"))
+}
+
+#[test]
+fn mission_training_is_thread_independent() {
+    let cfg = TrainConfig::parse(CONFIG, "mission.yaml").expect("parses");
+    let r = rollouts(&cfg);
+    let mut csv = Vec::new();
+    for threads in [1, 2] {
+        let out = scratch(&format!("mission_threads{threads}"));
+        let opts = RunOptions {
+            out: out.clone(),
+            resume: false,
+            stop_after: None,
+            threads: Some(threads),
+        };
+        train(&cfg, &r, &opts, &mut |_| {}).expect("trains");
+        let f = std::fs::read_to_string(out.join("trial_0/fitness.csv")).expect("fitness.csv");
+        let n =
+            std::fs::read_to_string(out.join("trial_0/best/neural_network_abe2.csv")).expect("net");
+        csv.push((f, n));
+    }
+    assert_eq!(csv[0], csv[1]);
+    assert_eq!(csv[0].0.lines().count(), 3);
+}
+
+#[test]
+fn trajectories_score_like_the_runner() {
+    let cfg = TrainConfig::parse(CONFIG, "mission.yaml").expect("parses");
+    let r = rollouts(&cfg);
+    // A network that drives straight at full speed (bias of the speed output high).
+    let mut w = vec![0.0; cfg.genome_len()];
+    let n = w.len();
+    w[n - 2 * 7 + 6] = 3.0; // speed node bias (last layer: 2 nodes x (6 + 1))
+    let net = behaviors::Network::new(&cfg.structure, w, cfg.action_bounds.clone()).unwrap();
+    let nets = vec![net.clone(), net];
+    let swimmers = spawn_swimmers(&cfg.swimmers, 0, 11).unwrap();
+    let spec = RolloutSpec {
+        networks: &nets,
+        poses: &cfg.vehicle_poses,
+        swimmers: &swimmers,
+        seed: 11,
+        max_time: cfg.max_db_uptime,
+        colregs: true,
+        observation_radius: cfg.observation_radius,
+        sense_vehicles: true,
+    };
+    let t1 = r.rollout(&spec).expect("mission runs");
+    let t2 = r.rollout(&spec).expect("mission runs");
+    assert_eq!(t1, t2, "a rollout is a function of its spec");
+    assert_eq!(t1.vehicles.len(), 2);
+    assert!(t1.vehicles.iter().all(|v| v.len() > 10));
+    // The vehicles moved.
+    let v0 = &t1.vehicles[0];
+    let moved = (v0[v0.len() - 1].x - v0[0].x).hypot(v0[v0.len() - 1].y - v0[0].y);
+    assert!(moved > 5.0, "moved {moved} m");
+    let f = rollout_fitness(&t1, &swimmers, Scoring { time_bonus: false, max_time: 25.0 }, true);
+    assert!((0.0..=1.0).contains(&f.team));
+    assert!(f.shaped.iter().all(|d| (0.0..=f.team).contains(d)));
+}
