@@ -139,7 +139,9 @@ criterion_group! {
 
 /// `IVP_PROFILE=<phase>[:<iterations>]` runs one phase a fixed number of times without
 /// criterion (for `valgrind --tool=callgrind`, whose instruction counts are repeatable on a
-/// loaded machine). Phases: `build` (the 13 functions), `solve`, `build_and_solve`, `dfs`.
+/// loaded machine, or `perf stat -e task-clock`: CPU time, unlike criterion's wall time, is not
+/// inflated by other processes). Phases: `build` (the 13 functions), `solve` (a copy of the
+/// prebuilt functions added and solved), `clone` (that copy alone), `build_and_solve`, `dfs`.
 fn profile(spec: &str) {
     let (phase, n) = match spec.split_once(':') {
         Some((p, n)) => (p, n.parse::<usize>().unwrap_or(10)),
@@ -152,6 +154,8 @@ fn profile(spec: &str) {
     for _ in 0..n {
         match phase {
             "build" => acc += functions(&dom).len() as f64,
+            // The per-iteration copy the solve phases make (to subtract).
+            "clone" => acc += black_box(funcs.clone()).len() as f64,
             "solve" | "dfs" | "build_and_solve" => {
                 let fs = if phase == "build_and_solve" { functions(&dom) } else { funcs.clone() };
                 problem.clear();

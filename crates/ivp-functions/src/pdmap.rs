@@ -473,10 +473,62 @@ impl PdMap {
         }
         let c = base - mn;
         let k = range / r;
+        if self.domain.size() == 2 {
+            self.normalize_2d(c, k);
+            return;
+        }
         self.transform(|b| {
             b.add_scalar(c);
             b.scale(k);
         });
+    }
+
+    /// `transform(|b| { b.add_scalar(c); b.scale(k) })` for a 2-D map, with the linear
+    /// pieces' arithmetic written out (the same operations in the same order, so the same
+    /// bits; the helm's common case, done once or twice per COLREGs function and tick).
+    fn normalize_2d(&mut self, c: f64, k: f64) {
+        let mut mn = 0.0;
+        let mut mx = 0.0;
+        let mut finite = true;
+        for (i, b) in self.boxes.iter_mut().enumerate() {
+            let (lo, hi) = if b.degree() == 1 {
+                let bb = b.bounds();
+                let (x0, x1, y0, y1) = (
+                    f64::from(bb[0].lo),
+                    f64::from(bb[0].hi),
+                    f64::from(bb[1].lo),
+                    f64::from(bb[1].hi),
+                );
+                let w = b.weights_mut();
+                w[2] += c;
+                w[0] *= k;
+                w[1] *= k;
+                w[2] *= k;
+                let (w0, w1, w2) = (w[0], w[1], w[2]);
+                // IvPBox::min_val / max_val.
+                let mut lo = w2;
+                lo += if w0 < 0.0 { w0 * x1 } else { w0 * x0 };
+                lo += if w1 < 0.0 { w1 * y1 } else { w1 * y0 };
+                let mut hi = w2;
+                hi += if w0 < 0.0 { w0 * x0 } else { w0 * x1 };
+                hi += if w1 < 0.0 { w1 * y0 } else { w1 * y1 };
+                (lo, hi)
+            } else {
+                b.add_scalar(c);
+                b.scale(k);
+                (b.min_val(), b.max_val())
+            };
+            finite &= lo.is_finite() && hi.is_finite();
+            if i == 0 || lo < mn {
+                mn = lo;
+            }
+            if i == 0 || hi > mx {
+                mx = hi;
+            }
+        }
+        self.minmax = Some((mn, mx));
+        self.finite_vals = finite;
+        self.refresh_bounds();
     }
 
     /// MOOS-IvP `IvPProblem::addOF` on this map: if `max_wt - min_wt > 100`,
@@ -582,5 +634,51 @@ impl PdMap {
     /// Consume into the domain and pieces.
     pub fn into_parts(self) -> (IvPDomain, Vec<IvPBox>) {
         (self.domain, self.boxes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The written-out 2-D normalization gives the generic transform's bits.
+    #[test]
+    fn normalize_2d_matches_generic() {
+        let dom = IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").unwrap();
+        let mut seed = 99u64;
+        let mut next = |m: i32| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) % m as u64) as i32
+        };
+        for _ in 0..50 {
+            let mut boxes = Vec::new();
+            for _ in 0..40 {
+                let (a, b) = (next(360), next(360));
+                let (c, d) = (next(31), next(31));
+                let r = [(a.min(b), a.max(b)), (c.min(d), c.max(d))];
+                let v = f64::from(next(1000) - 300) / 7.0;
+                boxes.push(if next(4) == 0 {
+                    IvPBox::constant(&r, v).unwrap()
+                } else {
+                    let s = [f64::from(next(9) - 4) / 3.0, f64::from(next(9) - 4) / 11.0];
+                    IvPBox::linear(&r, &s, v).unwrap()
+                });
+            }
+            let mut fast = PdMap::new(dom.clone(), boxes).unwrap();
+            let mut slow = fast.clone();
+            fast.normalize(0.0, 100.0);
+            let (mn, mx) = slow.min_max();
+            let (c, k) = (0.0 - mn, 100.0 / (mx - mn));
+            slow.transform(|b| {
+                b.add_scalar(c);
+                b.scale(k);
+            });
+            for (a, b) in fast.boxes().iter().zip(slow.boxes()) {
+                let bits = |x: &IvPBox| x.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(a), bits(b));
+            }
+            let (f, s) = (fast.min_max(), slow.min_max());
+            assert_eq!((f.0.to_bits(), f.1.to_bits()), (s.0.to_bits(), s.1.to_bits()));
+        }
     }
 }
