@@ -129,3 +129,14 @@ fn disruptive_agent_tours_the_region() {
     assert_eq!(short.trajectories.len(), 1);
     assert_eq!(short.rescued, r.rescued);
 }
+
+#[test]
+fn cbf_filter_in_the_loop_runs_and_keeps_vehicles_moving() {
+    let mut sc = small(2, 0, 10.0);
+    sc.cbf = true;
+    let r = run_mission(&sc, &Policy::Baseline, 2).unwrap();
+    assert!(r.vehicles.iter().all(|v| v.distance > 2.0), "{:?}", r.vehicles);
+    let plain = run_mission(&small(2, 0, 10.0), &Policy::Baseline, 2).unwrap();
+    // Same swimmers, different control path.
+    assert_eq!(r.swimmers, plain.swimmers);
+}

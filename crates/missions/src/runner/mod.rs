@@ -34,6 +34,12 @@
 //!   *collision* ranks, sim.md §6), rescue vehicles ever out of bounds (outside the region
 //!   buffered by `evaluation_area_offset`, pMissionMonitor's test), and the minimum true
 //!   separation of any two vehicles. The continuous encounter counts are reported alongside.
+//!   Deviation: no MOOS app computes distance, time to rescue all or out-of-bounds counts
+//!   (mmocic.md §8.6); these definitions are ours.
+//! * Disruptive agents (`adv<k>`): the paper's "random points" drivers, which are not in the
+//!   authors' code (mmocic.md §7.2): a BHV_Waypoint tour through `disruptive_waypoints`
+//!   points drawn uniformly in the region from the seed, plus the rescue vehicles' COLREGs and
+//!   op-region behaviors; no sensor, no rescue requests.
 
 mod policy;
 pub mod scenario;

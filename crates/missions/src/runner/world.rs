@@ -4,6 +4,12 @@
 //! pMissionMonitor at 2 Hz; the RESCUE_REQUEST timer at 1 Hz. Postings go to the apps that
 //! subscribe to them, as the MOOSDB and the bridges would deliver them (mail posted in one
 //! app iteration is read by the receiver's next iteration).
+//!
+//! Deviation: the MOOS mission has scheduling jitter, UDP latency and pShare/uFldNodeBroker
+//! hops; here every app runs exactly on its tick, and the bridges deliver with one tick of
+//! latency (sim.md §1 recommends this fixed schedule). pAutoPoke's deployment happens at
+//! t = 0 (the vehicles are all present from the start), uProcessWatch, pRealm, pLogger and
+//! the broker handshakes are not modelled (they do not affect the vehicles' decisions).
 
 use std::collections::{BTreeMap, HashSet};
 
@@ -287,6 +293,7 @@ pub(crate) fn run(
     }
 
     // Shoreside.
+    // Deviation: uFldRescueMgr seeds its RNG from the wall clock; ours is a stream of `seed`.
     let mut rescue_mgr =
         RescueMgr::new(RescueConfig::mission(), Some(&swim), 0.0, rng(seed, stream::RESCUE));
     let mut comms =
@@ -299,7 +306,8 @@ pub(crate) fn run(
         BoundsCondition::AllOutOfBounds,
     );
 
-    // Start-up (t = 0): helms start, the DB lists its clients; auto-deploy.
+    // Start-up (t = 0): helms start, the DB lists its clients (satisfies hold_on_app);
+    // auto-deploy (DEPLOY=true, MOOS_MANUAL_OVERRIDE=false as pAutoPoke posts them).
     let t0 = 0.0;
     for v in vehicles.iter_mut() {
         let out = v.helm.start(t0);
@@ -334,6 +342,9 @@ pub(crate) fn run(
             deliver_shore(&mut vehicles, &p, t, &mut rescue_times)?;
         }
         // 10 Hz: simulators (with the CBF filter between PID and vehicle if enabled).
+        // Deviation: with the CBF the PID and pCBF run at the simulator's 10 Hz (pCBF's AppTick
+        // is 8) and pCBF sees the other vehicles' true poses instead of node records, i.e.
+        // fresh contact information (the deployed stale_thresh never applies).
         if k % 2 == 0 {
             if vehicles.iter().any(|v| v.cbf.is_some()) {
                 others.clear();
