@@ -290,10 +290,7 @@ async fn legacy_sync_client_gets_null_first_and_held_mail() {
     p.notify_d("SY", 3.0).await;
     // no push to a legacy client
     assert!(s.recv_within(Duration::from_millis(300)).await.is_none());
-    let null = Message {
-        source: Bytes::from_static(b"syncC"),
-        ..Message::default()
-    };
+    let null = Message { source: Bytes::from_static(b"syncC"), ..Message::default() };
     s.send(vec![null]).await;
     let r = s.recv().await.expect("reply");
     assert_eq!(r.messages[0].kind, MsgType::Null);
