@@ -82,18 +82,26 @@ fn fold_abs(mut delta: f64) -> f64 {
     }
 }
 
-/// Per-heading tables of one engine (boxed so that engines move cheaply).
-///
-/// The tables the CPA evaluation needs (`k1`, `k2`, `vthresh`) are built
-/// eagerly; the others are built on first use. Each entry is computed by
-/// exactly the same expression as in the original's eager caches, so the
-/// laziness is not observable (it only saves the ~1,400 cosines an engine
-/// used solely for `eval_cpa` would otherwise compute).
+/// The CPA evaluation tables (`initK1K2Caches`, `initRateCache`).
 #[derive(Clone, Debug)]
-struct Caches {
+struct EvalTabs {
     k1: [f64; 360],
     k2: [f64; 360],
     vthresh: [f64; 360],
+}
+
+/// Per-heading tables of one engine.
+///
+/// The original builds every table eagerly in its constructor. Here a table
+/// is built by [`CpaEngine::build_tables`] (or by a whole-grid query); until
+/// then a query computes its one entry directly. Each entry, built or not, is
+/// computed by exactly the same expression as in the original's eager caches,
+/// so neither the laziness nor the direct computation is observable (an
+/// engine used for a handful of queries, as in `ContactState::compute`, saves
+/// the ~2,200 cosines the tables would cost).
+#[derive(Clone, Debug)]
+struct Caches {
+    eval: OnceLock<Box<EvalTabs>>,
     os_cn_relbng: OnceLock<Box<[f64; 360]>>,
     os_cn_relbng_cos: OnceLock<Box<[f64; 360]>>,
     os_tn_cos: OnceLock<Box<[f64; 360]>>,
@@ -101,14 +109,33 @@ struct Caches {
     os_cnh_cos: OnceLock<Box<[f64; 360]>>,
 }
 
+/// Entry `i` of a folded cosine table: cos `|fold(i − theta)|`, exactly 0 at 90°.
+#[inline(always)]
+fn folded_cos(i: usize, theta: f64) -> f64 {
+    let delta = fold_abs(i as f64 - theta);
+    if delta != 90.0 {
+        deg_to_rad_x(delta).cos()
+    } else {
+        0.0
+    }
+}
+
 /// Cosine table of `|fold(i − theta)|` with the exact-zero special case at 90°.
 fn folded_cos_table(theta: f64) -> Box<[f64; 360]> {
     let mut t = Box::new([0.0; 360]);
     for (i, v) in t.iter_mut().enumerate() {
-        let delta = fold_abs(i as f64 - theta);
-        *v = if delta != 90.0 { deg_to_rad_x(delta).cos() } else { 0.0 };
+        *v = folded_cos(i, theta);
     }
     t
+}
+
+/// Entry `ix` of a lazily built table: the table's if built, else `entry(ix)`.
+#[inline(always)]
+fn lookup(tab: &OnceLock<Box<[f64; 360]>>, ix: usize, entry: impl FnOnce(usize) -> f64) -> f64 {
+    match tab.get() {
+        Some(t) => t[ix],
+        None => entry(ix),
+    }
 }
 
 /// The CPA engine for one (contact, ownship position) pair.
@@ -154,8 +181,11 @@ pub struct CpaEngine {
     range_eps: f64,
     cn_to_os_spd: f64,
     cn_to_os_closing: bool,
+    /// The bearing the speed thresholds are measured from (contact → ownship
+    /// when closing, else ownship → contact).
+    vthresh_rel: f64,
 
-    caches: Box<Caches>,
+    caches: Caches,
 }
 
 impl CpaEngine {
@@ -198,22 +228,31 @@ impl CpaEngine {
             range_eps: 0.0,
             cn_to_os_spd: 0.0,
             cn_to_os_closing: false,
-            caches: Box::new(Caches {
-                k1: [0.0; 360],
-                k2: [0.0; 360],
-                vthresh: [999.0; 360],
+            vthresh_rel: 0.0,
+            caches: Caches {
+                eval: OnceLock::new(),
                 os_cn_relbng: OnceLock::new(),
                 os_cn_relbng_cos: OnceLock::new(),
                 os_tn_cos: OnceLock::new(),
                 os_gam_cos: OnceLock::new(),
                 os_cnh_cos: OnceLock::new(),
-            }),
+            },
         };
         e.set_static();
-        e.init_k1_k2_caches();
         e.init_rate_cache();
         e.init_gamma_ranges();
         e
+    }
+
+    /// Builds every per-heading table now, so that the queries that follow
+    /// are table look-ups (call before evaluating many headings; a few
+    /// queries are cheaper without). Results are the same either way.
+    pub fn build_tables(&self) {
+        self.eval_tabs();
+        self.relbng_cos_tab();
+        self.tn_cos_tab();
+        self.gam_cos_tab();
+        self.cnh_cos_tab();
     }
 
     fn set_static(&mut self) {
@@ -284,20 +323,37 @@ impl CpaEngine {
         self.theta_os_eps = if self.os_fore_of_cn { angle360(cnh + 180.0) } else { cnh };
     }
 
-    fn init_k1_k2_caches(&mut self) {
+    /// `(k1, k2)` of heading index `i` (`initK1K2Caches`).
+    #[inline(always)]
+    fn k1_k2_entry(&self, i: usize) -> (f64, f64) {
         let (cos_c, sin_c) = trig_cache();
-        for i in 0..360 {
-            let cos_osh = cos_c[i];
-            let sin_osh = sin_c[i];
-            let mut k1 = 2.0 * cos_osh * self.osy;
-            k1 += 2.0 * sin_osh * self.osx;
-            k1 += (-2.0) * cos_osh * self.cny;
-            k1 += (-2.0) * sin_osh * self.cnx;
-            self.caches.k1[i] = k1;
+        let cos_osh = cos_c[i];
+        let sin_osh = sin_c[i];
+        let mut k1 = 2.0 * cos_osh * self.osy;
+        k1 += 2.0 * sin_osh * self.osx;
+        k1 += (-2.0) * cos_osh * self.cny;
+        k1 += (-2.0) * sin_osh * self.cnx;
 
-            let mut k2 = cos_osh * self.cos_cnh_x_cnv;
-            k2 += sin_osh * self.sin_cnh_x_cnv;
-            self.caches.k2[i] = k2;
+        let mut k2 = cos_osh * self.cos_cnh_x_cnv;
+        k2 += sin_osh * self.sin_cnh_x_cnv;
+        (k1, k2)
+    }
+
+    /// Speed threshold of heading index `i` (`initRateCache`): when the
+    /// contact closes, ownship headings within 90° of the contact → ownship
+    /// bearing run away, and at or above the threshold speed the range never
+    /// decreases; otherwise the threshold is measured from ownship → contact.
+    #[inline(always)]
+    fn vthresh_entry(&self, i: usize) -> f64 {
+        let cos_delta = deg_to_rad_x(i as f64 - self.vthresh_rel).cos();
+        if cos_delta > 0.0001 {
+            if self.cn_to_os_closing {
+                self.cn_to_os_spd / cos_delta
+            } else {
+                -self.cn_to_os_spd / cos_delta
+            }
+        } else {
+            999.0
         }
     }
 
@@ -307,25 +363,33 @@ impl CpaEngine {
             self.cn_to_os_spd = self.cnv * deg_to_rad_x(rb).cos();
         }
         self.cn_to_os_closing = self.cn_to_os_spd > 0.0;
-        self.caches.vthresh = [999.0; 360];
-        if self.cn_to_os_closing {
-            // Bearing from the contact to ownship: ownship headings within
-            // 90° of it run away; at or above the threshold speed the range
-            // never decreases.
-            let rel = rel_ang(self.cnx, self.cny, self.osx, self.osy);
-            for i in 0..360 {
-                let cos_delta = deg_to_rad_x(i as f64 - rel).cos();
-                if cos_delta > 0.0001 {
-                    self.caches.vthresh[i] = self.cn_to_os_spd / cos_delta;
-                }
-            }
+        self.vthresh_rel = if self.cn_to_os_closing {
+            rel_ang(self.cnx, self.cny, self.osx, self.osy)
         } else {
-            let rel = rel_ang(self.osx, self.osy, self.cnx, self.cny);
+            rel_ang(self.osx, self.osy, self.cnx, self.cny)
+        };
+    }
+
+    /// The k1 / k2 / speed-threshold tables.
+    fn eval_tabs(&self) -> &EvalTabs {
+        self.caches.eval.get_or_init(|| {
+            let mut t = Box::new(EvalTabs { k1: [0.0; 360], k2: [0.0; 360], vthresh: [0.0; 360] });
             for i in 0..360 {
-                let cos_delta = deg_to_rad_x(i as f64 - rel).cos();
-                if cos_delta > 0.0001 {
-                    self.caches.vthresh[i] = -self.cn_to_os_spd / cos_delta;
-                }
+                (t.k1[i], t.k2[i]) = self.k1_k2_entry(i);
+                t.vthresh[i] = self.vthresh_entry(i);
+            }
+            t
+        })
+    }
+
+    /// `(k1, k2, vthresh)` of heading index `ix < 360`, from the tables if built.
+    #[inline(always)]
+    fn eval_terms(&self, ix: usize) -> (f64, f64, f64) {
+        match self.caches.eval.get() {
+            Some(t) => (t.k1[ix], t.k2[ix], t.vthresh[ix]),
+            None => {
+                let (k1, k2) = self.k1_k2_entry(ix);
+                (k1, k2, self.vthresh_entry(ix))
             }
         }
     }
@@ -333,29 +397,65 @@ impl CpaEngine {
     /// Relative bearing of the contact for every ownship heading index.
     fn relbng_tab(&self) -> &[f64; 360] {
         self.caches.os_cn_relbng.get_or_init(|| {
-            // relAng(os -> cn), as `initOSCNRelBngCache` computes it.
-            let ang = self.abs_bng_os_cn;
             let mut t = Box::new([0.0; 360]);
             for (i, v) in t.iter_mut().enumerate() {
-                let mut rb = ang - i as f64;
-                if rb < 0.0 {
-                    rb += 360.0;
-                } else if rb >= 360.0 {
-                    rb -= 360.0;
-                }
-                *v = rb;
+                *v = self.relbng_entry(i);
             }
             t
         })
     }
 
+    /// Entry `i` of the relative-bearing table: relAng(os -> cn) − i, as
+    /// `initOSCNRelBngCache` computes it.
+    #[inline(always)]
+    fn relbng_entry(&self, i: usize) -> f64 {
+        let mut rb = self.abs_bng_os_cn - i as f64;
+        if rb < 0.0 {
+            rb += 360.0;
+        } else if rb >= 360.0 {
+            rb -= 360.0;
+        }
+        rb
+    }
+
+    /// Entry `i` of the relative-bearing cosine table (exactly 0 at 90/270).
+    #[inline(always)]
+    fn relbng_cos_entry(&self, i: usize) -> f64 {
+        let rb = lookup(&self.caches.os_cn_relbng, i, |i| self.relbng_entry(i));
+        if rb != 90.0 && rb != 270.0 {
+            deg_to_rad_x(rb).cos()
+        } else {
+            0.0
+        }
+    }
+
+    #[inline(always)]
+    fn relbng_cos(&self, ix: usize) -> f64 {
+        lookup(&self.caches.os_cn_relbng_cos, ix, |i| self.relbng_cos_entry(i))
+    }
+
+    #[inline(always)]
+    fn tn_cos(&self, ix: usize) -> f64 {
+        lookup(&self.caches.os_tn_cos, ix, |i| folded_cos(i, self.theta_tn))
+    }
+
+    #[inline(always)]
+    fn gam_cos(&self, ix: usize) -> f64 {
+        lookup(&self.caches.os_gam_cos, ix, |i| folded_cos(i, self.theta_os_gam))
+    }
+
+    #[inline(always)]
+    fn cnh_cos(&self, ix: usize) -> f64 {
+        lookup(&self.caches.os_cnh_cos, ix, |i| folded_cos(i, self.cnh))
+    }
+
     /// cos of the relative bearing (exactly 0 at 90/270).
     fn relbng_cos_tab(&self) -> &[f64; 360] {
         self.caches.os_cn_relbng_cos.get_or_init(|| {
-            let rbs = self.relbng_tab();
+            self.relbng_tab();
             let mut t = Box::new([0.0; 360]);
-            for (v, &rb) in t.iter_mut().zip(rbs.iter()) {
-                *v = if rb != 90.0 && rb != 270.0 { deg_to_rad_x(rb).cos() } else { 0.0 };
+            for (i, v) in t.iter_mut().enumerate() {
+                *v = self.relbng_cos_entry(i);
             }
             t
         })
@@ -415,20 +515,20 @@ impl CpaEngine {
     /// CPA for a heading index known to be `< 360`.
     #[inline(always)]
     fn eval_cpa_at(&self, ix: usize, osv: f64, tol: f64) -> f64 {
-        let c = &*self.caches;
+        let (c_k1, c_k2, vthresh) = self.eval_terms(ix);
         if self.cn_to_os_closing {
-            if osv > self.cn_to_os_spd && osv >= c.vthresh[ix] {
+            if osv > self.cn_to_os_spd && osv >= vthresh {
                 return self.stat_range;
             }
-        } else if osv <= c.vthresh[ix] {
+        } else if osv <= vthresh {
             return self.stat_range;
         }
-        let k2_val = c.k2[ix] + osv;
+        let k2_val = c_k2 + osv;
         let k2 = self.stat_k2 + k2_val * osv;
         if k2 < 0.0 {
             return self.stat_range;
         }
-        let k1 = self.stat_k1 + c.k1[ix] * osv;
+        let k1 = self.stat_k1 + c_k1 * osv;
         let mut min_t = 0.0;
         if k2 != 0.0 {
             min_t = k1 / (-2.0 * k2);
@@ -457,6 +557,7 @@ impl CpaEngine {
         if ns == 0 {
             return;
         }
+        self.eval_tabs();
         for (i, chunk) in out.chunks_mut(ns).take(360).enumerate() {
             for (o, &v) in chunk.iter_mut().zip(speeds) {
                 *o = self.eval_cpa_at(i, v, tol);
@@ -469,20 +570,20 @@ impl CpaEngine {
     /// original is unused and therefore omitted).
     pub fn eval_time_cpa(&self, osh: f64, osv: f64) -> f64 {
         let ix = heading_index(osh);
-        let c = &*self.caches;
+        let (c_k1, c_k2, vthresh) = self.eval_terms(ix);
         if self.cn_to_os_closing {
-            if osv >= c.vthresh[ix] {
+            if osv >= vthresh {
                 return 0.0;
             }
-        } else if osv <= c.vthresh[ix] {
+        } else if osv <= vthresh {
             return 0.0;
         }
-        let k2_val = c.k2[ix] + osv;
+        let k2_val = c_k2 + osv;
         let k2 = self.stat_k2 + k2_val * osv;
         if k2 < 0.0 {
             return 0.0;
         }
-        let k1 = self.stat_k1 + c.k1[ix] * osv;
+        let k1 = self.stat_k1 + c_k1 * osv;
         let mut min_t = 0.0;
         if k2 != 0.0 {
             min_t = k1 / (-2.0 * k2);
@@ -496,8 +597,9 @@ impl CpaEngine {
     /// Range (m) after `time` seconds on `(osh, osv)` (`getARange`).
     pub fn range_at(&self, osh: f64, osv: f64, time: f64) -> f64 {
         let ix = heading_index(osh);
-        let k2 = self.stat_k2 + (self.caches.k2[ix] + osv) * osv;
-        let k1 = self.stat_k1 + self.caches.k1[ix] * osv;
+        let (c_k1, c_k2, _) = self.eval_terms(ix);
+        let k2 = self.stat_k2 + (c_k2 + osv) * osv;
+        let k1 = self.stat_k1 + c_k1 * osv;
         ((k2 * time * time) + (k1 * time) + self.stat_k0).sqrt()
     }
 
@@ -508,21 +610,21 @@ impl CpaEngine {
     /// Rate of closure (m/s, positive = closing) for `(osh, osv)` (`evalROC`).
     pub fn eval_roc(&self, osh: f64, osv: f64) -> f64 {
         let ix = heading_index(osh);
-        self.relbng_cos_tab()[ix] * osv + self.cn_to_os_spd
+        self.relbng_cos(ix) * osv + self.cn_to_os_spd
     }
 
     /// Bearing rate (deg/s, positive = the bearing from ownship to the
     /// contact increases clockwise) for `(osh, osv)` (`bearingRate`).
     pub fn bearing_rate(&self, osh: f64, osv: f64) -> f64 {
         let ix = heading_index(osh);
-        let os_spd_at_tangent = self.tn_cos_tab()[ix] * -osv;
+        let os_spd_at_tangent = self.tn_cos(ix) * -osv;
         (os_spd_at_tangent + self.spd_cn_at_tangent) * self.tn_constant
     }
 
     /// Relative bearing of the contact from ownship on heading `osh`
     /// (truncated), `[0, 360)` (`ownshipContactRelBearing`).
     pub fn ownship_contact_rel_bearing(&self, osh: f64) -> f64 {
-        self.relbng_tab()[heading_index(osh)]
+        lookup(&self.caches.os_cn_relbng, heading_index(osh), |i| self.relbng_entry(i))
     }
 
     /// Minimum and maximum rate of closure over `heading_clicks` evenly
@@ -664,7 +766,7 @@ impl CpaEngine {
         if osv <= 0.0 {
             return false;
         }
-        self.gam_cos_tab()[heading_index(osh)] > 0.00001
+        self.gam_cos(heading_index(osh)) > 0.00001
     }
 
     /// Will ownship on `(osh, osv)` cross ahead of the contact (`crossesBow`)?
@@ -675,7 +777,7 @@ impl CpaEngine {
         if osv <= 0.0 {
             return false;
         }
-        if self.gam_cos_tab()[heading_index(osh)] <= 0.0 {
+        if self.gam_cos(heading_index(osh)) <= 0.0 {
             return false;
         }
         let br = self.bearing_rate(osh, osv);
@@ -694,7 +796,7 @@ impl CpaEngine {
         if osv <= 0.0 {
             return false;
         }
-        if self.gam_cos_tab()[heading_index(osh)] <= 0.0 {
+        if self.gam_cos(heading_index(osh)) <= 0.0 {
             return false;
         }
         let br = self.bearing_rate(osh, osv);
@@ -715,13 +817,13 @@ impl CpaEngine {
             return -1.0;
         }
         let ix = heading_index(osh);
-        let spd_gam = self.gam_cos_tab()[ix] * osv;
+        let spd_gam = self.gam_cos(ix) * osv;
         if spd_gam <= 0.0 {
             return -1.0;
         }
         let t = self.range_gam / spd_gam;
         let xcn = t * self.cnv;
-        let spd_cnh = self.cnh_cos_tab()[ix] * osv;
+        let spd_cnh = self.cnh_cos(ix) * osv;
         let xos = t * spd_cnh;
         let mut xdist = xos - xcn;
         if self.os_fore_of_cn {
@@ -745,13 +847,13 @@ impl CpaEngine {
             return -1.0;
         }
         let ix = heading_index(osh);
-        let spd_gam = self.gam_cos_tab()[ix] * osv;
+        let spd_gam = self.gam_cos(ix) * osv;
         if spd_gam <= 0.0 {
             return -1.0;
         }
         let t = self.range_gam / spd_gam;
         let xcn = t * self.cnv;
-        let spd_cnh = self.cnh_cos_tab()[ix] * osv;
+        let spd_cnh = self.cnh_cos(ix) * osv;
         let xos = t * spd_cnh;
         let mut xdist = xcn;
         if self.os_fore_of_cn {
@@ -769,7 +871,7 @@ impl CpaEngine {
     /// Ownship speed component toward the contact's beam line (v_ε).
     #[inline]
     fn v_os_eps(&self, ix: usize, osv: f64) -> f64 {
-        let v_os_cnh = self.cnh_cos_tab()[ix] * osv;
+        let v_os_cnh = self.cnh_cos(ix) * osv;
         if self.os_aft_of_cn {
             v_os_cnh - self.cnv
         } else {
@@ -835,7 +937,7 @@ impl CpaEngine {
             return -1.0;
         }
         let t = self.range_eps / v_eps;
-        let spd_gam = self.gam_cos_tab()[ix] * osv;
+        let spd_gam = self.gam_cos(ix) * osv;
         let gam_dist = t * spd_gam;
         let mut xdist = -1.0;
         if same_side && gam_dist <= self.range_gam {
@@ -859,17 +961,17 @@ impl CpaEngine {
 
     /// Ownship speed along the contact heading for course `osh` (truncated).
     pub fn os_speed_in_cn_heading(&self, osh: f64, osv: f64) -> f64 {
-        self.cnh_cos_tab()[heading_index(osh)] * osv
+        self.cnh_cos(heading_index(osh)) * osv
     }
 
     /// v_γ: ownship speed toward the contact's bow–stern line.
     pub fn os_speed_gamma(&self, osh: f64, osv: f64) -> f64 {
-        self.gam_cos_tab()[heading_index(osh)] * osv
+        self.gam_cos(heading_index(osh)) * osv
     }
 
     /// v_ε as reported by `getOSSpeedEpsilon` (sign chosen by fore-of-contact).
     pub fn os_speed_epsilon(&self, osh: f64, osv: f64) -> f64 {
-        let v = self.cnh_cos_tab()[heading_index(osh)] * osv;
+        let v = self.cnh_cos(heading_index(osh)) * osv;
         if self.os_fore_of_cn {
             self.cnv - v
         } else {

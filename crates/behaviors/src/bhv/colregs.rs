@@ -1292,6 +1292,8 @@ impl AvdColregsV22 {
         if matches!(mode, "standon" | "standon_ot") && sub != "inextremis" {
             return self.build_standon();
         }
+        // The AOFs query the engine at every course of the domain.
+        engine.build_tables();
         let pass_to_stern = sub != "bow";
         let side = match sub {
             "port" => PassingSide::Port,
