@@ -46,8 +46,8 @@ fn short_followcom_mission_rescues_every_swimmer() {
     // Both vehicles take part (which vehicle reaches a shared swimmer first depends on the
     // sensor's pull from the other vehicle's swimmers, not on the runner).
     let finders: Vec<&str> = r.rescue_events.iter().map(|e| e.2.as_str()).collect();
-    assert!(finders.iter().any(|f| *f == "abe1"), "{finders:?}");
-    assert!(finders.iter().any(|f| *f == "abe2"), "{finders:?}");
+    assert!(finders.contains(&"abe1"), "{finders:?}");
+    assert!(finders.contains(&"abe2"), "{finders:?}");
     assert!(finders.iter().all(|f| *f == "abe1" || *f == "abe2"), "{finders:?}");
     // Trajectories at the node-report rate, and the distance they imply.
     assert_eq!(r.trajectories.len(), 2);

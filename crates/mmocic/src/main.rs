@@ -80,19 +80,12 @@ const COMMANDS: &[Command] = &[
     },
 ];
 
-/// Subcommands of the command-line contract that this build does not provide yet.
-const PLANNED: &[(&str, &str)] = &[];
-
 fn usage() -> String {
     let mut s = String::from(
         "usage: mmocic <COMMAND> [ARGS...]   (mmocic <COMMAND> --help)\n\ncommands:\n",
     );
     for c in COMMANDS {
         s.push_str(&format!("  {:<10} {}\n", c.name, c.summary));
-    }
-    s.push_str("\nnot yet in this build:\n");
-    for (name, summary) in PLANNED {
-        s.push_str(&format!("  {name:<10} {summary}\n"));
     }
     s
 }
@@ -120,10 +113,6 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         };
-    }
-    if PLANNED.iter().any(|(p, _)| p == name) {
-        eprintln!("mmocic {name}: not available in this build yet");
-        return ExitCode::FAILURE;
     }
     eprintln!("mmocic: unknown command '{name}'\n\n{}", usage());
     ExitCode::from(2)
