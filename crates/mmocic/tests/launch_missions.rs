@@ -1,0 +1,373 @@
+//! The experiments as real MOOS communities (`missions/launch/`): for every experiment's
+//! vehicle list (`EXPERIMENT.vehicles`), the shoreside and every vehicle community expand
+//! and pass `mmocic launch --dry-run` and `mmocic check` (baseline and coevolved policies),
+//! `launch.sh EXPERIMENT --dry-run` prints every community's command lines, and a real launch
+//! of experiment (b) at time warp 10 brings every vehicle's node report to the shoreside
+//! through the bridges and the deployed helms move the vehicles.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use moos_bridge::client::{Client, ClientConfig};
+
+const BIN: &str = env!("CARGO_BIN_EXE_mmocic");
+const EXPERIMENTS: &[(&str, usize, usize, usize, &str)] = &[
+    // (name, rescue vehicles, disruptive agents, swimmers, authors' network directory)
+    ("paper-8v", 8, 0, 40, "2025_09_09"),
+    ("paper-4v-adv1", 4, 1, 20, "2025_09_04"),
+    ("paper-12v", 4, 8, 20, "2025_09_04"),
+    ("train-pav90", 4, 0, 20, "2025_09_04"),
+];
+
+fn launch_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../missions/launch"))
+}
+
+fn nets_dir(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
+        .join("moos-ivp-learn/missions/alpha_learn/net-bv")
+        .join(name)
+}
+
+#[derive(Debug, Clone)]
+struct Vehicle {
+    name: String,
+    rescue: bool,
+    port: u16,
+    x: String,
+    y: String,
+    heading: String,
+    waypoints: String,
+}
+
+#[derive(Debug)]
+struct Experiment {
+    region: String,
+    swim_file: String,
+    vehicles: Vec<Vehicle>,
+}
+
+fn read_experiment(name: &str) -> Experiment {
+    let path = launch_dir().join(format!("{name}.vehicles"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut ex = Experiment { region: String::new(), swim_file: String::new(), vehicles: vec![] };
+    for line in text.lines() {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        match w.first() {
+            Some(&"REGION") => ex.region = w[1].to_string(),
+            Some(&"SWIM_FILE") => ex.swim_file = w[1].to_string(),
+            Some(&"VEHICLE") => ex.vehicles.push(Vehicle {
+                name: w[1].to_string(),
+                rescue: match w[2] {
+                    "rescue" => true,
+                    "disruptive" => false,
+                    r => panic!("{}: role {r}", path.display()),
+                },
+                port: w[3].parse().expect("port"),
+                x: w[4].to_string(),
+                y: w[5].to_string(),
+                heading: w[6].to_string(),
+                waypoints: w.get(7).map(|s| s.to_string()).unwrap_or_default(),
+            }),
+            _ => {}
+        }
+    }
+    ex
+}
+
+fn shore_macros(ex: &Experiment, shore: u16, ports: &[u16], warp: &str) -> Vec<String> {
+    let mut m = vec![
+        format!("SHORE_PORT={shore}"),
+        format!("WARP={warp}"),
+        format!("SWIM_FILE={}", ex.swim_file),
+    ];
+    for (v, p) in ex.vehicles.iter().zip(ports) {
+        m.push(format!("PORT_{}={p}", v.name.to_uppercase()));
+    }
+    m
+}
+
+/// The vehicle template's macros, as launch.sh sets them (`nets`: coevolved policy).
+fn vehicle_macros(
+    ex: &Experiment,
+    v: &Vehicle,
+    port: u16,
+    shore: u16,
+    warp: &str,
+    nets: Option<&Path>,
+) -> Vec<String> {
+    let mut m = vec![
+        format!("WARP={warp}"),
+        format!("SHORE_PORT={shore}"),
+        format!("REGION={}", ex.region),
+        "COLREGS_WEIGHT=350".to_string(),
+        format!("VNAME={}", v.name),
+        format!("VROLE={}", if v.rescue { "rescue" } else { "disruptive" }),
+        format!("MOOS_PORT={port}"),
+        format!("START_X={}", v.x),
+        format!("START_Y={}", v.y),
+        format!("START_HEADING={}", v.heading),
+        "TIMER_SCRIPT=no".to_string(),
+    ];
+    if v.rescue {
+        m.extend(
+            [
+                "PRIMARY_BEHAVIOR_WEIGHT=100",
+                "SWIMMER_SECTORS=8",
+                "VEHICLE_SECTORS=8",
+                "R_SENSE_VEHICLES=yes",
+                "OBSERVATION_RADIUS=100",
+            ]
+            .map(String::from),
+        );
+        match nets {
+            Some(d) => {
+                m.push("PRIMARY_BEHAVIOR=NeuralNetwork".to_string());
+                let f = d.join(format!("neural_network_{}.csv", v.name));
+                assert!(f.exists(), "authors' network missing: {}", f.display());
+                m.push(format!("NET_FILE={}", f.display()));
+            }
+            None => m.push("PRIMARY_BEHAVIOR=FollowCOM".to_string()),
+        }
+    } else {
+        m.push(format!("WAYPOINTS={}", v.waypoints));
+    }
+    m
+}
+
+fn mmocic(args: &[String]) -> Output {
+    Command::new(BIN).args(args).output().expect("run mmocic")
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// `mmocic launch --dry-run` and `mmocic check` of one community; the dry-run's lines.
+fn dry_run_and_check(file: &Path, macros: &[String], extra_check: &[String]) -> Vec<String> {
+    let mut args = vec!["launch".to_string(), file.display().to_string()];
+    args.extend(macros.iter().cloned());
+    args.push("--dry-run".to_string());
+    let o = mmocic(&args);
+    assert!(o.status.success(), "launch --dry-run {macros:?}: {}", text(&o));
+    let lines: Vec<String> =
+        String::from_utf8_lossy(&o.stdout).lines().map(str::to_string).collect();
+    let mut args = vec!["check".to_string(), file.display().to_string()];
+    args.extend(macros.iter().cloned());
+    args.extend(extra_check.iter().cloned());
+    let o = mmocic(&args);
+    assert!(o.status.success(), "check {macros:?}: {}", text(&o));
+    assert!(!text(&o).contains("error"), "check {macros:?}: {}", text(&o));
+    lines
+}
+
+#[test]
+fn every_experiment_expands_and_passes_dry_run_and_check() {
+    let dir = launch_dir();
+    for &(name, nres, nadv, nswim, nets) in EXPERIMENTS {
+        let ex = read_experiment(name);
+        assert_eq!(ex.vehicles.iter().filter(|v| v.rescue).count(), nres, "{name}");
+        assert_eq!(ex.vehicles.iter().filter(|v| !v.rescue).count(), nadv, "{name}");
+        let swim = std::fs::read_to_string(dir.join(&ex.swim_file)).expect("swim file");
+        assert_eq!(swim.lines().filter(|l| l.starts_with("swimmer =")).count(), nswim, "{name}");
+        assert!(swim.contains(&format!("poly = {}", ex.region)), "{name}: swim file region");
+
+        let ports: Vec<u16> = ex.vehicles.iter().map(|v| v.port).collect();
+        let shore = dry_run_and_check(
+            &dir.join("shoreside.moos"),
+            &shore_macros(&ex, 9000, &ports, "10"),
+            &[],
+        );
+        assert_eq!(shore.len(), 5, "{name}: {shore:?}");
+        assert!(shore[0].contains(" db ") && shore[4].contains(" bridge "), "{shore:?}");
+
+        let nets = nets_dir(nets);
+        for v in &ex.vehicles {
+            for policy in [None, Some(nets.as_path())] {
+                if policy.is_some() && !v.rescue {
+                    continue;
+                }
+                let m = vehicle_macros(&ex, v, v.port, 9000, "10", policy);
+                // `check` expands the .bhv template with the command-line macros; the helm
+                // gets START_POS on its Run line.
+                let start = format!("START_POS={},{}", v.x, v.y);
+                let lines =
+                    dry_run_and_check(&dir.join("vehicle.moos"), &m, std::slice::from_ref(&start));
+                assert_eq!(lines.len(), if v.rescue { 7 } else { 6 }, "{}: {lines:?}", v.name);
+                let helm = lines.iter().find(|l| l.contains(" helm ")).expect("a helm line");
+                assert!(helm.contains(&format!("VNAME={}", v.name)), "{helm}");
+                if v.rescue {
+                    assert!(helm.contains(&start), "{helm}");
+                    assert!(lines.iter().any(|l| l.contains(" sense ")), "{lines:?}");
+                } else {
+                    assert!(helm.contains(&format!("WAYPOINTS={}", v.waypoints)), "{helm}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn launch_script_dry_run_prints_every_community() {
+    let script = launch_dir().join("launch.sh");
+    for &(name, nres, nadv, _, nets) in EXPERIMENTS {
+        for policy in [vec!["--policy", "baseline"], vec!["--policy", "coevolved", "--nets"]] {
+            let mut cmd = Command::new("bash");
+            cmd.arg(&script).arg(name).args(&policy).env("MMOCIC", BIN);
+            if policy.len() == 3 {
+                cmd.arg(nets_dir(nets));
+            }
+            let o = cmd.arg("--port-base").arg("9100").arg("--dry-run").output().expect("bash");
+            assert!(o.status.success(), "{name} {policy:?}: {}", text(&o));
+            let out = String::from_utf8_lossy(&o.stdout);
+            assert_eq!(out.lines().count(), 5 + 7 * nres + 6 * nadv, "{name}:\n{out}");
+            assert_eq!(out.lines().filter(|l| l.contains(" db ")).count(), 1 + nres + nadv);
+            let nn = out.matches("PRIMARY_BEHAVIOR=NeuralNetwork").count();
+            assert_eq!(nn, if policy.len() == 3 { nres } else { 0 }, "{name}:\n{out}");
+        }
+    }
+    let o = Command::new("bash").arg(&script).arg("no-such-experiment").output().expect("bash");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+fn free_port() -> u16 {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    l.local_addr().expect("addr").port()
+}
+
+fn stop(children: &mut [Child]) -> String {
+    for c in children.iter() {
+        let _ = Command::new("kill").arg("-TERM").arg(c.id().to_string()).status();
+    }
+    let mut err = String::new();
+    let t0 = Instant::now();
+    for c in children.iter_mut() {
+        loop {
+            if c.try_wait().expect("try_wait").is_some() {
+                break;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(30), "launch did not stop after SIGTERM");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        if let Some(mut e) = c.stderr.take() {
+            use std::io::Read;
+            let _ = e.read_to_string(&mut err);
+        }
+    }
+    err
+}
+
+/// Experiment (b) at warp 10 (baseline policy): every node report reaches the shoreside and
+/// every deployed vehicle moves.
+#[test]
+fn experiment_b_node_reports_reach_the_shoreside() {
+    const WARP: f64 = 10.0;
+    let dir = launch_dir();
+    let ex = read_experiment("paper-4v-adv1");
+    let shore = free_port();
+    let ports: Vec<u16> = ex.vehicles.iter().map(|_| free_port()).collect();
+    let spawn = |file: &str, macros: Vec<String>| {
+        Command::new(BIN)
+            .arg("launch")
+            .arg(dir.join(file))
+            .args(macros)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn launch")
+    };
+    let mut children = vec![spawn("shoreside.moos", shore_macros(&ex, shore, &ports, "10"))];
+    for (v, p) in ex.vehicles.iter().zip(&ports) {
+        children.push(spawn("vehicle.moos", vehicle_macros(&ex, v, *p, shore, "10", None)));
+    }
+
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("runtime");
+    let names: Vec<String> = ex.vehicles.iter().map(|v| v.name.clone()).collect();
+    let wait = Duration::from_secs(90);
+    let (reports, moved, elapsed) = rt.block_on(async {
+        let cfg = ClientConfig::new("127.0.0.1", shore, "test_shore").with_time_warp(WARP);
+        let (h, mut mail) = Client::start(cfg).expect("client");
+        tokio::time::timeout(wait, h.wait_connected())
+            .await
+            .expect("the shoreside DB accepts clients in time")
+            .expect("connected");
+        h.register("NODE_REPORT", 0.0).expect("register");
+        // MOOS time counts from the moment every vehicle has reported (the communities start one
+        // by one); on a loaded machine the warped apps fall behind, so the vehicles get up to
+        // 120 MOOS s (and `wait` of real time) to move 2 m.
+        let mut t0: Option<f64> = None;
+        let mut reports = vec![0u32; names.len()];
+        let mut moved = vec![false; names.len()];
+        let deadline = tokio::time::Instant::now() + wait;
+        let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / WARP));
+        let mut elapsed = 0.0;
+        loop {
+            tokio::select! {
+                _ = tokio::time::sleep_until(deadline) => break,
+                _ = tick.tick() => {
+                    if let Some(t0) = t0 {
+                        elapsed = h.moos_time() - t0;
+                        if elapsed > 120.0 {
+                            break;
+                        }
+                    }
+                    // pAutoPoke's part (as launch.sh does it).
+                    let _ = h.notify("DEPLOY_ALL", "true");
+                    let _ = h.notify("MOOS_MANUAL_OVERRIDE_ALL", "false");
+                }
+                m = mail.recv() => {
+                    let Some(m) = m else { break };
+                    let v = String::from_utf8_lossy(&m.sval).into_owned();
+                    let field = |k: &str| {
+                        v.split(',').find_map(|kv| kv.split_once('=').filter(|(a, _)| *a == k))
+                            .map(|(_, b)| b.to_string())
+                    };
+                    let Some(n) = field("NAME") else { continue };
+                    let Some(i) = names.iter().position(|x| *x == n) else { continue };
+                    reports[i] += 1;
+                    if reports.iter().all(|r| *r > 0) {
+                        t0.get_or_insert(m.time);
+                    }
+                    let veh = &ex.vehicles[i];
+                    let num = |s: Option<String>| s.and_then(|s| s.parse::<f64>().ok());
+                    if let (Some(x), Some(y), Ok(x0), Ok(y0)) =
+                        (num(field("X")), num(field("Y")), veh.x.parse::<f64>(), veh.y.parse::<f64>())
+                    {
+                        if (x - x0).hypot(y - y0) > 2.0 {
+                            moved[i] = true;
+                        }
+                    }
+                }
+            }
+            if reports.iter().all(|r| *r > 0) && moved.iter().all(|m| *m) {
+                break;
+            }
+        }
+        h.close(Duration::from_millis(300)).await;
+        (reports, moved, elapsed)
+    });
+    let err = stop(&mut children);
+    let tail: String = err.lines().rev().take(40).collect::<Vec<_>>().join("\n");
+    for (i, n) in names.iter().enumerate() {
+        assert!(reports[i] > 0, "no NODE_REPORT of {n} at the shoreside: {reports:?}\n{tail}");
+    }
+    assert!(
+        moved.iter().all(|m| *m),
+        "not every vehicle moved after DEPLOY in {elapsed} MOOS s: {moved:?} {reports:?}\n{tail}"
+    );
+    // The expansions next to the templates are removed at the end.
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .expect("read dir")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| {
+            n.contains(".launch-") && children.iter().any(|c| n.contains(&c.id().to_string()))
+        })
+        .collect();
+    assert!(left.is_empty(), "expansions left behind: {left:?}");
+}

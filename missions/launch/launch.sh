@@ -1,0 +1,110 @@
+#!/usr/bin/env bash
+# launch.sh EXPERIMENT [options]: run one of the experiments as real MOOS communities with
+# `mmocic launch`: a shoreside (shoreside.moos) and one community per vehicle (vehicle.moos),
+# joined by pMOOSBridge, as alpha_learn's launch.sh does with pAntler.
+#
+#   EXPERIMENT          paper-8v | paper-4v-adv1 | paper-12v | train-pav90 (EXPERIMENT.vehicles)
+#   --policy P          baseline (BHV_FollowCOM, default) | coevolved (BHV_Neural_Network)
+#   --nets DIR          with coevolved: DIR/neural_network_<vname>.csv per rescue vehicle
+#   --warp W            MOOS time warp (default 10)
+#   --port-base N       shoreside port N, vehicle ports N+1.. (default 9000)
+#   --dry-run           print every community's command lines and exit
+#   --timer-script      run MOOS-IvP's uTimerScript (from PATH) for RESCUE_REQUEST instead of
+#                       the poke loop of this script
+# The binary is $MMOCIC, else `mmocic` on PATH. Ctrl-C stops everything.
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+mmocic="${MMOCIC:-mmocic}"
+exp=""; policy=baseline; nets=""; warp=10; base=9000; dry=""; timer=no
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --policy) policy="$2"; shift 2 ;;
+    --nets) nets="$2"; shift 2 ;;
+    --warp) warp="$2"; shift 2 ;;
+    --port-base) base="$2"; shift 2 ;;
+    --dry-run) dry="--dry-run"; shift ;;
+    --timer-script) timer=yes; shift ;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    -*) echo "launch.sh: unknown option $1" >&2; exit 2 ;;
+    *) exp="$1"; shift ;;
+  esac
+done
+list="$here/$exp.vehicles"
+if [ -z "$exp" ] || [ ! -f "$list" ]; then
+  echo "launch.sh: usage: launch.sh EXPERIMENT [options] (no $list)" >&2; exit 2
+fi
+case "$policy" in
+  baseline) primary=FollowCOM ;;
+  coevolved) primary=NeuralNetwork
+    [ -n "$nets" ] || { echo "launch.sh: --policy coevolved needs --nets DIR" >&2; exit 2; }
+    nets="$(cd "$nets" && pwd)" ;;
+  *) echo "launch.sh: --policy is baseline or coevolved" >&2; exit 2 ;;
+esac
+
+region=""; swim=""; vehicles=()
+while read -r key a b c d e f g; do
+  case "$key" in
+    REGION) region="$a" ;;
+    SWIM_FILE) swim="$a" ;;
+    VEHICLE) vehicles+=("$a $b $c $d $e $f ${g:--}") ;;
+  esac
+done < "$list"
+
+common=(WARP="$warp" SHORE_PORT="$base" REGION="$region" COLREGS_WEIGHT=350)
+shore_macros=(SHORE_PORT="$base" WARP="$warp" SWIM_FILE="$swim")
+vehicle_args=()
+for v in "${vehicles[@]}"; do
+  read -r name role port x y hdg wpts <<< "$v"
+  port=$((base + port - 9000))
+  shore_macros+=(PORT_"${name^^}"="$port")
+done
+
+pids=()
+stop() {
+  trap - INT TERM EXIT
+  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
+  wait "${pids[@]}" 2>/dev/null || true
+}
+trap 'stop; exit 0' INT TERM
+trap stop EXIT
+
+run() { # run MISSION MACROS...: one `mmocic launch` (in the background unless --dry-run)
+  if [ -n "$dry" ]; then "$mmocic" launch "$@" --dry-run; else "$mmocic" launch "$@" & pids+=($!); fi
+}
+
+run "$here/shoreside.moos" "${shore_macros[@]}"
+for v in "${vehicles[@]}"; do
+  read -r name role port x y hdg wpts <<< "$v"
+  port=$((base + port - 9000))
+  m=("${common[@]}" VNAME="$name" VROLE="$role" MOOS_PORT="$port" START_X="$x" START_Y="$y"
+     START_HEADING="$hdg" TIMER_SCRIPT="$timer")
+  if [ "$role" = rescue ]; then
+    m+=(PRIMARY_BEHAVIOR="$primary" PRIMARY_BEHAVIOR_WEIGHT=100 SWIMMER_SECTORS=8
+        VEHICLE_SECTORS=8 R_SENSE_VEHICLES=yes OBSERVATION_RADIUS=100)
+    [ "$primary" = NeuralNetwork ] && m+=(NET_FILE="$nets/neural_network_$name.csv")
+  else
+    m+=(WAYPOINTS="$wpts")
+  fi
+  run "$here/vehicle.moos" "${m[@]}"
+done
+[ -n "$dry" ] && exit 0
+
+# pAutoPoke's part: deploy everybody once the communities are up.
+sleep 3
+"$mmocic" poke --port "$base" DEPLOY_ALL=true MOOS_MANUAL_OVERRIDE_ALL=false > /dev/null
+# uTimerScript's part: RESCUE_REQUEST = vname=<v> every MOOS second (uFldRescueMgr drops a
+# rescue vehicle that has not asked for 5 s).
+if [ "$timer" = no ]; then
+  period=$(awk -v w="$warp" 'BEGIN { p = 1 / w; if (p < 0.1) p = 0.1; print p }')
+  while true; do
+    for v in "${vehicles[@]}"; do
+      read -r name role port _ <<< "$v"
+      [ "$role" = rescue ] || continue
+      "$mmocic" poke --port $((base + port - 9000)) RESCUE_REQUEST:="vname=$name" > /dev/null 2>&1 || true
+    done
+    sleep "$period"
+  done
+else
+  wait
+fi
