@@ -93,18 +93,19 @@ done
 # pAutoPoke's part: deploy everybody once the communities are up.
 sleep 3
 "$mmocic" poke --port "$base" DEPLOY_ALL=true MOOS_MANUAL_OVERRIDE_ALL=false > /dev/null
-# uTimerScript's part: RESCUE_REQUEST = vname=<v> every MOOS second (uFldRescueMgr drops a
+# uTimerScript's part: RESCUE_REQUEST = vname=<v> every 2 MOOS seconds (uFldRescueMgr drops a
 # rescue vehicle that has not asked for 5 s).
 if [ "$timer" = no ]; then
-  period=$(awk -v w="$warp" 'BEGIN { p = 1 / w; if (p < 0.1) p = 0.1; print p }')
-  while true; do
-    for v in "${vehicles[@]}"; do
-      read -r name role port _ <<< "$v"
-      [ "$role" = rescue ] || continue
-      "$mmocic" poke --port $((base + port - 9000)) RESCUE_REQUEST:="vname=$name" > /dev/null 2>&1 || true
-    done
-    sleep "$period"
+  period=$(awk -v w="$warp" 'BEGIN { p = 2 / w; if (p < 0.1) p = 0.1; print p }')
+  for v in "${vehicles[@]}"; do
+    read -r name role port _ <<< "$v"
+    [ "$role" = rescue ] || continue
+    vport=$((base + port - 9000))
+    ( while true; do
+        "$mmocic" poke --port "$vport" RESCUE_REQUEST:="vname=$name" > /dev/null 2>&1 || true
+        sleep "$period"
+      done ) &
+    pids+=($!)
   done
-else
-  wait
 fi
+wait
