@@ -93,14 +93,16 @@ struct EvalTabs {
 /// Per-heading tables of one engine.
 ///
 /// The original builds every table eagerly in its constructor. Here a table
-/// is built by [`CpaEngine::build_tables`] (or by a whole-grid query); until
-/// then a query computes its one entry directly. Each entry, built or not, is
+/// is built on its first use after [`CpaEngine::use_tables`] (or by a
+/// whole-grid query); until then a query computes its one entry directly. Each entry, built or not, is
 /// computed by exactly the same expression as in the original's eager caches,
 /// so neither the laziness nor the direct computation is observable (an
 /// engine used for a handful of queries, as in `ContactState::compute`, saves
 /// the ~2,200 cosines the tables would cost).
 #[derive(Clone, Debug)]
 struct Caches {
+    /// Set by [`CpaEngine::use_tables`].
+    use_tables: OnceLock<()>,
     eval: OnceLock<Box<EvalTabs>>,
     os_cn_relbng: OnceLock<Box<[f64; 360]>>,
     os_cn_relbng_cos: OnceLock<Box<[f64; 360]>>,
@@ -120,20 +122,25 @@ fn folded_cos(i: usize, theta: f64) -> f64 {
     }
 }
 
-/// Cosine table of `|fold(i − theta)|` with the exact-zero special case at 90°.
-fn folded_cos_table(theta: f64) -> Box<[f64; 360]> {
-    let mut t = Box::new([0.0; 360]);
-    for (i, v) in t.iter_mut().enumerate() {
-        *v = folded_cos(i, theta);
-    }
-    t
-}
-
-/// Entry `ix` of a lazily built table: the table's if built, else `entry(ix)`.
+/// Entry `ix` of a per-heading table: the table's if built; else, once
+/// [`CpaEngine::use_tables`] was called, the table is built now from `entry`;
+/// else `entry(ix)` alone.
 #[inline(always)]
-fn lookup(tab: &OnceLock<Box<[f64; 360]>>, ix: usize, entry: impl FnOnce(usize) -> f64) -> f64 {
+fn lookup(
+    tab: &OnceLock<Box<[f64; 360]>>,
+    use_tables: &OnceLock<()>,
+    ix: usize,
+    entry: impl Fn(usize) -> f64,
+) -> f64 {
     match tab.get() {
         Some(t) => t[ix],
+        None if use_tables.get().is_some() => tab.get_or_init(|| {
+            let mut t = Box::new([0.0; 360]);
+            for (i, v) in t.iter_mut().enumerate() {
+                *v = entry(i);
+            }
+            t
+        })[ix],
         None => entry(ix),
     }
 }
@@ -230,6 +237,7 @@ impl CpaEngine {
             cn_to_os_closing: false,
             vthresh_rel: 0.0,
             caches: Caches {
+                use_tables: OnceLock::new(),
                 eval: OnceLock::new(),
                 os_cn_relbng: OnceLock::new(),
                 os_cn_relbng_cos: OnceLock::new(),
@@ -244,15 +252,12 @@ impl CpaEngine {
         e
     }
 
-    /// Builds every per-heading table now, so that the queries that follow
-    /// are table look-ups (call before evaluating many headings; a few
-    /// queries are cheaper without). Results are the same either way.
-    pub fn build_tables(&self) {
-        self.eval_tabs();
-        self.relbng_cos_tab();
-        self.tn_cos_tab();
-        self.gam_cos_tab();
-        self.cnh_cos_tab();
+    /// From now on each per-heading table is built on its first use, so that
+    /// the queries that follow are table look-ups (call before evaluating
+    /// many headings; a few queries are cheaper without). Results are the
+    /// same either way.
+    pub fn use_tables(&self) {
+        let _ = self.caches.use_tables.set(());
     }
 
     fn set_static(&mut self) {
@@ -387,22 +392,15 @@ impl CpaEngine {
     fn eval_terms(&self, ix: usize) -> (f64, f64, f64) {
         match self.caches.eval.get() {
             Some(t) => (t.k1[ix], t.k2[ix], t.vthresh[ix]),
+            None if self.caches.use_tables.get().is_some() => {
+                let t = self.eval_tabs();
+                (t.k1[ix], t.k2[ix], t.vthresh[ix])
+            }
             None => {
                 let (k1, k2) = self.k1_k2_entry(ix);
                 (k1, k2, self.vthresh_entry(ix))
             }
         }
-    }
-
-    /// Relative bearing of the contact for every ownship heading index.
-    fn relbng_tab(&self) -> &[f64; 360] {
-        self.caches.os_cn_relbng.get_or_init(|| {
-            let mut t = Box::new([0.0; 360]);
-            for (i, v) in t.iter_mut().enumerate() {
-                *v = self.relbng_entry(i);
-            }
-            t
-        })
     }
 
     /// Entry `i` of the relative-bearing table: relAng(os -> cn) − i, as
@@ -421,7 +419,8 @@ impl CpaEngine {
     /// Entry `i` of the relative-bearing cosine table (exactly 0 at 90/270).
     #[inline(always)]
     fn relbng_cos_entry(&self, i: usize) -> f64 {
-        let rb = lookup(&self.caches.os_cn_relbng, i, |i| self.relbng_entry(i));
+        let rb =
+            lookup(&self.caches.os_cn_relbng, &self.caches.use_tables, i, |i| self.relbng_entry(i));
         if rb != 90.0 && rb != 270.0 {
             deg_to_rad_x(rb).cos()
         } else {
@@ -431,49 +430,28 @@ impl CpaEngine {
 
     #[inline(always)]
     fn relbng_cos(&self, ix: usize) -> f64 {
-        lookup(&self.caches.os_cn_relbng_cos, ix, |i| self.relbng_cos_entry(i))
+        lookup(&self.caches.os_cn_relbng_cos, &self.caches.use_tables, ix, |i| {
+            self.relbng_cos_entry(i)
+        })
     }
 
     #[inline(always)]
     fn tn_cos(&self, ix: usize) -> f64 {
-        lookup(&self.caches.os_tn_cos, ix, |i| folded_cos(i, self.theta_tn))
+        lookup(&self.caches.os_tn_cos, &self.caches.use_tables, ix, |i| {
+            folded_cos(i, self.theta_tn)
+        })
     }
 
     #[inline(always)]
     fn gam_cos(&self, ix: usize) -> f64 {
-        lookup(&self.caches.os_gam_cos, ix, |i| folded_cos(i, self.theta_os_gam))
+        lookup(&self.caches.os_gam_cos, &self.caches.use_tables, ix, |i| {
+            folded_cos(i, self.theta_os_gam)
+        })
     }
 
     #[inline(always)]
     fn cnh_cos(&self, ix: usize) -> f64 {
-        lookup(&self.caches.os_cnh_cos, ix, |i| folded_cos(i, self.cnh))
-    }
-
-    /// cos of the relative bearing (exactly 0 at 90/270).
-    fn relbng_cos_tab(&self) -> &[f64; 360] {
-        self.caches.os_cn_relbng_cos.get_or_init(|| {
-            self.relbng_tab();
-            let mut t = Box::new([0.0; 360]);
-            for (i, v) in t.iter_mut().enumerate() {
-                *v = self.relbng_cos_entry(i);
-            }
-            t
-        })
-    }
-
-    /// Ownship cosines toward the tangent direction (`initOSCNTangentCache`).
-    fn tn_cos_tab(&self) -> &[f64; 360] {
-        self.caches.os_tn_cos.get_or_init(|| folded_cos_table(self.theta_tn))
-    }
-
-    /// Ownship cosines toward the contact's bow–stern line (`initOSGammaCache`).
-    fn gam_cos_tab(&self) -> &[f64; 360] {
-        self.caches.os_gam_cos.get_or_init(|| folded_cos_table(self.theta_os_gam))
-    }
-
-    /// Ownship cosines along the contact heading (`initOSCNHCosCache`).
-    fn cnh_cos_tab(&self) -> &[f64; 360] {
-        self.caches.os_cnh_cos.get_or_init(|| folded_cos_table(self.cnh))
+        lookup(&self.caches.os_cnh_cos, &self.caches.use_tables, ix, |i| folded_cos(i, self.cnh))
     }
 
     fn init_gamma_ranges(&mut self) {
@@ -624,7 +602,9 @@ impl CpaEngine {
     /// Relative bearing of the contact from ownship on heading `osh`
     /// (truncated), `[0, 360)` (`ownshipContactRelBearing`).
     pub fn ownship_contact_rel_bearing(&self, osh: f64) -> f64 {
-        lookup(&self.caches.os_cn_relbng, heading_index(osh), |i| self.relbng_entry(i))
+        lookup(&self.caches.os_cn_relbng, &self.caches.use_tables, heading_index(osh), |i| {
+            self.relbng_entry(i)
+        })
     }
 
     /// Minimum and maximum rate of closure over `heading_clicks` evenly

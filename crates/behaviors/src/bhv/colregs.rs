@@ -1293,7 +1293,7 @@ impl AvdColregsV22 {
             return self.build_standon();
         }
         // The AOFs query the engine at every course of the domain.
-        engine.build_tables();
+        engine.use_tables();
         let pass_to_stern = sub != "bow";
         let side = match sub {
             "port" => PassingSide::Port,
