@@ -134,15 +134,29 @@ fn lookup(
 ) -> f64 {
     match tab.get() {
         Some(t) => t[ix],
-        None if use_tables.get().is_some() => tab.get_or_init(|| {
-            let mut t = Box::new([0.0; 360]);
-            for (i, v) in t.iter_mut().enumerate() {
-                *v = entry(i);
-            }
-            t
-        })[ix],
-        None => entry(ix),
+        None => lookup_unbuilt(tab, use_tables, ix, &entry),
     }
+}
+
+/// [`lookup`] of a table not built yet (kept out of line so that the table
+/// look-up inlines into the callers' loops).
+#[inline(never)]
+fn lookup_unbuilt(
+    tab: &OnceLock<Box<[f64; 360]>>,
+    use_tables: &OnceLock<()>,
+    ix: usize,
+    entry: &dyn Fn(usize) -> f64,
+) -> f64 {
+    if use_tables.get().is_none() {
+        return entry(ix);
+    }
+    tab.get_or_init(|| {
+        let mut t = Box::new([0.0; 360]);
+        for (i, v) in t.iter_mut().enumerate() {
+            *v = entry(i);
+        }
+        t
+    })[ix]
 }
 
 /// The CPA engine for one (contact, ownship position) pair.
@@ -392,14 +406,19 @@ impl CpaEngine {
     fn eval_terms(&self, ix: usize) -> (f64, f64, f64) {
         match self.caches.eval.get() {
             Some(t) => (t.k1[ix], t.k2[ix], t.vthresh[ix]),
-            None if self.caches.use_tables.get().is_some() => {
-                let t = self.eval_tabs();
-                (t.k1[ix], t.k2[ix], t.vthresh[ix])
-            }
-            None => {
-                let (k1, k2) = self.k1_k2_entry(ix);
-                (k1, k2, self.vthresh_entry(ix))
-            }
+            None => self.eval_terms_unbuilt(ix),
+        }
+    }
+
+    /// [`Self::eval_terms`] before the tables are built (out of line, see [`lookup_unbuilt`]).
+    #[inline(never)]
+    fn eval_terms_unbuilt(&self, ix: usize) -> (f64, f64, f64) {
+        if self.caches.use_tables.get().is_some() {
+            let t = self.eval_tabs();
+            (t.k1[ix], t.k2[ix], t.vthresh[ix])
+        } else {
+            let (k1, k2) = self.k1_k2_entry(ix);
+            (k1, k2, self.vthresh_entry(ix))
         }
     }
 
@@ -875,6 +894,12 @@ impl CpaEngine {
         if !self.passes_port_or_star(osh, osv) {
             return false;
         }
+        self.passing_side_is_port(osh, osv)
+    }
+
+    /// The side test of `passesPort` for a candidate known to cross the beam line.
+    #[inline]
+    fn passing_side_is_port(&self, osh: f64, osv: f64) -> bool {
         if self.os_aft_of_cn && self.os_fore_of_cn {
             return self.os_port_of_cn;
         }
@@ -892,7 +917,8 @@ impl CpaEngine {
         if !self.passes_port_or_star(osh, osv) {
             return false;
         }
-        !self.passes_port(osh, osv)
+        // = !passes_port: its own guards were just checked.
+        !self.passing_side_is_port(osh, osv)
     }
 
     /// Shared body of `passesPortDist` / `passesStarDist`; `port` selects the side.
