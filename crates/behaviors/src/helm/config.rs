@@ -288,12 +288,15 @@ impl HelmConfig {
             "IVP_BEHAVIOR_DIR" | "IVP_BEHAVIOR_DIRS" => true,
             // Platform model generation (TURN_RATE) is not implemented; accepted and ignored.
             "PMGEN" => true,
-            // Handled by the MOOS application base.
+            // Handled by the MOOS application base (AppCastingMOOSApp also tolerates
+            // APP_LOGGING and DEPRECATED_OK; the authors' helm block sets `app_logging`).
             "APPTICK"
             | "COMMSTICK"
             | "MAXAPPTICK"
             | "TERM_REPORT_INTERVAL"
-            | "MAX_APPCAST_EVENTS" => true,
+            | "MAX_APPCAST_EVENTS"
+            | "APP_LOGGING"
+            | "DEPRECATED_OK" => true,
             _ => false,
         }
     }
@@ -301,5 +304,19 @@ impl HelmConfig {
     /// True if the configuration has warnings (the helm is MALCONFIG).
     pub fn is_malconfig(&self) -> bool {
         !self.warnings.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn appcasting_base_keys_are_tolerated_and_unknown_keys_are_not() {
+        let mut cfg = HelmConfig::default();
+        assert!(cfg.apply("APP_LOGGING", "true"));
+        assert!(cfg.apply("DEPRECATED_OK", "true"));
+        assert!(cfg.apply("MAX_APPCAST_EVENTS", "25"));
+        assert!(!cfg.apply("APP_LOGGINGS", "true"));
     }
 }
