@@ -381,3 +381,28 @@ fn nn_params_are_validated() {
     let b = NeuralNetworkBhv::new(BehaviorCore::new("BHV_Neural_Network", d), None);
     assert!(b.check_config().is_err());
 }
+
+#[test]
+fn sensor_behaviors_need_course_and_speed_in_the_helm_domain() {
+    let mut course_only = IvPDomain::new();
+    course_only.add_var("course", 0.0, 359.0, 360).expect("course");
+    let mut wider = domain();
+    wider.add_var("depth", 0.0, 10.0, 11).expect("depth");
+    for (dom, ok) in [(course_only, false), (wider, true), (domain(), true)] {
+        let behaviors: Vec<Box<dyn Behavior>> = vec![
+            Box::new(NeuralNetworkBhv::new(
+                BehaviorCore::new("BHV_Neural_Network", dom.clone()),
+                None,
+            )),
+            Box::new(FollowComBhv::new(BehaviorCore::new("BHV_FollowCOM", dom.clone()))),
+            Box::new(MaxReadingBhv::new(BehaviorCore::new("BHV_MaxReading", dom.clone()))),
+        ];
+        for b in behaviors {
+            let r = b.check_config();
+            assert_eq!(r.is_ok(), ok, "{} on {}: {r:?}", b.core().kind(), dom.to_moos_string());
+            if let Err(e) = r {
+                assert!(e.contains("needs a helm domain with course and speed"), "{e}");
+            }
+        }
+    }
+}

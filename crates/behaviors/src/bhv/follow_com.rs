@@ -11,7 +11,9 @@
 
 use ivp_functions::IvPFunction;
 
-use super::nn::{parse_reading, parse_sectors, sensor_objective};
+use super::nn::{
+    narrow_to_course_speed, parse_reading, parse_sectors, require_course_speed, sensor_objective,
+};
 use crate::behavior::{
     parse_f64, parse_flag_bool, Behavior, BehaviorCore, HelmContext, ParamError,
 };
@@ -55,21 +57,16 @@ pub(crate) fn read_heading(core: &mut BehaviorCore, ctx: &HelmContext<'_>) -> Op
 pub struct FollowComBhv {
     core: BehaviorCore,
     cfg: FollowComConfig,
-    domain_ok: bool,
 }
 
 impl FollowComBhv {
     /// A behavior around `core` with the constructor defaults.
     pub fn new(mut core: BehaviorCore) -> Self {
         let _ = core.set_name("defaultname");
-        let sub = core.domain.sub_domain(&["course", "speed"]);
-        let domain_ok = sub.is_some();
-        if let Some(d) = sub {
-            core.domain = d;
-        }
+        narrow_to_course_speed(&mut core);
         core.add_info_vars("NAV_X, NAV_Y, NAV_HEADING", false);
         core.add_info_vars("SECTOR_SENSOR_READING", false);
-        FollowComBhv { core, cfg: FollowComConfig::default(), domain_ok }
+        FollowComBhv { core, cfg: FollowComConfig::default() }
     }
 
     /// The configuration.
@@ -100,11 +97,7 @@ impl Behavior for FollowComBhv {
     }
 
     fn check_config(&self) -> Result<(), String> {
-        // Deviation (as BHV_Neural_Network): refuse a domain without course and speed.
-        if !self.domain_ok {
-            return Err(format!("{KIND} needs a helm domain with course and speed"));
-        }
-        Ok(())
+        require_course_speed(KIND, &self.core.domain)
     }
 
     fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction> {

@@ -7,7 +7,7 @@
 use ivp_functions::IvPFunction;
 
 use super::follow_com::{read_heading, read_sensor};
-use super::nn::sensor_objective;
+use super::nn::{narrow_to_course_speed, require_course_speed, sensor_objective};
 use crate::behavior::{parse_f64, Behavior, BehaviorCore, HelmContext, ParamError};
 use crate::follow_com::max_reading_decision;
 use crate::registry::Registry;
@@ -24,21 +24,16 @@ pub fn register(reg: &mut Registry) {
 pub struct MaxReadingBhv {
     core: BehaviorCore,
     speed: f64,
-    domain_ok: bool,
 }
 
 impl MaxReadingBhv {
     /// A behavior around `core` (speed 0.2).
     pub fn new(mut core: BehaviorCore) -> Self {
         let _ = core.set_name("defaultname");
-        let sub = core.domain.sub_domain(&["course", "speed"]);
-        let domain_ok = sub.is_some();
-        if let Some(d) = sub {
-            core.domain = d;
-        }
+        narrow_to_course_speed(&mut core);
         core.add_info_vars("NAV_X, NAV_Y, NAV_HEADING", false);
         core.add_info_vars("SECTOR_SENSOR_READING", false);
-        MaxReadingBhv { core, speed: 0.2, domain_ok }
+        MaxReadingBhv { core, speed: 0.2 }
     }
 }
 
@@ -59,11 +54,7 @@ impl Behavior for MaxReadingBhv {
     }
 
     fn check_config(&self) -> Result<(), String> {
-        // Deviation (as BHV_Neural_Network): refuse a domain without course and speed.
-        if !self.domain_ok {
-            return Err(format!("{KIND} needs a helm domain with course and speed"));
-        }
-        Ok(())
+        require_course_speed(KIND, &self.core.domain)
     }
 
     fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction> {

@@ -82,6 +82,24 @@ pub fn parse_reading(s: &str) -> Result<Vec<f64>, (usize, String)> {
 
 /// Parse an integer sector count the way the original does (`(int)atof(val)`), but refusing
 /// non-numbers and negatives with a typed error.
+/// Narrow `core`'s domain to course x speed, the domain the sensor behaviors' objectives live
+/// on (left as it is when the helm domain lacks one of them; see [`require_course_speed`]).
+pub(crate) fn narrow_to_course_speed(core: &mut BehaviorCore) {
+    if let Some(d) = core.domain.sub_domain(&["course", "speed"]) {
+        core.domain = d;
+    }
+}
+
+/// Deviation (shared by BHV_Neural_Network, BHV_FollowCOM and BHV_MaxReading): the original
+/// builds nothing without a course/speed domain; we refuse such a configuration.
+pub(crate) fn require_course_speed(kind: &str, domain: &IvPDomain) -> Result<(), String> {
+    if domain.index_of("course").is_some() && domain.index_of("speed").is_some() {
+        Ok(())
+    } else {
+        Err(format!("{kind} needs a helm domain with course and speed"))
+    }
+}
+
 pub(crate) fn parse_sectors(param: &str, value: &str) -> Result<usize, ParamError> {
     let v = parse_f64(param, value)?;
     // Deviation: the original's atof accepts any text (garbage -> 0) and negative counts;
@@ -163,7 +181,6 @@ pub struct NeuralNetworkBhv {
     layout: SensorLayout,
     policy: Option<NeuralPolicy>,
     init_failed: bool,
-    domain_ok: bool,
     /// Last decision (speed, relative heading, course) for inspection.
     last: Option<(f64, f64, f64)>,
 }
@@ -172,10 +189,7 @@ impl NeuralNetworkBhv {
     /// A behavior around `core` (default sectors 0/0, sense_vehicles false, as the original).
     pub fn new(mut core: BehaviorCore, base_dir: Option<PathBuf>) -> Self {
         let _ = core.set_name("defaultname");
-        let domain_ok = core.domain.sub_domain(&["course", "speed"]).is_some();
-        if let Some(d) = core.domain.sub_domain(&["course", "speed"]) {
-            core.domain = d;
-        }
+        narrow_to_course_speed(&mut core);
         core.add_info_vars("NAV_HEADING", false);
         core.add_info_vars("SECTOR_SENSOR_READING", false);
         NeuralNetworkBhv {
@@ -185,7 +199,6 @@ impl NeuralNetworkBhv {
             layout: SensorLayout { swimmer_sectors: 0, vehicle_sectors: 0, sense_vehicles: false },
             policy: None,
             init_failed: false,
-            domain_ok,
             last: None,
         }
     }
@@ -355,11 +368,7 @@ impl Behavior for NeuralNetworkBhv {
     }
 
     fn check_config(&self) -> Result<(), String> {
-        // Deviation: the original builds nothing without a course/speed domain; we refuse it.
-        if !self.domain_ok {
-            return Err(format!("{KIND} needs a helm domain with course and speed"));
-        }
-        Ok(())
+        require_course_speed(KIND, &self.core.domain)
     }
 
     fn on_set_param_complete(&mut self, _ctx: &HelmContext<'_>) {
