@@ -2,25 +2,15 @@
 //! expansion, a clear error for a missing program, and a tiny two-app mission (MOOSDB,
 //! uSimMarineV22, pNodeReporter) that runs until SIGTERM stops every child.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
 use moos_bridge::client::{Client, ClientConfig};
 
-const BIN: &str = env!("CARGO_BIN_EXE_mmocic");
+mod common;
+use common::{free_port, runtime, spawn_launch, temp_dir, terminate, write, BIN};
+
 const WAIT: Duration = Duration::from_secs(30);
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mmocic_launch_{tag}_{}", std::process::id()));
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
-}
-
-fn free_port() -> u16 {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
-    l.local_addr().expect("addr").port()
-}
 
 fn vehicle(port: u16, extra_antler: &str) -> String {
     format!(
@@ -34,12 +24,6 @@ fn vehicle(port: u16, extra_antler: &str) -> String {
          prefix = NAV\n}}\n\n\
          ProcessConfig = pNodeReporter_abe1\n{{\n  AppTick = 4\n  platform_type = KAYAK\n}}\n"
     )
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).expect("write");
-    p
 }
 
 #[test]
@@ -103,19 +87,9 @@ fn launch_runs_a_two_app_mission_until_sigterm() {
     let dir = temp_dir("run");
     let port = free_port();
     let m = write(&dir, "abe1.moos", &vehicle(port, ""));
-    let mut child = Command::new(BIN)
-        .arg("launch")
-        .arg(&m)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn launch");
+    let mut child = spawn_launch(&[&m]);
 
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .expect("runtime");
+    let rt = runtime();
     let report = rt.block_on(async {
         let cfg = ClientConfig::new("127.0.0.1", port, "test_watch").with_time_warp(4.0);
         let (h, mut mail) = Client::start(cfg).expect("client");
@@ -139,21 +113,9 @@ fn launch_runs_a_two_app_mission_until_sigterm() {
     });
     assert!(report.starts_with("NAME=abe1,X=13,Y=-20"), "sim → reporter chain: {report}");
 
-    let st = Command::new("kill").arg("-TERM").arg(child.id().to_string()).status().expect("kill");
-    assert!(st.success());
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("try_wait") {
-            break s;
-        }
-        assert!(t0.elapsed() < WAIT, "launch did not stop after SIGTERM");
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let mut err = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        use std::io::Read;
-        let _ = e.read_to_string(&mut err);
-    }
+    let (killed, statuses, err) = terminate(std::slice::from_mut(&mut child), WAIT);
+    assert!(killed);
+    let status = statuses[0];
     assert!(status.success(), "{status}: {err}");
     assert_eq!(err.matches("mmocic launch: started").count(), 3, "{err}");
     assert!(!err.contains("ignored SIGTERM"), "every child stopped on SIGTERM: {err}");

@@ -6,30 +6,20 @@
 //! every MOOS second). Within 60 s of MOOS time the rescue manager must record a rescue by
 //! abe1, after the swimmer alerts reached the vehicle through the bridge.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::path::PathBuf;
+use std::time::Duration;
 
 use moos_bridge::client::{Client, ClientConfig};
 
-const BIN: &str = env!("CARGO_BIN_EXE_mmocic");
+mod common;
+use common::{free_port, runtime, spawn_launch, temp_dir, terminate, write};
+
 const WARP: f64 = 10.0;
 /// Real-time budget (60 MOOS s at warp 10 is 6 s; generous for a loaded machine).
 const WAIT: Duration = Duration::from_secs(60);
 
 fn data_dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
-}
-
-fn free_port() -> u16 {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
-    l.local_addr().expect("addr").port()
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).expect("write");
-    p
 }
 
 #[test]
@@ -41,8 +31,7 @@ fn neural_network_vehicle_rescues_within_60_moos_seconds() {
         "net-bv/2025-08-13.lima.50gens_20rpi.trial_0.gen_30.team_31_inds_0.rollout_0.neural_network_abe1.csv",
     );
     assert!(swim.exists() && net.exists(), "authors' files missing under {}", alpha.display());
-    let dir = std::env::temp_dir().join(format!("mmocic_launch_expb_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("expb");
     let (shore, abe) = (free_port(), free_port());
     let shore_text = format!(
         "ServerHost = 127.0.0.1\nServerPort = {shore}\nCommunity = shoreside\n\
@@ -96,20 +85,9 @@ fn neural_network_vehicle_rescues_within_60_moos_seconds() {
     write(&dir, "abe1.bhv", &bhv);
     let shore_moos = write(&dir, "shoreside.moos", &shore_text);
     let abe_moos = write(&dir, "abe1.moos", &abe_text);
-    let mut child = Command::new(BIN)
-        .arg("launch")
-        .arg(&shore_moos)
-        .arg(&abe_moos)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn launch");
+    let mut child = spawn_launch(&[&shore_moos, &abe_moos]);
 
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .expect("runtime");
+    let rt = runtime();
     let outcome = rt.block_on(async {
         let connect = |port: u16, name: &str| {
             let cfg = ClientConfig::new("127.0.0.1", port, name).with_time_warp(WARP);
@@ -165,20 +143,8 @@ fn neural_network_vehicle_rescues_within_60_moos_seconds() {
         (rescued, alerts, decisions)
     });
 
-    let _ = Command::new("kill").arg("-TERM").arg(child.id().to_string()).status();
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("try_wait") {
-            break s;
-        }
-        assert!(t0.elapsed() < WAIT, "launch did not stop after SIGTERM");
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let mut err = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        use std::io::Read;
-        let _ = e.read_to_string(&mut err);
-    }
+    let (_, statuses, err) = terminate(std::slice::from_mut(&mut child), WAIT);
+    let status = statuses[0];
     let (rescued, alerts, decisions) = outcome;
     assert!(decisions > 0, "the helm decided: {err}");
     assert!(alerts >= 5, "swimmer alerts bridged to the vehicle: {alerts}\n{err}");

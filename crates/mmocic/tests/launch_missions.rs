@@ -7,9 +7,12 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use moos_bridge::client::{Client, ClientConfig};
+
+mod common;
+use common::{free_port, terminate};
 
 const BIN: &str = env!("CARGO_BIN_EXE_mmocic");
 const EXPERIMENTS: &[(&str, usize, usize, usize, &str)] = &[
@@ -231,31 +234,8 @@ fn launch_script_dry_run_prints_every_community() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
 
-fn free_port() -> u16 {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
-    l.local_addr().expect("addr").port()
-}
-
 fn stop(children: &mut [Child]) -> String {
-    for c in children.iter() {
-        let _ = Command::new("kill").arg("-TERM").arg(c.id().to_string()).status();
-    }
-    let mut err = String::new();
-    let t0 = Instant::now();
-    for c in children.iter_mut() {
-        loop {
-            if c.try_wait().expect("try_wait").is_some() {
-                break;
-            }
-            assert!(t0.elapsed() < Duration::from_secs(30), "launch did not stop after SIGTERM");
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        if let Some(mut e) = c.stderr.take() {
-            use std::io::Read;
-            let _ = e.read_to_string(&mut err);
-        }
-    }
-    err
+    terminate(children, Duration::from_secs(30)).2
 }
 
 /// Experiment (b) at warp 10 (baseline policy): every node report reaches the shoreside and

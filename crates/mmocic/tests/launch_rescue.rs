@@ -6,31 +6,19 @@
 //! within 60 s of MOOS time the rescue manager must record both swimmers on the track,
 //! finish the game, and the swimmer alerts must reach the vehicle through the bridge.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use moos_bridge::client::{Client, ClientConfig};
 
-const BIN: &str = env!("CARGO_BIN_EXE_mmocic");
+mod common;
+use common::{free_port, runtime, spawn_launch, temp_dir, terminate, write};
+
 const WARP: f64 = 10.0;
 const WAIT: Duration = Duration::from_secs(40);
 
-fn free_port() -> u16 {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
-    l.local_addr().expect("addr").port()
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).expect("write");
-    p
-}
-
 #[test]
 fn launched_missions_rescue_swimmers_through_the_bridges() {
-    let dir = std::env::temp_dir().join(format!("mmocic_launch_rescue_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("rescue");
     let (shore, abe) = (free_port(), free_port());
     write(
         &dir,
@@ -70,20 +58,9 @@ fn launched_missions_rescue_swimmers_through_the_bridges() {
     );
     let shore_moos = write(&dir, "shoreside.moos", &shore_text);
     let abe_moos = write(&dir, "abe1.moos", &abe_text);
-    let mut child = Command::new(BIN)
-        .arg("launch")
-        .arg(&shore_moos)
-        .arg(&abe_moos)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn launch");
+    let mut child = spawn_launch(&[&shore_moos, &abe_moos]);
 
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .expect("runtime");
+    let rt = runtime();
     let outcome = rt.block_on(async {
         let connect = |port: u16, name: &str| {
             let cfg = ClientConfig::new("127.0.0.1", port, name).with_time_warp(WARP);
@@ -144,20 +121,8 @@ fn launched_missions_rescue_swimmers_through_the_bridges() {
         (rescued, finished, alerts, returned)
     });
 
-    let _ = Command::new("kill").arg("-TERM").arg(child.id().to_string()).status();
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().expect("try_wait") {
-            break s;
-        }
-        assert!(t0.elapsed() < WAIT, "launch did not stop after SIGTERM");
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let mut err = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        use std::io::Read;
-        let _ = e.read_to_string(&mut err);
-    }
+    let (_, statuses, err) = terminate(std::slice::from_mut(&mut child), WAIT);
+    let status = statuses[0];
     let (rescued, finished, alerts, returned) = outcome;
     assert_eq!(rescued.len(), 2, "both swimmers rescued: {rescued:?}\n{err}");
     for (v, t) in &rescued {
