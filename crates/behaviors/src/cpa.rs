@@ -55,14 +55,35 @@ fn trig_cache() -> &'static ([f64; 360], [f64; 360]) {
 #[inline]
 pub fn heading_index(osh: f64) -> usize {
     let h = if (0.0..360.0).contains(&osh) { osh } else { angle360(osh) };
-    // `as usize` truncates toward zero (like the C++ cast) and maps NaN to 0.
-    let i = h as usize;
+    // `as i32` truncates toward zero (like the C++ cast) and maps NaN to 0; `h` is in
+    // [0, 360] or NaN here, so it is the same index as `as usize`, with a shorter conversion.
+    let i = h as i32 as usize;
     if i >= 360 {
         // angle360 of a tiny negative number can round to exactly 360.0;
         // the original would index out of bounds. 360° ≡ 0°.
         0
     } else {
         i
+    }
+}
+
+/// A truncated ownship heading: its table index `floor(angle360(osh))` in `0..360`
+/// ([`heading_index`]). The `*_at` queries take one, so that an objective function asking
+/// several questions about one candidate course truncates it once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HeadingIx(usize);
+
+impl HeadingIx {
+    /// The index of heading `osh` (degrees).
+    #[inline]
+    pub fn of(osh: f64) -> HeadingIx {
+        HeadingIx(heading_index(osh))
+    }
+
+    /// The index, `0..360`.
+    #[inline]
+    pub fn get(self) -> usize {
+        self.0
     }
 }
 
@@ -500,6 +521,12 @@ impl CpaEngine {
         self.eval_cpa_at(heading_index(osh), osv, tol)
     }
 
+    /// [`Self::eval_cpa`] for a truncated heading.
+    #[inline]
+    pub fn eval_cpa_h(&self, h: HeadingIx, osv: f64, tol: f64) -> f64 {
+        self.eval_cpa_at(h.0, osv, tol)
+    }
+
     /// [`Self::eval_cpa`] for an already-truncated heading index `0..360`
     /// (the fast path for the helm's integer course domain). An index
     /// ≥ 360 is reduced modulo 360.
@@ -613,8 +640,13 @@ impl CpaEngine {
     /// Bearing rate (deg/s, positive = the bearing from ownship to the
     /// contact increases clockwise) for `(osh, osv)` (`bearingRate`).
     pub fn bearing_rate(&self, osh: f64, osv: f64) -> f64 {
-        let ix = heading_index(osh);
-        let os_spd_at_tangent = self.tn_cos(ix) * -osv;
+        self.bearing_rate_at(HeadingIx::of(osh), osv)
+    }
+
+    /// [`Self::bearing_rate`] for a truncated heading.
+    #[inline]
+    pub fn bearing_rate_at(&self, h: HeadingIx, osv: f64) -> f64 {
+        let os_spd_at_tangent = self.tn_cos(h.0) * -osv;
         (os_spd_at_tangent + self.spd_cn_at_tangent) * self.tn_constant
     }
 
@@ -770,16 +802,22 @@ impl CpaEngine {
 
     /// Will ownship on `(osh, osv)` cross ahead of the contact (`crossesBow`)?
     pub fn crosses_bow(&self, osh: f64, osv: f64) -> bool {
+        self.crosses_bow_at(HeadingIx::of(osh), osv)
+    }
+
+    /// [`Self::crosses_bow`] for a truncated heading.
+    #[inline]
+    pub fn crosses_bow_at(&self, h: HeadingIx, osv: f64) -> bool {
         if self.os_on_sternline {
             return true;
         }
         if osv <= 0.0 {
             return false;
         }
-        if self.gam_cos(heading_index(osh)) <= 0.0 {
+        if self.gam_cos(h.0) <= 0.0 {
             return false;
         }
-        let br = self.bearing_rate(osh, osv);
+        let br = self.bearing_rate_at(h, osv);
         if self.os_port_of_cn {
             br >= 0.0
         } else {
@@ -789,16 +827,22 @@ impl CpaEngine {
 
     /// Will ownship on `(osh, osv)` cross behind the contact (`crossesStern`)?
     pub fn crosses_stern(&self, osh: f64, osv: f64) -> bool {
+        self.crosses_stern_at(HeadingIx::of(osh), osv)
+    }
+
+    /// [`Self::crosses_stern`] for a truncated heading.
+    #[inline]
+    pub fn crosses_stern_at(&self, h: HeadingIx, osv: f64) -> bool {
         if self.os_on_sternline {
             return true;
         }
         if osv <= 0.0 {
             return false;
         }
-        if self.gam_cos(heading_index(osh)) <= 0.0 {
+        if self.gam_cos(h.0) <= 0.0 {
             return false;
         }
-        let br = self.bearing_rate(osh, osv);
+        let br = self.bearing_rate_at(h, osv);
         if self.os_port_of_cn {
             br <= 0.0
         } else {
@@ -880,49 +924,83 @@ impl CpaEngine {
 
     /// Will ownship on `(osh, osv)` cross the contact's beam line (`passesPortOrStar`)?
     pub fn passes_port_or_star(&self, osh: f64, osv: f64) -> bool {
+        self.passes_port_or_star_at(HeadingIx::of(osh), osv)
+    }
+
+    #[inline]
+    fn passes_port_or_star_at(&self, h: HeadingIx, osv: f64) -> bool {
         if self.os_on_beam {
             return true;
         }
-        self.v_os_eps(heading_index(osh), osv) > 0.0
+        self.v_os_eps(h.0, osv) > 0.0
     }
 
     /// Will ownship pass the contact on the contact's port side (`passesPort`)?
     pub fn passes_port(&self, osh: f64, osv: f64) -> bool {
+        self.passes_port_at(HeadingIx::of(osh), osv)
+    }
+
+    /// [`Self::passes_port`] for a truncated heading.
+    #[inline]
+    pub fn passes_port_at(&self, h: HeadingIx, osv: f64) -> bool {
         if self.os_on_contact {
             return false;
         }
-        if !self.passes_port_or_star(osh, osv) {
+        if !self.passes_port_or_star_at(h, osv) {
             return false;
         }
-        self.passing_side_is_port(osh, osv)
+        self.passing_side_is_port(h, osv)
     }
 
     /// The side test of `passesPort` for a candidate known to cross the beam line.
     #[inline]
-    fn passing_side_is_port(&self, osh: f64, osv: f64) -> bool {
+    fn passing_side_is_port(&self, h: HeadingIx, osv: f64) -> bool {
         if self.os_aft_of_cn && self.os_fore_of_cn {
             return self.os_port_of_cn;
         }
         if self.os_aft_of_cn {
-            return self.bearing_rate(osh, osv) > 0.0;
+            return self.bearing_rate_at(h, osv) > 0.0;
         }
-        self.bearing_rate(osh, osv) < 0.0
+        self.bearing_rate_at(h, osv) < 0.0
     }
 
     /// Will ownship pass the contact on the contact's starboard side (`passesStar`)?
     pub fn passes_star(&self, osh: f64, osv: f64) -> bool {
+        self.passes_star_at(HeadingIx::of(osh), osv)
+    }
+
+    /// [`Self::passes_star`] for a truncated heading.
+    #[inline]
+    pub fn passes_star_at(&self, h: HeadingIx, osv: f64) -> bool {
         if self.os_on_contact {
             return false;
         }
-        if !self.passes_port_or_star(osh, osv) {
+        if !self.passes_port_or_star_at(h, osv) {
             return false;
         }
         // = !passes_port: its own guards were just checked.
-        !self.passing_side_is_port(osh, osv)
+        !self.passing_side_is_port(h, osv)
     }
 
     /// Shared body of `passesPortDist` / `passesStarDist`; `port` selects the side.
     fn passes_side_dist(&self, osh: f64, osv: f64, port: bool) -> f64 {
+        self.passes_side_dist_at(HeadingIx::of(osh), osv, port)
+    }
+
+    /// [`Self::passes_port_dist`] for a truncated heading.
+    #[inline]
+    pub fn passes_port_dist_at(&self, h: HeadingIx, osv: f64) -> f64 {
+        self.passes_side_dist_at(h, osv, true)
+    }
+
+    /// [`Self::passes_star_dist`] for a truncated heading.
+    #[inline]
+    pub fn passes_star_dist_at(&self, h: HeadingIx, osv: f64) -> f64 {
+        self.passes_side_dist_at(h, osv, false)
+    }
+
+    #[inline]
+    fn passes_side_dist_at(&self, h: HeadingIx, osv: f64, port: bool) -> f64 {
         let (same_side, other_side) = if port {
             (self.os_port_of_cn, self.os_star_of_cn)
         } else {
@@ -937,7 +1015,7 @@ impl CpaEngine {
         if self.os_on_beam && same_side {
             return self.stat_range;
         }
-        let ix = heading_index(osh);
+        let ix = h.0;
         let v_eps = self.v_os_eps(ix, osv);
         if v_eps <= 0.0 {
             return -1.0;

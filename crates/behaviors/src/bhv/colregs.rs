@@ -37,7 +37,7 @@ use crate::behavior::{
     parse_f64, parse_flag_bool, Behavior, BehaviorCore, HelmContext, ParamError,
 };
 use crate::contact_state::ContactState;
-use crate::cpa::CpaEngine;
+use crate::cpa::{CpaEngine, HeadingIx};
 use crate::geom::{
     abs_rel_bearing, angle360, perp_line_int_pt, project_point, rel_ang, rel_bearing,
     speed_in_heading,
@@ -109,7 +109,8 @@ pub struct AofCpa<'a> {
 impl Aof for AofCpa<'_> {
     #[inline]
     fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
-        let d = self.engine.eval_cpa(native[self.vars.crs], native[self.vars.spd], self.tol);
+        let h = HeadingIx::of(native[self.vars.crs]);
+        let d = self.engine.eval_cpa_h(h, native[self.vars.spd], self.tol);
         cpa_metric(d, self.collision, self.all_clear)
     }
 }
@@ -167,11 +168,11 @@ impl<'a> AofR14<'a> {
     }
 
     #[inline]
-    fn metric3(&self, crs: f64, spd: f64) -> f64 {
+    fn metric3(&self, h: HeadingIx, spd: f64) -> f64 {
         if self.initial_bng_rate >= 0.0 {
             return 0.0;
         }
-        let b = self.engine.bearing_rate(crs, spd);
+        let b = self.engine.bearing_rate_at(h, spd);
         if b >= 0.0 {
             return 0.0;
         }
@@ -188,15 +189,15 @@ impl Aof for AofR14<'_> {
         if self.on_contact {
             return 0.0;
         }
-        let (crs, spd) = (native[self.vars.crs], native[self.vars.spd]);
-        if self.os_port_of_cn && self.engine.crosses_bow(crs, spd) {
+        let (h, spd) = (HeadingIx::of(native[self.vars.crs]), native[self.vars.spd]);
+        if self.os_port_of_cn && self.engine.crosses_bow_at(h, spd) {
             return 0.0;
         }
-        if self.engine.passes_star(crs, spd) {
+        if self.engine.passes_star_at(h, spd) {
             return 0.0;
         }
-        let d = self.engine.eval_cpa(crs, spd, self.tol);
-        cpa_metric(d, self.collision, self.all_clear) + self.metric3(crs, spd)
+        let d = self.engine.eval_cpa_h(h, spd, self.tol);
+        cpa_metric(d, self.collision, self.all_clear) + self.metric3(h, spd)
     }
 }
 
@@ -232,8 +233,8 @@ pub struct AofR13<'a> {
 impl Aof for AofR13<'_> {
     #[inline]
     fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
-        let (crs, spd) = (native[self.vars.crs], native[self.vars.spd]);
-        let d = self.engine.eval_cpa(crs, spd, self.tol);
+        let (h, spd) = (HeadingIx::of(native[self.vars.crs]), native[self.vars.spd]);
+        let d = self.engine.eval_cpa_h(h, spd, self.tol);
         let (c, a) = (self.collision, self.all_clear);
         if d < c {
             return 0.0;
@@ -249,15 +250,15 @@ impl Aof for AofR13<'_> {
         if spd > 0.0 {
             match self.side {
                 PassingSide::Port => {
-                    if self.engine.passes_star(crs, spd)
-                        && self.engine.passes_port_dist(crs, spd) < c
+                    if self.engine.passes_star_at(h, spd)
+                        && self.engine.passes_port_dist_at(h, spd) < c
                     {
                         u = 0.0;
                     }
                 }
                 PassingSide::Starboard => {
-                    if self.engine.passes_port(crs, spd)
-                        && self.engine.passes_star_dist(crs, spd) < c
+                    if self.engine.passes_port_at(h, spd)
+                        && self.engine.passes_star_dist_at(h, spd) < c
                     {
                         u = 0.0;
                     }
@@ -295,22 +296,23 @@ impl Aof for AofR16<'_> {
     #[inline]
     fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
         let (crs, spd) = (native[self.vars.crs], native[self.vars.spd]);
+        let h = HeadingIx::of(crs);
         let e = self.engine;
         if self.pass_to_stern {
-            if e.crosses_bow(crs, spd) {
+            if e.crosses_bow_at(h, spd) {
                 return 0.0;
             }
             if self.port_turns_ok {
-                if !CpaEngine::turns_right(self.osh, crs) && !e.crosses_stern(crs, spd) {
+                if !CpaEngine::turns_right(self.osh, crs) && !e.crosses_stern_at(h, spd) {
                     return 0.0;
                 }
-            } else if !e.crosses_stern(crs, spd) || CpaEngine::turns_left(self.osh, crs) {
+            } else if !e.crosses_stern_at(h, spd) || CpaEngine::turns_left(self.osh, crs) {
                 return 0.0;
             }
-        } else if CpaEngine::turns_right(self.osh, crs) && !e.crosses_bow(crs, spd) {
+        } else if CpaEngine::turns_right(self.osh, crs) && !e.crosses_bow_at(h, spd) {
             return 0.0;
         }
-        cpa_metric(e.eval_cpa(crs, spd, self.tol), self.collision, self.all_clear)
+        cpa_metric(e.eval_cpa_h(h, spd, self.tol), self.collision, self.all_clear)
     }
 }
 
