@@ -26,7 +26,7 @@
 use std::cell::Cell;
 use std::collections::VecDeque;
 
-use ivp_functions::builders::{couple, Aof, Reflector, ZaicHdg, ZaicSpd};
+use ivp_functions::builders::{couple, Aof, BuildError, Reflector, ZaicHdg, ZaicSpd};
 use ivp_functions::{IvPDomain, IvPFunction};
 
 pub mod refinery;
@@ -317,9 +317,10 @@ impl Aof for AofR16<'_> {
 }
 
 /// Memoizes an AOF on the integer grid of a two-variable domain (`points1` points in the
-/// second variable). The reflector samples each piece's four corners and its centre, and an
-/// interior corner is shared by four pieces, so about 60% of the samples are repeats. The
-/// values are the inner AOF's own (same function, same bits). Points outside the grid, other
+/// second variable). The reflector samples each piece's four corners and its centre; pieces
+/// are disjoint, so points repeat only when smart refinement or auto peak re-fit the parts of
+/// a split piece ([`Reflector::samples_may_repeat`]; [`build_memo`] uses the memo only
+/// then). The values are the inner AOF's own (same function, same bits). Points outside the grid, other
 /// dimensions and NaN results go straight to the inner AOF.
 pub struct GridMemo<'a, A: Aof + ?Sized> {
     inner: &'a A,
@@ -364,6 +365,24 @@ impl<A: Aof + ?Sized> Aof for GridMemo<'_, A> {
     fn known_min(&self) -> Option<f64> {
         self.inner.known_min()
     }
+}
+
+/// Build `aof`'s function (normalized), through a [`GridMemo`] over `cells` grid points only
+/// if the reflector may sample a point twice (smart refinement, auto peak): the uniform,
+/// plateau and refinement stages fit disjoint pieces once each, so a memo would never hit.
+fn build_memo<A: Aof>(
+    refl: &Reflector,
+    aof: &A,
+    points1: usize,
+    cells: usize,
+    memo: &mut Vec<Cell<f64>>,
+) -> Result<IvPFunction, BuildError> {
+    if cells == 0 || !refl.samples_may_repeat() {
+        return refl.build(aof, true);
+    }
+    memo.clear();
+    memo.resize(cells, Cell::new(f64::NAN));
+    refl.build(&GridMemo::new(aof, points1, memo), true)
 }
 
 // ------------------------------------------------------------------------------------------
@@ -1282,9 +1301,6 @@ impl AvdColregsV22 {
         let dom = &self.core.domain;
         let points1 = if dom.size() == 2 { dom.points(1) as usize } else { 0 };
         let cells = if dom.size() == 2 { dom.points(0) as usize * points1 } else { 0 };
-        memo.clear();
-        memo.resize(cells, Cell::new(f64::NAN));
-        let memo: &[Cell<f64>] = memo;
         let c = self.collision_dist();
         let a = self.max_util_cpa_dist;
         let tol_leg = self.base.time_on_leg;
@@ -1331,11 +1347,11 @@ impl AvdColregsV22 {
         let res = match mode {
             "headon" => {
                 let aof = AofR14::new(engine, osx, osy, tol_leg, c, a, vars);
-                refl.build(&GridMemo::new(&aof, points1, memo), true)
+                build_memo(refl, &aof, points1, cells, memo)
             }
             "overtaking" => {
                 let aof = AofR13 { engine, tol: tol_leg, collision: c, all_clear: a, side, vars };
-                refl.build(&GridMemo::new(&aof, points1, memo), true)
+                build_memo(refl, &aof, points1, cells, memo)
             }
             "giveway" => {
                 let aof = AofR16 {
@@ -1348,7 +1364,7 @@ impl AvdColregsV22 {
                     port_turns_ok: port_ok,
                     vars,
                 };
-                refl.build(&GridMemo::new(&aof, points1, memo), true)
+                build_memo(refl, &aof, points1, cells, memo)
             }
             "cpa" | "standon" | "standon_ot" => {
                 let aof = AofCpa { engine, tol: 120.0, collision: c, all_clear: a, vars };
@@ -1362,7 +1378,7 @@ impl AvdColregsV22 {
                 }
                 let res = match bad {
                     Some(e) => Err(e),
-                    None => refl.build(&GridMemo::new(&aof, points1, memo), true),
+                    None => build_memo(refl, &aof, points1, cells, memo),
                 };
                 refl.params_mut().clear_plateaus_and_basins();
                 res

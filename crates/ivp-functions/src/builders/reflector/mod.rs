@@ -345,6 +345,16 @@ impl Reflector {
         self.params.apply(&self.domain, name, value)
     }
 
+    /// True if a build may sample the AOF more than once at one grid point: only smart
+    /// refinement and auto peak re-fit the parts of split pieces. The other stages fit
+    /// disjoint pieces once each, and a piece's samples (corners, centre) are distinct points
+    /// (coincident corners of a flat edge are copied, not re-sampled), so memoizing the AOF
+    /// pays off only when this is true.
+    pub fn samples_may_repeat(&self) -> bool {
+        let p = &self.params;
+        p.smart_amount > 0 || p.smart_percent > 0 || p.auto_peak
+    }
+
     /// Build the function: MOOS-IvP `create()` followed by `extractIvPFunction(normalize)`
     /// (normalization to `[0, 100]`). The result has pwt 10 and the gel box of the uniform
     /// grid (or the default one after directed refinement).
@@ -931,6 +941,48 @@ mod tests {
                     assert_eq!((m1.0.to_bits(), m1.1.to_bits()), (m2.0.to_bits(), m2.1.to_bits()));
                 }
             }
+        }
+    }
+
+    /// Without smart refinement or auto peak no grid point is sampled twice (what lets a
+    /// caller skip memoizing its AOF); with smart refinement points do repeat.
+    #[test]
+    fn samples_repeat_only_with_refitting_stages() {
+        use std::cell::RefCell;
+        let dom = IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").unwrap();
+        let log = RefCell::new(Vec::new());
+        let aof = AofIndex(|p: &[i32]| {
+            log.borrow_mut().push((p[0], p[1]));
+            f64::from(p[0] % 17) * 0.5 + f64::from(p[1] * p[1] % 7)
+        });
+        type Setup = fn(&mut Reflector);
+        let cases: [(&str, bool, Setup); 6] = [
+            ("uniform_piece = discrete @ course:3,speed:3", false, |_| {}),
+            ("uniform_amount = 100", false, |_| {}),
+            ("uniform_piece = discrete @ course:3,speed:3", false, |r| {
+                let p = r.params_mut();
+                p.add_plateau(&[10, 2], &[40, 20]).unwrap();
+                p.add_plateau(&[30, 0], &[90, 5]).unwrap();
+                p.add_basin(&[200, 10], &[260, 30]).unwrap();
+            }),
+            ("uniform_piece = discrete @ course:10,speed:5", false, |r| {
+                r.params_mut().add_refine(&[100, 0], &[150, 30], &[2, 2]).unwrap();
+            }),
+            ("uniform_amount = 40 # smart_amount = 200", true, |_| {}),
+            ("uniform_amount = 40 # auto_peak = true", true, |_| {}),
+        ];
+        for (ps, repeats, setup) in cases {
+            let mut r = Reflector::new(&dom).unwrap();
+            r.set_params(ps).unwrap();
+            setup(&mut r);
+            assert_eq!(r.samples_may_repeat(), repeats, "{ps}");
+            log.borrow_mut().clear();
+            r.build(&aof, true).unwrap();
+            let mut seen = log.borrow().clone();
+            let n = seen.len();
+            seen.sort_unstable();
+            seen.dedup();
+            assert_eq!(seen.len() < n, repeats, "{ps}: {n} samples, {} distinct", seen.len());
         }
     }
 
