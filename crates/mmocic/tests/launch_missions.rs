@@ -5,14 +5,15 @@
 //! of experiment (b) at time warp 10 brings every vehicle's node report to the shoreside
 //! through the bridges and the deployed helms move the vehicles.
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Output};
 use std::time::Duration;
 
 use moos_bridge::client::{Client, ClientConfig};
 
 mod common;
-use common::{free_port, terminate};
+use common::experiment::{launch_dir, nets_dir, read_experiment, shore_macros, vehicle_macros};
+use common::{free_port, Launched};
 
 const BIN: &str = env!("CARGO_BIN_EXE_mmocic");
 const EXPERIMENTS: &[(&str, usize, usize, usize, &str)] = &[
@@ -22,122 +23,6 @@ const EXPERIMENTS: &[(&str, usize, usize, usize, &str)] = &[
     ("paper-12v", 4, 8, 20, "2025_09_04"),
     ("train-pav90", 4, 0, 20, "2025_09_04"),
 ];
-
-fn launch_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../missions/launch"))
-}
-
-fn nets_dir(name: &str) -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
-        .join("moos-ivp-learn/missions/alpha_learn/net-bv")
-        .join(name)
-}
-
-#[derive(Debug, Clone)]
-struct Vehicle {
-    name: String,
-    rescue: bool,
-    port: u16,
-    x: String,
-    y: String,
-    heading: String,
-    waypoints: String,
-}
-
-#[derive(Debug)]
-struct Experiment {
-    region: String,
-    swim_file: String,
-    vehicles: Vec<Vehicle>,
-}
-
-fn read_experiment(name: &str) -> Experiment {
-    let path = launch_dir().join(format!("{name}.vehicles"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut ex = Experiment { region: String::new(), swim_file: String::new(), vehicles: vec![] };
-    for line in text.lines() {
-        let w: Vec<&str> = line.split_whitespace().collect();
-        match w.first() {
-            Some(&"REGION") => ex.region = w[1].to_string(),
-            Some(&"SWIM_FILE") => ex.swim_file = w[1].to_string(),
-            Some(&"VEHICLE") => ex.vehicles.push(Vehicle {
-                name: w[1].to_string(),
-                rescue: match w[2] {
-                    "rescue" => true,
-                    "disruptive" => false,
-                    r => panic!("{}: role {r}", path.display()),
-                },
-                port: w[3].parse().expect("port"),
-                x: w[4].to_string(),
-                y: w[5].to_string(),
-                heading: w[6].to_string(),
-                waypoints: w.get(7).map(|s| s.to_string()).unwrap_or_default(),
-            }),
-            _ => {}
-        }
-    }
-    ex
-}
-
-fn shore_macros(ex: &Experiment, shore: u16, ports: &[u16], warp: &str) -> Vec<String> {
-    let mut m = vec![
-        format!("SHORE_PORT={shore}"),
-        format!("WARP={warp}"),
-        format!("SWIM_FILE={}", ex.swim_file),
-    ];
-    for (v, p) in ex.vehicles.iter().zip(ports) {
-        m.push(format!("PORT_{}={p}", v.name.to_uppercase()));
-    }
-    m
-}
-
-/// The vehicle template's macros, as launch.sh sets them (`nets`: coevolved policy).
-fn vehicle_macros(
-    ex: &Experiment,
-    v: &Vehicle,
-    port: u16,
-    shore: u16,
-    warp: &str,
-    nets: Option<&Path>,
-) -> Vec<String> {
-    let mut m = vec![
-        format!("WARP={warp}"),
-        format!("SHORE_PORT={shore}"),
-        format!("REGION={}", ex.region),
-        "COLREGS_WEIGHT=350".to_string(),
-        format!("VNAME={}", v.name),
-        format!("VROLE={}", if v.rescue { "rescue" } else { "disruptive" }),
-        format!("MOOS_PORT={port}"),
-        format!("START_X={}", v.x),
-        format!("START_Y={}", v.y),
-        format!("START_HEADING={}", v.heading),
-        "TIMER_SCRIPT=no".to_string(),
-    ];
-    if v.rescue {
-        m.extend(
-            [
-                "PRIMARY_BEHAVIOR_WEIGHT=100",
-                "SWIMMER_SECTORS=8",
-                "VEHICLE_SECTORS=8",
-                "R_SENSE_VEHICLES=yes",
-                "OBSERVATION_RADIUS=100",
-            ]
-            .map(String::from),
-        );
-        match nets {
-            Some(d) => {
-                m.push("PRIMARY_BEHAVIOR=NeuralNetwork".to_string());
-                let f = d.join(format!("neural_network_{}.csv", v.name));
-                assert!(f.exists(), "authors' network missing: {}", f.display());
-                m.push(format!("NET_FILE={}", f.display()));
-            }
-            None => m.push("PRIMARY_BEHAVIOR=FollowCOM".to_string()),
-        }
-    } else {
-        m.push(format!("WAYPOINTS={}", v.waypoints));
-    }
-    m
-}
 
 fn mmocic(args: &[String]) -> Output {
     Command::new(BIN).args(args).output().expect("run mmocic")
@@ -234,10 +119,6 @@ fn launch_script_dry_run_prints_every_community() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
 
-fn stop(children: &mut [Child]) -> String {
-    terminate(children, Duration::from_secs(30)).2
-}
-
 /// Experiment (b) at warp 10 (baseline policy): every node report reaches the shoreside and
 /// every deployed vehicle moves.
 #[test]
@@ -247,20 +128,12 @@ fn experiment_b_node_reports_reach_the_shoreside() {
     let ex = read_experiment("paper-4v-adv1");
     let shore = free_port();
     let ports: Vec<u16> = ex.vehicles.iter().map(|_| free_port()).collect();
-    let spawn = |file: &str, macros: Vec<String>| {
-        Command::new(BIN)
-            .arg("launch")
-            .arg(dir.join(file))
-            .args(macros)
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("spawn launch")
-    };
-    let mut children = vec![spawn("shoreside.moos", shore_macros(&ex, shore, &ports, "10"))];
+    let mut launched = Launched::new();
+    launched.spawn(&dir.join("shoreside.moos"), &shore_macros(&ex, shore, &ports, "10"));
     for (v, p) in ex.vehicles.iter().zip(&ports) {
-        children.push(spawn("vehicle.moos", vehicle_macros(&ex, v, *p, shore, "10", None)));
+        launched.spawn(&dir.join("vehicle.moos"), &vehicle_macros(&ex, v, *p, shore, "10", None));
     }
+    let ids = launched.ids();
 
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -331,7 +204,7 @@ fn experiment_b_node_reports_reach_the_shoreside() {
         h.close(Duration::from_millis(300)).await;
         (reports, moved, elapsed)
     });
-    let err = stop(&mut children);
+    let (_, err) = launched.stop(Duration::from_secs(30));
     let tail: String = err.lines().rev().take(40).collect::<Vec<_>>().join("\n");
     for (i, n) in names.iter().enumerate() {
         assert!(reports[i] > 0, "no NODE_REPORT of {n} at the shoreside: {reports:?}\n{tail}");
@@ -345,9 +218,7 @@ fn experiment_b_node_reports_reach_the_shoreside() {
         .expect("read dir")
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| {
-            n.contains(".launch-") && children.iter().any(|c| n.contains(&c.id().to_string()))
-        })
+        .filter(|n| n.contains(".launch-") && ids.iter().any(|id| n.contains(&id.to_string())))
         .collect();
     assert!(left.is_empty(), "expansions left behind: {left:?}");
 }

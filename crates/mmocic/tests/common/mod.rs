@@ -3,9 +3,12 @@
 
 #![allow(dead_code)] // each test binary uses its own subset
 
+pub mod experiment;
+
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// The binary under test.
@@ -77,4 +80,130 @@ pub fn terminate(children: &mut [Child], wait: Duration) -> (bool, Vec<ExitStatu
         }
     }
     (killed, statuses, err)
+}
+
+fn signal(sig: &str, target: &str) -> bool {
+    Command::new("kill")
+        .arg(sig)
+        .arg("--")
+        .arg(target)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// Launched `mmocic launch` processes, each the leader of its own session and process group
+/// (so its apps are in that group too) with its stderr drained by a thread (a full pipe would
+/// block the apps logging through it). A session per community is what a community started
+/// from its own terminal gets; with the kernel's autogroup scheduling (on by default) it also
+/// keeps a shared, loaded machine from squeezing all communities of a test into the one CPU
+/// share of the test's session. [`Launched::stop`] is the orderly end; if the guard is dropped
+/// instead (a failed assertion, a panic), every launcher still running gets SIGTERM and, after
+/// 20 s, its whole process group SIGKILL, so no app outlives the test.
+#[derive(Default)]
+pub struct Launched {
+    children: Vec<Child>,
+    drains: Vec<JoinHandle<String>>,
+}
+
+impl Launched {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// `mmocic launch FILE ARGS...` (stdout discarded).
+    pub fn spawn(&mut self, file: &Path, args: &[String]) {
+        // setsid(1) execs (it forks only when called as a group leader, which this child is
+        // not), so the child's pid is the launcher's and also its session and group id.
+        let mut child = Command::new("setsid")
+            .arg(BIN)
+            .arg("launch")
+            .arg(file)
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn setsid mmocic launch");
+        let mut err = child.stderr.take().expect("piped stderr");
+        self.drains.push(std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            let _ = err.read_to_end(&mut buf);
+            String::from_utf8_lossy(&buf).into_owned()
+        }));
+        self.children.push(child);
+    }
+
+    /// The launchers' process ids, in spawn order.
+    pub fn ids(&self) -> Vec<u32> {
+        self.children.iter().map(Child::id).collect()
+    }
+
+    /// The launchers that have already exited, with their status.
+    pub fn exited(&mut self) -> Vec<(usize, ExitStatus)> {
+        let mut out = Vec::new();
+        for (i, c) in self.children.iter_mut().enumerate() {
+            if let Ok(Some(st)) = c.try_wait() {
+                out.push((i, st));
+            }
+        }
+        out
+    }
+
+    /// SIGTERM every launcher, wait up to `wait` for all to exit (the group is SIGKILLed
+    /// after that and the test fails), and return every exit status with the stderr of all
+    /// of them, in spawn order.
+    pub fn stop(mut self, wait: Duration) -> (Vec<ExitStatus>, String) {
+        for c in &self.children {
+            signal("-TERM", &c.id().to_string());
+        }
+        let t0 = Instant::now();
+        let mut statuses = Vec::new();
+        let mut late = Vec::new();
+        for c in self.children.iter_mut() {
+            loop {
+                if let Some(s) = c.try_wait().expect("try_wait") {
+                    statuses.push(s);
+                    break;
+                }
+                if t0.elapsed() > wait {
+                    late.push(c.id());
+                    signal("-KILL", &format!("-{}", c.id()));
+                    statuses.push(c.wait().expect("wait"));
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+        }
+        self.children.clear();
+        let err: String =
+            std::mem::take(&mut self.drains).into_iter().filter_map(|d| d.join().ok()).collect();
+        assert!(late.is_empty(), "launch {late:?} did not stop after SIGTERM:\n{err}");
+        (statuses, err)
+    }
+}
+
+impl Drop for Launched {
+    fn drop(&mut self) {
+        if self.children.is_empty() {
+            return;
+        }
+        for c in &self.children {
+            signal("-TERM", &c.id().to_string());
+        }
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(20)
+            && self.children.iter_mut().any(|c| matches!(c.try_wait(), Ok(None)))
+        {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        for c in self.children.iter_mut() {
+            if matches!(c.try_wait(), Ok(None)) {
+                // The group, not only the launcher (not reaped yet, so its group id is still
+                // its own): apps it could not stop die with it.
+                signal("-KILL", &format!("-{}", c.id()));
+                let _ = c.wait();
+            }
+        }
+    }
 }
