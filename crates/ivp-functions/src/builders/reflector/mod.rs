@@ -367,6 +367,8 @@ impl Reflector {
             |e: crate::pdmap::PdMapError| BuildError::Core { builder: B, reason: e.to_string() };
         let mut map = if self.uniform_only() {
             self.create_uniform(aof)?
+        } else if self.plateaus_only() {
+            self.create_plateaus(aof)?
         } else {
             let (pieces, gel_hi) = self.create(aof)?;
             self.pieces_to_map(pieces, gel_hi).map_err(core)?
@@ -483,6 +485,41 @@ impl Reflector {
             _ => uniform_tiles::<MAX_DIM, A>(&mut reg, n, e, self.degree, &mut boxes),
         };
         tracing::trace!(target: "ivp_functions::builders", pieces = total, evals = reg.evals, "OF_Reflector built (uniform)");
+        Ok(PdMap::from_valid_parts(dom.clone(), boxes, gel_hi, mm))
+    }
+
+    /// True if the parameters add only plateau / basin regions to the uniform stage (no refine
+    /// pair, no smart refinement, no auto peak): the COLREGs cpa-mode case, built by
+    /// [`create_plateaus`](Self::create_plateaus).
+    fn plateaus_only(&self) -> bool {
+        let p = &self.params;
+        (!p.plateaus.is_empty() || !p.basins.is_empty())
+            && p.refine_regions.len().min(p.refine_pieces.len()) == 0
+            && p.smart_amount == 0
+            && p.smart_percent == 0
+            && !p.auto_peak
+    }
+
+    /// [`create`](Self::create) for [`plateaus_only`](Self::plateaus_only) parameters,
+    /// straight into the piece map: the same tiles, the same subtraction of the regions, the
+    /// same pieces in the same order, fitted in that order with the same samples and
+    /// arithmetic, on fixed-size boxes and without the intermediate piece list.
+    fn create_plateaus<A: Aof + ?Sized>(&self, aof: &A) -> Result<PdMap, BuildError> {
+        let Layout { points, edge, gel_hi, tiles } = self.uniform_layout()?;
+        let order = self.disjoint_regions()?;
+        let dom = &self.domain;
+        let dim = dom.size();
+        let tables: Vec<Vec<f64>> =
+            (0..dim).map(|d| (0..dom.points(d)).map(|j| dom.val(d, j)).collect()).collect();
+        let mut reg = Regressor::new(aof, tables, self.degree, self.params.strict_range);
+        let (e, n, t) = (&edge[..], &points[..], tiles as usize);
+        let (boxes, mm) = match dim {
+            1 => plateau_pieces::<1, A>(&mut reg, aof, n, e, t, &order, self.degree),
+            2 => plateau_pieces::<2, A>(&mut reg, aof, n, e, t, &order, self.degree),
+            3 => plateau_pieces::<3, A>(&mut reg, aof, n, e, t, &order, self.degree),
+            _ => plateau_pieces::<MAX_DIM, A>(&mut reg, aof, n, e, t, &order, self.degree),
+        };
+        tracing::trace!(target: "ivp_functions::builders", pieces = boxes.len(), evals = reg.evals, "OF_Reflector built (plateaus)");
         Ok(PdMap::from_valid_parts(dom.clone(), boxes, gel_hi, mm))
     }
 
@@ -621,9 +658,9 @@ impl Reflector {
         Ok((pcs, gel_hi))
     }
 
-    /// Plateau / basin regions (ivp.md §6.8.3): made disjoint, tiles touching them replaced by
-    /// their remainders (appended after the untouched tiles), then one piece per region.
-    fn apply_plateaus(&self, pcs: Pieces, _edge: &[i32]) -> Result<Pieces, BuildError> {
+    /// The plateau / basin regions made disjoint (ivp.md §6.8.3), plateaus first, then basins
+    /// (the order RT_UniformX subtracts them in), with +1 for a plateau, -1 for a basin.
+    fn disjoint_regions(&self) -> Result<Vec<(IBox, i8)>, BuildError> {
         let p = &self.params;
         let mut incoming: std::collections::VecDeque<(IBox, i8)> = p
             .plateaus
@@ -664,14 +701,22 @@ impl Reflector {
                 }
             }
         }
+        let mut order: Vec<(IBox, i8)> = Vec::with_capacity(accepted.len());
+        order.extend(accepted.iter().filter(|(_, p)| *p > 0).cloned());
+        order.extend(accepted.into_iter().filter(|(_, p)| *p < 0));
+        Ok(order)
+    }
+
+    /// Plateau / basin regions (ivp.md §6.8.3): made disjoint, tiles touching them replaced by
+    /// their remainders (appended after the untouched tiles), then one piece per region.
+    fn apply_plateaus(&self, pcs: Pieces, _edge: &[i32]) -> Result<Pieces, BuildError> {
+        let order = self.disjoint_regions()?;
         // As RT_UniformX: subtract every plateau, then every basin, from the whole piece list
         // in turn; pieces touching the region are removed and their remainders outside it are
         // appended at the end of the list; then one piece per plateau, one per basin.
         let dim = pcs.dim;
         // Fixed-size boxes: no allocation per piece.
         let mut list: Vec<FBox> = (0..pcs.len()).map(|i| FBox::new(pcs.lo(i), pcs.hi(i))).collect();
-        let mut order: Vec<&(IBox, i8)> = accepted.iter().filter(|(_, p)| *p > 0).collect();
-        order.extend(accepted.iter().filter(|(_, p)| *p < 0));
         let mut keep: Vec<FBox> = Vec::with_capacity(list.len() + 64);
         let mut rem: Vec<FBox> = Vec::new();
         for (r, _) in &order {
@@ -692,7 +737,7 @@ impl Reflector {
         for b in &list {
             out.push(&b.lo[..dim], &b.hi[..dim], 0);
         }
-        for (r, plat) in order {
+        for (r, plat) in &order {
             out.push(&r.lo, &r.hi, *plat);
         }
         Ok(out)
@@ -759,6 +804,131 @@ fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
         }
     }
     (total > 0).then_some((mn, mx))
+}
+
+/// An inclusive index box of `D` dimensions, by value.
+type DBox<const D: usize> = ([i32; D], [i32; D]);
+
+/// [`remainder`] on `D`-dimensional boxes (same parts, same order).
+fn remainder_d<const D: usize>(p: &DBox<D>, r: &DBox<D>, out: &mut Vec<DBox<D>>) {
+    let mut cur = *p;
+    let start = out.len();
+    for d in 0..D {
+        if cur.1[d] > r.1[d] {
+            let mut part = cur;
+            part.0[d] = r.1[d] + 1;
+            out.push(part);
+        }
+        if cur.0[d] < r.0[d] {
+            let mut part = cur;
+            part.1[d] = r.0[d] - 1;
+            out.push(part);
+        }
+        cur.0[d] = cur.0[d].max(r.0[d]);
+        cur.1[d] = cur.1[d].min(r.1[d]);
+    }
+    out[start..].reverse();
+}
+
+/// The pieces of [`Reflector::create_plateaus`]: the uniform tiles in push_tiles order, every
+/// region of `order` subtracted in turn as [`Reflector::apply_plateaus`] does (untouched
+/// pieces kept in order, remainders appended), then one piece per region; each fitted as
+/// [`fit_piece`] does (without feedback) and appended to the result with `PdMap::min_max`'s
+/// comparisons in its order.
+fn plateau_pieces<const D: usize, A: Aof + ?Sized>(
+    reg: &mut Regressor<'_, A>,
+    aof: &A,
+    points: &[i32],
+    edge: &[i32],
+    total: usize,
+    order: &[(IBox, i8)],
+    degree: u8,
+) -> (Vec<IvPBox>, Option<(f64, f64)>) {
+    let mut counts = [0i32; D];
+    let mut t = [0i32; D];
+    for d in 0..D {
+        counts[d] = (points[d] + edge[d] - 1) / edge[d];
+        t[d] = counts[d] - 1;
+    }
+    let mut list: Vec<DBox<D>> = Vec::with_capacity(total + 64);
+    for _ in 0..total {
+        let mut b = ([0i32; D], [0i32; D]);
+        for d in 0..D {
+            b.0[d] = t[d] * edge[d];
+            b.1[d] = (b.0[d] + edge[d] - 1).min(points[d] - 1);
+        }
+        list.push(b);
+        for d in 0..D {
+            if t[d] > 0 {
+                t[d] -= 1;
+                break;
+            }
+            t[d] = counts[d] - 1;
+        }
+    }
+    let dbox = |r: &IBox| {
+        let mut b = ([0i32; D], [0i32; D]);
+        b.0.copy_from_slice(&r.lo[..D]);
+        b.1.copy_from_slice(&r.hi[..D]);
+        b
+    };
+    let mut keep: Vec<DBox<D>> = Vec::with_capacity(list.len() + 64);
+    let mut rem: Vec<DBox<D>> = Vec::new();
+    for (r, _) in order {
+        let r = dbox(r);
+        keep.clear();
+        rem.clear();
+        for b in &list {
+            if (0..D).all(|d| b.0[d] <= r.1[d] && r.0[d] <= b.1[d]) {
+                remainder_d(b, &r, &mut rem);
+            } else {
+                keep.push(*b);
+            }
+        }
+        keep.extend_from_slice(&rem);
+        std::mem::swap(&mut list, &mut keep);
+    }
+    let wtc = if degree == 0 { 1 } else { D + 1 };
+    let mut w = [0.0f64; MAX_DIM + 1];
+    let mut boxes = Vec::with_capacity(list.len() + order.len());
+    let mut mm: Option<(f64, f64)> = None;
+    let pieces = list.iter().map(|b| (b, 0i8));
+    let regions = order.iter().map(|(r, plat)| (dbox(r), *plat));
+    let mut fit = |lo: &[i32; D], hi: &[i32; D], plat: i8| {
+        let known = match plat {
+            1 => aof.known_max(),
+            -1 => aof.known_min(),
+            _ => None,
+        };
+        if let Some(c) = known {
+            w[..wtc].iter_mut().for_each(|x| *x = 0.0);
+            w[wtc - 1] = c;
+        } else {
+            reg.fit(lo, hi, &mut w[..wtc], false);
+        }
+        let b = IvPBox::incl_unchecked(lo, hi, degree, &w[..wtc]);
+        let (bl, bh) = (b.min_val(), b.max_val());
+        mm = Some(match mm {
+            None => (bl, bh),
+            Some((mut mn, mut mx)) => {
+                if bl < mn {
+                    mn = bl;
+                }
+                if bh > mx {
+                    mx = bh;
+                }
+                (mn, mx)
+            }
+        });
+        boxes.push(b);
+    };
+    for (b, plat) in pieces {
+        fit(&b.0, &b.1, plat);
+    }
+    for (b, plat) in regions {
+        fit(&b.0, &b.1, plat);
+    }
+    (boxes, mm)
 }
 
 /// Stage 1 layout (see [`Reflector::uniform_layout`]).
@@ -936,6 +1106,97 @@ mod tests {
                             x.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>()
                         };
                         assert_eq!(bits(a), bits(b), "{ds} {ps} degree {degree}");
+                    }
+                    let (m1, m2) = (fast.min_max(), general.min_max());
+                    assert_eq!((m1.0.to_bits(), m1.1.to_bits()), (m2.0.to_bits(), m2.1.to_bits()));
+                }
+            }
+        }
+    }
+
+    /// The direct plateau path gives the general path's pieces, bit for bit, with the same
+    /// AOF calls in the same order, for random overlapping plateau and basin regions.
+    #[test]
+    fn plateau_fast_path_matches_general() {
+        use std::cell::RefCell;
+        /// Known extremes, for the constant plateau / basin pieces.
+        struct Known<A>(A);
+        impl<A: Aof> Aof for Known<A> {
+            fn eval(&self, index: &[i32], native: &[f64]) -> f64 {
+                self.0.eval(index, native)
+            }
+            fn known_max(&self) -> Option<f64> {
+                Some(40.0)
+            }
+            fn known_min(&self) -> Option<f64> {
+                Some(-2.5)
+            }
+        }
+        let mut seed = 99u64;
+        let mut next = move |m: i32| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) % m as u64) as i32
+        };
+        let doms = [
+            "x,0,10,11",
+            "course,0,359,360:speed,0,3,31",
+            "a,-5,5,21:b,0,1,3:c,0,2,5",
+            "a,0,9,10:b,0,4,5:c,0,2,3:d,0,3,4",
+        ];
+        for ds in doms {
+            let dom = IvPDomain::from_moos_string(ds).unwrap();
+            let dim = dom.size();
+            let log = RefCell::new(Vec::new());
+            let aof = AofIndex(|p: &[i32]| {
+                log.borrow_mut().extend_from_slice(p);
+                let mut v = 3.0;
+                for (d, &x) in p.iter().enumerate() {
+                    v += ((f64::from(x) * 0.71 + d as f64).sin() * 17.0).round() * 0.37;
+                }
+                if v.abs() < 1.0 {
+                    0.0
+                } else {
+                    v
+                }
+            });
+            for round in 0..40 {
+                let mut r = Reflector::new(&dom).unwrap();
+                let ps = ["uniform_amount = 60", "uniform_amount = 7 # strict_range = false"];
+                r.set_params(ps[round % 2]).unwrap();
+                let regions = 1 + next(6);
+                for k in 0..regions {
+                    let (mut lo, mut hi) = (vec![0; dim], vec![0; dim]);
+                    for d in 0..dim {
+                        let n = dom.points(d) as i32;
+                        let (a, b) = (next(n), next(n));
+                        (lo[d], hi[d]) = (a.min(b), a.max(b));
+                    }
+                    if k % 3 == 2 {
+                        r.params_mut().add_basin(&lo, &hi).unwrap();
+                    } else {
+                        r.params_mut().add_plateau(&lo, &hi).unwrap();
+                    }
+                }
+                for degree in [1u8, 0] {
+                    r.set_degree(degree).unwrap();
+                    assert!(r.plateaus_only() && !r.uniform_only());
+                    let known = Known(&aof);
+                    let aof: &dyn Aof = if round % 4 < 2 { &aof } else { &known };
+                    log.borrow_mut().clear();
+                    let fast = r.create_plateaus(aof).unwrap();
+                    let calls_fast = std::mem::take(&mut *log.borrow_mut());
+                    let (pcs, gel) = r.create(aof).unwrap();
+                    let calls_gen = std::mem::take(&mut *log.borrow_mut());
+                    let general = r.pieces_to_map(pcs, gel).unwrap();
+                    assert_eq!(calls_fast, calls_gen, "{ds} round {round} degree {degree}");
+                    assert_eq!(fast.gel_box(), general.gel_box());
+                    assert_eq!(fast.len(), general.len());
+                    for (a, b) in fast.boxes().iter().zip(general.boxes()) {
+                        assert_eq!(a.bounds(), b.bounds());
+                        let bits = |x: &IvPBox| {
+                            x.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>()
+                        };
+                        assert_eq!(bits(a), bits(b), "{ds} round {round} degree {degree}");
                     }
                     let (m1, m2) = (fast.min_max(), general.min_max());
                     assert_eq!((m1.0.to_bits(), m1.1.to_bits()), (m2.0.to_bits(), m2.1.to_bits()));
