@@ -24,6 +24,8 @@ fn result(seed: u64, rescued: usize, t_all: Option<f64>, ce: u32, nm: u32) -> Mi
         close_encounters: ce,
         near_misses: nm,
         encounters: ce + nm,
+        close_encounter_times: vec![150.0; ce as usize],
+        near_miss_times: vec![150.0; nm as usize],
         continuous_close_encounters: 0,
         continuous_near_misses: 0,
         out_of_bounds: seed as usize % 2,

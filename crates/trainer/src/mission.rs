@@ -77,7 +77,7 @@ impl Rollouts for MissionRollouts {
 /// Sweep missions on the runner: `scenario` with `policy`, the primary
 /// behavior and COLREGs weights set per setting; rescued = swimmers the
 /// rescue manager credited, near misses = the collision detector's < 4 m
-/// events, both by the time limit.
+/// events, both by each evaluation time of one mission run to the last.
 #[derive(Debug, Clone)]
 pub struct MissionSweep {
     /// The mission.
@@ -91,17 +91,24 @@ impl crate::sweep::SweepMissions for MissionSweep {
         &self,
         nn_weight: f64,
         colregs_weight: f64,
-        time_limit: f64,
+        times: &[f64],
         seed: u64,
-    ) -> Result<crate::sweep::SweepOutcome, String> {
+    ) -> Result<Vec<crate::sweep::SweepOutcome>, String> {
         let mut sc = self.scenario.clone();
         sc.primary_behavior_weight = nn_weight;
         sc.colregs_weight = colregs_weight;
-        sc.time_limit = time_limit;
+        sc.time_limit = times.iter().copied().fold(0.0, f64::max);
         let r = run_mission(&sc, &self.policy, seed).map_err(|e| e.to_string())?;
-        Ok(crate::sweep::SweepOutcome {
-            rescued: r.rescued as f64,
-            near_misses: f64::from(r.near_misses),
-        })
+        // Events carry the time of the iteration that posted them (multiples of the 0.05 s
+        // step, up to rounding); a mission that ended early (everyone rescued) keeps its
+        // final counts.
+        let by = |t: f64, x: f64| x <= t + 1e-6;
+        Ok(times
+            .iter()
+            .map(|&t| crate::sweep::SweepOutcome {
+                rescued: r.rescue_events.iter().filter(|e| by(t, e.0)).count() as f64,
+                near_misses: r.near_miss_times.iter().filter(|&&x| by(t, x)).count() as f64,
+            })
+            .collect())
     }
 }

@@ -40,15 +40,17 @@ pub struct SweepOutcome {
 
 /// A mission simulator for the sweep; deterministic in its arguments.
 pub trait SweepMissions: Sync {
-    /// Runs one mission with the given priority weights, ending at
-    /// `time_limit` (s), with `seed`.
+    /// Runs one mission with the given priority weights and `seed` until the last of
+    /// `times` (s, ascending) and reports what it had achieved by each of them, in order.
+    /// A mission is the same whatever its time limit up to that limit, so one run to the
+    /// last time gives what separate runs to each time would.
     fn run(
         &self,
         nn_weight: f64,
         colregs_weight: f64,
-        time_limit: f64,
+        times: &[f64],
         seed: u64,
-    ) -> Result<SweepOutcome, String>;
+    ) -> Result<Vec<SweepOutcome>, String>;
 }
 
 /// The sweep's settings.
@@ -148,24 +150,39 @@ pub fn run_sweep(
         let c = settings.total_weight * settings.colregs_fractions[s];
         (settings.total_weight - c, c)
     };
-    let outcomes: Vec<Result<SweepOutcome, SweepError>> = pool.install(|| {
-        (0..ns * nt * nm)
+    if settings.times.windows(2).any(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Less))
+    {
+        return Err(SweepError::Settings("evaluation times must be ascending".into()));
+    }
+    let last = settings.times[nt - 1];
+    // One mission per (setting, seed), to the last time; outcomes[(s * nt + t) * nm + m].
+    let runs: Vec<Result<Vec<SweepOutcome>, SweepError>> = pool.install(|| {
+        (0..ns * nm)
             .into_par_iter()
             .map(|j| {
-                let (s, t, m) = (j / (nt * nm), (j / nm) % nt, j % nm);
+                let (s, m) = (j / nm, j % nm);
                 let (nn, col) = weights(s);
                 let seed = settings.seed.wrapping_add(m as u64);
-                let time = settings.times[t];
-                missions.run(nn, col, time, seed).map_err(|reason| SweepError::Mission {
-                    colregs_weight: col,
-                    time,
-                    seed,
-                    reason,
-                })
+                let mission_error =
+                    |reason| SweepError::Mission { colregs_weight: col, time: last, seed, reason };
+                let out = missions.run(nn, col, &settings.times, seed).map_err(mission_error)?;
+                if out.len() != nt {
+                    return Err(mission_error(format!(
+                        "{} outcomes for {nt} evaluation times",
+                        out.len()
+                    )));
+                }
+                Ok(out)
             })
             .collect()
     });
-    let outcomes: Vec<SweepOutcome> = outcomes.into_iter().collect::<Result<_, _>>()?;
+    let runs: Vec<Vec<SweepOutcome>> = runs.into_iter().collect::<Result<_, _>>()?;
+    let mut outcomes = Vec::with_capacity(ns * nt * nm);
+    for setting in runs.chunks(nm) {
+        for t in 0..nt {
+            outcomes.extend(setting.iter().map(|run| run[t]));
+        }
+    }
     let mut points = Vec::with_capacity(ns * nt);
     for s in 0..ns {
         for t in 0..nt {
@@ -281,12 +298,21 @@ mod tests {
     /// More COLREGs weight: fewer rescues and fewer near misses, linearly.
     struct Linear;
     impl SweepMissions for Linear {
-        fn run(&self, nn: f64, col: f64, t: f64, seed: u64) -> Result<SweepOutcome, String> {
+        fn run(
+            &self,
+            nn: f64,
+            col: f64,
+            times: &[f64],
+            seed: u64,
+        ) -> Result<Vec<SweepOutcome>, String> {
             let noise = (seed % 3) as f64;
-            Ok(SweepOutcome {
-                rescued: nn / 45.0 * t / 100.0 + noise,
-                near_misses: nn / 90.0 + col * 0.0,
-            })
+            Ok(times
+                .iter()
+                .map(|t| SweepOutcome {
+                    rescued: nn / 45.0 * t / 100.0 + noise,
+                    near_misses: nn / 90.0 + col * 0.0,
+                })
+                .collect())
         }
     }
 

@@ -130,6 +130,10 @@ pub struct MissionResult {
     pub near_misses: u32,
     /// All encounter events (< 20 m).
     pub encounters: u32,
+    /// Time of each close encounter (< 8 m), in order: `close_encounters` entries.
+    pub close_encounter_times: Vec<f64>,
+    /// Time of each near miss (< 4 m), in order: `near_misses` entries.
+    pub near_miss_times: Vec<f64>,
     /// Close encounters by the continuous metric (true positions every simulator step).
     pub continuous_close_encounters: u32,
     /// Near misses by the continuous metric.

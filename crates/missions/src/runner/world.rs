@@ -27,7 +27,7 @@ use rand_chacha::ChaCha8Rng;
 use super::policy::{registry_for, Policy};
 use super::{MissionResult, RunError, Trajectory, VehicleResult};
 use crate::cbf::{CbfConfig, CbfFilter, ControlInput, EgoState, OtherVehicle};
-use crate::collision::{CollisionConfig, CollisionDetector, ContinuousCpa};
+use crate::collision::{CollisionConfig, CollisionDetector, ContinuousCpa, Rank};
 use crate::comms::{CommsConfig, NodeComms};
 use crate::contact_mgr::{ContactMgr, ContactMgrConfig};
 use crate::geodesy::Geodesy;
@@ -327,6 +327,8 @@ pub(crate) fn run(
     let _ = ucd.take_postings();
 
     let mut rescue_times: Vec<(f64, String, String)> = Vec::new();
+    let mut near_miss_times: Vec<f64> = Vec::new();
+    let mut close_encounter_times: Vec<f64> = Vec::new();
     let mut buf = String::new();
     let mut positions: Vec<(f64, f64)> = vehicles.iter().map(|v| v.last_xy).collect();
     let mut others: Vec<OtherVehicle> = Vec::new();
@@ -437,7 +439,13 @@ pub(crate) fn run(
                     v.inbox.push(Mail::new("NODE_REPORT_LOCAL", buf.as_str(), t));
                 }
             }
-            ucd.iterate(true);
+            for e in ucd.iterate(true) {
+                match e.rank {
+                    Rank::Collision => near_miss_times.push(t),
+                    Rank::NearMiss => close_encounter_times.push(t),
+                    Rank::Clear => {}
+                }
+            }
             let _ = ucd.take_postings();
             rescue_mgr.iterate(t);
             pending_shore.extend(rescue_mgr.take_postings());
@@ -531,6 +539,8 @@ pub(crate) fn run(
         close_encounters: totals.near_misses,
         near_misses: totals.collisions,
         encounters: totals.encounters,
+        close_encounter_times,
+        near_miss_times,
         continuous_close_encounters: continuous.near_misses,
         continuous_near_misses: continuous.collisions,
         out_of_bounds: per_vehicle.iter().filter(|v| v.rescue && v.out_of_bounds).count(),
