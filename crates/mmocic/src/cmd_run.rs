@@ -10,6 +10,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, Context};
@@ -20,7 +21,7 @@ use serde_json::{json, Value};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum PolicyArg {
-    /// BHV_Neural_Network with the networks of --nets DIR.
+    /// BHV_Neural_Network with the networks of --nets DIR (default: the scenario's own team).
     Coevolved,
     /// BHV_FollowCOM at 1 m/s.
     Baseline,
@@ -37,8 +38,8 @@ enum PolicyArg {
 struct Cli {
     /// A scenario file or built-in name.
     scenario: String,
-    /// Primary behavior of the rescue vehicles (default: coevolved if networks are given,
-    /// else baseline).
+    /// Primary behavior of the rescue vehicles (default: coevolved if networks are given by
+    /// --nets or by the scenario's `nets =`, as the built-in scenarios do, else baseline).
     #[arg(long, value_enum)]
     policy: Option<PolicyArg>,
     /// Directory with neural_network_abe<k>.csv, one per rescue vehicle.
@@ -84,16 +85,25 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
         }
         sc.time_limit = t;
     }
-    let nets = cli.nets.clone().or_else(|| sc.nets.clone());
-    let policy = match (cli.policy, nets) {
-        (Some(PolicyArg::Baseline), _) | (None, None) => Policy::Baseline,
-        (Some(PolicyArg::Coevolved), None) => {
-            bail!("--policy coevolved needs --nets DIR (neural_network_abe<k>.csv per rescue vehicle)")
-        }
+    // Networks: --nets DIR, else the scenario's `nets =` (for a built-in scenario the
+    // repository's own trained team, embedded in the binary), else none.
+    let policy = match (cli.policy, cli.nets.clone()) {
+        (Some(PolicyArg::Baseline), _) => Policy::Baseline,
         (_, Some(dir)) => {
             check_nets(&dir, sc.rescue_vehicles)?;
             Policy::NetworkDir(dir)
         }
+        (choice, None) => match (sc.embedded_team()?, sc.nets.clone()) {
+            (Some(team), _) => Policy::Networks(team.into_iter().map(Arc::new).collect()),
+            (None, Some(dir)) => {
+                check_nets(&dir, sc.rescue_vehicles)?;
+                Policy::NetworkDir(dir)
+            }
+            (None, None) if choice.is_some() => bail!(
+                "--policy coevolved needs --nets DIR (neural_network_abe<k>.csv per rescue vehicle)"
+            ),
+            (None, None) => Policy::Baseline,
+        },
     };
     if cli.missions == 0 {
         bail!("--missions must be at least 1");

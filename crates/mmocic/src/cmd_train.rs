@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, Context};
@@ -11,8 +12,8 @@ use missions::runner::{Policy, Scenario};
 use trainer::report::{fixed_policy_fitness, training_curve};
 use trainer::sweep::{run_sweep, SweepSettings};
 use trainer::{
-    train as run_training, KinematicRollouts, MissionRollouts, MissionSweep, Rollouts, RunOptions,
-    TrainConfig,
+    train as run_training, DynamicRollouts, KinematicRollouts, MissionRollouts, MissionSweep,
+    Rollouts, RunOptions, TrainConfig,
 };
 
 fn parse<T: Parser>(args: &[String]) -> Result<T, ExitCode> {
@@ -47,6 +48,7 @@ fn load_scenario(cfg: &TrainConfig, config_path: &Path) -> anyhow::Result<Scenar
 fn rollouts_for(cfg: &TrainConfig, config_path: &Path) -> anyhow::Result<Box<dyn Rollouts>> {
     Ok(match cfg.rollout_model.as_str() {
         "kinematic" => Box::new(KinematicRollouts::default()),
+        "dynamic" => Box::new(DynamicRollouts::default()),
         _ => Box::new(MissionRollouts::new(load_scenario(cfg, config_path)?)),
     })
 }
@@ -203,6 +205,9 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     if times.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
         bail!("--times must be positive seconds");
     }
+    let mut times = times;
+    times.sort_by(f64::total_cmp);
+    times.dedup();
     let settings = SweepSettings {
         total_weight: a.total,
         colregs_fractions: if a.authors_steps {
@@ -216,10 +221,15 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     };
     let mut policies: Vec<(&str, Policy)> = Vec::new();
     if matches!(a.policy.as_str(), "coevolved" | "both") {
-        let nets = a.nets.clone().or_else(|| scenario.nets.clone()).context(
-            "the coevolved policy needs --nets DIR (neural_network_abe<k>.csv files), or use --policy baseline",
-        )?;
-        policies.push(("coevolved", Policy::NetworkDir(nets)));
+        // --nets DIR, else the scenario's `nets =` (a built-in's own team is embedded).
+        let policy = match (a.nets.clone(), scenario.embedded_team()?) {
+            (Some(dir), _) => Policy::NetworkDir(dir),
+            (None, Some(team)) => Policy::Networks(team.into_iter().map(Arc::new).collect()),
+            (None, None) => Policy::NetworkDir(scenario.nets.clone().context(
+                "the coevolved policy needs --nets DIR (neural_network_abe<k>.csv files), or use --policy baseline",
+            )?),
+        };
+        policies.push(("coevolved", policy));
     }
     if matches!(a.policy.as_str(), "baseline" | "both") {
         policies.push(("baseline", Policy::Baseline));
@@ -235,10 +245,10 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
     for (name, policy) in policies {
         eprintln!(
-            "mmocic sweep: {name}: {} settings x {} times x {} missions",
+            "mmocic sweep: {name}: {} settings x {} missions, each evaluated at {:?} s",
             settings.colregs_fractions.len(),
-            settings.times.len(),
-            settings.missions
+            settings.missions,
+            settings.times
         );
         let m = MissionSweep { scenario: scenario.clone(), policy };
         points.extend(run_sweep(&settings, name, &m, &pool)?);
@@ -443,8 +453,11 @@ fn run_dir_scenario(cfg: &TrainConfig, dir: &Path) -> anyhow::Result<Scenario> {
 
 /// FollowCOM on each generation's rollout seeds: `generation,mean,se` lines.
 fn baseline(cfg: &TrainConfig, dir: &Path, tdir: &Path, threads: usize) -> anyhow::Result<String> {
-    if cfg.rollout_model == "kinematic" {
-        bail!("the FollowCOM baseline needs the mission model (this run used rollout_model: kinematic)");
+    if cfg.rollout_model != "mission" {
+        bail!(
+            "the FollowCOM baseline needs the mission model (this run used rollout_model: {})",
+            cfg.rollout_model
+        );
     }
     let mut m = MissionRollouts::new(run_dir_scenario(cfg, dir)?);
     m.baseline = true;

@@ -169,8 +169,9 @@ pub struct TrainConfig {
     /// captured at `t_all < T` (`time_bonus`, default false).
     pub time_bonus: bool,
     /// Ours: rollout model (`rollout_model`): `mission` (the in-process
-    /// mission runner) or `kinematic` (the simplified point-mass model of
-    /// [`crate::kinematic`]).
+    /// mission runner), `dynamic` (the mission's vehicle dynamics driven by
+    /// the networks without a helm, [`crate::dynamic`]) or `kinematic` (the
+    /// simplified point-mass model of [`crate::kinematic`]).
     pub rollout_model: String,
     /// Ours: the mission of the `mission` model (`scenario`): a built-in name
     /// (`train-pav90`, the authors' training mission) or a scenario file.
@@ -447,10 +448,10 @@ impl TrainConfig {
             c.n_team_elites = 0;
             c.n_tourn_teams = 0;
         }
-        if !matches!(c.rollout_model.as_str(), "mission" | "kinematic") {
+        if !matches!(c.rollout_model.as_str(), "mission" | "dynamic" | "kinematic") {
             return Err(bad(
                 "rollout_model",
-                format!("expected mission or kinematic, got {}", c.rollout_model),
+                format!("expected mission, dynamic or kinematic, got {}", c.rollout_model),
             ));
         }
         c.shaping = match (rewards.as_str(), rewards_same.as_str()) {

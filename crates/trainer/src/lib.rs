@@ -8,10 +8,12 @@
 //! * [`rollout`]: the [`Rollouts`] trait a mission simulator implements,
 //!   swimmer placement;
 //! * [`run`]: generations, run directory, checkpoints, resumption;
+//! * [`dynamic`]: the mission's vehicle dynamics driven by the networks, no helm.
 //! * [`kinematic`]: a simplified point-mass rollout model.
 
 pub mod ccea;
 pub mod config;
+pub mod dynamic;
 pub mod fitness;
 pub mod kinematic;
 pub mod mission;
@@ -21,6 +23,7 @@ pub mod run;
 pub mod sweep;
 
 pub use config::{ConfigError, Pose, Shaping, SwimmerSpawner, TrainConfig};
+pub use dynamic::DynamicRollouts;
 pub use fitness::{rollout_fitness, team_fitness, RolloutFitness, Sample, Scoring, Trajectories};
 pub use kinematic::KinematicRollouts;
 pub use mission::{MissionRollouts, MissionSweep};

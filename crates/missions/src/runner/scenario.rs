@@ -114,6 +114,9 @@ pub struct Scenario {
     pub base_dir: Option<PathBuf>,
     /// Default network directory (`nets =`), if the scenario names one.
     pub nets: Option<PathBuf>,
+    /// A built-in scenario: its `nets =` directory names networks embedded in the binary
+    /// (see [`Scenario::embedded_team`]), not files on disk.
+    pub builtin: bool,
 }
 
 impl Scenario {
@@ -124,12 +127,35 @@ impl Scenario {
         }
         let file = format!("{name}.moos");
         let text = embedded(&file).ok_or_else(|| ScenarioError::Unknown(name.to_string()))?;
-        Scenario::parse(text, Path::new(&file), &|f| {
+        let mut s = Scenario::parse(text, Path::new(&file), &|f| {
             embedded(f).map(str::to_string).ok_or_else(|| ScenarioError::Io {
                 path: f.to_string(),
                 reason: "not an embedded mission file".into(),
             })
-        })
+        })?;
+        s.builtin = true;
+        Ok(s)
+    }
+
+    /// The team a built-in scenario names with `nets =` (the repository's own trained
+    /// networks under `missions/nets/`, embedded in the binary): one network per rescue
+    /// vehicle, `abe1` first. `None` for a scenario without `nets =` or read from a file
+    /// (whose directory is on disk and read by BHV_Neural_Network itself).
+    pub fn embedded_team(&self) -> Result<Option<Vec<behaviors::Network>>, ScenarioError> {
+        let Some(dir) = self.nets.as_ref().filter(|_| self.builtin) else { return Ok(None) };
+        let dir = dir.to_string_lossy().trim_end_matches('/').to_string();
+        (1..=self.rescue_vehicles)
+            .map(|k| {
+                let file = format!("{dir}/neural_network_abe{k}.csv");
+                let text = embedded(&file).ok_or_else(|| ScenarioError::Io {
+                    path: file.clone(),
+                    reason: "not an embedded network".into(),
+                })?;
+                behaviors::Network::parse_csv(text, &file)
+                    .map_err(|e| ScenarioError::Parse(e.to_string()))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some)
     }
 
     /// A built-in name, or a scenario `.moos` file.
@@ -255,6 +281,7 @@ impl Scenario {
             },
             base_dir: None,
             nets: get("nets").map(PathBuf::from),
+            builtin: false,
         };
         if s.rescue_vehicles == 0 {
             return Err(bad("rescue_vehicles", "0", "at least one rescue vehicle is needed"));

@@ -1,0 +1,139 @@
+//! A rollout model with the mission's vehicle dynamics but no helm
+//! (`rollout_model: dynamic`): each vehicle is the mission's uSimMarineV22
+//! model with its embedded PID (`missions::sim::SimApp::mission`, 10 Hz), and
+//! at the helm's 4 Hz the authors' sector sensor and network set the desired
+//! course and speed directly, snapped to the helm's course:0:359:360 x
+//! speed:0:3:31 grid (the summit of BHV_Neural_Network's objective, which is
+//! the helm's decision when no other behavior contributes). Positions are
+//! logged at 4 Hz, as node reports are.
+//!
+//! Left out, and so the difference from the `mission` model: COLREGs and the
+//! operating region (their objective functions), node-report latency (the
+//! sensor sees true positions), and the rescue manager's alerts (every open
+//! swimmer is sensed). Captures are within 5 m as in G. It is 100-1000x
+//! cheaper than the mission model and, unlike the `kinematic` model, turns
+//! and accelerates as the real vehicle does (about 8 deg/s at 1 m/s), so a
+//! policy cannot rely on instant turns.
+
+use crate::fitness::{Sample, Trajectories, CAPTURE_RADIUS};
+use crate::rollout::{RolloutError, RolloutSpec, Rollouts};
+use behaviors::geom::angle360;
+use behaviors::SectorSensor;
+use missions::sim::{SimApp, SimMail, StartPose};
+
+/// The MOOS step (s): the simulator runs every 2 steps, sensor and network every 5.
+const STEP: f64 = 0.05;
+
+/// The dynamics-only model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicRollouts {
+    /// Sensor saturation radius (m).
+    pub saturation_radius: f64,
+}
+
+impl Default for DynamicRollouts {
+    fn default() -> Self {
+        DynamicRollouts { saturation_radius: 5.0 }
+    }
+}
+
+/// The helm's decision grid: course in whole degrees (0..359), speed in 0.1 m/s from 0 to 3.
+fn snap(course: f64, speed: f64) -> (f64, f64) {
+    let c = angle360(course.round());
+    let c = if c >= 359.5 { 0.0 } else { c };
+    let s = ((speed.clamp(0.0, 3.0)) * 10.0).round() / 10.0;
+    (c, s)
+}
+
+impl Rollouts for DynamicRollouts {
+    fn rollout(&self, spec: &RolloutSpec<'_>) -> Result<Trajectories, RolloutError> {
+        let n = spec.networks.len();
+        if n != spec.poses.len() {
+            return Err(RolloutError(format!("{} networks for {} poses", n, spec.poses.len())));
+        }
+        let sectors = spec.networks.first().map_or(8, |net| {
+            if spec.sense_vehicles {
+                net.input_size() / 2
+            } else {
+                net.input_size()
+            }
+        });
+        let sensor =
+            SectorSensor::dynamic(spec.observation_radius, self.saturation_radius, sectors)
+                .map_err(|e| RolloutError(e.to_string()))?;
+        let mut sims: Vec<SimApp> = spec
+            .poses
+            .iter()
+            .map(|p| {
+                let start =
+                    StartPose { x: p.x, y: p.y, heading: p.heading, ..StartPose::default() };
+                SimApp::mission(start, 0.0)
+            })
+            .collect();
+        let mut mail: Vec<SimMail> = vec![SimMail::default(); n];
+        let mut rescued = vec![false; spec.swimmers.len()];
+        let mut traj = Trajectories { vehicles: vec![Vec::new(); n] };
+        let last = (spec.max_time / STEP).round() as u64;
+        let mut input = Vec::with_capacity(2 * sectors);
+        let mut open: Vec<(f64, f64)> = Vec::with_capacity(spec.swimmers.len());
+        let mut positions: Vec<(f64, f64)> = Vec::with_capacity(n);
+        let mut others: Vec<(f64, f64)> = Vec::with_capacity(n);
+        for k in 0..=last {
+            let t = k as f64 * STEP;
+            if k % 2 == 0 && k > 0 {
+                for (sim, m) in sims.iter_mut().zip(mail.iter()) {
+                    sim.iterate(t, m);
+                }
+            }
+            if k % 5 != 0 {
+                continue;
+            }
+            positions.clear();
+            positions.extend(sims.iter().map(|s| (s.vehicle().state().x, s.vehicle().state().y)));
+            for (v, &(x, y)) in positions.iter().enumerate() {
+                traj.vehicles[v].push(Sample { t, x, y });
+                for (j, &(sx, sy)) in spec.swimmers.iter().enumerate() {
+                    if (x - sx).hypot(y - sy) < CAPTURE_RADIUS {
+                        rescued[j] = true;
+                    }
+                }
+            }
+            if rescued.iter().all(|&r| r) {
+                break;
+            }
+            open.clear();
+            open.extend(spec.swimmers.iter().zip(&rescued).filter(|(_, r)| !**r).map(|(p, _)| *p));
+            for v in 0..n {
+                let st = *sims[v].vehicle().state();
+                input.clear();
+                input.extend(sensor.query(&open, st.x, st.y, st.heading));
+                if spec.sense_vehicles {
+                    others.clear();
+                    others.extend(
+                        positions.iter().enumerate().filter(|(i, _)| *i != v).map(|(_, p)| *p),
+                    );
+                    input.extend(sensor.query(&others, st.x, st.y, st.heading));
+                }
+                let out =
+                    spec.networks[v].policy(&input).map_err(|e| RolloutError(e.to_string()))?;
+                let (course, speed) = snap(out.desired_course(st.heading), out.speed);
+                mail[v].desired_heading = Some(course);
+                mail[v].desired_speed = Some(speed);
+            }
+        }
+        Ok(traj)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decisions_snap_to_the_helm_grid() {
+        assert_eq!(snap(359.7, 0.96), (0.0, 1.0));
+        assert_eq!(snap(12.4, 3.4), (12.0, 3.0));
+        assert_eq!(snap(-0.2, -1.0), (0.0, 0.0));
+        assert_eq!(snap(180.5, 0.449), (181.0, 0.4));
+    }
+}

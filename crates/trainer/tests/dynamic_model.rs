@@ -1,0 +1,75 @@
+//! The `dynamic` rollout model: the mission's vehicle dynamics steered by the network.
+
+use behaviors::Network;
+use trainer::{DynamicRollouts, KinematicRollouts, Pose, RolloutSpec, Rollouts, Trajectories};
+
+/// A network [8, 1, 2] whose outputs ignore the sensor: speed `tanh(bs)` m/s and heading
+/// change `180 tanh(bh)` degrees.
+fn constant(bs: f64, bh: f64) -> Network {
+    let mut w = vec![0.0; 8];
+    w.push(0.0); // hidden bias
+    w.extend([0.0, bs, 0.0, bh]); // output nodes: weight of the hidden node, bias
+    Network::from_genome(&[8, 1, 2], &w).unwrap()
+}
+
+fn run(model: &dyn Rollouts, net: Network, swimmers: &[(f64, f64)], t: f64) -> Trajectories {
+    let nets = [net];
+    let poses = [Pose { x: 0.0, y: 0.0, heading: 0.0 }];
+    let spec = RolloutSpec {
+        networks: &nets,
+        poses: &poses,
+        swimmers,
+        seed: 1,
+        max_time: t,
+        colregs: false,
+        observation_radius: 100.0,
+        sense_vehicles: false,
+    };
+    model.rollout(&spec).unwrap()
+}
+
+fn heading_of(a: &trainer::Sample, b: &trainer::Sample) -> f64 {
+    (b.x - a.x).atan2(b.y - a.y).to_degrees().rem_euclid(360.0)
+}
+
+#[test]
+fn straight_ahead_at_one_metre_per_second_reaches_a_swimmer() {
+    // atanh(0.99) ~ 2.6467: 0.99 m/s (the helm grid makes it 1.0), no turn.
+    let tr = run(&DynamicRollouts::default(), constant(2.6467, 0.0), &[(0.0, 40.0)], 120.0);
+    let path = &tr.vehicles[0];
+    // 4 Hz samples from t = 0; the mission ends once the swimmer is within 5 m.
+    assert!((path[1].t - 0.25).abs() < 1e-9);
+    let end = path.last().unwrap();
+    assert!(end.y > 35.0 && end.y < 36.5, "stopped at the capture radius: {end:?}");
+    assert!(end.x.abs() < 1e-6);
+    // The vehicle accelerates as the simulator does: it needs more than 35 s for 35 m.
+    assert!(end.t > 36.0 && end.t < 50.0, "arrival time {}", end.t);
+}
+
+#[test]
+fn a_constant_turn_command_turns_at_the_vehicle_rate_not_instantly() {
+    // Heading change +90 deg every decision at ~1 m/s.
+    let net = constant(2.6467, 0.5493); // tanh = 0.5 -> 90 deg
+    let far = [(1000.0, 1000.0)];
+    let dynamic = run(&DynamicRollouts::default(), net.clone(), &far, 60.0);
+    let kinematic = run(&KinematicRollouts::default(), net, &far, 60.0);
+    let p = &dynamic.vehicles[0];
+    // Over 10 s in steady motion the course changes by far less than the 3600 deg the
+    // commands would give with instant turns, but it does turn.
+    let (a, b) = (&p[160], &p[161]);
+    let (c, d) = (&p[200], &p[201]);
+    let turned = (heading_of(c, d) - heading_of(a, b)).rem_euclid(360.0);
+    assert!(turned > 20.0 && turned < 200.0, "turned {turned} deg in 10 s");
+    // The kinematic model spins on the spot-ish: it stays within a few metres.
+    let k = kinematic.vehicles[0].last().unwrap();
+    assert!(k.x.hypot(k.y) < 2.0, "kinematic end {k:?}");
+}
+
+#[test]
+fn rollouts_are_deterministic() {
+    let net = constant(1.0, 0.3);
+    let sw = [(10.0, 30.0), (-20.0, 15.0)];
+    let a = run(&DynamicRollouts::default(), net.clone(), &sw, 100.0);
+    let b = run(&DynamicRollouts::default(), net, &sw, 100.0);
+    assert_eq!(a, b);
+}
