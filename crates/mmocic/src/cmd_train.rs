@@ -453,18 +453,22 @@ fn run_dir_scenario(cfg: &TrainConfig, dir: &Path) -> anyhow::Result<Scenario> {
 
 /// FollowCOM on each generation's rollout seeds: `generation,mean,se` lines.
 fn baseline(cfg: &TrainConfig, dir: &Path, tdir: &Path, threads: usize) -> anyhow::Result<String> {
-    if cfg.rollout_model != "mission" {
-        bail!(
-            "the FollowCOM baseline needs the mission model (this run used rollout_model: {})",
-            cfg.rollout_model
-        );
-    }
-    let mut m = MissionRollouts::new(run_dir_scenario(cfg, dir)?);
-    m.baseline = true;
+    // The baseline runs on the run's own rollout model, so both curves measure the same thing.
+    let m: Box<dyn Rollouts> = match cfg.rollout_model.as_str() {
+        "mission" => {
+            let mut m = MissionRollouts::new(run_dir_scenario(cfg, dir)?);
+            m.baseline = true;
+            Box::new(m)
+        }
+        "dynamic" => Box::new(DynamicRollouts { baseline: true, ..DynamicRollouts::default() }),
+        other => bail!(
+            "the FollowCOM baseline needs the mission or dynamic model (this run used rollout_model: {other})"
+        ),
+    };
     let pool = pool(threads)?;
     let mut s = String::from("generation,mean,se\n");
     for (g, seeds) in read_seeds(tdir)? {
-        let gs = fixed_policy_fitness(cfg, &m, &pool, &[], &seeds)
+        let gs = fixed_policy_fitness(cfg, m.as_ref(), &pool, &[], &seeds)
             .map_err(|e| anyhow::anyhow!("baseline gen {g}: {e}"))?;
         let (mean, se) = trainer::sweep::mean_se(&gs);
         eprintln!("baseline gen {g}: G {mean:.4} ± {se:.4}");

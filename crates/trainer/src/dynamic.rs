@@ -17,6 +17,7 @@
 
 use crate::fitness::{Sample, Trajectories, CAPTURE_RADIUS};
 use crate::rollout::{RolloutError, RolloutSpec, Rollouts};
+use behaviors::follow_com::{follow_com_decision, FollowComConfig};
 use behaviors::geom::angle360;
 use behaviors::SectorSensor;
 use missions::sim::{SimApp, SimMail, StartPose};
@@ -29,12 +30,20 @@ const STEP: f64 = 0.05;
 pub struct DynamicRollouts {
     /// Sensor saturation radius (m).
     pub saturation_radius: f64,
+    /// Steer every vehicle with BHV_FollowCOM at 1 m/s on 8 swimmer sectors (the paper's
+    /// baseline) instead of the spec's networks.
+    pub baseline: bool,
 }
 
 impl Default for DynamicRollouts {
     fn default() -> Self {
-        DynamicRollouts { saturation_radius: 5.0 }
+        DynamicRollouts { saturation_radius: 5.0, baseline: false }
     }
+}
+
+/// The mission's FollowCOM: 1 m/s, 8 swimmer sectors, vehicles not sensed.
+fn follow_com() -> FollowComConfig {
+    FollowComConfig { speed: 1.0, swimmer_sectors: 8, vehicle_sectors: 8, sense_vehicles: false }
 }
 
 /// The helm's decision grid: course in whole degrees (0..359), speed in 0.1 m/s from 0 to 3.
@@ -47,17 +56,21 @@ fn snap(course: f64, speed: f64) -> (f64, f64) {
 
 impl Rollouts for DynamicRollouts {
     fn rollout(&self, spec: &RolloutSpec<'_>) -> Result<Trajectories, RolloutError> {
-        let n = spec.networks.len();
-        if n != spec.poses.len() {
-            return Err(RolloutError(format!("{} networks for {} poses", n, spec.poses.len())));
+        let n = spec.poses.len();
+        if !self.baseline && spec.networks.len() != n {
+            return Err(RolloutError(format!("{} networks for {n} poses", spec.networks.len())));
         }
-        let sectors = spec.networks.first().map_or(8, |net| {
-            if spec.sense_vehicles {
-                net.input_size() / 2
-            } else {
-                net.input_size()
+        let sense_vehicles = spec.sense_vehicles && !self.baseline;
+        let sectors = match spec.networks.first() {
+            Some(net) if !self.baseline => {
+                if sense_vehicles {
+                    net.input_size() / 2
+                } else {
+                    net.input_size()
+                }
             }
-        });
+            _ => follow_com().swimmer_sectors,
+        };
         let sensor =
             SectorSensor::dynamic(spec.observation_radius, self.saturation_radius, sectors)
                 .map_err(|e| RolloutError(e.to_string()))?;
@@ -107,16 +120,22 @@ impl Rollouts for DynamicRollouts {
                 let st = *sims[v].vehicle().state();
                 input.clear();
                 input.extend(sensor.query(&open, st.x, st.y, st.heading));
-                if spec.sense_vehicles {
+                if sense_vehicles {
                     others.clear();
                     others.extend(
                         positions.iter().enumerate().filter(|(i, _)| *i != v).map(|(_, p)| *p),
                     );
                     input.extend(sensor.query(&others, st.x, st.y, st.heading));
                 }
-                let out =
-                    spec.networks[v].policy(&input).map_err(|e| RolloutError(e.to_string()))?;
-                let (course, speed) = snap(out.desired_course(st.heading), out.speed);
+                let (course, speed) = if self.baseline {
+                    let d = follow_com_decision(&follow_com(), &input, st.heading)
+                        .map_err(|e| RolloutError(e.to_string()))?;
+                    snap(d.course, d.speed)
+                } else {
+                    let out =
+                        spec.networks[v].policy(&input).map_err(|e| RolloutError(e.to_string()))?;
+                    snap(out.desired_course(st.heading), out.speed)
+                };
                 mail[v].desired_heading = Some(course);
                 mail[v].desired_speed = Some(speed);
             }

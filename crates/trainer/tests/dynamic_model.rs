@@ -73,3 +73,27 @@ fn rollouts_are_deterministic() {
     let b = run(&DynamicRollouts::default(), net, &sw, 100.0);
     assert_eq!(a, b);
 }
+
+#[test]
+fn the_follow_com_baseline_steers_to_the_swimmers() {
+    // One swimmer 40 m east: FollowCOM turns towards it and reaches it.
+    let model = DynamicRollouts { baseline: true, ..DynamicRollouts::default() };
+    let poses = [Pose { x: 0.0, y: 0.0, heading: 0.0 }];
+    let swimmers = [(40.0, 0.0)];
+    let spec = RolloutSpec {
+        networks: &[],
+        poses: &poses,
+        swimmers: &swimmers,
+        seed: 1,
+        max_time: 200.0,
+        colregs: false,
+        observation_radius: 100.0,
+        sense_vehicles: true,
+    };
+    let tr = model.rollout(&spec).unwrap();
+    let end = tr.vehicles[0].last().unwrap();
+    assert!((end.x - 40.0).hypot(end.y) < 5.0, "ended at {end:?}");
+    assert!(end.t < 200.0);
+    // Without the baseline flag the same spec lacks networks.
+    assert!(DynamicRollouts::default().rollout(&spec).is_err());
+}
