@@ -147,6 +147,10 @@ fn profile(spec: &str) {
         Some((p, n)) => (p, n.parse::<usize>().unwrap_or(10)),
         None => (spec, 10),
     };
+    if phase == "replay" {
+        replay(n);
+        return;
+    }
     let dom = domain();
     let funcs = functions(&dom);
     let mut problem = IvPProblem::with_domain(dom.clone());
@@ -169,6 +173,50 @@ fn profile(spec: &str) {
         }
     }
     println!("{phase} x{n}: {acc}");
+}
+
+/// `IVP_PROFILE=replay:<iterations>` with `IVP_REPLAY=<file>`: solve recorded helm problems
+/// (lines `<problem-id> <encoded function>`, the functions of one problem on consecutive lines
+/// in added order) on the helm domain course:0:359:360 x speed:0:3:31, `iterations` times, then
+/// print every decision (point, utility bits, pieces, fallback) so that two builds can be
+/// compared for bit-identical results.
+fn replay(n: usize) {
+    let path = std::env::var("IVP_REPLAY").expect("IVP_REPLAY=<file> for the replay phase");
+    let text = std::fs::read_to_string(&path).expect("replay file");
+    let mut problems: Vec<(String, Vec<IvPFunction>)> = Vec::new();
+    for line in text.lines() {
+        let Some((id, enc)) = line.split_once(' ') else { continue };
+        let f = ivp_functions::decode(enc).expect("decodable function");
+        match problems.last_mut() {
+            Some((last, fs)) if last == id => fs.push(f),
+            _ => problems.push((id.to_string(), vec![f])),
+        }
+    }
+    let mut problem = IvPProblem::with_helm_domain(domain());
+    let mut out = String::new();
+    for it in 0..n {
+        for (id, fs) in &problems {
+            problem.clear();
+            for f in fs.iter().cloned() {
+                problem.add_function(f);
+            }
+            let d = problem.solve();
+            if it == 0 {
+                match d {
+                    Ok(d) => out.push_str(&format!(
+                        "{id} {:?} {:016x} {:?} {}\n",
+                        d.point,
+                        d.utility.to_bits(),
+                        d.pieces,
+                        d.used_reference
+                    )),
+                    Err(e) => out.push_str(&format!("{id} error {e}\n")),
+                }
+            }
+        }
+    }
+    print!("{out}");
+    eprintln!("replay: {} problems x{n}", problems.len());
 }
 
 fn main() {

@@ -210,11 +210,35 @@ struct Workspace {
     scratch: Vec<f64>,
     /// Candidate leaves (piece tuples, flattened n per leaf).
     cand: Vec<u32>,
-    /// 2-D raster: cell of every index, per dimension.
-    cell_of: [Vec<i32>; 2],
-    /// 2-D raster: per function, the pieces overlapping the rasterized cells (sorted, unique
-    /// once the raster is done); every piece containing a rasterized point is listed.
-    touched: Vec<Vec<u32>>,
+    /// 2-D raster buffers.
+    r2: Raster2d,
+    /// Per function: the pieces containing the current candidate point.
+    lists: Vec<Vec<u32>>,
+    /// Candidate tuple order (indices of `cand` chunks).
+    tix: Vec<u32>,
+}
+
+/// Reusable buffers of the 2-D raster search.
+#[derive(Debug, Clone, Default)]
+struct Raster2d {
+    /// Cell of every index, per dimension.
+    cx_of: Vec<i32>,
+    cy_of: Vec<i32>,
+    /// Per cell: upper bound of the total; of the current function (phase A).
+    tsum: Vec<f64>,
+    fub: Vec<f64>,
+    /// Per function and cell (`f * ncells + c`): first entry in `link` of the list of the
+    /// function's pieces meeting the cell, [`NO_LINK`] if none.
+    head: Vec<u32>,
+    /// List entries: (piece index, next entry).
+    link: Vec<(u32, u32)>,
+    /// Candidate cells in decreasing bound order, the batch being rasterized, and which
+    /// cells are rasterized.
+    order: Vec<usize>,
+    batch: Vec<usize>,
+    done: Vec<bool>,
+    /// Rasterized points within the margin of the maximum.
+    near: Vec<usize>,
 }
 
 impl IvPProblem {
@@ -1266,31 +1290,33 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
     let margin = scale * 1e-11;
     let thr = max - margin;
     let near: Vec<usize> = (0..total).filter(|&i| ws.raster[i] >= thr).collect();
-    select_leaf(ws, &near, &stride, false)
+    select_leaf(ws, &near, &stride, None)
 }
 
 /// From the grid points whose rasterized total is within the margin of the maximum, enumerate
 /// the leaves through them, compute their exact values and record the first (in the original's
 /// DFS order) of those with the largest value.
 ///
-/// With `use_touched` (2-D raster), `ws.touched` lists, per function, every piece that can
-/// contain a near point; they are scanned instead of the whole piece arrays when that is
-/// cheaper than the gel lists.
+/// With `cells` (2-D raster: its buffers and the cell count along dimension 1), the pieces
+/// containing a point are looked up in the piece lists of the point's cell.
 fn select_leaf(
     ws: &mut Workspace,
     near_pts: &[usize],
     stride: &[usize],
-    use_touched: bool,
+    cells: Option<(&Raster2d, i32)>,
 ) -> Option<bool> {
     let dim = ws.dom.size();
     let n = ws.aligned.len();
     let near = near_pts.len();
-    let use_touched =
-        use_touched && near * ws.touched.iter().map(Vec::len).sum::<usize>() <= 1 << 18;
-    // Candidate leaves: every tuple of pieces containing a near-maximal point.
+    // Candidate leaves: every tuple of pieces containing a near-maximal point. Each list
+    // holds exactly the pieces containing the point (in some order; tuples are sorted below).
     ws.cand.clear();
-    let mut p = vec![0i32; dim];
-    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut p = [0i32; crate::pbox::MAX_DIM];
+    let p = &mut p[..dim];
+    let mut lists = std::mem::take(&mut ws.lists);
+    lists.resize_with(n, Vec::new);
+    let mut sel = [0usize; 64];
+    let mut sel_big: Vec<usize> = Vec::new();
     for &idx in near_pts {
         let mut rem = idx;
         for d in 0..dim {
@@ -1300,17 +1326,21 @@ fn select_leaf(
         let mut combos = 1usize;
         for (k, m) in ws.aligned.iter().enumerate() {
             lists[k].clear();
-            if use_touched {
-                // Ascending piece order, as the scan below.
-                for &pi in &ws.touched[k] {
-                    if m.boxes()[pi as usize].contains(&p) {
+            if let Some((r2, cc1)) = cells {
+                let c = (r2.cx_of[p[0] as usize] * cc1 + r2.cy_of[p[1] as usize]) as usize;
+                let ncells = r2.done.len();
+                let mut e = r2.head[k * ncells + c];
+                while e != NO_LINK {
+                    let (pi, nx) = r2.link[e as usize];
+                    e = nx;
+                    if m.boxes()[pi as usize].contains(p) {
                         lists[k].push(pi);
                     }
                 }
             } else if near <= 4 {
                 // Few points: a scan is cheaper than building the gel lists.
                 for (pi, b) in m.boxes().iter().enumerate() {
-                    if b.contains(&p) {
+                    if b.contains(p) {
                         lists[k].push(pi as u32);
                     }
                 }
@@ -1321,7 +1351,7 @@ fn select_leaf(
                     gi += (p[d] / g.edge[d]) as usize * g.stride[d];
                 }
                 for &pi in m.items().gel(gi) {
-                    if m.boxes()[pi as usize].contains(&p) {
+                    if m.boxes()[pi as usize].contains(p) {
                         lists[k].push(pi);
                     }
                 }
@@ -1332,9 +1362,17 @@ fn select_leaf(
             continue;
         }
         if combos > 4096 || ws.cand.len() / n > 1 << 16 {
+            ws.lists = lists;
             return None;
         }
-        let mut sel = vec![0usize; n];
+        let sel: &mut [usize] = if n <= sel.len() {
+            sel[..n].fill(0);
+            &mut sel[..n]
+        } else {
+            sel_big.clear();
+            sel_big.resize(n, 0);
+            &mut sel_big
+        };
         loop {
             for k in 0..n {
                 ws.cand.push(lists[k][sel[k]]);
@@ -1355,42 +1393,54 @@ fn select_leaf(
             }
         }
     }
+    ws.lists = lists;
     if ws.cand.is_empty() {
         return None;
     }
-    // Deduplicate tuples.
-    let mut tuples: Vec<&[u32]> = ws.cand.chunks(n).collect();
-    tuples.sort_unstable();
-    tuples.dedup();
-    let tuples: Vec<Vec<u32>> = tuples.into_iter().map(|t| t.to_vec()).collect();
-    // Exact value of each candidate leaf, as the original computes it.
-    let mut best: Vec<Vec<u32>> = Vec::new();
+    // Deduplicate tuples (lexicographic order).
+    let cand = std::mem::take(&mut ws.cand);
+    let mut tix = std::mem::take(&mut ws.tix);
+    tix.clear();
+    tix.extend(0..(cand.len() / n) as u32);
+    let tup = |i: u32| &cand[i as usize * n..(i as usize + 1) * n];
+    tix.sort_unstable_by(|&a, &b| tup(a).cmp(tup(b)));
+    tix.dedup_by(|a, b| tup(*a) == tup(*b));
+    // Exact value of each candidate leaf, as the original computes it; the best ones, in
+    // tuple order, are moved to the front of `tix`.
+    let mut nbest = 0usize;
     let mut best_v = f64::NEG_INFINITY;
-    for t in &tuples {
-        let Some(v) = leaf_value(ws, t) else { continue };
-        if best.is_empty() || v > best_v {
-            best.clear();
-            best.push(t.clone());
+    for j in 0..tix.len() {
+        let t = tix[j];
+        let Some(v) = leaf_value(ws, tup(t)) else { continue };
+        if nbest == 0 || v > best_v {
+            tix[0] = t;
+            nbest = 1;
             best_v = v;
         } else if v == best_v {
-            best.push(t.clone());
+            tix[nbest] = t;
+            nbest += 1;
         }
     }
-    if best.is_empty() {
-        return None;
-    }
-    // First in the original's DFS order.
-    let mut winner = best[0].clone();
-    for t in &best[1..] {
-        if dfs_before(ws, t, &winner) {
-            winner = t.clone();
+    let out = if nbest == 0 {
+        None
+    } else {
+        // First in the original's DFS order.
+        let mut winner = tix[0];
+        for &t in &tix[1..nbest] {
+            if dfs_before(ws, tup(t), tup(winner)) {
+                winner = t;
+            }
         }
-    }
-    // Record it like the search does.
-    let v = leaf_value(ws, &winner)?;
-    ws.path.copy_from_slice(&winner);
-    record_leaf(ws, v);
-    Some(true)
+        // Record it like the search does.
+        leaf_value(ws, tup(winner)).map(|v| {
+            ws.path.copy_from_slice(tup(winner));
+            record_leaf(ws, v);
+            true
+        })
+    };
+    ws.cand = cand;
+    ws.tix = tix;
+    out
 }
 
 /// Rounding-margin scale of function `fi` after its pending transform.
@@ -1404,29 +1454,59 @@ fn fn_scale(ws: &Workspace, fi: usize) -> f64 {
     }
 }
 
-/// Cell edge lengths for [`raster_search_2d`]: the gel box of the function with the most
-/// pieces when it gives between 64 and 4096 cells (builders align their pieces with their
-/// gels, so most pieces then fall in a single cell), else cells of about 45 x 8 per domain.
+/// Cell edge lengths for [`raster_search_2d`]: from the gel box shared by the most pieces
+/// (builders align their pieces with their gels), each edge divided by one of its divisors so
+/// that a cell has at most 64 points (pieces aligned with a gel usually tile it in equal steps,
+/// so most of them still fall in a single cell while a rasterized cell stays small), if that
+/// gives between 64 and 4096 cells of at least 16 points; else cells of about 45 x 8 per
+/// domain. The choice only affects speed: the search is exact for any cell size.
 fn cell_edges(ws: &Workspace, p0: i32, p1: i32) -> [i32; 2] {
     let default = [((p0 + 44) / 45).max(1), ((p1 + 7) / 8).max(1)];
-    let Some(m) = ws.aligned.iter().max_by_key(|m| m.len()) else { return default };
-    let g = m.gel_box();
-    let e = [(g[0].saturating_add(1)).clamp(1, p0), (g[1].saturating_add(1)).clamp(1, p1)];
+    let edges = |m: &PdMap| {
+        let g = m.gel_box();
+        [(g[0].saturating_add(1)).clamp(1, p0), (g[1].saturating_add(1)).clamp(1, p1)]
+    };
+    let mut best: Option<([i32; 2], usize)> = None;
+    for (i, m) in ws.aligned.iter().enumerate() {
+        let e = edges(m);
+        if ws.aligned[..i].iter().any(|o| edges(o) == e) {
+            continue;
+        }
+        let pieces: usize = ws.aligned[i..].iter().filter(|o| edges(o) == e).map(PdMap::len).sum();
+        if best.is_none_or(|(_, p)| pieces > p) {
+            best = Some((e, pieces));
+        }
+    }
+    let Some((g, _)) = best else { return default };
+    // Largest cell (then the squarest) of at most 64 points dividing the gel.
+    let mut e = [0, 0];
+    for a in (1..=g[0].min(64)).filter(|a| g[0] % a == 0) {
+        for b in (1..=g[1].min(64 / a)).filter(|b| g[1] % b == 0) {
+            let better = a * b > e[0] * e[1]
+                || (a * b == e[0] * e[1] && (a - b).abs() < (e[0] - e[1]).abs());
+            if better {
+                e = [a, b];
+            }
+        }
+    }
     let cells = i64::from((p0 + e[0] - 1) / e[0]) * i64::from((p1 + e[1] - 1) / e[1]);
-    if (64..=4096).contains(&cells) {
+    if e[0] * e[1] >= 16 && (64..=4096).contains(&cells) {
         e
     } else {
         default
     }
 }
 
+/// End of a cell's piece list.
+const NO_LINK: u32 = u32::MAX;
+
 /// [`raster_search`] for 2-D problems, with cell pruning: a pass over the pieces gives every
 /// function's best value per coarse cell (pieces clipped to the cell), hence an upper bound
-/// `T(c)` of the total in each cell; the cell with the largest bound is rasterized exactly to
-/// get a lower bound `LB` of the optimum; then only cells with `T(c) >= LB - margin` are
-/// rasterized. Points outside them cannot be within the margin of the maximum.
+/// `T(c)` of the total in each cell, and lists the pieces meeting each cell; the cell with the
+/// largest bound is rasterized exactly to get a lower bound `LB` of the optimum; then only
+/// cells with `T(c) >= LB - margin` are rasterized. Points outside them cannot be within the
+/// margin of the maximum.
 fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
-    let n = ws.aligned.len();
     let (p0, p1) = (ws.dom.points(0) as i32, ws.dom.points(1) as i32);
     let total = (p0 as usize) * (p1 as usize);
     if total as f64 > RASTER_MAX_POINTS {
@@ -1434,57 +1514,85 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
     }
     let ce = cell_edges(ws, p0, p1);
     let cc = [(p0 + ce[0] - 1) / ce[0], (p1 + ce[1] - 1) / ce[1]];
-    // Cell of every index (lookups, not divisions).
-    ws.cell_of[0].clear();
-    ws.cell_of[0].extend((0..p0).map(|x| x / ce[0]));
-    ws.cell_of[1].clear();
-    ws.cell_of[1].extend((0..p1).map(|y| y / ce[1]));
-    let [cx_of, cy_of] = std::mem::take(&mut ws.cell_of);
     let ncells = (cc[0] * cc[1]) as usize;
+    let mut r2 = std::mem::take(&mut ws.r2);
+    let out = raster_2d_cells(ws, &mut r2, ce, cc, ncells, total);
+    ws.r2 = r2;
+    out
+}
+
+fn raster_2d_cells(
+    ws: &mut Workspace,
+    r2: &mut Raster2d,
+    ce: [i32; 2],
+    cc: [i32; 2],
+    ncells: usize,
+    total: usize,
+) -> Option<bool> {
+    let n = ws.aligned.len();
+    let (p0, p1) = (ws.dom.points(0) as i32, ws.dom.points(1) as i32);
     let stride = [p1 as usize, 1usize];
-    // Phase A: cell upper bounds; exclusive bounds make the path inapplicable. A function's
-    // best value per cell is taken on the untransformed pieces (clipped to the cell) and the
-    // pending addOF transform, increasing and affine, applied to that maximum: equal to the
-    // maximum of the transformed pieces up to rounding, far inside the margin.
-    let mut tsum = vec![0.0f64; ncells];
-    let mut fub = vec![f64::NEG_INFINITY; ncells];
+    // Cell of every index (lookups, not divisions).
+    r2.cx_of.clear();
+    r2.cx_of.extend((0..p0).map(|x| x / ce[0]));
+    r2.cy_of.clear();
+    r2.cy_of.extend((0..p1).map(|y| y / ce[1]));
+    r2.tsum.clear();
+    r2.tsum.resize(ncells, 0.0);
+    r2.head.clear();
+    r2.head.resize(n * ncells, NO_LINK);
+    r2.link.clear();
+    // Phase A: cell upper bounds and per-cell piece lists; exclusive bounds make the path
+    // inapplicable. A function's best value per cell is taken on the untransformed pieces
+    // (clipped to the cell) and the pending addOF transform, increasing and affine, applied to
+    // that maximum: equal to the maximum of the transformed pieces up to rounding, far inside
+    // the margin.
     let mut scale = 1.0f64;
+    let (cx_of, cy_of) = (&r2.cx_of[..], &r2.cy_of[..]);
     for fi in 0..n {
         scale += fn_scale(ws, fi);
-        fub.iter_mut().for_each(|x| *x = f64::NEG_INFINITY);
-        for b in ws.aligned[fi].boxes() {
+        r2.fub.clear();
+        r2.fub.resize(ncells, f64::NEG_INFINITY);
+        let fub = &mut r2.fub[..];
+        let head = &mut r2.head[fi * ncells..(fi + 1) * ncells];
+        let link = &mut r2.link;
+        for (pi, b) in ws.aligned[fi].boxes().iter().enumerate() {
             let bb = b.bounds();
-            if !(bb[0].lo_incl & bb[0].hi_incl & bb[1].lo_incl & bb[1].hi_incl) {
-                ws.cell_of = [cx_of, cy_of];
+            let (bx, by) = (bb[0], bb[1]);
+            if !(bx.lo_incl & bx.hi_incl & by.lo_incl & by.hi_incl) {
                 return None;
             }
             // Pieces lie inside the domain (PdMap invariant), so the lookups are in range.
-            let (cx0, cx1) = (cx_of[bb[0].lo as usize], cx_of[bb[0].hi as usize]);
-            let (cy0, cy1) = (cy_of[bb[1].lo as usize], cy_of[bb[1].hi as usize]);
+            let (cx0, cx1) = (cx_of[bx.lo as usize], cx_of[bx.hi as usize]);
+            let (cy0, cy1) = (cy_of[by.lo as usize], cy_of[by.hi as usize]);
             if cx0 == cx1 && cy0 == cy1 {
                 let c = (cx0 * cc[1] + cy0) as usize;
                 let v = b.max_val();
                 if v > fub[c] {
                     fub[c] = v;
                 }
+                link.push((pi as u32, head[c]));
+                head[c] = (link.len() - 1) as u32;
                 continue;
             }
             let (s0, s1, w0) = (b.slope(0), b.slope(1), b.intercept());
             for cx in cx0..=cx1 {
-                let (xl, xh) = (bb[0].lo.max(cx * ce[0]), bb[0].hi.min(cx * ce[0] + ce[0] - 1));
+                let (xl, xh) = (bx.lo.max(cx * ce[0]), bx.hi.min(cx * ce[0] + ce[0] - 1));
                 let vx = w0 + if s0 < 0.0 { s0 * f64::from(xl) } else { s0 * f64::from(xh) };
                 for cy in cy0..=cy1 {
-                    let (yl, yh) = (bb[1].lo.max(cy * ce[1]), bb[1].hi.min(cy * ce[1] + ce[1] - 1));
+                    let (yl, yh) = (by.lo.max(cy * ce[1]), by.hi.min(cy * ce[1] + ce[1] - 1));
                     let v = vx + if s1 < 0.0 { s1 * f64::from(yl) } else { s1 * f64::from(yh) };
                     let c = (cx * cc[1] + cy) as usize;
                     if v > fub[c] {
                         fub[c] = v;
                     }
+                    link.push((pi as u32, head[c]));
+                    head[c] = (link.len() - 1) as u32;
                 }
             }
         }
         let xf = ws.xf[fi];
-        for (t, u) in tsum.iter_mut().zip(&fub) {
+        for (t, u) in r2.tsum.iter_mut().zip(fub.iter()) {
             let mut v = *u;
             if let Some(x) = xf {
                 if v > f64::NEG_INFINITY {
@@ -1499,60 +1607,76 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
     }
     let margin = scale * 1e-11;
     // Phase B: exact raster of the most promising cell gives a lower bound.
-    let mut order: Vec<usize> = (0..ncells).filter(|&c| tsum[c] > f64::NEG_INFINITY).collect();
-    if order.is_empty() {
-        ws.cell_of = [cx_of, cy_of];
-        return Some(false);
+    let mut top: Option<usize> = None;
+    for (c, &t) in r2.tsum.iter().enumerate() {
+        if t > f64::NEG_INFINITY && top.is_none_or(|b| t > r2.tsum[b]) {
+            top = Some(c);
+        }
     }
-    order.sort_unstable_by(|&a, &b| tsum[b].total_cmp(&tsum[a]));
-    ws.raster.clear();
-    ws.raster.resize(total, f64::NEG_INFINITY);
-    ws.scratch.clear();
-    ws.scratch.resize(total, f64::NEG_INFINITY);
-    let mut done = vec![false; ncells];
-    let mut lb = f64::NEG_INFINITY;
-    ws.touched.resize_with(n, Vec::new);
-    ws.touched.iter_mut().for_each(Vec::clear);
-    // Rasterize cells in decreasing bound order, in batches, until the next bound is below
-    // the best exact value found (minus the margin).
-    let mut next = 0usize;
-    let mut batch: Vec<usize> = Vec::new();
-    while next < order.len() {
-        if tsum[order[next]] < lb - margin {
-            break;
-        }
-        batch.clear();
-        let want = if next == 0 { 1 } else { (order.len() - next).min(next.max(4)) };
-        while batch.len() < want && next < order.len() && tsum[order[next]] >= lb - margin {
-            batch.push(order[next]);
-            next += 1;
-        }
-        rasterize_cells(ws, &batch, ce, [&cx_of, &cy_of], cc, stride, &mut done);
-        for &c in &batch {
-            let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
-            for x in cx * ce[0]..(cx * ce[0] + ce[0]).min(p0) {
-                for y in cy * ce[1]..(cy * ce[1] + ce[1]).min(p1) {
-                    let v = ws.raster[x as usize * stride[0] + y as usize];
-                    if v > lb {
-                        lb = v;
-                    }
+    let Some(top) = top else { return Some(false) };
+    // Only the points of rasterized cells are ever read, and rasterizing a cell resets them.
+    if ws.raster.len() != total {
+        ws.raster.clear();
+        ws.raster.resize(total, f64::NEG_INFINITY);
+        ws.scratch.clear();
+        ws.scratch.resize(total, f64::NEG_INFINITY);
+    }
+    r2.done.clear();
+    r2.done.resize(ncells, false);
+    r2.batch.clear();
+    r2.batch.push(top);
+    rasterize_cells(ws, r2, ce, cc, stride);
+    let cell_max = |ws: &Workspace, c: usize, lb: &mut f64| {
+        let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
+        for x in cx * ce[0]..(cx * ce[0] + ce[0]).min(p0) {
+            let row = &ws.raster[x as usize * stride[0]..];
+            for y in cy * ce[1]..(cy * ce[1] + ce[1]).min(p1) {
+                let v = row[y as usize];
+                if v > *lb {
+                    *lb = v;
                 }
             }
         }
+    };
+    let mut lb = f64::NEG_INFINITY;
+    cell_max(ws, top, &mut lb);
+    // Every cell still to rasterize has a bound of at least LB - margin, and LB only grows:
+    // the candidates, in decreasing bound order, rasterized in batches until the next bound
+    // is below the best exact value found (minus the margin).
+    r2.order.clear();
+    let tsum = &r2.tsum;
+    r2.order.extend(
+        (0..ncells).filter(|&c| c != top && tsum[c] > f64::NEG_INFINITY && tsum[c] >= lb - margin),
+    );
+    r2.order.sort_unstable_by(|&a, &b| tsum[b].total_cmp(&tsum[a]));
+    let mut next = 0usize;
+    while next < r2.order.len() {
+        if r2.tsum[r2.order[next]] < lb - margin {
+            break;
+        }
+        r2.batch.clear();
+        let done_cells = next + 1;
+        let want = (r2.order.len() - next).min(done_cells.max(4));
+        while r2.batch.len() < want
+            && next < r2.order.len()
+            && r2.tsum[r2.order[next]] >= lb - margin
+        {
+            r2.batch.push(r2.order[next]);
+            next += 1;
+        }
+        rasterize_cells(ws, r2, ce, cc, stride);
+        for &c in &r2.batch {
+            cell_max(ws, c, &mut lb);
+        }
     }
-    ws.cell_of = [cx_of, cy_of];
-    tracing::trace!(cells = ncells, feasible = order.len(), rasterized = next, "IvP 2-D raster");
+    tracing::trace!(cells = ncells, rasterized = next + 1, "IvP 2-D raster");
     if lb == f64::NEG_INFINITY {
         return Some(false);
     }
-    for t in ws.touched.iter_mut() {
-        t.sort_unstable();
-        t.dedup();
-    }
     let thr = lb - margin;
-    let mut near = Vec::new();
+    r2.near.clear();
     for c in 0..ncells {
-        if !done[c] {
+        if !r2.done[c] {
             continue;
         }
         let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
@@ -1560,117 +1684,82 @@ fn raster_search_2d(ws: &mut Workspace) -> Option<bool> {
             for y in cy * ce[1]..(cy * ce[1] + ce[1]).min(p1) {
                 let idx = x as usize * stride[0] + y as usize;
                 if ws.raster[idx] >= thr {
-                    near.push(idx);
+                    r2.near.push(idx);
                 }
             }
         }
     }
-    select_leaf(ws, &near, &stride, true)
+    select_leaf(ws, &r2.near, &stride, Some((r2, cc[1])))
 }
 
 /// Exact totals (sum over functions of the best covering piece's value, -inf if a function
-/// does not cover the point) on the points of the given cells; the pieces met are added to
-/// `ws.touched`.
+/// does not cover the point) on the points of the cells of `r2.batch`, from the cells' piece
+/// lists.
 fn rasterize_cells(
     ws: &mut Workspace,
-    cells: &[usize],
+    r2: &mut Raster2d,
     ce: [i32; 2],
-    cell_of: [&[i32]; 2],
     cc: [i32; 2],
     stride: [usize; 2],
-    done: &mut [bool],
 ) {
     let n = ws.aligned.len();
+    let ncells = r2.done.len();
     let (p0, p1) = (ws.dom.points(0) as i32, ws.dom.points(1) as i32);
-    let mut sel = vec![false; done.len()];
-    // Bounding rectangle of the cells (in cell units): pieces outside it are skipped cheaply.
-    let (mut bx0, mut bx1, mut by0, mut by1) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
-    for &c in cells {
-        sel[c] = true;
-        done[c] = true;
-        let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
-        (bx0, bx1, by0, by1) = (bx0.min(cx), bx1.max(cx), by0.min(cy), by1.max(cy));
-    }
-    // The same rectangle in points.
-    let (rx0, rx1, ry0, ry1) =
-        (bx0 * ce[0], (bx1 + 1) * ce[0] - 1, by0 * ce[1], (by1 + 1) * ce[1] - 1);
     let rect = |c: usize| {
         let (cx, cy) = (c as i32 / cc[1], c as i32 % cc[1]);
         (cx * ce[0], (cx * ce[0] + ce[0]).min(p0) - 1, cy * ce[1], (cy * ce[1] + ce[1]).min(p1) - 1)
     };
-    for &c in cells {
+    for &c in &r2.batch {
+        r2.done[c] = true;
         let (x0, x1, y0, y1) = rect(c);
         for x in x0..=x1 {
-            for y in y0..=y1 {
-                ws.raster[x as usize * stride[0] + y as usize] = 0.0;
-            }
+            let row = x as usize * stride[0];
+            ws.raster[row + y0 as usize..=row + y1 as usize].fill(0.0);
         }
     }
     for fi in 0..n {
-        for &c in cells {
+        let xf = ws.xf[fi];
+        let boxes = ws.aligned[fi].boxes();
+        let head = &r2.head[fi * ncells..(fi + 1) * ncells];
+        let scratch = &mut ws.scratch;
+        for &c in &r2.batch {
             let (x0, x1, y0, y1) = rect(c);
             for x in x0..=x1 {
-                for y in y0..=y1 {
-                    ws.scratch[x as usize * stride[0] + y as usize] = f64::NEG_INFINITY;
+                let row = x as usize * stride[0];
+                scratch[row + y0 as usize..=row + y1 as usize].fill(f64::NEG_INFINITY);
+            }
+            let mut e = head[c];
+            while e != NO_LINK {
+                let (pi, nx) = r2.link[e as usize];
+                e = nx;
+                let mut b = boxes[pi as usize];
+                if let Some(x) = xf {
+                    x.apply(&mut b);
                 }
-            }
-        }
-        let xf = ws.xf[fi];
-        let touched = &mut ws.touched[fi];
-        for (pi, b0) in ws.aligned[fi].boxes().iter().enumerate() {
-            let bb = b0.bounds();
-            if bb[0].hi < rx0 || bb[0].lo > rx1 || bb[1].hi < ry0 || bb[1].lo > ry1 {
-                continue;
-            }
-            let (cx0, cx1) = (cell_of[0][bb[0].lo as usize], cell_of[0][bb[0].hi as usize]);
-            let (cy0, cy1) = (cell_of[1][bb[1].lo as usize], cell_of[1][bb[1].hi as usize]);
-            let mut any = false;
-            'o: for cx in cx0..=cx1 {
-                for cy in cy0..=cy1 {
-                    if sel[(cx * cc[1] + cy) as usize] {
-                        any = true;
-                        break 'o;
-                    }
-                }
-            }
-            if !any {
-                continue;
-            }
-            touched.push(pi as u32);
-            let mut b = *b0;
-            if let Some(x) = xf {
-                x.apply(&mut b);
-            }
-            let (s0, s1, w0) = (b.slope(0), b.slope(1), b.intercept());
-            for cx in cx0..=cx1 {
-                for cy in cy0..=cy1 {
-                    if !sel[(cx * cc[1] + cy) as usize] {
-                        continue;
-                    }
-                    let xl = bb[0].lo.max(cx * ce[0]);
-                    let xh = bb[0].hi.min(cx * ce[0] + ce[0] - 1);
-                    let yl = bb[1].lo.max(cy * ce[1]);
-                    let yh = bb[1].hi.min(cy * ce[1] + ce[1] - 1);
-                    for x in xl..=xh {
-                        let base = w0 + s0 * f64::from(x);
-                        let row = x as usize * stride[0];
-                        for y in yl..=yh {
-                            let v = base + s1 * f64::from(y);
-                            let t = &mut ws.scratch[row + y as usize];
-                            if v > *t {
-                                *t = v;
-                            }
+                let bb = b.bounds();
+                let (s0, s1, w0) = (b.slope(0), b.slope(1), b.intercept());
+                let (xl, xh) = (bb[0].lo.max(x0), bb[0].hi.min(x1));
+                let (yl, yh) = (bb[1].lo.max(y0), bb[1].hi.min(y1));
+                for x in xl..=xh {
+                    let base = w0 + s0 * f64::from(x);
+                    let row = x as usize * stride[0];
+                    for y in yl..=yh {
+                        let v = base + s1 * f64::from(y);
+                        let t = &mut scratch[row + y as usize];
+                        if v > *t {
+                            *t = v;
                         }
                     }
                 }
             }
-        }
-        for &c in cells {
-            let (x0, x1, y0, y1) = rect(c);
             for x in x0..=x1 {
-                for y in y0..=y1 {
-                    let i = x as usize * stride[0] + y as usize;
-                    ws.raster[i] += ws.scratch[i];
+                let row = x as usize * stride[0];
+                let (r, s) = (
+                    &mut ws.raster[row + y0 as usize..=row + y1 as usize],
+                    &scratch[row + y0 as usize..=row + y1 as usize],
+                );
+                for (r, s) in r.iter_mut().zip(s) {
+                    *r += *s;
                 }
             }
         }
