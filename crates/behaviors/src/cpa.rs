@@ -171,13 +171,182 @@ fn lookup_unbuilt(
     if use_tables.get().is_none() {
         return entry(ix);
     }
+    built(tab, entry)[ix]
+}
+
+/// Table `tab`, built from `entry` if it is not yet.
+#[inline]
+fn built<'a>(tab: &'a OnceLock<Box<[f64; 360]>>, entry: &dyn Fn(usize) -> f64) -> &'a [f64; 360] {
     tab.get_or_init(|| {
         let mut t = Box::new([0.0; 360]);
         for (i, v) in t.iter_mut().enumerate() {
             *v = entry(i);
         }
         t
-    })[ix]
+    })
+}
+
+/// Where the heading-dependent queries read the per-heading tables from.
+trait Tabs {
+    fn gam(&self, ix: usize) -> f64;
+    fn tn(&self, ix: usize) -> f64;
+    fn cnh(&self, ix: usize) -> f64;
+    fn eval(&self, ix: usize) -> (f64, f64, f64);
+}
+
+/// The engine's own tables, built on demand (see [`lookup`]).
+struct Lazy<'a>(&'a CpaEngine);
+
+impl Tabs for Lazy<'_> {
+    #[inline(always)]
+    fn gam(&self, ix: usize) -> f64 {
+        self.0.gam_cos(ix)
+    }
+    #[inline(always)]
+    fn tn(&self, ix: usize) -> f64 {
+        self.0.tn_cos(ix)
+    }
+    #[inline(always)]
+    fn cnh(&self, ix: usize) -> f64 {
+        self.0.cnh_cos(ix)
+    }
+    #[inline(always)]
+    fn eval(&self, ix: usize) -> (f64, f64, f64) {
+        self.0.eval_terms(ix)
+    }
+}
+
+/// An engine with its per-heading tables built ([`CpaEngine::tables`]): the queries read the
+/// tables directly instead of checking per read whether they are built. Same entries, same
+/// expressions, so the same results as the engine's own queries.
+#[derive(Clone, Copy, Debug)]
+pub struct HeadingTables<'a> {
+    e: &'a CpaEngine,
+    gam: &'a [f64; 360],
+    tn: &'a [f64; 360],
+    cnh: &'a [f64; 360],
+    ev: &'a EvalTabs,
+}
+
+impl Tabs for HeadingTables<'_> {
+    #[inline(always)]
+    fn gam(&self, ix: usize) -> f64 {
+        self.gam[ix]
+    }
+    #[inline(always)]
+    fn tn(&self, ix: usize) -> f64 {
+        self.tn[ix]
+    }
+    #[inline(always)]
+    fn cnh(&self, ix: usize) -> f64 {
+        self.cnh[ix]
+    }
+    #[inline(always)]
+    fn eval(&self, ix: usize) -> (f64, f64, f64) {
+        (self.ev.k1[ix], self.ev.k2[ix], self.ev.vthresh[ix])
+    }
+}
+
+/// The heading-dependent CPA queries of one engine for a truncated heading, from the
+/// engine's lazy tables (`&CpaEngine`) or from its built ones ([`HeadingTables`]); objective
+/// functions written once against this trait read whichever they are given.
+pub trait CpaQuery {
+    /// The engine.
+    fn engine(&self) -> &CpaEngine;
+    /// [`CpaEngine::eval_cpa`].
+    fn eval_cpa(&self, h: HeadingIx, osv: f64, tol: f64) -> f64;
+    /// [`CpaEngine::bearing_rate`].
+    fn bearing_rate(&self, h: HeadingIx, osv: f64) -> f64;
+    /// [`CpaEngine::crosses_bow`].
+    fn crosses_bow(&self, h: HeadingIx, osv: f64) -> bool;
+    /// [`CpaEngine::crosses_stern`].
+    fn crosses_stern(&self, h: HeadingIx, osv: f64) -> bool;
+    /// [`CpaEngine::passes_port`].
+    fn passes_port(&self, h: HeadingIx, osv: f64) -> bool;
+    /// [`CpaEngine::passes_star`].
+    fn passes_star(&self, h: HeadingIx, osv: f64) -> bool;
+    /// [`CpaEngine::passes_port_dist`].
+    fn passes_port_dist(&self, h: HeadingIx, osv: f64) -> f64;
+    /// [`CpaEngine::passes_star_dist`].
+    fn passes_star_dist(&self, h: HeadingIx, osv: f64) -> f64;
+}
+
+impl CpaQuery for &CpaEngine {
+    #[inline(always)]
+    fn engine(&self) -> &CpaEngine {
+        self
+    }
+    #[inline(always)]
+    fn eval_cpa(&self, h: HeadingIx, osv: f64, tol: f64) -> f64 {
+        self.eval_cpa_h(h, osv, tol)
+    }
+    #[inline(always)]
+    fn bearing_rate(&self, h: HeadingIx, osv: f64) -> f64 {
+        self.bearing_rate_at(h, osv)
+    }
+    #[inline(always)]
+    fn crosses_bow(&self, h: HeadingIx, osv: f64) -> bool {
+        self.crosses_bow_at(h, osv)
+    }
+    #[inline(always)]
+    fn crosses_stern(&self, h: HeadingIx, osv: f64) -> bool {
+        self.crosses_stern_at(h, osv)
+    }
+    #[inline(always)]
+    fn passes_port(&self, h: HeadingIx, osv: f64) -> bool {
+        self.passes_port_at(h, osv)
+    }
+    #[inline(always)]
+    fn passes_star(&self, h: HeadingIx, osv: f64) -> bool {
+        self.passes_star_at(h, osv)
+    }
+    #[inline(always)]
+    fn passes_port_dist(&self, h: HeadingIx, osv: f64) -> f64 {
+        self.passes_port_dist_at(h, osv)
+    }
+    #[inline(always)]
+    fn passes_star_dist(&self, h: HeadingIx, osv: f64) -> f64 {
+        self.passes_star_dist_at(h, osv)
+    }
+}
+
+impl CpaQuery for HeadingTables<'_> {
+    #[inline(always)]
+    fn engine(&self) -> &CpaEngine {
+        self.e
+    }
+    #[inline(always)]
+    fn eval_cpa(&self, h: HeadingIx, osv: f64, tol: f64) -> f64 {
+        self.e.eval_cpa_at_g(self, h.0, osv, tol)
+    }
+    #[inline(always)]
+    fn bearing_rate(&self, h: HeadingIx, osv: f64) -> f64 {
+        self.e.bearing_rate_at_g(self, h, osv)
+    }
+    #[inline(always)]
+    fn crosses_bow(&self, h: HeadingIx, osv: f64) -> bool {
+        self.e.crosses_bow_at_g(self, h, osv)
+    }
+    #[inline(always)]
+    fn crosses_stern(&self, h: HeadingIx, osv: f64) -> bool {
+        self.e.crosses_stern_at_g(self, h, osv)
+    }
+    #[inline(always)]
+    fn passes_port(&self, h: HeadingIx, osv: f64) -> bool {
+        self.e.passes_port_at_g(self, h, osv)
+    }
+    #[inline(always)]
+    fn passes_star(&self, h: HeadingIx, osv: f64) -> bool {
+        self.e.passes_star_at_g(self, h, osv)
+    }
+    #[inline(always)]
+    fn passes_port_dist(&self, h: HeadingIx, osv: f64) -> f64 {
+        self.e.passes_side_dist_at_g(self, h, osv, true)
+    }
+    #[inline(always)]
+    fn passes_star_dist(&self, h: HeadingIx, osv: f64) -> f64 {
+        self.e.passes_side_dist_at_g(self, h, osv, false)
+    }
 }
 
 /// The CPA engine for one (contact, ownship position) pair.
@@ -293,6 +462,19 @@ impl CpaEngine {
     /// same either way.
     pub fn use_tables(&self) {
         let _ = self.caches.use_tables.set(());
+    }
+
+    /// The engine with its CPA, bow-stern, tangent and contact-heading tables built (each at
+    /// most once per engine), for objective functions that query every course of a domain.
+    pub fn tables(&self) -> HeadingTables<'_> {
+        let _ = self.caches.use_tables.set(());
+        HeadingTables {
+            e: self,
+            gam: built(&self.caches.os_gam_cos, &|i| folded_cos(i, self.theta_os_gam)),
+            tn: built(&self.caches.os_tn_cos, &|i| folded_cos(i, self.theta_tn)),
+            cnh: built(&self.caches.os_cnh_cos, &|i| folded_cos(i, self.cnh)),
+            ev: self.eval_tabs(),
+        }
     }
 
     fn set_static(&mut self) {
@@ -522,7 +704,7 @@ impl CpaEngine {
     }
 
     /// [`Self::eval_cpa`] for a truncated heading.
-    #[inline]
+    #[inline(always)]
     pub fn eval_cpa_h(&self, h: HeadingIx, osv: f64, tol: f64) -> f64 {
         self.eval_cpa_at(h.0, osv, tol)
     }
@@ -539,7 +721,12 @@ impl CpaEngine {
     /// CPA for a heading index known to be `< 360`.
     #[inline(always)]
     fn eval_cpa_at(&self, ix: usize, osv: f64, tol: f64) -> f64 {
-        let (c_k1, c_k2, vthresh) = self.eval_terms(ix);
+        self.eval_cpa_at_g(&Lazy(self), ix, osv, tol)
+    }
+
+    #[inline(always)]
+    fn eval_cpa_at_g<T: Tabs>(&self, t: &T, ix: usize, osv: f64, tol: f64) -> f64 {
+        let (c_k1, c_k2, vthresh) = t.eval(ix);
         if self.cn_to_os_closing {
             if osv > self.cn_to_os_spd && osv >= vthresh {
                 return self.stat_range;
@@ -644,9 +831,14 @@ impl CpaEngine {
     }
 
     /// [`Self::bearing_rate`] for a truncated heading.
-    #[inline]
+    #[inline(always)]
     pub fn bearing_rate_at(&self, h: HeadingIx, osv: f64) -> f64 {
-        let os_spd_at_tangent = self.tn_cos(h.0) * -osv;
+        self.bearing_rate_at_g(&Lazy(self), h, osv)
+    }
+
+    #[inline(always)]
+    fn bearing_rate_at_g<T: Tabs>(&self, t: &T, h: HeadingIx, osv: f64) -> f64 {
+        let os_spd_at_tangent = t.tn(h.0) * -osv;
         (os_spd_at_tangent + self.spd_cn_at_tangent) * self.tn_constant
     }
 
@@ -806,18 +998,23 @@ impl CpaEngine {
     }
 
     /// [`Self::crosses_bow`] for a truncated heading.
-    #[inline]
+    #[inline(always)]
     pub fn crosses_bow_at(&self, h: HeadingIx, osv: f64) -> bool {
+        self.crosses_bow_at_g(&Lazy(self), h, osv)
+    }
+
+    #[inline(always)]
+    fn crosses_bow_at_g<T: Tabs>(&self, t: &T, h: HeadingIx, osv: f64) -> bool {
         if self.os_on_sternline {
             return true;
         }
         if osv <= 0.0 {
             return false;
         }
-        if self.gam_cos(h.0) <= 0.0 {
+        if t.gam(h.0) <= 0.0 {
             return false;
         }
-        let br = self.bearing_rate_at(h, osv);
+        let br = self.bearing_rate_at_g(t, h, osv);
         if self.os_port_of_cn {
             br >= 0.0
         } else {
@@ -831,18 +1028,23 @@ impl CpaEngine {
     }
 
     /// [`Self::crosses_stern`] for a truncated heading.
-    #[inline]
+    #[inline(always)]
     pub fn crosses_stern_at(&self, h: HeadingIx, osv: f64) -> bool {
+        self.crosses_stern_at_g(&Lazy(self), h, osv)
+    }
+
+    #[inline(always)]
+    fn crosses_stern_at_g<T: Tabs>(&self, t: &T, h: HeadingIx, osv: f64) -> bool {
         if self.os_on_sternline {
             return true;
         }
         if osv <= 0.0 {
             return false;
         }
-        if self.gam_cos(h.0) <= 0.0 {
+        if t.gam(h.0) <= 0.0 {
             return false;
         }
-        let br = self.bearing_rate_at(h, osv);
+        let br = self.bearing_rate_at_g(t, h, osv);
         if self.os_port_of_cn {
             br <= 0.0
         } else {
@@ -912,9 +1114,9 @@ impl CpaEngine {
     }
 
     /// Ownship speed component toward the contact's beam line (v_ε).
-    #[inline]
-    fn v_os_eps(&self, ix: usize, osv: f64) -> f64 {
-        let v_os_cnh = self.cnh_cos(ix) * osv;
+    #[inline(always)]
+    fn v_os_eps_g<T: Tabs>(&self, t: &T, ix: usize, osv: f64) -> f64 {
+        let v_os_cnh = t.cnh(ix) * osv;
         if self.os_aft_of_cn {
             v_os_cnh - self.cnv
         } else {
@@ -927,12 +1129,17 @@ impl CpaEngine {
         self.passes_port_or_star_at(HeadingIx::of(osh), osv)
     }
 
-    #[inline]
+    #[inline(always)]
     fn passes_port_or_star_at(&self, h: HeadingIx, osv: f64) -> bool {
+        self.passes_port_or_star_at_g(&Lazy(self), h, osv)
+    }
+
+    #[inline(always)]
+    fn passes_port_or_star_at_g<T: Tabs>(&self, t: &T, h: HeadingIx, osv: f64) -> bool {
         if self.os_on_beam {
             return true;
         }
-        self.v_os_eps(h.0, osv) > 0.0
+        self.v_os_eps_g(t, h.0, osv) > 0.0
     }
 
     /// Will ownship pass the contact on the contact's port side (`passesPort`)?
@@ -941,27 +1148,32 @@ impl CpaEngine {
     }
 
     /// [`Self::passes_port`] for a truncated heading.
-    #[inline]
+    #[inline(always)]
     pub fn passes_port_at(&self, h: HeadingIx, osv: f64) -> bool {
+        self.passes_port_at_g(&Lazy(self), h, osv)
+    }
+
+    #[inline(always)]
+    fn passes_port_at_g<T: Tabs>(&self, t: &T, h: HeadingIx, osv: f64) -> bool {
         if self.os_on_contact {
             return false;
         }
-        if !self.passes_port_or_star_at(h, osv) {
+        if !self.passes_port_or_star_at_g(t, h, osv) {
             return false;
         }
-        self.passing_side_is_port(h, osv)
+        self.passing_side_is_port_g(t, h, osv)
     }
 
     /// The side test of `passesPort` for a candidate known to cross the beam line.
-    #[inline]
-    fn passing_side_is_port(&self, h: HeadingIx, osv: f64) -> bool {
+    #[inline(always)]
+    fn passing_side_is_port_g<T: Tabs>(&self, t: &T, h: HeadingIx, osv: f64) -> bool {
         if self.os_aft_of_cn && self.os_fore_of_cn {
             return self.os_port_of_cn;
         }
         if self.os_aft_of_cn {
-            return self.bearing_rate_at(h, osv) > 0.0;
+            return self.bearing_rate_at_g(t, h, osv) > 0.0;
         }
-        self.bearing_rate_at(h, osv) < 0.0
+        self.bearing_rate_at_g(t, h, osv) < 0.0
     }
 
     /// Will ownship pass the contact on the contact's starboard side (`passesStar`)?
@@ -970,16 +1182,21 @@ impl CpaEngine {
     }
 
     /// [`Self::passes_star`] for a truncated heading.
-    #[inline]
+    #[inline(always)]
     pub fn passes_star_at(&self, h: HeadingIx, osv: f64) -> bool {
+        self.passes_star_at_g(&Lazy(self), h, osv)
+    }
+
+    #[inline(always)]
+    fn passes_star_at_g<T: Tabs>(&self, t: &T, h: HeadingIx, osv: f64) -> bool {
         if self.os_on_contact {
             return false;
         }
-        if !self.passes_port_or_star_at(h, osv) {
+        if !self.passes_port_or_star_at_g(t, h, osv) {
             return false;
         }
         // = !passes_port: its own guards were just checked.
-        !self.passing_side_is_port(h, osv)
+        !self.passing_side_is_port_g(t, h, osv)
     }
 
     /// Shared body of `passesPortDist` / `passesStarDist`; `port` selects the side.
@@ -999,8 +1216,13 @@ impl CpaEngine {
         self.passes_side_dist_at(h, osv, false)
     }
 
-    #[inline]
+    #[inline(always)]
     fn passes_side_dist_at(&self, h: HeadingIx, osv: f64, port: bool) -> f64 {
+        self.passes_side_dist_at_g(&Lazy(self), h, osv, port)
+    }
+
+    #[inline(always)]
+    fn passes_side_dist_at_g<T: Tabs>(&self, t: &T, h: HeadingIx, osv: f64, port: bool) -> f64 {
         let (same_side, other_side) = if port {
             (self.os_port_of_cn, self.os_star_of_cn)
         } else {
@@ -1016,13 +1238,13 @@ impl CpaEngine {
             return self.stat_range;
         }
         let ix = h.0;
-        let v_eps = self.v_os_eps(ix, osv);
+        let v_eps = self.v_os_eps_g(t, ix, osv);
         if v_eps <= 0.0 {
             return -1.0;
         }
-        let t = self.range_eps / v_eps;
-        let spd_gam = self.gam_cos(ix) * osv;
-        let gam_dist = t * spd_gam;
+        let time = self.range_eps / v_eps;
+        let spd_gam = t.gam(ix) * osv;
+        let gam_dist = time * spd_gam;
         let mut xdist = -1.0;
         if same_side && gam_dist <= self.range_gam {
             xdist = self.range_gam - gam_dist;

@@ -37,7 +37,7 @@ use crate::behavior::{
     parse_f64, parse_flag_bool, Behavior, BehaviorCore, HelmContext, ParamError,
 };
 use crate::contact_state::ContactState;
-use crate::cpa::{CpaEngine, HeadingIx};
+use crate::cpa::{CpaEngine, CpaQuery, HeadingIx, HeadingTables};
 use crate::geom::{
     abs_rel_bearing, angle360, perp_line_int_pt, project_point, rel_ang, rel_bearing,
     speed_in_heading,
@@ -167,12 +167,12 @@ impl<'a> AofR14<'a> {
         }
     }
 
-    #[inline]
-    fn metric3(&self, h: HeadingIx, spd: f64) -> f64 {
+    #[inline(always)]
+    fn metric3<Q: CpaQuery>(&self, q: &Q, h: HeadingIx, spd: f64) -> f64 {
         if self.initial_bng_rate >= 0.0 {
             return 0.0;
         }
-        let b = self.engine.bearing_rate_at(h, spd);
+        let b = q.bearing_rate(h, spd);
         if b >= 0.0 {
             return 0.0;
         }
@@ -186,18 +186,25 @@ impl<'a> AofR14<'a> {
 impl Aof for AofR14<'_> {
     #[inline]
     fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+        self.eval_q(&self.engine, native)
+    }
+}
+
+impl QueryAof for AofR14<'_> {
+    #[inline(always)]
+    fn eval_q<Q: CpaQuery>(&self, q: &Q, native: &[f64]) -> f64 {
         if self.on_contact {
             return 0.0;
         }
         let (h, spd) = (HeadingIx::of(native[self.vars.crs]), native[self.vars.spd]);
-        if self.os_port_of_cn && self.engine.crosses_bow_at(h, spd) {
+        if self.os_port_of_cn && q.crosses_bow(h, spd) {
             return 0.0;
         }
-        if self.engine.passes_star_at(h, spd) {
+        if q.passes_star(h, spd) {
             return 0.0;
         }
-        let d = self.engine.eval_cpa_h(h, spd, self.tol);
-        cpa_metric(d, self.collision, self.all_clear) + self.metric3(h, spd)
+        let d = q.eval_cpa(h, spd, self.tol);
+        cpa_metric(d, self.collision, self.all_clear) + self.metric3(q, h, spd)
     }
 }
 
@@ -233,8 +240,15 @@ pub struct AofR13<'a> {
 impl Aof for AofR13<'_> {
     #[inline]
     fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+        self.eval_q(&self.engine, native)
+    }
+}
+
+impl QueryAof for AofR13<'_> {
+    #[inline(always)]
+    fn eval_q<Q: CpaQuery>(&self, q: &Q, native: &[f64]) -> f64 {
         let (h, spd) = (HeadingIx::of(native[self.vars.crs]), native[self.vars.spd]);
-        let d = self.engine.eval_cpa_h(h, spd, self.tol);
+        let d = q.eval_cpa(h, spd, self.tol);
         let (c, a) = (self.collision, self.all_clear);
         if d < c {
             return 0.0;
@@ -250,16 +264,12 @@ impl Aof for AofR13<'_> {
         if spd > 0.0 {
             match self.side {
                 PassingSide::Port => {
-                    if self.engine.passes_star_at(h, spd)
-                        && self.engine.passes_port_dist_at(h, spd) < c
-                    {
+                    if q.passes_star(h, spd) && q.passes_port_dist(h, spd) < c {
                         u = 0.0;
                     }
                 }
                 PassingSide::Starboard => {
-                    if self.engine.passes_port_at(h, spd)
-                        && self.engine.passes_star_dist_at(h, spd) < c
-                    {
+                    if q.passes_port(h, spd) && q.passes_star_dist(h, spd) < c {
                         u = 0.0;
                     }
                 }
@@ -295,24 +305,50 @@ pub struct AofR16<'a> {
 impl Aof for AofR16<'_> {
     #[inline]
     fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+        self.eval_q(&self.engine, native)
+    }
+}
+
+impl QueryAof for AofR16<'_> {
+    #[inline(always)]
+    fn eval_q<Q: CpaQuery>(&self, q: &Q, native: &[f64]) -> f64 {
         let (crs, spd) = (native[self.vars.crs], native[self.vars.spd]);
         let h = HeadingIx::of(crs);
-        let e = self.engine;
         if self.pass_to_stern {
-            if e.crosses_bow_at(h, spd) {
+            if q.crosses_bow(h, spd) {
                 return 0.0;
             }
             if self.port_turns_ok {
-                if !CpaEngine::turns_right(self.osh, crs) && !e.crosses_stern_at(h, spd) {
+                if !CpaEngine::turns_right(self.osh, crs) && !q.crosses_stern(h, spd) {
                     return 0.0;
                 }
-            } else if !e.crosses_stern_at(h, spd) || CpaEngine::turns_left(self.osh, crs) {
+            } else if !q.crosses_stern(h, spd) || CpaEngine::turns_left(self.osh, crs) {
                 return 0.0;
             }
-        } else if CpaEngine::turns_right(self.osh, crs) && !e.crosses_bow_at(h, spd) {
+        } else if CpaEngine::turns_right(self.osh, crs) && !q.crosses_bow(h, spd) {
             return 0.0;
         }
-        cpa_metric(e.eval_cpa_h(h, spd, self.tol), self.collision, self.all_clear)
+        cpa_metric(q.eval_cpa(h, spd, self.tol), self.collision, self.all_clear)
+    }
+}
+
+/// An AOF written against [`CpaQuery`], so that it can read its engine's lazy tables (its
+/// [`Aof`] implementation) or the built ones ([`Tabled`]).
+trait QueryAof {
+    fn eval_q<Q: CpaQuery>(&self, q: &Q, native: &[f64]) -> f64;
+}
+
+/// A [`QueryAof`] evaluated on the built tables of its engine ([`CpaEngine::tables`]): the
+/// same values as the AOF itself, without checking per read whether a table is built.
+struct Tabled<'a, T> {
+    aof: &'a T,
+    tabs: HeadingTables<'a>,
+}
+
+impl<T: QueryAof> Aof for Tabled<'_, T> {
+    #[inline]
+    fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+        self.aof.eval_q(&self.tabs, native)
     }
 }
 
@@ -1347,11 +1383,11 @@ impl AvdColregsV22 {
         let res = match mode {
             "headon" => {
                 let aof = AofR14::new(engine, osx, osy, tol_leg, c, a, vars);
-                build_memo(refl, &aof, points1, cells, memo)
+                build_memo(refl, &Tabled { aof: &aof, tabs: engine.tables() }, points1, cells, memo)
             }
             "overtaking" => {
                 let aof = AofR13 { engine, tol: tol_leg, collision: c, all_clear: a, side, vars };
-                build_memo(refl, &aof, points1, cells, memo)
+                build_memo(refl, &Tabled { aof: &aof, tabs: engine.tables() }, points1, cells, memo)
             }
             "giveway" => {
                 let aof = AofR16 {
@@ -1364,7 +1400,7 @@ impl AvdColregsV22 {
                     port_turns_ok: port_ok,
                     vars,
                 };
-                build_memo(refl, &aof, points1, cells, memo)
+                build_memo(refl, &Tabled { aof: &aof, tabs: engine.tables() }, points1, cells, memo)
             }
             "cpa" | "standon" | "standon_ot" => {
                 let aof = AofCpa { engine, tol: 120.0, collision: c, all_clear: a, vars };
