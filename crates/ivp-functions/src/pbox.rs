@@ -460,16 +460,22 @@ impl IvPBox {
     /// old dimension `d`; `new_points[e]` is the point count of new dimension `e`. New dimensions
     /// get the full inclusive range and zero slope; the intercept is kept.
     pub fn embed(&self, map: &[usize], new_points: &[u32]) -> Result<IvPBox, BoxError> {
+        Self::check_embedding(self.dim(), map, new_points)?;
+        Ok(self.embed_unchecked(map, &Self::full_bounds(new_points), new_points.len()))
+    }
+
+    /// The checks of [`embed`](Self::embed) for a `dim`-D box.
+    pub(crate) fn check_embedding(
+        dim: usize,
+        map: &[usize],
+        new_points: &[u32],
+    ) -> Result<(), BoxError> {
         let nd = new_points.len();
         if nd > MAX_DIM {
             return Err(BoxError::TooManyDims(nd));
         }
-        if map.len() != self.dim() {
-            return Err(BoxError::BadMapping(format!(
-                "{} entries for a {}-D box",
-                map.len(),
-                self.dim()
-            )));
+        if map.len() != dim {
+            return Err(BoxError::BadMapping(format!("{} entries for a {}-D box", map.len(), dim)));
         }
         let mut used = [false; MAX_DIM];
         for &m in map {
@@ -480,15 +486,29 @@ impl IvPBox {
             }
             used[m] = true;
         }
-        let mut r = IvPBox {
-            dim: nd as u8,
-            degree: self.degree,
-            bnd: [ZERO_BOUND; MAX_DIM],
-            w: [0.0; MAX_DIM + 1],
-        };
-        for (e, &p) in new_points.iter().enumerate() {
-            r.bnd[e] = Bound::incl(0, i32::try_from(p).unwrap_or(i32::MAX).saturating_sub(1));
+        Ok(())
+    }
+
+    /// Full inclusive range of every new dimension (unused entries as in a fresh box).
+    pub(crate) fn full_bounds(new_points: &[u32]) -> [Bound; MAX_DIM] {
+        let mut bnd = [ZERO_BOUND; MAX_DIM];
+        for (e, &p) in new_points.iter().enumerate().take(MAX_DIM) {
+            bnd[e] = Bound::incl(0, i32::try_from(p).unwrap_or(i32::MAX).saturating_sub(1));
         }
+        bnd
+    }
+
+    /// [`embed`](Self::embed) for a mapping that passed [`check_embedding`](Self::check_embedding),
+    /// with `full = full_bounds(new_points)` and `nd = new_points.len()`.
+    #[inline]
+    pub(crate) fn embed_unchecked(
+        &self,
+        map: &[usize],
+        full: &[Bound; MAX_DIM],
+        nd: usize,
+    ) -> IvPBox {
+        let mut r =
+            IvPBox { dim: nd as u8, degree: self.degree, bnd: *full, w: [0.0; MAX_DIM + 1] };
         for (d, &m) in map.iter().enumerate() {
             r.bnd[m] = self.bnd[d];
         }
@@ -500,7 +520,7 @@ impl IvPBox {
             }
             r.w[nd] = self.w[self.dim()];
         }
-        Ok(r)
+        r
     }
 
     /// True if all weights are finite.

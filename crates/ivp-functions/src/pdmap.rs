@@ -581,11 +581,23 @@ impl PdMap {
     /// `target` with the same range and point count. No-op if the domains are equal. The result
     /// keeps its gel box entries in their new dimensions; new dimensions get the full range.
     pub fn embed(&self, target: &IvPDomain) -> Result<PdMap, PdMapError> {
+        let mut out = self.clone();
+        out.embed_in_place(target)?;
+        Ok(out)
+    }
+
+    /// [`embed`](Self::embed) without a copy: the pieces are rewritten in place (the mapping is
+    /// checked once, not per piece). On error the map is left unchanged.
+    pub fn embed_in_place(&mut self, target: &IvPDomain) -> Result<(), PdMapError> {
         if &self.domain == target {
-            return Ok(self.clone());
+            return Ok(());
         }
-        let mut map = Vec::with_capacity(self.domain.size());
-        for v in self.domain.vars() {
+        let mut map = [0usize; crate::pbox::MAX_DIM];
+        let sd = self.domain.size();
+        if sd > map.len() {
+            return Err(PdMapError::Box(BoxError::TooManyDims(sd)));
+        }
+        for (d, v) in self.domain.vars().iter().enumerate() {
             let Some(e) = target.index_of(v.name()) else {
                 return Err(PdMapError::Embed(format!(
                     "variable '{}' is not in {}",
@@ -602,24 +614,30 @@ impl PdMap {
                     target
                 )));
             }
-            map.push(e);
+            map[d] = e;
         }
+        let map = &map[..sd];
         let pts: Vec<u32> = (0..target.size()).map(|d| target.points(d)).collect();
-        let boxes =
-            self.boxes.iter().map(|b| b.embed(&map, &pts)).collect::<Result<Vec<_>, _>>()?;
+        // The per-piece checks of `IvPBox::embed`, once (they depend only on the mapping):
+        // distinct variable names map to distinct target dimensions.
+        if !self.boxes.is_empty() {
+            IvPBox::check_embedding(sd, map, &pts)?;
+        }
+        let full = IvPBox::full_bounds(&pts);
+        for b in &mut self.boxes {
+            *b = b.embed_unchecked(map, &full, pts.len());
+        }
         let mut gel_hi: Vec<i32> = pts.iter().map(|&p| p as i32 - 1).collect();
         for (d, &m) in map.iter().enumerate() {
             gel_hi[m] = self.gel_hi[d];
         }
-        Ok(PdMap {
-            domain: target.clone(),
-            boxes,
-            gel_hi,
-            grid: OnceLock::new(),
-            items: OnceLock::new(),
-            minmax: None,
-            finite_vals: false,
-        })
+        self.domain = target.clone();
+        self.gel_hi = gel_hi;
+        self.grid = OnceLock::new();
+        self.items = OnceLock::new();
+        self.minmax = None;
+        self.finite_vals = false;
+        Ok(())
     }
 
     /// True if all weights are finite (a NaN or infinite weight always makes a piece's min or

@@ -183,6 +183,8 @@ struct Workspace {
     kids: Vec<Vec<u32>>,
     /// Dedup stamps per function.
     seen: Vec<Vec<u32>>,
+    /// True once `seen` is sized and cleared for the current functions.
+    seen_ready: bool,
     stamp: u32,
     /// Current path (piece per level) and best path.
     path: Vec<u32>,
@@ -392,13 +394,11 @@ impl IvPProblem {
                     context: self.meta[i].context.clone(),
                 });
             }
-            if m.domain() != &dom {
-                *m = m.embed(&dom).map_err(|e| SolveError::Align {
-                    index: i,
-                    context: self.meta[i].context.clone(),
-                    source: e,
-                })?;
-            }
+            m.embed_in_place(&dom).map_err(|e| SolveError::Align {
+                index: i,
+                context: self.meta[i].context.clone(),
+                source: e,
+            })?;
         }
         let n = ws.aligned.len();
         let dim = dom.size();
@@ -407,11 +407,8 @@ impl IvPProblem {
         ws.nw.clear();
         ws.nw.resize((n + 1) * (dim + 1), 0.0);
         ws.kids.resize_with(n + 1, Vec::new);
-        ws.seen.resize_with(n, Vec::new);
-        for (k, m) in ws.aligned.iter().enumerate() {
-            ws.seen[k].clear();
-            ws.seen[k].resize(m.len(), 0);
-        }
+        // Dedup stamps are sized on the first grid query (the raster path makes none).
+        ws.seen_ready = false;
         ws.stamp = 0;
         ws.path.clear();
         ws.path.resize(n, 0);
@@ -626,6 +623,14 @@ fn query(ws: &mut Workspace, f: usize, level: usize) {
     gel_ranges(&g.edge, &g.count, node, &mut ws.gr);
     let kids = &mut ws.kids[level];
     kids.clear();
+    if !ws.seen_ready {
+        ws.seen.resize_with(ws.aligned.len(), Vec::new);
+        for (s, m) in ws.seen.iter_mut().zip(&ws.aligned) {
+            s.clear();
+            s.resize(m.len(), 0);
+        }
+        ws.seen_ready = true;
+    }
     let dedup = g.multi;
     if dedup {
         ws.stamp = ws.stamp.wrapping_add(1);
