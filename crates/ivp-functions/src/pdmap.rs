@@ -80,14 +80,7 @@ pub(crate) struct GelItems {
 impl Grid {
     fn build(dom: &IvPDomain, gel_hi: &[i32], boxes: &[IvPBox]) -> Grid {
         let dim = dom.size();
-        let mut edge = Vec::with_capacity(dim);
-        let mut count = Vec::with_capacity(dim);
-        for d in 0..dim {
-            let pts = dom.points(d) as i32;
-            let l = (gel_hi[d].saturating_add(1)).clamp(2.min(pts), pts.max(1));
-            edge.push(l);
-            count.push((pts + l - 1) / l);
-        }
+        let (edge, count) = grid_shape(dom, gel_hi);
         let mut stride = vec![1usize; dim];
         for d in (0..dim.saturating_sub(1)).rev() {
             stride[d] = stride[d + 1] * count[d + 1] as usize;
@@ -194,6 +187,22 @@ impl GelItems {
 /// Inclusive gel index ranges overlapped by the bounds. As MOOS-IvP `setIXBOX`: an exclusive
 /// low bound starts one index later, but the high bound is used as is whatever its
 /// inclusivity (this decides gel registration, query order and bounds, so it is kept).
+/// Gel edge length and gel count per dimension of the grid of a map with this domain and gel
+/// box.
+pub(crate) fn grid_shape(dom: &IvPDomain, gel_hi: &[i32]) -> (Vec<i32>, Vec<i32>) {
+    let dim = dom.size();
+    let mut edge = Vec::with_capacity(dim);
+    let mut count = Vec::with_capacity(dim);
+    for d in 0..dim {
+        let pts = dom.points(d) as i32;
+        let l = (gel_hi[d].saturating_add(1)).clamp(2.min(pts), pts.max(1));
+        edge.push(l);
+        count.push((pts + l - 1) / l);
+    }
+    (edge, count)
+}
+
+#[inline]
 pub(crate) fn gel_ranges(edge: &[i32], count: &[i32], bounds: &[Bound], out: &mut [(i32, i32)]) {
     for d in 0..edge.len() {
         let b = bounds[d];

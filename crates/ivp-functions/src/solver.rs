@@ -450,6 +450,7 @@ impl IvPProblem {
         // Would the original's cheaper bound have kept the winning path? (ivp.md §7.2)
         if !path_survives_cheap_bounds(ws, n) {
             tracing::debug!("IvP solve: winning path is at the edge of the original bound; running the faithful solver");
+            materialize(ws);
             reference_search(ws);
             let mut d = decision(ws)?;
             d.used_reference = true;
@@ -1106,28 +1107,118 @@ fn path_survives_cheap_bounds(ws: &mut Workspace, n: usize) -> bool {
     if quick {
         return true;
     }
-    // The exact check needs the gel bounds of the transformed functions.
-    materialize(ws);
+    // The exact check: the original's bounds, from one pass over each function's pieces.
+    exact_path_bounds_reach(ws, n, &path, target)
+}
+
+/// The original's cheap bounds along `path` (node at level `L` = pieces `path[..L]`
+/// intersected; `upperCheapBound(L)` = the node's `maxVal` plus, for each function `i >= L`,
+/// [`cheap_gel_bound`] of the node), all at least `target`? Computed without the gel grids:
+/// the per-gel maxima a function's grid would hold, over the gels a node overlaps, are the
+/// maxima of its (transformed) pieces registered in those gels, so one pass over the pieces
+/// gives every level's bound, with the same values as the grid walk (its `-99999` start value
+/// and first-gel rule included).
+fn exact_path_bounds_reach(ws: &mut Workspace, n: usize, path: &[u32], target: f64) -> bool {
+    let mut bounds = Vec::new();
+    exact_path_bounds(ws, n, path, &mut bounds) && bounds.iter().all(|&b| b >= target)
+}
+
+/// The original's cheap bounds of levels `1..n` along `path` into `out` (see
+/// [`exact_path_bounds_reach`]); false if the path's pieces do not intersect.
+fn exact_path_bounds(ws: &mut Workspace, n: usize, path: &[u32], out: &mut Vec<f64>) -> bool {
+    out.clear();
+    let dim = ws.dom.size();
     {
-        let q = &ws.aligned[0].boxes()[path[0] as usize];
-        let (nb, nw) = (&mut ws.nb, &mut ws.nw);
-        load_level1(nb, nw, dim, q);
-    }
-    if n > 1 && cheap_bound(ws, 1) < target {
-        return false;
+        let q = pc(ws, 0, path[0] as usize);
+        load_level1(&mut ws.nb, &mut ws.nw, dim, &q);
     }
     for k in 1..n {
-        let ok = {
-            let q = &ws.aligned[k].boxes()[path[k] as usize];
-            let (nb, nw) = (&mut ws.nb, &mut ws.nw);
-            intersect_into(nb, nw, dim, k, q)
-        };
-        if !ok {
+        let q = pc(ws, k, path[k] as usize);
+        if !intersect_into(&mut ws.nb, &mut ws.nw, dim, k, &q) {
             return false;
         }
-        if k + 1 < n && cheap_bound(ws, k + 1) < target {
-            return false;
+    }
+    if n < 2 {
+        return true;
+    }
+    let levels = n - 1; // levels 1..=n-1 are bounded
+                        // cg[(L - 1) * n + i]: cheap gel bound of function i (>= L) over node L.
+    let mut cg = vec![0.0f64; levels * n];
+    let mut rng = vec![(0i32, 0i32); levels * dim];
+    let mut best = vec![f64::NEG_INFINITY; levels];
+    let mut first_nonempty = vec![false; levels];
+    let mut same: Vec<bool> = Vec::with_capacity(levels);
+    let mut pr = vec![(0i32, 0i32); dim];
+    for i in 1..n {
+        let lmax = i.min(levels);
+        let m = &ws.aligned[i];
+        let (edge, count) = crate::pdmap::grid_shape(&ws.dom, m.gel_box());
+        let (edge, count) = (&edge[..], &count[..]);
+        for l in 1..=lmax {
+            let node = &ws.nb[l * dim..(l + 1) * dim];
+            gel_ranges(edge, count, node, &mut rng[(l - 1) * dim..l * dim]);
         }
+        // Deeper nodes lie inside shallower ones, so their gel ranges are usually nested too;
+        // then a piece missing level 1's range misses all.
+        let nested = (2..=lmax).all(|l| {
+            (0..dim).all(|d| {
+                let (a, b) = (rng[(l - 1) * dim + d], rng[(l - 2) * dim + d]);
+                a.0 >= b.0 && a.1 <= b.1
+            })
+        });
+        // Levels whose range equals the previous level's share its values (a one-gel
+        // function, say): only the distinct ranges are scanned.
+        same.clear();
+        same.push(false);
+        same.extend(
+            (2..=lmax).map(|l| rng[(l - 1) * dim..l * dim] == rng[(l - 2) * dim..(l - 1) * dim]),
+        );
+        best[..lmax].fill(f64::NEG_INFINITY);
+        first_nonempty[..lmax].fill(false);
+        for (pi, b) in m.boxes().iter().enumerate() {
+            gel_ranges(edge, count, b.bounds(), &mut pr);
+            let mut mv: Option<f64> = None;
+            for l in 1..=lmax {
+                if same[l - 1] {
+                    continue;
+                }
+                let r = &rng[(l - 1) * dim..l * dim];
+                let hit = (0..dim).all(|d| pr[d].0 <= r[d].1 && r[d].0 <= pr[d].1);
+                if !hit {
+                    if nested {
+                        break;
+                    }
+                    continue;
+                }
+                let v = *mv.get_or_insert_with(|| pc(ws, i, pi).max_val());
+                if v > best[l - 1] {
+                    best[l - 1] = v;
+                }
+                // Registered in the first gel the walk visits (the highest of the range)?
+                if v > f64::NEG_INFINITY && (0..dim).all(|d| pr[d].0 <= r[d].1 && r[d].1 <= pr[d].1)
+                {
+                    first_nonempty[l - 1] = true;
+                }
+            }
+        }
+        for l in 2..=lmax {
+            if same[l - 1] {
+                best[l - 1] = best[l - 2];
+                first_nonempty[l - 1] = first_nonempty[l - 2];
+            }
+        }
+        for l in 1..=lmax {
+            let u = best[l - 1];
+            cg[(l - 1) * n + i] = if first_nonempty[l - 1] || u > -99999.0 { u } else { -99999.0 };
+        }
+    }
+    for l in 1..=levels {
+        let mut bound =
+            box_max_val(&ws.nb[l * dim..(l + 1) * dim], &ws.nw[l * (dim + 1)..(l + 1) * (dim + 1)]);
+        for i in l..n {
+            bound += cg[(l - 1) * n + i];
+        }
+        out.push(bound);
     }
     true
 }
@@ -1905,6 +1996,78 @@ mod tests {
         let mut m = PdMap::new(dom.clone(), boxes).unwrap();
         m.set_gel_box(vec![rng.gen_range(1..20), rng.gen_range(1..8)]).unwrap();
         IvPFunction::new(m).with_pwt(f64::from(rng.gen_range(1..200)))
+    }
+
+    /// The grid-free cheap bounds along a path equal the grid walk's (`cheap_bound`), bit for
+    /// bit, on random paths through random points of random problems (several gel sizes, 1-D
+    /// functions embedded, normalization).
+    #[test]
+    fn path_bounds_without_grids_equal_grid_walk() {
+        let mut checked = 0;
+        for seed in 0..30u64 {
+            let mut rng = ChaCha8Rng::seed_from_u64(1000 + seed);
+            let p0 = rng.gen_range(20..120);
+            let p1 = rng.gen_range(4..20);
+            let dom = IvPDomain::new()
+                .with_var("course", 0.0, f64::from(p0 - 1), p0)
+                .unwrap()
+                .with_var("speed", 0.0, 3.0, p1)
+                .unwrap();
+            let mut p = IvPProblem::with_domain(dom.clone());
+            for _ in 0..rng.gen_range(2..7) {
+                let f = tiled(&mut rng, &dom);
+                if rng.gen_bool(0.5) {
+                    // Gaps (empty gels), values far below zero sometimes (the -99999 rule).
+                    let shift = if rng.gen_bool(0.3) { -2.0e5 } else { 0.0 };
+                    let gel = f.pdmap().gel_box().to_vec();
+                    let boxes: Vec<IvPBox> = f
+                        .pdmap()
+                        .boxes()
+                        .iter()
+                        .filter(|_| rng.gen_bool(0.8))
+                        .map(|b| {
+                            let mut b = *b;
+                            b.add_scalar(shift);
+                            b
+                        })
+                        .collect();
+                    let mut m = PdMap::new(dom.clone(), boxes).unwrap();
+                    m.set_gel_box(gel).unwrap();
+                    p.add_function(IvPFunction::new(m).with_pwt(f.pwt()));
+                } else {
+                    p.add_function(f);
+                }
+            }
+            p.prepare().unwrap();
+            materialize(&mut p.ws);
+            let ws = &mut p.ws;
+            let n = ws.aligned.len();
+            let dim = ws.dom.size();
+            for _ in 0..20 {
+                let pt = [rng.gen_range(0..p0) as i32, rng.gen_range(0..p1) as i32];
+                let path: Option<Vec<u32>> = ws
+                    .aligned
+                    .iter()
+                    .map(|m| m.boxes().iter().position(|b| b.contains(&pt[..])).map(|i| i as u32))
+                    .collect();
+                let Some(path) = path else { continue };
+                let mut fast = Vec::new();
+                assert!(exact_path_bounds(ws, n, &path, &mut fast));
+                // The grid walk, level by level, as the original.
+                let q = ws.aligned[0].boxes()[path[0] as usize];
+                load_level1(&mut ws.nb, &mut ws.nw, dim, &q);
+                let mut slow = vec![cheap_bound(ws, 1)];
+                for k in 1..n - 1 {
+                    let q = ws.aligned[k].boxes()[path[k] as usize];
+                    assert!(intersect_into(&mut ws.nb, &mut ws.nw, dim, k, &q));
+                    slow.push(cheap_bound(ws, k + 1));
+                }
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&fast), bits(&slow), "seed {seed} path {path:?}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 200, "only {checked} paths checked");
     }
 
     /// Helm-sized 2-D problems (cells of several points, normalization, embedded 1-D
