@@ -66,7 +66,15 @@ fn repository_files_equal_the_builtins() {
         let path = missions_dir().join(format!("{name}.moos"));
         let from_file = Scenario::from_file(&path).unwrap();
         let mut builtin = Scenario::builtin(name).unwrap();
+        assert!(builtin.builtin && !from_file.builtin);
+        // The file's `nets =` resolves against its directory; the built-in's stays relative
+        // (it names embedded files).
+        if let (Some(n), Some(dir)) = (&builtin.nets, &from_file.base_dir) {
+            assert_eq!(from_file.nets.as_ref(), Some(&dir.join(n)), "{name}");
+        }
         builtin.base_dir = from_file.base_dir.clone();
+        builtin.nets = from_file.nets.clone();
+        builtin.builtin = false;
         assert_eq!(from_file, builtin, "{name}");
         // `load` takes either.
         assert_eq!(Scenario::load(path.to_str().unwrap()).unwrap(), from_file);
@@ -113,4 +121,26 @@ fn explicit_poses_and_swim_file() {
     .unwrap();
     assert_eq!(s.start_poses(), vec![(1.0, 1.0, 90.0), (2.0, 1.0, 45.0)]);
     assert_eq!(s.swimmer_positions, Some(vec![(5.0, 2.0)]));
+}
+
+#[test]
+fn builtins_carry_the_repositorys_own_teams() {
+    // Built-in scenarios name missions/nets/team4 or team8, embedded in the binary; the same
+    // scenario read from its file resolves the directory on disk instead.
+    for (name, n) in [("paper-4v-adv1", 4), ("paper-12v", 4), ("train-pav90", 4)] {
+        let s = Scenario::builtin(name).unwrap();
+        let team = s.embedded_team().unwrap().unwrap_or_else(|| panic!("{name}: no team"));
+        assert_eq!(team.len(), n, "{name}");
+        for net in &team {
+            assert_eq!(net.structure(), &[16, 10, 5, 2], "{name}");
+        }
+        let f = Scenario::from_file(&missions_dir().join(format!("{name}.moos"))).unwrap();
+        assert!(f.embedded_team().unwrap().is_none());
+        let dir = f.nets.clone().unwrap();
+        for k in 1..=n {
+            let file = dir.join(format!("neural_network_abe{k}.csv"));
+            let on_disk = behaviors::Network::load(&file).unwrap();
+            assert_eq!(on_disk.genome(), team[k - 1].genome(), "{}", file.display());
+        }
+    }
 }

@@ -72,3 +72,27 @@ fn our_keys_and_auto_structure() {
     let c = TrainConfig::parse("use_multiprocessing: false\nnum_processes: 8\n", "t.yaml").unwrap();
     assert_eq!(c.threads, 1);
 }
+
+#[test]
+fn our_committed_teams_configs_load_and_fit_their_networks() {
+    // missions/nets/team<N>/train.yaml produced missions/nets/team<N>/neural_network_abe<k>.csv.
+    let root = format!("{}/../../missions/nets", env!("CARGO_MANIFEST_DIR"));
+    for (team, n, swimmers) in [("team4", 4usize, 20usize)] {
+        let c = TrainConfig::load(format!("{root}/{team}/train.yaml")).expect("parses");
+        assert_eq!(c.team_size(), n, "{team}");
+        assert_eq!((c.population_size, c.rollouts_per_team), (50, 20), "{team}");
+        assert_eq!(c.shaping, Shaping::Difference, "{team}");
+        assert_eq!(c.rollout_model, "dynamic", "{team}");
+        assert!(
+            matches!(c.swimmers, SwimmerSpawner::Uniform { num, .. } if num == swimmers),
+            "{team}: {:?}",
+            c.swimmers
+        );
+        for k in 1..=n {
+            let net = behaviors::Network::load(format!("{root}/{team}/neural_network_abe{k}.csv"))
+                .expect("loads");
+            assert_eq!(net.structure(), c.structure.as_slice(), "{team} abe{k}");
+            assert_eq!(net.genome().len(), c.genome_len(), "{team} abe{k}");
+        }
+    }
+}

@@ -24,6 +24,22 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("train-pav90.moos", include_str!("../../../../missions/train-pav90.moos")),
     ("rescue.bhv", include_str!("../../../../missions/rescue.bhv")),
     ("disruptive.bhv", include_str!("../../../../missions/disruptive.bhv")),
+    (
+        "nets/team4/neural_network_abe1.csv",
+        include_str!("../../../../missions/nets/team4/neural_network_abe1.csv"),
+    ),
+    (
+        "nets/team4/neural_network_abe2.csv",
+        include_str!("../../../../missions/nets/team4/neural_network_abe2.csv"),
+    ),
+    (
+        "nets/team4/neural_network_abe3.csv",
+        include_str!("../../../../missions/nets/team4/neural_network_abe3.csv"),
+    ),
+    (
+        "nets/team4/neural_network_abe4.csv",
+        include_str!("../../../../missions/nets/team4/neural_network_abe4.csv"),
+    ),
 ];
 
 /// Problems building a scenario (each names the file and the key).
