@@ -218,6 +218,13 @@ struct Workspace {
     lists: Vec<Vec<u32>>,
     /// Candidate tuple order (indices of `cand` chunks).
     tix: Vec<u32>,
+    /// After a raster search: every candidate leaf (index of its `cand` chunk, exact value),
+    /// the threshold of the near points and the rounding margin (`raster_cands` says whether
+    /// they describe the current solve).
+    cvals: Vec<(u32, f64)>,
+    near_thr: f64,
+    near_margin: f64,
+    raster_cands: bool,
 }
 
 /// Reusable buffers of the 2-D raster search.
@@ -409,6 +416,7 @@ impl IvPProblem {
         ws.kids.resize_with(n + 1, Vec::new);
         // Dedup stamps are sized on the first grid query (the raster path makes none).
         ws.seen_ready = false;
+        ws.raster_cands = false;
         ws.stamp = 0;
         ws.path.clear();
         ws.path.resize(n, 0);
@@ -448,7 +456,7 @@ impl IvPProblem {
             return Err(SolveError::Infeasible);
         }
         // Would the original's cheaper bound have kept the winning path? (ivp.md §7.2)
-        if !path_survives_cheap_bounds(ws, n) {
+        if !path_survives_cheap_bounds(ws, n) && !raster_winner_unpruned(ws, n) {
             tracing::debug!("IvP solve: winning path is at the edge of the original bound; running the faithful solver");
             materialize(ws);
             reference_search(ws);
@@ -1386,6 +1394,7 @@ fn raster_search(ws: &mut Workspace) -> Option<bool> {
     let margin = scale * 1e-11;
     let thr = max - margin;
     let near: Vec<usize> = (0..total).filter(|&i| ws.raster[i] >= thr).collect();
+    (ws.near_thr, ws.near_margin) = (thr, margin);
     select_leaf(ws, &near, &stride, None)
 }
 
@@ -1505,9 +1514,11 @@ fn select_leaf(
     // tuple order, are moved to the front of `tix`.
     let mut nbest = 0usize;
     let mut best_v = f64::NEG_INFINITY;
+    ws.cvals.clear();
     for j in 0..tix.len() {
         let t = tix[j];
         let Some(v) = leaf_value(ws, tup(t)) else { continue };
+        ws.cvals.push((t, v));
         if nbest == 0 || v > best_v {
             tix[0] = t;
             nbest = 1;
@@ -1536,7 +1547,49 @@ fn select_leaf(
     };
     ws.cand = cand;
     ws.tix = tix;
+    ws.raster_cands = out.is_some();
     out
+}
+
+/// After a raster search whose winning path failed [`path_survives_cheap_bounds`]: can the
+/// original still not have pruned that path? It prunes the node of level `L` on the path only
+/// if its cheap bound `B_L` is at most the best leaf value accepted before (in DFS order).
+/// Every leaf whose value is at least `thr + margin / 2` is a candidate of the raster (the others
+/// have their `maxPt` at a point whose total, hence their value up to rounding far below the
+/// margin, is below `thr`), and the candidates' exact values are known. So if
+/// `min_L B_L > thr + margin / 2` and no candidate with a value `>= min_L B_L` precedes the
+/// winner in DFS order, the original keeps the path and, the winner being the first leaf with
+/// the largest value, returns it: the faithful emulation is not needed.
+fn raster_winner_unpruned(ws: &mut Workspace, n: usize) -> bool {
+    if !ws.raster_cands || !ws.have_best {
+        return false;
+    }
+    let path = ws.best_path.clone();
+    let mut bounds = Vec::new();
+    if !exact_path_bounds(ws, n, &path, &mut bounds) {
+        return false;
+    }
+    let Some(cb) = bounds.iter().copied().reduce(f64::min) else { return true };
+    if cb.is_nan() || cb <= ws.near_thr + 0.5 * ws.near_margin {
+        return false;
+    }
+    let cand = std::mem::take(&mut ws.cand);
+    let cvals = std::mem::take(&mut ws.cvals);
+    let mut ok = true;
+    for &(t, v) in &cvals {
+        let tup = &cand[t as usize * n..(t as usize + 1) * n];
+        if v >= cb && tup != &path[..] && dfs_before(ws, tup, &path) {
+            ok = false;
+            break;
+        }
+    }
+    ws.cand = cand;
+    ws.cvals = cvals;
+    #[cfg(test)]
+    if ok {
+        tests::SKIPS.with(|c| c.set(c.get() + 1));
+    }
+    ok
 }
 
 /// Rounding-margin scale of function `fi` after its pending transform.
@@ -1785,6 +1838,7 @@ fn raster_2d_cells(
             }
         }
     }
+    (ws.near_thr, ws.near_margin) = (thr, margin);
     select_leaf(ws, &r2.near, &stride, Some((r2, cc[1])))
 }
 
@@ -1962,6 +2016,40 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    thread_local! {
+        /// Solves of this thread where the faithful emulation was skipped by
+        /// `raster_winner_unpruned`.
+        pub(super) static SKIPS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+
+    /// Problems built to tie (quantized values, flat pieces): whenever the winning path fails
+    /// the quick bound check, the raster candidates either prove that the original keeps the
+    /// path (the emulation is skipped) or the emulation runs; either way the decision is the
+    /// emulation's, bit for bit. Some skips must happen.
+    #[test]
+    fn skipped_emulation_gives_the_emulation_result() {
+        for seed in 0..300u64 {
+            let mut rng = ChaCha8Rng::seed_from_u64(5000 + seed);
+            let p0 = rng.gen_range(20..90);
+            let p1 = rng.gen_range(4..16);
+            let dom = IvPDomain::new()
+                .with_var("course", 0.0, f64::from(p0 - 1), p0)
+                .unwrap()
+                .with_var("speed", 0.0, 3.0, p1)
+                .unwrap();
+            let mut p = IvPProblem::with_domain(dom.clone());
+            for _ in 0..rng.gen_range(2..6) {
+                p.add_function(tiled(&mut rng, &dom));
+            }
+            let fast = p.solve().unwrap();
+            let reference = p.solve_reference().unwrap();
+            assert_eq!(fast.point, reference.point, "seed {seed}");
+            assert_eq!(fast.utility.to_bits(), reference.utility.to_bits(), "seed {seed}");
+            assert_eq!(fast.pieces, reference.pieces, "seed {seed}");
+        }
+        assert!(SKIPS.with(|c| c.get()) > 0, "no emulation was skipped");
+    }
 
     /// A tiling of `dom` (2-D) with random tile sizes, random linear or constant pieces whose
     /// values often exceed the [0, 100] range (so addOF normalizes) and are quantized (ties).
