@@ -127,7 +127,7 @@ fn explicit_poses_and_swim_file() {
 fn builtins_carry_the_repositorys_own_teams() {
     // Built-in scenarios name missions/nets/team4 or team8, embedded in the binary; the same
     // scenario read from its file resolves the directory on disk instead.
-    for (name, n) in [("paper-4v-adv1", 4), ("paper-12v", 4), ("train-pav90", 4)] {
+    for (name, n) in [("paper-4v-adv1", 4), ("paper-12v", 4), ("train-pav90", 4), ("paper-8v", 8)] {
         let s = Scenario::builtin(name).unwrap();
         let team = s.embedded_team().unwrap().unwrap_or_else(|| panic!("{name}: no team"));
         assert_eq!(team.len(), n, "{name}");

@@ -77,7 +77,7 @@ fn our_keys_and_auto_structure() {
 fn our_committed_teams_configs_load_and_fit_their_networks() {
     // missions/nets/team<N>/train.yaml produced missions/nets/team<N>/neural_network_abe<k>.csv.
     let root = format!("{}/../../missions/nets", env!("CARGO_MANIFEST_DIR"));
-    for (team, n, swimmers) in [("team4", 4usize, 20usize)] {
+    for (team, n, swimmers) in [("team4", 4usize, 20usize), ("team8", 8, 40)] {
         let c = TrainConfig::load(format!("{root}/{team}/train.yaml")).expect("parses");
         assert_eq!(c.team_size(), n, "{team}");
         assert_eq!((c.population_size, c.rollouts_per_team), (50, 20), "{team}");

@@ -40,6 +40,38 @@ const EMBEDDED: &[(&str, &str)] = &[
         "nets/team4/neural_network_abe4.csv",
         include_str!("../../../../missions/nets/team4/neural_network_abe4.csv"),
     ),
+    (
+        "nets/team8/neural_network_abe1.csv",
+        include_str!("../../../../missions/nets/team8/neural_network_abe1.csv"),
+    ),
+    (
+        "nets/team8/neural_network_abe2.csv",
+        include_str!("../../../../missions/nets/team8/neural_network_abe2.csv"),
+    ),
+    (
+        "nets/team8/neural_network_abe3.csv",
+        include_str!("../../../../missions/nets/team8/neural_network_abe3.csv"),
+    ),
+    (
+        "nets/team8/neural_network_abe4.csv",
+        include_str!("../../../../missions/nets/team8/neural_network_abe4.csv"),
+    ),
+    (
+        "nets/team8/neural_network_abe5.csv",
+        include_str!("../../../../missions/nets/team8/neural_network_abe5.csv"),
+    ),
+    (
+        "nets/team8/neural_network_abe6.csv",
+        include_str!("../../../../missions/nets/team8/neural_network_abe6.csv"),
+    ),
+    (
+        "nets/team8/neural_network_abe7.csv",
+        include_str!("../../../../missions/nets/team8/neural_network_abe7.csv"),
+    ),
+    (
+        "nets/team8/neural_network_abe8.csv",
+        include_str!("../../../../missions/nets/team8/neural_network_abe8.csv"),
+    ),
 ];
 
 /// Problems building a scenario (each names the file and the key).
