@@ -48,6 +48,32 @@ pub fn random_populations(rng: &mut impl Rng, k: usize, n: usize, len: usize) ->
         .collect()
 }
 
+/// Warm-started populations: population k is `seeds[k]` unmutated followed by
+/// `n − 1` copies of it, each mutated as in variation (gene-wise probability `p`,
+/// N(0, `std`²)), drawn population by population from `rng`.
+pub fn seeded_populations(
+    rng: &mut impl Rng,
+    seeds: &[Genome],
+    n: usize,
+    p: f64,
+    std: f64,
+) -> Vec<Vec<Genome>> {
+    seeds
+        .iter()
+        .map(|seed| {
+            (0..n)
+                .map(|i| {
+                    let mut g = seed.clone();
+                    if i > 0 {
+                        mutate(rng, &mut g, p, std);
+                    }
+                    g
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// A team: one member (index into its population) per vehicle.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Team {

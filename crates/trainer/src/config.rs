@@ -176,6 +176,12 @@ pub struct TrainConfig {
     /// Ours: the mission of the `mission` model (`scenario`): a built-in name
     /// (`train-pav90`, the authors' training mission) or a scenario file.
     pub scenario: String,
+    /// Ours: warm start (`seed_networks`): a directory of
+    /// `neural_network_abe<k>.csv` (one per vehicle, in the authors' format).
+    /// Generation 0's population k then holds vehicle k's network unmutated
+    /// plus mutated copies of it (`mut_indpb`, `mut_std`) instead of U(−1, 1)
+    /// genomes. A relative path is resolved against the config file's directory.
+    pub seed_networks: Option<String>,
 }
 
 impl Default for TrainConfig {
@@ -210,6 +216,7 @@ impl Default for TrainConfig {
             time_bonus: false,
             rollout_model: "mission".to_string(),
             scenario: "train-pav90".to_string(),
+            seed_networks: None,
         }
     }
 }
@@ -301,7 +308,14 @@ impl TrainConfig {
         let file = p.display().to_string();
         let text = std::fs::read_to_string(p)
             .map_err(|source| ConfigError::Io { file: file.clone(), source })?;
-        Self::parse(&text, &file)
+        let mut c = Self::parse(&text, &file)?;
+        if let Some(dir) = c.seed_networks.as_mut() {
+            let d = Path::new(dir.as_str());
+            if d.is_relative() {
+                *dir = p.parent().unwrap_or(Path::new(".")).join(d).display().to_string();
+            }
+        }
+        Ok(c)
     }
 
     /// Parses YAML text; `file` names it in errors.
@@ -434,6 +448,7 @@ impl TrainConfig {
                 "num_threads" => processes = as_usize(key, v)?,
                 "rollout_model" => c.rollout_model = as_str(key, v)?.to_string(),
                 "scenario" => c.scenario = as_str(key, v)?.to_string(),
+                "seed_networks" => c.seed_networks = Some(as_str(key, v)?.to_string()),
                 _ => return Err(ConfigError::UnknownKey { key: key.to_string() }),
             }
         }

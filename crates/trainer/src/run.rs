@@ -24,7 +24,7 @@
 
 use crate::ccea::{
     form_teams, generation_rng, generation_seed, random_populations, rank_teams, rollout_seeds,
-    select_and_mutate, Genome, Team, TeamSummary,
+    seeded_populations, select_and_mutate, Genome, Team, TeamSummary,
 };
 use crate::config::TrainConfig;
 use crate::fitness::{rollout_fitness, RolloutFitness, Scoring};
@@ -321,6 +321,26 @@ pub fn evaluate(
     Ok((summaries, failures))
 }
 
+/// The warm-start genomes: `dir/neural_network_abe<k>.csv` for every vehicle, each
+/// with the configured structure.
+fn seed_genomes(cfg: &TrainConfig, dir: &Path) -> Result<Vec<Genome>, TrainError> {
+    (1..=cfg.team_size())
+        .map(|k| {
+            let file = dir.join(format!("neural_network_abe{k}.csv"));
+            let net = Network::load(&file).map_err(|e| io_err(&file, e))?;
+            if net.structure() != cfg.structure.as_slice() {
+                return Err(TrainError::Network(format!(
+                    "{}: structure {:?}, the config's neural_network_structure is {:?}",
+                    file.display(),
+                    net.structure(),
+                    cfg.structure
+                )));
+            }
+            Ok(net.genome().to_vec())
+        })
+        .collect()
+}
+
 /// The comparable part of a configuration (what a resume must not change).
 fn config_identity(cfg: &TrainConfig) -> String {
     let mut c = cfg.clone();
@@ -595,7 +615,14 @@ pub fn train(
                 tr.log(&format!("starting trial {trial}"));
                 let s = generation_seed(cfg, trial, 0);
                 let mut rng = generation_rng(s);
-                let pops = random_populations(&mut rng, k, n, cfg.genome_len());
+                let pops = match &cfg.seed_networks {
+                    None => random_populations(&mut rng, k, n, cfg.genome_len()),
+                    Some(dir) => {
+                        let seeds = seed_genomes(cfg, Path::new(dir))?;
+                        tr.log(&format!("generation 0 warm-started from {dir}"));
+                        seeded_populations(&mut rng, &seeds, n, cfg.mut_indpb, cfg.mut_std)
+                    }
+                };
                 let teams = form_teams(&mut rng, k, n);
                 let sums = run_generation(
                     &mut tr,

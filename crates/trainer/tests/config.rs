@@ -96,3 +96,17 @@ fn our_committed_teams_configs_load_and_fit_their_networks() {
         }
     }
 }
+
+#[test]
+fn seed_networks_resolve_against_the_config_directory() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("seed_networks_cfg");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("warm.yaml");
+    std::fs::write(&file, "seed_networks: nets/team4\n").unwrap();
+    let c = TrainConfig::load(&file).unwrap();
+    assert_eq!(c.seed_networks, Some(dir.join("nets/team4").display().to_string()));
+    std::fs::write(&file, "seed_networks: /abs/team\n").unwrap();
+    assert_eq!(TrainConfig::load(&file).unwrap().seed_networks.as_deref(), Some("/abs/team"));
+    let e = TrainConfig::parse("seed_networks: [1, 2]\n", "x.yaml").unwrap_err().to_string();
+    assert!(e.contains("seed_networks"), "{e}");
+}

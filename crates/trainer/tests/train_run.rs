@@ -147,3 +147,61 @@ fn global_fitness_option_makes_shaped_equal_team() {
         }
     }
 }
+
+#[test]
+fn warm_start_seeds_generation_zero_from_a_team() {
+    // A first run's best team seeds a second run: population k starts with vehicle k's
+    // network unmutated, then mutated copies of it.
+    let first = scratch("warm_first");
+    run(&tiny_config(""), &first, 1, Some(0), false);
+    let seed_dir = first.join("trial_0/best");
+    let out = scratch("warm_second");
+    let cfg = tiny_config(&format!("seed_networks: {}\n", seed_dir.display()));
+    run(&cfg, &out, 2, Some(0), false);
+    let ck: serde_json::Value =
+        serde_json::from_str(&read(&out.join("trial_0/checkpoint_0.json"))).unwrap();
+    for k in 0..2 {
+        let seed =
+            behaviors::Network::load(seed_dir.join(format!("neural_network_abe{}.csv", k + 1)))
+                .unwrap();
+        let pop: Vec<Vec<f64>> = ck["populations"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|g| {
+                g.as_array().unwrap().iter().map(|b| f64::from_bits(b.as_u64().unwrap())).collect()
+            })
+            .collect();
+        assert_eq!(pop.len(), 6);
+        assert_eq!(pop[0], seed.genome(), "population {k}: the seed itself");
+        for g in &pop[1..] {
+            let changed = g.iter().zip(seed.genome()).filter(|(a, b)| a != b).count();
+            // p = 0.2 per gene over 8*6+6 + 6*2+2 = 68 genes: some, never all.
+            assert!(changed > 0 && changed < g.len(), "population {k}: {changed} genes changed");
+        }
+    }
+    // Same config, same seeds: the warm start is deterministic for any thread count.
+    let again = scratch("warm_again");
+    run(&cfg, &again, 1, Some(0), false);
+    assert_eq!(
+        read(&out.join("trial_0/checkpoint_0.json")),
+        read(&again.join("trial_0/checkpoint_0.json"))
+    );
+}
+
+#[test]
+fn warm_start_with_a_wrong_structure_names_the_file() {
+    let first = scratch("warm_wrong_first");
+    run(&tiny_config(""), &first, 1, Some(0), false);
+    let seed_dir = first.join("trial_0/best");
+    let cfg = tiny_config(&format!(
+        "seed_networks: {}\nneural_network_structure: [8, 5, 2]\n",
+        seed_dir.display()
+    ));
+    let out = scratch("warm_wrong_second");
+    let opts =
+        RunOptions { out: out.clone(), resume: false, stop_after: Some(0), threads: Some(1) };
+    let err = train(&cfg, &KinematicRollouts::default(), &opts, &mut |_| {}).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("neural_network_abe1.csv") && msg.contains("structure"), "{msg}");
+}
