@@ -15,8 +15,8 @@
 //! and accelerates as the real vehicle does (about 8 deg/s at 1 m/s), so a
 //! policy cannot rely on instant turns.
 
-use crate::fitness::{Sample, Trajectories, CAPTURE_RADIUS};
-use crate::rollout::{RolloutError, RolloutSpec, Rollouts};
+use crate::fitness::{Sample, Trajectories};
+use crate::rollout::{Captures, RolloutError, RolloutSpec, Rollouts};
 use behaviors::follow_com::{follow_com_decision, FollowComConfig};
 use behaviors::geom::angle360;
 use behaviors::SectorSensor;
@@ -61,15 +61,10 @@ impl Rollouts for DynamicRollouts {
             return Err(RolloutError(format!("{} networks for {n} poses", spec.networks.len())));
         }
         let sense_vehicles = spec.sense_vehicles && !self.baseline;
-        let sectors = match spec.networks.first() {
-            Some(net) if !self.baseline => {
-                if sense_vehicles {
-                    net.input_size() / 2
-                } else {
-                    net.input_size()
-                }
-            }
-            _ => follow_com().swimmer_sectors,
+        let sectors = if self.baseline {
+            follow_com().swimmer_sectors
+        } else {
+            spec.sectors(follow_com().swimmer_sectors)
         };
         let sensor =
             SectorSensor::dynamic(spec.observation_radius, self.saturation_radius, sectors)
@@ -84,7 +79,7 @@ impl Rollouts for DynamicRollouts {
             })
             .collect();
         let mut mail: Vec<SimMail> = vec![SimMail::default(); n];
-        let mut rescued = vec![false; spec.swimmers.len()];
+        let mut captures = Captures::new(spec.swimmers.len());
         let mut traj = Trajectories { vehicles: vec![Vec::new(); n] };
         let last = (spec.max_time / STEP).round() as u64;
         let mut input = Vec::with_capacity(2 * sectors);
@@ -105,17 +100,12 @@ impl Rollouts for DynamicRollouts {
             positions.extend(sims.iter().map(|s| (s.vehicle().state().x, s.vehicle().state().y)));
             for (v, &(x, y)) in positions.iter().enumerate() {
                 traj.vehicles[v].push(Sample { t, x, y });
-                for (j, &(sx, sy)) in spec.swimmers.iter().enumerate() {
-                    if (x - sx).hypot(y - sy) < CAPTURE_RADIUS {
-                        rescued[j] = true;
-                    }
-                }
+                captures.visit(spec.swimmers, x, y);
             }
-            if rescued.iter().all(|&r| r) {
+            if captures.all() {
                 break;
             }
-            open.clear();
-            open.extend(spec.swimmers.iter().zip(&rescued).filter(|(_, r)| !**r).map(|(p, _)| *p));
+            captures.open_into(spec.swimmers, &mut open);
             for v in 0..n {
                 let st = *sims[v].vehicle().state();
                 input.clear();

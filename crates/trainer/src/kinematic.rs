@@ -5,8 +5,8 @@
 //! itself and quick experiments, not a replica of the MOOS mission (that is
 //! the mission runner).
 
-use crate::fitness::{Sample, Trajectories, CAPTURE_RADIUS};
-use crate::rollout::{RolloutError, RolloutSpec, Rollouts};
+use crate::fitness::{Sample, Trajectories};
+use crate::rollout::{Captures, RolloutError, RolloutSpec, Rollouts};
 use behaviors::geom::angle360;
 use behaviors::SectorSensor;
 
@@ -34,19 +34,14 @@ impl Rollouts for KinematicRollouts {
         if self.dt.is_nan() || self.dt <= 0.0 {
             return Err(RolloutError(format!("time step must be positive, got {}", self.dt)));
         }
-        let sectors = spec.networks.first().map_or(8, |net| {
-            if spec.sense_vehicles {
-                net.input_size() / 2
-            } else {
-                net.input_size()
-            }
-        });
+        let sectors = spec.sectors(8);
         let sensor =
             SectorSensor::dynamic(spec.observation_radius, self.saturation_radius, sectors)
                 .map_err(|e| RolloutError(e.to_string()))?;
         let mut state: Vec<(f64, f64, f64)> =
             spec.poses.iter().map(|p| (p.x, p.y, p.heading)).collect();
-        let mut rescued = vec![false; spec.swimmers.len()];
+        let mut captures = Captures::new(spec.swimmers.len());
+        let mut open: Vec<(f64, f64)> = Vec::with_capacity(spec.swimmers.len());
         let mut traj = Trajectories { vehicles: vec![Vec::new(); n] };
         let steps = (spec.max_time / self.dt).floor() as usize;
         let mut input = Vec::with_capacity(2 * sectors);
@@ -54,17 +49,12 @@ impl Rollouts for KinematicRollouts {
             let t = step as f64 * self.dt;
             for (k, &(x, y, _)) in state.iter().enumerate() {
                 traj.vehicles[k].push(Sample { t, x, y });
-                for (j, &(sx, sy)) in spec.swimmers.iter().enumerate() {
-                    if (x - sx).hypot(y - sy) < CAPTURE_RADIUS {
-                        rescued[j] = true;
-                    }
-                }
+                captures.visit(spec.swimmers, x, y);
             }
-            if rescued.iter().all(|&r| r) || step == steps {
+            if captures.all() || step == steps {
                 break;
             }
-            let open: Vec<(f64, f64)> =
-                spec.swimmers.iter().zip(&rescued).filter(|(_, r)| !**r).map(|(p, _)| *p).collect();
+            captures.open_into(spec.swimmers, &mut open);
             let positions: Vec<(f64, f64)> = state.iter().map(|s| (s.0, s.1)).collect();
             for (k, s) in state.iter_mut().enumerate() {
                 input.clear();

@@ -99,16 +99,7 @@ pub fn fixed_policy_fitness(
             .map(|(ri, &seed)| {
                 let swimmers =
                     spawn_swimmers(&cfg.swimmers, ri, seed).map_err(|e| e.to_string())?;
-                let spec = RolloutSpec {
-                    networks,
-                    poses: &cfg.vehicle_poses,
-                    swimmers: &swimmers,
-                    seed,
-                    max_time: cfg.max_db_uptime,
-                    colregs: cfg.colregs,
-                    observation_radius: cfg.observation_radius,
-                    sense_vehicles: cfg.sense_vehicles,
-                };
+                let spec = RolloutSpec::for_config(cfg, networks, &swimmers, seed);
                 let traj = rollouts.rollout(&spec).map_err(|e| e.to_string())?;
                 Ok(team_fitness(&traj, &swimmers, scoring))
             })

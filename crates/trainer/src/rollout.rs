@@ -1,7 +1,7 @@
 //! What the trainer needs from a mission simulator, and the per-rollout
 //! swimmer placement (mmocic.md §8.4).
 
-use crate::config::{Pose, SwimmerSpawner};
+use crate::config::{Pose, SwimmerSpawner, TrainConfig};
 use crate::fitness::Trajectories;
 use behaviors::{Network, Polygon};
 use rand::{Rng, SeedableRng};
@@ -27,6 +27,73 @@ pub struct RolloutSpec<'a> {
     pub observation_radius: f64,
     /// Whether the networks also see vehicle sectors.
     pub sense_vehicles: bool,
+}
+
+impl<'a> RolloutSpec<'a> {
+    /// The rollout of `networks` on `swimmers` with `seed` that `cfg` describes (its poses,
+    /// duration, COLREGs switch and sensor settings).
+    pub fn for_config(
+        cfg: &'a TrainConfig,
+        networks: &'a [Network],
+        swimmers: &'a [(f64, f64)],
+        seed: u64,
+    ) -> Self {
+        RolloutSpec {
+            networks,
+            poses: &cfg.vehicle_poses,
+            swimmers,
+            seed,
+            max_time: cfg.max_db_uptime,
+            colregs: cfg.colregs,
+            observation_radius: cfg.observation_radius,
+            sense_vehicles: cfg.sense_vehicles,
+        }
+    }
+
+    /// Sectors per sensed kind: the first network's inputs (halved when it also senses
+    /// vehicles), `default` without networks.
+    pub fn sectors(&self, default: usize) -> usize {
+        self.networks.first().map_or(default, |net| {
+            if self.sense_vehicles {
+                net.input_size() / 2
+            } else {
+                net.input_size()
+            }
+        })
+    }
+}
+
+/// The swimmers a simplified rollout's vehicles have come strictly within
+/// [`crate::fitness::CAPTURE_RADIUS`] of (such a rollout ends once all are).
+#[derive(Debug, Clone)]
+pub(crate) struct Captures {
+    rescued: Vec<bool>,
+}
+
+impl Captures {
+    pub(crate) fn new(swimmers: usize) -> Self {
+        Captures { rescued: vec![false; swimmers] }
+    }
+
+    /// Marks the swimmers within the capture radius of a vehicle at (x, y).
+    pub(crate) fn visit(&mut self, swimmers: &[(f64, f64)], x: f64, y: f64) {
+        for (r, &(sx, sy)) in self.rescued.iter_mut().zip(swimmers) {
+            if (x - sx).hypot(y - sy) < crate::fitness::CAPTURE_RADIUS {
+                *r = true;
+            }
+        }
+    }
+
+    /// Every swimmer captured (true when there are none).
+    pub(crate) fn all(&self) -> bool {
+        self.rescued.iter().all(|&r| r)
+    }
+
+    /// Replaces `out` with the swimmers not captured yet, in order.
+    pub(crate) fn open_into(&self, swimmers: &[(f64, f64)], out: &mut Vec<(f64, f64)>) {
+        out.clear();
+        out.extend(swimmers.iter().zip(&self.rescued).filter(|(_, r)| !**r).map(|(p, _)| *p));
+    }
 }
 
 /// A rollout that could not run.

@@ -282,16 +282,7 @@ pub fn evaluate(
             .into_par_iter()
             .map(|j| {
                 let (t, ri) = (j / r, j % r);
-                let spec = RolloutSpec {
-                    networks: &nets[t],
-                    poses: &cfg.vehicle_poses,
-                    swimmers: &swimmers[ri],
-                    seed: seeds[ri],
-                    max_time: cfg.max_db_uptime,
-                    colregs: cfg.colregs,
-                    observation_radius: cfg.observation_radius,
-                    sense_vehicles: cfg.sense_vehicles,
-                };
+                let spec = RolloutSpec::for_config(cfg, &nets[t], &swimmers[ri], seeds[ri]);
                 match rollouts.rollout(&spec) {
                     Ok(traj) => (rollout_fitness(&traj, &swimmers[ri], scoring, difference), None),
                     Err(e) => (

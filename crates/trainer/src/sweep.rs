@@ -155,7 +155,7 @@ pub fn run_sweep(
         return Err(SweepError::Settings("evaluation times must be ascending".into()));
     }
     let last = settings.times[nt - 1];
-    // One mission per (setting, seed), to the last time; outcomes[(s * nt + t) * nm + m].
+    // One mission per (setting, seed), to the last time: runs[s * nm + m][t].
     let runs: Vec<Result<Vec<SweepOutcome>, SweepError>> = pool.install(|| {
         (0..ns * nm)
             .into_par_iter()
@@ -177,18 +177,12 @@ pub fn run_sweep(
             .collect()
     });
     let runs: Vec<Vec<SweepOutcome>> = runs.into_iter().collect::<Result<_, _>>()?;
-    let mut outcomes = Vec::with_capacity(ns * nt * nm);
-    for setting in runs.chunks(nm) {
-        for t in 0..nt {
-            outcomes.extend(setting.iter().map(|run| run[t]));
-        }
-    }
     let mut points = Vec::with_capacity(ns * nt);
-    for s in 0..ns {
+    for (s, setting) in runs.chunks(nm).enumerate() {
         for t in 0..nt {
-            let chunk = &outcomes[(s * nt + t) * nm..(s * nt + t + 1) * nm];
-            let (rm, rse) = mean_se(&chunk.iter().map(|o| o.rescued).collect::<Vec<_>>());
-            let (nmn, nse) = mean_se(&chunk.iter().map(|o| o.near_misses).collect::<Vec<_>>());
+            let (rm, rse) = mean_se(&setting.iter().map(|run| run[t].rescued).collect::<Vec<_>>());
+            let (nmn, nse) =
+                mean_se(&setting.iter().map(|run| run[t].near_misses).collect::<Vec<_>>());
             let (nn, col) = weights(s);
             points.push(SweepPoint {
                 policy: policy.to_string(),
