@@ -10,7 +10,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, Context};
@@ -93,16 +92,17 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
             check_nets(&dir, sc.rescue_vehicles)?;
             Policy::NetworkDir(dir)
         }
-        (choice, None) => match (sc.embedded_team()?, sc.nets.clone()) {
-            (Some(team), _) => Policy::Networks(team.into_iter().map(Arc::new).collect()),
-            (None, Some(dir)) => {
-                check_nets(&dir, sc.rescue_vehicles)?;
-                Policy::NetworkDir(dir)
+        (choice, None) => match Policy::from_scenario(&sc)? {
+            Some(p) => {
+                if let Policy::NetworkDir(dir) = &p {
+                    check_nets(dir, sc.rescue_vehicles)?;
+                }
+                p
             }
-            (None, None) if choice.is_some() => bail!(
+            None if choice.is_some() => bail!(
                 "--policy coevolved needs --nets DIR (neural_network_abe<k>.csv per rescue vehicle)"
             ),
-            (None, None) => Policy::Baseline,
+            None => Policy::Baseline,
         },
     };
     if cli.missions == 0 {

@@ -2,7 +2,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, Context};
@@ -222,12 +221,11 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut policies: Vec<(&str, Policy)> = Vec::new();
     if matches!(a.policy.as_str(), "coevolved" | "both") {
         // --nets DIR, else the scenario's `nets =` (a built-in's own team is embedded).
-        let policy = match (a.nets.clone(), scenario.embedded_team()?) {
-            (Some(dir), _) => Policy::NetworkDir(dir),
-            (None, Some(team)) => Policy::Networks(team.into_iter().map(Arc::new).collect()),
-            (None, None) => Policy::NetworkDir(scenario.nets.clone().context(
+        let policy = match a.nets.clone() {
+            Some(dir) => Policy::NetworkDir(dir),
+            None => Policy::from_scenario(&scenario)?.context(
                 "the coevolved policy needs --nets DIR (neural_network_abe<k>.csv files), or use --policy baseline",
-            )?),
+            )?,
         };
         policies.push(("coevolved", policy));
     }
@@ -506,16 +504,7 @@ fn trajectory_map(
         .map(|k| behaviors::Network::load(tdir.join(format!("gen_{g}/neural_network_abe{k}.csv"))))
         .collect::<Result<_, _>>()?;
     let swimmers = trainer::spawn_swimmers(&cfg.swimmers, 0, seed)?;
-    let spec = trainer::RolloutSpec {
-        networks: &nets,
-        poses: &cfg.vehicle_poses,
-        swimmers: &swimmers,
-        seed,
-        max_time: cfg.max_db_uptime,
-        colregs: cfg.colregs,
-        observation_radius: cfg.observation_radius,
-        sense_vehicles: cfg.sense_vehicles,
-    };
+    let spec = trainer::RolloutSpec::for_config(cfg, &nets, &swimmers, seed);
     let (traj, region) = if cfg.rollout_model == "kinematic" {
         (KinematicRollouts::default().rollout(&spec)?, None)
     } else {

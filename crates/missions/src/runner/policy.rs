@@ -10,7 +10,7 @@ use behaviors::geom::angle360;
 use behaviors::{Network, Registry};
 use ivp_functions::IvPFunction;
 
-use super::scenario::Scenario;
+use super::scenario::{Scenario, ScenarioError};
 use super::RunError;
 
 /// The rescue vehicles' primary behavior.
@@ -43,6 +43,16 @@ impl Policy {
             }
             Policy::Baseline | Policy::Networks(_) => format!("in-memory:{name}"),
         }
+    }
+
+    /// The networks a scenario names with `nets =`: a built-in scenario's embedded team, or
+    /// the directory on disk; `None` when it names none.
+    pub fn from_scenario(sc: &Scenario) -> Result<Option<Policy>, ScenarioError> {
+        Ok(match (sc.embedded_team()?, &sc.nets) {
+            (Some(team), _) => Some(Policy::Networks(team.into_iter().map(Arc::new).collect())),
+            (None, Some(dir)) => Some(Policy::NetworkDir(dir.clone())),
+            (None, None) => None,
+        })
     }
 
     /// `baseline` or `coevolved` (cli.md).
