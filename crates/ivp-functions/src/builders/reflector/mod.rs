@@ -1098,20 +1098,24 @@ mod tests {
                     let calls_gen = std::mem::take(&mut *log.borrow_mut());
                     let general = r.pieces_to_map(pcs, gel).unwrap();
                     assert_eq!(calls_fast, calls_gen, "{ds} {ps} degree {degree}");
-                    assert_eq!(fast.gel_box(), general.gel_box());
-                    assert_eq!(fast.len(), general.len());
-                    for (a, b) in fast.boxes().iter().zip(general.boxes()) {
-                        assert_eq!(a.bounds(), b.bounds());
-                        let bits = |x: &IvPBox| {
-                            x.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>()
-                        };
-                        assert_eq!(bits(a), bits(b), "{ds} {ps} degree {degree}");
-                    }
-                    let (m1, m2) = (fast.min_max(), general.min_max());
-                    assert_eq!((m1.0.to_bits(), m1.1.to_bits()), (m2.0.to_bits(), m2.1.to_bits()));
+                    assert_same_map(&fast, &general, &format!("{ds} {ps} degree {degree}"));
                 }
             }
         }
+    }
+
+    /// `fast` and `general` hold the same pieces (bounds and weight bits), gel box and
+    /// min/max bits.
+    fn assert_same_map(fast: &PdMap, general: &PdMap, what: &str) {
+        assert_eq!(fast.gel_box(), general.gel_box(), "{what}");
+        assert_eq!(fast.len(), general.len(), "{what}");
+        let bits = |x: &IvPBox| x.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>();
+        for (a, b) in fast.boxes().iter().zip(general.boxes()) {
+            assert_eq!(a.bounds(), b.bounds(), "{what}");
+            assert_eq!(bits(a), bits(b), "{what}");
+        }
+        let (m1, m2) = (fast.min_max(), general.min_max());
+        assert_eq!((m1.0.to_bits(), m1.1.to_bits()), (m2.0.to_bits(), m2.1.to_bits()), "{what}");
     }
 
     /// The direct plateau path gives the general path's pieces, bit for bit, with the same
@@ -1189,17 +1193,11 @@ mod tests {
                     let calls_gen = std::mem::take(&mut *log.borrow_mut());
                     let general = r.pieces_to_map(pcs, gel).unwrap();
                     assert_eq!(calls_fast, calls_gen, "{ds} round {round} degree {degree}");
-                    assert_eq!(fast.gel_box(), general.gel_box());
-                    assert_eq!(fast.len(), general.len());
-                    for (a, b) in fast.boxes().iter().zip(general.boxes()) {
-                        assert_eq!(a.bounds(), b.bounds());
-                        let bits = |x: &IvPBox| {
-                            x.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>()
-                        };
-                        assert_eq!(bits(a), bits(b), "{ds} round {round} degree {degree}");
-                    }
-                    let (m1, m2) = (fast.min_max(), general.min_max());
-                    assert_eq!((m1.0.to_bits(), m1.1.to_bits()), (m2.0.to_bits(), m2.1.to_bits()));
+                    assert_same_map(
+                        &fast,
+                        &general,
+                        &format!("{ds} round {round} degree {degree}"),
+                    );
                 }
             }
         }
