@@ -161,6 +161,9 @@ pub struct Network {
     comments: Vec<String>,
 }
 
+/// Networks whose widest layer has at most this many nodes run on stack buffers.
+const STACK_WIDTH: usize = 64;
+
 impl Network {
     /// Builds a network from its structure, flat weights (CSV order) and
     /// per-output bounds, with the loader's checks.
@@ -251,25 +254,50 @@ impl Network {
         if inputs.len() != self.input_size() {
             return Err(NetworkError::InputSize { expected: self.input_size(), got: inputs.len() });
         }
-        let mut cur: Vec<f64> = inputs.to_vec();
-        let mut next: Vec<f64> = Vec::new();
+        let widest = self.structure.iter().copied().max().unwrap_or(0);
+        if widest <= STACK_WIDTH {
+            // The rollouts' hot path: layers on the stack, one allocation for the result.
+            let mut a = [0.0; STACK_WIDTH];
+            let mut b = [0.0; STACK_WIDTH];
+            a[..inputs.len()].copy_from_slice(inputs);
+            let n = self.layers(&mut a, &mut b);
+            return Ok(a[..n].to_vec());
+        }
+        let mut a = vec![0.0; widest];
+        let mut b = vec![0.0; widest];
+        a[..inputs.len()].copy_from_slice(inputs);
+        let n = self.layers(&mut a, &mut b);
+        a.truncate(n);
+        Ok(a)
+    }
+
+    /// Runs every layer on `cur` (holding the inputs), leaving the outputs at the front
+    /// of `cur` and returning their count; `next` is scratch. Both hold the widest layer.
+    fn layers(&self, cur: &mut [f64], next: &mut [f64]) -> usize {
+        let mut cur = cur;
+        let mut next = next;
         let mut wi = 0;
+        let mut width = self.structure.first().copied().unwrap_or(0);
         for w in self.structure.windows(2) {
             let (n_in, n_out) = (w[0], w[1]);
-            next.clear();
-            for _ in 0..n_out {
+            for out in next.iter_mut().take(n_out) {
                 let node = &self.weights[wi..wi + n_in + 1];
                 let mut sum = 0.0;
-                for (x, wt) in cur.iter().zip(node) {
+                for (x, wt) in cur[..n_in].iter().zip(node) {
                     sum += x * wt;
                 }
                 sum += 1.0 * node[n_in];
-                next.push(sum.tanh());
+                *out = sum.tanh();
                 wi += n_in + 1;
             }
             std::mem::swap(&mut cur, &mut next);
+            width = n_out;
         }
-        Ok(cur)
+        // After an odd number of layers the outputs sit in the caller's `next`.
+        if (self.structure.len().saturating_sub(1)) % 2 == 1 {
+            next[..width].copy_from_slice(&cur[..width]);
+        }
+        width
     }
 
     /// Scaled outputs: `y·hi` if `y > 0`, else `y·(−lo)`.

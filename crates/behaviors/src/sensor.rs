@@ -54,20 +54,40 @@ pub enum Normalization {
 /// opposite headings ±180 (the sign follows the
 /// rounding of the cross product, e.g. 0 → 180 gives +180).
 pub fn calc_delta_heading(h1: f64, h2: f64) -> f64 {
-    let deg_to_rad = PI / 180.0;
-    let rad_to_deg = 180.0 / PI;
-    let a1 = (deg_to_rad * h1).sin();
-    let a2 = (deg_to_rad * h1).cos();
-    let b1 = (deg_to_rad * h2).sin();
-    let b2 = (deg_to_rad * h2).cos();
-    let k = a1 * b2 - a2 * b1;
-    let dot = (a1 * b1 + a2 * b2).clamp(-1.0, 1.0);
-    // Negation is exact in IEEE arithmetic, so this equals the original's
-    // `rad_to_deg * acos(dot) * (-1.0)`.
-    if k >= 0.0 {
-        -(rad_to_deg * dot.acos())
-    } else {
-        rad_to_deg * dot.acos()
+    HeadingTrig::new(h1).delta_to(h2)
+}
+
+/// The sine and cosine of a first heading `h1`, computed once for many
+/// [`calc_delta_heading`]`(h1, h2)` calls with the same operations (and so
+/// the same bits) as each call computing them afresh.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeadingTrig {
+    a1: f64,
+    a2: f64,
+}
+
+impl HeadingTrig {
+    /// Sine and cosine of `h1` (degrees).
+    pub fn new(h1: f64) -> Self {
+        let deg_to_rad = PI / 180.0;
+        HeadingTrig { a1: (deg_to_rad * h1).sin(), a2: (deg_to_rad * h1).cos() }
+    }
+
+    /// `calc_delta_heading(h1, h2)`.
+    pub fn delta_to(&self, h2: f64) -> f64 {
+        let deg_to_rad = PI / 180.0;
+        let rad_to_deg = 180.0 / PI;
+        let (a1, a2) = (self.a1, self.a2);
+        let (b1, b2) = (deg_to_rad * h2).sin_cos();
+        let k = a1 * b2 - a2 * b1;
+        let dot = (a1 * b1 + a2 * b2).clamp(-1.0, 1.0);
+        // Negation is exact in IEEE arithmetic, so this equals the original's
+        // `rad_to_deg * acos(dot) * (-1.0)`.
+        if k >= 0.0 {
+            -(rad_to_deg * dot.acos())
+        } else {
+            rad_to_deg * dot.acos()
+        }
     }
 }
 
@@ -79,7 +99,19 @@ pub struct SectorSensor {
     sectors: usize,
     sector_width: f64,
     normalization: Normalization,
+    /// cos of the sector boundaries `(m + 1/2)·w` up to 180 deg, then those above
+    /// (see [`SectorSensor::sector_of_entity`]); empty when there are too many sectors.
+    upper_cos: Vec<f64>,
+    lower_cos: Vec<f64>,
 }
+
+/// Above this many sectors the trig-free sector test is not used.
+const FAST_SECTORS_MAX: usize = 64;
+
+/// How far (in cosine and cross product) an entity's direction must be from a
+/// sector boundary for the trig-free sector test to decide it. The exact path's
+/// rounding moves these quantities by ~1e-15, so 1e-9 leaves a wide margin.
+const FAST_MARGIN: f64 = 1e-9;
 
 impl SectorSensor {
     /// Creates a sensor with observation radius `sensor_rad`, saturation
@@ -98,12 +130,27 @@ impl SectorSensor {
                 return Err(SensorError::BadRadius { name, value });
             }
         }
+        let sector_width = 360.0 / sectors as f64;
+        let (mut upper_cos, mut lower_cos) = (Vec::new(), Vec::new());
+        if sectors <= FAST_SECTORS_MAX {
+            for m in 0..sectors {
+                let b = (m as f64 + 0.5) * sector_width;
+                let c = (b * PI / 180.0).cos();
+                if b <= 180.0 {
+                    upper_cos.push(c);
+                } else {
+                    lower_cos.push(c);
+                }
+            }
+        }
         Ok(SectorSensor {
             sensor_rad,
             saturation_rad,
             sectors,
-            sector_width: 360.0 / sectors as f64,
+            sector_width,
             normalization,
+            upper_cos,
+            lower_cos,
         })
     }
 
@@ -134,7 +181,55 @@ impl SectorSensor {
     /// Sector index of an entity at compass bearing `bearing` seen from a
     /// vehicle with heading `heading`.
     pub fn sector_of_bearing(&self, heading: f64, bearing: f64) -> usize {
-        let delta = angle360(calc_delta_heading(heading, bearing));
+        self.sector_of_delta(calc_delta_heading(heading, bearing))
+    }
+
+    /// The sector of an entity at `(ex, ey)` seen from `(x, y)` with heading trig `ego`:
+    /// `sector_of_bearing(heading, rel_ang(x, y, ex, ey))`, the original's formula.
+    ///
+    /// Most entities are decided without trigonometry: the sector only depends on which
+    /// side of each sector boundary the entity's direction lies, i.e. on the sign of the
+    /// cross product and on the dot product against the boundaries' cosines, both of
+    /// which follow from the unit vector to the entity. When the entity lies within
+    /// [`FAST_MARGIN`] of a boundary (or on an axis, or at the ego position), the
+    /// original's arithmetic decides, so the result is the same in every case.
+    fn sector_of_entity(&self, ego: &HeadingTrig, x: f64, y: f64, ex: f64, ey: f64) -> usize {
+        self.fast_sector(ego, ex - x, ey - y)
+            .unwrap_or_else(|| self.sector_of_delta(ego.delta_to(rel_ang(x, y, ex, ey))))
+    }
+
+    /// The trig-free sector test of [`SectorSensor::sector_of_entity`] for an entity at
+    /// offset `(dx, dy)`; `None` where it cannot decide.
+    fn fast_sector(&self, ego: &HeadingTrig, dx: f64, dy: f64) -> Option<usize> {
+        if self.upper_cos.is_empty() || dx == 0.0 || dy == 0.0 {
+            return None;
+        }
+        let dist = (dx * dx + dy * dy).sqrt();
+        let (ux, uy) = (dx / dist, dy / dist);
+        let dot = ego.a1 * ux + ego.a2 * uy;
+        let cross = ego.a1 * uy - ego.a2 * ux;
+        let clear = |t: &f64| (dot - t).abs() >= FAST_MARGIN;
+        // Comparisons written so that NaN (a non-finite heading or offset) is undecided.
+        let decided = cross.abs() >= FAST_MARGIN
+            && self.upper_cos.iter().all(clear)
+            && self.lower_cos.iter().all(clear);
+        if !decided {
+            return None;
+        }
+        // cross < 0: delta = +acos(dot) in (0, 180); boundary b <= delta iff cos b > dot.
+        // cross > 0: delta = 360 - acos(dot) in (180, 360); every boundary up to 180 is
+        // below it, one above 180 iff dot > cos b.
+        let c = if cross < 0.0 {
+            self.upper_cos.iter().filter(|&&t| t > dot).count()
+        } else {
+            self.upper_cos.len() + self.lower_cos.iter().filter(|&&t| dot > t).count()
+        };
+        Some(if c >= self.sectors { 0 } else { c })
+    }
+
+    /// The sector of a signed heading difference `calc_delta_heading(heading, bearing)`.
+    fn sector_of_delta(&self, delta: f64) -> usize {
+        let delta = angle360(delta);
         let bucket_angle = delta + self.sector_width / 2.0;
         // C++ `int` conversion truncates toward zero; the angle is >= 0.
         let ix = (bucket_angle / self.sector_width) as usize;
@@ -158,7 +253,25 @@ impl SectorSensor {
 
     /// Sector readings for `entities` (x, y) seen from `(x, y, heading)`.
     pub fn query(&self, entities: &[(f64, f64)], x: f64, y: f64, heading: f64) -> Vec<f64> {
-        let mut sums = vec![0.0; self.sectors];
+        let mut out = Vec::with_capacity(self.sectors);
+        self.query_into(entities, x, y, heading, &mut out);
+        out
+    }
+
+    /// [`SectorSensor::query`], appending the readings to `out` (no allocation once
+    /// `out` has room), as the trainer's rollouts call it thousands of times.
+    pub fn query_into(
+        &self,
+        entities: &[(f64, f64)],
+        x: f64,
+        y: f64,
+        heading: f64,
+        out: &mut Vec<f64>,
+    ) {
+        let base = out.len();
+        out.resize(base + self.sectors, 0.0);
+        let sums = &mut out[base..];
+        let ego = HeadingTrig::new(heading);
         let mut kept = 0usize;
         for &(ex, ey) in entities {
             let dx = x - ex;
@@ -167,33 +280,31 @@ impl SectorSensor {
             if dist > self.sensor_rad || dist.is_nan() {
                 continue;
             }
-            let bearing = rel_ang(x, y, ex, ey);
-            let k = self.sector_of_bearing(heading, bearing);
+            let k = self.sector_of_entity(&ego, x, y, ex, ey);
             sums[k] += self.contribution(dist);
             kept += 1;
         }
         match self.normalization {
             Normalization::None => {}
             Normalization::Fixed(f) => {
-                for v in &mut sums {
+                for v in sums.iter_mut() {
                     *v /= f;
                 }
             }
             Normalization::Dynamic => {
                 if kept > 0 {
                     let n = kept as f64;
-                    for v in &mut sums {
+                    for v in sums.iter_mut() {
                         *v /= n;
                     }
                 }
             }
         }
-        for v in &mut sums {
+        for v in sums.iter_mut() {
             if *v < READING_FLOOR {
                 *v = 0.0;
             }
         }
-        sums
     }
 }
 
@@ -434,6 +545,63 @@ mod tests {
         assert_eq!(format_g6(1234567.0), "1.23457e+06");
         assert_eq!(format_g6(-2.5), "-2.5");
         assert_eq!(format_g6(0.1), "0.1");
+    }
+
+    /// A small deterministic generator for the property test (no dependency).
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn trig_free_sectors_equal_the_original_formula() {
+        let mut st = 7u64;
+        const RANDOM: usize = 20;
+        // Of the random bearings, how many the fast path decided.
+        let mut decided = 0usize;
+        let mut total = 0usize;
+        for n in [1usize, 2, 3, 4, 5, 7, 8, 9, 12, 16, 36, 64] {
+            let sensor = SectorSensor::dynamic(100.0, 5.0, n).expect("sensor");
+            let w = 360.0 / n as f64;
+            for i in 0..400 {
+                let heading = match i % 5 {
+                    0 => (i / 5) as f64 * w / 2.0,
+                    1 => 360.0 * lcg(&mut st),
+                    2 => (360.0 * lcg(&mut st)).round(),
+                    3 => -720.0 + 1440.0 * lcg(&mut st),
+                    _ => 359.999_999_999,
+                };
+                let (x, y) = (-50.0 + 100.0 * lcg(&mut st), -50.0 + 100.0 * lcg(&mut st));
+                let ego = HeadingTrig::new(heading);
+                let r = 1e-3 + 80.0 * lcg(&mut st);
+                // Random bearings, bearings on and next to every boundary, the axes.
+                let mut bearings: Vec<f64> = (0..RANDOM).map(|_| 360.0 * lcg(&mut st)).collect();
+                for m in 0..n {
+                    let b = heading + (m as f64 + 0.5) * w;
+                    bearings.extend([b, b + 1e-7, b - 1e-7, b + 1e-12, b - 1e-12]);
+                }
+                bearings.extend([0.0, 90.0, 180.0, 270.0, heading, heading + 180.0]);
+                for (j, b) in bearings.into_iter().enumerate() {
+                    let rad = b * PI / 180.0;
+                    let (ex, ey) = (x + r * rad.sin(), y + r * rad.cos());
+                    let exact = sensor.sector_of_bearing(heading, rel_ang(x, y, ex, ey));
+                    let fast = sensor.fast_sector(&ego, ex - x, ey - y);
+                    if j < RANDOM {
+                        total += 1;
+                        decided += usize::from(fast.is_some());
+                    }
+                    if let Some(k) = fast {
+                        assert_eq!(
+                            k, exact,
+                            "n {n} heading {heading} ego ({x}, {y}) at ({ex}, {ey})"
+                        );
+                    }
+                    assert_eq!(sensor.sector_of_entity(&ego, x, y, ex, ey), exact);
+                }
+            }
+        }
+        // The test must exercise the fast path, and most entities take it.
+        assert!(decided * 10 > total * 9, "fast path decided {decided} of {total}");
     }
 
     #[test]

@@ -109,13 +109,13 @@ impl Rollouts for DynamicRollouts {
             for v in 0..n {
                 let st = *sims[v].vehicle().state();
                 input.clear();
-                input.extend(sensor.query(&open, st.x, st.y, st.heading));
+                sensor.query_into(&open, st.x, st.y, st.heading, &mut input);
                 if sense_vehicles {
                     others.clear();
                     others.extend(
                         positions.iter().enumerate().filter(|(i, _)| *i != v).map(|(_, p)| *p),
                     );
-                    input.extend(sensor.query(&others, st.x, st.y, st.heading));
+                    sensor.query_into(&others, st.x, st.y, st.heading, &mut input);
                 }
                 let (course, speed) = if self.baseline {
                     let d = follow_com_decision(&follow_com(), &input, st.heading)

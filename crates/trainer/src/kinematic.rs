@@ -58,7 +58,7 @@ impl Rollouts for KinematicRollouts {
             let positions: Vec<(f64, f64)> = state.iter().map(|s| (s.0, s.1)).collect();
             for (k, s) in state.iter_mut().enumerate() {
                 input.clear();
-                input.extend(sensor.query(&open, s.0, s.1, s.2));
+                sensor.query_into(&open, s.0, s.1, s.2, &mut input);
                 if spec.sense_vehicles {
                     let others: Vec<(f64, f64)> = positions
                         .iter()
@@ -66,7 +66,7 @@ impl Rollouts for KinematicRollouts {
                         .filter(|(i, _)| *i != k)
                         .map(|(_, p)| *p)
                         .collect();
-                    input.extend(sensor.query(&others, s.0, s.1, s.2));
+                    sensor.query_into(&others, s.0, s.1, s.2, &mut input);
                 }
                 let out =
                     spec.networks[k].policy(&input).map_err(|e| RolloutError(e.to_string()))?;

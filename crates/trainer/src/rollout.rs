@@ -77,8 +77,15 @@ impl Captures {
 
     /// Marks the swimmers within the capture radius of a vehicle at (x, y).
     pub(crate) fn visit(&mut self, swimmers: &[(f64, f64)], x: f64, y: f64) {
+        const R: f64 = crate::fitness::CAPTURE_RADIUS;
         for (r, &(sx, sy)) in self.rescued.iter_mut().zip(swimmers) {
-            if (x - sx).hypot(y - sy) < crate::fitness::CAPTURE_RADIUS {
+            let (dx, dy) = (x - sx, y - sy);
+            // hypot is at least max(|dx|, |dy|) (it is faithfully rounded), so this
+            // skip decides nothing differently; it only saves the hypot call.
+            if *r || dx.abs() >= R || dy.abs() >= R {
+                continue;
+            }
+            if dx.hypot(dy) < R {
                 *r = true;
             }
         }
