@@ -347,7 +347,9 @@ pub(crate) fn snap_index(
     let ceil_rule = |x: f64| -> u32 {
         let q = (x - low) / delta;
         let t = q.trunc();
-        let r = if q == t { t } else { t + 1.0 };
+        // As IvPDomain::getDiscreteVal: one up only when q is above its truncation, so a
+        // nearest snap of a value in (low, low + delta/2) (q in (-0.5, 0)) gives 0.
+        let r = if q > t { t + 1.0 } else { t };
         clamp_idx(r, points)
     };
     match snap {

@@ -20,6 +20,9 @@ fn domain_basics_and_snap_table() {
         (1.35, 13, 14, 13),
         (2.95, 29, 30, 30),
         (-4.0, 0, 0, 0),
+        // Within half a step above low: nearest is 0 (getDiscreteVal's `dval > ival` test).
+        (0.03, 0, 1, 0),
+        (0.05, 0, 1, 0),
     ];
     for (v, f, c, n) in rows {
         assert_eq!(d.discrete_index(0, v, Snap::Floor), f, "floor {v}");
