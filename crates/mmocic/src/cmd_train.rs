@@ -517,8 +517,16 @@ fn trajectory_map(
         &swimmers,
         trainer::Scoring { time_bonus: cfg.time_bonus, max_time: cfg.max_db_uptime },
     );
-    let mut c =
-        Chart::new(format!("Best team of generation {g}, rollout 0 (seed {seed}): G = {g_val:.3}"));
+    // Said in the title: a dynamic-model run is shown in the full mission (helm, COLREGs,
+    // op region), so its G here differs from the G the run recorded for this rollout.
+    let shown_in = match cfg.rollout_model.as_str() {
+        "kinematic" => "kinematic model".to_string(),
+        "mission" => "full mission".to_string(),
+        other => format!("full mission; trained on the {other} model"),
+    };
+    let mut c = Chart::new(format!(
+        "Best team of generation {g}, rollout 0 (seed {seed}), {shown_in}: G = {g_val:.3}"
+    ));
     c.x_label("x (m)").y_label("y (m)").equal_aspect(true);
     if let Some(r) = region {
         c.polygon(&r, Style::new(Color::GRAY).fill(Color::rgba(128, 128, 128, 30)).label("region"));
