@@ -4,7 +4,8 @@
 //! at the helm's 4 Hz the authors' sector sensor and network set the desired
 //! course and speed directly, snapped to the helm's course:0:359:360 x
 //! speed:0:3:31 grid (the summit of BHV_Neural_Network's objective, which is
-//! the helm's decision when no other behavior contributes). Positions are
+//! the helm's decision when no other behavior contributes; a test solves that
+//! objective and checks it, away from exact half-way ties). Positions are
 //! logged at 4 Hz, as node reports are.
 //!
 //! Left out, and so the difference from the `mission` model: COLREGs and the
@@ -137,6 +138,46 @@ impl Rollouts for DynamicRollouts {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The helm's decision when BHV_Neural_Network's objective is the only one: solve its
+    /// function over course:0:359:360 x speed:0:3:31.
+    fn helm_decision(course: f64, speed: f64) -> (f64, f64) {
+        let mut dom = ivp_functions::IvPDomain::new();
+        dom.add_var("course", 0.0, 359.0, 360).expect("course");
+        dom.add_var("speed", 0.0, 3.0, 31).expect("speed");
+        let f = behaviors::bhv::nn::sensor_objective(&dom, course, speed, 100.0).expect("build");
+        let mut p = ivp_functions::IvPProblem::with_domain(dom);
+        p.add_function(f);
+        let d = p.solve().expect("solve");
+        (d.values[0], d.values[1])
+    }
+
+    #[test]
+    fn snapping_is_the_helm_decision_of_the_network_alone() {
+        // Courses and speeds between grid points, on them, and next to the half-way points.
+        // Exact half-way values (course k + 0.5, speed j/10 + 0.05) are ties that the
+        // helm's solver breaks by its own order and float distances, which `snap` does not
+        // reproduce; a network's outputs (tanh of sums, plus a continuous heading) land on
+        // them with probability zero, so they are left out.
+        let mut cases = Vec::new();
+        for i in 0..200 {
+            let c = (i as f64 * 7.31 + 0.123) % 360.0;
+            let s = -0.3 + (i as f64 * 0.0173) % 3.6;
+            cases.push((c, s));
+            cases.push((c.floor() + 0.4999, (s * 10.0).floor() / 10.0 + 0.0499));
+            cases.push((c.floor() + 0.5001, (s * 10.0).floor() / 10.0 + 0.0501));
+        }
+        cases.extend([(359.7, 0.96), (359.4, 3.2), (0.2, 0.0), (12.0, 1.0), (-0.2, -1.0)]);
+        let mut bad = Vec::new();
+        for (c, s) in cases {
+            let (hc, hs) = helm_decision(angle360(c), s.clamp(0.0, 3.0));
+            let (dc, ds) = snap(angle360(c), s);
+            if dc != hc || (ds - hs).abs() > 1e-9 {
+                bad.push(format!("({c}, {s}): snap ({dc}, {ds}) helm ({hc}, {hs})"));
+            }
+        }
+        assert!(bad.is_empty(), "{} differ:\n{}", bad.len(), bad.join("\n"));
+    }
 
     #[test]
     fn decisions_snap_to_the_helm_grid() {
