@@ -12,7 +12,8 @@
 //!   used by the op-region recovery objective.
 
 use crate::geom::{
-    angle360, angle_diff, dist_point_to_point, dist_point_to_seg, port_turn, project_point, rel_ang,
+    angle360, angle_diff, deg_to_rad, dist_point_to_point, dist_point_to_seg, port_turn,
+    project_point, rel_ang,
 };
 use thiserror::Error;
 
@@ -329,6 +330,45 @@ impl Polygon {
         }
     }
 
+    /// [`Self::dist_along_ray`] for each of `angles`, bit for bit, with the vertex distances
+    /// to `(px, py)` computed once and each direction's `sin`/`cos` once per angle (instead
+    /// of both per edge and angle).
+    pub fn dist_along_rays(&self, px: f64, py: f64, angles: &[f64]) -> Vec<f64> {
+        let n = self.vx.len();
+        if n < 3 {
+            return angles.iter().map(|&a| self.dist_along_ray(px, py, a)).collect();
+        }
+        let d: Vec<f64> =
+            (0..n).map(|i| dist_point_to_point(self.vx[i], self.vy[i], px, py)).collect();
+        angles
+            .iter()
+            .map(|&angle| {
+                let dir = RayDir::new(angle);
+                let mut dist = -1.0;
+                let mut first = true;
+                for ix in 0..n {
+                    let ixx = if ix == n - 1 { 0 } else { ix + 1 };
+                    let r = seg_ray(
+                        self.vx[ix],
+                        self.vy[ix],
+                        self.vx[ixx],
+                        self.vy[ixx],
+                        d[ix],
+                        d[ixx],
+                        px,
+                        py,
+                        &dir,
+                    );
+                    if r != -1.0 && (first || r < dist) {
+                        dist = r;
+                        first = false;
+                    }
+                }
+                dist
+            })
+            .collect()
+    }
+
     fn delete_vertex(&mut self, ix: usize) {
         if ix >= self.vx.len() {
             return;
@@ -465,12 +505,22 @@ impl Polygon {
 
     /// MOOS polygon spec `pts={x,y:x,y:...}` with `precision` decimals.
     pub fn spec(&self, precision: usize) -> String {
-        let v: Vec<String> = self
-            .vertices()
-            .iter()
-            .map(|(x, y)| format!("{x:.precision$},{y:.precision$}"))
-            .collect();
-        format!("pts={{{}}}", v.join(":"))
+        let mut out = String::with_capacity(8 + self.vx.len() * (2 * precision + 10));
+        self.write_spec(&mut out, precision);
+        out
+    }
+
+    /// Appends [`Self::spec`] to `out` (no per-vertex temporaries).
+    pub fn write_spec(&self, out: &mut String, precision: usize) {
+        use std::fmt::Write as _;
+        out.push_str("pts={");
+        for (i, (x, y)) in self.vx.iter().zip(&self.vy).enumerate() {
+            if i > 0 {
+                out.push(':');
+            }
+            let _ = write!(out, "{x:.precision$},{y:.precision$}");
+        }
+        out.push('}');
     }
 }
 
@@ -659,8 +709,71 @@ pub fn dist_point_to_seg_ray(
 ) -> f64 {
     let d1 = dist_point_to_point(x1, y1, px, py);
     let d2 = dist_point_to_point(x2, y2, px, py);
+    seg_ray(x1, y1, x2, y2, d1, d2, px, py, &RayDir::new(angle))
+}
+
+/// A compass direction prepared for repeated [`project_point`] calls: the same
+/// reduction by [`angle360`], the same exact axis cases and the same `sin`/`cos`
+/// of the same radian value, computed once instead of once per projection.
+#[derive(Debug, Clone, Copy)]
+struct RayDir {
+    /// 0 north, 1 east, 2 south, 3 west (exact cases), 4 any other direction.
+    axis: u8,
+    sin: f64,
+    cos: f64,
+}
+
+impl RayDir {
+    fn new(deg: f64) -> RayDir {
+        let deg = if !(0.0..360.0).contains(&deg) { angle360(deg) } else { deg };
+        let axis = if deg == 0.0 {
+            0
+        } else if deg == 90.0 {
+            1
+        } else if deg == 180.0 {
+            2
+        } else if deg == 270.0 {
+            3
+        } else {
+            4
+        };
+        if axis < 4 {
+            return RayDir { axis, sin: 0.0, cos: 0.0 };
+        }
+        let r = deg_to_rad(deg);
+        RayDir { axis, sin: r.sin(), cos: r.cos() }
+    }
+
+    /// `project_point(deg, dist, cx, cy)` bit for bit.
+    #[inline]
+    fn project(&self, dist: f64, cx: f64, cy: f64) -> (f64, f64) {
+        match self.axis {
+            0 => (cx, cy + dist),
+            1 => (cx + dist, cy),
+            2 => (cx, cy - dist),
+            3 => (cx - dist, cy),
+            _ => (cx + self.sin * dist, cy + self.cos * dist),
+        }
+    }
+}
+
+/// [`dist_point_to_seg_ray`] with the endpoint distances `d1`, `d2` to `(px, py)` and the
+/// prepared direction given.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn seg_ray(
+    x1: f64,
+    y1: f64,
+    x2: f64,
+    y2: f64,
+    d1: f64,
+    d2: f64,
+    px: f64,
+    py: f64,
+    dir: &RayDir,
+) -> f64 {
     let max = if d2 > d1 { d2 } else { d1 };
-    let (px2, py2) = project_point(angle, max * 2.0, px, py);
+    let (px2, py2) = dir.project(max * 2.0, px, py);
     if !segments_cross(x1, y1, x2, y2, px, py, px2, py2) {
         return -1.0;
     }
@@ -711,7 +824,7 @@ impl RangeCache {
 
     /// Computes the cache for arbitrary course values (the domain's `getVal`s).
     pub fn with_headings(poly: &Polygon, osx: f64, osy: f64, headings: &[f64]) -> RangeCache {
-        let dist: Vec<f64> = headings.iter().map(|&h| poly.dist_along_ray(osx, osy, h)).collect();
+        let dist = poly.dist_along_rays(osx, osy, headings);
         let mut min_dist = -1.0;
         let mut max_dist = -1.0;
         for &d in &dist {
@@ -832,5 +945,51 @@ mod tests {
         assert!(bowtie.buffered(1.0, 15.0).is_none());
         assert!(Polygon::parse("0,0:1,1").is_err());
         assert!(Polygon::parse("0,0:1,x:2,2").is_err());
+    }
+
+    /// The batched ray distances are the per-angle ones bit for bit (buffered polygons with
+    /// arcs, axis-aligned edges, vertices on the ray, out-of-range and axis angles).
+    #[test]
+    fn dist_along_rays_is_dist_along_ray() {
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut angles: Vec<f64> = (0..360).map(f64::from).collect();
+        angles.extend([-90.0, 360.0, 450.0, 719.5, 12.25, 359.999, -0.0]);
+        let mut polys = vec![
+            Polygon::parse("pts={0,0:10,0:10,10:0,10}").expect("square"),
+            Polygon::new(&[(0.0, 0.0), (10.0, 10.0), (10.0, 0.0), (0.0, 10.0)]),
+            Polygon::new(&[(0.0, 0.0), (5.0, 1.0)]),
+            Polygon::new(&[(3.0, 4.0)]),
+        ];
+        for _ in 0..6 {
+            let (cx, cy, r) = (next() * 200.0 - 100.0, next() * 200.0 - 100.0, 5.0 + next() * 80.0);
+            let k = 3 + (next() * 6.0) as usize;
+            let pts: Vec<(f64, f64)> = (0..k)
+                .map(|i| {
+                    let a = (i as f64 + 0.3 * next()) * std::f64::consts::TAU / k as f64;
+                    (cx + r * a.cos(), cy + r * a.sin())
+                })
+                .collect();
+            let p = Polygon::new(&pts);
+            polys.push(p.buffered(2.0 + next() * 10.0, 15.0).expect("convex"));
+            polys.push(p);
+        }
+        for p in &polys {
+            let mut points = vec![(0.0, 0.0), (-5.0, 5.0), (10.0, 5.0), (5.0, 0.0)];
+            points.extend((0..p.size()).map(|i| p.vertex(i)));
+            points.extend((0..12).map(|_| (next() * 300.0 - 150.0, next() * 300.0 - 150.0)));
+            for &(x, y) in &points {
+                let batch = p.dist_along_rays(x, y, &angles);
+                for (a, d) in angles.iter().zip(&batch) {
+                    let one = p.dist_along_ray(x, y, *a);
+                    assert_eq!(d.to_bits(), one.to_bits(), "poly {p:?} from ({x},{y}) at {a}");
+                }
+            }
+        }
     }
 }

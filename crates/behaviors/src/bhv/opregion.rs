@@ -271,27 +271,37 @@ impl OpRegionV24 {
         true
     }
 
-    fn poly_label(&self, which: &str) -> String {
-        match which {
-            "core" => format!("core{}", self.core.us()),
-            other => format!("opreg_{other}_{}", self.core.us()),
+    /// `<spec>,label=<label>` of a viewable polygon: `core<us>` or `opreg_<which>_<us>`.
+    fn viewable_spec(&self, p: &Polygon, which: &str) -> String {
+        let us = self.core.us();
+        let mut s = String::with_capacity(32 + p.size() * 16 + us.len());
+        p.write_spec(&mut s, 3);
+        s.push_str(",label=");
+        if which == "core" {
+            s.push_str("core");
+        } else {
+            s.push_str("opreg_");
+            s.push_str(which);
+            s.push('_');
         }
+        s.push_str(us);
+        s
     }
 
     fn post_viewable_polys(&mut self) {
         // Deviation: the viewer hints (colours, sizes) are not rendered into the spec.
         let mut posts = Vec::new();
         if let Some(p) = &self.core_poly {
-            posts.push(format!("{},label={}", p.spec(3), self.poly_label("core")));
+            posts.push(self.viewable_spec(p, "core"));
         }
         if self.save_dist > 0.0 {
             if let Some(p) = &self.save_poly {
-                posts.push(format!("{},label={}", p.spec(3), self.poly_label("save")));
+                posts.push(self.viewable_spec(p, "save"));
             }
         }
         if self.halt_dist > 0.0 {
             if let Some(p) = &self.halt_poly {
-                posts.push(format!("{},label={}", p.spec(3), self.poly_label("halt")));
+                posts.push(self.viewable_spec(p, "halt"));
             }
         }
         for s in posts {
