@@ -204,7 +204,31 @@ fn is_number(s: &str) -> bool {
     digits > 0
 }
 
-/// Splits on `sep` outside `{}` (MOOS `parseStringZ(str, sep, "{")`).
+/// Fails if the braces of `s` are unbalanced (a `}` without its `{`, or an open `{` left),
+/// exactly when `split_outside_braces` fails.
+fn check_braces(s: &str) -> Result<(), NodeRecordError> {
+    let mut depth: i32 = 0;
+    for &c in s.as_bytes() {
+        match c {
+            b'{' => depth += 1,
+            b'}' => {
+                depth -= 1;
+                if depth < 0 {
+                    return Err(NodeRecordError::UnbalancedBraces);
+                }
+            }
+            _ => {}
+        }
+    }
+    if depth != 0 {
+        return Err(NodeRecordError::UnbalancedBraces);
+    }
+    Ok(())
+}
+
+/// Splits on `sep` outside `{}` (MOOS `parseStringZ(str, sep, "{")`); the reference for
+/// the allocation-free split of [`NodeRecord::parse`].
+#[cfg(test)]
 fn split_outside_braces(s: &str, sep: char) -> Result<Vec<&str>, NodeRecordError> {
     let mut out = Vec::new();
     let mut depth: i32 = 0;
@@ -231,6 +255,20 @@ fn split_outside_braces(s: &str, sep: char) -> Result<Vec<&str>, NodeRecordError
     out.push(&s[start..]);
     Ok(out)
 }
+
+/// `str::trim`, with a fast path for the usual field that neither starts nor ends with a
+/// blank: for ASCII bytes `char::is_whitespace` is exactly tab, LF, VT, FF, CR and space.
+#[inline]
+fn trim(s: &str) -> &str {
+    let ws = |b: u8| matches!(b, b'\t' | b'\n' | 0x0b | 0x0c | b'\r' | b' ');
+    match (s.as_bytes().first(), s.as_bytes().last()) {
+        (Some(&f), Some(&l)) if f < 0x80 && l < 0x80 && !ws(f) && !ws(l) => s,
+        _ => s.trim(),
+    }
+}
+
+/// Longest key [`NodeRecord::apply_field`] knows (`THRUST_MODE_REVERSE`).
+const MAX_KEY: usize = 19;
 
 fn strip_braces(v: &str) -> &str {
     let t = v.trim();
@@ -344,17 +382,42 @@ impl NodeRecord {
                 rec.apply_field(i, field, k.trim(), v.trim(), false)?;
             }
         } else {
-            for (i, field) in split_outside_braces(t, ',')?.into_iter().enumerate() {
-                if field.trim().is_empty() {
-                    continue;
+            // As `split_outside_braces(t, ',')` then each field in order, without the
+            // vector: the braces are checked over the whole report first (so an unbalanced
+            // report fails as such whatever its fields), then the fields are cut on commas
+            // outside braces (bytes suffice: '{', '}' and ',' never occur inside a multi-byte
+            // UTF-8 sequence).
+            check_braces(t)?;
+            let b = t.as_bytes();
+            let mut depth: i32 = 0;
+            let mut start = 0;
+            let mut index = 0;
+            for pos in 0..=b.len() {
+                let c = b.get(pos).copied();
+                match c {
+                    Some(b'{') => depth += 1,
+                    Some(b'}') => depth -= 1,
+                    Some(b',') | None if depth == 0 => {
+                        rec.apply_plain_field(index, &t[start..pos])?;
+                        index += 1;
+                        start = pos + 1;
+                    }
+                    _ => {}
                 }
-                let (k, v) = field.split_once('=').ok_or_else(|| {
-                    NodeRecordError::MissingEquals { index: i, field: field.to_string() }
-                })?;
-                rec.apply_field(i, field, k.trim(), v.trim(), true)?;
             }
         }
         Ok(rec)
+    }
+
+    /// One `KEY=value` field of the plain form (field `index` of the report).
+    fn apply_plain_field(&mut self, index: usize, field: &str) -> Result<(), NodeRecordError> {
+        if trim(field).is_empty() {
+            return Ok(());
+        }
+        let Some((k, v)) = field.split_once('=') else {
+            return Err(NodeRecordError::MissingEquals { index, field: field.to_string() });
+        };
+        self.apply_field(index, field, trim(k), trim(v), true)
     }
 
     fn apply_field(
@@ -368,7 +431,16 @@ impl NodeRecord {
         if key.is_empty() {
             return Err(NodeRecordError::EmptyKey { index, field: field.to_string() });
         }
-        let up = key.to_ascii_uppercase();
+        // The key upper-cased (ASCII) on the stack; a longer key matches no known key.
+        let mut buf = [0u8; MAX_KEY];
+        let up: &[u8] = if key.len() <= MAX_KEY {
+            let up = &mut buf[..key.len()];
+            up.copy_from_slice(key.as_bytes());
+            up.make_ascii_uppercase();
+            up
+        } else {
+            b""
+        };
         let num = |v: &str| -> Result<f64, NodeRecordError> {
             if is_number(v) {
                 v.parse::<f64>().map_err(|_| NodeRecordError::BadNumber {
@@ -379,19 +451,19 @@ impl NodeRecord {
                 Err(NodeRecordError::BadNumber { key: key.to_string(), value: v.to_string() })
             }
         };
-        match up.as_str() {
-            "NAME" => self.name = value.to_string(),
-            "TYPE" => self.vtype = value.to_string(),
-            "MODE" => self.mode = value.to_string(),
-            "MODE_AUX" => self.mode_aux = value.to_string(),
-            "ALLSTOP" => self.allstop = value.to_string(),
-            "COLOR" => self.color = value.to_string(),
-            "GROUP" => self.group = value.to_string(),
-            "VSOURCE" => self.vsource = value.to_string(),
-            "LOAD_WARNING" => self.load_warning = value.to_string(),
-            "THRUST_MODE_REVERSE" => self.thrust_mode_reverse = value.eq_ignore_ascii_case("true"),
-            "TRAJECTORY" => self.trajectory = Some(strip_braces(value).to_string()),
-            "INDEX" => {
+        match up {
+            b"NAME" => self.name = value.to_string(),
+            b"TYPE" => self.vtype = value.to_string(),
+            b"MODE" => self.mode = value.to_string(),
+            b"MODE_AUX" => self.mode_aux = value.to_string(),
+            b"ALLSTOP" => self.allstop = value.to_string(),
+            b"COLOR" => self.color = value.to_string(),
+            b"GROUP" => self.group = value.to_string(),
+            b"VSOURCE" => self.vsource = value.to_string(),
+            b"LOAD_WARNING" => self.load_warning = value.to_string(),
+            b"THRUST_MODE_REVERSE" => self.thrust_mode_reverse = value.eq_ignore_ascii_case("true"),
+            b"TRAJECTORY" => self.trajectory = Some(strip_braces(value).to_string()),
+            b"INDEX" => {
                 let v = num(value)
                     .map_err(|_| NodeRecordError::BadIndex { value: value.to_string() })?;
                 if v < 0.0 || !v.is_finite() {
@@ -399,22 +471,22 @@ impl NodeRecord {
                 }
                 self.index = v as u64;
             }
-            "TIME" | "UTC_TIME" => self.time = Some(num(value)?),
-            "X" => self.x = Some(num(value)?),
-            "Y" => self.y = Some(num(value)?),
-            "LAT" => self.lat = Some(num(value)?),
-            "LON" => self.lon = Some(num(value)?),
-            "SPD" | "SPEED" => self.speed = Some(num(value)?),
-            "HDG" | "HEADING" => self.heading = Some(num(value)?),
-            "DEP" | "DEPTH" => self.depth = Some(num(value)?),
-            "LENGTH" | "LEN" => self.length = Some(num(value)?),
-            "BEAM" => self.beam = Some(num(value)?),
-            "YAW" => self.yaw = Some(num(value)?),
-            "ALT" | "ALTITUDE" => self.altitude = Some(num(value)?),
-            "HDG_OG" => self.heading_og = Some(num(value)?),
-            "COG" => self.cog = Some(num(value)?),
-            "SPD_OG" => self.speed_og = Some(num(value)?),
-            "TRANSPARENCY" => self.transparency = Some(num(value)?),
+            b"TIME" | b"UTC_TIME" => self.time = Some(num(value)?),
+            b"X" => self.x = Some(num(value)?),
+            b"Y" => self.y = Some(num(value)?),
+            b"LAT" => self.lat = Some(num(value)?),
+            b"LON" => self.lon = Some(num(value)?),
+            b"SPD" | b"SPEED" => self.speed = Some(num(value)?),
+            b"HDG" | b"HEADING" => self.heading = Some(num(value)?),
+            b"DEP" | b"DEPTH" => self.depth = Some(num(value)?),
+            b"LENGTH" | b"LEN" => self.length = Some(num(value)?),
+            b"BEAM" => self.beam = Some(num(value)?),
+            b"YAW" => self.yaw = Some(num(value)?),
+            b"ALT" | b"ALTITUDE" => self.altitude = Some(num(value)?),
+            b"HDG_OG" => self.heading_og = Some(num(value)?),
+            b"COG" => self.cog = Some(num(value)?),
+            b"SPD_OG" => self.speed_og = Some(num(value)?),
+            b"TRANSPARENCY" => self.transparency = Some(num(value)?),
             _ => {
                 // The braced form of the original drops unknown keys; the plain form keeps
                 // them as properties (key as written).
@@ -509,5 +581,53 @@ impl NodeRecord {
             "wamv" | "smr" => Some(6.0),
             _ => None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The parse as first written (split into a vector, `str::trim`), the reference.
+    fn parse_plain_reference(t: &str) -> Result<NodeRecord, NodeRecordError> {
+        let mut rec = NodeRecord::default();
+        for (i, field) in split_outside_braces(t, ',')?.into_iter().enumerate() {
+            if field.trim().is_empty() {
+                continue;
+            }
+            let (k, v) = field.split_once('=').ok_or_else(|| NodeRecordError::MissingEquals {
+                index: i,
+                field: field.to_string(),
+            })?;
+            rec.apply_field(i, field, k.trim(), v.trim(), true)?;
+        }
+        Ok(rec)
+    }
+
+    #[test]
+    fn parse_matches_reference_split() {
+        let cases = [
+            "NAME=abe,X=1.5,Y=-2,SPD=1.2,HDG=90,TYPE=kayak,LENGTH=3,TIME=12.25",
+            "name=abe , x = 1 ,y=2,,spd=0,hdg=3,  Foo = bar ,\tTYPE=heron\u{0b}",
+            "NAME=\u{a0}é,X=1,Y=2,TRAJECTORY={1,2:3,4},MODE={a,b},Z=ü",
+            "NAME=a,X=1,,,Y=2,",
+            "NAME=a,X=1,Y",
+            "NAME=a,=3",
+            "NAME=a,X=abc",
+            "NAME=a,INDEX=-1",
+            "NAME=a,TRAJECTORY={1,2",
+            "NAME=a},X={1",
+            "NAME=a,X=1}{",
+            "NAME=a,X=1,Y=2,SOME_VERY_LONG_PROPERTY_KEY=7,thrust_mode_reverse=TRUE",
+            "NAME=a,X=1,\u{3000}Y=2\u{3000},\u{85}SPD=1",
+        ];
+        for c in cases {
+            let t = c.trim();
+            assert_eq!(NodeRecord::parse(c), parse_plain_reference(t), "{c:?}");
+        }
+        assert!(NodeRecord::parse("NAME=a,X=1,Y").is_err());
+        let r = NodeRecord::parse("name=abe, x = 1 ,Foo= bar").expect("parses");
+        assert_eq!((r.name.as_str(), r.x), ("abe", Some(1.0)));
+        assert_eq!(r.properties.get("Foo").map(String::as_str), Some("bar"));
     }
 }
