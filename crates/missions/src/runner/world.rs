@@ -28,8 +28,8 @@ use super::policy::{registry_for, Policy};
 use super::{MissionResult, RunError, Trajectory, VehicleResult};
 use crate::cbf::{CbfConfig, CbfFilter, ControlInput, EgoState, OtherVehicle};
 use crate::collision::{CollisionConfig, CollisionDetector, ContinuousCpa, Rank};
-use crate::comms::{CommsConfig, NodeComms};
-use crate::contact_mgr::{ContactMgr, ContactMgrConfig};
+use crate::comms::{CommsConfig, CommsError, NodeComms};
+use crate::contact_mgr::{ContactMgr, ContactMgrConfig, ContactMgrError};
 use crate::geodesy::Geodesy;
 use crate::node_reporter::{NodeReporter, ReporterConfig};
 use crate::pid::{PidConfig, PidEngine};
@@ -425,12 +425,18 @@ pub(crate) fn run(
                 v.refresh_regs();
                 route_helm(v, &out, t)?;
                 if v.reporter.iterate_into(t, &mut buf).is_some() {
+                    // One parse for the three consumers of the same text (their
+                    // handle_node_report is this parse then handle_node_record; a report
+                    // that does not parse fails as comms, the first of them, reports it).
+                    let rec = NodeRecord::parse(&buf)
+                        .map_err(|e| RunError::Model(CommsError::from(e).to_string()))?;
                     comms
-                        .handle_node_report(&buf, t)
+                        .handle_node_record(rec.clone(), t)
                         .map_err(|e| RunError::Model(e.to_string()))?;
-                    ucd.handle_node_report(&buf).map_err(|e| RunError::Model(e.to_string()))?;
+                    ucd.handle_node_record(rec.clone())
+                        .map_err(|e| RunError::Model(e.to_string()))?;
                     rescue_mgr
-                        .handle_node_report(&buf)
+                        .handle_node_record(rec)
                         .map_err(|e| RunError::Model(e.to_string()))?;
                     if keep_trajectories || v.rescue {
                         let (x, y) = v.last_xy;
@@ -464,11 +470,14 @@ pub(crate) fn run(
                 let Some(dest) = p.var.strip_prefix("NODE_REPORT_") else { continue };
                 let Some(report) = p.as_str() else { continue };
                 let Some(v) = vehicles.iter_mut().find(|v| v.upper == dest) else { continue };
-                v.cm.handle_node_report(report).map_err(|e| RunError::Model(e.to_string()))?;
-                if let Ok(rec) = NodeRecord::parse(report) {
-                    if let (Some(x), Some(y)) = (rec.x, rec.y) {
-                        v.contacts.insert(rec.name.clone(), (x, y));
-                    }
+                // One parse for the contact manager and the sensor's contact positions (was
+                // the manager's handle_node_report, i.e. this parse, then a second parse).
+                let rec = NodeRecord::parse(report)
+                    .map_err(|e| RunError::Model(ContactMgrError::from(e).to_string()))?;
+                let (name, xy) = (rec.name.clone(), (rec.x, rec.y));
+                v.cm.handle_node_record(rec).map_err(|e| RunError::Model(e.to_string()))?;
+                if let (Some(x), Some(y)) = xy {
+                    v.contacts.insert(name, (x, y));
                 }
                 v.deliver("NODE_REPORT", Value::String(report.to_string()), t);
             }
