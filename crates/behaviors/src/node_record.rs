@@ -205,12 +205,16 @@ fn is_number(s: &str) -> bool {
 }
 
 /// Fails if the braces of `s` are unbalanced (a `}` without its `{`, or an open `{` left),
-/// exactly when `split_outside_braces` fails.
-fn check_braces(s: &str) -> Result<(), NodeRecordError> {
+/// exactly when `split_outside_braces` fails; else whether `s` has any brace.
+fn check_braces(s: &str) -> Result<bool, NodeRecordError> {
     let mut depth: i32 = 0;
+    let mut any = false;
     for &c in s.as_bytes() {
         match c {
-            b'{' => depth += 1,
+            b'{' => {
+                depth += 1;
+                any = true;
+            }
             b'}' => {
                 depth -= 1;
                 if depth < 0 {
@@ -223,7 +227,7 @@ fn check_braces(s: &str) -> Result<(), NodeRecordError> {
     if depth != 0 {
         return Err(NodeRecordError::UnbalancedBraces);
     }
-    Ok(())
+    Ok(any)
 }
 
 /// Splits on `sep` outside `{}` (MOOS `parseStringZ(str, sep, "{")`); the reference for
@@ -387,7 +391,13 @@ impl NodeRecord {
             // report fails as such whatever its fields), then the fields are cut on commas
             // outside braces (bytes suffice: '{', '}' and ',' never occur inside a multi-byte
             // UTF-8 sequence).
-            check_braces(t)?;
+            if !check_braces(t)? {
+                // No braces at all: every comma separates.
+                for (index, field) in t.split(',').enumerate() {
+                    rec.apply_plain_field(index, field)?;
+                }
+                return Ok(rec);
+            }
             let b = t.as_bytes();
             let mut depth: i32 = 0;
             let mut start = 0;

@@ -215,6 +215,8 @@ pub struct Helm {
     /// A behavior died: recompute on the next iteration.
     dirty_next: bool,
     out: Vec<Posting>,
+    /// The IVPHELM_SUMMARY `ivpdomain` value, `"<domain spec>"` (the domain never changes).
+    ivpdomain: String,
 }
 
 impl std::fmt::Debug for Helm {
@@ -239,7 +241,9 @@ impl Helm {
         };
         let has_control = cfg.start_engaged && status != HelmStatus::Malconfig;
         let hold_seen = vec![false; cfg.hold_on_apps.len()];
+        let ivpdomain = format!("\"{}\"", cfg.domain.to_moos_string());
         Helm {
+            ivpdomain,
             problem: IvPProblem::with_helm_domain(cfg.domain.clone()),
             cfg,
             set,
@@ -1295,7 +1299,7 @@ impl Helm {
         f.push(("disabled_bhvs".into(), short(&r.disabled)));
         f.push(("idle_bhvs".into(), short(&r.idle)));
         f.push(("completed_bhvs".into(), short(&r.completed)));
-        f.push(("ivpdomain".into(), format!("\"{}\"", self.cfg.domain.to_moos_string())));
+        f.push(("ivpdomain".into(), self.ivpdomain.clone()));
         let halt = if r.halt_msg.is_empty() { "none".to_string() } else { r.halt_msg.clone() };
         f.push(("halt_msg".into(), halt));
         f
@@ -1321,24 +1325,26 @@ impl Helm {
         }
         self.prev_summary = Some(fields);
         self.notify("IVPHELM_SUMMARY", parts.join(","), "");
-        let r = self.report.clone();
+        // The report is lent out (not cloned) while the postings are made.
+        let r = std::mem::take(&mut self.report);
         self.notify("IVPHELM_IPF_CNT", r.ofnum as f64, "");
         self.notify("IVPHELM_TOTAL_PCS_FORMED", r.total_pcs_formed as f64, "");
         self.notify("IVPHELM_TOTAL_PCS_CACHED", 0.0, "");
+        let active = r.active.iter().map(|(n, _, _)| n.as_str()).collect::<Vec<_>>().join(",");
         let lists = [
-            ("IVPHELM_BHV_ACTIVE", r.active.iter().map(|(n, _, _)| n.clone()).collect::<Vec<_>>()),
-            ("IVPHELM_BHV_RUNNING", r.running.clone()),
-            ("IVPHELM_BHV_IDLE", r.idle.clone()),
-            ("IVPHELM_BHV_DISABLED", r.disabled.clone()),
+            ("IVPHELM_BHV_ACTIVE", active, r.active.len()),
+            ("IVPHELM_BHV_RUNNING", r.running.join(","), r.running.len()),
+            ("IVPHELM_BHV_IDLE", r.idle.join(","), r.idle.len()),
+            ("IVPHELM_BHV_DISABLED", r.disabled.join(","), r.disabled.len()),
         ];
-        for (i, (var, names)) in lists.into_iter().enumerate() {
-            let s = names.join(",");
+        for (i, (var, s, len)) in lists.into_iter().enumerate() {
             if self.lists[i] != s {
                 self.notify(var, s.clone(), "");
-                self.notify(&format!("{var}_CNT"), names.len() as f64, "");
+                self.notify(&format!("{var}_CNT"), len as f64, "");
                 self.lists[i] = s;
             }
         }
+        self.report = r;
     }
 }
 
