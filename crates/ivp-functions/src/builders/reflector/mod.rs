@@ -511,8 +511,7 @@ impl Reflector {
         let dom = &self.domain;
         let dim = dom.size();
         let total = tiles as usize;
-        let tables: Vec<Vec<f64>> =
-            (0..dim).map(|d| (0..dom.points(d)).map(|j| dom.val(d, j)).collect()).collect();
+        let tables = value_tables(dom);
         let mut reg = Regressor::new(aof, tables, self.degree, self.params.strict_range);
         let mut boxes = Vec::with_capacity(total);
         let (e, n) = (&edge[..], &points[..]);
@@ -547,8 +546,7 @@ impl Reflector {
         let order = self.disjoint_regions()?;
         let dom = &self.domain;
         let dim = dom.size();
-        let tables: Vec<Vec<f64>> =
-            (0..dim).map(|d| (0..dom.points(d)).map(|j| dom.val(d, j)).collect()).collect();
+        let tables = value_tables(dom);
         let mut reg = Regressor::new(aof, tables, self.degree, self.params.strict_range);
         let (e, n, t) = (&edge[..], &points[..], tiles as usize);
         let (boxes, mm) = match dim {
@@ -638,8 +636,7 @@ impl Reflector {
         // Stage 3: regression of every piece (errors into the queue if smart refinement).
         let smart = p.smart_amount > 0 || p.smart_percent > 0;
         let mut pq = PQueue::new(if smart { p.queue_levels } else { 0 });
-        let tables: Vec<Vec<f64>> =
-            (0..dim).map(|d| (0..dom.points(d)).map(|j| dom.val(d, j)).collect()).collect();
+        let tables = value_tables(dom);
         let mut reg = Regressor::new(aof, tables, self.degree, p.strict_range);
         let wtc = pcs.wtc;
         for i in 0..pcs.len() {
@@ -967,6 +964,19 @@ fn plateau_pieces<const D: usize, A: Aof + ?Sized>(
         fit(&b.0, &b.1, plat);
     }
     (boxes, mm)
+}
+
+/// Native value of every index, per dimension: `low + delta * j`, as
+/// [`IvPDomain::val`] computes it (same operations, so the same bits), without a checked
+/// look-up per index.
+fn value_tables(dom: &IvPDomain) -> Vec<Vec<f64>> {
+    dom.vars()
+        .iter()
+        .map(|v| {
+            let (low, delta) = (v.low(), v.delta());
+            (0..v.points()).map(|j| low + delta * f64::from(j)).collect()
+        })
+        .collect()
 }
 
 /// Stage 1 layout (see [`Reflector::uniform_layout`]).
