@@ -349,6 +349,24 @@ impl CpaQuery for HeadingTables<'_> {
     }
 }
 
+/// The heading-dependent CPA terms of one truncated heading ([`CpaEngine::cpa_terms`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CpaTerms((f64, f64, f64));
+
+/// The CPA terms of every heading index, from the engine's built tables
+/// ([`CpaEngine::terms_table`]).
+#[derive(Debug, Clone, Copy)]
+pub struct CpaTermsTable<'a>(&'a EvalTabs);
+
+impl CpaTermsTable<'_> {
+    /// The terms of heading index `ix` (`0..360`, else None): [`CpaEngine::cpa_terms`]'s.
+    #[inline(always)]
+    pub fn get(&self, ix: usize) -> Option<CpaTerms> {
+        let k1 = *self.0.k1.get(ix)?;
+        Some(CpaTerms((k1, self.0.k2[ix], self.0.vthresh[ix])))
+    }
+}
+
 /// The CPA engine for one (contact, ownship position) pair.
 ///
 /// Positions in metres (x east, y north), headings in degrees (0 = north,
@@ -726,7 +744,32 @@ impl CpaEngine {
 
     #[inline(always)]
     fn eval_cpa_at_g<T: Tabs>(&self, t: &T, ix: usize, osv: f64, tol: f64) -> f64 {
-        let (c_k1, c_k2, vthresh) = t.eval(ix);
+        self.eval_cpa_terms(t.eval(ix), osv, tol)
+    }
+
+    /// The heading-dependent CPA terms `(k1, k2, vthresh)` of a truncated heading, for
+    /// [`Self::eval_cpa_with`] (read once for many speeds of one course).
+    #[inline(always)]
+    pub fn cpa_terms(&self, h: HeadingIx) -> CpaTerms {
+        CpaTerms(self.eval_terms(h.0))
+    }
+
+    /// The CPA terms of every heading index (the tables built now if they are not yet).
+    pub fn terms_table(&self) -> CpaTermsTable<'_> {
+        let _ = self.caches.use_tables.set(());
+        CpaTermsTable(self.eval_tabs())
+    }
+
+    /// [`Self::eval_cpa_h`] from the terms of its heading ([`Self::cpa_terms`]): the same
+    /// value, bit for bit.
+    #[inline(always)]
+    pub fn eval_cpa_with(&self, terms: CpaTerms, osv: f64, tol: f64) -> f64 {
+        self.eval_cpa_terms(terms.0, osv, tol)
+    }
+
+    #[inline(always)]
+    fn eval_cpa_terms(&self, terms: (f64, f64, f64), osv: f64, tol: f64) -> f64 {
+        let (c_k1, c_k2, vthresh) = terms;
         if self.cn_to_os_closing {
             if osv > self.cn_to_os_spd && osv >= vthresh {
                 return self.stat_range;

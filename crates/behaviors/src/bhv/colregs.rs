@@ -37,7 +37,7 @@ use crate::behavior::{
     parse_f64, parse_flag_bool, Behavior, BehaviorCore, HelmContext, ParamError,
 };
 use crate::contact_state::ContactState;
-use crate::cpa::{CpaEngine, CpaQuery, HeadingIx, HeadingTables};
+use crate::cpa::{CpaEngine, CpaQuery, CpaTerms, CpaTermsTable, HeadingIx, HeadingTables};
 use crate::geom::{
     abs_rel_bearing, angle360, perp_line_int_pt, project_point, rel_ang, rel_bearing,
     speed_in_heading,
@@ -113,6 +113,106 @@ impl Aof for AofCpa<'_> {
         let d = self.engine.eval_cpa_h(h, native[self.vars.spd], self.tol);
         cpa_metric(d, self.collision, self.all_clear)
     }
+
+    /// Along the speed: the course's CPA terms read once (same values as `eval`).
+    fn eval_line(
+        &self,
+        index: &[i32],
+        native: &[f64],
+        d: usize,
+        line_index: &[i32],
+        line_native: &[f64],
+        out: &mut [f64],
+    ) {
+        if d != self.vars.spd || d == self.vars.crs {
+            return eval_each(self, index, native, d, line_index, line_native, out);
+        }
+        let terms = self.engine.cpa_terms(HeadingIx::of(native[self.vars.crs]));
+        for (o, &spd) in out.iter_mut().zip(line_native) {
+            let d = self.engine.eval_cpa_with(terms, spd, self.tol);
+            *o = cpa_metric(d, self.collision, self.all_clear);
+        }
+    }
+}
+
+/// [`AofCpa`] sampled by the reflector over an integer-degree course grid (`low` 0, `delta`
+/// 1, at most 360 points: course index `j` is native `j`, whose truncated heading is `j`).
+/// The reflector hands `native[crs] = dom.val(crs, index[crs])`, so the CPA terms are read by
+/// the course index, without truncating the course per sample: `AofCpa::eval`'s values, bit
+/// for bit. Indices outside `0..360` go to the AOF.
+struct CpaOnGrid<'a> {
+    aof: AofCpa<'a>,
+    table: CpaTermsTable<'a>,
+}
+
+impl CpaOnGrid<'_> {
+    /// True if course index `j` of `dom` is native `j` for every `j`.
+    fn fits(dom: &IvPDomain, crs: usize) -> bool {
+        dom.low(crs) == 0.0 && dom.delta(crs) == 1.0 && dom.points(crs) <= 360
+    }
+
+    #[inline(always)]
+    fn terms(&self, index: &[i32]) -> Option<CpaTerms> {
+        let j = usize::try_from(*index.get(self.aof.vars.crs)?).ok()?;
+        self.table.get(j)
+    }
+
+    #[inline(always)]
+    fn value(&self, t: CpaTerms, spd: f64) -> f64 {
+        let a = &self.aof;
+        cpa_metric(a.engine.eval_cpa_with(t, spd, a.tol), a.collision, a.all_clear)
+    }
+}
+
+impl Aof for CpaOnGrid<'_> {
+    #[inline]
+    fn eval(&self, index: &[i32], native: &[f64]) -> f64 {
+        match self.terms(index) {
+            Some(t) => self.value(t, native[self.aof.vars.spd]),
+            None => self.aof.eval(index, native),
+        }
+    }
+
+    /// Along the speed: the course's terms read once.
+    fn eval_line(
+        &self,
+        index: &[i32],
+        native: &[f64],
+        d: usize,
+        line_index: &[i32],
+        line_native: &[f64],
+        out: &mut [f64],
+    ) {
+        let v = self.aof.vars;
+        match self.terms(index) {
+            Some(t) if d == v.spd && d != v.crs => {
+                for (o, &spd) in out.iter_mut().zip(line_native) {
+                    *o = self.value(t, spd);
+                }
+            }
+            _ => self.aof.eval_line(index, native, d, line_index, line_native, out),
+        }
+    }
+}
+
+/// [`Aof::eval_line`] point by point (its default), for the lines an override does not
+/// handle.
+fn eval_each<A: Aof + ?Sized>(
+    aof: &A,
+    index: &[i32],
+    native: &[f64],
+    d: usize,
+    line_index: &[i32],
+    line_native: &[f64],
+    out: &mut [f64],
+) {
+    let (mut idx, mut nat) = (index.to_vec(), native.to_vec());
+    for ((o, &k), &v) in out.iter_mut().zip(line_index).zip(line_native) {
+        if let (Some(i), Some(x)) = (idx.get_mut(d), nat.get_mut(d)) {
+            (*i, *x) = (k, v);
+        }
+        *o = aof.eval(&idx, &nat);
+    }
 }
 
 /// AOF_R14 (head-on): zero for candidates that cross the contact's bow from its port side or
@@ -186,17 +286,22 @@ impl<'a> AofR14<'a> {
 impl Aof for AofR14<'_> {
     #[inline]
     fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
-        self.eval_q(&self.engine, native)
+        let crs = native[self.vars.crs];
+        self.eval_q(&self.engine, HeadingIx::of(crs), crs, native[self.vars.spd])
     }
 }
 
 impl QueryAof for AofR14<'_> {
     #[inline(always)]
-    fn eval_q<Q: CpaQuery>(&self, q: &Q, native: &[f64]) -> f64 {
+    fn vars(&self) -> CrsSpd {
+        self.vars
+    }
+
+    #[inline(always)]
+    fn eval_q<Q: CpaQuery>(&self, q: &Q, h: HeadingIx, _crs: f64, spd: f64) -> f64 {
         if self.on_contact {
             return 0.0;
         }
-        let (h, spd) = (HeadingIx::of(native[self.vars.crs]), native[self.vars.spd]);
         if self.os_port_of_cn && q.crosses_bow(h, spd) {
             return 0.0;
         }
@@ -240,14 +345,19 @@ pub struct AofR13<'a> {
 impl Aof for AofR13<'_> {
     #[inline]
     fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
-        self.eval_q(&self.engine, native)
+        let crs = native[self.vars.crs];
+        self.eval_q(&self.engine, HeadingIx::of(crs), crs, native[self.vars.spd])
     }
 }
 
 impl QueryAof for AofR13<'_> {
     #[inline(always)]
-    fn eval_q<Q: CpaQuery>(&self, q: &Q, native: &[f64]) -> f64 {
-        let (h, spd) = (HeadingIx::of(native[self.vars.crs]), native[self.vars.spd]);
+    fn vars(&self) -> CrsSpd {
+        self.vars
+    }
+
+    #[inline(always)]
+    fn eval_q<Q: CpaQuery>(&self, q: &Q, h: HeadingIx, _crs: f64, spd: f64) -> f64 {
         let d = q.eval_cpa(h, spd, self.tol);
         let (c, a) = (self.collision, self.all_clear);
         if d < c {
@@ -305,15 +415,19 @@ pub struct AofR16<'a> {
 impl Aof for AofR16<'_> {
     #[inline]
     fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
-        self.eval_q(&self.engine, native)
+        let crs = native[self.vars.crs];
+        self.eval_q(&self.engine, HeadingIx::of(crs), crs, native[self.vars.spd])
     }
 }
 
 impl QueryAof for AofR16<'_> {
     #[inline(always)]
-    fn eval_q<Q: CpaQuery>(&self, q: &Q, native: &[f64]) -> f64 {
-        let (crs, spd) = (native[self.vars.crs], native[self.vars.spd]);
-        let h = HeadingIx::of(crs);
+    fn vars(&self) -> CrsSpd {
+        self.vars
+    }
+
+    #[inline(always)]
+    fn eval_q<Q: CpaQuery>(&self, q: &Q, h: HeadingIx, crs: f64, spd: f64) -> f64 {
         if self.pass_to_stern {
             if q.crosses_bow(h, spd) {
                 return 0.0;
@@ -335,7 +449,10 @@ impl QueryAof for AofR16<'_> {
 /// An AOF written against [`CpaQuery`], so that it can read its engine's lazy tables (its
 /// [`Aof`] implementation) or the built ones ([`Tabled`]).
 trait QueryAof {
-    fn eval_q<Q: CpaQuery>(&self, q: &Q, native: &[f64]) -> f64;
+    /// The value at course `crs` (truncated: `h`) and speed `spd`.
+    fn eval_q<Q: CpaQuery>(&self, q: &Q, h: HeadingIx, crs: f64, spd: f64) -> f64;
+    /// Where the course and speed are in the domain.
+    fn vars(&self) -> CrsSpd;
 }
 
 /// A [`QueryAof`] evaluated on the built tables of its engine ([`CpaEngine::tables`]): the
@@ -348,7 +465,30 @@ struct Tabled<'a, T> {
 impl<T: QueryAof> Aof for Tabled<'_, T> {
     #[inline]
     fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
-        self.aof.eval_q(&self.tabs, native)
+        let v = self.aof.vars();
+        let crs = native[v.crs];
+        self.aof.eval_q(&self.tabs, HeadingIx::of(crs), crs, native[v.spd])
+    }
+
+    /// Along the speed: the course truncated once (same values as `eval`).
+    fn eval_line(
+        &self,
+        index: &[i32],
+        native: &[f64],
+        d: usize,
+        line_index: &[i32],
+        line_native: &[f64],
+        out: &mut [f64],
+    ) {
+        let v = self.aof.vars();
+        if d != v.spd || d == v.crs {
+            return eval_each(self, index, native, d, line_index, line_native, out);
+        }
+        let crs = native[v.crs];
+        let h = HeadingIx::of(crs);
+        for (o, &spd) in out.iter_mut().zip(line_native) {
+            *o = self.aof.eval_q(&self.tabs, h, crs, spd);
+        }
     }
 }
 
@@ -1356,6 +1496,7 @@ impl AvdColregsV22 {
         };
         let port_ok = self.pts_port_turns_ok;
         let cpa_like = matches!(mode, "cpa" | "standon" | "standon_ot");
+        let on_grid = CpaOnGrid::fits(&self.core.domain, vars.crs);
         let plateaus = if self.use_refinery && cpa_like {
             let cn = self.base.cn;
             let inp = RefineryInput {
@@ -1414,6 +1555,10 @@ impl AvdColregsV22 {
                 }
                 let res = match bad {
                     Some(e) => Err(e),
+                    None if on_grid => {
+                        let grid = CpaOnGrid { aof, table: engine.terms_table() };
+                        build_memo(refl, &grid, points1, cells, memo)
+                    }
                     None => build_memo(refl, &aof, points1, cells, memo),
                 };
                 refl.params_mut().clear_plateaus_and_basins();
@@ -1710,6 +1855,81 @@ mod tests {
         assert_eq!(cpa_metric(9.99, 10.0, 13.0), 0.0);
         assert_eq!(cpa_metric(13.01, 10.0, 13.0), 100.0);
         assert_eq!(cpa_metric(10.0, 10.0, 10.0), 0.0);
+    }
+
+    /// `eval_line` along the speed gives `eval`'s bits at every point, for every AOF, in
+    /// geometries all around, also with the course second in the domain.
+    #[test]
+    fn eval_line_matches_eval() {
+        let speeds: Vec<f64> = (0..31).map(|j| f64::from(j) * 0.1).collect();
+        let idx: Vec<i32> = (0..31).collect();
+        // Course lines (grid index j at native j, as course:0:359:360) and speed lines.
+        let courses: Vec<f64> = (0..31).map(f64::from).collect();
+        let mut out = vec![0.0; 31];
+        // `aof`'s eval_line and eval against `reference`'s eval.
+        let check2 =
+            |aof: &dyn Aof, reference: &dyn Aof, vars: CrsSpd, out: &mut [f64], what: &str| {
+                for c in (0..360).step_by(7) {
+                    let crs = f64::from(c);
+                    let (mut ix, mut nat) = ([0i32; 2], [0.0f64; 2]);
+                    (ix[vars.crs], nat[vars.crs]) = (c, crs);
+                    for d in 0..2 {
+                        let line = if d == vars.crs { &courses } else { &speeds };
+                        aof.eval_line(&ix, &nat, d, &idx, line, out);
+                        for (k, &o) in out.iter().enumerate() {
+                            let (mut pi, mut pn) = (ix, nat);
+                            (pi[d], pn[d]) = (idx[k], line[k]);
+                            let want = reference.eval(&pi, &pn);
+                            assert_eq!(o.to_bits(), want.to_bits(), "{what} crs {c} dim {d} k {k}");
+                            let single = aof.eval(&pi, &pn);
+                            assert_eq!(
+                                single.to_bits(),
+                                want.to_bits(),
+                                "{what} crs {c} dim {d} k {k}"
+                            );
+                        }
+                    }
+                }
+            };
+        let check = |aof: &dyn Aof, vars: CrsSpd, out: &mut [f64], what: &str| {
+            check2(aof, aof, vars, out, what)
+        };
+        for k in 0..24 {
+            let kf = f64::from(k);
+            let ang = (kf * 41.0).to_radians();
+            let (cnx, cny) = (25.0 * ang.sin(), 25.0 * ang.cos());
+            let e = CpaEngine::new(cnx, cny, (kf * 67.0) % 360.0, f64::from(k % 4) * 0.6, 0.0, 0.0);
+            e.use_tables();
+            for vars in [CrsSpd { crs: 0, spd: 1 }, CrsSpd { crs: 1, spd: 0 }] {
+                // All-clear beyond the range: few values saturate at 100.
+                let (c, a) = (8.0, 40.0);
+                let cpa = AofCpa { engine: &e, tol: 120.0, collision: c, all_clear: a, vars };
+                check(&cpa, vars, &mut out, "cpa");
+                // Course grid index j has native value j (course:0:359:360).
+                let grid = CpaOnGrid { aof: cpa, table: e.terms_table() };
+                check2(&grid, &cpa, vars, &mut out, "cpa grid");
+                let r14 = AofR14::new(&e, 0.0, 0.0, 60.0, c, a, vars);
+                check(&Tabled { aof: &r14, tabs: e.tables() }, vars, &mut out, "r14");
+                for side in [PassingSide::Port, PassingSide::Starboard, PassingSide::None] {
+                    let tol = 60.0;
+                    let r13 = AofR13 { engine: &e, tol, collision: c, all_clear: a, side, vars };
+                    check(&Tabled { aof: &r13, tabs: e.tables() }, vars, &mut out, "r13");
+                }
+                for (pass_to_stern, port_turns_ok) in [(true, true), (true, false), (false, true)] {
+                    let r16 = AofR16 {
+                        engine: &e,
+                        tol: 120.0,
+                        collision: c,
+                        all_clear: a,
+                        osh: kf * 13.0,
+                        pass_to_stern,
+                        port_turns_ok,
+                        vars,
+                    };
+                    check(&Tabled { aof: &r16, tabs: e.tables() }, vars, &mut out, "r16");
+                }
+            }
+        }
     }
 
     #[test]
