@@ -22,10 +22,82 @@ pub fn double_to_string_x(value: f64, digits: usize) -> String {
     s
 }
 
+/// Appends `format!("{value:.digits$}")` to `out`, the same text: for finite values below
+/// 1e15 and up to 9 digits computed exactly from the binary value (round half to even, as
+/// the standard formatter), else by the standard formatter.
+pub fn push_fixed(out: &mut String, value: f64, digits: usize) {
+    if digits > 9 || !value.is_finite() || value.abs() >= 1e15 {
+        let _ = write!(out, "{value:.digits$}");
+        return;
+    }
+    let bits = value.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i32;
+    let frac = bits & ((1u64 << 52) - 1);
+    let (m, e) = if exp == 0 { (frac, -1074) } else { (frac | (1u64 << 52), exp - 1075) };
+    let p64 = 10u64.pow(digits as u32);
+    let p = u128::from(p64);
+    // value * 10^digits = m * p * 2^e exactly; m * p < 2^53 * 10^9 < 2^84.
+    let n = u128::from(m) * p;
+    let q = if e >= 0 {
+        // An integer below 1e15: n << e < 1e24.
+        n << e
+    } else {
+        let sh = e.unsigned_abs();
+        if sh >= 128 {
+            0 // n < 2^84 <= half of 2^sh: rounds down
+        } else {
+            let q = n >> sh;
+            let r = n & ((1u128 << sh) - 1);
+            let half = 1u128 << (sh - 1);
+            if r > half || (r == half && q & 1 == 1) {
+                q + 1
+            } else {
+                q
+            }
+        }
+    };
+    if bits >> 63 != 0 {
+        out.push('-');
+    }
+    // Integer and fraction digits in u64 (int < 1e15 + 1, fr < 10^9).
+    let (int, fr) = match u64::try_from(q) {
+        Ok(q) => (q / p64, q % p64),
+        Err(_) => ((q / p) as u64, (q % p) as u64),
+    };
+    let mut buf = [0u8; 40];
+    let mut i = buf.len();
+    let mut x = int;
+    loop {
+        i -= 1;
+        buf[i] = b'0' + (x % 10) as u8;
+        x /= 10;
+        if x == 0 {
+            break;
+        }
+    }
+    push_ascii(out, &buf[i..]);
+    if digits > 0 {
+        let mut f = [b'0'; 10];
+        let mut x = fr;
+        for k in (0..digits).rev() {
+            f[k] = b'0' + (x % 10) as u8;
+            x /= 10;
+        }
+        out.push('.');
+        push_ascii(out, &f[..digits]);
+    }
+}
+
+fn push_ascii(out: &mut String, digits: &[u8]) {
+    for &b in digits {
+        out.push(char::from(b));
+    }
+}
+
 /// Appends [`double_to_string_x`] of `value` to `out` (no intermediate allocation).
 pub fn push_double_x(out: &mut String, value: f64, digits: usize) {
     let start = out.len();
-    let _ = write!(out, "{value:.digits$}");
+    push_fixed(out, value, digits);
     if digits > 0 && out[start..].contains('.') {
         while out.ends_with('0') {
             out.pop();
@@ -612,6 +684,65 @@ mod tests {
             rec.apply_field(i, field, k.trim(), v.trim(), true)?;
         }
         Ok(rec)
+    }
+
+    #[test]
+    fn push_fixed_is_the_standard_format() {
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.125,
+            0.375,
+            2.5,
+            1.5,
+            0.5,
+            -0.5,
+            0.045,
+            1.005,
+            -1.125,
+            47.594,
+            1.2,
+            999.995,
+            0.0049999,
+            5e-324,
+            -5e-324,
+            1e-300,
+            9.999999999e14,
+            -9.999999999e14,
+            1e15,
+            1e300,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            123_456_789.123_456_78,
+        ];
+        // Exact ties at every digit count, and random values over all magnitudes.
+        for k in 0..200 {
+            values.push((2 * k + 1) as f64 / 8.0);
+            values.push(-((2 * k + 1) as f64) / 1024.0);
+        }
+        for _ in 0..4000 {
+            let v = f64::from_bits(next());
+            if v.is_finite() {
+                values.push(v);
+            }
+            let small = (next() >> 11) as f64 / (1u64 << 53) as f64;
+            values.push((small - 0.5) * 10f64.powi((next() % 30) as i32 - 12));
+        }
+        for &v in &values {
+            for d in 0..=11 {
+                let mut s = String::new();
+                push_fixed(&mut s, v, d);
+                assert_eq!(s, format!("{v:.d$}"), "{v:e} with {d} digits");
+            }
+        }
     }
 
     #[test]

@@ -15,6 +15,7 @@ use crate::geom::{
     angle360, angle_diff, deg_to_rad, dist_point_to_point, dist_point_to_seg, port_turn,
     project_point, rel_ang,
 };
+use crate::node_record::push_fixed;
 use thiserror::Error;
 
 /// A polygon specification could not be parsed.
@@ -512,13 +513,14 @@ impl Polygon {
 
     /// Appends [`Self::spec`] to `out` (no per-vertex temporaries).
     pub fn write_spec(&self, out: &mut String, precision: usize) {
-        use std::fmt::Write as _;
         out.push_str("pts={");
         for (i, (x, y)) in self.vx.iter().zip(&self.vy).enumerate() {
             if i > 0 {
                 out.push(':');
             }
-            let _ = write!(out, "{x:.precision$},{y:.precision$}");
+            push_fixed(out, *x, precision);
+            out.push(',');
+            push_fixed(out, *y, precision);
         }
         out.push('}');
     }

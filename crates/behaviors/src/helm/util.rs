@@ -44,7 +44,9 @@ pub fn parse_bool(current: bool, text: &str) -> Option<bool> {
 
 /// MOOS `doubleToString(v, digits)`: printf `%.<digits>f`.
 pub fn fixed(v: f64, digits: usize) -> String {
-    format!("{v:.digits$}")
+    let mut s = String::with_capacity(24);
+    crate::node_record::push_fixed(&mut s, v, digits);
+    s
 }
 
 /// MOOS `doubleToStringX(v, digits)`: fixed, then trailing zeros and `.` removed, `-0` -> `0`.
