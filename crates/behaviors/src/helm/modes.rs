@@ -113,8 +113,7 @@ impl ModeSet {
         self.scratch.set_now(info.now());
         for v in &self.vars {
             if let Some(s) = info.string(v) {
-                let s = s.to_string();
-                self.scratch.set_string(v, &s, 0.0);
+                self.scratch.set_string(v, s, 0.0);
             }
             if let Some(d) = info.double(v) {
                 self.scratch.set_double(v, d, 0.0);
