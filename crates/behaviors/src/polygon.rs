@@ -341,31 +341,25 @@ impl Polygon {
         }
         let d: Vec<f64> =
             (0..n).map(|i| dist_point_to_point(self.vx[i], self.vy[i], px, py)).collect();
+        // Per edge (in order): both endpoints and their distances to (px, py).
+        let edges: Vec<[f64; 6]> = (0..n)
+            .map(|ix| {
+                let ixx = if ix == n - 1 { 0 } else { ix + 1 };
+                [self.vx[ix], self.vy[ix], self.vx[ixx], self.vy[ixx], d[ix], d[ixx]]
+            })
+            .collect();
         angles
             .iter()
             .map(|&angle| {
+                // RayDir::project's cases, chosen once per angle instead of per edge.
                 let dir = RayDir::new(angle);
-                let mut dist = -1.0;
-                let mut first = true;
-                for ix in 0..n {
-                    let ixx = if ix == n - 1 { 0 } else { ix + 1 };
-                    let r = seg_ray(
-                        self.vx[ix],
-                        self.vy[ix],
-                        self.vx[ixx],
-                        self.vy[ixx],
-                        d[ix],
-                        d[ixx],
-                        px,
-                        py,
-                        &dir,
-                    );
-                    if r != -1.0 && (first || r < dist) {
-                        dist = r;
-                        first = false;
-                    }
+                match dir.axis {
+                    0 => nearest_hit(&edges, px, py, |m| (px, py + m)),
+                    1 => nearest_hit(&edges, px, py, |m| (px + m, py)),
+                    2 => nearest_hit(&edges, px, py, |m| (px, py - m)),
+                    3 => nearest_hit(&edges, px, py, |m| (px - m, py)),
+                    _ => nearest_hit(&edges, px, py, |m| (px + dir.sin * m, py + dir.cos * m)),
                 }
-                dist
             })
             .collect()
     }
@@ -759,6 +753,24 @@ impl RayDir {
     }
 }
 
+/// [`Polygon::dist_along_ray`]'s loop over `edges` (`[x1, y1, x2, y2, d1, d2]`), with the
+/// ray end for a length given by `project` (one of [`RayDir::project`]'s cases).
+#[inline(always)]
+fn nearest_hit(edges: &[[f64; 6]], px: f64, py: f64, project: impl Fn(f64) -> (f64, f64)) -> f64 {
+    let mut dist = -1.0;
+    let mut first = true;
+    for &[x1, y1, x2, y2, d1, d2] in edges {
+        let max = if d2 > d1 { d2 } else { d1 };
+        let (px2, py2) = project(max * 2.0);
+        let r = seg_ray_to(x1, y1, x2, y2, px, py, px2, py2);
+        if r != -1.0 && (first || r < dist) {
+            dist = r;
+            first = false;
+        }
+    }
+    dist
+}
+
 /// [`dist_point_to_seg_ray`] with the endpoint distances `d1`, `d2` to `(px, py)` and the
 /// prepared direction given.
 #[allow(clippy::too_many_arguments)]
@@ -776,6 +788,14 @@ fn seg_ray(
 ) -> f64 {
     let max = if d2 > d1 { d2 } else { d1 };
     let (px2, py2) = dir.project(max * 2.0, px, py);
+    seg_ray_to(x1, y1, x2, y2, px, py, px2, py2)
+}
+
+/// Distance from `(px, py)` to where the ray segment to `(px2, py2)` crosses the segment
+/// (x1,y1)–(x2,y2), −1 if it does not.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn seg_ray_to(x1: f64, y1: f64, x2: f64, y2: f64, px: f64, py: f64, px2: f64, py2: f64) -> f64 {
     if !segments_cross(x1, y1, x2, y2, px, py, px2, py2) {
         return -1.0;
     }
