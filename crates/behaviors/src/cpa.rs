@@ -80,6 +80,12 @@ impl HeadingIx {
         HeadingIx(heading_index(osh))
     }
 
+    /// The truncated heading of `ix` degrees for a table index `ix < 360` (itself), else None.
+    #[inline(always)]
+    pub fn from_index(ix: usize) -> Option<HeadingIx> {
+        (ix < 360).then_some(HeadingIx(ix))
+    }
+
     /// The index, `0..360`.
     #[inline]
     pub fn get(self) -> usize {

@@ -457,17 +457,34 @@ trait QueryAof {
 
 /// A [`QueryAof`] evaluated on the built tables of its engine ([`CpaEngine::tables`]): the
 /// same values as the AOF itself, without checking per read whether a table is built.
+///
+/// With `on_grid` (an integer-degree course grid, [`CpaOnGrid::fits`]) the truncated course is
+/// the course index itself (the reflector hands `native[crs] = dom.val(crs, index[crs])`).
 struct Tabled<'a, T> {
     aof: &'a T,
     tabs: HeadingTables<'a>,
+    on_grid: bool,
+}
+
+impl<T> Tabled<'_, T> {
+    #[inline(always)]
+    fn heading(&self, index: &[i32], crs: usize, native_crs: f64) -> HeadingIx {
+        if self.on_grid {
+            let j = index.get(crs).and_then(|&j| usize::try_from(j).ok());
+            if let Some(h) = j.and_then(HeadingIx::from_index) {
+                return h;
+            }
+        }
+        HeadingIx::of(native_crs)
+    }
 }
 
 impl<T: QueryAof> Aof for Tabled<'_, T> {
     #[inline]
-    fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+    fn eval(&self, index: &[i32], native: &[f64]) -> f64 {
         let v = self.aof.vars();
         let crs = native[v.crs];
-        self.aof.eval_q(&self.tabs, HeadingIx::of(crs), crs, native[v.spd])
+        self.aof.eval_q(&self.tabs, self.heading(index, v.crs, crs), crs, native[v.spd])
     }
 
     /// Along the speed: the course truncated once (same values as `eval`).
@@ -485,7 +502,7 @@ impl<T: QueryAof> Aof for Tabled<'_, T> {
             return eval_each(self, index, native, d, line_index, line_native, out);
         }
         let crs = native[v.crs];
-        let h = HeadingIx::of(crs);
+        let h = self.heading(index, v.crs, crs);
         for (o, &spd) in out.iter_mut().zip(line_native) {
             *o = self.aof.eval_q(&self.tabs, h, crs, spd);
         }
@@ -1524,11 +1541,17 @@ impl AvdColregsV22 {
         let res = match mode {
             "headon" => {
                 let aof = AofR14::new(engine, osx, osy, tol_leg, c, a, vars);
-                build_memo(refl, &Tabled { aof: &aof, tabs: engine.tables() }, points1, cells, memo)
+                {
+                    let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
+                    build_memo(refl, &tab, points1, cells, memo)
+                }
             }
             "overtaking" => {
                 let aof = AofR13 { engine, tol: tol_leg, collision: c, all_clear: a, side, vars };
-                build_memo(refl, &Tabled { aof: &aof, tabs: engine.tables() }, points1, cells, memo)
+                {
+                    let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
+                    build_memo(refl, &tab, points1, cells, memo)
+                }
             }
             "giveway" => {
                 let aof = AofR16 {
@@ -1541,7 +1564,10 @@ impl AvdColregsV22 {
                     port_turns_ok: port_ok,
                     vars,
                 };
-                build_memo(refl, &Tabled { aof: &aof, tabs: engine.tables() }, points1, cells, memo)
+                {
+                    let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
+                    build_memo(refl, &tab, points1, cells, memo)
+                }
             }
             "cpa" | "standon" | "standon_ot" => {
                 let aof = AofCpa { engine, tol: 120.0, collision: c, all_clear: a, vars };
@@ -1909,11 +1935,21 @@ mod tests {
                 let grid = CpaOnGrid { aof: cpa, table: e.terms_table() };
                 check2(&grid, &cpa, vars, &mut out, "cpa grid");
                 let r14 = AofR14::new(&e, 0.0, 0.0, 60.0, c, a, vars);
-                check(&Tabled { aof: &r14, tabs: e.tables() }, vars, &mut out, "r14");
+                let (plain, grid) = (
+                    Tabled { aof: &r14, tabs: e.tables(), on_grid: false },
+                    Tabled { aof: &r14, tabs: e.tables(), on_grid: true },
+                );
+                check(&plain, vars, &mut out, "r14");
+                check2(&grid, &plain, vars, &mut out, "r14 grid");
                 for side in [PassingSide::Port, PassingSide::Starboard, PassingSide::None] {
                     let tol = 60.0;
                     let r13 = AofR13 { engine: &e, tol, collision: c, all_clear: a, side, vars };
-                    check(&Tabled { aof: &r13, tabs: e.tables() }, vars, &mut out, "r13");
+                    let (plain, grid) = (
+                        Tabled { aof: &r13, tabs: e.tables(), on_grid: false },
+                        Tabled { aof: &r13, tabs: e.tables(), on_grid: true },
+                    );
+                    check(&plain, vars, &mut out, "r13");
+                    check2(&grid, &plain, vars, &mut out, "r13 grid");
                 }
                 for (pass_to_stern, port_turns_ok) in [(true, true), (true, false), (false, true)] {
                     let r16 = AofR16 {
@@ -1926,7 +1962,12 @@ mod tests {
                         port_turns_ok,
                         vars,
                     };
-                    check(&Tabled { aof: &r16, tabs: e.tables() }, vars, &mut out, "r16");
+                    let (plain, grid) = (
+                        Tabled { aof: &r16, tabs: e.tables(), on_grid: false },
+                        Tabled { aof: &r16, tabs: e.tables(), on_grid: true },
+                    );
+                    check(&plain, vars, &mut out, "r16");
+                    check2(&grid, &plain, vars, &mut out, "r16 grid");
                 }
             }
         }
