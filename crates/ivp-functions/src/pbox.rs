@@ -183,6 +183,33 @@ impl IvPBox {
         Self { dim: dim as u8, degree, bnd, w }
     }
 
+    /// The coupler's product piece of `p` (dimensions first) and `q` (dimensions after), of
+    /// `degree` (the maps' common degree): `p`'s bounds then `q`'s; degree 1: `p`'s slopes
+    /// `+ 0.0`, `0.0 +` `q`'s slopes, intercept `p + q` (a constant piece counts as zero
+    /// slopes); degree 0: the sum of the constants. This is what embedding both pieces and
+    /// intersecting them yields. `p.dim() + q.dim() <= MAX_DIM` (checked in debug builds).
+    #[inline]
+    pub(crate) fn product_unchecked(p: &IvPBox, q: &IvPBox, degree: u8) -> IvPBox {
+        let (d1, d2) = (p.dim(), q.dim());
+        debug_assert!(d1 + d2 <= MAX_DIM && degree <= 1);
+        let mut bnd = [ZERO_BOUND; MAX_DIM];
+        bnd[..d1].copy_from_slice(p.bounds());
+        bnd[d1..d1 + d2].copy_from_slice(q.bounds());
+        let mut w = [0.0; MAX_DIM + 1];
+        if degree == 0 {
+            w[0] = p.w[0] + q.w[0];
+        } else {
+            for d in 0..d1 {
+                w[d] = p.slope(d) + 0.0;
+            }
+            for d in 0..d2 {
+                w[d1 + d] = 0.0 + q.slope(d);
+            }
+            w[d1 + d2] = p.intercept() + q.intercept();
+        }
+        IvPBox { dim: (d1 + d2) as u8, degree, bnd, w }
+    }
+
     /// The whole-domain box with zero weights (MOOS-IvP `domainToBox`), degree 1.
     pub fn universe(domain: &crate::domain::IvPDomain) -> Result<Self, BoxError> {
         let dim = domain.size();
@@ -449,6 +476,57 @@ impl IvPBox {
         }
     }
 
+    /// `add_scalar(c)` then `scale(k)` on a 2-D linear box, returning its new
+    /// `(min_val, max_val)`: the same operations in the same order (so the same bits), on the
+    /// fixed-size fields (the helm's normalization of course x speed pieces).
+    #[inline(always)]
+    pub(crate) fn shift_scale_2d(&mut self, c: f64, k: f64) -> (f64, f64) {
+        debug_assert!(self.dim == 2 && self.degree == 1);
+        let w = &mut self.w;
+        w[2] += c;
+        w[0] *= k;
+        w[1] *= k;
+        w[2] *= k;
+        self.val_range_2d()
+    }
+
+    /// `(min_val, max_val)` of a 2-D linear box: per dimension the bound each one uses is
+    /// chosen once (low end for the minimum unless the slope is negative), then the same
+    /// products and sums in the same order as [`min_val`](Self::min_val) and
+    /// [`max_val`](Self::max_val), so the same bits.
+    #[inline(always)]
+    fn val_range_2d(&self) -> (f64, f64) {
+        let w = &self.w;
+        let (mut lo, mut hi) = (w[2], w[2]);
+        for d in 0..2 {
+            let b = self.bnd[d];
+            let (a, z) = if w[d] < 0.0 { (b.hi, b.lo) } else { (b.lo, b.hi) };
+            lo += w[d] * f64::from(a);
+            hi += w[d] * f64::from(z);
+        }
+        (lo, hi)
+    }
+
+    /// `(min_val(), max_val())` in one pass (the same bits as the two calls).
+    #[inline]
+    pub fn val_range(&self) -> (f64, f64) {
+        if self.degree == 0 {
+            return (self.w[0], self.w[0]);
+        }
+        if self.dim == 2 {
+            return self.val_range_2d();
+        }
+        let dim = self.dim();
+        let (mut lo, mut hi) = (self.w[dim], self.w[dim]);
+        for d in 0..dim {
+            let (w, b) = (self.w[d], self.bnd[d]);
+            let (a, z) = if w < 0.0 { (b.hi, b.lo) } else { (b.lo, b.hi) };
+            lo += w * f64::from(a);
+            hi += w * f64::from(z);
+        }
+        (lo, hi)
+    }
+
     /// Add `c` to the intercept / constant.
     #[inline]
     pub fn add_scalar(&mut self, c: f64) {
@@ -523,8 +601,136 @@ impl IvPBox {
         r
     }
 
+    /// [`embed_unchecked`](Self::embed_unchecked) in place (the same box, without building a
+    /// copy), with a short path for a 1-D box (a course-only or speed-only function in a
+    /// course x speed problem). The entries beyond the old dimension and weight count are zero
+    /// (every constructor leaves them so), as `embed_unchecked` writes them.
+    #[inline]
+    pub(crate) fn embed_mut(&mut self, map: &[usize], full: &[Bound; MAX_DIM], nd: usize) {
+        if let [m] = *map {
+            let (b0, w0, w1) = (self.bnd[0], self.w[0], self.w[1]);
+            self.bnd = *full;
+            self.bnd[m] = b0;
+            if self.degree == 1 {
+                self.w = [0.0; MAX_DIM + 1];
+                self.w[m] = w0;
+                self.w[nd] = w1;
+            }
+            self.dim = nd as u8;
+            return;
+        }
+        *self = self.embed_unchecked(map, full, nd);
+    }
+
     /// True if all weights are finite.
     pub fn is_finite(&self) -> bool {
         self.weights().iter().all(|w| w.is_finite())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every stored entry (used or not) of a box, as bits.
+    fn raw(b: &IvPBox) -> (u8, u8, [Bound; MAX_DIM], [u64; MAX_DIM + 1]) {
+        (b.dim, b.degree, b.bnd, b.w.map(f64::to_bits))
+    }
+
+    /// In-place embedding writes exactly the box `embed_unchecked` builds, for prefix maps
+    /// (the fast path) and permutations, constant and linear boxes.
+    #[test]
+    fn embed_mut_equals_embed_unchecked() {
+        let mut seed = 7u64;
+        let mut next = |m: i32| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) % m as u64) as i32
+        };
+        let maps: [(&[usize], &[u32]); 6] = [
+            (&[0], &[360, 31]),
+            (&[1], &[31, 360]),
+            (&[0, 1], &[360, 31, 5]),
+            (&[1, 0], &[31, 360]),
+            (&[0], &[360, 31, 5, 2]),
+            (&[2, 0], &[360, 4, 31]),
+        ];
+        for (map, pts) in maps {
+            let full = IvPBox::full_bounds(pts);
+            for _ in 0..200 {
+                let ranges: Vec<(i32, i32)> = map
+                    .iter()
+                    .map(|&m| {
+                        let n = pts[m] as i32;
+                        let (a, b) = (next(n), next(n));
+                        (a.min(b), a.max(b))
+                    })
+                    .collect();
+                let v = f64::from(next(2000) - 1000) / 8.0;
+                let b = if next(3) == 0 {
+                    IvPBox::constant(&ranges, v).unwrap()
+                } else {
+                    let s: Vec<f64> = map.iter().map(|_| f64::from(next(9) - 4) / 3.0).collect();
+                    IvPBox::linear(&ranges, &s, if next(5) == 0 { -0.0 } else { v }).unwrap()
+                };
+                let want = b.embed_unchecked(map, &full, pts.len());
+                let mut got = b;
+                got.embed_mut(map, &full, pts.len());
+                assert_eq!(raw(&got), raw(&want), "{map:?} {b:?}");
+            }
+        }
+    }
+
+    /// `val_range` gives the bits of `min_val` and `max_val`, any dimension and degree.
+    #[test]
+    fn val_range_equals_min_and_max_val() {
+        let mut seed = 11u64;
+        let mut next = |m: i32| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) % m as u64) as i32
+        };
+        for _ in 0..4000 {
+            let dim = 1 + next(4) as usize;
+            let ranges: Vec<(i32, i32)> = (0..dim)
+                .map(|_| {
+                    let (a, b) = (next(400), next(400));
+                    (a.min(b), a.max(b))
+                })
+                .collect();
+            let mut vals = [0.0; MAX_DIM + 1];
+            for v in vals.iter_mut() {
+                *v = match next(6) {
+                    0 => -0.0,
+                    1 => 0.0,
+                    _ => f64::from(next(2001) - 1000) / 7.0,
+                };
+            }
+            let b = if next(4) == 0 {
+                IvPBox::constant(&ranges, vals[0]).unwrap()
+            } else {
+                IvPBox::linear(&ranges, &vals[..dim], vals[dim]).unwrap()
+            };
+            let (lo, hi) = b.val_range();
+            assert_eq!(
+                (lo.to_bits(), hi.to_bits()),
+                (b.min_val().to_bits(), b.max_val().to_bits())
+            );
+        }
+    }
+
+    /// The coupler's product piece equals embedding both pieces and intersecting them.
+    #[test]
+    fn product_equals_embedded_intersection() {
+        let p = IvPBox::linear(&[(3, 40)], &[0.5], -2.25).unwrap();
+        let q = IvPBox::linear(&[(0, 9)], &[-1.5], 7.0).unwrap();
+        let pts = [360u32, 31];
+        let pe = p.embed(&[0], &pts).unwrap();
+        let qe = q.embed(&[1], &pts).unwrap();
+        let want = pe.intersect(&qe).unwrap();
+        let got = IvPBox::product_unchecked(&p, &q, 1);
+        assert_eq!(raw(&got), raw(&want));
+        let (pc, qc) =
+            (IvPBox::constant(&[(3, 40)], 4.0).unwrap(), IvPBox::constant(&[(0, 9)], 0.5).unwrap());
+        let want = pc.embed(&[0], &pts).unwrap().intersect(&qc.embed(&[1], &pts).unwrap()).unwrap();
+        assert_eq!(raw(&IvPBox::product_unchecked(&pc, &qc, 0)), raw(&want));
     }
 }

@@ -218,9 +218,9 @@ pub(crate) fn gel_ranges(edge: &[i32], count: &[i32], bounds: &[Bound], out: &mu
 fn scan_min_max(boxes: &[IvPBox]) -> (f64, f64) {
     let mut it = boxes.iter();
     let Some(b) = it.next() else { return (0.0, 0.0) };
-    let (mut mn, mut mx) = (b.min_val(), b.max_val());
+    let (mut mn, mut mx) = b.val_range();
     for b in it {
-        let (lo, hi) = (b.min_val(), b.max_val());
+        let (lo, hi) = b.val_range();
         if lo < mn {
             mn = lo;
         }
@@ -496,47 +496,34 @@ impl PdMap {
     /// pieces' arithmetic written out (the same operations in the same order, so the same
     /// bits; the helm's common case, done once or twice per COLREGs function and tick).
     fn normalize_2d(&mut self, c: f64, k: f64) {
-        let mut mn = 0.0;
-        let mut mx = 0.0;
-        let mut finite = true;
-        for (i, b) in self.boxes.iter_mut().enumerate() {
-            let (lo, hi) = if b.degree() == 1 {
-                let bb = b.bounds();
-                let (x0, x1, y0, y1) = (
-                    f64::from(bb[0].lo),
-                    f64::from(bb[0].hi),
-                    f64::from(bb[1].lo),
-                    f64::from(bb[1].hi),
-                );
-                let w = b.weights_mut();
-                w[2] += c;
-                w[0] *= k;
-                w[1] *= k;
-                w[2] *= k;
-                let (w0, w1, w2) = (w[0], w[1], w[2]);
-                // IvPBox::min_val / max_val.
-                let mut lo = w2;
-                lo += if w0 < 0.0 { w0 * x1 } else { w0 * x0 };
-                lo += if w1 < 0.0 { w1 * y1 } else { w1 * y0 };
-                let mut hi = w2;
-                hi += if w0 < 0.0 { w0 * x0 } else { w0 * x1 };
-                hi += if w1 < 0.0 { w1 * y0 } else { w1 * y1 };
-                (lo, hi)
+        #[inline(always)]
+        fn step(b: &mut IvPBox, c: f64, k: f64) -> (f64, f64) {
+            if b.degree() == 1 && b.dim() == 2 {
+                b.shift_scale_2d(c, k)
             } else {
                 b.add_scalar(c);
                 b.scale(k);
-                (b.min_val(), b.max_val())
-            };
-            finite &= lo.is_finite() && hi.is_finite();
-            if i == 0 || lo < mn {
+                b.val_range()
+            }
+        }
+        let mut it = self.boxes.iter_mut();
+        let Some(first) = it.next() else { return };
+        let (mut mn, mut mx) = step(first, c, k);
+        // `x * 0.0` is a zero for a finite x and NaN otherwise, and NaN sticks: the sum is
+        // zero exactly when every min and max value is finite.
+        let mut nonfinite = mn * 0.0 + mx * 0.0;
+        for b in it {
+            let (lo, hi) = step(b, c, k);
+            nonfinite += lo * 0.0 + hi * 0.0;
+            if lo < mn {
                 mn = lo;
             }
-            if i == 0 || hi > mx {
+            if hi > mx {
                 mx = hi;
             }
         }
         self.minmax = Some((mn, mx));
-        self.finite_vals = finite;
+        self.finite_vals = nonfinite == 0.0;
         self.refresh_bounds();
     }
 
@@ -567,7 +554,7 @@ impl PdMap {
         let mut finite = true;
         for (i, b) in self.boxes.iter_mut().enumerate() {
             f(b);
-            let (lo, hi) = (b.min_val(), b.max_val());
+            let (lo, hi) = b.val_range();
             finite &= lo.is_finite() && hi.is_finite();
             if i == 0 || lo < mn {
                 mn = lo;
@@ -634,7 +621,7 @@ impl PdMap {
         }
         let full = IvPBox::full_bounds(&pts);
         for b in &mut self.boxes {
-            *b = b.embed_unchecked(map, &full, pts.len());
+            b.embed_mut(map, &full, pts.len());
         }
         let mut gel_hi: Vec<i32> = pts.iter().map(|&p| p as i32 - 1).collect();
         for (d, &m) in map.iter().enumerate() {
@@ -706,6 +693,65 @@ mod tests {
             }
             let (f, s) = (fast.min_max(), slow.min_max());
             assert_eq!((f.0.to_bits(), f.1.to_bits()), (s.0.to_bits(), s.1.to_bits()));
+            assert_eq!(fast.finite_vals, slow.finite_vals);
+        }
+    }
+
+    /// The 2-D normalization's finiteness record matches the generic transform's when a
+    /// piece's value overflows, and a second normalize(0, 100) keeps the bits.
+    #[test]
+    fn normalize_2d_overflow_and_repeat() {
+        let dom = IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").unwrap();
+        let boxes = vec![
+            IvPBox::linear(&[(0, 9), (0, 30)], &[1.0, -2.0], 5.0).unwrap(),
+            IvPBox::linear(&[(10, 359), (0, 30)], &[1e306, 0.5], -0.0).unwrap(),
+            IvPBox::constant(&[(0, 359), (0, 0)], 3.0).unwrap(),
+        ];
+        let mut fast = PdMap::new(dom.clone(), boxes).unwrap();
+        let mut slow = fast.clone();
+        fast.normalize_2d(-1e306, 2.0);
+        slow.transform(|b| {
+            b.add_scalar(-1e306);
+            b.scale(2.0);
+        });
+        // A finite-weight map whose values overflow: recorded as not finite by both.
+        assert!(!slow.finite_vals && slow.is_finite());
+        assert_eq!(fast.finite_vals, slow.finite_vals);
+        let bits = |m: &PdMap| -> Vec<u64> {
+            m.boxes().iter().flat_map(|b| b.weights().iter().map(|w| w.to_bits())).collect()
+        };
+        assert_eq!(bits(&fast), bits(&slow));
+        // Already in [0, 100] (normalize adds 0.0 and scales by 1.0): the weights keep their
+        // bits, except that a -0.0 intercept becomes +0.0; and a map normalized twice.
+        for icpt in [0.0, -0.0, 7.5] {
+            let lin = |r: &[(i32, i32)], s: &[f64], c: f64| IvPBox::linear(r, s, c).unwrap();
+            let maps = [
+                vec![
+                    lin(&[(0, 9), (0, 30)], &[0.0, 0.0], icpt),
+                    lin(&[(10, 359), (0, 30)], &[0.25, 0.5], 1.0),
+                ],
+                vec![
+                    lin(&[(0, 9), (0, 30)], &[0.0, 0.0], icpt),
+                    IvPBox::constant(&[(10, 359), (0, 30)], 100.0).unwrap(),
+                    lin(&[(10, 359), (0, 30)], &[0.0, 1.0], 70.0),
+                ],
+            ];
+            for boxes in maps {
+                let mut m = PdMap::new(dom.clone(), boxes).unwrap();
+                for _ in 0..2 {
+                    let mut fast = m.clone();
+                    fast.normalize(0.0, 100.0);
+                    let (mn, mx) = m.min_max();
+                    let (c, k) = (0.0 - mn, 100.0 / (mx - mn));
+                    m.transform(|b| {
+                        b.add_scalar(c);
+                        b.scale(k);
+                    });
+                    assert_eq!(bits(&fast), bits(&m), "intercept {icpt}");
+                    let (f, s) = (fast.min_max(), m.min_max());
+                    assert_eq!((f.0.to_bits(), f.1.to_bits()), (s.0.to_bits(), s.1.to_bits()));
+                }
+            }
         }
     }
 }

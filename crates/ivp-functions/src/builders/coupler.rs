@@ -92,40 +92,34 @@ pub fn couple_with(
             reason: format!("{} dimensions (pieces support at most {MAX_DIM})", domain.size()),
         });
     }
-    let core = |e: crate::pdmap::PdMapError| BuildError::Core { builder: B, reason: e.to_string() };
-    let (d1, d2) = (m1.domain().size(), m2.domain().size());
     let degree = m1.degree();
     // Product pieces written directly: this is exactly what embedding both maps (ivp.md §3.4)
     // and intersecting every pair (i outer, j inner) yields, including the weight sums
-    // (`s + 0.0`, `0.0 + s`, `b1 + b2`), without the intermediate embedded maps.
+    // (`s + 0.0`, `0.0 + s`, `b1 + b2`), without the intermediate embedded maps. The pieces
+    // are valid by construction (valid pieces of the two maps, side by side), and their
+    // min/max is recorded on the way (`PdMap::min_max`'s comparisons, in its order).
     let mut boxes: Vec<IvPBox> = Vec::with_capacity(m1.len() * m2.len());
-    let mut bounds = Vec::with_capacity(d1 + d2);
+    let (mut mn, mut mx) = (0.0f64, 0.0f64);
     for p in m1.boxes() {
         for q in m2.boxes() {
-            bounds.clear();
-            bounds.extend_from_slice(p.bounds());
-            bounds.extend_from_slice(q.bounds());
-            let (pw, qw) = (p.weights(), q.weights());
-            let mut w = [0.0; MAX_DIM + 1];
-            let n = if degree == 0 {
-                w[0] = pw[0] + qw[0];
-                1
+            let b = IvPBox::product_unchecked(p, q, degree);
+            let (lo, hi) = b.val_range();
+            if boxes.is_empty() {
+                (mn, mx) = (lo, hi);
             } else {
-                for d in 0..d1 {
-                    w[d] = pw[d] + 0.0;
+                if lo < mn {
+                    mn = lo;
                 }
-                for d in 0..d2 {
-                    w[d1 + d] = 0.0 + qw[d];
+                if hi > mx {
+                    mx = hi;
                 }
-                w[d1 + d2] = pw[d1] + qw[d2];
-                d1 + d2 + 1
-            };
-            let b = IvPBox::from_slices(&bounds, degree, &w[..n])
-                .map_err(|e| BuildError::Core { builder: B, reason: e.to_string() })?;
+            }
             boxes.push(b);
         }
     }
-    let mut map = PdMap::new(domain, boxes).map_err(core)?;
+    let gel_hi = (0..domain.size()).map(|d| domain.points(d) as i32 - 1).collect();
+    let mm = (!boxes.is_empty()).then_some((mn, mx));
+    let mut map = PdMap::from_valid_parts(domain, boxes, gel_hi, mm);
     if opts.normalize {
         map.normalize(0.0, opts.range);
     }
