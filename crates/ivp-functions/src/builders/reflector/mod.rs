@@ -844,25 +844,33 @@ fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
 /// An inclusive index box of `D` dimensions, by value.
 type DBox<const D: usize> = ([i32; D], [i32; D]);
 
-/// [`remainder`] on `D`-dimensional boxes (same parts, same order).
+/// [`remainder`] on `D`-dimensional boxes (same parts, same order), written straight in the
+/// final (reversed) order: the parts of dimension `d` are `p` trimmed to `r` in the
+/// dimensions before `d`, listed from the last dimension down, the part below before the
+/// part above.
 fn remainder_d<const D: usize>(p: &DBox<D>, r: &DBox<D>, out: &mut Vec<DBox<D>>) {
-    let mut cur = *p;
-    let start = out.len();
-    for d in 0..D {
-        if cur.1[d] > r.1[d] {
-            let mut part = cur;
-            part.0[d] = r.1[d] + 1;
-            out.push(part);
+    for d in (0..D).rev() {
+        let below = p.0[d] < r.0[d];
+        let above = p.1[d] > r.1[d];
+        if !(below || above) {
+            continue;
         }
-        if cur.0[d] < r.0[d] {
-            let mut part = cur;
+        let mut base = *p;
+        for e in 0..d {
+            base.0[e] = base.0[e].max(r.0[e]);
+            base.1[e] = base.1[e].min(r.1[e]);
+        }
+        if below {
+            let mut part = base;
             part.1[d] = r.0[d] - 1;
             out.push(part);
         }
-        cur.0[d] = cur.0[d].max(r.0[d]);
-        cur.1[d] = cur.1[d].min(r.1[d]);
+        if above {
+            let mut part = base;
+            part.0[d] = r.1[d] + 1;
+            out.push(part);
+        }
     }
-    out[start..].reverse();
 }
 
 /// The pieces of [`Reflector::create_plateaus`]: the uniform tiles in push_tiles order, every
