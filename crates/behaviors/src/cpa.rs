@@ -355,7 +355,8 @@ impl CpaQuery for HeadingTables<'_> {
     }
 }
 
-/// The heading-dependent CPA terms of one truncated heading ([`CpaEngine::cpa_terms`]).
+/// The heading-dependent CPA terms `(k1, k2, vthresh)` of one truncated heading
+/// ([`CpaTermsTable::get`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CpaTerms((f64, f64, f64));
 
@@ -365,7 +366,7 @@ pub struct CpaTerms((f64, f64, f64));
 pub struct CpaTermsTable<'a>(&'a EvalTabs);
 
 impl CpaTermsTable<'_> {
-    /// The terms of heading index `ix` (`0..360`, else None): [`CpaEngine::cpa_terms`]'s.
+    /// The terms of heading index `ix` (`0..360`, else None).
     #[inline(always)]
     pub fn get(&self, ix: usize) -> Option<CpaTerms> {
         let k1 = *self.0.k1.get(ix)?;
@@ -753,20 +754,13 @@ impl CpaEngine {
         self.eval_cpa_terms(t.eval(ix), osv, tol)
     }
 
-    /// The heading-dependent CPA terms `(k1, k2, vthresh)` of a truncated heading, for
-    /// [`Self::eval_cpa_with`] (read once for many speeds of one course).
-    #[inline(always)]
-    pub fn cpa_terms(&self, h: HeadingIx) -> CpaTerms {
-        CpaTerms(self.eval_terms(h.0))
-    }
-
     /// The CPA terms of every heading index (the tables built now if they are not yet).
     pub fn terms_table(&self) -> CpaTermsTable<'_> {
         let _ = self.caches.use_tables.set(());
         CpaTermsTable(self.eval_tabs())
     }
 
-    /// [`Self::eval_cpa_h`] from the terms of its heading ([`Self::cpa_terms`]): the same
+    /// [`Self::eval_cpa_h`] from the terms of its heading ([`CpaTermsTable::get`]): the same
     /// value, bit for bit.
     #[inline(always)]
     pub fn eval_cpa_with(&self, terms: CpaTerms, osv: f64, tol: f64) -> f64 {

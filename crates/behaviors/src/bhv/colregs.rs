@@ -113,26 +113,6 @@ impl Aof for AofCpa<'_> {
         let d = self.engine.eval_cpa_h(h, native[self.vars.spd], self.tol);
         cpa_metric(d, self.collision, self.all_clear)
     }
-
-    /// Along the speed: the course's CPA terms read once (same values as `eval`).
-    fn eval_line(
-        &self,
-        index: &[i32],
-        native: &[f64],
-        d: usize,
-        line_index: &[i32],
-        line_native: &[f64],
-        out: &mut [f64],
-    ) {
-        if d != self.vars.spd || d == self.vars.crs {
-            return eval_each(self, index, native, d, line_index, line_native, out);
-        }
-        let terms = self.engine.cpa_terms(HeadingIx::of(native[self.vars.crs]));
-        for (o, &spd) in out.iter_mut().zip(line_native) {
-            let d = self.engine.eval_cpa_with(terms, spd, self.tol);
-            *o = cpa_metric(d, self.collision, self.all_clear);
-        }
-    }
 }
 
 /// [`AofCpa`] sampled by the reflector over an integer-degree course grid (`low` 0, `delta`
@@ -171,47 +151,6 @@ impl Aof for CpaOnGrid<'_> {
             Some(t) => self.value(t, native[self.aof.vars.spd]),
             None => self.aof.eval(index, native),
         }
-    }
-
-    /// Along the speed: the course's terms read once.
-    fn eval_line(
-        &self,
-        index: &[i32],
-        native: &[f64],
-        d: usize,
-        line_index: &[i32],
-        line_native: &[f64],
-        out: &mut [f64],
-    ) {
-        let v = self.aof.vars;
-        match self.terms(index) {
-            Some(t) if d == v.spd && d != v.crs => {
-                for (o, &spd) in out.iter_mut().zip(line_native) {
-                    *o = self.value(t, spd);
-                }
-            }
-            _ => self.aof.eval_line(index, native, d, line_index, line_native, out),
-        }
-    }
-}
-
-/// [`Aof::eval_line`] point by point (its default), for the lines an override does not
-/// handle.
-fn eval_each<A: Aof + ?Sized>(
-    aof: &A,
-    index: &[i32],
-    native: &[f64],
-    d: usize,
-    line_index: &[i32],
-    line_native: &[f64],
-    out: &mut [f64],
-) {
-    let (mut idx, mut nat) = (index.to_vec(), native.to_vec());
-    for ((o, &k), &v) in out.iter_mut().zip(line_index).zip(line_native) {
-        if let (Some(i), Some(x)) = (idx.get_mut(d), nat.get_mut(d)) {
-            (*i, *x) = (k, v);
-        }
-        *o = aof.eval(&idx, &nat);
     }
 }
 
@@ -485,27 +424,6 @@ impl<T: QueryAof> Aof for Tabled<'_, T> {
         let v = self.aof.vars();
         let crs = native[v.crs];
         self.aof.eval_q(&self.tabs, self.heading(index, v.crs, crs), crs, native[v.spd])
-    }
-
-    /// Along the speed: the course truncated once (same values as `eval`).
-    fn eval_line(
-        &self,
-        index: &[i32],
-        native: &[f64],
-        d: usize,
-        line_index: &[i32],
-        line_native: &[f64],
-        out: &mut [f64],
-    ) {
-        let v = self.aof.vars();
-        if d != v.spd || d == v.crs {
-            return eval_each(self, index, native, d, line_index, line_native, out);
-        }
-        let crs = native[v.crs];
-        let h = self.heading(index, v.crs, crs);
-        for (o, &spd) in out.iter_mut().zip(line_native) {
-            *o = self.aof.eval_q(&self.tabs, h, crs, spd);
-        }
     }
 }
 
@@ -1883,43 +1801,34 @@ mod tests {
         assert_eq!(cpa_metric(10.0, 10.0, 10.0), 0.0);
     }
 
-    /// `eval_line` along the speed gives `eval`'s bits at every point, for every AOF, in
+    /// The grid-indexed AOFs ([`CpaOnGrid`], [`Tabled`] with `on_grid`) give their
+    /// reference's bits at every point of course and speed lines, for every AOF, in
     /// geometries all around, also with the course second in the domain.
     #[test]
-    fn eval_line_matches_eval() {
+    fn grid_aofs_match_eval() {
         let speeds: Vec<f64> = (0..31).map(|j| f64::from(j) * 0.1).collect();
         let idx: Vec<i32> = (0..31).collect();
         // Course lines (grid index j at native j, as course:0:359:360) and speed lines.
         let courses: Vec<f64> = (0..31).map(f64::from).collect();
-        let mut out = vec![0.0; 31];
-        // `aof`'s eval_line and eval against `reference`'s eval.
-        let check2 =
-            |aof: &dyn Aof, reference: &dyn Aof, vars: CrsSpd, out: &mut [f64], what: &str| {
-                for c in (0..360).step_by(7) {
-                    let crs = f64::from(c);
-                    let (mut ix, mut nat) = ([0i32; 2], [0.0f64; 2]);
-                    (ix[vars.crs], nat[vars.crs]) = (c, crs);
-                    for d in 0..2 {
-                        let line = if d == vars.crs { &courses } else { &speeds };
-                        aof.eval_line(&ix, &nat, d, &idx, line, out);
-                        for (k, &o) in out.iter().enumerate() {
-                            let (mut pi, mut pn) = (ix, nat);
-                            (pi[d], pn[d]) = (idx[k], line[k]);
-                            let want = reference.eval(&pi, &pn);
-                            assert_eq!(o.to_bits(), want.to_bits(), "{what} crs {c} dim {d} k {k}");
-                            let single = aof.eval(&pi, &pn);
-                            assert_eq!(
-                                single.to_bits(),
-                                want.to_bits(),
-                                "{what} crs {c} dim {d} k {k}"
-                            );
-                        }
+        // `aof`'s eval against `reference`'s eval.
+        let check2 = |aof: &dyn Aof, reference: &dyn Aof, vars: CrsSpd, what: &str| {
+            for c in (0..360).step_by(7) {
+                let crs = f64::from(c);
+                let (mut ix, mut nat) = ([0i32; 2], [0.0f64; 2]);
+                (ix[vars.crs], nat[vars.crs]) = (c, crs);
+                for d in 0..2 {
+                    let line = if d == vars.crs { &courses } else { &speeds };
+                    for k in 0..line.len() {
+                        let (mut pi, mut pn) = (ix, nat);
+                        (pi[d], pn[d]) = (idx[k], line[k]);
+                        let want = reference.eval(&pi, &pn);
+                        let got = aof.eval(&pi, &pn);
+                        assert_eq!(got.to_bits(), want.to_bits(), "{what} crs {c} dim {d} k {k}");
                     }
                 }
-            };
-        let check = |aof: &dyn Aof, vars: CrsSpd, out: &mut [f64], what: &str| {
-            check2(aof, aof, vars, out, what)
+            }
         };
+        let check = |aof: &dyn Aof, vars: CrsSpd, what: &str| check2(aof, aof, vars, what);
         for k in 0..24 {
             let kf = f64::from(k);
             let ang = (kf * 41.0).to_radians();
@@ -1930,17 +1839,17 @@ mod tests {
                 // All-clear beyond the range: few values saturate at 100.
                 let (c, a) = (8.0, 40.0);
                 let cpa = AofCpa { engine: &e, tol: 120.0, collision: c, all_clear: a, vars };
-                check(&cpa, vars, &mut out, "cpa");
+                check(&cpa, vars, "cpa");
                 // Course grid index j has native value j (course:0:359:360).
                 let grid = CpaOnGrid { aof: cpa, table: e.terms_table() };
-                check2(&grid, &cpa, vars, &mut out, "cpa grid");
+                check2(&grid, &cpa, vars, "cpa grid");
                 let r14 = AofR14::new(&e, 0.0, 0.0, 60.0, c, a, vars);
                 let (plain, grid) = (
                     Tabled { aof: &r14, tabs: e.tables(), on_grid: false },
                     Tabled { aof: &r14, tabs: e.tables(), on_grid: true },
                 );
-                check(&plain, vars, &mut out, "r14");
-                check2(&grid, &plain, vars, &mut out, "r14 grid");
+                check(&plain, vars, "r14");
+                check2(&grid, &plain, vars, "r14 grid");
                 for side in [PassingSide::Port, PassingSide::Starboard, PassingSide::None] {
                     let tol = 60.0;
                     let r13 = AofR13 { engine: &e, tol, collision: c, all_clear: a, side, vars };
@@ -1948,8 +1857,8 @@ mod tests {
                         Tabled { aof: &r13, tabs: e.tables(), on_grid: false },
                         Tabled { aof: &r13, tabs: e.tables(), on_grid: true },
                     );
-                    check(&plain, vars, &mut out, "r13");
-                    check2(&grid, &plain, vars, &mut out, "r13 grid");
+                    check(&plain, vars, "r13");
+                    check2(&grid, &plain, vars, "r13 grid");
                 }
                 for (pass_to_stern, port_turns_ok) in [(true, true), (true, false), (false, true)] {
                     let r16 = AofR16 {
@@ -1966,8 +1875,8 @@ mod tests {
                         Tabled { aof: &r16, tabs: e.tables(), on_grid: false },
                         Tabled { aof: &r16, tabs: e.tables(), on_grid: true },
                     );
-                    check(&plain, vars, &mut out, "r16");
-                    check2(&grid, &plain, vars, &mut out, "r16 grid");
+                    check(&plain, vars, "r16");
+                    check2(&grid, &plain, vars, "r16 grid");
                 }
             }
         }

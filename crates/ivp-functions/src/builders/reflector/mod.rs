@@ -32,33 +32,6 @@ pub trait Aof {
     /// Utility at one grid point.
     fn eval(&self, index: &[i32], native: &[f64]) -> f64;
 
-    /// [`eval`](Aof::eval) at the points that share every coordinate of `index` / `native`
-    /// but dimension `d`, where point `k` has `line_index[k]` / `line_native[k]`: `out[k]`
-    /// gets its value (`out.len()` points; no `evalBox` fallback, the caller applies it).
-    /// The default calls `eval` per point in order; an AOF with per-point work that depends
-    /// only on the other coordinates (e.g. the CPA terms of one course) overrides it to do
-    /// that work once, with the same values bit for bit.
-    fn eval_line(
-        &self,
-        index: &[i32],
-        native: &[f64],
-        d: usize,
-        line_index: &[i32],
-        line_native: &[f64],
-        out: &mut [f64],
-    ) {
-        let n = index.len().min(native.len()).min(MAX_DIM);
-        let (mut idx, mut nat) = ([0i32; MAX_DIM], [0.0f64; MAX_DIM]);
-        idx[..n].copy_from_slice(&index[..n]);
-        nat[..n].copy_from_slice(&native[..n]);
-        for ((o, &k), &v) in out.iter_mut().zip(line_index).zip(line_native) {
-            if d < n {
-                (idx[d], nat[d]) = (k, v);
-            }
-            *o = self.eval(&idx[..n], &nat[..n]);
-        }
-    }
-
     /// MOOS-IvP `evalBox` on a point box, consulted only when [`eval`](Aof::eval) returned
     /// exactly `0.0` (the original's fallback). Default: 0.
     fn eval_box(&self, _index: &[i32], _native: &[f64]) -> f64 {
@@ -79,17 +52,6 @@ pub trait Aof {
 impl<T: Aof + ?Sized> Aof for &T {
     fn eval(&self, index: &[i32], native: &[f64]) -> f64 {
         (**self).eval(index, native)
-    }
-    fn eval_line(
-        &self,
-        index: &[i32],
-        native: &[f64],
-        d: usize,
-        line_index: &[i32],
-        line_native: &[f64],
-        out: &mut [f64],
-    ) {
-        (**self).eval_line(index, native, d, line_index, line_native, out)
     }
     fn eval_box(&self, index: &[i32], native: &[f64]) -> f64 {
         (**self).eval_box(index, native)
