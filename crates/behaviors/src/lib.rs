@@ -32,6 +32,9 @@ pub mod registry;
 pub mod sensor;
 pub mod waypoint_engine;
 
+#[cfg(test)]
+mod test_rng;
+
 pub use behavior::{Behavior, BehaviorCore, HelmContext, ParamError};
 pub use check_registry::CheckRegistry;
 pub use contact_state::{ContactState, Pose};

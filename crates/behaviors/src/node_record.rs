@@ -688,13 +688,8 @@ mod tests {
 
     #[test]
     fn push_fixed_is_the_standard_format() {
-        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut rng = crate::test_rng::XorShift::new(0x2545_f491_4f6c_dd1d);
+        let mut next = move || rng.next_u64();
         let mut values = vec![
             0.0,
             -0.0,

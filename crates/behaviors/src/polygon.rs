@@ -973,13 +973,8 @@ mod tests {
     /// arcs, axis-aligned edges, vertices on the ray, out-of-range and axis angles).
     #[test]
     fn dist_along_rays_is_dist_along_ray() {
-        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::XorShift::new(0x9e37_79b9_7f4a_7c15);
+        let mut next = move || rng.next_f64();
         let mut angles: Vec<f64> = (0..360).map(f64::from).collect();
         angles.extend([-90.0, 360.0, 450.0, 719.5, 12.25, 359.999, -0.0]);
         let mut polys = vec![

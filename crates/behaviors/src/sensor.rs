@@ -547,15 +547,9 @@ mod tests {
         assert_eq!(format_g6(0.1), "0.1");
     }
 
-    /// A small deterministic generator for the property test (no dependency).
-    fn lcg(state: &mut u64) -> f64 {
-        *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (*state >> 11) as f64 / (1u64 << 53) as f64
-    }
-
     #[test]
     fn trig_free_sectors_equal_the_original_formula() {
-        let mut st = 7u64;
+        let mut rng = crate::test_rng::XorShift::new(7);
         const RANDOM: usize = 20;
         // Of the random bearings, how many the fast path decided.
         let mut decided = 0usize;
@@ -566,16 +560,16 @@ mod tests {
             for i in 0..400 {
                 let heading = match i % 5 {
                     0 => (i / 5) as f64 * w / 2.0,
-                    1 => 360.0 * lcg(&mut st),
-                    2 => (360.0 * lcg(&mut st)).round(),
-                    3 => -720.0 + 1440.0 * lcg(&mut st),
+                    1 => 360.0 * rng.next_f64(),
+                    2 => (360.0 * rng.next_f64()).round(),
+                    3 => -720.0 + 1440.0 * rng.next_f64(),
                     _ => 359.999_999_999,
                 };
-                let (x, y) = (-50.0 + 100.0 * lcg(&mut st), -50.0 + 100.0 * lcg(&mut st));
+                let (x, y) = (-50.0 + 100.0 * rng.next_f64(), -50.0 + 100.0 * rng.next_f64());
                 let ego = HeadingTrig::new(heading);
-                let r = 1e-3 + 80.0 * lcg(&mut st);
+                let r = 1e-3 + 80.0 * rng.next_f64();
                 // Random bearings, bearings on and next to every boundary, the axes.
-                let mut bearings: Vec<f64> = (0..RANDOM).map(|_| 360.0 * lcg(&mut st)).collect();
+                let mut bearings: Vec<f64> = (0..RANDOM).map(|_| 360.0 * rng.next_f64()).collect();
                 for m in 0..n {
                     let b = heading + (m as f64 + 0.5) * w;
                     bearings.extend([b, b + 1e-7, b - 1e-7, b + 1e-12, b - 1e-12]);
