@@ -193,18 +193,24 @@ impl SectorSensor {
     /// which follow from the unit vector to the entity. When the entity lies within
     /// [`FAST_MARGIN`] of a boundary (or on an axis, or at the ego position), the
     /// original's arithmetic decides, so the result is the same in every case.
-    fn sector_of_entity(&self, ego: &HeadingTrig, x: f64, y: f64, ex: f64, ey: f64) -> usize {
-        self.fast_sector(ego, ex - x, ey - y)
+    /// `dist` is the entity's distance from `(x, y)`, `sqrt(dx² + dy²)`.
+    fn sector_of_entity(
+        &self,
+        ego: &HeadingTrig,
+        (x, y): (f64, f64),
+        (ex, ey): (f64, f64),
+        dist: f64,
+    ) -> usize {
+        self.fast_sector(ego, ex - x, ey - y, dist)
             .unwrap_or_else(|| self.sector_of_delta(ego.delta_to(rel_ang(x, y, ex, ey))))
     }
 
     /// The trig-free sector test of [`SectorSensor::sector_of_entity`] for an entity at
-    /// offset `(dx, dy)`; `None` where it cannot decide.
-    fn fast_sector(&self, ego: &HeadingTrig, dx: f64, dy: f64) -> Option<usize> {
+    /// offset `(dx, dy)` at distance `dist`; `None` where it cannot decide.
+    fn fast_sector(&self, ego: &HeadingTrig, dx: f64, dy: f64, dist: f64) -> Option<usize> {
         if self.upper_cos.is_empty() || dx == 0.0 || dy == 0.0 {
             return None;
         }
-        let dist = (dx * dx + dy * dy).sqrt();
         let (ux, uy) = (dx / dist, dy / dist);
         let dot = ego.a1 * ux + ego.a2 * uy;
         let cross = ego.a1 * uy - ego.a2 * ux;
@@ -280,7 +286,7 @@ impl SectorSensor {
             if dist > self.sensor_rad || dist.is_nan() {
                 continue;
             }
-            let k = self.sector_of_entity(&ego, x, y, ex, ey);
+            let k = self.sector_of_entity(&ego, (x, y), (ex, ey), dist);
             sums[k] += self.contribution(dist);
             kept += 1;
         }
@@ -579,7 +585,9 @@ mod tests {
                     let rad = b * PI / 180.0;
                     let (ex, ey) = (x + r * rad.sin(), y + r * rad.cos());
                     let exact = sensor.sector_of_bearing(heading, rel_ang(x, y, ex, ey));
-                    let fast = sensor.fast_sector(&ego, ex - x, ey - y);
+                    let (dx, dy) = (ex - x, ey - y);
+                    let dist = (dx * dx + dy * dy).sqrt();
+                    let fast = sensor.fast_sector(&ego, dx, dy, dist);
                     if j < RANDOM {
                         total += 1;
                         decided += usize::from(fast.is_some());
@@ -590,7 +598,7 @@ mod tests {
                             "n {n} heading {heading} ego ({x}, {y}) at ({ex}, {ey})"
                         );
                     }
-                    assert_eq!(sensor.sector_of_entity(&ego, x, y, ex, ey), exact);
+                    assert_eq!(sensor.sector_of_entity(&ego, (x, y), (ex, ey), dist), exact);
                 }
             }
         }
