@@ -656,6 +656,17 @@ mod tests {
     use super::*;
 
     /// The written-out 2-D normalization gives the generic transform's bits.
+    /// The generic path `normalize(0, 100)` must equal: shift by the minimum, then scale to
+    /// 100 over the range.
+    fn normalize_by_transform(m: &mut PdMap) {
+        let (mn, mx) = m.min_max();
+        let (c, k) = (0.0 - mn, 100.0 / (mx - mn));
+        m.transform(|b| {
+            b.add_scalar(c);
+            b.scale(k);
+        });
+    }
+
     #[test]
     fn normalize_2d_matches_generic() {
         let dom = IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").unwrap();
@@ -681,12 +692,7 @@ mod tests {
             let mut fast = PdMap::new(dom.clone(), boxes).unwrap();
             let mut slow = fast.clone();
             fast.normalize(0.0, 100.0);
-            let (mn, mx) = slow.min_max();
-            let (c, k) = (0.0 - mn, 100.0 / (mx - mn));
-            slow.transform(|b| {
-                b.add_scalar(c);
-                b.scale(k);
-            });
+            normalize_by_transform(&mut slow);
             for (a, b) in fast.boxes().iter().zip(slow.boxes()) {
                 let bits = |x: &IvPBox| x.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(a), bits(b));
@@ -741,12 +747,7 @@ mod tests {
                 for _ in 0..2 {
                     let mut fast = m.clone();
                     fast.normalize(0.0, 100.0);
-                    let (mn, mx) = m.min_max();
-                    let (c, k) = (0.0 - mn, 100.0 / (mx - mn));
-                    m.transform(|b| {
-                        b.add_scalar(c);
-                        b.scale(k);
-                    });
+                    normalize_by_transform(&mut m);
                     assert_eq!(bits(&fast), bits(&m), "intercept {icpt}");
                     let (f, s) = (fast.min_max(), m.min_max());
                     assert_eq!((f.0.to_bits(), f.1.to_bits()), (s.0.to_bits(), s.1.to_bits()));
