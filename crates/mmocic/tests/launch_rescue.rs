@@ -112,7 +112,9 @@ fn launched_missions_rescue_swimmers_through_the_bridges() {
                     }
                 }
             }
-            if finished.is_some() && returned && alerts >= 2 {
+            // uFldRescueMgr posts UFRM_FINISHED before the last RESCUED_SWIMMER of the same
+            // iteration, so the test waits for both rather than stopping at the first.
+            if finished.is_some() && returned && alerts >= 2 && rescued.len() >= 2 {
                 break;
             }
         }
