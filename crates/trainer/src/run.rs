@@ -590,58 +590,47 @@ pub fn train(
         let fitness_path = dir.join("fitness.csv");
         let seeds_path = dir.join("seeds.csv");
 
+        // The last finished generation: its number, populations and team summaries.
         let cks = tr.checkpoints()?;
-        let (mut g, mut pops, mut sums) = match cks.last() {
+        let mut last = match cks.last() {
             Some((_, path)) if resume => {
                 let (g, pops, sums) = tr.load_checkpoint(path)?;
                 truncate_csv(&fitness_path, g)?;
                 truncate_csv(&seeds_path, g)?;
                 tr.log(&format!("resumed from {} (generation {g})", path.display()));
-                (g, pops, sums)
+                Some((g, pops, sums))
             }
             Some(_) => return Err(TrainError::NotResuming { path: dir.display().to_string() }),
             None => {
                 write_atomic(&fitness_path, &(fitness_header(n, k, r) + "\n"))?;
                 write_atomic(&seeds_path, "generation,generation_seed,rollout_seeds\n")?;
                 tr.log(&format!("starting trial {trial}"));
-                let s = generation_seed(cfg, trial, 0);
-                let mut rng = generation_rng(s);
-                let pops = match &cfg.seed_networks {
+                None
+            }
+        };
+        loop {
+            let g = last.as_ref().map_or(0, |(g, _, _)| g + 1);
+            if g > cfg.num_generations {
+                break;
+            }
+            let s = generation_seed(cfg, trial, g);
+            let mut rng = generation_rng(s);
+            let pops = match &last {
+                None => match &cfg.seed_networks {
                     None => random_populations(&mut rng, k, n, cfg.genome_len()),
                     Some(dir) => {
                         let seeds = seed_genomes(cfg, Path::new(dir))?;
                         tr.log(&format!("generation 0 warm-started from {dir}"));
                         seeded_populations(&mut rng, &seeds, n, cfg.mut_indpb, cfg.mut_std)
                     }
-                };
-                let teams = form_teams(&mut rng, k, n);
-                let sums = run_generation(
-                    &mut tr,
-                    rollouts,
-                    &pool,
-                    0,
-                    s,
-                    &pops,
-                    &teams,
-                    &mut summary,
-                    progress,
-                )?;
-                tr.save_checkpoint(0, &pops, &sums)?;
-                if opts.stop_after == Some(0) {
-                    summary.stopped = true;
-                    return Ok(summary);
+                },
+                Some((prev, pops, sums)) => {
+                    tr.log_selection(*prev, sums);
+                    select_and_mutate(&mut rng, cfg, pops, sums)
                 }
-                (0, pops, sums)
-            }
-        };
-        while g < cfg.num_generations {
-            g += 1;
-            let s = generation_seed(cfg, trial, g);
-            let mut rng = generation_rng(s);
-            tr.log_selection(g - 1, &sums);
-            pops = select_and_mutate(&mut rng, cfg, &pops, &sums);
+            };
             let teams = form_teams(&mut rng, k, n);
-            sums = run_generation(
+            let sums = run_generation(
                 &mut tr,
                 rollouts,
                 &pool,
@@ -657,6 +646,7 @@ pub fn train(
                 summary.stopped = true;
                 return Ok(summary);
             }
+            last = Some((g, pops, sums));
         }
     }
     Ok(summary)
