@@ -9,7 +9,7 @@ use clap::Parser;
 use missions::plot::{Chart, Color, Figure, Marker, Style};
 use missions::runner::{Policy, Scenario};
 use trainer::report::{fixed_policy_fitness, training_curve};
-use trainer::sweep::{run_sweep, SweepSettings};
+use trainer::sweep::{run_sweep, SweepJournal, SweepSettings};
 use trainer::{
     train as run_training, DynamicRollouts, KinematicRollouts, MissionRollouts, MissionSweep,
     Rollouts, RunOptions, TrainConfig,
@@ -181,12 +181,51 @@ struct SweepArgs {
     /// Mission i of every setting uses seed SEED + i.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Output directory (sweep.csv, pareto.svg/png).
+    /// Output directory (sweep.csv, pareto.svg/png, and missions.csv: every mission as it
+    /// finishes).
     #[arg(long, default_value = "sweep.run")]
     out: PathBuf,
+    /// Go on with the sweep in --out: the missions its missions.csv holds are not run again
+    /// (the result equals an uninterrupted sweep's). Without it, missions.csv starts afresh.
+    #[arg(long)]
+    resume: bool,
     /// Worker threads.
     #[arg(long)]
     threads: Option<usize>,
+}
+
+/// The sweep's progress on stderr: at most every 10 s, and when a policy is done.
+struct SweepProgress {
+    policy: &'static str,
+    total: usize,
+    start: Instant,
+    done: std::sync::atomic::AtomicUsize,
+    resumed: std::sync::atomic::AtomicUsize,
+    last: std::sync::Mutex<Instant>,
+}
+
+impl SweepProgress {
+    fn mission_done(&self, from_journal: bool) {
+        // `resumed` first: whoever counts the last mission then sees every journal hit.
+        use std::sync::atomic::Ordering::SeqCst;
+        self.resumed.fetch_add(usize::from(from_journal), SeqCst);
+        let done = self.done.fetch_add(1, SeqCst) + 1;
+        let resumed = self.resumed.load(SeqCst);
+        let Ok(mut last) = self.last.lock() else { return };
+        if done < self.total && last.elapsed().as_secs_f64() < 10.0 {
+            return;
+        }
+        *last = Instant::now();
+        let ran = done.saturating_sub(resumed);
+        let secs = self.start.elapsed().as_secs_f64();
+        let rate = if secs > 0.0 { ran as f64 / secs } else { 0.0 };
+        let left = if rate > 0.0 { (self.total - done) as f64 / rate / 60.0 } else { 0.0 };
+        eprintln!(
+            "mmocic sweep: {}: {done}/{} missions ({resumed} from missions.csv), \
+             {rate:.2} missions/s, about {left:.0} min left",
+            self.policy, self.total
+        );
+    }
 }
 
 /// `mmocic sweep ...`.
@@ -239,6 +278,17 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
         a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let pool = pool(threads)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let journal_path = a.out.join("missions.csv");
+    let identity = format!(
+        "mmocic sweep of scenario {}, team {}",
+        a.scenario,
+        a.nets.as_ref().map_or("of the scenario".to_string(), |d| d.display().to_string())
+    );
+    let journal = if a.resume {
+        SweepJournal::resume(&journal_path, &identity, &settings.times)?
+    } else {
+        SweepJournal::create(&journal_path, &identity, &settings.times)?
+    };
     let mut points = Vec::new();
     let start = Instant::now();
     for (name, policy) in policies {
@@ -248,8 +298,17 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
             settings.missions,
             settings.times
         );
+        let progress = SweepProgress {
+            policy: name,
+            total: settings.colregs_fractions.len() * settings.missions,
+            start: Instant::now(),
+            done: Default::default(),
+            resumed: Default::default(),
+            last: std::sync::Mutex::new(Instant::now()),
+        };
         let m = MissionSweep { scenario: scenario.clone(), policy };
-        points.extend(run_sweep(&settings, name, &m, &pool)?);
+        let on_mission = |from_journal| progress.mission_done(from_journal);
+        points.extend(run_sweep(&settings, name, &m, &pool, Some(&journal), &on_mission)?);
     }
     let csv_path = a.out.join("sweep.csv");
     std::fs::write(&csv_path, trainer::sweep::to_csv(&points))

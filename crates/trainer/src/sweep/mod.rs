@@ -7,6 +7,9 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use thiserror::Error;
 
+mod journal;
+pub use journal::SweepJournal;
+
 /// A sweep that cannot run.
 #[derive(Debug, Error)]
 pub enum SweepError {
@@ -27,6 +30,14 @@ pub enum SweepError {
     /// Bad settings.
     #[error("sweep: {0}")]
     Settings(String),
+    /// The mission journal cannot be read or written.
+    #[error("sweep journal {path}: {reason}")]
+    Journal {
+        /// The journal file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
 }
 
 /// What one sweep mission reports at its time limit.
@@ -131,12 +142,17 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<bool> {
 }
 
 /// Runs the sweep for one policy (missions in parallel on `pool`, results in
-/// index order: identical for any thread count).
+/// index order: identical for any thread count). Missions that `journal` holds are
+/// taken from it; every other mission is recorded there as it finishes. `on_mission`
+/// is called after each mission, from the worker that ran it, with `true` when the
+/// journal had it.
 pub fn run_sweep(
     settings: &SweepSettings,
     policy: &str,
     missions: &dyn SweepMissions,
     pool: &rayon::ThreadPool,
+    journal: Option<&SweepJournal>,
+    on_mission: &(dyn Fn(bool) + Sync),
 ) -> Result<Vec<SweepPoint>, SweepError> {
     if settings.missions == 0 || settings.times.is_empty() || settings.colregs_fractions.is_empty()
     {
@@ -165,6 +181,10 @@ pub fn run_sweep(
                 let seed = settings.seed.wrapping_add(m as u64);
                 let mission_error =
                     |reason| SweepError::Mission { colregs_weight: col, time: last, seed, reason };
+                if let Some(out) = journal.and_then(|j| j.get(policy, nn, col, seed)) {
+                    on_mission(true);
+                    return Ok(out.to_vec());
+                }
                 let out = missions.run(nn, col, &settings.times, seed).map_err(mission_error)?;
                 if out.len() != nt {
                     return Err(mission_error(format!(
@@ -172,6 +192,10 @@ pub fn run_sweep(
                         out.len()
                     )));
                 }
+                if let Some(j) = journal {
+                    j.record(policy, nn, col, seed, &out)?;
+                }
+                on_mission(false);
                 Ok(out)
             })
             .collect()
@@ -321,8 +345,8 @@ mod tests {
         };
         let p1 = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let p2 = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        let a = run_sweep(&s, "coevolved", &Linear, &p1).unwrap();
-        let b = run_sweep(&s, "coevolved", &Linear, &p2).unwrap();
+        let a = run_sweep(&s, "coevolved", &Linear, &p1, None, &|_| {}).unwrap();
+        let b = run_sweep(&s, "coevolved", &Linear, &p2, None, &|_| {}).unwrap();
         assert_eq!(a, b);
         assert_eq!(a.len(), 22);
         assert_eq!(a[0].nn_weight, 450.0);
@@ -335,5 +359,88 @@ mod tests {
         let back = from_csv(&to_csv(&a)).unwrap();
         assert_eq!(back.len(), a.len());
         assert_eq!(back[3].colregs_weight, a[3].colregs_weight);
+    }
+
+    /// `Linear`, but failing (as a killed sweep would stop) from seed `fail_from`, and
+    /// counting the missions it runs.
+    struct Interrupted {
+        fail_from: u64,
+        ran: std::sync::atomic::AtomicUsize,
+    }
+    impl SweepMissions for Interrupted {
+        fn run(
+            &self,
+            nn: f64,
+            col: f64,
+            times: &[f64],
+            seed: u64,
+        ) -> Result<Vec<SweepOutcome>, String> {
+            if seed >= self.fail_from {
+                return Err("killed".into());
+            }
+            self.ran.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            Linear.run(nn, col, times, seed)
+        }
+    }
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("mmocic-sweep-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_resumed_sweep_equals_an_uninterrupted_one() {
+        let s = SweepSettings {
+            total_weight: 450.0,
+            colregs_fractions: SweepSettings::ten_percent_steps(),
+            missions: 6,
+            times: vec![100.0, 300.0],
+            seed: 1,
+        };
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let whole = run_sweep(&s, "coevolved", &Linear, &pool, None, &|_| {}).unwrap();
+        let dir = scratch("resume");
+        let path = dir.join("missions.csv");
+        let id = "scenario paper-12v";
+        // Seeds 1..=3 of every setting finish, then the sweep dies.
+        let j = SweepJournal::create(&path, id, &s.times).unwrap();
+        let first = Interrupted { fail_from: 4, ran: Default::default() };
+        assert!(run_sweep(&s, "coevolved", &first, &pool, Some(&j), &|_| {}).is_err());
+        drop(j);
+        // A row cut short by the kill.
+        let mut text = std::fs::read_to_string(&path).unwrap();
+        text.push_str("coevolved,450,0,");
+        std::fs::write(&path, &text).unwrap();
+
+        let j = SweepJournal::resume(&path, id, &s.times).unwrap();
+        assert_eq!(j.resumed(), 33);
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let rest = Interrupted { fail_from: u64::MAX, ran: Default::default() };
+        let on = |from_journal: bool| {
+            calls.fetch_add(
+                if from_journal { 1000 } else { 1 },
+                std::sync::atomic::Ordering::Relaxed,
+            );
+        };
+        let resumed = run_sweep(&s, "coevolved", &rest, &pool, Some(&j), &on).unwrap();
+        assert_eq!(resumed, whole);
+        assert_eq!(rest.ran.into_inner(), 33, "only the missions the journal lacked ran");
+        assert_eq!(calls.into_inner(), 33 * 1000 + 33, "33 from the journal, 33 run");
+        drop(j);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().count(), 2 + 66, "the torn row is gone: {text}");
+        assert!(text.ends_with('\n'));
+
+        // Another sweep's journal, and a broken row, are refused with the reason.
+        let e = SweepJournal::resume(&path, "scenario paper-8v", &s.times).unwrap_err();
+        assert!(e.to_string().contains("written by another sweep"), "{e}");
+        let e = SweepJournal::resume(&path, id, &[100.0]).unwrap_err();
+        assert!(e.to_string().contains("another sweep"), "{e}");
+        std::fs::write(&path, text.replacen("coevolved,", "coevolved,x", 1)).unwrap();
+        let e = SweepJournal::resume(&path, id, &s.times).unwrap_err();
+        assert!(e.to_string().contains("line 3: field 2 \"x"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
