@@ -334,15 +334,20 @@ mod tests {
         }
     }
 
-    #[test]
-    fn sweep_is_ordered_and_thread_independent() {
-        let s = SweepSettings {
+    /// The paper's 10 % steps of 450, 6 missions per setting from seed 1.
+    fn six_missions_at(times: &[f64]) -> SweepSettings {
+        SweepSettings {
             total_weight: 450.0,
             colregs_fractions: SweepSettings::ten_percent_steps(),
             missions: 6,
-            times: vec![100.0, 200.0],
+            times: times.to_vec(),
             seed: 1,
-        };
+        }
+    }
+
+    #[test]
+    fn sweep_is_ordered_and_thread_independent() {
+        let s = six_missions_at(&[100.0, 200.0]);
         let p1 = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let p2 = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         let a = run_sweep(&s, "coevolved", &Linear, &p1, None, &|_| {}).unwrap();
@@ -392,13 +397,7 @@ mod tests {
 
     #[test]
     fn a_resumed_sweep_equals_an_uninterrupted_one() {
-        let s = SweepSettings {
-            total_weight: 450.0,
-            colregs_fractions: SweepSettings::ten_percent_steps(),
-            missions: 6,
-            times: vec![100.0, 300.0],
-            seed: 1,
-        };
+        let s = six_missions_at(&[100.0, 300.0]);
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         let whole = run_sweep(&s, "coevolved", &Linear, &pool, None, &|_| {}).unwrap();
         let dir = scratch("resume");
