@@ -243,6 +243,12 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     if times.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
         bail!("--times must be positive seconds");
     }
+    if !(a.total.is_finite() && a.total > 0.0) {
+        bail!("--total must be a positive weight, got {}", a.total);
+    }
+    if a.missions == 0 {
+        bail!("--missions must be at least 1");
+    }
     let mut times = times;
     times.sort_by(f64::total_cmp);
     times.dedup();

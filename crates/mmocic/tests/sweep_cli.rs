@@ -56,3 +56,25 @@ fn a_resumed_sweep_runs_only_the_missing_missions() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("missions.csv") && err.contains("another sweep"), "{err}");
 }
+
+#[test]
+fn bad_settings_are_refused_before_any_mission() {
+    let out = scratch("sweep-bad");
+    for (args, want) in [
+        (&["--total", "nan"][..], "--total must be a positive weight"),
+        (&["--missions", "0"][..], "--missions must be at least 1"),
+        (&["--times", "100,x"][..], "--times: \"x\" is not a number"),
+        (&["--policy", "greedy"][..], "--policy must be coevolved, baseline or both"),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_mmocic"))
+            .arg("sweep")
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(want), "{args:?}: {err}");
+        assert!(!out.join("missions.csv").exists(), "{args:?} wrote a journal");
+    }
+}
