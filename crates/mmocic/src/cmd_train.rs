@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use clap::Parser;
-use missions::plot::{Chart, Color, Figure, Marker, Style};
+use missions::plot::{Anchor, Chart, Color, Figure, Marker, Style};
 use missions::runner::{Policy, Scenario};
 use trainer::report::{fixed_policy_fitness, training_curve};
 use trainer::sweep::{run_sweep, SweepJournal, SweepSettings};
@@ -348,11 +348,13 @@ fn pareto_figure(points: &[trainer::sweep::SweepPoint]) -> anyhow::Result<Figure
     times.dedup();
     let mut policies: Vec<&str> = points.iter().map(|p| p.policy.as_str()).collect();
     policies.dedup();
-    let mut fig = Figure::new("Zero-shot weight sweep: Pareto fronts");
+    let mut fig = Figure::new(
+        "Zero-shot weight sweep: Pareto fronts (labels: COLREGs share of the priority weight)",
+    );
     fig.columns(times.len().max(1));
     for &t in &times {
         let mut c = Chart::new(format!("t = {t} s"));
-        c.x_label("near misses (< 4 m)").y_label("swimmers rescued");
+        c.x_label("near misses (< 4 m), mean ± 1 s.e.").y_label("swimmers rescued");
         for (i, pol) in policies.iter().enumerate() {
             let at: Vec<_> = points.iter().filter(|p| p.time == t && p.policy == *pol).collect();
             let all: Vec<(f64, f64)> =
@@ -364,11 +366,23 @@ fn pareto_figure(points: &[trainer::sweep::SweepPoint]) -> anyhow::Result<Figure
                 .collect();
             front.sort_by(|a, b| a.0.total_cmp(&b.0));
             let color = Color::palette(i);
+            // One standard error either way, on both axes.
+            for p in &at {
+                let (x, y) = (p.near_misses_mean, p.rescued_mean);
+                let bar = Style::new(color).width(1.0);
+                c.line(&[(x - p.near_misses_se, y), (x + p.near_misses_se, y)], bar.clone());
+                c.line(&[(x, y - p.rescued_se), (x, y + p.rescued_se)], bar);
+            }
             c.scatter(
                 &all,
                 Style::new(color).marker(Marker::Circle).size(6.0).label(format!("{pol} settings")),
             );
             c.line(&front, Style::new(color).width(2.0).label(format!("{pol} Pareto front")));
+            // The front's settings by their COLREGs share.
+            for p in at.iter().filter(|p| p.pareto) {
+                let pct = format!("  {:.0}%", 100.0 * p.colregs_fraction);
+                c.text((p.near_misses_mean, p.rescued_mean), pct, Anchor::Start, Style::new(color));
+            }
         }
         fig.push(c);
     }

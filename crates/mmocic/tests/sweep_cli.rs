@@ -43,6 +43,9 @@ fn a_resumed_sweep_runs_only_the_missing_missions() {
     assert!(err.contains("22/22 missions (11 from missions.csv)"), "{err}");
     assert_eq!(read(part.join("sweep.csv")), read(whole.join("sweep.csv")));
     assert_eq!(read(part.join("missions.csv")).lines().count(), 2 + 22);
+    // The Pareto plot names the front's settings by their COLREGs share.
+    let svg = read(part.join("pareto.svg"));
+    assert!(svg.contains("baseline Pareto front") && svg.contains("100%"), "{svg}");
 
     // Another sweep's journal is refused, naming the file.
     let o = Command::new(env!("CARGO_BIN_EXE_mmocic"))
