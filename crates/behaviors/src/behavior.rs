@@ -479,6 +479,15 @@ impl BehaviorCore {
         self.time_of_creation = t;
     }
 
+    /// Narrow the domain to course x speed, the decision space of the vehicle behaviors
+    /// (`m_domain = subDomain(m_domain, "course,speed")` in their constructors); left as it is
+    /// when the helm domain lacks one of them.
+    pub fn narrow_to_course_speed(&mut self) {
+        if let Some(d) = self.domain.sub_domain(&["course", "speed"]) {
+            self.domain = d;
+        }
+    }
+
     /// Register variables the behavior reads (so the app subscribes to them). `no_warning`
     /// suppresses the "info not found" warning of the `buffer_*` helpers for them.
     pub fn add_info_vars(&mut self, vars: &str, no_warning: bool) {

@@ -11,9 +11,7 @@
 
 use ivp_functions::IvPFunction;
 
-use super::nn::{
-    narrow_to_course_speed, parse_reading, parse_sectors, require_course_speed, sensor_objective,
-};
+use super::nn::{parse_reading, parse_sectors, require_course_speed, sensor_objective};
 use crate::behavior::{
     parse_f64, parse_flag_bool, Behavior, BehaviorCore, HelmContext, ParamError,
 };
@@ -63,7 +61,7 @@ impl FollowComBhv {
     /// A behavior around `core` with the constructor defaults.
     pub fn new(mut core: BehaviorCore) -> Self {
         let _ = core.set_name("defaultname");
-        narrow_to_course_speed(&mut core);
+        core.narrow_to_course_speed();
         core.add_info_vars("NAV_X, NAV_Y, NAV_HEADING", false);
         core.add_info_vars("SECTOR_SENSOR_READING", false);
         FollowComBhv { core, cfg: FollowComConfig::default() }

@@ -7,7 +7,7 @@
 use ivp_functions::IvPFunction;
 
 use super::follow_com::{read_heading, read_sensor};
-use super::nn::{narrow_to_course_speed, require_course_speed, sensor_objective};
+use super::nn::{require_course_speed, sensor_objective};
 use crate::behavior::{parse_f64, Behavior, BehaviorCore, HelmContext, ParamError};
 use crate::follow_com::max_reading_decision;
 use crate::registry::Registry;
@@ -30,7 +30,7 @@ impl MaxReadingBhv {
     /// A behavior around `core` (speed 0.2).
     pub fn new(mut core: BehaviorCore) -> Self {
         let _ = core.set_name("defaultname");
-        narrow_to_course_speed(&mut core);
+        core.narrow_to_course_speed();
         core.add_info_vars("NAV_X, NAV_Y, NAV_HEADING", false);
         core.add_info_vars("SECTOR_SENSOR_READING", false);
         MaxReadingBhv { core, speed: 0.2 }

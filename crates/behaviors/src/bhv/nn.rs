@@ -80,16 +80,6 @@ pub fn parse_reading(s: &str) -> Result<Vec<f64>, (usize, String)> {
         .collect()
 }
 
-/// Parse an integer sector count the way the original does (`(int)atof(val)`), but refusing
-/// non-numbers and negatives with a typed error.
-/// Narrow `core`'s domain to course x speed, the domain the sensor behaviors' objectives live
-/// on (left as it is when the helm domain lacks one of them; see [`require_course_speed`]).
-pub(crate) fn narrow_to_course_speed(core: &mut BehaviorCore) {
-    if let Some(d) = core.domain.sub_domain(&["course", "speed"]) {
-        core.domain = d;
-    }
-}
-
 /// Deviation (shared by BHV_Neural_Network, BHV_FollowCOM and BHV_MaxReading): the original
 /// builds nothing without a course/speed domain; we refuse such a configuration.
 pub(crate) fn require_course_speed(kind: &str, domain: &IvPDomain) -> Result<(), String> {
@@ -100,6 +90,8 @@ pub(crate) fn require_course_speed(kind: &str, domain: &IvPDomain) -> Result<(),
     }
 }
 
+/// Parse an integer sector count the way the original does (`(int)atof(val)`), but refusing
+/// non-numbers and negatives with a typed error.
 pub(crate) fn parse_sectors(param: &str, value: &str) -> Result<usize, ParamError> {
     let v = parse_f64(param, value)?;
     // Deviation: the original's atof accepts any text (garbage -> 0) and negative counts;
@@ -189,7 +181,7 @@ impl NeuralNetworkBhv {
     /// A behavior around `core` (default sectors 0/0, sense_vehicles false, as the original).
     pub fn new(mut core: BehaviorCore, base_dir: Option<PathBuf>) -> Self {
         let _ = core.set_name("defaultname");
-        narrow_to_course_speed(&mut core);
+        core.narrow_to_course_speed();
         core.add_info_vars("NAV_HEADING", false);
         core.add_info_vars("SECTOR_SENSOR_READING", false);
         NeuralNetworkBhv {

@@ -175,9 +175,7 @@ impl OpRegionV24 {
     /// A behavior around `core` with the original defaults (name `opregx`).
     pub fn new(mut core: BehaviorCore) -> Self {
         let _ = core.set_name("opregx");
-        if let Some(d) = core.domain.sub_domain(&["course", "speed"]) {
-            core.domain = d;
-        }
+        core.narrow_to_course_speed();
         core.add_info_vars("NAV_X, NAV_Y, NAV_HEADING, NAV_SPEED", false);
         OpRegionV24 {
             core,

@@ -96,9 +96,7 @@ impl StationKeep {
     /// A behavior around `core` with the original defaults (name `station_keep`).
     pub fn new(mut core: BehaviorCore) -> Self {
         let _ = core.set_name("station_keep");
-        if let Some(d) = core.domain.sub_domain(&["course", "speed"]) {
-            core.domain = d;
-        }
+        core.narrow_to_course_speed();
         core.add_info_vars("NAV_X, NAV_Y", false);
         StationKeep {
             core,

@@ -257,9 +257,7 @@ impl Waypoint {
     /// A behavior around `core` with the original defaults (name `bhv_waypoint`).
     pub fn new(mut core: BehaviorCore) -> Self {
         let _ = core.set_name("bhv_waypoint");
-        if let Some(d) = core.domain.sub_domain(&["course", "speed"]) {
-            core.domain = d;
-        }
+        core.narrow_to_course_speed();
         core.add_info_vars("NAV_X, NAV_Y, NAV_SPEED, NAV_HEADING", false);
         Waypoint {
             core,
