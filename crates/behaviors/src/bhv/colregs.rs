@@ -222,14 +222,6 @@ impl<'a> AofR14<'a> {
     }
 }
 
-impl Aof for AofR14<'_> {
-    #[inline]
-    fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
-        let crs = native[self.vars.crs];
-        self.eval_q(&self.engine, HeadingIx::of(crs), crs, native[self.vars.spd])
-    }
-}
-
 impl QueryAof for AofR14<'_> {
     #[inline(always)]
     fn vars(&self) -> CrsSpd {
@@ -279,14 +271,6 @@ pub struct AofR13<'a> {
     pub side: PassingSide,
     /// Variable positions.
     pub vars: CrsSpd,
-}
-
-impl Aof for AofR13<'_> {
-    #[inline]
-    fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
-        let crs = native[self.vars.crs];
-        self.eval_q(&self.engine, HeadingIx::of(crs), crs, native[self.vars.spd])
-    }
 }
 
 impl QueryAof for AofR13<'_> {
@@ -351,14 +335,6 @@ pub struct AofR16<'a> {
     pub vars: CrsSpd,
 }
 
-impl Aof for AofR16<'_> {
-    #[inline]
-    fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
-        let crs = native[self.vars.crs];
-        self.eval_q(&self.engine, HeadingIx::of(crs), crs, native[self.vars.spd])
-    }
-}
-
 impl QueryAof for AofR16<'_> {
     #[inline(always)]
     fn vars(&self) -> CrsSpd {
@@ -393,6 +369,21 @@ trait QueryAof {
     /// Where the course and speed are in the domain.
     fn vars(&self) -> CrsSpd;
 }
+
+/// The plain [`Aof`] of each [`QueryAof`]: its engine queried lazily at the course's
+/// truncated heading.
+macro_rules! aof_on_own_engine {
+    ($($t:ident),*) => {$(
+        impl Aof for $t<'_> {
+            #[inline]
+            fn eval(&self, _index: &[i32], native: &[f64]) -> f64 {
+                let crs = native[self.vars.crs];
+                self.eval_q(&self.engine, HeadingIx::of(crs), crs, native[self.vars.spd])
+            }
+        }
+    )*};
+}
+aof_on_own_engine!(AofR14, AofR13, AofR16);
 
 /// A [`QueryAof`] evaluated on the built tables of its engine ([`CpaEngine::tables`]): the
 /// same values as the AOF itself, without checking per read whether a table is built.
@@ -799,31 +790,20 @@ impl AvdColregsV22 {
             Ok(d)
         };
         match param {
-            // setMinPartOfPairOnString / setMaxPartOfPairOnString: return without the
-            // completed-distance safety check, as the original.
+            // setMinPartOfPairOnString / setMaxPartOfPairOnString (negok false: a negative
+            // distance is refused): return without the completed-distance safety check, as
+            // the original.
             "pwt_inner_dist" => {
-                self.pwt_inner_dist = num()?;
-                if self.pwt_inner_dist > self.pwt_outer_dist {
-                    self.pwt_outer_dist = self.pwt_inner_dist;
-                }
+                set_pair(&mut self.pwt_inner_dist, &mut self.pwt_outer_dist, Low(non_neg()?))
             }
             "pwt_outer_dist" => {
-                self.pwt_outer_dist = num()?;
-                if self.pwt_outer_dist < self.pwt_inner_dist {
-                    self.pwt_inner_dist = self.pwt_outer_dist;
-                }
+                set_pair(&mut self.pwt_inner_dist, &mut self.pwt_outer_dist, High(non_neg()?))
             }
             "min_util_cpa_dist" => {
-                self.min_util_cpa_dist = num()?;
-                if self.min_util_cpa_dist > self.max_util_cpa_dist {
-                    self.max_util_cpa_dist = self.min_util_cpa_dist;
-                }
+                set_pair(&mut self.min_util_cpa_dist, &mut self.max_util_cpa_dist, Low(non_neg()?))
             }
             "max_util_cpa_dist" => {
-                self.max_util_cpa_dist = num()?;
-                if self.max_util_cpa_dist < self.min_util_cpa_dist {
-                    self.min_util_cpa_dist = self.max_util_cpa_dist;
-                }
+                set_pair(&mut self.min_util_cpa_dist, &mut self.max_util_cpa_dist, High(non_neg()?))
             }
             "completed_dist" => {
                 self.completed_dist = non_neg()?;
@@ -1760,6 +1740,28 @@ impl Behavior for AvdColregsV22 {
     }
 }
 
+/// Which end of a (low, high) parameter pair a value sets.
+enum PairEnd {
+    Low(f64),
+    High(f64),
+}
+use PairEnd::{High, Low};
+
+/// MOOS-IvP's `setMinPartOfPairOnString` / `setMaxPartOfPairOnString`: a low end above the
+/// high end raises it, a high end below the low end lowers it.
+fn set_pair(low: &mut f64, high: &mut f64, end: PairEnd) {
+    match end {
+        Low(v) => {
+            *low = v;
+            *high = high.max(v);
+        }
+        High(v) => {
+            *high = v;
+            *low = low.min(v);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1790,6 +1792,14 @@ mod tests {
         assert!(b.set_param("pwt_grade", "cubic").is_err());
         assert!(b.set_param("eval_tol", "400").is_err());
         assert!(b.set_param("completed_dist", "-3").is_err());
+        // setMin/MaxPartOfPairOnString refuse negatives (negok defaults to false).
+        for p in ["pwt_inner_dist", "pwt_outer_dist", "min_util_cpa_dist", "max_util_cpa_dist"] {
+            assert!(b.set_param(p, "-1").is_err(), "{p}");
+            assert!(b.set_param(p, "abc").is_err(), "{p}");
+        }
+        assert_eq!(b.distances(), (50.0, 50.0, 50.0, 10.0, 75.0));
+        assert_eq!(b.set_param("max_util_cpa_dist", "4"), Ok(true));
+        assert_eq!((b.distances().3, b.distances().4), (4.0, 4.0));
         assert_eq!(b.set_param("bogus", "1"), Ok(false));
     }
 
