@@ -128,7 +128,17 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
         out.display()
     );
     let start = Instant::now();
-    let summary = run_training(&cfg, rollouts.as_ref(), &opts, &mut |r| eprintln!("{}", r.line()))?;
+    // Within a generation, missions done every 10 s (a generation of full missions takes
+    // minutes); the generation's line follows it.
+    let counted = CountedRollouts {
+        inner: rollouts.as_ref(),
+        progress: MissionProgress::new(
+            "mmocic train: this generation".into(),
+            cfg.population_size * cfg.rollouts_per_team,
+            false,
+        ),
+    };
+    let summary = run_training(&cfg, &counted, &opts, &mut |r| eprintln!("{}", r.line()))?;
     let wall = start.elapsed().as_secs_f64();
     if let Some(d) = temp_out {
         let _ = std::fs::remove_dir_all(d);
@@ -194,37 +204,82 @@ struct SweepArgs {
     threads: Option<usize>,
 }
 
-/// The sweep's progress on stderr: at most every 10 s, and when a policy is done.
-struct SweepProgress {
-    policy: &'static str,
+/// Missions finished of a batch (a sweep's policy, a training generation) on stderr, at most
+/// every 10 s. After the batch's last mission it starts over: the next generation.
+struct MissionProgress {
+    /// What the line starts with, e.g. "mmocic sweep: coevolved".
+    label: String,
+    /// Missions in a batch.
     total: usize,
-    start: Instant,
-    done: std::sync::atomic::AtomicUsize,
-    resumed: std::sync::atomic::AtomicUsize,
-    last: std::sync::Mutex<Instant>,
+    /// Also print a batch's last mission, and how many came from the sweep's journal.
+    sweep: bool,
+    state: std::sync::Mutex<ProgressState>,
 }
 
-impl SweepProgress {
-    fn mission_done(&self, from_journal: bool) {
-        // `resumed` first: whoever counts the last mission then sees every journal hit.
-        use std::sync::atomic::Ordering::SeqCst;
-        self.resumed.fetch_add(usize::from(from_journal), SeqCst);
-        let done = self.done.fetch_add(1, SeqCst) + 1;
-        let resumed = self.resumed.load(SeqCst);
-        let Ok(mut last) = self.last.lock() else { return };
-        if done < self.total && last.elapsed().as_secs_f64() < 10.0 {
-            return;
+struct ProgressState {
+    start: Instant,
+    last: Instant,
+    done: usize,
+    reused: usize,
+}
+
+impl MissionProgress {
+    fn new(label: String, total: usize, sweep: bool) -> Self {
+        let now = Instant::now();
+        let state = ProgressState { start: now, last: now, done: 0, reused: 0 };
+        MissionProgress { label, total, sweep, state: std::sync::Mutex::new(state) }
+    }
+
+    /// Counts one mission (`reused`: taken from the journal, not run).
+    fn mission_done(&self, reused: bool) {
+        let Ok(mut st) = self.state.lock() else { return };
+        st.done += 1;
+        st.reused += usize::from(reused);
+        let last_of_batch = st.done >= self.total;
+        if (last_of_batch && self.sweep) || (!last_of_batch && st.last.elapsed().as_secs() >= 10) {
+            st.last = Instant::now();
+            let secs = st.start.elapsed().as_secs_f64();
+            let ran = st.done - st.reused;
+            let rate = if secs > 0.0 { ran as f64 / secs } else { 0.0 };
+            let left = self.total.saturating_sub(st.done);
+            let secs_left = if rate > 0.0 { left as f64 / rate } else { 0.0 };
+            let eta = if secs_left < 120.0 {
+                format!("{secs_left:.0} s")
+            } else {
+                format!("{:.0} min", secs_left / 60.0)
+            };
+            let reused = if self.sweep {
+                format!(" ({} from missions.csv)", st.reused)
+            } else {
+                String::new()
+            };
+            eprintln!(
+                "{}: {}/{} missions{reused}, {rate:.2} missions/s, about {eta} left",
+                self.label, st.done, self.total
+            );
         }
-        *last = Instant::now();
-        let ran = done.saturating_sub(resumed);
-        let secs = self.start.elapsed().as_secs_f64();
-        let rate = if secs > 0.0 { ran as f64 / secs } else { 0.0 };
-        let left = if rate > 0.0 { (self.total - done) as f64 / rate / 60.0 } else { 0.0 };
-        eprintln!(
-            "mmocic sweep: {}: {done}/{} missions ({resumed} from missions.csv), \
-             {rate:.2} missions/s, about {left:.0} min left",
-            self.policy, self.total
-        );
+        if last_of_batch {
+            let now = Instant::now();
+            *st = ProgressState { start: now, last: now, done: 0, reused: 0 };
+        }
+    }
+}
+
+/// The trainer's rollouts, counted for [`MissionProgress`] (the results are the inner
+/// model's, untouched).
+struct CountedRollouts<'a> {
+    inner: &'a dyn Rollouts,
+    progress: MissionProgress,
+}
+
+impl Rollouts for CountedRollouts<'_> {
+    fn rollout(
+        &self,
+        spec: &trainer::RolloutSpec<'_>,
+    ) -> Result<trainer::Trajectories, trainer::RolloutError> {
+        let out = self.inner.rollout(spec);
+        self.progress.mission_done(false);
+        out
     }
 }
 
@@ -304,14 +359,11 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
             settings.missions,
             settings.times
         );
-        let progress = SweepProgress {
-            policy: name,
-            total: settings.colregs_fractions.len() * settings.missions,
-            start: Instant::now(),
-            done: Default::default(),
-            resumed: Default::default(),
-            last: std::sync::Mutex::new(Instant::now()),
-        };
+        let progress = MissionProgress::new(
+            format!("mmocic sweep: {name}"),
+            settings.colregs_fractions.len() * settings.missions,
+            true,
+        );
         let m = MissionSweep { scenario: scenario.clone(), policy };
         let on_mission = |from_journal| progress.mission_done(from_journal);
         points.extend(run_sweep(&settings, name, &m, &pool, Some(&journal), &on_mission)?);
