@@ -50,6 +50,8 @@ pub mod function;
 pub mod pbox;
 pub mod pdmap;
 pub mod solver;
+#[cfg(test)]
+mod test_rng;
 
 pub use domain::{DomainError, DomainVar, HelmDomainEntry, IvPDomain, Snap};
 pub use encoding::{decode, encode, packetize, unpacketize, DecodeError, EncodeError};

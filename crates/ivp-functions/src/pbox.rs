@@ -641,11 +641,8 @@ mod tests {
     /// (the fast path) and permutations, constant and linear boxes.
     #[test]
     fn embed_mut_equals_embed_unchecked() {
-        let mut seed = 7u64;
-        let mut next = |m: i32| {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 33) % m as u64) as i32
-        };
+        let mut rng = crate::test_rng::Lcg::new(7);
+        let mut next = |m: i32| rng.below(m);
         let maps: [(&[usize], &[u32]); 6] = [
             (&[0], &[360, 31]),
             (&[1], &[31, 360]),
@@ -683,11 +680,8 @@ mod tests {
     /// `val_range` gives the bits of `min_val` and `max_val`, any dimension and degree.
     #[test]
     fn val_range_equals_min_and_max_val() {
-        let mut seed = 11u64;
-        let mut next = |m: i32| {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 33) % m as u64) as i32
-        };
+        let mut rng = crate::test_rng::Lcg::new(11);
+        let mut next = |m: i32| rng.below(m);
         for _ in 0..4000 {
             let dim = 1 + next(4) as usize;
             let ranges: Vec<(i32, i32)> = (0..dim)

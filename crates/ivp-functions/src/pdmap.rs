@@ -670,11 +670,8 @@ mod tests {
     #[test]
     fn normalize_2d_matches_generic() {
         let dom = IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").unwrap();
-        let mut seed = 99u64;
-        let mut next = |m: i32| {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 33) % m as u64) as i32
-        };
+        let mut rng = crate::test_rng::Lcg::new(99);
+        let mut next = |m: i32| rng.below(m);
         for _ in 0..50 {
             let mut boxes = Vec::new();
             for _ in 0..40 {

@@ -1154,11 +1154,8 @@ mod tests {
                 Some(-2.5)
             }
         }
-        let mut seed = 99u64;
-        let mut next = move |m: i32| {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 33) % m as u64) as i32
-        };
+        let mut rng = crate::test_rng::Lcg::new(99);
+        let mut next = move |m: i32| rng.below(m);
         let doms = [
             "x,0,10,11",
             "course,0,359,360:speed,0,3,31",
@@ -1270,11 +1267,8 @@ mod tests {
 
     #[test]
     fn fixed_remainder_matches() {
-        let mut seed = 7u64;
-        let mut next = |m: i32| {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 33) % m as u64) as i32
-        };
+        let mut rng = crate::test_rng::Lcg::new(7);
+        let mut next = |m: i32| rng.below(m);
         for _ in 0..2000 {
             let dim = 1 + next(3) as usize;
             let mk = |next: &mut dyn FnMut(i32) -> i32| {
