@@ -652,9 +652,7 @@ fn query(ws: &mut Workspace, f: usize, level: usize) {
     }
     let stamp = ws.stamp;
     let seen = &mut ws.seen[f];
-    for d in 0..dim {
-        ws.odo[d] = ws.gr[d].1;
-    }
+    odometer_start(&mut ws.odo[..dim], &ws.gr[..dim]);
     let boxes = m.boxes();
     loop {
         let mut gi = 0usize;
@@ -681,23 +679,35 @@ fn query(ws: &mut Workspace, f: usize, level: usize) {
                 kids.push(pi);
             }
         }
-        // Odometer, descending, last dimension fastest (IvPGrid::moveToNextGrid).
-        let mut more = false;
-        let mut d = dim;
-        while d > 0 {
-            d -= 1;
-            if ws.odo[d] > ws.gr[d].0 {
-                ws.odo[d] -= 1;
-                more = true;
-                break;
-            } else if d != 0 {
-                ws.odo[d] = ws.gr[d].1;
-            }
-        }
-        if !more {
+        if !odometer_next(&mut ws.odo[..dim], &ws.gr[..dim]) {
             break;
         }
     }
+}
+
+/// Puts the gel odometer on the highest gel of the ranges `gr` (per dimension, inclusive).
+#[inline(always)]
+fn odometer_start(odo: &mut [i32], gr: &[(i32, i32)]) {
+    for (o, r) in odo.iter_mut().zip(gr) {
+        *o = r.1;
+    }
+}
+
+/// Moves the gel odometer to the next gel of the ranges `gr`: descending, last dimension
+/// fastest (IvPGrid::moveToNextGrid). False once every gel was visited.
+#[inline(always)]
+fn odometer_next(odo: &mut [i32], gr: &[(i32, i32)]) -> bool {
+    let mut d = odo.len();
+    while d > 0 {
+        d -= 1;
+        if odo[d] > gr[d].0 {
+            odo[d] -= 1;
+            return true;
+        } else if d != 0 {
+            odo[d] = gr[d].1;
+        }
+    }
+    false
 }
 
 /// The original's `getCheapBound` of function `f` over `node` (max of per-gel upper bounds of
@@ -706,9 +716,7 @@ fn cheap_gel_bound(ws: &mut Workspace, f: usize, node: &[Bound]) -> f64 {
     let dim = ws.dom.size();
     let g = ws.aligned[f].grid();
     gel_ranges(&g.edge, &g.count, node, &mut ws.gr);
-    for d in 0..dim {
-        ws.odo[d] = ws.gr[d].1;
-    }
+    odometer_start(&mut ws.odo[..dim], &ws.gr[..dim]);
     let mut result = -99999.0f64;
     let mut first = true;
     loop {
@@ -721,19 +729,7 @@ fn cheap_gel_bound(ws: &mut Workspace, f: usize, node: &[Bound]) -> f64 {
             result = g.upper[gi];
         }
         first = false;
-        let mut more = false;
-        let mut d = dim;
-        while d > 0 {
-            d -= 1;
-            if ws.odo[d] > ws.gr[d].0 {
-                ws.odo[d] -= 1;
-                more = true;
-                break;
-            } else if d != 0 {
-                ws.odo[d] = ws.gr[d].1;
-            }
-        }
-        if !more {
+        if !odometer_next(&mut ws.odo[..dim], &ws.gr[..dim]) {
             break;
         }
     }
