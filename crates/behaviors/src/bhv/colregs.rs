@@ -1439,17 +1439,13 @@ impl AvdColregsV22 {
         let res = match mode {
             "headon" => {
                 let aof = AofR14::new(engine, osx, osy, tol_leg, c, a, vars);
-                {
-                    let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
-                    build_memo(refl, &tab, points1, cells, memo)
-                }
+                let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
+                build_memo(refl, &tab, points1, cells, memo)
             }
             "overtaking" => {
                 let aof = AofR13 { engine, tol: tol_leg, collision: c, all_clear: a, side, vars };
-                {
-                    let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
-                    build_memo(refl, &tab, points1, cells, memo)
-                }
+                let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
+                build_memo(refl, &tab, points1, cells, memo)
             }
             "giveway" => {
                 let aof = AofR16 {
@@ -1462,10 +1458,8 @@ impl AvdColregsV22 {
                     port_turns_ok: port_ok,
                     vars,
                 };
-                {
-                    let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
-                    build_memo(refl, &tab, points1, cells, memo)
-                }
+                let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
+                build_memo(refl, &tab, points1, cells, memo)
             }
             "cpa" | "standon" | "standon_ot" => {
                 let aof = AofCpa { engine, tol: 120.0, collision: c, all_clear: a, vars };
