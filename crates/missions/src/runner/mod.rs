@@ -204,6 +204,20 @@ pub fn run_mission_full(
     world::run(scenario, policy, seed, true)
 }
 
+/// As [`run_mission`] (rescue trajectories only), with every helm iteration's postings shown
+/// to `observer` as `(vehicle index, MOOS time, postings)`, start-up included, and BHV_IPF
+/// postings on when `post_ipfs` (the runner routes them nowhere, so the mission is the same).
+/// For pinned digests of whole runs and for benches of the encoder in a mission.
+pub fn run_mission_observed(
+    scenario: &Scenario,
+    policy: &Policy,
+    seed: u64,
+    post_ipfs: bool,
+    observer: &mut dyn FnMut(usize, f64, &[behaviors::helm::Posting]),
+) -> Result<MissionResult, RunError> {
+    world::run_observed(scenario, policy, seed, false, post_ipfs, Some(observer))
+}
+
 /// Runs one mission per seed in parallel (rayon's current pool) and returns the results in
 /// the order of `seeds`.
 pub fn run_missions(

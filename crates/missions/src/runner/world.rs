@@ -162,7 +162,7 @@ fn expand_bhv(template: &str, file: &str, macros: &[(&str, String)]) -> Result<B
     BhvFile::parse(&exp.to_text(), path).map_err(|e| RunError::Behaviors(e.to_string()))
 }
 
-fn helm_config(name: &str) -> Result<HelmConfig, RunError> {
+fn helm_config(name: &str, post_ipfs: bool) -> Result<HelmConfig, RunError> {
     let moos = MoosFile::parse(HELM_BLOCK, std::path::Path::new("runner-helm.moos"))
         .map_err(|e| RunError::Behaviors(e.to_string()))?;
     let pc = moos
@@ -170,7 +170,7 @@ fn helm_config(name: &str) -> Result<HelmConfig, RunError> {
         .ok_or_else(|| RunError::Behaviors("internal helm block missing".into()))?;
     let mut cfg = HelmConfig::from_process_config(pc);
     cfg.community = name.to_string();
-    cfg.post_ipfs = false;
+    cfg.post_ipfs = post_ipfs;
     if let Some(w) = cfg.warnings.first() {
         return Err(RunError::Behaviors(format!("helm configuration: {}", w.message)));
     }
@@ -187,12 +187,30 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
+/// What a caller sees of every helm iteration (see [`super::run_mission_observed`]):
+/// vehicle index, MOOS time, the iteration's postings.
+pub(crate) type HelmObserver<'a> = &'a mut dyn FnMut(usize, f64, &[behaviors::helm::Posting]);
+
 /// Runs one mission (see [`super::run_mission`]).
 pub(crate) fn run(
     sc: &Scenario,
     policy: &Policy,
     seed: u64,
     keep_trajectories: bool,
+) -> Result<MissionResult, RunError> {
+    run_observed(sc, policy, seed, keep_trajectories, false, None)
+}
+
+/// [`run`] with BHV_IPF postings optionally on and every helm iteration's postings shown to
+/// `observer` (start-up included). Neither changes what the mission does: the runner routes
+/// no BHV_IPF posting anywhere.
+pub(crate) fn run_observed(
+    sc: &Scenario,
+    policy: &Policy,
+    seed: u64,
+    keep_trajectories: bool,
+    post_ipfs: bool,
+    mut observer: Option<HelmObserver<'_>>,
 ) -> Result<MissionResult, RunError> {
     let names = sc.vehicle_names();
     let poses = sc.start_poses();
@@ -240,7 +258,7 @@ pub(crate) fn run(
             (&sc.disruptive_bhv, "disruptive.bhv")
         };
         let bhv = expand_bhv(template, file, &macros)?;
-        let cfg = helm_config(name)?;
+        let cfg = helm_config(name, post_ipfs)?;
         let registry = registry_for(policy, i, sc)?;
         let set = BehaviorSet::build(&[bhv], registry, &cfg.domain, name)
             .map_err(|e| RunError::Behaviors(format!("{name}: {e}")))?;
@@ -309,8 +327,11 @@ pub(crate) fn run(
     // Start-up (t = 0): helms start, the DB lists its clients (satisfies hold_on_app);
     // auto-deploy (DEPLOY=true, MOOS_MANUAL_OVERRIDE=false as pAutoPoke posts them).
     let t0 = 0.0;
-    for v in vehicles.iter_mut() {
+    for (i, v) in vehicles.iter_mut().enumerate() {
         let out = v.helm.start(t0);
+        if let Some(o) = observer.as_mut() {
+            o(i, t0, &out);
+        }
         let out_echo = out.clone();
         v.helm.echo(&out_echo, t0);
         v.refresh_regs();
@@ -412,7 +433,7 @@ pub(crate) fn run(
         }
         // 4 Hz: sensors, helms, node reporters, then the shoreside CPA monitor and rescue.
         if k % 5 == 0 {
-            for v in vehicles.iter_mut() {
+            for (i, v) in vehicles.iter_mut().enumerate() {
                 if let (Some(sense), Some(nav)) = (v.sense.as_ref(), v.nav.as_ref()) {
                     let veh: Vec<(f64, f64)> = v.contacts.values().copied().collect();
                     let r = sense.reading_string(nav.x, nav.y, nav.heading, &veh);
@@ -421,6 +442,9 @@ pub(crate) fn run(
                 let mail = std::mem::take(&mut v.inbox);
                 v.helm.on_mail(&mail, t);
                 let out = v.helm.iterate(t);
+                if let Some(o) = observer.as_mut() {
+                    o(i, t, &out);
+                }
                 v.helm.echo(&out, t);
                 v.refresh_regs();
                 route_helm(v, &out, t)?;
