@@ -176,6 +176,46 @@ fn bench(c: &mut Criterion) {
         let r = h.report();
         assert_eq!((r.ofnum, r.halted), (fns, false), "{label}: workload changed while measuring");
     }
+    // The encoder alone: the 13 functions of the `mission` workload (taken from one tick's
+    // BHV_IPF packets, reassembled and decoded), encoded as IvPFunctionToString does.
+    if only.is_empty() || only.split(',').any(|o| o == "encode_13") {
+        let (mut h, t) = helm(true, true);
+        let mut mails = nav(t, (OWN.0, OWN.1), OWN.2, READINGS[1]);
+        for c in 0..11 {
+            mails.push(Mail::new("NODE_REPORT", contact_report(c, t), t));
+        }
+        h.on_mail(&mails, t);
+        let out = h.iterate(t);
+        let mut by_bhv: Vec<(String, Vec<String>)> = Vec::new();
+        for p in out.iter().filter(|p| p.var == "BHV_IPF") {
+            let Some(v) = p.value.as_str() else { continue };
+            match by_bhv.iter_mut().find(|(a, _)| *a == p.aux) {
+                Some((_, ps)) => ps.push(v.to_string()),
+                None => by_bhv.push((p.aux.clone(), vec![v.to_string()])),
+            }
+        }
+        let fns: Vec<ivp_functions::IvPFunction> = by_bhv
+            .iter()
+            .map(|(_, ps)| {
+                let text = ivp_functions::unpacketize(ps).expect("packets");
+                ivp_functions::decode(&text).expect("decodes")
+            })
+            .collect();
+        assert_eq!(fns.len(), 13, "13 functions");
+        let pieces: usize = fns.iter().map(|f| f.pdmap().len()).sum();
+        let bytes: usize =
+            fns.iter().map(|f| ivp_functions::encode(f).expect("encodes").len()).sum();
+        eprintln!("encode_13 workload: {pieces} pieces, {bytes} bytes encoded");
+        g.bench_function("encode_13", |b| {
+            b.iter(|| {
+                let mut n = 0usize;
+                for f in &fns {
+                    n += ivp_functions::encode(black_box(f)).map_or(0, |s| s.len());
+                }
+                black_box(n)
+            })
+        });
+    }
     // The NN behavior's own objective (course x speed ZAIC_PEAKs coupled 50/50).
     if only.is_empty() || only.split(',').any(|o| o == "nn_objective") {
         let mut d = IvPDomain::new();

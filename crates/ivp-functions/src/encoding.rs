@@ -88,7 +88,115 @@ pub enum DecodeError {
 /// Format one weight as MOOS-IvP's encoder does (ivp.md §9.1): 4 decimals by
 /// `trunc(|w| * 10000 + 0.5)`, trailing zero decimals dropped but the `.` kept, exact zero as `0`,
 /// a non-zero value that rounds to zero as `0.0000`.
+///
+/// The rounded value `t` is an integral double; below 2^64 it is printed from its exact `u64`
+/// (`t as u64` is exact there), so no general float formatting runs. Beyond that (and for a
+/// NaN or an infinity, which [`encode`] refuses before formatting) the text is
+/// [`format_weight_reference`]'s. Tested against it on every number of the IvP goldens and on
+/// millions of random and tie values.
 pub fn format_weight(w: f64, out: &mut String) {
+    let mut buf = Digits::new();
+    if buf.weight(w) {
+        // Only ASCII digits, '.' and '-' were written.
+        out.push_str(std::str::from_utf8(buf.text()).unwrap_or_default());
+    } else {
+        format_weight_reference(w, out);
+    }
+}
+
+/// A small text buffer on the stack that the encoder fills number by number and flushes into
+/// its output when nearly full (one copy per ~200 bytes instead of one per number).
+struct Digits {
+    buf: [u8; Digits::CAP],
+    n: usize,
+}
+
+impl Digits {
+    const CAP: usize = 256;
+    /// The longest number written at once: `X` + 10 digits + `,` for a bound, `,-` + 20
+    /// digits + `.` for a weight.
+    const ROOM: usize = 32;
+
+    fn new() -> Digits {
+        Digits { buf: [0; Digits::CAP], n: 0 }
+    }
+
+    fn text(&self) -> &[u8] {
+        &self.buf[..self.n]
+    }
+
+    /// Make room for one more number.
+    #[inline]
+    fn room(&mut self, out: &mut Vec<u8>) {
+        if self.n > Digits::CAP - Digits::ROOM {
+            self.flush(out);
+        }
+    }
+
+    fn flush(&mut self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.buf[..self.n]);
+        self.n = 0;
+    }
+
+    #[inline]
+    fn byte(&mut self, b: u8) {
+        self.buf[self.n] = b;
+        self.n += 1;
+    }
+
+    /// `v` in decimal, at least `min` digits (zero-padded).
+    #[inline]
+    fn uint(&mut self, v: u64, min: u32) {
+        let nd = v.checked_ilog10().map_or(1, |l| l + 1).max(min) as usize;
+        let mut v = v;
+        let end = self.n + nd;
+        for k in (self.n..end).rev() {
+            self.buf[k] = b'0' + (v % 10) as u8;
+            v /= 10;
+        }
+        self.n = end;
+    }
+
+    /// The weight's text (see [`format_weight`]); false (nothing written) when it is not one
+    /// the integer path covers: an exact zero written by the caller's reference path, or a
+    /// rounded value of 2^64 and beyond, a NaN or an infinity.
+    #[inline]
+    fn weight(&mut self, w: f64) -> bool {
+        let a = w.abs();
+        let t = (a * 10000.0 + 0.5).trunc();
+        if a == 0.0 || !(t < 18_446_744_073_709_551_616.0) {
+            return false;
+        }
+        let v = t as u64;
+        if w < 0.0 {
+            self.byte(b'-');
+        }
+        self.uint(v / 10_000, 1);
+        self.byte(b'.');
+        let frac = v % 10_000;
+        if v == 0 {
+            self.uint(0, 4);
+        } else if frac != 0 {
+            // Trailing zero decimals dropped.
+            let (f, d) = if frac % 1000 == 0 {
+                (frac / 1000, 1)
+            } else if frac % 100 == 0 {
+                (frac / 100, 2)
+            } else if frac % 10 == 0 {
+                (frac / 10, 3)
+            } else {
+                (frac, 4)
+            };
+            self.uint(f, d);
+        }
+        true
+    }
+}
+
+/// [`format_weight`] by general float formatting (`{:.0}` of the rounded value, which prints an
+/// integral double exactly): the formatter it replaced, kept as its reference and for values
+/// of 2^64 and beyond.
+pub fn format_weight_reference(w: f64, out: &mut String) {
     if w < 0.0 {
         out.push('-');
     }
@@ -114,6 +222,15 @@ pub fn format_weight(w: f64, out: &mut String) {
 
 /// Encode a function in MOOS-IvP's string format (`IvPFunctionToString`), byte for byte.
 pub fn encode(f: &IvPFunction) -> Result<String, EncodeError> {
+    let mut s = String::new();
+    encode_into(f, &mut s)?;
+    Ok(s)
+}
+
+/// [`encode`] into `s` (cleared first), so a caller can keep one buffer across iterations. On
+/// an error `s` holds a partial text.
+pub fn encode_into(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
+    s.clear();
     let m = f.pdmap();
     let ctx = f.context();
     if ctx.contains(',') {
@@ -126,7 +243,7 @@ pub fn encode(f: &IvPFunction) -> Result<String, EncodeError> {
         return Err(EncodeError::NonFinite { piece: usize::MAX, weight: 0, value: f.pwt() });
     }
     let dim = m.domain().size();
-    let mut s = String::with_capacity(64 + m.len() * (dim * 8 + (dim + 1) * 9));
+    s.reserve(64 + m.len() * (dim * 8 + (dim + 1) * 9));
     s.push_str("H,");
     s.push_str(&ctx.len().to_string());
     s.push(',');
@@ -147,28 +264,50 @@ pub fn encode(f: &IvPFunction) -> Result<String, EncodeError> {
         s.push(',');
     }
     s.push('F');
+    // The pieces: written through a stack buffer into the bytes of `s` (ASCII only).
+    let mut bytes = std::mem::take(s).into_bytes();
+    let r = encode_pieces(m, &mut bytes);
+    // Everything written is ASCII or came from a `str`, so this never takes the lossy arm.
+    *s = String::from_utf8(bytes)
+        .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned());
+    r
+}
+
+/// The `,lo,hi,...,w0,w1,...` fields of every piece (the part after `F`).
+fn encode_pieces(m: &PdMap, out: &mut Vec<u8>) -> Result<(), EncodeError> {
+    let mut d = Digits::new();
     for (i, b) in m.boxes().iter().enumerate() {
         for bd in b.bounds() {
             for (incl, v) in [(bd.lo_incl, bd.lo), (bd.hi_incl, bd.hi)] {
                 if v < 0 {
+                    d.flush(out);
                     return Err(EncodeError::NegativeBound { piece: i, value: v });
                 }
-                s.push(',');
+                d.room(out);
+                d.byte(b',');
                 if !incl {
-                    s.push('X');
+                    d.byte(b'X');
                 }
-                s.push_str(&v.to_string());
+                d.uint(v as u64, 1);
             }
         }
         for (j, &w) in b.weights().iter().enumerate() {
             if !w.is_finite() {
+                d.flush(out);
                 return Err(EncodeError::NonFinite { piece: i, weight: j, value: w });
             }
-            s.push(',');
-            format_weight(w, &mut s);
+            d.room(out);
+            d.byte(b',');
+            if !d.weight(w) {
+                d.flush(out);
+                let mut t = String::new();
+                format_weight_reference(w, &mut t);
+                out.extend_from_slice(t.as_bytes());
+            }
         }
     }
-    Ok(s)
+    d.flush(out);
+    Ok(())
 }
 
 /// Byte cursor over the encoded text.
