@@ -37,10 +37,12 @@ fn straight_ahead_at_one_metre_per_second_reaches_a_swimmer() {
     // atanh(0.99) ~ 2.6467: 0.99 m/s (the helm grid makes it 1.0), no turn.
     let tr = run(&DynamicRollouts::default(), constant(2.6467, 0.0), &[(0.0, 40.0)], 120.0);
     let path = &tr.vehicles[0];
-    // 4 Hz samples from t = 0; the mission ends once the swimmer is within 5 m.
+    // 4 Hz samples from t = 0; the mission ends one sample after the swimmer is within 5 m.
     assert!((path[1].t - 0.25).abs() < 1e-9);
+    let capture = &path[path.len() - 2];
+    assert!(capture.y > 35.0 && capture.y < 35.5, "captured at the radius: {capture:?}");
     let end = path.last().unwrap();
-    assert!(end.y > 35.0 && end.y < 36.5, "stopped at the capture radius: {end:?}");
+    assert!((end.t - capture.t - 0.25).abs() < 1e-9, "one more sample: {end:?}");
     assert!(end.x.abs() < 1e-6);
     // The vehicle accelerates as the simulator does: it needs more than 35 s for 35 m.
     assert!(end.t > 36.0 && end.t < 50.0, "arrival time {}", end.t);
@@ -96,4 +98,25 @@ fn the_follow_com_baseline_steers_to_the_swimmers() {
     assert!(end.t < 200.0);
     // Without the baseline flag the same spec lacks networks.
     assert!(DynamicRollouts::default().rollout(&spec).is_err());
+}
+
+/// Issue 14: the simplified models ended on the sample that captured the last swimmer, and the
+/// fitness drops each vehicle's last sample (mmocic.md §9 step 2), so a team that rescued
+/// everyone scored (N-1)/N and never got the time bonus (the ablation pre-training's best team
+/// sat at exactly 0.95 = 19/20 for 60 generations).
+#[test]
+fn issue_14_a_team_that_rescues_everyone_scores_every_swimmer_and_the_time_bonus() {
+    let swimmers = [(0.0, 40.0), (0.0, 20.0)];
+    let scoring = trainer::Scoring { time_bonus: true, max_time: 120.0 };
+    for model in [&DynamicRollouts::default() as &dyn Rollouts, &KinematicRollouts::default()] {
+        let tr = run(model, constant(2.6467, 0.0), &swimmers, 120.0);
+        let t_end = tr.vehicles[0].last().unwrap().t;
+        assert!(t_end < 60.0, "ended after the last capture: {t_end}");
+        let f = trainer::rollout_fitness(&tr, &swimmers, scoring, true);
+        assert!(f.team > 1.0 && f.team < 2.0, "G = 1 + bonus, got {}", f.team);
+        let bonus = f.team - 1.0;
+        assert!((bonus - (120.0 - (t_end - 0.25)) / 120.0).abs() < 0.01, "bonus {bonus}");
+        assert_eq!(f.shaped.len(), 1);
+        assert!(f.shaped[0] > 1.0, "D of the only vehicle is its G: {:?}", f.shaped);
+    }
 }
