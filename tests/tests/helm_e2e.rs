@@ -26,9 +26,7 @@ use tokio::time::timeout;
 /// Every wait is bounded by this.
 const WAIT: Duration = Duration::from_secs(30);
 
-fn data_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data"))
-}
+use mmocic_tests::data_dir;
 
 /// The authors' 4-vehicle hardware network (16 inputs: 8 swimmer + 8 vehicle sectors).
 fn network_file() -> PathBuf {

@@ -22,12 +22,7 @@ use mission_files::bhv::BhvFile;
 use mission_files::nsplug::Nsplug;
 
 fn learn_dir() -> PathBuf {
-    let p = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/moos-ivp-learn/missions/alpha_learn"
-    ));
-    assert!(p.is_dir(), "bench data not found at {} (../shared/data)", p.display());
-    p
+    mmocic_tests::data_path("moos-ivp-learn/missions/alpha_learn")
 }
 
 fn mission_bhv() -> BhvFile {

@@ -14,16 +14,7 @@ use behaviors::registry::Registry;
 use ivp_functions::IvPDomain;
 use mission_files::bhv::BhvFile;
 
-fn data_root() -> std::path::PathBuf {
-    std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
-}
-
-fn read_golden(rel: &str) -> String {
-    let p = data_root().join(rel);
-    std::fs::read_to_string(&p).unwrap_or_else(|e| {
-        panic!("golden file {} missing ({e}); tests need ../shared/data", p.display())
-    })
-}
+use mmocic_tests::read_data as read_golden;
 
 const BHV: &str = "
 Behavior = BHV_OpRegionV24

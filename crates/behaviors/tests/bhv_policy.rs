@@ -15,14 +15,8 @@ use behaviors::info_buffer::{InfoBuffer, Value};
 use behaviors::network::Network;
 use ivp_functions::{IvPDomain, IvPFunction};
 
-fn data_root() -> PathBuf {
-    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"));
-    assert!(p.is_dir(), "shared data not found at {} (../shared/data)", p.display());
-    p
-}
-
 fn learn() -> PathBuf {
-    data_root().join("moos-ivp-learn")
+    mmocic_tests::data_path("moos-ivp-learn")
 }
 
 fn read(p: &Path) -> String {

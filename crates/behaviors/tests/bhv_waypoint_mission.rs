@@ -12,13 +12,7 @@ use behaviors::registry::Registry;
 use ivp_functions::IvPDomain;
 use mission_files::bhv::BhvFile;
 
-fn read_data(rel: &str) -> String {
-    let p = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
-        .join(rel);
-    std::fs::read_to_string(&p).unwrap_or_else(|e| {
-        panic!("data file {} missing ({e}); tests need ../shared/data", p.display())
-    })
-}
+use mmocic_tests::read_data;
 
 /// The text of every `Behavior = <kind>` block of `text` (up to its closing brace).
 fn blocks(text: &str, kind: &str) -> Vec<String> {

@@ -15,13 +15,7 @@ use behaviors::registry::Registry;
 use ivp_functions::IvPDomain;
 use mission_files::bhv::BhvFile;
 
-fn read_golden(rel: &str) -> String {
-    let p = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
-        .join(rel);
-    std::fs::read_to_string(&p).unwrap_or_else(|e| {
-        panic!("golden file {} missing ({e}); tests need ../shared/data", p.display())
-    })
-}
+use mmocic_tests::read_data as read_golden;
 
 fn domain() -> IvPDomain {
     IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").expect("domain")

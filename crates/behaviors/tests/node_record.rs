@@ -2,11 +2,7 @@
 
 use behaviors::node_record::{double_to_string_x, NodeRecord, NodeRecordError};
 
-fn data(rel: &str) -> String {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/").to_string() + rel;
-    std::fs::read_to_string(&p)
-        .unwrap_or_else(|e| panic!("golden data {p} not readable ({e}); tests need shared/data"))
-}
+use mmocic_tests::read_data as data;
 
 fn golden_line(prefix: &str) -> String {
     let text = data("moos-ivp/golden/node_record_and_extrapolation.txt");

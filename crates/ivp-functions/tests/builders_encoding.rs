@@ -3,17 +3,12 @@
 //! reflector's gel box (the `G` field).
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 use ivp_functions::builders::{couple, AofNative, Reflector, ZaicHdg, ZaicLeq, ZaicPeak};
 use ivp_functions::{encode, IvPDomain, IvPFunction};
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
-
 fn golden_strings() -> BTreeMap<String, String> {
-    let p = PathBuf::from(DATA).join("ivp-golden/encoder.csv");
-    let text = std::fs::read_to_string(&p)
-        .unwrap_or_else(|e| panic!("golden data file {} is missing: {e}", p.display()));
+    let text = mmocic_tests::read_data("ivp-golden/encoder.csv");
     let mut out = BTreeMap::new();
     for line in text.lines().skip(1) {
         let (case, rest) = line.split_once(',').expect("case column");

@@ -3,43 +3,15 @@
 //! `moos-ivp-learn/golden/zaic_golden.csv`. A missing data file fails the test.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 use ivp_functions::builders::{
     couple, AofNative, Reflector, ZaicHdg, ZaicHeq, ZaicLeq, ZaicPeak, ZaicSpd, ZaicVector,
 };
 use ivp_functions::{IvPDomain, IvPFunction};
 
-const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data");
-
-fn data_file(rel: &str) -> String {
-    let p = PathBuf::from(DATA).join(rel);
-    std::fs::read_to_string(&p).unwrap_or_else(|e| {
-        panic!("golden data file {} is missing or unreadable: {e}", p.display())
-    })
-}
-
-/// Minimal CSV: commas, double-quoted fields, `#` comment lines skipped. Header row dropped.
-fn csv(text: &str) -> Vec<Vec<String>> {
-    let mut rows = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        if n == 0 || line.starts_with('#') || line.trim().is_empty() {
-            continue;
-        }
-        let mut fields = Vec::new();
-        let mut cur = String::new();
-        let mut quoted = false;
-        for c in line.chars() {
-            match c {
-                '"' => quoted = !quoted,
-                ',' if !quoted => fields.push(std::mem::take(&mut cur)),
-                _ => cur.push(c),
-            }
-        }
-        fields.push(cur);
-        rows.push(fields);
-    }
-    rows
+/// The data rows of a golden CSV whose first line is its header.
+fn csv(rel: &str) -> Vec<Vec<String>> {
+    mmocic_tests::csv::read(rel).1
 }
 
 fn f(s: &str) -> f64 {
@@ -265,7 +237,7 @@ fn build_case(case: &str, builder: &str, dom_s: &str, params: &str) -> Result<Iv
 type Built = Vec<(String, Result<IvPFunction, String>)>;
 
 fn all_cases() -> Built {
-    let rows = csv(&data_file("ivp-golden/cases.csv"));
+    let rows = csv("ivp-golden/cases.csv");
     assert!(!rows.is_empty(), "cases.csv has no case");
     let mut out = Vec::new();
     for r in rows {
@@ -287,7 +259,7 @@ fn every_case_builds() {
 #[test]
 fn pieces_match_golden() {
     let cases = all_cases();
-    let rows = csv(&data_file("ivp-golden/pieces.csv"));
+    let rows = csv("ivp-golden/pieces.csv");
     let mut by_case: BTreeMap<String, Vec<Vec<String>>> = BTreeMap::new();
     for r in rows {
         by_case.entry(r[0].clone()).or_default().push(r);
@@ -349,7 +321,7 @@ fn zaic_values_match_golden() {
     let cases = all_cases();
     let funcs: BTreeMap<&str, &IvPFunction> =
         cases.iter().filter_map(|(c, r)| r.as_ref().ok().map(|f| (c.as_str(), f))).collect();
-    let rows = csv(&data_file("ivp-golden/zaic_values.csv"));
+    let rows = csv("ivp-golden/zaic_values.csv");
     assert!(rows.len() > 1000);
     let mut problems = Vec::new();
     for r in &rows {
@@ -374,7 +346,7 @@ fn values2d_match_golden() {
     let cases = all_cases();
     let funcs: BTreeMap<&str, &IvPFunction> =
         cases.iter().filter_map(|(c, r)| r.as_ref().ok().map(|f| (c.as_str(), f))).collect();
-    let rows = csv(&data_file("ivp-golden/values2d.csv"));
+    let rows = csv("ivp-golden/values2d.csv");
     assert!(rows.len() > 1000);
     let mut problems = Vec::new();
     for r in &rows {
@@ -395,7 +367,7 @@ fn values2d_match_golden() {
 
 #[test]
 fn nn_behavior_zaics_match_moos_ivp_learn_golden() {
-    let rows = csv(&data_file("moos-ivp-learn/golden/zaic_golden.csv"));
+    let rows = mmocic_tests::csv::read_rows("moos-ivp-learn/golden/zaic_golden.csv");
     assert!(rows.len() > 10000);
     let dom = domain("course,0,359,360:speed,0,3,31");
     let mut cache: BTreeMap<(String, String, &str), IvPFunction> = BTreeMap::new();

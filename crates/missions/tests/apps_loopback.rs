@@ -313,9 +313,7 @@ async fn shoreside_apps_over_the_db() {
     use missions::apps::comms::CommsApp;
     use missions::apps::rescue::RescueApp;
     let db = Db::start("shoreside", 1.0).await;
-    let swim = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
-        .join("moos-ivp-learn/missions/alpha_learn/mit_00.txt");
-    assert!(swim.exists(), "{} missing", swim.display());
+    let swim = mmocic_tests::data_path("moos-ivp-learn/missions/alpha_learn/mit_00.txt");
     let text = format!(
         "{}ProcessConfig = uFldNodeComms\n{{\n  AppTick = 10\n  comms_range = 500\n}}\n\n\
          ProcessConfig = uFldRescueMgr\n{{\n  AppTick = 10\n  swim_file = {}\n  \

@@ -275,12 +275,9 @@ fn validation_names_the_field() {
 #[test]
 fn reads_the_deployed_block() {
     // The authors' block (shared/data moos-ivp-learn meta_vehicle.moos) gives the defaults.
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/data/moos-ivp-learn/missions/alpha_learn/meta_vehicle.moos"
-    );
-    let text = std::fs::read_to_string(path).expect("shared data present");
-    let f = MoosFile::parse(&text, std::path::Path::new(path)).expect("parses");
+    let rel = "moos-ivp-learn/missions/alpha_learn/meta_vehicle.moos";
+    let text = mmocic_tests::read_data(rel);
+    let f = MoosFile::parse(&text, &mmocic_tests::data_path(rel)).expect("parses");
     let block = f.process_config("pCBF").expect("pCBF block");
     let cfg = extract::<CbfConfig>(block).expect("valid block");
     assert!(cfg.warnings.is_empty(), "{:?}", cfg.warnings);

@@ -5,14 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn data_root() -> PathBuf {
-    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"));
-    assert!(p.is_dir(), "shared data not found at {} (../shared/data)", p.display());
-    p
-}
-
 fn alpha_learn() -> PathBuf {
-    data_root().join("moos-ivp-learn/missions/alpha_learn")
+    mmocic_tests::data_path("moos-ivp-learn/missions/alpha_learn")
 }
 
 /// A fresh temporary folder for one test.

@@ -6,7 +6,6 @@
 //! every MOOS second). Within 60 s of MOOS time the rescue manager must record a rescue by
 //! abe1, after the swimmer alerts reached the vehicle through the bridge.
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use moos_bridge::client::{Client, ClientConfig};
@@ -18,9 +17,7 @@ const WARP: f64 = 10.0;
 /// Real-time budget (60 MOOS s at warp 10 is 6 s; generous for a loaded machine).
 const WAIT: Duration = Duration::from_secs(60);
 
-fn data_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
-}
+use mmocic_tests::data_dir;
 
 #[test]
 fn neural_network_vehicle_rescues_within_60_moos_seconds() {

@@ -13,23 +13,7 @@ use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::TcpListener;
 use tokio::time::timeout;
 
-const CAPTURES: &[&str] = &[
-    "handshake",
-    "register",
-    "notify_double",
-    "notify_string",
-    "notify_binary",
-    "mail_throttle",
-    "wildcard",
-    "unregister",
-    "db_variables",
-    "server_request",
-    "duplicate_name",
-    "big_binary",
-    "umm_app",
-    "timewarp",
-    "consolidation",
-];
+use mmocic_tests::moos_wire::LIB_CAPTURES as CAPTURES;
 
 /// Accept one connection, read banner + handshake, then play `stream` back in small pieces
 /// (so packets span reads), then keep the socket open until the client closes it.

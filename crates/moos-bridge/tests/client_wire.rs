@@ -15,24 +15,7 @@ use moos_bridge::client::{Client, ClientConfig, ClientHandle, Value};
 use moos_bridge::codec::{DataType, Message, MsgType, WildcardSpec, BANNER};
 use tokio::time::timeout;
 
-/// Captures made with library clients (LIBCLIENT / umm), per the README.
-const LIB_CAPTURES: &[&str] = &[
-    "handshake",
-    "register",
-    "notify_double",
-    "notify_string",
-    "notify_binary",
-    "mail_throttle",
-    "wildcard",
-    "unregister",
-    "db_variables",
-    "server_request",
-    "duplicate_name",
-    "big_binary",
-    "umm_app",
-    "timewarp",
-    "consolidation",
-];
+use mmocic_tests::moos_wire::LIB_CAPTURES;
 
 /// Perform on `h` the API call that produced the captured message `m`.
 async fn replay(h: &ClientHandle, m: &Message) {

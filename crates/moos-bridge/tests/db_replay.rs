@@ -18,36 +18,8 @@ use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
 use tokio::time::{sleep_until, timeout, Instant};
 
-/// Captures whose client side is replayed against our DB (everything except the pure
-/// crash cases' refused follow-up connections, which carry no client bytes).
-const SERVER_SCENARIOS: &[&str] = &[
-    "handshake",
-    "register",
-    "notify_double",
-    "notify_string",
-    "notify_binary",
-    "mail_throttle",
-    "wildcard",
-    "unregister",
-    "db_variables",
-    "server_request",
-    "duplicate_name",
-    "big_binary",
-    "umm_app",
-    "timewarp",
-    "consolidation",
-    "sync_client",
-    "edge_banner",
-    "edge_silent",
-    "edge_banner_only",
-    "edge_garbage",
-    "edge_neg_len",
-    "edge_huge_len",
-    "edge_neg_strlen",
-    "edge_msglen_lie",
-    "edge_misc",
-    "edge_no_heartbeat",
-];
+/// Captures whose client side is replayed against our DB: all of them.
+const SERVER_SCENARIOS: &[&str] = capture::CAPTURES;
 
 #[derive(Debug, Default)]
 struct Normalized {
@@ -385,10 +357,7 @@ async fn replay(name: &'static str) -> Result<(), String> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn our_db_answers_captured_clients_like_the_real_moosdb() {
-    // every capture is listed (a missing file fails in `capture::load`)
-    for c in capture::CAPTURES {
-        assert!(SERVER_SCENARIOS.contains(c), "{c} not replayed");
-    }
+    // every capture is replayed (a missing file fails in `capture::load`)
     let mut set = tokio::task::JoinSet::new();
     for name in SERVER_SCENARIOS {
         set.spawn(replay(name));

@@ -2,8 +2,8 @@
 
 use trainer::{Shaping, SwimmerSpawner, TrainConfig};
 
-fn data(rel: &str) -> String {
-    format!("{}/../../../shared/data/{rel}", env!("CARGO_MANIFEST_DIR"))
+fn data(rel: &str) -> std::path::PathBuf {
+    mmocic_tests::data_path(rel)
 }
 
 #[test]

@@ -15,18 +15,11 @@ use behaviors::Pose;
 use ivp_functions::{IvPDomain, IvPFunction};
 
 pub fn golden_dir() -> PathBuf {
-    let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/moos-ivp/golden"))
-        .to_path_buf();
-    assert!(p.is_dir(), "golden data directory not found at {}", p.display());
-    p
+    mmocic_tests::data_path("moos-ivp/golden")
 }
 
 pub fn read_golden(name: &str) -> String {
-    let p = golden_dir().join(name);
-    match std::fs::read_to_string(&p) {
-        Ok(s) => s,
-        Err(e) => panic!("cannot read {}: {e}", p.display()),
-    }
+    mmocic_tests::read_data(Path::new("moos-ivp/golden").join(name))
 }
 
 pub fn helm_domain() -> IvPDomain {

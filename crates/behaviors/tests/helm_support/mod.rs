@@ -1,8 +1,8 @@
 //! Shared helpers for the helm tests: simple test behaviors and posting queries.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use behaviors::behavior::{Behavior, BehaviorCore, HelmContext, ParamError};
 use behaviors::helm::{BehaviorSet, Helm, HelmConfig, Mail, Posting};
@@ -12,16 +12,7 @@ use ivp_functions::builders::{couple, ZaicPeak};
 use ivp_functions::{IvPBox, IvPDomain, IvPFunction, PdMap};
 use mission_files::bhv::BhvFile;
 
-/// The golden data directory; fails clearly if missing.
-pub fn data_dir() -> PathBuf {
-    let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).to_path_buf();
-    assert!(
-        p.is_dir(),
-        "golden data directory not found at {} (expected ../shared/data next to the repo)",
-        p.display()
-    );
-    p
-}
+pub use mmocic_tests::data_dir;
 
 /// course:0:359:360 x speed:0:3:31.
 pub fn domain() -> IvPDomain {

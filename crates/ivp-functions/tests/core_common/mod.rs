@@ -2,62 +2,23 @@
 #![allow(dead_code)]
 
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use ivp_functions::{Bound, IvPBox, IvPDomain, PdMap};
 
-/// Directory of the IvP golden vectors; panics with a clear message if it is missing.
+/// Directory of the IvP golden vectors; fails the test if it is missing.
 pub fn golden_dir() -> PathBuf {
-    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/ivp-golden"));
-    assert!(p.is_dir(), "golden data directory not found: {} (expected ../shared/data/ivp-golden relative to the repo root)", p.display());
-    p
+    mmocic_tests::data_path("ivp-golden")
 }
 
-/// Read a golden CSV into header + rows (quoted fields with `""` escapes supported).
+/// Read a golden CSV of `ivp-golden` into header + rows.
 pub fn read_csv(name: &str) -> (Vec<String>, Vec<Vec<String>>) {
-    let path = golden_dir().join(name);
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("cannot read golden file {}: {e}", path.display()));
-    let mut rows = Vec::new();
-    for line in text.lines() {
-        if line.is_empty() {
-            continue;
-        }
-        rows.push(split_csv_line(line));
-    }
-    assert!(!rows.is_empty(), "golden file {} is empty", path.display());
-    let header = rows.remove(0);
-    (header, rows)
-}
-
-fn split_csv_line(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', false) if cur.is_empty() => quoted = true,
-            ('"', true) => {
-                if chars.peek() == Some(&'"') {
-                    cur.push('"');
-                    chars.next();
-                } else {
-                    quoted = false;
-                }
-            }
-            (',', false) => out.push(std::mem::take(&mut cur)),
-            (c, _) => cur.push(c),
-        }
-    }
-    out.push(cur);
-    out
+    mmocic_tests::csv::read(Path::new("ivp-golden").join(name))
 }
 
 /// Rows as maps column -> value.
 pub fn read_csv_maps(name: &str) -> Vec<HashMap<String, String>> {
-    let (h, rows) = read_csv(name);
-    rows.into_iter().map(|r| h.iter().cloned().zip(r).collect()).collect()
+    mmocic_tests::csv::read_maps(Path::new("ivp-golden").join(name))
 }
 
 /// Domain of every case in cases.csv (with the documented replacement for `hdg_bad_domain`).

@@ -10,9 +10,7 @@ pub fn launch_dir() -> PathBuf {
 
 /// The authors' trained networks `net-bv/<name>/neural_network_<vname>.csv`.
 pub fn nets_dir(name: &str) -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
-        .join("moos-ivp-learn/missions/alpha_learn/net-bv")
-        .join(name)
+    mmocic_tests::data_path("moos-ivp-learn/missions/alpha_learn/net-bv").join(name)
 }
 
 /// One `VEHICLE` line.

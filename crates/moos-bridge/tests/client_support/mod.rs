@@ -1,11 +1,10 @@
 //! Shared helpers of the client tests: capture reader and a small scripted MOOSDB built on the
 //! codec (fan-out, registration, wildcards, timing echoes, server requests), so client tests
 //! can run without any other server.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 use std::collections::HashMap;
 use std::net::SocketAddr;
-use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -22,9 +21,7 @@ use tokio::task::JoinHandle;
 /// Every wait in these tests is bounded by this.
 pub const WAIT: Duration = Duration::from_secs(20);
 
-pub fn data_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data"))
-}
+pub use mmocic_tests::data_dir;
 
 /// One TCP connection of a capture: the client→DB and DB→client byte streams.
 #[derive(Debug, Default, Clone)]
@@ -37,9 +34,7 @@ pub struct CapConn {
 /// Read `shared/data/moos-wire/<name>.hex` (format in that folder's README). Panics (test
 /// failure) when the file is missing: data must be there.
 pub fn read_capture(name: &str) -> Vec<CapConn> {
-    let path = data_dir().join("moos-wire").join(format!("{name}.hex"));
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("capture {} must exist: {e}", path.display()));
+    let text = mmocic_tests::read_data(format!("moos-wire/{name}.hex"));
     let mut conns: Vec<CapConn> = Vec::new();
     let mut cur: Option<usize> = None;
     for line in text.lines() {

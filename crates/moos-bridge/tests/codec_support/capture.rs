@@ -4,38 +4,11 @@
 
 use std::path::PathBuf;
 
-/// Every capture the spec's index (§19) lists; a missing one fails the tests.
-pub const CAPTURES: &[&str] = &[
-    "handshake",
-    "register",
-    "notify_double",
-    "notify_string",
-    "notify_binary",
-    "mail_throttle",
-    "wildcard",
-    "unregister",
-    "db_variables",
-    "server_request",
-    "duplicate_name",
-    "big_binary",
-    "umm_app",
-    "timewarp",
-    "consolidation",
-    "sync_client",
-    "edge_banner",
-    "edge_silent",
-    "edge_banner_only",
-    "edge_garbage",
-    "edge_neg_len",
-    "edge_huge_len",
-    "edge_neg_strlen",
-    "edge_msglen_lie",
-    "edge_misc",
-    "edge_no_heartbeat",
-];
+pub use mmocic_tests::moos_wire::CAPTURES;
 
+/// The `moos-wire` capture directory (fails the test when missing).
 pub fn data_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/moos-wire"))
+    mmocic_tests::moos_wire::dir()
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
