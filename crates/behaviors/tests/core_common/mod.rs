@@ -1,7 +1,6 @@
 //! Shared helpers of the `core_*` golden tests.
 #![allow(dead_code, unused_imports)]
 
-
 pub use mmocic_tests::{data_dir as data_root, read_data as read_golden};
 
 /// Compares `got` to a golden value printed with `decimals` decimals:
