@@ -1281,6 +1281,13 @@ pub trait Behavior: Send {
     fn check_config(&self) -> Result<(), String> {
         Ok(())
     }
+    /// Why the behavior failed to initialize when its parameters were completed (e.g.
+    /// BHV_Neural_Network's network file is missing or does not fit the sensor), naming the
+    /// file; `None` if it initialized. The helm app only posts the original's warning; the
+    /// in-process runner (`mmocic run`, `train`, `sweep`) refuses to go on.
+    fn init_error(&self) -> Option<String> {
+        None
+    }
     /// A contact behavior: when spawned, it completes as soon as its contact (the core's
     /// `contact`) is no longer in the helm's contact ledger.
     fn is_contact_behavior(&self) -> bool {

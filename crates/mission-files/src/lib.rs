@@ -6,6 +6,7 @@
 //! * [`logic`]: logic conditions (parser, typed AST, evaluator over a [`logic::VarLookup`]).
 //! * [`nsplug`]: nsplug-compatible macro expansion (byte-exact output) and its command line.
 //! * [`config`]: typed extraction of an app's `ProcessConfig` block.
+//! * [`paths`]: the one rule for relative file names in mission files.
 //! * [`check`]: `mmocic check` (grammar, macros, conditions, duplicates; registries as extension
 //!   points).
 //!
@@ -19,6 +20,7 @@ pub mod config;
 pub mod logic;
 pub mod moos;
 pub mod nsplug;
+pub mod paths;
 pub(crate) mod text;
 
 use std::fmt;

@@ -75,14 +75,9 @@ pub fn standard_registry(base_dir: Option<PathBuf>) -> Registry {
 }
 
 /// Resolve a `behaviors = FILE` name: absolute as is, relative against the mission's folder.
+/// (the one rule of [`mission_files::paths`]).
 pub fn resolve_bhv_path(mission: &Path, name: &Path) -> PathBuf {
-    if name.is_absolute() {
-        return name.to_path_buf();
-    }
-    match mission.parent().filter(|p| !p.as_os_str().is_empty()) {
-        Some(dir) => dir.join(name),
-        None => name.to_path_buf(),
-    }
+    mission_files::paths::resolve_in(Some(&mission_files::paths::folder_of(mission)), name)
 }
 
 /// Whether a `.bhv` text needs nsplug (directives or `$(` macros).

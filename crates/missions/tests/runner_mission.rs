@@ -109,10 +109,22 @@ fn network_files_and_in_memory_networks_steer_identically() {
 fn missing_network_file_is_an_error_not_a_silent_idle_vehicle() {
     let sc = small(1, 0, 5.0);
     let dir = common::data_dir().join("no-such-directory");
-    // The authors' behavior only warns (no objective); the runner's result shows the vehicle
-    // never moved, and `mmocic run` checks the files before running.
-    let r = run_mission(&sc, &Policy::NetworkDir(dir), 1).unwrap();
-    assert!(r.distance < 1.0, "{}", r.distance);
+    // The authors' behavior only warns (no objective), which left the vehicle idle; the
+    // runner refuses the mission, naming the file.
+    let e = run_mission(&sc, &Policy::NetworkDir(dir), 1).unwrap_err().to_string();
+    assert!(e.contains("no-such-directory/neural_network_abe1.csv"), "{e}");
+}
+
+#[test]
+fn issue_15_an_in_memory_network_that_does_not_fit_the_sensor_is_an_error() {
+    // A trainer's team under sectors that do not add up to its 16 inputs.
+    let mut sc = small(1, 0, 5.0);
+    sc.swimmer_sectors = 4;
+    let team = Scenario::builtin("paper-4v-adv1").unwrap().embedded_team().unwrap().unwrap();
+    let e = run_mission(&sc, &Policy::Networks(vec![Arc::new(team[0].clone())]), 1)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("abe1") && e.contains("16"), "{e}");
 }
 
 #[test]

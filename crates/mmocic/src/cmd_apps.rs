@@ -15,15 +15,8 @@ use missions::apps::{self, MissionContext};
 use missions::cbf::{self, CbfApp};
 use moos_bridge::app::{run_app, termination_signal, AppSettings, Launch, MoosApp, ProcessConfig};
 
-/// Logs to stderr (`RUST_LOG` overrides the level).
 fn init_logging() {
-    let _ = tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
-        )
-        .try_init();
+    crate::logging::init("warn");
 }
 
 /// An app's texts.

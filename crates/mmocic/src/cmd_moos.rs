@@ -20,13 +20,7 @@ pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
 
 /// Logs to stderr (`RUST_LOG` overrides the level).
 fn init_logging(default: &str) {
-    let _ = tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default)),
-        )
-        .try_init();
+    crate::logging::init(default);
 }
 
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {

@@ -77,6 +77,7 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
             return Ok(if code == 0 { ExitCode::SUCCESS } else { ExitCode::from(2) });
         }
     };
+    crate::logging::init("warn");
     let mut sc = Scenario::load(&cli.scenario)?;
     if let Some(t) = cli.time_limit {
         if !(t.is_finite() && t > 0.0) {
@@ -89,6 +90,8 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
     let policy = match (cli.policy, cli.nets.clone()) {
         (Some(PolicyArg::Baseline), _) => Policy::Baseline,
         (_, Some(dir)) => {
+            // A command-line path: relative to the working directory, resolved once.
+            let dir = mission_files::paths::resolve_arg(&dir);
             check_nets(&dir, sc.rescue_vehicles)?;
             Policy::NetworkDir(dir)
         }
@@ -137,13 +140,16 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Every rescue vehicle's network file exists and parses (its fit to the sensor is checked
+/// by the behavior when the mission starts, a hard error too).
 fn check_nets(dir: &Path, n: usize) -> anyhow::Result<()> {
     if !dir.is_dir() {
-        bail!("--nets {}: not a directory", dir.display());
+        bail!("networks {}: not a directory", dir.display());
     }
     for k in 1..=n {
         let f = dir.join(format!("neural_network_abe{k}.csv"));
-        behaviors::Network::load(&f).with_context(|| format!("network of abe{k}"))?;
+        behaviors::Network::load(&f)
+            .with_context(|| format!("network of abe{k}: {}", f.display()))?;
     }
     Ok(())
 }

@@ -82,6 +82,7 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
         Ok(a) => a,
         Err(code) => return Ok(code),
     };
+    crate::logging::init("warn");
     let mut cfg = TrainConfig::load(&a.config)?;
     let rollouts = rollouts_for(&cfg, &a.config)?;
     let stem = a.config.file_stem().map_or("train".into(), |s| s.to_string_lossy().to_string());
@@ -289,6 +290,7 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
         Ok(a) => a,
         Err(code) => return Ok(code),
     };
+    crate::logging::init("warn");
     let scenario = Scenario::load(&a.scenario)?;
     let times: Vec<f64> = a
         .times
@@ -322,7 +324,7 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     if matches!(a.policy.as_str(), "coevolved" | "both") {
         // --nets DIR, else the scenario's `nets =` (a built-in's own team is embedded).
         let policy = match a.nets.clone() {
-            Some(dir) => Policy::NetworkDir(dir),
+            Some(dir) => Policy::NetworkDir(mission_files::paths::resolve_arg(&dir)),
             None => Policy::from_scenario(&scenario)?.context(
                 "the coevolved policy needs --nets DIR (neural_network_abe<k>.csv files), or use --policy baseline",
             )?,

@@ -12,6 +12,7 @@ mod cmd_launch;
 mod cmd_moos;
 mod cmd_run;
 mod cmd_train;
+mod logging;
 
 use std::process::ExitCode;
 

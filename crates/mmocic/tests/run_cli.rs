@@ -42,3 +42,93 @@ fn nets_dir_is_checked_and_named_in_the_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("/nonexistent/nets"), "{err}");
 }
+
+/// The repository root (scenario files are given relative to it, as the README does).
+fn repo_root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// `mmocic run ARGS --json` from the working directory `cwd`.
+fn run_in(cwd: &std::path::Path, args: &[&str]) -> Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_mmocic"))
+        .current_dir(cwd)
+        .arg("run")
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "mmocic run {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn issue_15_a_scenario_file_resolves_its_nets_once_from_any_directory() {
+    let root = repo_root();
+    let short = ["--missions", "1", "--time-limit", "8", "--json"];
+    let builtin = run_in(&root, &[&["paper-4v-adv1"][..], &short].concat());
+    let d = builtin["missions"][0]["distance"].as_f64().unwrap();
+    assert!(d > 1.0, "the built-in team moves: {builtin}");
+    // The file from the repository root (the README's command), from its own folder, and
+    // with the same team given by a command-line path relative to the working directory:
+    // the same missions as the built-in scenario (same file, same team).
+    let from_root = run_in(&root, &[&["missions/paper-4v-adv1.moos"][..], &short].concat());
+    let from_dir = run_in(&root.join("missions"), &[&["paper-4v-adv1.moos"][..], &short].concat());
+    let by_flag = run_in(
+        &root,
+        &[&["missions/paper-4v-adv1.moos", "--nets", "missions/nets/team4"][..], &short].concat(),
+    );
+    for v in [&from_root, &from_dir, &by_flag] {
+        assert_eq!(v["missions"], builtin["missions"], "{v}");
+    }
+}
+
+/// A copy of missions/paper-4v-adv1.moos and its templates in a fresh folder, with `edit`
+/// applied to the scenario text and the team copied to `nets/team4`.
+fn scenario_copy(name: &str, edit: &dyn Fn(String) -> String) -> std::path::PathBuf {
+    let root = repo_root().join("missions");
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("nets/team4")).unwrap();
+    for f in ["rescue.bhv", "disruptive.bhv"] {
+        std::fs::copy(root.join(f), dir.join(f)).unwrap();
+    }
+    for k in 1..=4 {
+        let f = format!("nets/team4/neural_network_abe{k}.csv");
+        std::fs::copy(root.join(&f), dir.join(&f)).unwrap();
+    }
+    let text = std::fs::read_to_string(root.join("paper-4v-adv1.moos")).unwrap();
+    std::fs::write(dir.join("s.moos"), edit(text)).unwrap();
+    dir
+}
+
+fn run_fails(cwd: &std::path::Path, args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_mmocic")).current_dir(cwd).args(args).output();
+    let out = out.unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!out.status.success(), "mmocic {args:?} should fail: {err}");
+    err
+}
+
+#[test]
+fn issue_15_a_network_that_does_not_load_is_a_hard_error_naming_the_file() {
+    // Sectors that do not add up to the networks' 16 inputs.
+    let dir = scenario_copy("issue15-misfit", &|t| {
+        t.replace("swimmer_sectors     = 8", "swimmer_sectors     = 4")
+    });
+    let s = dir.join("s.moos");
+    let s = s.to_str().unwrap();
+    let tmp = std::env::temp_dir();
+    let err = run_fails(&tmp, &["run", s, "--missions", "1", "--time-limit", "5"]);
+    assert!(err.contains("neural_network_abe1.csv") && err.contains("16 inputs"), "{err}");
+    let err = run_fails(
+        &tmp,
+        &["sweep", "--scenario", s, "--policy", "coevolved", "--missions", "1", "--times", "2"],
+    );
+    assert!(err.contains("neural_network_abe1.csv") && err.contains("16 inputs"), "{err}");
+
+    // A missing network file of one vehicle.
+    let dir = scenario_copy("issue15-missing", &|t| t);
+    std::fs::remove_file(dir.join("nets/team4/neural_network_abe3.csv")).unwrap();
+    let s = dir.join("s.moos");
+    let err = run_fails(&tmp, &["run", s.to_str().unwrap(), "--missions", "1"]);
+    assert!(err.contains("neural_network_abe3.csv"), "{err}");
+}

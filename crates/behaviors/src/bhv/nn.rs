@@ -173,6 +173,8 @@ pub struct NeuralNetworkBhv {
     layout: SensorLayout,
     policy: Option<NeuralPolicy>,
     init_failed: bool,
+    /// The first load failure, naming the file ([`Behavior::init_error`]).
+    init_error: Option<String>,
     /// Last decision (speed, relative heading, course) for inspection.
     last: Option<(f64, f64, f64)>,
 }
@@ -191,6 +193,7 @@ impl NeuralNetworkBhv {
             layout: SensorLayout { swimmer_sectors: 0, vehicle_sectors: 0, sense_vehicles: false },
             policy: None,
             init_failed: false,
+            init_error: None,
             last: None,
         }
     }
@@ -206,11 +209,9 @@ impl NeuralNetworkBhv {
     }
 
     fn csv_path(&self) -> PathBuf {
-        let p = Path::new(&self.csv_directory);
-        match &self.base_dir {
-            Some(b) if p.is_relative() => b.join(p),
-            _ => p.to_path_buf(),
-        }
+        // The one rule (mission_files::paths): relative to the base directory (the mission
+        // file's folder) when given, else to the working directory.
+        mission_files::paths::resolve_in(self.base_dir.as_deref(), Path::new(&self.csv_directory))
     }
 
     /// Load the network (the original's `onSetParamComplete`), step by step with the
@@ -227,7 +228,7 @@ impl NeuralNetworkBhv {
             _ => {
                 tracing::warn!(file = %path.display(), "BHV_Neural_Network: network file not found or empty");
                 self.core.post_warning(&format!("File not found, or empty: {shown}"));
-                self.init_failed = true;
+                self.note_failure(&path, "network file not found, or empty");
                 return;
             }
         };
@@ -299,7 +300,7 @@ impl NeuralNetworkBhv {
             Err(why) => {
                 tracing::warn!(file = %path.display(), error = %why, "BHV_Neural_Network: network not initialized");
                 self.core.post_error(&format!("Neural Network failed to initialize. {why}"));
-                self.init_failed = true;
+                self.note_failure(&path, &why);
             }
         }
     }
@@ -307,7 +308,19 @@ impl NeuralNetworkBhv {
     fn fail_warn(&mut self, msg: &str) {
         tracing::warn!(behavior = self.core.name(), "BHV_Neural_Network: {msg}");
         self.core.post_warning(msg);
+        let path = self.csv_path();
+        self.note_failure(&path, msg);
+    }
+
+    fn note_failure(&mut self, path: &Path, why: &str) {
         self.init_failed = true;
+        if self.init_error.is_none() {
+            self.init_error = Some(format!(
+                "{KIND} {}: network {}: {why}",
+                self.core.name(),
+                path.display()
+            ));
+        }
     }
 
     fn sensor_readings(&mut self, ctx: &HelmContext<'_>) -> Option<Vec<f64>> {
@@ -365,6 +378,10 @@ impl Behavior for NeuralNetworkBhv {
 
     fn on_set_param_complete(&mut self, _ctx: &HelmContext<'_>) {
         self.load();
+    }
+
+    fn init_error(&self) -> Option<String> {
+        self.init_error.clone()
     }
 
     fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction> {

@@ -356,6 +356,11 @@ impl BehaviorSet {
         self.entries.iter().map(|e| e.bhv.core().name().to_string()).collect()
     }
 
+    /// The live behaviors that failed to initialize ([`Behavior::init_error`]), in set order.
+    pub fn init_errors(&self) -> Vec<String> {
+        self.entries.iter().filter_map(|e| e.bhv.init_error()).collect()
+    }
+
     /// Number of live behaviors.
     pub fn len(&self) -> usize {
         self.entries.len()

@@ -44,8 +44,8 @@ pub struct MissionContext {
     pub community: Option<String>,
     /// `LatOrigin` / `LongOrigin`, when both are given.
     pub geodesy: Option<Geodesy>,
-    /// The folder of the mission file (relative file names in blocks resolve against it when
-    /// they do not exist relative to the working directory).
+    /// The folder of the mission file (relative file names in blocks resolve against it,
+    /// `mission_files::paths`).
     pub mission_dir: Option<PathBuf>,
 }
 
@@ -74,17 +74,10 @@ impl MissionContext {
         Ok(Self { community, geodesy, mission_dir })
     }
 
-    /// Resolves a file named in a block: as given if it exists (pAntler starts apps in the
-    /// working directory), else relative to the mission file's folder.
+    /// Resolves a file named in a block by the one rule of [`mission_files::paths`]:
+    /// relative to the mission file's folder (where pAntler starts the apps).
     pub fn resolve(&self, name: &str) -> PathBuf {
-        let p = PathBuf::from(name);
-        if p.is_absolute() || p.exists() {
-            return p;
-        }
-        match &self.mission_dir {
-            Some(d) => d.join(p),
-            None => p,
-        }
+        mission_files::paths::resolve_in(self.mission_dir.as_deref(), Path::new(name))
     }
 }
 

@@ -35,11 +35,14 @@ impl Policy {
         }
     }
 
-    /// The `NET_FILE` macro for vehicle `name`.
+    /// The `NET_FILE` macro for vehicle `name`: an absolute path (a relative directory is
+    /// taken as given on the command line, relative to the working directory), so the
+    /// template's behavior does not resolve it again (`mission_files::paths`).
     pub fn net_file(&self, name: &str) -> String {
         match self {
             Policy::NetworkDir(d) => {
-                d.join(format!("neural_network_{name}.csv")).display().to_string()
+                let f = d.join(format!("neural_network_{name}.csv"));
+                mission_files::paths::resolve_arg(&f).display().to_string()
             }
             Policy::Baseline | Policy::Networks(_) => format!("in-memory:{name}"),
         }
@@ -165,6 +168,12 @@ impl Behavior for InMemoryNeuralNetwork {
                 self.load_error = Some(e.to_string());
             }
         }
+    }
+
+    fn init_error(&self) -> Option<String> {
+        self.load_error.as_ref().map(|e| {
+            format!("{NN_KIND} {}: in-memory network: {e}", self.core.name())
+        })
     }
 
     fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction> {

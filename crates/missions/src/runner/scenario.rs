@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use mission_files::moos::MoosFile;
+use mission_files::paths::{folder_of, resolve_in};
 use thiserror::Error;
 
 use crate::swim_file::Polygon;
@@ -218,17 +219,16 @@ impl Scenario {
         Scenario::from_file(path)
     }
 
-    /// Reads a scenario `.moos` file; behavior files resolve relative to it.
+    /// Reads a scenario `.moos` file. The files it names (`nets`, `rescue_bhv`,
+    /// `disruptive_bhv`, `swim_file`, and a template's own `csv_directory`) resolve against
+    /// its folder by the one rule of [`mission_files::paths`], once: `nets` and `base_dir`
+    /// are absolute afterwards.
     pub fn from_file(path: &Path) -> Result<Scenario, ScenarioError> {
         let text = read(path)?;
-        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let mut s = Scenario::parse(&text, path, &|f| read(&dir.join(f)))?;
-        s.base_dir = Some(dir.clone());
-        if let Some(n) = &s.nets {
-            if n.is_relative() {
-                s.nets = Some(dir.join(n));
-            }
-        }
+        let dir = folder_of(path);
+        let mut s = Scenario::parse(&text, path, &|f| read(&resolve_in(Some(&dir), Path::new(f))))?;
+        s.nets = s.nets.as_deref().map(|n| resolve_in(Some(&dir), n));
+        s.base_dir = Some(dir);
         Ok(s)
     }
 

@@ -311,6 +311,11 @@ pub(crate) fn run(
     let t0 = 0.0;
     for v in vehicles.iter_mut() {
         let out = v.helm.start(t0);
+        // A behavior that could not initialize (a missing network, one that does not fit the
+        // sensor) would leave its vehicle doing nothing: refuse the mission instead.
+        if let Some(e) = v.helm.behaviors().init_errors().into_iter().next() {
+            return Err(RunError::Behaviors(format!("{}: {e}", v.name)));
+        }
         let out_echo = out.clone();
         v.helm.echo(&out_echo, t0);
         v.refresh_regs();
