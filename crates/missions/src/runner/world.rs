@@ -329,6 +329,11 @@ pub(crate) fn run_observed(
     let t0 = 0.0;
     for (i, v) in vehicles.iter_mut().enumerate() {
         let out = v.helm.start(t0);
+        // A behavior that could not initialize (a missing network, one that does not fit the
+        // sensor) would leave its vehicle doing nothing: refuse the mission instead.
+        if let Some(e) = v.helm.behaviors().init_errors().into_iter().next() {
+            return Err(RunError::Behaviors(format!("{}: {e}", v.name)));
+        }
         if let Some(o) = observer.as_mut() {
             o(i, t0, &out);
         }
