@@ -9,10 +9,10 @@ use clap::Parser;
 use missions::plot::{Anchor, Chart, Color, Figure, Marker, Style};
 use missions::runner::{Policy, Scenario};
 use trainer::report::{fixed_policy_fitness, training_curve};
-use trainer::sweep::{run_sweep, SweepJournal, SweepSettings};
+use trainer::sweep::{run_sweep_with, SweepJournal, SweepSettings, SweepTask};
 use trainer::{
-    train as run_training, DynamicRollouts, KinematicRollouts, MissionRollouts, MissionSweep,
-    Rollouts, RunOptions, TrainConfig,
+    DynamicRollouts, Executor, KinematicRollouts, MissionRollouts, MissionSweep, Rollouts,
+    RunOptions, TrainConfig,
 };
 
 fn parse<T: Parser>(args: &[String]) -> Result<T, ExitCode> {
@@ -31,6 +31,93 @@ fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
         .num_threads(threads.max(1))
         .build()
         .context("building the thread pool")
+}
+
+/// Where `train` and `sweep` run their missions: this process's thread pool, or (feature
+/// `mpi`, started by mpirun/srun) the ranks of an MPI job, `threads` threads each.
+struct Ranks {
+    pool: rayon::ThreadPool,
+    #[cfg(feature = "mpi")]
+    cluster: Option<trainer::exec::mpi::Cluster>,
+}
+
+impl Ranks {
+    /// `threads`: the --threads option; else `default` in one process, and per MPI rank
+    /// SLURM's --cpus-per-task, else OMP_NUM_THREADS, else 1 (one rank per core).
+    fn start(threads: Option<usize>, default: usize) -> anyhow::Result<Self> {
+        #[cfg(feature = "mpi")]
+        if trainer::exec::mpi::launched_by_mpi() {
+            let from_env = |v: &str| std::env::var(v).ok().and_then(|s| s.trim().parse().ok());
+            let per_rank = threads
+                .or_else(|| from_env("SLURM_CPUS_PER_TASK"))
+                .or_else(|| from_env("OMP_NUM_THREADS"))
+                .unwrap_or(1);
+            let cluster = trainer::exec::mpi::Cluster::init(per_rank)?;
+            return Ok(Ranks { pool: pool(1)?, cluster: Some(cluster) });
+        }
+        Ok(Ranks {
+            pool: pool(threads.unwrap_or(default))?,
+            #[cfg(feature = "mpi")]
+            cluster: None,
+        })
+    }
+
+    /// On a worker rank: serves rank 0's jobs, then the exit code; `None` on rank 0.
+    fn serve(&self, factory: &trainer::exec::TaskFactory<'_>) -> anyhow::Result<Option<ExitCode>> {
+        #[cfg(feature = "mpi")]
+        if let Some(c) = self.cluster.as_ref().filter(|c| !c.is_root()) {
+            c.serve(factory)?;
+            return Ok(Some(ExitCode::SUCCESS));
+        }
+        let _ = factory;
+        Ok(None)
+    }
+
+    fn executor(&self) -> Executor<'_> {
+        #[cfg(feature = "mpi")]
+        if let Some(c) = &self.cluster {
+            return Executor::mpi(c);
+        }
+        Executor::local(&self.pool)
+    }
+
+    /// "N threads", or "R MPI ranks x N threads".
+    fn describe(&self) -> String {
+        #[cfg(feature = "mpi")]
+        if let Some(c) = &self.cluster {
+            let t = c.threads_per_rank();
+            let all_same = t.windows(2).all(|w| w[0] == w[1]);
+            return if all_same {
+                format!("{} MPI ranks x {} threads", c.size(), c.threads())
+            } else {
+                format!("{} MPI ranks, threads {t:?}", c.size())
+            };
+        }
+        format!("{} threads", self.pool.current_num_threads())
+    }
+
+    /// Rank 0's communication figures on stderr (MPI with more than one rank).
+    fn report(&self, what: &str) {
+        #[cfg(feature = "mpi")]
+        if let Some(c) = self.cluster.as_ref().filter(|c| c.size() > 1) {
+            let s = c.stats();
+            let per = |x: f64| if s.maps > 0 { x / s.maps as f64 } else { 0.0 };
+            eprintln!(
+                "{what}: mpi: {}; {} jobs, {} batches; per job: broadcast {:.0} B in {:.6} s, \
+                 gather {:.0} B of results + {:.0} B of batches in {:.6} s, wall {:.3} s",
+                self.describe(),
+                s.maps,
+                s.batches,
+                per(s.job_bytes as f64),
+                per(s.broadcast_seconds),
+                per(s.result_bytes as f64),
+                per(s.batch_bytes as f64),
+                per(s.gather_seconds),
+                per(s.map_seconds)
+            );
+        }
+        let _ = what;
+    }
 }
 
 /// The mission of a config: a built-in name, else a file relative to the config.
@@ -68,7 +155,9 @@ struct TrainArgs {
     /// `missions_per_second: X` as the last line.
     #[arg(long)]
     bench: bool,
-    /// Worker threads (default: the config's num_processes). Results do not depend on it.
+    /// Worker threads (default: the config's num_processes); under mpirun, threads per
+    /// rank (default: SLURM_CPUS_PER_TASK, else OMP_NUM_THREADS, else 1). Results do not
+    /// depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// Stop after this generation (its checkpoint written), as if interrupted.
@@ -85,8 +174,7 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut cfg = TrainConfig::load(&a.config)?;
     let rollouts = rollouts_for(&cfg, &a.config)?;
     let stem = a.config.file_stem().map_or("train".into(), |s| s.to_string_lossy().to_string());
-    let mut temp_out = None;
-    let out = if a.bench {
+    if a.bench {
         // The fixed workload: the config's mission, a small population.
         cfg.num_trials = 1;
         cfg.num_generations = 1;
@@ -96,6 +184,13 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
         cfg.n_individual_elites = cfg.n_individual_elites.min(2);
         cfg.n_tourn_teams = cfg.n_tourn_teams.min(2);
         cfg.load_checkpoint = false;
+    }
+    let ranks = Ranks::start(a.threads, cfg.threads)?;
+    if let Some(code) = ranks.serve(&trainer::worker_tasks(&cfg, rollouts.as_ref()))? {
+        return Ok(code);
+    }
+    let mut temp_out = None;
+    let out = if a.bench {
         match a.out.clone() {
             Some(o) => o,
             None => {
@@ -115,30 +210,31 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
         stop_after: a.stop_after,
         threads: a.threads,
     };
-    let threads = a.threads.unwrap_or(cfg.threads);
     eprintln!(
-        "mmocic train: {} vehicles, population {}, {} rollouts/team, generations 0..={}, {} threads, model {} ({}), out {}",
+        "mmocic train: {} vehicles, population {}, {} rollouts/team, generations 0..={}, {}, model {} ({}), out {}",
         cfg.team_size(),
         cfg.population_size,
         cfg.rollouts_per_team,
         cfg.num_generations,
-        threads,
+        ranks.describe(),
         cfg.rollout_model,
         cfg.scenario,
         out.display()
     );
     let start = Instant::now();
-    // Within a generation, missions done every 10 s (a generation of full missions takes
-    // minutes); the generation's line follows it.
-    let counted = CountedRollouts {
-        inner: rollouts.as_ref(),
-        progress: MissionProgress::new(
-            "mmocic train: this generation".into(),
-            cfg.population_size * cfg.rollouts_per_team,
-            false,
-        ),
-    };
-    let summary = run_training(&cfg, &counted, &opts, &mut |r| eprintln!("{}", r.line()))?;
+    // Within a generation, missions done (on every rank) every 10 s (a generation of full
+    // missions takes minutes); the generation's line follows it.
+    let progress = MissionProgress::new(
+        "mmocic train: this generation".into(),
+        cfg.population_size * cfg.rollouts_per_team,
+        false,
+    );
+    let on_mission = || progress.mission_done(false);
+    let exec = ranks.executor().with_progress(&on_mission);
+    let summary = trainer::train_with(&exec, &cfg, rollouts.as_ref(), &opts, &mut |r| {
+        eprintln!("{}", r.line())
+    })?;
+    ranks.report("mmocic train");
     let wall = start.elapsed().as_secs_f64();
     if let Some(d) = temp_out {
         let _ = std::fs::remove_dir_all(d);
@@ -199,7 +295,8 @@ struct SweepArgs {
     /// (the result equals an uninterrupted sweep's). Without it, missions.csv starts afresh.
     #[arg(long)]
     resume: bool,
-    /// Worker threads.
+    /// Worker threads (default: the cores); under mpirun, threads per rank (default:
+    /// SLURM_CPUS_PER_TASK, else OMP_NUM_THREADS, else 1). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
 }
@@ -265,24 +362,6 @@ impl MissionProgress {
     }
 }
 
-/// The trainer's rollouts, counted for [`MissionProgress`] (the results are the inner
-/// model's, untouched).
-struct CountedRollouts<'a> {
-    inner: &'a dyn Rollouts,
-    progress: MissionProgress,
-}
-
-impl Rollouts for CountedRollouts<'_> {
-    fn rollout(
-        &self,
-        spec: &trainer::RolloutSpec<'_>,
-    ) -> Result<trainer::Trajectories, trainer::RolloutError> {
-        let out = self.inner.rollout(spec);
-        self.progress.mission_done(false);
-        out
-    }
-}
-
 /// `mmocic sweep ...`.
 pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     let a = match parse::<SweepArgs>(args) {
@@ -335,9 +414,24 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     if policies.is_empty() {
         bail!("--policy must be coevolved, baseline or both, got {:?}", a.policy);
     }
-    let threads =
-        a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let pool = pool(threads)?;
+    let ranks =
+        Ranks::start(a.threads, std::thread::available_parallelism().map_or(1, |n| n.get()))?;
+    let sweeps: Vec<(&str, MissionSweep)> = policies
+        .into_iter()
+        .map(|(name, policy)| (name, MissionSweep { scenario: scenario.clone(), policy }))
+        .collect();
+    let factory = |kind: &str, context: &[u8]| {
+        let name = std::str::from_utf8(context).unwrap_or_default();
+        match sweeps.iter().find(|(n, _)| *n == name) {
+            Some((_, m)) if kind == trainer::sweep::SWEEP_JOB => {
+                Ok(Box::new(SweepTask::new(&settings, m)) as Box<dyn trainer::exec::RemoteTask>)
+            }
+            _ => Err(format!("a sweep has no {kind:?} job for policy {name:?}")),
+        }
+    };
+    if let Some(code) = ranks.serve(&factory)? {
+        return Ok(code);
+    }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let journal_path = a.out.join("missions.csv");
     let identity = format!(
@@ -352,7 +446,8 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     };
     let mut points = Vec::new();
     let start = Instant::now();
-    for (name, policy) in policies {
+    let exec = ranks.executor();
+    for (name, m) in &sweeps {
         eprintln!(
             "mmocic sweep: {name}: {} settings x {} missions, each evaluated at {:?} s",
             settings.colregs_fractions.len(),
@@ -364,10 +459,10 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
             settings.colregs_fractions.len() * settings.missions,
             true,
         );
-        let m = MissionSweep { scenario: scenario.clone(), policy };
         let on_mission = |from_journal| progress.mission_done(from_journal);
-        points.extend(run_sweep(&settings, name, &m, &pool, Some(&journal), &on_mission)?);
+        points.extend(run_sweep_with(&exec, &settings, name, m, Some(&journal), &on_mission)?);
     }
+    ranks.report("mmocic sweep");
     let csv_path = a.out.join("sweep.csv");
     std::fs::write(&csv_path, trainer::sweep::to_csv(&points))
         .with_context(|| format!("writing {}", csv_path.display()))?;

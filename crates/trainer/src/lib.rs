@@ -7,6 +7,7 @@
 //! * [`ccea`]: team formation, selection, mutation, the seed schedule;
 //! * [`rollout`]: the [`Rollouts`] trait a mission simulator implements,
 //!   swimmer placement;
+//! * [`exec`]: where missions run (a thread pool, or MPI ranks with feature `mpi`);
 //! * [`run`]: generations, run directory, checkpoints, resumption;
 //! * [`dynamic`]: the mission's vehicle dynamics driven by the networks, no helm.
 //! * [`kinematic`]: a simplified point-mass rollout model.
@@ -14,6 +15,7 @@
 pub mod ccea;
 pub mod config;
 pub mod dynamic;
+pub mod exec;
 pub mod fitness;
 pub mod kinematic;
 pub mod mission;
@@ -24,8 +26,12 @@ pub mod sweep;
 
 pub use config::{ConfigError, Pose, Shaping, SwimmerSpawner, TrainConfig};
 pub use dynamic::DynamicRollouts;
+pub use exec::Executor;
 pub use fitness::{rollout_fitness, team_fitness, RolloutFitness, Sample, Scoring, Trajectories};
 pub use kinematic::KinematicRollouts;
 pub use mission::{MissionRollouts, MissionSweep};
 pub use rollout::{spawn_swimmers, RolloutError, RolloutSpec, Rollouts};
-pub use run::{train, GenerationReport, RunOptions, RunSummary, TrainError};
+pub use run::{
+    train, train_with, worker_tasks, GenerationReport, GenerationTask, RunOptions, RunSummary,
+    TrainError,
+};

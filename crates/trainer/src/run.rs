@@ -27,10 +27,10 @@ use crate::ccea::{
     seeded_populations, select_and_mutate, Genome, Team, TeamSummary,
 };
 use crate::config::TrainConfig;
+use crate::exec::{from_bytes, to_bytes, ExecError, Executor, Job, RemoteTask, Task, Wire};
 use crate::fitness::{rollout_fitness, RolloutFitness, Scoring};
 use crate::rollout::{spawn_swimmers, RolloutSpec, Rollouts};
 use behaviors::{Network, WeightFormat};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -84,6 +84,9 @@ pub enum TrainError {
     /// The thread pool could not be built.
     #[error("thread pool: {0}")]
     Pool(String),
+    /// Distributing the rollouts failed (a rank reported an error).
+    #[error("{0}")]
+    Exec(#[from] ExecError),
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> TrainError {
@@ -256,46 +259,145 @@ pub fn phenotype(cfg: &TrainConfig, genome: &[f64]) -> Result<Network, TrainErro
         .map_err(|e| TrainError::Network(e.to_string()))
 }
 
-/// Evaluates every team on the generation's rollouts, in parallel on
-/// `pool`; results in (team, rollout) order. Failed missions get
-/// [`FAILED_ROLLOUT_FITNESS`] and are returned as log lines.
-#[allow(clippy::too_many_arguments)]
+/// The rollouts of one generation as a [`Task`]: index j is team j / R on rollout j % R.
+/// Rank 0 builds it from the populations; a worker rank from their [`Wire`] context.
+pub struct GenerationTask<'a> {
+    cfg: &'a TrainConfig,
+    rollouts: &'a dyn Rollouts,
+    nets: Vec<Vec<Network>>,
+    seeds: Vec<u64>,
+    swimmers: Vec<Vec<(f64, f64)>>,
+}
+
+/// The job kind of a generation's rollouts.
+pub const GENERATION_JOB: &str = "generation";
+
+impl Wire for RolloutFitness {
+    fn put(&self, out: &mut Vec<u8>) {
+        self.team.put(out);
+        self.shaped.put(out);
+    }
+    fn take(input: &mut &[u8]) -> Option<Self> {
+        Some(RolloutFitness { team: f64::take(input)?, shaped: Vec::take(input)? })
+    }
+}
+
+/// A generation's context: populations (gene bits), team members, rollout seeds.
+fn generation_context(pops: &[Vec<Genome>], teams: &[Team], seeds: &[u64]) -> Vec<u8> {
+    let members: Vec<Vec<usize>> = teams.iter().map(|t| t.members.clone()).collect();
+    to_bytes(&(pops.to_vec(), (members, seeds.to_vec())))
+}
+
+impl<'a> GenerationTask<'a> {
+    /// The rollouts of `teams` (members index `pops`) on `seeds`.
+    pub fn new(
+        cfg: &'a TrainConfig,
+        rollouts: &'a dyn Rollouts,
+        pops: &[Vec<Genome>],
+        teams: &[Team],
+        seeds: &[u64],
+    ) -> Result<Self, TrainError> {
+        let nets: Vec<Vec<Network>> = teams
+            .iter()
+            .map(|t| {
+                t.members
+                    .iter()
+                    .enumerate()
+                    .map(|(a, &m)| {
+                        let g = pops.get(a).and_then(|p| p.get(m)).ok_or_else(|| {
+                            TrainError::Network(format!("team member {m} of population {a}"))
+                        })?;
+                        phenotype(cfg, g)
+                    })
+                    .collect()
+            })
+            .collect::<Result<_, _>>()?;
+        let swimmers = seeds
+            .iter()
+            .enumerate()
+            .map(|(ri, &s)| spawn_swimmers(&cfg.swimmers, ri, s))
+            .collect::<Result<_, _>>()?;
+        Ok(GenerationTask { cfg, rollouts, nets, seeds: seeds.to_vec(), swimmers })
+    }
+
+    /// The task a worker rank rebuilds from a generation's context.
+    pub fn from_context(
+        cfg: &'a TrainConfig,
+        rollouts: &'a dyn Rollouts,
+        context: &[u8],
+    ) -> Result<Self, String> {
+        type Context = (Vec<Vec<Genome>>, (Vec<Vec<usize>>, Vec<u64>));
+        let (pops, (members, seeds)) =
+            from_bytes::<Context>(context).ok_or("unreadable generation context")?;
+        let n = members.len();
+        let teams: Vec<Team> = members
+            .into_iter()
+            .enumerate()
+            .map(|(t, members)| Team { team_id: n - t, members })
+            .collect();
+        Self::new(cfg, rollouts, &pops, &teams, &seeds).map_err(|e| e.to_string())
+    }
+}
+
+impl Task for GenerationTask<'_> {
+    type Out = (RolloutFitness, Option<String>);
+
+    fn run(&self, j: usize) -> Self::Out {
+        let cfg = self.cfg;
+        let r = self.seeds.len().max(1);
+        let (t, ri) = (j / r, j % r);
+        let scoring = Scoring { time_bonus: cfg.time_bonus, max_time: cfg.max_db_uptime };
+        let difference = cfg.shaping == crate::config::Shaping::Difference;
+        let failed = |why: String| {
+            (
+                RolloutFitness {
+                    team: FAILED_ROLLOUT_FITNESS,
+                    shaped: vec![FAILED_ROLLOUT_FITNESS; cfg.team_size()],
+                },
+                Some(why),
+            )
+        };
+        let (Some(nets), Some(swimmers), Some(&seed)) =
+            (self.nets.get(t), self.swimmers.get(ri), self.seeds.get(ri))
+        else {
+            return failed(format!("team {t} rollout {ri}: no such rollout"));
+        };
+        let spec = RolloutSpec::for_config(cfg, nets, swimmers, seed);
+        match self.rollouts.rollout(&spec) {
+            Ok(traj) => (rollout_fitness(&traj, swimmers, scoring, difference), None),
+            Err(e) => failed(format!("team {t} rollout {ri} (seed {seed}): {e}")),
+        }
+    }
+}
+
+/// What a worker rank of a training run can be asked to run: the generations' rollouts
+/// (and the FollowCOM baseline of [`crate::report`]).
+pub fn worker_tasks<'a>(
+    cfg: &'a TrainConfig,
+    rollouts: &'a dyn Rollouts,
+) -> impl Fn(&str, &[u8]) -> Result<Box<dyn RemoteTask + 'a>, String> + 'a {
+    move |kind, context| match kind {
+        GENERATION_JOB => Ok(Box::new(GenerationTask::from_context(cfg, rollouts, context)?)),
+        other => Err(format!("a training run has no {other:?} jobs")),
+    }
+}
+
+/// Evaluates every team on the generation's rollouts through `exec`; results in (team,
+/// rollout) order. Failed missions get [`FAILED_ROLLOUT_FITNESS`] and are returned as
+/// log lines.
 pub fn evaluate(
-    cfg: &TrainConfig,
-    rollouts: &dyn Rollouts,
-    pool: &rayon::ThreadPool,
+    exec: &Executor<'_>,
+    label: String,
+    task: &GenerationTask<'_>,
     pops: &[Vec<Genome>],
     teams: &[Team],
-    seeds: &[u64],
-    swimmers: &[Vec<(f64, f64)>],
 ) -> Result<(Vec<TeamSummary>, Vec<String>), TrainError> {
-    let nets: Vec<Vec<Network>> = teams
-        .iter()
-        .map(|t| t.members.iter().enumerate().map(|(a, &m)| phenotype(cfg, &pops[a][m])).collect())
-        .collect::<Result<_, _>>()?;
-    let r = seeds.len();
-    let scoring = Scoring { time_bonus: cfg.time_bonus, max_time: cfg.max_db_uptime };
-    let difference = cfg.shaping == crate::config::Shaping::Difference;
-    let k = cfg.team_size();
-    let results: Vec<(RolloutFitness, Option<String>)> = pool.install(|| {
-        (0..teams.len() * r)
-            .into_par_iter()
-            .map(|j| {
-                let (t, ri) = (j / r, j % r);
-                let spec = RolloutSpec::for_config(cfg, &nets[t], &swimmers[ri], seeds[ri]);
-                match rollouts.rollout(&spec) {
-                    Ok(traj) => (rollout_fitness(&traj, &swimmers[ri], scoring, difference), None),
-                    Err(e) => (
-                        RolloutFitness {
-                            team: FAILED_ROLLOUT_FITNESS,
-                            shaped: vec![FAILED_ROLLOUT_FITNESS; k],
-                        },
-                        Some(format!("team {t} rollout {ri} (seed {}): {e}", seeds[ri])),
-                    ),
-                }
-            })
-            .collect()
-    });
+    let r = task.seeds.len();
+    let mut results: Vec<(RolloutFitness, Option<String>)> = Vec::with_capacity(teams.len() * r);
+    let context = || generation_context(pops, teams, &task.seeds);
+    let job = Job { kind: GENERATION_JOB, label, context: &context };
+    let todo: Vec<usize> = (0..teams.len() * r).collect();
+    exec.map(&job, &todo, task, &mut |_, out| results.push(out))?;
     let mut failures = Vec::new();
     let mut iter = results.into_iter();
     let mut summaries = Vec::with_capacity(teams.len());
@@ -538,9 +640,26 @@ impl Trial<'_> {
     }
 }
 
-/// Runs (or resumes) the configured trials with `rollouts`; `progress` is
-/// called after every generation.
+/// Runs (or resumes) the configured trials with `rollouts` on a pool of the
+/// configured threads; `progress` is called after every generation.
 pub fn train(
+    cfg: &TrainConfig,
+    rollouts: &dyn Rollouts,
+    opts: &RunOptions,
+    progress: &mut dyn FnMut(&GenerationReport),
+) -> Result<RunSummary, TrainError> {
+    let threads = opts.threads.unwrap_or(cfg.threads).max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| TrainError::Pool(e.to_string()))?;
+    train_with(&Executor::local(&pool), cfg, rollouts, opts, progress)
+}
+
+/// [`train`] with the rollouts run by `exec` (e.g. on MPI ranks; `opts.threads` is then
+/// the executor's business). The run directory is the same byte for byte whatever `exec`.
+pub fn train_with(
+    exec: &Executor<'_>,
     cfg: &TrainConfig,
     rollouts: &dyn Rollouts,
     opts: &RunOptions,
@@ -553,11 +672,6 @@ pub fn train(
             cfg.population_size
         )));
     }
-    let threads = opts.threads.unwrap_or(cfg.threads).max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| TrainError::Pool(e.to_string()))?;
     std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
     let resume = opts.resume || cfg.load_checkpoint;
     let cfg_path = opts.out.join("config.json");
@@ -633,7 +747,7 @@ pub fn train(
             let sums = run_generation(
                 &mut tr,
                 rollouts,
-                &pool,
+                exec,
                 g,
                 s,
                 &pops,
@@ -656,7 +770,7 @@ pub fn train(
 fn run_generation(
     tr: &mut Trial<'_>,
     rollouts: &dyn Rollouts,
-    pool: &rayon::ThreadPool,
+    exec: &Executor<'_>,
     g: usize,
     seed: u64,
     pops: &[Vec<Genome>],
@@ -666,13 +780,10 @@ fn run_generation(
 ) -> Result<Vec<TeamSummary>, TrainError> {
     let cfg = tr.cfg;
     let seeds = rollout_seeds(seed, cfg.rollouts_per_team);
-    let swimmers: Vec<Vec<(f64, f64)>> = seeds
-        .iter()
-        .enumerate()
-        .map(|(ri, &s)| spawn_swimmers(&cfg.swimmers, ri, s))
-        .collect::<Result<_, _>>()?;
+    let task = GenerationTask::new(cfg, rollouts, pops, teams, &seeds)?;
     let start = Instant::now();
-    let (sums, failures) = evaluate(cfg, rollouts, pool, pops, teams, &seeds, &swimmers)?;
+    let label = format!("generation {g} in {}", tr.dir.display());
+    let (sums, failures) = evaluate(exec, label, &task, pops, teams)?;
     let secs = start.elapsed().as_secs_f64();
     for f in &failures {
         tracing::warn!("{f}");

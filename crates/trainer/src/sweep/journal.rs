@@ -4,7 +4,8 @@
 //!
 //! Layout: a `# <identity>` line naming what was swept (scenario, team), a CSV header
 //! `policy,nn_weight,colregs_weight,seed,rescued@T,near_misses@T,...` naming the
-//! evaluation times, then one row per mission in the order missions finished. Numbers are
+//! evaluation times, then one row per mission in the sweep's order (setting, then seed), which
+//! does not depend on how many threads or ranks ran them. Numbers are
 //! written in Rust's shortest round-trip form, so a resumed sweep reads back the exact bits.
 
 use super::{SweepError, SweepOutcome};

@@ -2,7 +2,7 @@
 //! NN / COLREGs priority weights, missions per setting with common seeds,
 //! mean swimmers rescued and near misses at several times, Pareto fronts.
 
-use rayon::prelude::*;
+use crate::exec::{Executor, Job, Task, Wire};
 use serde::Serialize;
 use std::fmt::Write as _;
 use thiserror::Error;
@@ -30,6 +30,9 @@ pub enum SweepError {
     /// Bad settings.
     #[error("sweep: {0}")]
     Settings(String),
+    /// Distributing the missions failed (a rank reported an error).
+    #[error("sweep: {0}")]
+    Exec(#[from] crate::exec::ExecError),
     /// The mission journal cannot be read or written.
     #[error("sweep journal {path}: {reason}")]
     Journal {
@@ -141,16 +144,80 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<bool> {
         .collect()
 }
 
-/// Runs the sweep for one policy (missions in parallel on `pool`, results in
-/// index order: identical for any thread count). Missions that `journal` holds are
-/// taken from it; every other mission is recorded there as it finishes. `on_mission`
-/// is called after each mission, from the worker that ran it, with `true` when the
-/// journal had it.
+/// The job kind of a sweep's missions.
+pub const SWEEP_JOB: &str = "sweep";
+
+impl Wire for SweepOutcome {
+    fn put(&self, out: &mut Vec<u8>) {
+        self.rescued.put(out);
+        self.near_misses.put(out);
+    }
+    fn take(input: &mut &[u8]) -> Option<Self> {
+        Some(SweepOutcome { rescued: f64::take(input)?, near_misses: f64::take(input)? })
+    }
+}
+
+/// The missions of one policy's sweep as a [`Task`]: index j is setting j / M, mission
+/// j % M (seed `seed + j % M`), run to the last evaluation time. Every rank builds it from
+/// the same settings; the job's context is the policy's name.
+pub struct SweepTask<'a> {
+    settings: &'a SweepSettings,
+    missions: &'a dyn SweepMissions,
+}
+
+impl<'a> SweepTask<'a> {
+    /// The task of `missions` under `settings`.
+    pub fn new(settings: &'a SweepSettings, missions: &'a dyn SweepMissions) -> Self {
+        SweepTask { settings, missions }
+    }
+
+    /// NN and COLREGs weight of setting `s`.
+    fn weights(&self, s: usize) -> (f64, f64) {
+        let c = self.settings.total_weight * self.settings.colregs_fractions[s];
+        (self.settings.total_weight - c, c)
+    }
+
+    /// (NN weight, COLREGs weight, seed) of mission `j`.
+    fn mission(&self, j: usize) -> (f64, f64, u64) {
+        let nm = self.settings.missions.max(1);
+        let (nn, col) = self.weights(j / nm);
+        (nn, col, self.settings.seed.wrapping_add((j % nm) as u64))
+    }
+}
+
+impl Task for SweepTask<'_> {
+    type Out = Result<Vec<SweepOutcome>, String>;
+
+    fn run(&self, j: usize) -> Self::Out {
+        let (nn, col, seed) = self.mission(j);
+        self.missions.run(nn, col, &self.settings.times, seed)
+    }
+}
+
+/// Runs the sweep for one policy (missions in parallel on `pool`, results in index
+/// order: identical for any thread count). Missions that `journal` holds are taken from
+/// it; every other mission is recorded there, in index order, as soon as it and every
+/// mission before it have finished. `on_mission` is called after each mission with `true`
+/// when the journal had it.
 pub fn run_sweep(
     settings: &SweepSettings,
     policy: &str,
     missions: &dyn SweepMissions,
     pool: &rayon::ThreadPool,
+    journal: Option<&SweepJournal>,
+    on_mission: &(dyn Fn(bool) + Sync),
+) -> Result<Vec<SweepPoint>, SweepError> {
+    run_sweep_with(&Executor::local(pool), settings, policy, missions, journal, on_mission)
+}
+
+/// [`run_sweep`] with the missions run by `exec` (e.g. on MPI ranks, whose workers build
+/// the same [`SweepTask`] for the job kind [`SWEEP_JOB`] with the policy name as context):
+/// the same points and the same journal, byte for byte, whatever `exec`.
+pub fn run_sweep_with(
+    exec: &Executor<'_>,
+    settings: &SweepSettings,
+    policy: &str,
+    missions: &dyn SweepMissions,
     journal: Option<&SweepJournal>,
     on_mission: &(dyn Fn(bool) + Sync),
 ) -> Result<Vec<SweepPoint>, SweepError> {
@@ -162,44 +229,52 @@ pub fn run_sweep(
         return Err(SweepError::Settings(format!("COLREGs share {f} is not in [0, 1]")));
     }
     let (ns, nt, nm) = (settings.colregs_fractions.len(), settings.times.len(), settings.missions);
-    let weights = |s: usize| {
-        let c = settings.total_weight * settings.colregs_fractions[s];
-        (settings.total_weight - c, c)
-    };
+    let task = SweepTask::new(settings, missions);
+    let weights = |s: usize| task.weights(s);
     if settings.times.windows(2).any(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Less))
     {
         return Err(SweepError::Settings("evaluation times must be ascending".into()));
     }
     let last = settings.times[nt - 1];
     // One mission per (setting, seed), to the last time: runs[s * nm + m][t].
-    let runs: Vec<Result<Vec<SweepOutcome>, SweepError>> = pool.install(|| {
-        (0..ns * nm)
-            .into_par_iter()
-            .map(|j| {
-                let (s, m) = (j / nm, j % nm);
-                let (nn, col) = weights(s);
-                let seed = settings.seed.wrapping_add(m as u64);
-                let mission_error =
-                    |reason| SweepError::Mission { colregs_weight: col, time: last, seed, reason };
-                if let Some(out) = journal.and_then(|j| j.get(policy, nn, col, seed)) {
-                    on_mission(true);
-                    return Ok(out.to_vec());
-                }
-                let out = missions.run(nn, col, &settings.times, seed).map_err(mission_error)?;
-                if out.len() != nt {
-                    return Err(mission_error(format!(
-                        "{} outcomes for {nt} evaluation times",
-                        out.len()
-                    )));
-                }
-                if let Some(j) = journal {
-                    j.record(policy, nn, col, seed, &out)?;
-                }
-                on_mission(false);
-                Ok(out)
-            })
-            .collect()
-    });
+    let mut runs: Vec<Option<Result<Vec<SweepOutcome>, SweepError>>> =
+        (0..ns * nm).map(|_| None).collect();
+    let mut todo = Vec::new();
+    for (j, run) in runs.iter_mut().enumerate() {
+        let (nn, col, seed) = task.mission(j);
+        match journal.and_then(|jn| jn.get(policy, nn, col, seed)) {
+            Some(out) => {
+                on_mission(true);
+                *run = Some(Ok(out.to_vec()));
+            }
+            None => todo.push(j),
+        }
+    }
+    let context = || policy.as_bytes().to_vec();
+    let job = Job { kind: SWEEP_JOB, label: format!("the {policy} sweep"), context: &context };
+    exec.map(&job, &todo, &task, &mut |j, out| {
+        let (nn, col, seed) = task.mission(j);
+        let mission_error =
+            |reason| SweepError::Mission { colregs_weight: col, time: last, seed, reason };
+        let checked = out.map_err(mission_error).and_then(|out| {
+            if out.len() != nt {
+                return Err(mission_error(format!(
+                    "{} outcomes for {nt} evaluation times",
+                    out.len()
+                )));
+            }
+            if let Some(jn) = journal {
+                jn.record(policy, nn, col, seed, &out)?;
+            }
+            on_mission(false);
+            Ok(out)
+        });
+        runs[j] = Some(checked);
+    })?;
+    let runs: Vec<Result<Vec<SweepOutcome>, SweepError>> = runs
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(SweepError::Settings("a mission was not run".into()))))
+        .collect();
     let runs: Vec<Vec<SweepOutcome>> = runs.into_iter().collect::<Result<_, _>>()?;
     let mut points = Vec::with_capacity(ns * nt);
     for (s, setting) in runs.chunks(nm).enumerate() {
