@@ -321,39 +321,7 @@ pub fn format_g6(v: f64) -> String {
     format_g(v, 6)
 }
 
-/// `%g` formatting with `precision` significant digits (C/C++ semantics).
-pub fn format_g(v: f64, precision: usize) -> String {
-    if v.is_nan() {
-        return if v.is_sign_negative() { "-nan".into() } else { "nan".into() };
-    }
-    if v.is_infinite() {
-        return if v < 0.0 { "-inf".into() } else { "inf".into() };
-    }
-    let p = precision.max(1);
-    if v == 0.0 {
-        return if v.is_sign_negative() { "-0".into() } else { "0".into() };
-    }
-    // Exponent after rounding to p significant digits.
-    let sci = format!("{:.*e}", p - 1, v);
-    let (mant, exp) = sci.split_once('e').unwrap_or((sci.as_str(), "0"));
-    let x: i32 = exp.parse().unwrap_or(0);
-    if x < -4 || x >= p as i32 {
-        let mant = strip_zeros(mant);
-        let sign = if x < 0 { '-' } else { '+' };
-        format!("{mant}e{sign}{:02}", x.abs())
-    } else {
-        let decimals = (p as i32 - 1 - x).max(0) as usize;
-        strip_zeros(&format!("{:.*}", decimals, v)).to_string()
-    }
-}
-
-fn strip_zeros(s: &str) -> &str {
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        s
-    }
-}
+pub use mission_files::mbutils::format_g;
 
 /// Joins readings as pSectorSense publishes them (`%g`, comma-separated).
 pub fn readings_to_string(readings: &[f64]) -> String {

@@ -24,8 +24,11 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::logic::{atof, is_number, is_quoted, strip_quotes, ConditionError, LogicCondition};
-use crate::nsplug::{bite, parse_string, strip_blank_ends};
+use crate::logic::{ConditionError, LogicCondition};
+use crate::mbutils::{
+    atof, bite, bite_x, is_number, is_quoted, parse_string, parse_string_q, set_boolean_on_string,
+    strip_blank_ends, strip_quotes,
+};
 use crate::text::col_of;
 use crate::{Diagnostic, Location, ParseError};
 
@@ -1013,14 +1016,6 @@ fn is_alnum_plus(s: &str, extra: &str) -> bool {
     !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || extra.contains(c))
 }
 
-fn parse_bool(v: &str) -> Option<bool> {
-    match v.to_ascii_lowercase().as_str() {
-        "true" | "on" => Some(true),
-        "false" | "off" => Some(false),
-        _ => None,
-    }
-}
-
 /// Interpret a common parameter (helm.md §7; validation as IvPBehavior::setParam does it).
 fn common_param(name: &str, v: &str) -> Result<CommonParam, CommonError> {
     if let Some((_, kind)) = FLAG_NAMES.iter().find(|(n, _)| *n == name) {
@@ -1068,22 +1063,17 @@ fn common_param(name: &str, v: &str) -> Result<CommonParam, CommonError> {
         "duration_status" => CommonParam::DurationStatus(v.to_string()),
         "duration_reset" => {
             let mut r = v.to_string();
-            let var = crate::nsplug::bite_x(&mut r, '=');
+            let var = bite_x(&mut r, '=');
             if var.is_empty() {
                 return Err("duration_reset needs VAR=VALUE".to_string().into());
             }
             CommonParam::DurationReset { var, value: r }
         }
-        "duration_idle_decay" => {
-            if v.eq_ignore_ascii_case("toggle") {
-                // Toggles the default (true).
-                CommonParam::DurationIdleDecay(false)
-            } else {
-                CommonParam::DurationIdleDecay(
-                    parse_bool(v).ok_or_else(|| format!("'{v}' is not true/false/on/off"))?,
-                )
-            }
-        }
+        // IvPBehavior: setBooleanOnString on the default (true), so `toggle` gives false.
+        "duration_idle_decay" => CommonParam::DurationIdleDecay(
+            set_boolean_on_string(true, v)
+                .ok_or_else(|| format!("'{v}' is not true/false/on/off/yes/no/toggle"))?,
+        ),
         "perpetual" => CommonParam::Perpetual(v.eq_ignore_ascii_case("true")),
         "nostarve" | "no_starve" => {
             let parts = parse_string(v, ',');
@@ -1101,7 +1091,7 @@ fn common_param(name: &str, v: &str) -> Result<CommonParam, CommonError> {
         }
         "post_mapping" => {
             let mut r = v.to_string();
-            let from = crate::nsplug::bite_x(&mut r, ',');
+            let from = bite_x(&mut r, ',');
             if from.contains([' ', '\t']) || r.contains([' ', '\t']) {
                 return Err("expected VAR,NEWVAR without blanks".to_string().into());
             }
@@ -1138,15 +1128,15 @@ fn parse_flag(original: &str) -> Result<Flag, CommonError> {
     }
     let mut post_tag = None;
     if s.starts_with(['@', '<', '>']) {
-        post_tag = Some(crate::nsplug::bite_x(&mut s, ' ').to_ascii_lowercase());
+        post_tag = Some(bite_x(&mut s, ' ').to_ascii_lowercase());
         if s.is_empty() {
             return Err("flag has a tag but no VAR = VALUE".to_string().into());
         }
     }
     let mut dest_tag = None;
     if s.starts_with('#') {
-        crate::nsplug::bite_x(&mut s, '#');
-        dest_tag = Some(crate::nsplug::bite_x(&mut s, ' ').to_ascii_lowercase());
+        bite_x(&mut s, '#');
+        dest_tag = Some(bite_x(&mut s, ' ').to_ascii_lowercase());
         if s.is_empty() {
             return Err("flag has a destination tag but no VAR = VALUE".to_string().into());
         }
@@ -1166,38 +1156,11 @@ fn parse_flag(original: &str) -> Result<Flag, CommonError> {
         }
         s = strip_blank_ends(&s[..k]);
     }
-    let var = crate::nsplug::bite_x(&mut s, '=');
+    let var = bite_x(&mut s, '=');
     if var.is_empty() || s.is_empty() {
         return Err(format!("flag '{}' is not VAR = VALUE", strip_blank_ends(&s)).into());
     }
     Ok(Flag { post_tag, dest_tag, var, value: PostValue::auto(&s), raw_value: s, condition })
-}
-
-/// MBUtils parseStringQ: split on `sep` outside double quotes and braces.
-fn parse_string_q(s: &str, sep: char) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut in_quotes = false;
-    let mut braces = 0u32;
-    let mut any = false;
-    for c in s.chars() {
-        any = true;
-        if c == sep && !in_quotes && braces == 0 {
-            out.push(std::mem::take(&mut cur));
-            continue;
-        }
-        match c {
-            '"' => in_quotes = !in_quotes,
-            '{' => braces += 1,
-            '}' => braces = braces.saturating_sub(1),
-            _ => {}
-        }
-        cur.push(c);
-    }
-    if any && !cur.is_empty() {
-        out.push(cur);
-    }
-    out
 }
 
 #[cfg(test)]
@@ -1242,5 +1205,23 @@ mod tests {
         assert_eq!(e("Behavior = X\n{\n pwt = 1\n").len(), 1);
         assert_eq!(e("}\n").len(), 1);
         assert_eq!(e("set MODE = A {\n B == 1\n}\n").len(), 1);
+    }
+
+    /// IvPBehavior reads `duration_idle_decay` with MBUtils `setBooleanOnString` on its default
+    /// (true): yes/no and toggle are accepted in a file as in an update.
+    #[test]
+    fn issue_17_duration_idle_decay_takes_set_boolean_on_string() {
+        for (v, want) in
+            [("yes", true), ("NO", false), ("on", true), ("false", false), ("toggle", false)]
+        {
+            let f = parse(&format!("Behavior = BHV_X\n{{\n duration_idle_decay = {v}\n}}\n"));
+            let p = f.behaviors[0].get("duration_idle_decay").unwrap();
+            assert_eq!(p.common, Some(CommonParam::DurationIdleDecay(want)), "{v}");
+        }
+        let (_, d) = BhvFile::parse_diagnostics(
+            "Behavior = BHV_X\n{\n duration_idle_decay = 1\n}\n",
+            Path::new("t.bhv"),
+        );
+        assert!(d.iter().any(|d| d.is_error()), "1 is not a MOOS boolean");
     }
 }

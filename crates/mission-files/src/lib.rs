@@ -4,6 +4,7 @@
 //!   reading rules of core-moos' `CMOOSFileReader` / `CProcessConfigReader`.
 //! * [`bhv`]: the `.bhv` reader (initialize, modes, behavior blocks with common parameters).
 //! * [`logic`]: logic conditions (parser, typed AST, evaluator over a [`logic::VarLookup`]).
+//! * [`mbutils`]: the MOOS vocabulary (MBUtils string and number helpers), used by every crate.
 //! * [`nsplug`]: nsplug-compatible macro expansion (byte-exact output) and its command line.
 //! * [`config`]: typed extraction of an app's `ProcessConfig` block.
 //! * [`check`]: `mmocic check` (grammar, macros, conditions, duplicates; registries as extension
@@ -17,6 +18,7 @@ pub mod bhv;
 pub mod check;
 pub mod config;
 pub mod logic;
+pub mod mbutils;
 pub mod moos;
 pub mod nsplug;
 pub(crate) mod text;

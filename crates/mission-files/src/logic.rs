@@ -19,7 +19,8 @@
 use std::collections::{BTreeMap, HashMap};
 use std::fmt;
 
-use crate::nsplug::{parse_string, strip_blank_ends};
+pub use crate::mbutils::{atof, is_number};
+use crate::mbutils::{is_quoted, parse_string, strip_blank_ends, strip_quotes};
 
 /// A comparison operator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -483,92 +484,6 @@ fn is_valid_right_variable(s: &str) -> bool {
         && s.starts_with('$')
         && global_parens(&s[1..])
         && is_valid_variable(&s[2..s.len() - 1])
-}
-
-/// MBUtils isNumber (blanks at the ends allowed): digits, at most one `.`, `-` only before any
-/// digit or `.`, an optional leading `+`; no exponent.
-pub fn is_number(s: &str) -> bool {
-    let mut s = strip_blank_ends(s);
-    if s.is_empty() {
-        return false;
-    }
-    if s.len() > 1 && s.starts_with('+') {
-        s.remove(0);
-    }
-    let (mut digits, mut dots) = (0, 0);
-    for c in s.bytes() {
-        match c {
-            b'0'..=b'9' => digits += 1,
-            b'.' => {
-                dots += 1;
-                if dots > 1 {
-                    return false;
-                }
-            }
-            b'-' => {
-                if digits > 0 || dots > 0 {
-                    return false;
-                }
-            }
-            _ => return false,
-        }
-    }
-    digits > 0
-}
-
-/// C `atof`: the longest numeric prefix (after leading blanks), 0 if none.
-pub fn atof(s: &str) -> f64 {
-    let t = s.trim_start_matches([' ', '\t', '\n', '\r']);
-    let b = t.as_bytes();
-    let mut i = 0;
-    if i < b.len() && (b[i] == b'+' || b[i] == b'-') {
-        i += 1;
-    }
-    let start_digits = i;
-    while i < b.len() && b[i].is_ascii_digit() {
-        i += 1;
-    }
-    if i < b.len() && b[i] == b'.' {
-        i += 1;
-        while i < b.len() && b[i].is_ascii_digit() {
-            i += 1;
-        }
-    }
-    if i == start_digits || (i == start_digits + 1 && b.get(start_digits) == Some(&b'.')) {
-        return 0.0;
-    }
-    // Optional exponent.
-    let mut end = i;
-    if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
-        let mut k = i + 1;
-        if k < b.len() && (b[k] == b'+' || b[k] == b'-') {
-            k += 1;
-        }
-        let ds = k;
-        while k < b.len() && b[k].is_ascii_digit() {
-            k += 1;
-        }
-        if k > ds {
-            end = k;
-        }
-    }
-    t[..end].parse::<f64>().unwrap_or(0.0)
-}
-
-/// MBUtils isQuoted (including its use of the unstripped length).
-pub(crate) fn is_quoted(s: &str) -> bool {
-    let m = strip_blank_ends(s);
-    let first = m.as_bytes().first().copied();
-    let last = s.len().checked_sub(1).and_then(|i| m.as_bytes().get(i).copied());
-    first == Some(b'"') && last == Some(b'"')
-}
-
-pub(crate) fn strip_quotes(s: &str) -> String {
-    let m = strip_blank_ends(s);
-    if m.len() < 2 || !m.starts_with('"') || !m.ends_with('"') {
-        return s.to_string();
-    }
-    m[1..m.len() - 1].to_string()
 }
 
 /// LogicUtils strFieldMatch (`:`-separated component match), including its index stepping.

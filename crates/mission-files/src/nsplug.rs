@@ -32,6 +32,9 @@ use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
+use crate::mbutils::{
+    bite_x, is_quoted, parse_string, parse_string_str, rbite_x, strip_blank_ends, strip_quotes,
+};
 use crate::{Diagnostic, Location};
 
 /// Value used by nsplug for "defined without value".
@@ -691,73 +694,6 @@ fn file_lines(text: &str) -> Vec<&str> {
     text.split('\n').collect()
 }
 
-// ---- MBUtils-like string helpers (semantics as nsplug uses them) ----
-
-/// Leading spaces/tabs; trailing spaces, tabs, CR, LF, NUL.
-pub(crate) fn strip_blank_ends(s: &str) -> String {
-    let start = s.trim_start_matches([' ', '\t']);
-    start.trim_end_matches([' ', '\t', '\r', '\n', '\0']).to_string()
-}
-
-/// Split at the first `sep`: returns the front; `s` becomes the rest (empty if no `sep`).
-pub(crate) fn bite(s: &mut String, sep: char) -> String {
-    match s.find(sep) {
-        Some(k) => {
-            let front = s[..k].to_string();
-            *s = s[k + sep.len_utf8()..].to_string();
-            front
-        }
-        None => std::mem::take(s),
-    }
-}
-
-/// [`bite`] with blank ends stripped from both parts.
-pub(crate) fn bite_x(s: &mut String, sep: char) -> String {
-    let front = strip_blank_ends(&bite(s, sep));
-    *s = strip_blank_ends(s);
-    front
-}
-
-/// Split at the last `sep` (index 0 is never a split point, as in MBUtils): returns the back
-/// part; `s` becomes the front. Both parts are blank-stripped.
-fn rbite_x(s: &mut String, sep: char) -> String {
-    let found = s.char_indices().rev().find(|(i, c)| *i != 0 && *c == sep).map(|(i, _)| i);
-    let back = match found {
-        Some(k) => {
-            let back = s[k + sep.len_utf8()..].to_string();
-            s.truncate(k);
-            back
-        }
-        None => std::mem::take(s),
-    };
-    *s = strip_blank_ends(s);
-    strip_blank_ends(&back)
-}
-
-/// Split on a char; empty parts kept except a trailing one (MBUtils parseString).
-pub(crate) fn parse_string(s: &str, sep: char) -> Vec<String> {
-    parse_string_str(s, &sep.to_string())
-}
-
-/// Split on a string separator with parseString's empty-part rules.
-pub(crate) fn parse_string_str(s: &str, sep: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut rest = s;
-    while !rest.is_empty() {
-        match rest.find(sep) {
-            Some(k) => {
-                out.push(rest[..k].to_string());
-                rest = &rest[k + sep.len()..];
-            }
-            None => {
-                out.push(rest.to_string());
-                break;
-            }
-        }
-    }
-    out
-}
-
 /// Replace every occurrence, scanning left to right past each replacement.
 pub(crate) fn find_replace(s: &str, from: &str, to: &str) -> String {
     if from.is_empty() {
@@ -783,22 +719,6 @@ fn compact_consecutive(s: &str, c: char) -> String {
         prev = Some(ch);
     }
     out
-}
-
-fn is_quoted(s: &str) -> bool {
-    let m = strip_blank_ends(s);
-    // MBUtils indexes the stripped string with the unstripped length.
-    let first = m.as_bytes().first().copied();
-    let last = s.len().checked_sub(1).and_then(|i| m.as_bytes().get(i).copied());
-    first == Some(b'"') && last == Some(b'"')
-}
-
-fn strip_quotes(s: &str) -> String {
-    let m = strip_blank_ends(s);
-    if m.len() < 2 || !m.starts_with('"') || !m.ends_with('"') {
-        return s.to_string();
-    }
-    m[1..m.len() - 1].to_string()
 }
 
 fn is_chevroned(s: &str) -> bool {

@@ -181,7 +181,7 @@ fn seeded_mutations_of_fixtures() {
         "nsplug-cases/upstream/test_macro_defaults.txt",
     ]
     .iter()
-    .map(|f| common::data_file(f))
+    .map(common::data_file)
     .collect();
     let mut rng = ChaCha8Rng::seed_from_u64(0x6d6d_6f63_6963);
     let mut cases = 0;

@@ -177,14 +177,9 @@ fn helm_config(name: &str) -> Result<HelmConfig, RunError> {
     Ok(cfg)
 }
 
+/// `doubleToStringX(v, 2)`.
 fn fmt_num(v: f64) -> String {
-    let s = format!("{v:.2}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s.is_empty() || s == "-" || s == "-0" {
-        "0".to_string()
-    } else {
-        s.to_string()
-    }
+    mission_files::mbutils::double_to_string_x(v, 2)
 }
 
 /// Runs one mission (see [`super::run_mission`]).

@@ -135,13 +135,7 @@ fn parse_mode(s: &str) -> Option<IterateMode> {
     }
 }
 
-fn parse_bool(s: &str) -> Option<bool> {
-    match s.trim().to_ascii_lowercase().as_str() {
-        "true" | "1" | "yes" | "on" => Some(true),
-        "false" | "0" | "no" | "off" => Some(false),
-        _ => None,
-    }
-}
+use mission_files::config::parse_bool;
 
 /// An app's command line, MOOS style: `APP [MISSION.moos] [ALIAS] [--moos_KEY=VALUE ...] [other]`.
 ///

@@ -63,28 +63,9 @@ pub enum PokeArg {
     Port(u16),
 }
 
-/// uPokeDB's `isNumber` (MBUtils): digits, at most one `.`, a `-` only before any digit or
-/// dot, at least one digit, surrounding blanks allowed. (Deliberate: MBUtils also counts `:`
-/// and `;` as digits, a range slip in its code; we do not, and accept only one leading `-`.)
-pub fn is_number(s: &str) -> bool {
-    let s = s.trim_matches([' ', '\t']);
-    let body = s.strip_prefix('-').unwrap_or(s);
-    let mut digits = 0;
-    let mut dots = 0;
-    for c in body.chars() {
-        match c {
-            '0'..='9' => digits += 1,
-            '.' => {
-                dots += 1;
-                if dots > 1 {
-                    return false;
-                }
-            }
-            _ => return false,
-        }
-    }
-    digits > 0
-}
+/// uPokeDB's `isNumber`: MBUtils' (an optional leading `+`, digits, at most one `.`, a `-` only
+/// before any digit or dot, blank ends allowed).
+pub use mission_files::mbutils::is_number;
 
 /// Parse one `poke` word the way uPokeDB's `main` does:
 /// * `VAR:=VALUE` always posts a string;
@@ -158,10 +139,10 @@ mod tests {
 
     #[test]
     fn numbers_like_mbutils() {
-        for s in ["1", "-1", "3.5", ".5", "-.5", "3.", " 42 ", "007"] {
+        for s in ["1", "-1", "3.5", ".5", "-.5", "3.", " 42 ", "007", "+1", "--1"] {
             assert!(is_number(s), "{s}");
         }
-        for s in ["", "-", ".", "1.2.3", "1e5", "+1", "abc", "1-2", "1:2", "--1", "0x10"] {
+        for s in ["", "-", ".", "1.2.3", "1e5", "abc", "1-2", "1:2", "0x10"] {
             assert!(!is_number(s), "{s}");
         }
     }

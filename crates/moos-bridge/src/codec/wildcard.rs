@@ -58,37 +58,7 @@ impl WildcardSpec {
 /// Formats like a C++ `std::ostream` with default flags and precision 6 (`%g`): `0`, `0.5`,
 /// `2.5`, `1e+06`, `1.23457e-05`.
 pub fn format_interval(x: f64) -> String {
-    if x.is_nan() {
-        return if x.is_sign_negative() { "-nan" } else { "nan" }.to_string();
-    }
-    if x.is_infinite() {
-        return if x < 0.0 { "-inf" } else { "inf" }.to_string();
-    }
-    if x == 0.0 {
-        return if x.is_sign_negative() { "-0" } else { "0" }.to_string();
-    }
-    // Exponent after rounding to 6 significant digits.
-    let sci = format!("{:.5e}", x);
-    let (mantissa, exp) = match sci.split_once('e') {
-        Some((m, e)) => (m.to_string(), e.parse::<i32>().unwrap_or(0)),
-        None => (sci.clone(), 0),
-    };
-    if !(-4..6).contains(&exp) {
-        let m = trim_zeros(&mantissa);
-        let sign = if exp < 0 { '-' } else { '+' };
-        format!("{m}e{sign}{:02}", exp.abs())
-    } else {
-        let decimals = (5 - exp).max(0) as usize;
-        trim_zeros(&format!("{:.*}", decimals, x)).to_string()
-    }
-}
-
-fn trim_zeros(s: &str) -> &str {
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        s
-    }
+    mission_files::mbutils::format_g(x, 6)
 }
 
 #[cfg(test)]
