@@ -4,6 +4,7 @@
 //!   reading rules of core-moos' `CMOOSFileReader` / `CProcessConfigReader`.
 //! * [`bhv`]: the `.bhv` reader (initialize, modes, behavior blocks with common parameters).
 //! * [`logic`]: logic conditions (parser, typed AST, evaluator over a [`logic::VarLookup`]).
+//! * [`mbutils`]: the MOOS vocabulary (MBUtils string and number helpers), used by every crate.
 //! * [`nsplug`]: nsplug-compatible macro expansion (byte-exact output) and its command line.
 //! * [`config`]: typed extraction of an app's `ProcessConfig` block.
 //! * [`paths`]: the one rule for relative file names in mission files.
@@ -18,6 +19,7 @@ pub mod bhv;
 pub mod check;
 pub mod config;
 pub mod logic;
+pub mod mbutils;
 pub mod moos;
 pub mod nsplug;
 pub mod paths;
