@@ -1,5 +1,6 @@
 //! MOOS mission files: `.moos` and `.bhv` parsing and nsplug expansion, with precise locations.
 //!
+//! * [`alog`]: pLogger's `.alog` format (writer and streaming reader).
 //! * [`moos`]: the `.moos` reader (global keys, `ProcessConfig` blocks, the ANTLER block), with the
 //!   reading rules of core-moos' `CMOOSFileReader` / `CProcessConfigReader`.
 //! * [`bhv`]: the `.bhv` reader (initialize, modes, behavior blocks with common parameters).
@@ -13,6 +14,7 @@
 //! Problems are reported as [`Diagnostic`]s; a hard problem makes the parse return
 //! [`ParseError`].
 
+pub mod alog;
 pub mod bhv;
 pub mod check;
 pub mod config;
