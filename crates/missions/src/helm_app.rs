@@ -595,10 +595,9 @@ mod tests {
             resolve_bhv_path(Path::new("/a/b/m.moos"), Path::new("x.bhv")),
             PathBuf::from("/a/b/x.bhv")
         );
-        assert_eq!(
-            resolve_bhv_path(Path::new("m.moos"), Path::new("x.bhv")),
-            PathBuf::from("x.bhv")
-        );
+        // A relative mission's folder is the working directory: resolved once, absolute.
+        let cwd = std::env::current_dir().unwrap_or_else(|e| panic!("cwd: {e}"));
+        assert_eq!(resolve_bhv_path(Path::new("m.moos"), Path::new("x.bhv")), cwd.join("x.bhv"));
         assert!(is_template("Behavior = X\n{\n speed = $(SPD)\n}\n"));
         assert!(!is_template("Behavior = X\n{\n speed = 2 // $[OSX] is a flag macro\n}\n"));
         let m = Message::notify_string("pSim", "NAV_X", "oops", 3.0);
