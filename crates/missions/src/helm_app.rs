@@ -75,14 +75,9 @@ pub fn standard_registry(base_dir: Option<PathBuf>) -> Registry {
 }
 
 /// Resolve a `behaviors = FILE` name: absolute as is, relative against the mission's folder.
+/// (the one rule of [`mission_files::paths`]).
 pub fn resolve_bhv_path(mission: &Path, name: &Path) -> PathBuf {
-    if name.is_absolute() {
-        return name.to_path_buf();
-    }
-    match mission.parent().filter(|p| !p.as_os_str().is_empty()) {
-        Some(dir) => dir.join(name),
-        None => name.to_path_buf(),
-    }
+    mission_files::paths::resolve_in(Some(&mission_files::paths::folder_of(mission)), name)
 }
 
 /// Whether a `.bhv` text needs nsplug (directives or `$(` macros).
@@ -600,10 +595,9 @@ mod tests {
             resolve_bhv_path(Path::new("/a/b/m.moos"), Path::new("x.bhv")),
             PathBuf::from("/a/b/x.bhv")
         );
-        assert_eq!(
-            resolve_bhv_path(Path::new("m.moos"), Path::new("x.bhv")),
-            PathBuf::from("x.bhv")
-        );
+        // A relative mission's folder is the working directory: resolved once, absolute.
+        let cwd = std::env::current_dir().unwrap_or_else(|e| panic!("cwd: {e}"));
+        assert_eq!(resolve_bhv_path(Path::new("m.moos"), Path::new("x.bhv")), cwd.join("x.bhv"));
         assert!(is_template("Behavior = X\n{\n speed = $(SPD)\n}\n"));
         assert!(!is_template("Behavior = X\n{\n speed = 2 // $[OSX] is a flag macro\n}\n"));
         let m = Message::notify_string("pSim", "NAV_X", "oops", 3.0);

@@ -177,14 +177,9 @@ fn helm_config(name: &str, post_ipfs: bool) -> Result<HelmConfig, RunError> {
     Ok(cfg)
 }
 
+/// `doubleToStringX(v, 2)`.
 fn fmt_num(v: f64) -> String {
-    let s = format!("{v:.2}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s.is_empty() || s == "-" || s == "-0" {
-        "0".to_string()
-    } else {
-        s.to_string()
-    }
+    mission_files::mbutils::double_to_string_x(v, 2)
 }
 
 /// What a caller sees of every helm iteration (see [`super::run_mission_observed`]):
@@ -329,6 +324,11 @@ pub(crate) fn run_observed(
     let t0 = 0.0;
     for (i, v) in vehicles.iter_mut().enumerate() {
         let out = v.helm.start(t0);
+        // A behavior that could not initialize (a missing network, one that does not fit the
+        // sensor) would leave its vehicle doing nothing: refuse the mission instead.
+        if let Some(e) = v.helm.behaviors().init_errors().into_iter().next() {
+            return Err(RunError::Behaviors(format!("{}: {e}", v.name)));
+        }
         if let Some(o) = observer.as_mut() {
             o(i, t0, &out);
         }
