@@ -111,6 +111,18 @@ struct Digits {
     n: usize,
 }
 
+/// "00", "01", ..., "99".
+const PAIRS: [u8; 200] = {
+    let mut t = [0u8; 200];
+    let mut i = 0;
+    while i < 100 {
+        t[2 * i] = b'0' + (i / 10) as u8;
+        t[2 * i + 1] = b'0' + (i % 10) as u8;
+        i += 1;
+    }
+    t
+};
+
 impl Digits {
     const CAP: usize = 256;
     /// The longest number written at once: `X` + 10 digits + `,` for a bound, `,-` + 20
@@ -144,27 +156,50 @@ impl Digits {
         self.n += 1;
     }
 
-    /// `v` in decimal, at least `min` digits (zero-padded).
+    /// `v` in decimal, at least `min` digits (zero-padded), two digits per step.
     #[inline]
     fn uint(&mut self, v: u64, min: u32) {
-        let nd = v.checked_ilog10().map_or(1, |l| l + 1).max(min) as usize;
+        let nd = if v < 10 {
+            1
+        } else if v < 100 {
+            2
+        } else if v < 1000 {
+            3
+        } else if v < 10_000 {
+            4
+        } else {
+            v.ilog10() + 1
+        };
+        let start = self.n;
+        let end = start + nd.max(min) as usize;
+        let dst = &mut self.buf[start..end];
+        let mut k = dst.len();
         let mut v = v;
-        let end = self.n + nd;
-        for k in (self.n..end).rev() {
-            self.buf[k] = b'0' + (v % 10) as u8;
-            v /= 10;
+        while k >= 2 {
+            let d = (v % 100) as usize * 2;
+            v /= 100;
+            dst[k - 2] = PAIRS[d];
+            dst[k - 1] = PAIRS[d + 1];
+            k -= 2;
+        }
+        if k == 1 {
+            dst[0] = b'0' + (v % 10) as u8;
         }
         self.n = end;
     }
 
     /// The weight's text (see [`format_weight`]); false (nothing written) when it is not one
-    /// the integer path covers: an exact zero written by the caller's reference path, or a
-    /// rounded value of 2^64 and beyond, a NaN or an infinity.
+    /// the integer path covers: a rounded value of 2^64 and beyond, a NaN or an infinity.
     #[inline]
     fn weight(&mut self, w: f64) -> bool {
         let a = w.abs();
+        if a == 0.0 {
+            // Either zero, -0.0 included (`w < 0.0` is false for it): `0`.
+            self.byte(b'0');
+            return true;
+        }
         let t = (a * 10000.0 + 0.5).trunc();
-        if a == 0.0 || !(t < 18_446_744_073_709_551_616.0) {
+        if !(t < 18_446_744_073_709_551_616.0) {
             return false;
         }
         let v = t as u64;
@@ -563,14 +598,27 @@ pub fn packetize(encoded: &str, id: &str, packet_size: usize) -> Result<Vec<Stri
         return Err(EncodeError::NonAscii);
     }
     let body = packet_size - header;
-    let bytes = encoded.as_bytes();
-    let count = bytes.len() / body + 1;
+    let len = encoded.len();
+    let count = len / body + 1;
     let mut out = Vec::with_capacity(count);
+    let mut head = String::with_capacity(id.len() + 24);
+    head.push_str("P,");
+    head.push_str(id);
+    head.push(',');
+    head.push_str(&count.to_string());
+    head.push(',');
     for k in 0..count {
-        let a = (k * body).min(bytes.len());
-        let b = ((k + 1) * body).min(bytes.len());
-        let chunk = String::from_utf8_lossy(&bytes[a..b]);
-        out.push(format!("P,{id},{count},{},{chunk}", k + 1));
+        let a = (k * body).min(len);
+        let b = ((k + 1) * body).min(len);
+        // ASCII, so every byte offset is a character boundary.
+        let chunk = encoded.get(a..b).unwrap_or_default();
+        let index = (k + 1).to_string();
+        let mut p = String::with_capacity(head.len() + index.len() + 1 + chunk.len());
+        p.push_str(&head);
+        p.push_str(&index);
+        p.push(',');
+        p.push_str(chunk);
+        out.push(p);
     }
     Ok(out)
 }
