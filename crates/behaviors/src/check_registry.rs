@@ -11,9 +11,11 @@
 //!   earlier parameter), then the behavior's veto of the combination (`check_config`).
 //!
 //! Common parameters (helm.md §7) are validated by `mission-files` itself and not reported
-//! again here. Hooks that read files or the info buffer (`on_set_param_complete`, e.g. the
-//! network file of BHV_Neural_Network) are not run: their problems are runtime warnings in
-//! the original too.
+//! again here. The parameters-complete hook is run too, as the helm runs it at start, so a
+//! behavior that cannot initialize (BHV_Neural_Network's network file missing or of the wrong
+//! input size; relative names resolved against [`CheckRegistry::in_mission`]'s folder) is
+//! reported with the behavior's own message, and a BHV_Neural_Network whose sectors differ
+//! from the mission's pSectorSense ([`SensorSectors`]) is reported at the parameter.
 
 use ivp_functions::IvPDomain;
 use mission_files::bhv::{is_common_name, BehaviorSpec, Param};
@@ -29,6 +31,21 @@ use crate::registry::Registry;
 pub struct CheckRegistry {
     registry: Registry,
     domain: IvPDomain,
+    sensor: Option<SensorSectors>,
+}
+
+/// The sectors the mission's pSectorSense reports (what a BHV_Neural_Network's
+/// `swimmer_sectors`, `vehicle_sectors` and `sense_vehicles` must match).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorSectors {
+    /// `num_swimmer_sectors`.
+    pub swimmer_sectors: usize,
+    /// `num_vehicle_sectors`.
+    pub vehicle_sectors: usize,
+    /// `sense_vehicles`.
+    pub sense_vehicles: bool,
+    /// Where the pSectorSense block is (`FILE:LINE:COL`), for the message.
+    pub block: String,
 }
 
 /// The helm domain the checks assume when no pHelmIvP block names one: the mission's
@@ -45,7 +62,20 @@ pub fn default_domain() -> IvPDomain {
 impl CheckRegistry {
     /// Checks against `registry` with behaviors built over `domain` (the helm domain).
     pub fn new(registry: Registry, domain: IvPDomain) -> Self {
-        CheckRegistry { registry, domain }
+        CheckRegistry { registry, domain, sensor: None }
+    }
+
+    /// Every standard behavior over `domain`, for the `.bhv` files of a mission: relative
+    /// network files resolve against `base_dir` (the mission file's folder) and networks are
+    /// compared with the mission's pSectorSense `sensor`, if it has one.
+    pub fn in_mission(
+        base_dir: Option<std::path::PathBuf>,
+        domain: IvPDomain,
+        sensor: Option<SensorSectors>,
+    ) -> Self {
+        let mut reg = Registry::new();
+        crate::bhv::register_standard_in(&mut reg, base_dir);
+        CheckRegistry { registry: reg, domain, sensor }
     }
 
     /// Every standard behavior ([`crate::bhv::register_standard`]) over [`default_domain`].
@@ -55,7 +85,53 @@ impl CheckRegistry {
 
     /// The same registry over another helm domain (e.g. a pHelmIvP block's `domain`).
     pub fn with_domain(&self, domain: IvPDomain) -> Self {
-        Self::new(self.registry.clone(), domain)
+        CheckRegistry { registry: self.registry.clone(), domain, sensor: self.sensor.clone() }
+    }
+
+    /// BHV_Neural_Network's sectors against the mission's sensor.
+    fn sensor_mismatch(&self, spec: &BehaviorSpec) -> Vec<Diagnostic> {
+        let Some(sensor) = &self.sensor else { return Vec::new() };
+        if spec.kind != crate::bhv::nn::KIND {
+            return Vec::new();
+        }
+        let count = |key: &str| {
+            spec.get(key).and_then(|p| p.value.trim().parse::<f64>().ok().map(|v| v.trunc()))
+        };
+        let mut out = Vec::new();
+        for (key, want) in [
+            ("swimmer_sectors", sensor.swimmer_sectors),
+            ("vehicle_sectors", sensor.vehicle_sectors),
+        ] {
+            // The behavior's default is 0 sectors.
+            let have = count(key).unwrap_or(0.0);
+            if have != want as f64 {
+                let at = spec.get(key).map_or(spec.location.clone(), |p| p.value_location.clone());
+                out.push(Diagnostic::error(
+                    at,
+                    format!(
+                        "{key} = {have} but pSectorSense ({}) reports {want}: the network reads the sensor's sectors",
+                        sensor.block
+                    ),
+                ));
+            }
+        }
+        let sense = spec
+            .get("sense_vehicles")
+            .map(|p| mission_files::config::parse_bool(&p.value).unwrap_or(false))
+            .unwrap_or(false);
+        if sense != sensor.sense_vehicles {
+            let at = spec
+                .get("sense_vehicles")
+                .map_or(spec.location.clone(), |p| p.value_location.clone());
+            out.push(Diagnostic::error(
+                at,
+                format!(
+                    "sense_vehicles = {sense} but pSectorSense ({}) has sense_vehicles = {}",
+                    sensor.block, sensor.sense_vehicles
+                ),
+            ));
+        }
+        out
     }
 
     /// The registry.
@@ -85,6 +161,10 @@ impl CheckRegistry {
 impl BehaviorRegistry for CheckRegistry {
     fn knows_kind(&self, kind: &str) -> bool {
         self.registry.contains(kind)
+    }
+
+    fn kinds(&self) -> Vec<String> {
+        self.registry.kinds().into_iter().map(str::to_string).collect()
     }
 
     fn check_param(&self, kind: &str, param: &Param) -> Result<(), String> {
@@ -131,8 +211,25 @@ impl BehaviorRegistry for CheckRegistry {
                     spec.location.clone(),
                     format!("behavior {} ({}): {reason}", bhv.core().name(), spec.kind),
                 ));
+            } else if !spec.params.iter().any(|p| p.value.contains("$(")) {
+                // The helm-start hook, as the helm runs it (an empty info buffer); not with a
+                // macro left unexpanded (a template checked without its macros).
+                let info = crate::info_buffer::InfoBuffer::new();
+                let ledger = crate::helm::ContactLedger::default();
+                let ctx = crate::behavior::HelmContext {
+                    info: &info,
+                    iteration: 0,
+                    domain: &self.domain,
+                    ownship: "",
+                    contacts: &ledger,
+                };
+                bhv.on_set_param_complete(&ctx);
+                if let Some(e) = bhv.init_error() {
+                    out.push(Diagnostic::error(spec.location.clone(), e));
+                }
             }
         }
+        out.extend(self.sensor_mismatch(spec));
         out
     }
 }

@@ -818,6 +818,12 @@ impl Reader {
         if p.is_common() {
             match common_param(&p.name, &p.value) {
                 Ok(c) => p.common = Some(c),
+                Err(CommonError::Msg(m)) if p.value.contains("$(") => {
+                    // A macro left unexpanded (a template checked without its macros; nsplug
+                    // warned about it): the value is not known, so not refused.
+                    let l = p.value_location.clone();
+                    self.warn(l, format!("{}: {m} (it holds an unexpanded macro)", p.raw_name));
+                }
                 Err(CommonError::Msg(m)) => {
                     let l = p.value_location.clone();
                     self.value_error(l, format!("{}: {m}", p.raw_name));

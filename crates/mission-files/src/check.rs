@@ -2,8 +2,9 @@
 //!
 //! A file is expanded with nsplug first when it looks like a template (a line starting with
 //! `#include`, `#define`, `#ifdef`, `#ifndef` or `<tag>`) or when macros are given; locations are
-//! mapped back to the template lines. Undefined macros are errors in `.moos` files and warnings
-//! in `.bhv` files (where `$(NAME)` is also the behavior-macro spelling); mixed `||`/`&&` and an
+//! mapped back to the template lines. Undefined macros are errors in `.moos` files (warnings
+//! with `syntax_only`) and warnings in `.bhv` files (where `$(NAME)` is also the
+//! behavior-macro spelling); mixed `||`/`&&` and an
 //! unclosed `#ifdef` are errors (nsplug silently evaluates/accepts them).
 //!
 //! Extension points: a [`BehaviorRegistry`] (the helm's known behavior kinds and parameters) and
@@ -27,6 +28,10 @@ pub trait BehaviorRegistry {
     fn check_param(&self, kind: &str, param: &Param) -> Result<(), String>;
     /// Whole-behavior checks (parameter combinations, required parameters).
     fn check_behavior(&self, _spec: &BehaviorSpec) -> Vec<Diagnostic> {
+        Vec::new()
+    }
+    /// The kinds provided (listed when a file names an unknown one).
+    fn kinds(&self) -> Vec<String> {
         Vec::new()
     }
 }
@@ -117,7 +122,9 @@ pub fn check_text(
                 for mut w in e.warnings.clone() {
                     w.location = relocate(&w.location, path, base);
                     let undefined = w.message.starts_with("undefined macro");
-                    let severe = (undefined && kind == FileKind::Moos)
+                    // Grammar only (`--syntax`): an undefined macro of a template is a
+                    // warning (launch scripts define them); a full check refuses it.
+                    let severe = (undefined && kind == FileKind::Moos && !opts.syntax_only)
                         || w.message.starts_with("mixed")
                         || w.message.starts_with("conditional is never closed");
                     if severe {
@@ -168,10 +175,24 @@ pub fn check_text(
                         }
                         seen.push(lname);
                         if let Some(ds) = apps.check_block(&b.name, b, &file) {
-                            diags.extend(ds.into_iter().map(|mut x| {
-                                x.location = remap(&x.location);
-                                x
-                            }));
+                            // A value with an undefined macro was reported as such (one
+                            // problem, one report).
+                            let macro_lines: Vec<(PathBuf, u32)> = diags
+                                .iter()
+                                .filter(|d| d.message.starts_with("undefined macro"))
+                                .map(|d| (d.location.file.clone(), d.location.line))
+                                .collect();
+                            diags.extend(
+                                ds.into_iter()
+                                    .map(|mut x| {
+                                        x.location = remap(&x.location);
+                                        x
+                                    })
+                                    .filter(|x| {
+                                        !macro_lines
+                                            .contains(&(x.location.file.clone(), x.location.line))
+                                    }),
+                            );
                         }
                     }
                 }
@@ -202,9 +223,16 @@ pub fn check_text(
 
 fn check_behavior(reg: &dyn BehaviorRegistry, b: &BehaviorSpec) -> Vec<Diagnostic> {
     if !reg.knows_kind(&b.kind) {
+        let mut kinds = reg.kinds();
+        kinds.sort();
+        let known = if kinds.is_empty() {
+            String::new()
+        } else {
+            format!(" (the behaviors we have: {})", kinds.join(", "))
+        };
         return vec![Diagnostic::error(
             b.location.clone(),
-            format!("unknown behavior kind '{}'", b.kind),
+            format!("unknown behavior kind '{}'{known}", b.kind),
         )];
     }
     let mut out = Vec::new();

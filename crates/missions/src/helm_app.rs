@@ -108,6 +108,32 @@ fn warning(location: Option<Location>, message: impl Into<String>) -> ConfigWarn
     ConfigWarning { location, message: message.into() }
 }
 
+/// The helm configuration of `block` (a pHelmIvP block of `mission`) with its warnings: the
+/// block's own (`HelmConfig`) and the mission's `LatOrigin` / `LongOrigin`. Also returns the
+/// block without the keys the MOOS app base tolerates. `mmocic check` reports the same.
+pub fn helm_config(mission: &MoosFile, block: &ProcessConfig) -> (ProcessConfig, HelmConfig) {
+    let mut filtered: ProcessConfig = block.clone();
+    filtered.entries.retain(|e| !BASE_TOLERATED.iter().any(|k| e.is(k)));
+    let mut cfg = HelmConfig::from_process_config(&filtered);
+    if let Some(c) = mission.global("Community") {
+        cfg.community = c.value.clone();
+    }
+    for key in ["LatOrigin", "LongOrigin"] {
+        match mission.global(key) {
+            Some(e) if e.value.trim().parse::<f64>().is_ok_and(f64::is_finite) => {}
+            Some(e) => cfg.warnings.push(warning(
+                Some(e.value_location.clone()),
+                format!("{key} is not a number: '{}'", e.value),
+            )),
+            None => cfg.warnings.push(warning(
+                Some(block.location.clone()),
+                format!("{key} is missing (pHelmIvP needs LatOrigin and LongOrigin)"),
+            )),
+        }
+    }
+    (filtered, cfg)
+}
+
 /// Build the helm of block `app_name` of `mission` (helm.md §2, §4 steps 2-4). `moos_name` is
 /// the name the app connects with (the source of the helm's own postings). The only error is a
 /// missing block; everything else becomes a configuration warning (MALCONFIG).
@@ -124,26 +150,8 @@ pub fn build_helm(
             message: format!("no ProcessConfig = {app_name} block"),
         });
     };
-    let mut filtered: ProcessConfig = block.clone();
-    filtered.entries.retain(|e| !BASE_TOLERATED.iter().any(|k| e.is(k)));
-    let mut cfg = HelmConfig::from_process_config(&filtered);
+    let (filtered, mut cfg) = helm_config(mission, block);
     cfg.app_name = moos_name.to_string();
-    if let Some(c) = mission.global("Community") {
-        cfg.community = c.value.clone();
-    }
-    for key in ["LatOrigin", "LongOrigin"] {
-        match mission.global(key) {
-            Some(e) if e.value.trim().parse::<f64>().is_ok_and(f64::is_finite) => {}
-            Some(e) => cfg.warnings.push(warning(
-                Some(e.value_location.clone()),
-                format!("{key} is not a number: '{}'", e.value),
-            )),
-            None => cfg.warnings.push(warning(
-                Some(Location::new(mission.path(), 0, 0)),
-                format!("{key} is missing (pHelmIvP needs LatOrigin and LongOrigin)"),
-            )),
-        }
-    }
     let mut paths: Vec<(PathBuf, Option<Location>)> = Vec::new();
     for name in &cfg.behavior_files {
         let at = filtered

@@ -19,6 +19,7 @@
 
 pub mod apps;
 pub mod cbf;
+pub mod check;
 pub mod collision;
 pub mod comms;
 pub mod contact_mgr;

@@ -125,6 +125,14 @@ fn issue_15_a_network_that_does_not_load_is_a_hard_error_naming_the_file() {
     );
     assert!(err.contains("neural_network_abe1.csv") && err.contains("16 inputs"), "{err}");
 
+    // `mmocic check` of the scenario says so before any mission runs.
+    let err = {
+        let out = Command::new(env!("CARGO_BIN_EXE_mmocic")).args(["check", s]).output().unwrap();
+        assert!(!out.status.success());
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    assert!(err.contains("neural_network_abe1.csv: 16 inputs, but the sensor gives 12"), "{err}");
+
     // A missing network file of one vehicle.
     let dir = scenario_copy("issue15-missing", &|t| t);
     std::fs::remove_file(dir.join("nets/team4/neural_network_abe3.csv")).unwrap();

@@ -74,7 +74,18 @@ impl FromProcessConfig for ContactsConfig {
         let mgr = ContactMgrConfig {
             ownship: String::new(),
             decay,
-            contact_max_age: r.f64_or("contact_max_age", d.contact_max_age),
+            contact_max_age: match r.f64("contact_max_age") {
+                // pContactMgrV20: setPosDoubleOnString, else an unhandled-config warning
+                // and the default stays.
+                Some(v) if v <= 0.0 => {
+                    if let Some(e) = r.block().get("contact_max_age") {
+                        r.warn_at(e, format!("contact_max_age must be > 0, not '{}'", e.value));
+                    }
+                    d.contact_max_age
+                }
+                Some(v) => v,
+                None => d.contact_max_age,
+            },
             alert_verbose: r.bool_or("alert_verbose", d.alert_verbose),
             post_all_ranges: r.bool_or("post_all_ranges", d.post_all_ranges),
             post_closest_range: r.bool_or("post_closest_range", d.post_closest_range),
