@@ -46,13 +46,53 @@ struct Args {
     /// Latency warning threshold in ms (overrides WarningLatency; default 50).
     #[arg(long = "warning_latency")]
     warning_latency: Option<f64>,
-    /// Address to listen on (default 127.0.0.1; the mission's ServerHost if it is an IP address).
+    /// Address to listen on (default 127.0.0.1; the mission's ServerHost if it is an IP
+    /// address). An address beyond loopback also needs --allow_remote (or AllowRemote = true).
     #[arg(long = "bind")]
     bind: Option<IpAddr>,
-    /// Bound of each client's outbound queue in KiB; a client that stops reading and
-    /// overruns it is disconnected.
-    #[arg(long = "max_queue_kb", default_value_t = 8192)]
-    max_queue_kb: usize,
+    /// Allow listening beyond loopback (MOOS has no authentication: anyone who can reach
+    /// the port can read and write every variable).
+    #[arg(long = "allow_remote")]
+    allow_remote: bool,
+    /// Bound of each client's outbound queue in KiB (MaxQueueKB, default 8192); a client
+    /// that stops reading and overruns it is disconnected.
+    #[arg(long = "max_queue_kb")]
+    max_queue_kb: Option<usize>,
+    /// Largest packet accepted from a client, KiB (MaxPacketKB, default 65536).
+    #[arg(long = "max_packet_kb")]
+    max_packet_kb: Option<usize>,
+    /// Most connections at once (MaxClients, default 2000); more get a poison packet.
+    #[arg(long = "max_clients")]
+    max_clients: Option<usize>,
+    /// Most variables (MaxVariables, default 200000).
+    #[arg(long = "max_variables")]
+    max_variables: Option<usize>,
+    /// Longest client name, variable name, source or community, bytes (MaxNameLength, 1024).
+    #[arg(long = "max_name_len")]
+    max_name_len: Option<usize>,
+    /// Largest message a client may publish, KiB (MaxMessageKB, default 4096, at most half
+    /// of --max_queue_kb).
+    #[arg(long = "max_message_kb")]
+    max_message_kb: Option<usize>,
+    /// Most wildcard registrations per client (MaxWildcardsPerClient, default 256).
+    #[arg(long = "max_wildcards_per_client")]
+    max_wildcards_per_client: Option<usize>,
+    /// Most writer names remembered per variable (MaxWritersPerVariable, default 1024).
+    #[arg(long = "max_writers_per_variable")]
+    max_writers_per_variable: Option<usize>,
+    /// Size bound of DB_VARSUMMARY and DB_RWSUMMARY, KiB (MaxSummaryKB, default 256).
+    #[arg(long = "max_summary_kb")]
+    max_summary_kb: Option<usize>,
+    /// Seconds a begun packet has to arrive whole (FrameTimeout, default 10).
+    #[arg(long = "frame_timeout")]
+    frame_timeout: Option<f64>,
+    /// Log lines per second one client may cause (LogRatePerClient, default 5).
+    #[arg(long = "log_rate_per_client")]
+    log_rate_per_client: Option<f64>,
+    /// Comma-separated clients allowed to send DB_CLEAR and write DB_* variables
+    /// (DBAdmins; default: everybody, as in MOOS).
+    #[arg(long = "db_admins")]
+    db_admins: Option<String>,
     /// Accepted for compatibility with the C++ MOOSDB; no effect here.
     #[arg(long = "moos_suicide_disable", hide = true)]
     _suicide_disable: bool,
@@ -93,6 +133,18 @@ fn parse_num<T: std::str::FromStr>(
         .map_err(|_| anyhow::anyhow!("{}: {what} {:?} is not a valid number", e.location, e.value))
 }
 
+fn split_list(s: &str) -> Vec<String> {
+    s.split(',').map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect()
+}
+
+fn parse_bool(e: &mission_files::moos::Entry) -> anyhow::Result<bool> {
+    match e.value.to_ascii_lowercase().as_str() {
+        "true" | "yes" | "on" | "1" => Ok(true),
+        "false" | "no" | "off" | "0" => Ok(false),
+        _ => bail!("{}: {} {:?} is not true or false", e.location, e.key, e.value),
+    }
+}
+
 /// Runs the DB until SIGINT/SIGTERM.
 pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     let args = match Args::try_parse_from(args) {
@@ -103,8 +155,11 @@ pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
             return Ok(ExitCode::from(code));
         }
     };
+    // Logging never blocks the DB: lines go through a bounded queue to a writer thread
+    // (a stderr pipe nobody reads would otherwise freeze every client).
+    let sink = db::NonBlockingStderr::start().context("starting the log writer")?;
     let _ = tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
+        .with_writer(move || sink.clone())
         .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
@@ -115,6 +170,13 @@ pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut cfg = DbConfig::default();
     let mut port: u16 = 9000;
     let mut bind: IpAddr = IpAddr::V4(Ipv4Addr::LOCALHOST);
+    let mut bind_from = String::new();
+    let mut allow_remote = args.allow_remote;
+    let mut queue_kb: Option<usize> = None;
+    let mut packet_kb: Option<usize> = None;
+    // max_clients, max_variables, max_name_len, max_message, max_wildcards, max_writers,
+    // summary (bytes, from the mission file).
+    let mut limits: [Option<usize>; 7] = [None; 7];
     let (path, explicit) = match &args.mission {
         Some(p) => (p.clone(), true),
         None => (PathBuf::from("Mission.moos"), false),
@@ -135,8 +197,50 @@ pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
                 cfg.time_warp = parse_num(e, "MOOSTimeWarp")?;
             }
             if let Some(e) = m.global("ClientTimeout") {
-                cfg.client_timeout =
-                    Duration::from_secs_f64(parse_num::<f64>(e, "ClientTimeout")?.max(0.1));
+                let t = parse_num::<f64>(e, "ClientTimeout")?;
+                cfg.client_timeout = db::duration_setting("ClientTimeout", t)
+                    .map_err(|err| anyhow::anyhow!("{}: {err}", e.location))?
+                    .max(Duration::from_millis(100));
+            }
+            if let Some(e) = m.global("FrameTimeout") {
+                let t = parse_num::<f64>(e, "FrameTimeout")?;
+                cfg.frame_timeout = db::duration_setting("FrameTimeout", t)
+                    .map_err(|err| anyhow::anyhow!("{}: {err}", e.location))?;
+            }
+            if let Some(e) = m.global("LogRatePerClient") {
+                cfg.log_rate_per_client = parse_num(e, "LogRatePerClient")?;
+            }
+            if let Some(e) = m.global("DBAdmins") {
+                cfg.admins = split_list(&e.value);
+            }
+            if let Some(e) = m.global("AllowRemote") {
+                allow_remote = parse_bool(e)?;
+            }
+            for (i, (key, unit)) in [
+                ("MaxClients", 1usize),
+                ("MaxVariables", 1),
+                ("MaxNameLength", 1),
+                ("MaxMessageKB", 1024),
+                ("MaxWildcardsPerClient", 1),
+                ("MaxWritersPerVariable", 1),
+                ("MaxSummaryKB", 1024),
+                ("MaxQueueKB", 1024),
+                ("MaxPacketKB", 1024),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                if let Some(e) = m.global(key) {
+                    let v: usize = parse_num(e, key)?;
+                    let v = v.checked_mul(unit).ok_or_else(|| {
+                        anyhow::anyhow!("{}: {key} {} is too large", e.location, e.value)
+                    })?;
+                    match i {
+                        7 => queue_kb = Some(v),
+                        8 => packet_kb = Some(v),
+                        _ => limits[i] = Some(v),
+                    }
+                }
             }
             if let Some(e) = m.global("WarningLatency") {
                 cfg.warning_latency_ms = parse_num(e, "WarningLatency")?;
@@ -146,6 +250,7 @@ pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
             if let Some(e) = m.global("ServerHost") {
                 if let Ok(ip) = e.value.parse::<IpAddr>() {
                     bind = ip;
+                    bind_from = format!("{}: ServerHost = {}", e.location, e.value);
                 }
             }
         }
@@ -160,11 +265,56 @@ pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
         cfg.time_warp = w;
     }
     if let Some(t) = args.moos_timeout {
-        if !(t.is_finite() && t > 0.0) {
-            bail!("--moos_timeout must be a positive number of seconds, got {t}");
-        }
-        cfg.client_timeout = Duration::from_secs_f64(t);
+        cfg.client_timeout = db::duration_setting("--moos_timeout", t)?;
     }
+    if let Some(t) = args.frame_timeout {
+        cfg.frame_timeout = db::duration_setting("--frame_timeout", t)?;
+    }
+    if let Some(r) = args.log_rate_per_client {
+        cfg.log_rate_per_client = r;
+    }
+    if let Some(a) = &args.db_admins {
+        cfg.admins = split_list(a);
+    }
+    let kib = |name: &str, v: usize| {
+        v.checked_mul(1024).ok_or_else(|| anyhow::anyhow!("--{name} {v} is too large"))
+    };
+    if let Some(v) = args.max_queue_kb {
+        queue_kb = Some(kib("max_queue_kb", v)?);
+    }
+    if let Some(v) = args.max_packet_kb {
+        packet_kb = Some(kib("max_packet_kb", v)?);
+    }
+    for (i, v) in [
+        args.max_clients,
+        args.max_variables,
+        args.max_name_len,
+        args.max_message_kb.map(|v| kib("max_message_kb", v)).transpose()?,
+        args.max_wildcards_per_client,
+        args.max_writers_per_variable,
+        args.max_summary_kb.map(|v| kib("max_summary_kb", v)).transpose()?,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        if v.is_some() {
+            limits[i] = v;
+        }
+    }
+    if let Some(q) = queue_kb {
+        cfg.outbox_limit_bytes = q.max(64 * 1024);
+    }
+    if let Some(p) = packet_kb {
+        cfg.max_packet_len = p;
+    }
+    let [clients, vars, name_len, message, wildcards, writers, summary] = limits;
+    cfg.max_clients = clients.unwrap_or(cfg.max_clients);
+    cfg.max_variables = vars.unwrap_or(cfg.max_variables);
+    cfg.max_name_len = name_len.unwrap_or(cfg.max_name_len);
+    cfg.max_message_bytes = message.unwrap_or(cfg.max_message_bytes);
+    cfg.max_wildcards_per_client = wildcards.unwrap_or(cfg.max_wildcards_per_client);
+    cfg.max_writers_per_variable = writers.unwrap_or(cfg.max_writers_per_variable);
+    cfg.summary_max_bytes = summary.unwrap_or(cfg.summary_max_bytes);
     if let Some(r) = &args.response {
         cfg.response = db::parse_response_list(r).map_err(anyhow::Error::msg)?;
     }
@@ -173,11 +323,21 @@ pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     }
     if let Some(b) = args.bind {
         bind = b;
+        bind_from = format!("--bind {b}");
     }
-    cfg.outbox_limit_bytes = args.max_queue_kb.max(64) * 1024;
-    if !(cfg.time_warp > 0.0 && cfg.time_warp <= 400.0) {
-        bail!("time warp must be in (0, 400], got {}", cfg.time_warp);
+    if !bind.is_loopback() {
+        // Deviation: the C++ MOOSDB listens on every interface; we listen beyond loopback
+        // only when asked twice (an address, and --allow_remote / AllowRemote = true).
+        if !allow_remote {
+            bail!(
+                "{bind_from}: listening on {bind} would let other machines read and write every \
+                 variable (MOOS has no authentication); pass --allow_remote or set \
+                 AllowRemote = true to do so"
+            );
+        }
+        warn!(%bind, "listening beyond loopback: any host that reaches this port can read and write every variable");
     }
+    cfg.validate().map_err(anyhow::Error::msg)?;
 
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()

@@ -261,6 +261,14 @@ impl PacketDecoder {
         self.buf.len()
     }
 
+    /// Gives back a large receive buffer once it holds nothing (after a big packet), so an
+    /// idle connection keeps only a small one.
+    pub fn shrink_if_idle(&mut self) {
+        if self.buf.is_empty() && self.buf.capacity() > 1 << 20 {
+            self.buf = BytesMut::with_capacity(8 * 1024);
+        }
+    }
+
     /// Decodes the next complete packet, `Ok(None)` if more bytes are needed.
     pub fn decode(&mut self) -> Result<Option<Packet>, CodecError> {
         if let Some(e) = &self.failed {

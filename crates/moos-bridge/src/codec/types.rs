@@ -349,6 +349,33 @@ impl Message {
             + self.sval.len()
     }
 
+    /// The same message with its five strings copied into one allocation of their own.
+    ///
+    /// Decoded messages share the received packet's memory; anything kept longer than the
+    /// packet (stored values, queued mail) must be owned, or a tiny kept field pins the whole
+    /// packet it came in.
+    pub fn into_owned(self) -> Self {
+        let parts = [&self.source, &self.source_aux, &self.community, &self.key, &self.sval];
+        let total: usize = parts.iter().map(|p| p.len()).sum();
+        let mut buf = Vec::with_capacity(total);
+        for p in parts {
+            buf.extend_from_slice(p);
+        }
+        let all = Bytes::from(buf);
+        let mut at = 0usize;
+        let mut next = |n: usize| {
+            let s = all.slice(at..at + n);
+            at += n;
+            s
+        };
+        let source = next(self.source.len());
+        let source_aux = next(self.source_aux.len());
+        let community = next(self.community.len());
+        let key = next(self.key.len());
+        let sval = next(self.sval.len());
+        Self { source, source_aux, community, key, sval, ..self }
+    }
+
     /// `key` as text (lossy for non-UTF-8 bytes).
     pub fn key_str(&self) -> std::borrow::Cow<'_, str> {
         String::from_utf8_lossy(&self.key)

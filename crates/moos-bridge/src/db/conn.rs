@@ -10,7 +10,7 @@ use tokio::net::tcp::{OwnedReadHalf, OwnedWriteHalf};
 use tokio::net::TcpStream;
 use tracing::{debug, info, warn};
 
-use super::core::Admission;
+use super::core::{clip, Admission};
 use super::outbox::Outbox;
 use super::Shared;
 use crate::codec::{
@@ -124,6 +124,10 @@ pub(crate) async fn serve(shared: Arc<Shared>, stream: TcpStream, peer: SocketAd
     debug!(%peer, conn = id, "connection task ended");
 }
 
+/// Longest stretch the DB lock is held for one client's packet before other clients get a
+/// turn (the rest of the packet is processed after a yield).
+const SLICE_BUDGET: std::time::Duration = std::time::Duration::from_millis(2);
+
 async fn read_loop(
     shared: &Shared,
     rd: &mut OwnedReadHalf,
@@ -132,33 +136,60 @@ async fn read_loop(
     outbox: &Outbox,
 ) -> (String, bool) {
     let mut stop = shared.shutdown.clone();
+    // When the bytes of a packet not yet complete began to arrive.
+    let mut frame_started: Option<tokio::time::Instant> = None;
     loop {
         // Decode everything already buffered (bytes that came with the handshake included).
         loop {
             match dec.decode() {
-                Ok(Some(p)) => shared.core().handle_packet(name, p),
+                Ok(Some(p)) => {
+                    frame_started = None;
+                    if !shared.core().begin_packet(name) {
+                        break;
+                    }
+                    let mut msgs = p.messages.into_iter();
+                    let mut first = true;
+                    while shared.core().handle_some(name, &mut msgs, &mut first, SLICE_BUDGET) {
+                        tokio::task::yield_now().await;
+                    }
+                }
                 Ok(None) => break,
                 Err(e) => {
                     let reason = format!("malformed packet: {e}");
-                    warn!(client = %String::from_utf8_lossy(name), %reason, "closing connection");
+                    warn!(client = %clip(name), %reason, "closing connection");
                     return (reason, false);
                 }
             }
         }
+        dec.shrink_if_idle();
+        let now = tokio::time::Instant::now();
+        // Deviation: a packet that has begun must be whole within FrameTimeout; the idle
+        // timer alone (restarted by every byte) would keep a dribbling client forever.
+        let (wait, partial) = if dec.buffered_len() > 0 {
+            let started = *frame_started.get_or_insert(now);
+            let deadline = started + shared.cfg.frame_timeout;
+            (deadline.saturating_duration_since(now).min(shared.cfg.client_timeout), true)
+        } else {
+            (shared.cfg.client_timeout, false)
+        };
         tokio::select! {
-            r = tokio::time::timeout(shared.cfg.client_timeout, rd.read_buf(dec.buffer_mut())) => match r {
+            r = tokio::time::timeout(wait, rd.read_buf(dec.buffer_mut())) => match r {
                 Ok(Ok(0)) => return ("peer closed the connection".to_string(), true),
                 Ok(Ok(_)) => {}
                 Ok(Err(e)) => return (format!("read error: {e}"), false),
                 Err(_) => {
-                    let reason = format!("silent for more than {:?}", shared.cfg.client_timeout);
-                    info!(client = %String::from_utf8_lossy(name), %reason, "dropping client");
+                    let reason = if partial && frame_started.is_some_and(|t| t.elapsed() >= shared.cfg.frame_timeout) {
+                        format!("packet not complete within {:?} (FrameTimeout)", shared.cfg.frame_timeout)
+                    } else {
+                        format!("silent for more than {:?}", shared.cfg.client_timeout)
+                    };
+                    info!(client = %clip(name), %reason, "dropping client");
                     return (reason, false);
                 }
             },
             _ = outbox.kill.notified() => {
                 let reason = outbox.lock().closed.clone().unwrap_or_else(|| "closed".to_string());
-                warn!(client = %String::from_utf8_lossy(name), %reason, "disconnecting client");
+                warn!(client = %clip(name), reason = %clip(reason.as_bytes()), "disconnecting client");
                 return (reason, false);
             }
             _ = stop.changed() => return ("DB shutting down".to_string(), false),
@@ -180,7 +211,9 @@ async fn write_loop(mut wr: OwnedWriteHalf, outbox: Arc<Outbox>) {
             if segments.is_empty() {
                 break;
             }
+            let mut taken = 0usize;
             for seg in segments.drain(..) {
+                taken += seg.iter().map(Message::encoded_len).sum::<usize>();
                 if let Err(e) = encode_packet(&seg, &mut buf) {
                     outbox.close(format!("cannot encode outgoing packet: {e}"));
                     return;
@@ -200,6 +233,7 @@ async fn write_loop(mut wr: OwnedWriteHalf, outbox: Arc<Outbox>) {
                 }
                 buf.clear();
             }
+            outbox.written(taken);
             if buf.capacity() > 4 << 20 {
                 buf = BytesMut::with_capacity(16 * 1024);
             }

@@ -3,7 +3,7 @@
 //! All of it sits behind one `std::sync::Mutex` held only for the synchronous processing of a
 //! packet, never across an `.await`. Output goes to per-client [`Outbox`]es.
 
-use std::collections::{BTreeSet, HashMap, HashSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::sync::Arc;
 
 use bytes::Bytes;
@@ -30,6 +30,47 @@ pub(crate) const DB_VARS: &[(&str, DataType)] = &[
 
 /// Bound on the held mail of a legacy (polling) client.
 const MAX_HELD: usize = 65_536;
+
+/// Longest piece of client-controlled text put into a log line, bytes.
+const LOG_TEXT_MAX: usize = 80;
+
+/// Client-controlled bytes for a log line: lossy text, cut at [`LOG_TEXT_MAX`] bytes.
+pub(crate) fn clip(b: &[u8]) -> String {
+    if b.len() <= LOG_TEXT_MAX {
+        String::from_utf8_lossy(b).into_owned()
+    } else {
+        format!("{}...({} bytes)", String::from_utf8_lossy(&b[..LOG_TEXT_MAX]), b.len())
+    }
+}
+
+/// Per-client log budget: a token bucket of `rate` lines per second, burst `10 × rate`.
+#[derive(Debug)]
+pub(crate) struct LogGate {
+    tokens: f64,
+    last: std::time::Instant,
+    suppressed: u64,
+}
+
+impl LogGate {
+    fn new(rate: f64) -> Self {
+        Self { tokens: (rate * 10.0).max(1.0), last: std::time::Instant::now(), suppressed: 0 }
+    }
+
+    /// `Some(n)`: log this line, `n` lines were suppressed since the last one logged.
+    fn allow(&mut self, rate: f64) -> Option<u64> {
+        let now = std::time::Instant::now();
+        let cap = (rate * 10.0).max(1.0);
+        self.tokens = (self.tokens + now.duration_since(self.last).as_secs_f64() * rate).min(cap);
+        self.last = now;
+        if self.tokens >= 1.0 {
+            self.tokens -= 1.0;
+            Some(std::mem::take(&mut self.suppressed))
+        } else {
+            self.suppressed += 1;
+            None
+        }
+    }
+}
 
 #[derive(Debug)]
 struct Sub {
@@ -95,12 +136,15 @@ impl Var {
     }
 }
 
-/// What a name has registered and published (kept per *name*, since the DB takes identities
-/// from the `source` field, §8.1).
+/// What a name has registered and published (rebuilt summaries read these, so that a refresh
+/// costs what it prints, not the size of the whole DB).
 #[derive(Debug, Default)]
 struct NameRec {
     subscribed: BTreeSet<Bytes>,
+    published: BTreeSet<Bytes>,
     filters: Vec<WildcardSpec>,
+    /// `(app pattern, var pattern)` of `filters`, for duplicate checks in O(1).
+    filter_keys: HashSet<(String, String)>,
 }
 
 #[derive(Debug, Default)]
@@ -119,8 +163,10 @@ struct Conn {
     asynchronous: bool,
     /// Held mail of a legacy (synchronous) client, sent with its next reply (§13).
     held: Vec<Message>,
+    held_bytes: usize,
     write_spacing: f64,
     qos: Qos,
+    log: LogGate,
 }
 
 /// Outcome of a handshake.
@@ -137,10 +183,13 @@ pub(crate) struct Core {
     community: Bytes,
     db_name: Bytes,
     start_time: f64,
-    vars: HashMap<Bytes, Var>,
+    /// Ordered, so that summaries and `Q ALL` walk it without sorting.
+    vars: BTreeMap<Bytes, Var>,
     names: HashMap<Bytes, NameRec>,
     conns: HashMap<Bytes, Conn>,
     last_refresh: f64,
+    /// Log budget for lines not tied to a live connection.
+    log: LogGate,
 }
 
 fn now_unix() -> f64 {
@@ -150,19 +199,39 @@ fn now_unix() -> f64 {
         .unwrap_or(0.0)
 }
 
+fn own(b: &[u8]) -> Bytes {
+    Bytes::copy_from_slice(b)
+}
+
+/// Logs a warning about client `$who` within that client's log budget.
+macro_rules! client_warn {
+    ($core:expr, $who:expr, $($arg:tt)+) => {{
+        let rate = $core.cfg.log_rate_per_client;
+        let gate = match $core.conns.get_mut($who) {
+            Some(c) => &mut c.log,
+            None => &mut $core.log,
+        };
+        if let Some(suppressed) = gate.allow(rate) {
+            warn!(client = %clip($who), suppressed, $($arg)+);
+        }
+    }};
+}
+
 impl Core {
     pub fn new(cfg: Arc<DbConfig>) -> Self {
         let community = Bytes::from(cfg.community.clone());
         let db_name = Bytes::from(format!("MOOSDB_{}", cfg.community));
+        let log = LogGate::new(cfg.log_rate_per_client);
         let mut core = Self {
             cfg,
             community,
             db_name,
             start_time: 0.0,
-            vars: HashMap::new(),
+            vars: BTreeMap::new(),
             names: HashMap::new(),
             conns: HashMap::new(),
             last_refresh: 0.0,
+            log,
         };
         let now = core.now();
         core.start_time = now;
@@ -190,8 +259,18 @@ impl Core {
     /// Admits a handshaken client (§6.3 steps 4-8).
     pub fn admit(&mut self, conn_id: u64, hs: &Handshake, outbox: Arc<Outbox>) -> Admission {
         let now = self.now();
-        if self.conns.contains_key(&hs.name) {
-            let reason = duplicate_name_reason(&hs.name);
+        let name = own(&hs.name);
+        if name.len() > self.cfg.max_name_len {
+            // Deviation: the C++ DB takes a name of any length.
+            let reason = format!(
+                "client name of {} bytes exceeds MaxNameLength = {}",
+                name.len(),
+                self.cfg.max_name_len
+            );
+            return Admission::Poison(Packet::single(poison_message(&reason, now)), reason);
+        }
+        if self.conns.contains_key(&name) {
+            let reason = duplicate_name_reason(&name);
             let text = String::from_utf8_lossy(&reason).into_owned();
             return Admission::Poison(Packet::single(poison_message(reason, now)), text);
         }
@@ -210,28 +289,31 @@ impl Core {
             .cfg
             .response
             .iter()
-            .find(|r| wildcard_match(r.pattern.as_bytes(), &hs.name))
+            .find(|r| wildcard_match(r.pattern.as_bytes(), &name))
             .map(|r| r.spacing)
             .unwrap_or(0.0);
         self.conns.insert(
-            hs.name.clone(),
+            name.clone(),
             Conn {
                 id: conn_id,
                 outbox,
                 asynchronous: hs.asynchronous,
                 held: Vec::new(),
+                held_bytes: 0,
                 write_spacing,
                 qos: Qos::default(),
+                log: LogGate::new(self.cfg.log_rate_per_client),
             },
         );
-        info!(client = %String::from_utf8_lossy(&hs.name), conn = conn_id, asynchronous = hs.asynchronous, "client connected");
+        self.names.entry(name.clone()).or_default();
+        info!(client = %clip(&name), conn = conn_id, asynchronous = hs.asynchronous, "client connected");
         let mut ev = b"connected=".to_vec();
-        ev.extend_from_slice(&hs.name);
+        ev.extend_from_slice(&name);
         self.publish_db("DB_EVENT", None, Some(Bytes::from(ev)), now);
         // The client list changed: refresh the DB variables now (the C++ DB refreshes on the
         // next packet once 2 s have passed, which on a running DB is usually at once).
         self.refresh();
-        Admission::Welcome { name: hs.name.clone() }
+        Admission::Welcome { name }
     }
 
     /// Removes a connection (§6.7): its subscriptions, filters, held mail and name.
@@ -245,63 +327,139 @@ impl Core {
             // Subscriptions and filters go; what it published stays in the variables' writer
             // lists (as in the C++ DB).
             rec.filters.clear();
+            rec.filter_keys.clear();
             for key in std::mem::take(&mut rec.subscribed) {
                 if let Some(v) = self.vars.get_mut(&key) {
                     v.subscribers.remove(name);
                 }
             }
         }
-        info!(client = %String::from_utf8_lossy(name), conn = conn_id, reason, "client disconnected");
+        info!(client = %clip(name), conn = conn_id, reason = %clip(reason.as_bytes()), "client disconnected");
         let now = self.now();
         let mut ev = b"disconnected=".to_vec();
         ev.extend_from_slice(name);
         self.publish_db("DB_EVENT", None, Some(Bytes::from(ev)), now);
     }
 
-    /// Processes one packet from the connection `name` (§6.6, §16.5-7).
-    pub fn handle_packet(&mut self, name: &Bytes, packet: Packet) {
+    /// Starts a packet from connection `name`; false if the connection is gone.
+    pub fn begin_packet(&mut self, name: &Bytes) -> bool {
         let now = self.now();
         let Some(conn) = self.conns.get_mut(name) else {
-            return;
+            return false;
         };
-        let asynchronous = conn.asynchronous;
-        let outbox = conn.outbox.clone();
-        if !asynchronous {
+        if !conn.asynchronous {
             // Legacy client: every reply starts with a NULL message carrying DB time (§13).
-            outbox.push(Message::null_with_time(now), true);
+            conn.outbox.push(Message::null_with_time(now), true);
         }
-        let mut first = true;
-        let mut replies = Vec::new();
-        for msg in packet.messages {
-            let is_first = std::mem::replace(&mut first, false);
+        true
+    }
+
+    /// Processes messages of one packet from `name` (§6.6, §16.5-7) until `msgs` is empty or
+    /// `budget` has passed. `first` tells whether the next message is the packet's first.
+    /// Returns true if messages remain (the caller releases the lock and comes back) and
+    /// false once the packet is done or the connection has ended.
+    pub fn handle_some(
+        &mut self,
+        name: &Bytes,
+        msgs: &mut std::vec::IntoIter<Message>,
+        first: &mut bool,
+        budget: std::time::Duration,
+    ) -> bool {
+        let started = std::time::Instant::now();
+        let now = self.now();
+        let Some(conn) = self.conns.get(name) else {
+            return false;
+        };
+        let outbox = conn.outbox.clone();
+        let mut n = 0u32;
+        for msg in msgs.by_ref() {
+            if outbox.lock().closed.is_some() {
+                return false;
+            }
+            let is_first = std::mem::replace(first, false);
             match msg.kind {
-                MsgType::Timing if is_first => self.timing(name, &msg, now, &outbox),
-                MsgType::Notify => self.notify(msg, now),
-                MsgType::Register => self.register(&msg, now),
-                MsgType::Unregister => self.unregister(&msg),
-                MsgType::WildcardRegister => self.wildcard(&msg, now, true),
-                MsgType::WildcardUnregister => self.wildcard(&msg, now, false),
-                MsgType::ServerRequest => self.server_request(name, &msg, now, &mut replies),
+                MsgType::Timing if is_first => self.timing(name, msg, now, &outbox),
+                MsgType::Notify => self.notify_from(name, msg, now),
+                MsgType::Register => {
+                    if self.own_source(name, &msg, "registration") {
+                        self.register(name, &msg, now);
+                    }
+                }
+                MsgType::Unregister => {
+                    if self.own_source(name, &msg, "unregistration") {
+                        self.unregister(name, &msg);
+                    }
+                }
+                MsgType::WildcardRegister => {
+                    if self.own_source(name, &msg, "wildcard registration") {
+                        self.wildcard(name, &msg, now, true);
+                    }
+                }
+                MsgType::WildcardUnregister => {
+                    if self.own_source(name, &msg, "wildcard unregistration") {
+                        self.wildcard(name, &msg, now, false);
+                    }
+                }
+                MsgType::ServerRequest => self.server_request(name, &msg, now),
                 other => debug!(?other, "ignored message type"),
             }
-        }
-        if let Some(conn) = self.conns.get_mut(name) {
-            for m in conn.held.drain(..) {
-                outbox.push(m, false);
+            n += 1;
+            if n % 16 == 0 && started.elapsed() >= budget {
+                if msgs.len() > 0 {
+                    return true;
+                }
+                break;
             }
         }
-        for r in replies {
-            outbox.push(r, false);
+        self.end_packet(name);
+        false
+    }
+
+    fn end_packet(&mut self, name: &Bytes) {
+        if let Some(conn) = self.conns.get_mut(name) {
+            conn.held_bytes = 0;
+            for m in conn.held.drain(..) {
+                conn.outbox.push(m, false);
+            }
         }
         self.maybe_refresh();
     }
 
-    fn timing(&mut self, name: &Bytes, msg: &Message, now: f64, outbox: &Outbox) {
+    /// Processes one whole packet at once (tests and callers without a time budget).
+    #[cfg(test)]
+    pub fn handle_packet(&mut self, name: &Bytes, packet: Packet) {
+        if !self.begin_packet(name) {
+            return;
+        }
+        let mut it = packet.messages.into_iter();
+        let mut first = true;
+        while self.handle_some(name, &mut it, &mut first, std::time::Duration::MAX) {}
+    }
+
+    /// Deviation (spec §8.1): the C++ DB files a registration under whatever `source` it
+    /// carries, so any client can register or unregister for another. A (un)registration whose
+    /// source is not the sending connection's own name is refused; libMOOS always sends its
+    /// own name there.
+    fn own_source(&mut self, name: &Bytes, msg: &Message, what: &str) -> bool {
+        if msg.source == *name {
+            return true;
+        }
+        client_warn!(self, name, source = %clip(&msg.source), var = %clip(&msg.key), "{what} refused: its source is not the sender's name");
+        false
+    }
+
+    /// True if `name` may use the DB's own commands (`DBAdmins`).
+    fn is_admin(&self, name: &Bytes) -> bool {
+        self.cfg.admins.is_empty() || self.cfg.admins.iter().any(|a| a.as_bytes() == name.as_ref())
+    }
+
+    fn timing(&mut self, name: &Bytes, msg: Message, now: f64, outbox: &Outbox) {
         let Some(conn) = self.conns.get_mut(name) else {
             return;
         };
-        outbox.push(msg.timing_echo(now, conn.write_spacing), true);
-        let lat = (now - msg.time) * 1000.0;
+        let time = msg.time;
+        outbox.push(msg.into_owned().timing_echo(now, conn.write_spacing), true);
+        let lat = (now - time) * 1000.0;
         let q = &mut conn.qos;
         if q.count == 0 {
             q.max = lat;
@@ -315,43 +473,75 @@ impl Core {
         q.sum += lat;
         let warn_ms = self.cfg.warning_latency_ms;
         if lat > warn_ms {
-            debug!(client = %String::from_utf8_lossy(name), latency_ms = lat, "timing latency above warning threshold");
+            debug!(client = %clip(name), latency_ms = lat, "timing latency above warning threshold");
         }
     }
 
     /// Delivers `msg` to subscriber `who` (or holds it for a legacy client).
     ///
-    /// A subscription filed under a name with no live connection (a register whose `source`
-    /// names someone else, §8.1) receives nothing: we do not hold mail for absent names.
-    fn deliver(conns: &mut HashMap<Bytes, Conn>, who: &Bytes, msg: Message) {
+    /// A subscription filed under a name with no live connection receives nothing: we do not
+    /// hold mail for absent names.
+    fn deliver(conns: &mut HashMap<Bytes, Conn>, who: &Bytes, msg: Message, limit: usize) {
         if let Some(c) = conns.get_mut(who) {
             if c.asynchronous {
                 c.outbox.push(msg, false);
-            } else if c.held.len() >= MAX_HELD {
+            } else if c.held.len() >= MAX_HELD
+                || (c.held_bytes > 0 && c.held_bytes + msg.encoded_len() > limit)
+            {
                 c.outbox.close(format!(
-                    "legacy client holds {MAX_HELD} undelivered messages (not polling)"
+                    "legacy client holds {} undelivered messages, {} bytes (not polling)",
+                    c.held.len(),
+                    c.held_bytes
                 ));
             } else {
+                c.held_bytes += msg.encoded_len();
                 c.held.push(msg);
             }
         }
     }
 
-    fn notify(&mut self, mut msg: Message, now: f64) {
+    /// A write received from connection `conn`: checked against the limits, then published.
+    fn notify_from(&mut self, conn: &Bytes, msg: Message, now: f64) {
+        let max = self.cfg.max_name_len;
+        if msg.key.len() > max || msg.source.len() > max || msg.community.len() > max {
+            client_warn!(self, conn, var = %clip(&msg.key), "write refused: variable name, source or community longer than MaxNameLength = {max} bytes");
+            return;
+        }
+        let len = msg.encoded_len();
+        if len > self.cfg.effective_max_message() {
+            // Deviation: the C++ DB stores and forwards any size, and then every subscriber
+            // whose queue cannot take it is lost; we refuse the write instead.
+            client_warn!(self, conn, var = %clip(&msg.key), bytes = len, "write refused: message larger than {} bytes (MaxMessageKB, at most half of MaxQueueKB)", self.cfg.effective_max_message());
+            return;
+        }
+        if !self.is_admin(conn) && DB_VARS.iter().any(|(k, _)| k.as_bytes() == msg.key.as_ref()) {
+            client_warn!(self, conn, var = %clip(&msg.key), "write refused: only DBAdmins may write the DB's own variables");
+            return;
+        }
+        if !self.vars.contains_key(&msg.key) && self.vars.len() >= self.cfg.max_variables {
+            client_warn!(self, conn, var = %clip(&msg.key), "write refused: the DB holds MaxVariables = {} variables", self.cfg.max_variables);
+            return;
+        }
+        // Own the bytes: stored values and queued mail must not keep the received packet.
+        self.notify(msg.into_owned(), now, Some(conn));
+    }
+
+    fn notify(&mut self, mut msg: Message, now: f64, conn: Option<&Bytes>) {
         if msg.community.is_empty() {
             msg.community = self.community.clone();
         }
         msg.kind = MsgType::Notify;
         let key = msg.key.clone();
-        let var = self.vars.entry(key.clone()).or_insert_with(|| Var::new(DataType::NotSet));
+        let var = match self.vars.get_mut(&key) {
+            Some(v) => v,
+            None => self.vars.entry(own(&key)).or_insert_with(|| Var::new(DataType::NotSet)),
+        };
         if var.data_type != DataType::NotSet && var.data_type != msg.data_type {
-            warn!(
-                var = %String::from_utf8_lossy(&key),
-                source = %String::from_utf8_lossy(&msg.source),
-                have = %(var.data_type.as_u8() as char),
-                got = %(msg.data_type.as_u8() as char),
-                "write with a different data type dropped (type lock)"
-            );
+            let have = var.data_type.as_u8() as char;
+            let got = msg.data_type.as_u8() as char;
+            if let Some(conn) = conn {
+                client_warn!(self, conn, var = %clip(&key), source = %clip(&msg.source), %have, %got, "write with a different data type dropped (type lock)");
+            }
             return;
         }
         var.data_type = msg.data_type;
@@ -371,18 +561,27 @@ impl Core {
         // Steady state (a known writer) costs one set lookup here; bookkeeping and wildcard
         // matching happen only when somebody writes this variable for the first time.
         if !var.writers.contains(&msg.source) {
-            var.writers.insert(msg.source.clone());
-            self.apply_filters_on_new_writer(&key, &msg.source);
+            if var.writers.len() < self.cfg.max_writers_per_variable {
+                let writer = own(&msg.source);
+                var.writers.insert(writer.clone());
+                if let Some(rec) = self.names.get_mut(&writer) {
+                    rec.published.insert(own(&key));
+                }
+                self.apply_filters_on_new_writer(&key, &writer);
+            } else if let Some(conn) = conn {
+                client_warn!(self, conn, var = %clip(&key), source = %clip(&msg.source), "writer not remembered: the variable has MaxWritersPerVariable = {} writers", self.cfg.max_writers_per_variable);
+            }
         }
         let Some(var) = self.vars.get_mut(&key) else {
             return;
         };
+        let limit = self.cfg.outbox_limit_bytes;
         for (who, sub) in var.subscribers.iter_mut() {
             if sub.interval > 0.0 && now - sub.last_sent < sub.interval {
                 continue;
             }
             sub.last_sent = now;
-            Self::deliver(&mut self.conns, who, msg.clone());
+            Self::deliver(&mut self.conns, who, msg.clone(), limit);
         }
     }
 
@@ -399,7 +598,7 @@ impl Core {
         };
         let mut matches = Vec::new();
         for (client, rec) in &self.names {
-            if var.subscribers.contains_key(client) {
+            if rec.filters.is_empty() || var.subscribers.contains_key(client) {
                 continue;
             }
             if let Some(f) = rec.filters.iter().find(|f| {
@@ -418,37 +617,46 @@ impl Core {
                     last_sent: f64::NEG_INFINITY,
                 },
             );
-            self.names.entry(client).or_default().subscribed.insert(key.clone());
+            self.names.entry(client).or_default().subscribed.insert(own(key));
         }
     }
 
     fn subscribe(&mut self, who: &Bytes, key: &Bytes, interval: f64, now: f64) {
-        let var = self.vars.entry(key.clone()).or_insert_with(|| Var::new(DataType::NotSet));
+        let limit = self.cfg.outbox_limit_bytes;
+        let var = match self.vars.get_mut(key) {
+            Some(v) => v,
+            None => self.vars.entry(own(key)).or_insert_with(|| Var::new(DataType::NotSet)),
+        };
         let mut last_sent = f64::NEG_INFINITY;
         if var.written {
-            Self::deliver(&mut self.conns, who, var.as_mail(key));
+            Self::deliver(&mut self.conns, who, var.as_mail(key), limit);
             last_sent = now;
         }
         var.subscribers.insert(
             who.clone(),
             Sub { interval: if interval.is_finite() { interval.max(0.0) } else { 0.0 }, last_sent },
         );
-        self.names.entry(who.clone()).or_default().subscribed.insert(key.clone());
+        self.names.entry(who.clone()).or_default().subscribed.insert(own(key));
     }
 
-    fn register(&mut self, msg: &Message, now: f64) {
-        if msg.source.is_empty() {
-            warn!(var = %msg.key_str(), "registration refused: client with empty name");
+    fn register(&mut self, name: &Bytes, msg: &Message, now: f64) {
+        let max = self.cfg.max_name_len;
+        if msg.key.len() > max {
+            client_warn!(self, name, var = %clip(&msg.key), "registration refused: variable name longer than MaxNameLength = {max} bytes");
             return;
         }
-        self.subscribe(&msg.source, &msg.key, msg.dval, now);
+        if !self.vars.contains_key(&msg.key) && self.vars.len() >= self.cfg.max_variables {
+            client_warn!(self, name, var = %clip(&msg.key), "registration refused: the DB holds MaxVariables = {} variables", self.cfg.max_variables);
+            return;
+        }
+        self.subscribe(name, &msg.key, msg.dval, now);
     }
 
-    fn unregister(&mut self, msg: &Message) {
+    fn unregister(&mut self, name: &Bytes, msg: &Message) {
         if let Some(v) = self.vars.get_mut(&msg.key) {
-            v.subscribers.remove(&msg.source);
+            v.subscribers.remove(name);
         }
-        if let Some(rec) = self.names.get_mut(&msg.source) {
+        if let Some(rec) = self.names.get_mut(name) {
             rec.subscribed.remove(&msg.key);
         }
     }
@@ -462,15 +670,23 @@ impl Core {
         }
     }
 
-    fn wildcard(&mut self, msg: &Message, now: f64, register: bool) {
+    fn wildcard(&mut self, name: &Bytes, msg: &Message, now: f64, register: bool) {
         let Some(spec) = WildcardSpec::parse(&msg.sval) else {
-            warn!(sval = %msg.sval_str(), "wildcard (un)registration with an unreadable pattern ignored");
+            client_warn!(self, name, sval = %clip(&msg.sval), "wildcard (un)registration with an unreadable pattern ignored");
             return;
         };
-        let who = msg.source.clone();
-        if who.is_empty() {
-            warn!("wildcard registration refused: client with empty name");
-            return;
+        let fkey = (spec.app_pattern.clone(), spec.var_pattern.clone());
+        if register {
+            let rec = self.names.entry(name.clone()).or_default();
+            if !rec.filter_keys.contains(&fkey) {
+                if rec.filters.len() >= self.cfg.max_wildcards_per_client {
+                    let max = self.cfg.max_wildcards_per_client;
+                    client_warn!(self, name, sval = %clip(&msg.sval), "wildcard registration refused: the client holds MaxWildcardsPerClient = {max}");
+                    return;
+                }
+                rec.filter_keys.insert(fkey.clone());
+                rec.filters.push(spec.clone());
+            }
         }
         let matching: Vec<Bytes> = self
             .vars
@@ -480,47 +696,56 @@ impl Core {
             })
             .map(|(k, _)| k.clone())
             .collect();
-        let rec = self.names.entry(who.clone()).or_default();
-        let same = |f: &WildcardSpec| {
-            f.app_pattern == spec.app_pattern && f.var_pattern == spec.var_pattern
-        };
         if register {
-            if !rec.filters.iter().any(same) {
-                rec.filters.push(spec.clone());
-            }
             for key in matching {
-                self.subscribe(&who, &key, spec.interval, now);
+                self.subscribe(name, &key, spec.interval, now);
             }
         } else {
             // Deviation (spec §7.4): the C++ DB keeps the filter after `/`, so variables
             // created later are still subscribed. We remove it: unregistering a pattern stops
             // it, which is what a client asks for.
-            rec.filters.retain(|f| !same(f));
+            if let Some(rec) = self.names.get_mut(name) {
+                if rec.filter_keys.remove(&fkey) {
+                    rec.filters.retain(|f| {
+                        !(f.app_pattern == spec.app_pattern && f.var_pattern == spec.var_pattern)
+                    });
+                }
+            }
             for key in matching {
                 if let Some(v) = self.vars.get_mut(&key) {
-                    v.subscribers.remove(&who);
+                    v.subscribers.remove(name);
                 }
-                if let Some(rec) = self.names.get_mut(&who) {
+                if let Some(rec) = self.names.get_mut(name) {
                     rec.subscribed.remove(&key);
                 }
             }
         }
     }
 
-    fn server_request(
-        &mut self,
-        conn_name: &Bytes,
-        msg: &Message,
-        now: f64,
-        out: &mut Vec<Message>,
-    ) {
+    /// Queues a reply to a server request: straight into the outbox (async clients) or the
+    /// held mail (legacy), so that the queue bound applies while replies are built. False
+    /// once the client is disconnected for overrunning it.
+    fn reply(&mut self, conn_name: &Bytes, m: Message) -> bool {
+        let limit = self.cfg.outbox_limit_bytes;
+        match self.conns.get(conn_name) {
+            Some(c) if c.asynchronous => c.outbox.push(m, false),
+            Some(_) => {
+                Self::deliver(&mut self.conns, conn_name, m, limit);
+                self.conns.get(conn_name).is_some_and(|c| c.outbox.lock().closed.is_none())
+            }
+            None => false,
+        }
+    }
+
+    fn server_request(&mut self, conn_name: &Bytes, msg: &Message, now: f64) {
         let key = msg.key.as_ref();
         let contains = |needle: &[u8]| key.windows(needle.len()).any(|w| w == needle);
         if key == b"ALL" {
-            let mut keys: Vec<&Bytes> = self.vars.keys().collect();
-            keys.sort_unstable_by(|a, b| b.cmp(a));
+            // Replies are queued one by one: a client asking for more than its queue bound
+            // is disconnected before the rest is built (finding: `Q ALL` amplification).
+            let keys: Vec<Bytes> = self.vars.keys().rev().cloned().collect();
             for k in keys {
-                let v = &self.vars[k];
+                let Some(v) = self.vars.get(&k) else { continue };
                 let t = if v.written {
                     let t = v.written_time - self.start_time;
                     if t < 0.0 {
@@ -531,46 +756,73 @@ impl Core {
                 } else {
                     -1.0
                 };
-                out.push(Message {
+                let m = Message {
                     kind: MsgType::Notify,
                     data_type: v.data_type,
                     id: -2,
                     source: v.source.clone(),
                     source_aux: v.source_aux.clone(),
                     community: v.community.clone(),
-                    key: k.clone(),
+                    key: k,
                     time: t,
                     dval: v.dval,
                     dval2: v.freq,
                     sval: v.sval.clone(),
-                });
+                };
+                if !self.reply(conn_name, m) {
+                    return;
+                }
             }
         } else if contains(b"PROC_SUMMARY") {
             // (checked before VAR_SUMMARY, in the C++ DB's order)
-            let rw = self.rw_sets();
-            let mut names: Vec<&Bytes> = self.conns.keys().collect();
+            let mut names: Vec<Bytes> = self.conns.keys().cloned().collect();
             names.sort_unstable();
             for n in names {
                 let mut s = n.to_vec();
                 s.extend_from_slice(b":SUBSCRIBED=");
-                let (subs, pubs) = rw.get(n).cloned().unwrap_or_default();
-                for k in subs {
-                    s.push(b',');
-                    s.extend_from_slice(k);
+                if let Some(rec) = self.names.get(&n) {
+                    for k in &rec.subscribed {
+                        s.push(b',');
+                        s.extend_from_slice(k);
+                    }
+                    s.extend_from_slice(b",PUBLISHED=");
+                    for k in &rec.published {
+                        s.push(b',');
+                        s.extend_from_slice(k);
+                    }
+                } else {
+                    s.extend_from_slice(b",PUBLISHED=");
                 }
-                s.extend_from_slice(b",PUBLISHED=");
-                for k in pubs {
-                    s.push(b',');
-                    s.extend_from_slice(k);
+                let m = self.db_reply(b"PROC_SUMMARY", now - self.start_time, Bytes::from(s));
+                if !self.reply(conn_name, m) {
+                    return;
                 }
-                out.push(self.db_reply(b"PROC_SUMMARY", now - self.start_time, Bytes::from(s)));
             }
         } else if contains(b"VAR_SUMMARY") {
-            let mut keys: Vec<&Bytes> = self.vars.keys().collect();
-            keys.sort_unstable();
-            let joined = keys.iter().map(|k| k.as_ref()).collect::<Vec<_>>().join(&b","[..]);
-            out.push(self.db_reply(b"VAR_SUMMARY", now, Bytes::from(joined)));
+            let mut joined = Vec::new();
+            let max = self.cfg.summary_max_bytes;
+            for k in self.vars.keys() {
+                if joined.len() + k.len() + 1 > max {
+                    // Deviation: the C++ DB's reply lists every variable, however many.
+                    joined.extend_from_slice(b",...");
+                    break;
+                }
+                if !joined.is_empty() {
+                    joined.push(b',');
+                }
+                joined.extend_from_slice(k);
+            }
+            let m = self.db_reply(b"VAR_SUMMARY", now, Bytes::from(joined));
+            self.reply(conn_name, m);
         } else if contains(b"DB_CLEAR") {
+            if !self.is_admin(conn_name) {
+                client_warn!(
+                    self,
+                    conn_name,
+                    "DB_CLEAR refused: the client is not one of DBAdmins"
+                );
+                return;
+            }
             for v in self.vars.values_mut() {
                 v.written = false;
                 v.write_count = 0;
@@ -579,13 +831,17 @@ impl Core {
                 v.dval = -1.0;
                 v.sval = Bytes::new();
             }
+            for rec in self.names.values_mut() {
+                rec.published.clear();
+            }
             for c in self.conns.values_mut() {
                 c.held.clear();
+                c.held_bytes = 0;
             }
             self.start_time = now;
-            info!(client = %String::from_utf8_lossy(conn_name), "DB_CLEAR");
+            info!(client = %clip(conn_name), "DB_CLEAR");
         } else {
-            debug!(request = %msg.key_str(), "unknown server request: no reply");
+            debug!(request = %clip(&msg.key), "unknown server request: no reply");
         }
     }
 
@@ -616,10 +872,15 @@ impl Core {
             sval: sval.unwrap_or_default(),
             ..Message::default()
         };
-        self.notify(msg, now);
+        self.notify(msg, now, None);
     }
 
     /// Publishes DB_TIME, DB_UPTIME, DB_CLIENTS, DB_VARSUMMARY, DB_QOS, DB_RWSUMMARY (§12).
+    ///
+    /// Costs what it prints: the per-client sets are kept up to date as clients (un)register
+    /// and write, variables are kept in order, and DB_VARSUMMARY and DB_RWSUMMARY stop at
+    /// `summary_max_bytes` (Deviation: the C++ DB prints everything, rebuilt from all
+    /// variables under its lock).
     pub fn refresh(&mut self) {
         let now = self.now();
         self.last_refresh = now;
@@ -632,9 +893,10 @@ impl Core {
             clients.extend_from_slice(n);
             clients.push(b',');
         }
+        let max = self.cfg.summary_max_bytes;
         let mut qos = Vec::new();
-        let mut rw: Vec<Vec<u8>> = Vec::new();
-        let rw_sets = self.rw_sets();
+        let mut rw: Vec<u8> = Vec::new();
+        let mut rw_full = false;
         for n in &names {
             let c = &self.conns[*n];
             let q = &c.qos;
@@ -651,37 +913,34 @@ impl Core {
                 )
                 .as_bytes(),
             );
-            let mut e = n.to_vec();
-            e.push(b'=');
-            let (subs, pubs) = rw_sets.get(*n).cloned().unwrap_or_default();
-            e.extend(subs.iter().map(|k| k.as_ref()).collect::<Vec<_>>().join(&b":"[..]));
-            e.push(b'&');
-            e.extend(pubs.iter().map(|k| k.as_ref()).collect::<Vec<_>>().join(&b":"[..]));
-            rw.push(e);
+            if rw_full {
+                continue;
+            }
+            let start = rw.len();
+            if !rw.is_empty() {
+                rw.push(b',');
+            }
+            rw.extend_from_slice(n);
+            rw.push(b'=');
+            if let Some(rec) = self.names.get(*n) {
+                rw_full = join_bounded(&mut rw, &rec.subscribed, b':', max);
+                if !rw_full {
+                    rw.push(b'&');
+                    rw_full = join_bounded(&mut rw, &rec.published, b':', max);
+                }
+            } else {
+                rw.push(b'&');
+            }
+            if rw_full {
+                rw.truncate(start);
+                rw.extend_from_slice(b",...");
+            }
         }
-        let summary = self.var_summary(now);
+        let summary = self.var_summary();
         self.publish_db("DB_CLIENTS", None, Some(Bytes::from(clients)), now);
         self.publish_db("DB_VARSUMMARY", None, Some(Bytes::from(summary)), now);
         self.publish_db("DB_QOS", None, Some(Bytes::from(qos)), now);
-        self.publish_db("DB_RWSUMMARY", None, Some(Bytes::from(rw.join(&b","[..]))), now);
-    }
-
-    /// Per name: the variables it subscribes to and those it has written, alphabetical
-    /// (derived from the variables, as the C++ DB does).
-    fn rw_sets(&self) -> HashMap<&Bytes, (Vec<&Bytes>, Vec<&Bytes>)> {
-        let mut keys: Vec<&Bytes> = self.vars.keys().collect();
-        keys.sort_unstable();
-        let mut out: HashMap<&Bytes, (Vec<&Bytes>, Vec<&Bytes>)> = HashMap::new();
-        for k in keys {
-            let v = &self.vars[k];
-            for who in v.subscribers.keys() {
-                out.entry(who).or_default().0.push(k);
-            }
-            for who in &v.writers {
-                out.entry(who).or_default().1.push(k);
-            }
-        }
-        out
+        self.publish_db("DB_RWSUMMARY", None, Some(Bytes::from(rw)), now);
     }
 
     /// Refresh if the last one is at least 2 s (DB time) old.
@@ -691,13 +950,14 @@ impl Core {
         }
     }
 
-    fn var_summary(&self, now: f64) -> Vec<u8> {
-        let _ = now;
-        let mut keys: Vec<&Bytes> = self.vars.keys().collect();
-        keys.sort_unstable();
+    fn var_summary(&self) -> Vec<u8> {
+        let max = self.cfg.summary_max_bytes;
         let mut out = Vec::new();
-        for k in keys {
-            let v = &self.vars[k];
+        for (k, v) in &self.vars {
+            if out.len() >= max {
+                out.extend_from_slice(b"...\n");
+                break;
+            }
             let writer = if v.written {
                 String::from_utf8_lossy(&v.source).into_owned()
             } else {
@@ -735,5 +995,84 @@ impl Core {
             out.extend_from_slice(line.as_bytes());
         }
         out
+    }
+}
+
+/// Appends `items` joined by `sep`; true (and stops) once `out` would pass `max` bytes.
+fn join_bounded(out: &mut Vec<u8>, items: &BTreeSet<Bytes>, sep: u8, max: usize) -> bool {
+    for (i, k) in items.iter().enumerate() {
+        if out.len() + k.len() + 1 > max {
+            return true;
+        }
+        if i > 0 {
+            out.push(sep);
+        }
+        out.extend_from_slice(k);
+    }
+    false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::codec::decode_packet_frame;
+
+    fn inside(b: &Bytes, frame: &Bytes) -> bool {
+        let (lo, hi) = (frame.as_ptr() as usize, frame.as_ptr() as usize + frame.len());
+        !b.is_empty() && (lo..hi).contains(&(b.as_ptr() as usize))
+    }
+
+    /// Finding 2 (frame pinning): what the DB keeps (stored key, source, value, queued mail)
+    /// owns its bytes, so a tiny variable written beside a big throwaway message does not
+    /// keep the packet, and the queue bound counts the bytes really held.
+    #[test]
+    fn issue_18_outbox_limit_bytes_counts_owned_bytes_no_frame_pinning() {
+        let cfg = Arc::new(DbConfig { hostname: "h".into(), ..DbConfig::default() });
+        let mut core = Core::new(cfg);
+        let sub_box = Arc::new(Outbox::new(8 << 20));
+        let pub_box = Arc::new(Outbox::new(8 << 20));
+        let t = core.now();
+        let hs = |n: &str| Handshake {
+            name: Bytes::copy_from_slice(n.as_bytes()),
+            time: t,
+            asynchronous: true,
+        };
+        assert!(matches!(core.admit(1, &hs("sub"), sub_box.clone()), Admission::Welcome { .. }));
+        assert!(matches!(core.admit(2, &hs("pub"), pub_box.clone()), Admission::Welcome { .. }));
+        core.handle_packet(
+            &Bytes::from_static(b"sub"),
+            Packet::single(Message::register("sub", "TINY", 0.0, t)),
+        );
+        let mut throwaway = Message::notify_binary("pub", "IGNORED", vec![0u8; 1 << 20], t);
+        throwaway.kind = MsgType::Command;
+        let mut buf = bytes::BytesMut::new();
+        Packet::new(vec![
+            throwaway,
+            Message::timing(t),
+            Message::notify_string("pub", "TINY", "x", t),
+        ])
+        .encode(&mut buf)
+        .expect("encode");
+        let frame = buf.freeze();
+        let packet = decode_packet_frame(&frame).expect("decode");
+        core.handle_packet(&Bytes::from_static(b"pub"), packet);
+        let (k, v) = core.vars.get_key_value(&Bytes::from_static(b"TINY")).expect("stored");
+        for b in [k, &v.sval, &v.source] {
+            assert!(!inside(b, &frame), "stored bytes point into the received packet");
+        }
+        for w in &v.writers {
+            assert!(!inside(w, &frame), "writer name points into the received packet");
+        }
+        let mut segs = std::collections::VecDeque::new();
+        let mut segs2 = std::collections::VecDeque::new();
+        sub_box.take(&mut segs).expect("open");
+        pub_box.take(&mut segs2).expect("open");
+        let queued: Vec<&Message> = segs.iter().chain(segs2.iter()).flatten().collect();
+        assert!(queued.iter().any(|m| m.key.as_ref() == b"TINY"));
+        for m in queued {
+            for b in [&m.key, &m.sval, &m.source, &m.source_aux, &m.community] {
+                assert!(!inside(b, &frame), "queued mail points into the received packet");
+            }
+        }
     }
 }

@@ -22,6 +22,8 @@ pub(crate) struct OutboxInner {
     last_segment_bytes: usize,
     /// Bytes queued and not yet taken by the writer.
     pub queued_bytes: usize,
+    /// Bytes the writer has taken and not yet written.
+    pub in_flight_bytes: usize,
     /// Set when the connection must end; the reason is logged once.
     pub closed: Option<String>,
     /// Peer closed its side: the writer sends what is queued, then ends.
@@ -63,10 +65,13 @@ impl Outbox {
         if g.closed.is_some() {
             return false;
         }
-        if g.queued_bytes + len > self.limit_bytes && g.queued_bytes > 0 {
+        // The bound counts what the writer holds as well; an empty queue (nothing queued,
+        // nothing in flight) always admits one message, whatever its size.
+        let held = g.queued_bytes + g.in_flight_bytes;
+        if held + len > self.limit_bytes && held > 0 {
             let reason = format!(
-                "outbound queue overrun: {} bytes queued, limit {} (client not reading)",
-                g.queued_bytes + len,
+                "outbound queue overrun: {} bytes queued or in flight, limit {} (client not reading)",
+                held + len,
                 self.limit_bytes
             );
             g.closed = Some(reason);
@@ -113,6 +118,12 @@ impl Outbox {
         self.wake.notify_one();
     }
 
+    /// The writer has written (or dropped) `bytes` it had taken.
+    pub fn written(&self, bytes: usize) {
+        let mut g = self.lock();
+        g.in_flight_bytes = g.in_flight_bytes.saturating_sub(bytes);
+    }
+
     /// Takes everything queued. `Err(reason)` once the outbox is closed, or once it is
     /// draining and empty.
     pub fn take(&self, into: &mut VecDeque<Vec<Message>>) -> Result<(), String> {
@@ -124,8 +135,35 @@ impl Outbox {
             return Err("drained".to_string());
         }
         std::mem::swap(&mut g.segments, into);
+        g.in_flight_bytes += g.queued_bytes;
         g.queued_bytes = 0;
         g.last_segment_bytes = 0;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::codec::Message;
+
+    fn big(n: usize) -> Message {
+        Message::notify_binary("p", "V", vec![0u8; n], 0.0)
+    }
+
+    /// Finding 8: the bound counts what the writer has taken and not yet written, and an
+    /// empty queue always admits one message.
+    #[test]
+    fn issue_18_outbox_limit_bytes_counts_in_flight_and_admits_one() {
+        let o = Outbox::new(1 << 20);
+        assert!(o.push(big(3 << 20), false), "an empty queue admits one message of any size");
+        let mut segs = VecDeque::new();
+        o.take(&mut segs).expect("open");
+        assert!(!o.push(big(100), false), "bytes in flight count against the bound");
+        let o = Outbox::new(1 << 20);
+        assert!(o.push(big(600 << 10), false));
+        o.take(&mut segs).expect("open");
+        o.written(big(600 << 10).encoded_len());
+        assert!(o.push(big(600 << 10), false), "written bytes no longer count");
     }
 }
