@@ -8,6 +8,8 @@
 #   --nets DIR          with coevolved: DIR/neural_network_<vname>.csv per rescue vehicle
 #   --warp W            MOOS time warp (default 10)
 #   --port-base N       shoreside port N, vehicle ports N+1.. (default 9000)
+#   --log DIR           run pLogger (mmocic log) in every community: DIR/XLOG_SHORESIDE_<date>/,
+#                       DIR/LOG_<VNAME>_<date>/ (alogs for mmocic alog and mmocic view --replay)
 #   --dry-run           print every community's command lines and exit
 #   --timer-script      run MOOS-IvP's uTimerScript (from PATH) for RESCUE_REQUEST instead of
 #                       the poke loop of this script
@@ -16,16 +18,17 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 mmocic="${MMOCIC:-mmocic}"
-exp=""; policy=baseline; nets=""; warp=10; base=9000; dry=""; timer=no
+exp=""; policy=baseline; nets=""; warp=10; base=9000; dry=""; timer=no; logdir=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --policy) policy="$2"; shift 2 ;;
     --nets) nets="$2"; shift 2 ;;
     --warp) warp="$2"; shift 2 ;;
     --port-base) base="$2"; shift 2 ;;
+    --log) mkdir -p "$2"; logdir="$(cd "$2" && pwd)"; shift 2 ;;
     --dry-run) dry="--dry-run"; shift ;;
     --timer-script) timer=yes; shift ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
     -*) echo "launch.sh: unknown option $1" >&2; exit 2 ;;
     *) exp="$1"; shift ;;
   esac
@@ -53,6 +56,7 @@ done < "$list"
 
 common=(WARP="$warp" SHORE_PORT="$base" REGION="$region" COLREGS_WEIGHT=350)
 shore_macros=(SHORE_PORT="$base" WARP="$warp" SWIM_FILE="$swim")
+if [ -n "$logdir" ]; then common+=(LOG_PATH="$logdir"); shore_macros+=(LOG_PATH="$logdir"); fi
 vehicle_args=()
 for v in "${vehicles[@]}"; do
   read -r name role port x y hdg wpts <<< "$v"

@@ -185,6 +185,13 @@ pub struct AlogReader<R> {
     /// A posting line met while reading the header (no `%%` lines at the top).
     pending: Option<(Vec<u8>, bool)>,
     done: bool,
+    /// The posting read ahead (its value may continue on the next lines).
+    held: Option<AlogEntry>,
+    /// The raw bytes of the last line that was not a posting, and whether it ended in a newline.
+    last_problem_raw: Vec<u8>,
+    last_complete: bool,
+    queued_problem: Option<AlogProblem>,
+    queued_err: Option<io::Error>,
 }
 
 impl<R: BufRead> AlogReader<R> {
@@ -202,6 +209,11 @@ impl<R: BufRead> AlogReader<R> {
             buf: Vec::new(),
             pending: None,
             done: false,
+            held: None,
+            last_problem_raw: Vec::new(),
+            last_complete: true,
+            queued_problem: None,
+            queued_err: None,
         };
         loop {
             match r.read_line()? {
@@ -297,8 +309,9 @@ impl<R: BufRead> AlogReader<R> {
         }
     }
 
-    fn parse(&self, raw: Vec<u8>, complete: bool) -> AlogItem {
+    fn parse(&mut self, raw: Vec<u8>, complete: bool) -> AlogItem {
         let line = self.line_no;
+        self.last_problem_raw.clear();
         if raw == OVERFLOW_MARK {
             return AlogItem::Problem(AlogProblem {
                 line,
@@ -317,24 +330,26 @@ impl<R: BufRead> AlogReader<R> {
                 raw,
                 complete,
             }),
-            None => AlogItem::Problem(AlogProblem {
-                line,
-                message: format!(
+            None => {
+                let message = format!(
                     "not a posting (TIME VARIABLE SOURCE VALUE): {:?}{}",
                     String::from_utf8_lossy(&raw[..raw.len().min(80)]),
                     if complete { "" } else { " (file ends mid-line)" }
-                ),
-            }),
+                );
+                self.last_problem_raw = raw;
+                self.last_complete = complete;
+                AlogItem::Problem(AlogProblem { line, message })
+            }
         }
     }
 }
 
 const OVERFLOW_MARK: &[u8] = b"\0\0mmocic-alog-overflow\0\0";
 
-impl<R: BufRead> Iterator for AlogReader<R> {
-    type Item = io::Result<AlogItem>;
-
-    fn next(&mut self) -> Option<Self::Item> {
+impl<R: BufRead> AlogReader<R> {
+    /// The next line as an item, skipping blanks and `%` comments (a restarted logger writes a
+    /// second banner); `None` at the end.
+    fn next_line_item(&mut self) -> Option<io::Result<AlogItem>> {
         if let Some((raw, complete)) = self.pending.take() {
             return Some(Ok(self.parse(raw, complete)));
         }
@@ -352,15 +367,63 @@ impl<R: BufRead> Iterator for AlogReader<R> {
                     return None;
                 }
                 Ok(Some(complete)) => {
-                    if self.buf.first() == Some(&b'%') {
-                        // A comment (a restarted logger writes a second banner).
-                        continue;
-                    }
-                    if self.buf.iter().all(|b| b.is_ascii_whitespace()) {
+                    if self.buf.first() == Some(&b'%')
+                        || self.buf.iter().all(|b| b.is_ascii_whitespace())
+                    {
                         continue;
                     }
                     let raw = std::mem::take(&mut self.buf);
                     return Some(Ok(self.parse(raw, complete)));
+                }
+            }
+        }
+    }
+}
+
+impl<R: BufRead> Iterator for AlogReader<R> {
+    type Item = io::Result<AlogItem>;
+
+    /// A string value holding newlines is written by pLogger over several lines; the lines
+    /// after a posting that are not postings themselves are joined back to its value (with
+    /// `\n`). Unparseable lines before the first posting are problems.
+    fn next(&mut self) -> Option<Self::Item> {
+        if let Some(p) = self.queued_problem.take() {
+            return Some(Ok(AlogItem::Problem(p)));
+        }
+        if let Some(e) = self.queued_err.take() {
+            return Some(Err(e));
+        }
+        let mut held = match self.held.take() {
+            Some(e) => e,
+            None => match self.next_line_item()? {
+                Ok(AlogItem::Entry(e)) => e,
+                other => return Some(other),
+            },
+        };
+        loop {
+            match self.next_line_item() {
+                None => return Some(Ok(AlogItem::Entry(held))),
+                Some(Err(e)) => {
+                    self.queued_err = Some(e);
+                    return Some(Ok(AlogItem::Entry(held)));
+                }
+                Some(Ok(AlogItem::Entry(e))) => {
+                    self.held = Some(e);
+                    return Some(Ok(AlogItem::Entry(held)));
+                }
+                Some(Ok(AlogItem::Problem(p))) => {
+                    let cont = std::mem::take(&mut self.last_problem_raw);
+                    if cont.is_empty() || held.raw.len() + cont.len() > MAX_LINE_BYTES {
+                        self.queued_problem = Some(p);
+                        return Some(Ok(AlogItem::Entry(held)));
+                    }
+                    let end =
+                        cont.iter().rposition(|b| *b != b' ' && *b != b'\t').map_or(0, |e| e + 1);
+                    held.value.push(b'\n');
+                    held.value.extend_from_slice(&cont[..end]);
+                    held.raw.push(b'\n');
+                    held.raw.extend_from_slice(&cont);
+                    held.complete = self.last_complete;
                 }
             }
         }
@@ -746,11 +809,11 @@ mod tests {
 
     #[test]
     fn reader_tolerates_binary_long_and_cut_lines() {
-        let mut text = b"%% LOGSTART 5\n".to_vec();
+        let mut text = b"%% LOGSTART 5\njunk before any posting\n".to_vec();
         text.extend_from_slice(b"1.0 BIN src \x00\xff\xfe raw\n");
         text.extend_from_slice(b"2.0 LONG src ");
         text.extend(std::iter::repeat_n(b'x', 1 << 20));
-        text.extend_from_slice(b"\r\ngarbage\n3.0 CUT src half-writ");
+        text.extend_from_slice(b"\r\n3.0 CUT src half-writ");
         let (h, items) = read_all(&text);
         assert_eq!(h.logstart, Some(5.0));
         let e = entries(&items);
@@ -768,7 +831,33 @@ mod tests {
             })
             .collect();
         assert_eq!(problems.len(), 1);
-        assert_eq!(problems[0].line, 4);
+        assert_eq!(problems[0].line, 2);
+        assert!(matches!(items[0], AlogItem::Problem(_)), "problems come in file order");
+    }
+
+    #[test]
+    fn multi_line_string_values_are_joined_back() {
+        let mut w = AlogWriter::new(Vec::new());
+        w.write_header("f", "d", 1.0).unwrap();
+        w.write_entry(1.0, "SUMMARY", "db", AlogValue::Str("A 1 x\nB 2 y\n")).unwrap();
+        w.write_entry(2.0, "NEXT", "db", AlogValue::Double(1.0)).unwrap();
+        let bytes = w.into_inner().unwrap();
+        let (_, items) = read_all(&bytes);
+        let e = entries(&items);
+        assert_eq!(items.len(), 2, "{items:?}");
+        assert_eq!(e[0].value_str(), "A 1 x\nB 2 y");
+        assert_eq!(e[1].var, "NEXT");
+    }
+
+    #[test]
+    fn overlong_line_is_skipped_and_reported() {
+        let mut text = b"1.0 A s v\n2.0 HUGE s ".to_vec();
+        text.extend(std::iter::repeat_n(b'x', MAX_LINE_BYTES + 10));
+        text.extend_from_slice(b"\n3.0 B s w\n");
+        let (_, items) = read_all(&text);
+        assert_eq!(items.len(), 3);
+        assert!(matches!(&items[1], AlogItem::Problem(p) if p.line == 2));
+        assert!(matches!(&items[2], AlogItem::Entry(e) if e.var == "B"));
     }
 
     #[test]

@@ -1,5 +1,5 @@
 //! The world apps: `mmocic sim | pid | report | contacts | comms | rescue | collisions | cbf |
-//! bridge` (cli.md "Apps"), stand-ins for uSimMarineV22, pMarinePIDV22, pNodeReporter,
+//! bridge | log` (cli.md "Apps"), stand-ins for uSimMarineV22, pMarinePIDV22, pNodeReporter,
 //! pContactMgrV20, uFldNodeComms, uFldRescueMgr, uFldCollisionDetect, pCBF and pMOOSBridge.
 //!
 //! Command line, MOOS style: `mmocic CMD [MISSION.moos] [ALIAS] [--alias=NAME]
@@ -281,5 +281,34 @@ pub fn bridge(args: &[String]) -> anyhow::Result<ExitCode> {
         ))
         .context("pMOOSBridge")?;
     tracing::info!(forwarded = report.forwarded, routes = report.routes, "pMOOSBridge stopped");
+    Ok(ExitCode::SUCCESS)
+}
+
+const LOG: Texts = Texts {
+    moos_name: apps::logger::MOOS_NAME,
+    command: "log",
+    summary: "the community's asynchronous log (.alog)",
+    example: apps::logger::example_block,
+    interface: apps::logger::interface_text,
+};
+
+/// `mmocic log`: pLogger (the mission file is copied beside the alog).
+pub fn log(args: &[String]) -> anyhow::Result<ExitCode> {
+    init_logging();
+    let l = match load(&LOG, &args[1..])? {
+        Ok(l) => l,
+        Err(code) => return Ok(code),
+    };
+    let global = l.file.global("GlobalLogPath").map(|e| e.spaced.clone());
+    let app = apps::logger::LoggerApp::new(Some(l.file.path().to_path_buf()), global);
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    let app = rt
+        .block_on(run_app(app, l.settings, l.block, termination_signal()))
+        .with_context(|| format!("{} ({})", l.launch.app_name, LOG.moos_name))?;
+    tracing::info!(logged = app.logged(), "pLogger stopped");
     Ok(ExitCode::SUCCESS)
 }

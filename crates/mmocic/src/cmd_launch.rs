@@ -10,8 +10,8 @@
 //!
 //! Names we provide (MOOSDB, pHelmIvP, uSimMarineV22, pNodeReporter, pContactMgrV20,
 //! pSectorSense, uFldNodeComms, uFldRescueMgr, uFldCollisionDetect, pCBF, pMOOSBridge,
-//! pMarinePIDV22) run as subcommands of this very binary; any other name is looked up in the
-//! Run line's `Path=`, the block's `ExecutablePath`, or `PATH`. Every program is resolved
+//! pMarinePIDV22, pLogger) run as subcommands of this very binary; any other name is looked up
+//! in the Run line's `Path=`, the block's `ExecutablePath`, or `PATH`. Every program is resolved
 //! before anything starts, so a missing one is a clear error naming its line.
 //!
 //! Ctrl-C / SIGTERM: every child gets SIGTERM (what pAntler sends), then SIGKILL after 5 s.
@@ -43,6 +43,7 @@ pub const PROVIDED: &[(&str, &str)] = &[
     ("pCBF", "cbf"),
     ("pMOOSBridge", "bridge"),
     ("pMarinePIDV22", "pid"),
+    ("pLogger", "log"),
 ];
 
 const HELP: &str = "mmocic launch: pAntler-like mission launcher\n\n\
@@ -53,7 +54,7 @@ expanded strictly: an undefined macro is an error). Names this binary provides r
 subcommands:\n  \
 MOOSDB=db pHelmIvP=helm uSimMarineV22=sim pNodeReporter=report pContactMgrV20=contacts\n  \
 pSectorSense=sense uFldNodeComms=comms uFldRescueMgr=rescue uFldCollisionDetect=collisions\n  \
-pCBF=cbf pMOOSBridge=bridge pMarinePIDV22=pid\n\
+pCBF=cbf pMOOSBridge=bridge pMarinePIDV22=pid pLogger=log\n\
 any other name is run from Path=, ExecutablePath or PATH; a missing one is an error before\n\
 anything starts. Ctrl-C / SIGTERM stops every child (SIGTERM, then SIGKILL after 5 s).\n\n\
 options:\n  \

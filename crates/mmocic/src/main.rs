@@ -63,6 +63,7 @@ const COMMANDS: &[Command] = &[
     },
     Command { name: "cbf", summary: "pCBF stand-in", run: cmd_apps::cbf },
     Command { name: "bridge", summary: "pMOOSBridge stand-in", run: cmd_apps::bridge },
+    Command { name: "log", summary: "pLogger stand-in (.alog files)", run: cmd_apps::log },
     Command { name: "helm", summary: "pHelmIvP-like IvP helm", run: cmd_helm::helm },
     Command { name: "sense", summary: "pSectorSense stand-in", run: cmd_helm::sense },
     Command {

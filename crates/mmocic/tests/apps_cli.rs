@@ -14,6 +14,7 @@ const APPS: &[(&str, &str)] = &[
     ("collisions", "uFldCollisionDetect"),
     ("cbf", "pCBF"),
     ("bridge", "pMOOSBridge"),
+    ("log", "pLogger"),
 ];
 
 fn run(args: &[&str]) -> (bool, String, String) {

@@ -14,6 +14,7 @@
 //! | [`collisions`] | uFldCollisionDetect | `collisions` |
 //! | [`crate::cbf::CbfApp`] | pCBF | `cbf` |
 //! | [`bridge`] | pMOOSBridge | `bridge` |
+//! | [`logger`] | pLogger | `log` |
 //!
 //! The apps never panic on mail: malformed values are counted and logged (`tracing`), as the
 //! originals report them as run warnings.
@@ -22,6 +23,7 @@ pub mod bridge;
 pub mod collisions;
 pub mod comms;
 pub mod contacts;
+pub mod logger;
 pub mod pid;
 pub mod report;
 pub mod rescue;
@@ -114,6 +116,7 @@ pub const APPS: &[AppInfo] = &[
     },
     AppInfo { moos_name: "pCBF", command: "cbf", summary: "CBF safety filter" },
     AppInfo { moos_name: "pMOOSBridge", command: "bridge", summary: "bridge between communities" },
+    AppInfo { moos_name: "pLogger", command: "log", summary: "the community's .alog" },
 ];
 
 /// A model posting as a harness posting.
