@@ -5,8 +5,10 @@
 //!   reading rules of core-moos' `CMOOSFileReader` / `CProcessConfigReader`.
 //! * [`bhv`]: the `.bhv` reader (initialize, modes, behavior blocks with common parameters).
 //! * [`logic`]: logic conditions (parser, typed AST, evaluator over a [`logic::VarLookup`]).
+//! * [`mbutils`]: the MOOS vocabulary (MBUtils string and number helpers), used by every crate.
 //! * [`nsplug`]: nsplug-compatible macro expansion (byte-exact output) and its command line.
 //! * [`config`]: typed extraction of an app's `ProcessConfig` block.
+//! * [`paths`]: the one rule for relative file names in mission files.
 //! * [`check`]: `mmocic check` (grammar, macros, conditions, duplicates; registries as extension
 //!   points).
 //!
@@ -19,8 +21,10 @@ pub mod bhv;
 pub mod check;
 pub mod config;
 pub mod logic;
+pub mod mbutils;
 pub mod moos;
 pub mod nsplug;
+pub mod paths;
 pub(crate) mod text;
 
 use std::fmt;
