@@ -8,7 +8,7 @@ use anyhow::{bail, Context};
 use clap::Parser;
 use missions::plot::{Anchor, Chart, Color, Figure, Marker, Style};
 use missions::runner::{Policy, Scenario};
-use trainer::report::{fixed_policy_fitness, training_curve};
+use trainer::report::training_curve;
 use trainer::sweep::{run_sweep_with, SweepJournal, SweepSettings, SweepTask};
 use trainer::{
     DynamicRollouts, Executor, KinematicRollouts, MissionRollouts, MissionSweep, Rollouts,
@@ -60,6 +60,15 @@ impl Ranks {
             #[cfg(feature = "mpi")]
             cluster: None,
         })
+    }
+
+    /// Whether this process is an MPI rank other than 0.
+    fn is_worker(&self) -> bool {
+        #[cfg(feature = "mpi")]
+        if let Some(c) = &self.cluster {
+            return !c.is_root();
+        }
+        false
     }
 
     /// On a worker rank: serves rank 0's jobs, then the exit code; `None` on rank 0.
@@ -578,7 +587,15 @@ pub fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("reading {}", cfg_path.display()))?;
         let cfg: TrainConfig = serde_json::from_str(&text)
             .with_context(|| format!("parsing {}", cfg_path.display()))?;
-        let threads = a.threads.unwrap_or(cfg.threads);
+        // The baseline's missions may run on MPI ranks; the other ranks only serve them.
+        let ranks = if a.baseline { Some(Ranks::start(a.threads, cfg.threads)?) } else { None };
+        if let Some(r) = ranks.as_ref().filter(|r| r.is_worker()) {
+            let m = baseline_model(&cfg, dir)?;
+            let tasks = trainer::report::baseline_tasks(&cfg, m.as_ref());
+            if let Some(code) = r.serve(&tasks)? {
+                return Ok(code);
+            }
+        }
         for t in 0..cfg.num_trials {
             let tdir = dir.join(format!("trial_{t}"));
             let fpath = tdir.join("fitness.csv");
@@ -590,8 +607,8 @@ pub fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
             let curve =
                 training_curve(&ftext).map_err(|e| anyhow::anyhow!("{}: {e}", fpath.display()))?;
             let base_path = tdir.join("baseline.csv");
-            if a.baseline && !base_path.exists() {
-                let b = baseline(&cfg, dir, &tdir, threads)?;
+            if let (Some(r), false) = (&ranks, base_path.exists()) {
+                let b = baseline(&cfg, dir, &tdir, &r.executor())?;
                 std::fs::write(&base_path, b)
                     .with_context(|| format!("writing {}", base_path.display()))?;
             }
@@ -675,10 +692,9 @@ fn run_dir_scenario(cfg: &TrainConfig, dir: &Path) -> anyhow::Result<Scenario> {
         .or_else(|_| Ok::<_, anyhow::Error>(Scenario::load(&cfg.scenario)?))
 }
 
-/// FollowCOM on each generation's rollout seeds: `generation,mean,se` lines.
-fn baseline(cfg: &TrainConfig, dir: &Path, tdir: &Path, threads: usize) -> anyhow::Result<String> {
-    // The baseline runs on the run's own rollout model, so both curves measure the same thing.
-    let m: Box<dyn Rollouts> = match cfg.rollout_model.as_str() {
+/// The run's own rollout model running FollowCOM, so both curves measure the same thing.
+fn baseline_model(cfg: &TrainConfig, dir: &Path) -> anyhow::Result<Box<dyn Rollouts>> {
+    Ok(match cfg.rollout_model.as_str() {
         "mission" => {
             let mut m = MissionRollouts::new(run_dir_scenario(cfg, dir)?);
             m.baseline = true;
@@ -688,11 +704,21 @@ fn baseline(cfg: &TrainConfig, dir: &Path, tdir: &Path, threads: usize) -> anyho
         other => bail!(
             "the FollowCOM baseline needs the mission or dynamic model (this run used rollout_model: {other})"
         ),
-    };
-    let pool = pool(threads)?;
+    })
+}
+
+/// FollowCOM on each generation's rollout seeds: `generation,mean,se` lines.
+fn baseline(
+    cfg: &TrainConfig,
+    dir: &Path,
+    tdir: &Path,
+    exec: &Executor<'_>,
+) -> anyhow::Result<String> {
+    let m = baseline_model(cfg, dir)?;
     let mut s = String::from("generation,mean,se\n");
     for (g, seeds) in read_seeds(tdir)? {
-        let gs = fixed_policy_fitness(cfg, m.as_ref(), &pool, &[], &seeds)
+        let label = format!("the baseline of generation {g} in {}", tdir.display());
+        let gs = trainer::report::baseline_fitness_with(exec, cfg, m.as_ref(), &seeds, label)
             .map_err(|e| anyhow::anyhow!("baseline gen {g}: {e}"))?;
         let (mean, se) = trainer::sweep::mean_se(&gs);
         eprintln!("baseline gen {g}: G {mean:.4} ± {se:.4}");

@@ -183,6 +183,21 @@ fn train_everywhere(name: &str, config: &str) {
 #[test]
 fn issue_13_dynamic_training_is_byte_identical_on_1_2_and_3_ranks() {
     train_everywhere("dynamic", &DYNAMIC.replace("GENS", "3").replace("UPTIME", "40"));
+    // The FollowCOM baseline curve of the run on 3 ranks equals the one-process one.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mpi-dynamic");
+    let plot = |run: &Path| -> Vec<String> {
+        ["plot", &run.display().to_string(), "--baseline", "--no-trajectories"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    };
+    let (one, three) = (dir.join("single"), dir.join("np3"));
+    let a = plot(&one);
+    run_ok(plain(&a.iter().map(String::as_str).collect::<Vec<_>>()), "plot --baseline");
+    let a = plot(&three);
+    run_ok(mpirun(3, &a.iter().map(String::as_str).collect::<Vec<_>>()), "mpirun plot");
+    let base = |d: &Path| std::fs::read(d.join("trial_0/baseline.csv")).expect("baseline.csv");
+    assert!(base(&one) == base(&three), "baseline.csv differs on 3 ranks");
 }
 
 #[test]
@@ -223,7 +238,7 @@ fn rank_pid(tag: &str, rank: usize) -> Option<u32> {
         };
         let Ok(env) = std::fs::read(e.path().join("environ")) else { continue };
         let vars: Vec<&[u8]> = env.split(|&b| b == 0).collect();
-        let has = |s: &str| vars.iter().any(|v| *v == s.as_bytes());
+        let has = |s: &str| vars.contains(&s.as_bytes());
         if has(tag) && has(&want_rank) {
             return Some(pid);
         }

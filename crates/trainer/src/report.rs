@@ -4,10 +4,10 @@
 //! configurations (`run_baseline.py`).
 
 use crate::config::TrainConfig;
+use crate::exec::{from_bytes, to_bytes, Executor, Job, RemoteTask, Task};
 use crate::fitness::{team_fitness, Scoring};
 use crate::rollout::{spawn_swimmers, RolloutSpec, Rollouts};
 use crate::sweep::mean_se;
-use rayon::prelude::*;
 
 /// One generation of the training curve.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,20 +91,75 @@ pub fn fixed_policy_fitness(
     networks: &[behaviors::Network],
     seeds: &[u64],
 ) -> Result<Vec<f64>, String> {
-    let scoring = Scoring { time_bonus: cfg.time_bonus, max_time: cfg.max_db_uptime };
-    pool.install(|| {
-        seeds
-            .par_iter()
-            .enumerate()
-            .map(|(ri, &seed)| {
-                let swimmers =
-                    spawn_swimmers(&cfg.swimmers, ri, seed).map_err(|e| e.to_string())?;
-                let spec = RolloutSpec::for_config(cfg, networks, &swimmers, seed);
-                let traj = rollouts.rollout(&spec).map_err(|e| e.to_string())?;
-                Ok(team_fitness(&traj, &swimmers, scoring))
-            })
-            .collect()
-    })
+    let task = FixedPolicyTask { cfg, rollouts, networks, seeds: seeds.to_vec() };
+    fixed_policy_map(&Executor::local(pool), &task, "a fixed policy".into())
+}
+
+/// The job kind of the FollowCOM baseline's missions.
+pub const BASELINE_JOB: &str = "baseline";
+
+/// The FollowCOM baseline (`rollouts` runs it, without networks) on `seeds`, as
+/// [`fixed_policy_fitness`], its missions run by `exec` (e.g. on MPI ranks, whose workers
+/// serve [`baseline_tasks`]).
+pub fn baseline_fitness_with(
+    exec: &Executor<'_>,
+    cfg: &TrainConfig,
+    rollouts: &dyn Rollouts,
+    seeds: &[u64],
+    label: String,
+) -> Result<Vec<f64>, String> {
+    let task = FixedPolicyTask { cfg, rollouts, networks: &[], seeds: seeds.to_vec() };
+    fixed_policy_map(exec, &task, label)
+}
+
+/// What a worker rank can be asked to run for the baseline curve: [`BASELINE_JOB`] with
+/// the rollout seeds as context.
+pub fn baseline_tasks<'a>(
+    cfg: &'a TrainConfig,
+    rollouts: &'a dyn Rollouts,
+) -> impl Fn(&str, &[u8]) -> Result<Box<dyn RemoteTask + 'a>, String> + 'a {
+    move |kind, context| match kind {
+        BASELINE_JOB => {
+            let seeds = from_bytes::<Vec<u64>>(context).ok_or("unreadable baseline seeds")?;
+            Ok(Box::new(FixedPolicyTask { cfg, rollouts, networks: &[], seeds }))
+        }
+        other => Err(format!("the baseline curve has no {other:?} jobs")),
+    }
+}
+
+/// Rollout i of a fixed policy: seed `seeds[i]`, rollout id i.
+struct FixedPolicyTask<'a> {
+    cfg: &'a TrainConfig,
+    rollouts: &'a dyn Rollouts,
+    networks: &'a [behaviors::Network],
+    seeds: Vec<u64>,
+}
+
+impl Task for FixedPolicyTask<'_> {
+    type Out = Result<f64, String>;
+
+    fn run(&self, ri: usize) -> Self::Out {
+        let cfg = self.cfg;
+        let seed = *self.seeds.get(ri).ok_or("no such rollout")?;
+        let scoring = Scoring { time_bonus: cfg.time_bonus, max_time: cfg.max_db_uptime };
+        let swimmers = spawn_swimmers(&cfg.swimmers, ri, seed).map_err(|e| e.to_string())?;
+        let spec = RolloutSpec::for_config(cfg, self.networks, &swimmers, seed);
+        let traj = self.rollouts.rollout(&spec).map_err(|e| e.to_string())?;
+        Ok(team_fitness(&traj, &swimmers, scoring))
+    }
+}
+
+fn fixed_policy_map(
+    exec: &Executor<'_>,
+    task: &FixedPolicyTask<'_>,
+    label: String,
+) -> Result<Vec<f64>, String> {
+    let context = || to_bytes(&task.seeds);
+    let job = Job { kind: BASELINE_JOB, label, context: &context };
+    let todo: Vec<usize> = (0..task.seeds.len()).collect();
+    let mut out = Vec::with_capacity(todo.len());
+    exec.map(&job, &todo, task, &mut |_, g| out.push(g)).map_err(|e| e.to_string())?;
+    out.into_iter().collect()
 }
 
 #[cfg(test)]

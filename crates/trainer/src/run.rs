@@ -19,7 +19,8 @@
 //!
 //! Determinism: every rollout's seed comes from its index (team t, rollout r
 //! uses the generation's r-th rollout seed); results are collected in index
-//! order, so the run is identical for any thread count, and a run resumed
+//! order, so the run is identical for any thread count (and, through
+//! [`crate::exec`], any number of MPI ranks), and a run resumed
 //! from a checkpoint continues bit-identically (every generation reseeds).
 
 use crate::ccea::{
