@@ -1,11 +1,14 @@
 //! MOOS mission files: `.moos` and `.bhv` parsing and nsplug expansion, with precise locations.
 //!
+//! * [`alog`]: pLogger's `.alog` format (writer and streaming reader).
 //! * [`moos`]: the `.moos` reader (global keys, `ProcessConfig` blocks, the ANTLER block), with the
 //!   reading rules of core-moos' `CMOOSFileReader` / `CProcessConfigReader`.
 //! * [`bhv`]: the `.bhv` reader (initialize, modes, behavior blocks with common parameters).
 //! * [`logic`]: logic conditions (parser, typed AST, evaluator over a [`logic::VarLookup`]).
+//! * [`mbutils`]: the MOOS vocabulary (MBUtils string and number helpers), used by every crate.
 //! * [`nsplug`]: nsplug-compatible macro expansion (byte-exact output) and its command line.
 //! * [`config`]: typed extraction of an app's `ProcessConfig` block.
+//! * [`paths`]: the one rule for relative file names in mission files.
 //! * [`check`]: `mmocic check` (grammar, macros, conditions, duplicates; registries as extension
 //!   points).
 //!
@@ -13,12 +16,15 @@
 //! Problems are reported as [`Diagnostic`]s; a hard problem makes the parse return
 //! [`ParseError`].
 
+pub mod alog;
 pub mod bhv;
 pub mod check;
 pub mod config;
 pub mod logic;
+pub mod mbutils;
 pub mod moos;
 pub mod nsplug;
+pub mod paths;
 pub(crate) mod text;
 
 use std::fmt;
