@@ -13,6 +13,8 @@
 //! * [`termination`]: mission end conditions.
 //! * [`posting`]: the MOOS postings the models emit.
 //! * [`runner`]: the in-process mission runner (`mmocic run`, the trainer's rollouts).
+//! * [`fitness`]: team fitness G and difference fitness D_k (mmocic.md §9), for the runner and
+//!   the trainer.
 //! * [`helm_app`], [`sense_app`]: pHelmIvP and pSectorSense as MOOS apps.
 
 #![warn(missing_docs)]
@@ -22,6 +24,7 @@ pub mod cbf;
 pub mod collision;
 pub mod comms;
 pub mod contact_mgr;
+pub mod fitness;
 pub mod geodesy;
 pub mod helm_app;
 pub mod ledger;

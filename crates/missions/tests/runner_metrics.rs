@@ -1,6 +1,7 @@
 //! Mission metrics on hand-made trajectories: G, D_k (mmocic.md §9) and the averages.
 
-use missions::runner::{fitness_without, MissionResult, Summary, TerminationCause, Trajectory};
+use missions::fitness::Scoring;
+use missions::runner::{MissionResult, Summary, TerminationCause, Trajectory};
 
 fn traj(name: &str, rescue: bool, pts: &[(f64, f64)]) -> Trajectory {
     Trajectory {
@@ -35,28 +36,35 @@ fn result(seed: u64, rescued: usize, t_all: Option<f64>, ce: u32, nm: u32) -> Mi
     }
 }
 
+const NO_BONUS: Scoring = Scoring { time_bonus: false, max_time: 300.0 };
+
 #[test]
 fn team_and_difference_fitness() {
     let swimmers = vec![(0.0, 0.0), (20.0, 0.0), (40.0, 0.0), (60.0, 0.0)];
+    // Every trajectory ends far away: the spec's fitness drops each vehicle's last sample.
+    let far = (500.0, 500.0);
     let trajs = vec![
         // abe1 passes 4.9 m from swimmer 0 and exactly 5 m from swimmer 1 (strict: not found).
-        traj("abe1", true, &[(0.0, 4.9), (20.0, 5.0)]),
+        traj("abe1", true, &[(0.0, 4.9), (20.0, 5.0), far]),
         // abe2 finds swimmer 0 too and swimmer 2.
-        traj("abe2", true, &[(0.0, 1.0), (40.0, 3.0)]),
+        traj("abe2", true, &[(0.0, 1.0), (40.0, 3.0), far]),
         // A disruptive agent over swimmer 3 does not count.
-        traj("adv1", false, &[(60.0, 0.0)]),
+        traj("adv1", false, &[(60.0, 0.0), far]),
     ];
     let mut r = result(1, 0, None, 0, 0);
     r.swimmers = swimmers.clone();
     r.trajectories = trajs.clone();
-    assert_eq!(r.team_fitness(5.0), 0.5);
-    // Without abe1 swimmer 0 is still found by abe2: D_0 = 0.
-    assert_eq!(r.difference_fitness(0, 5.0), 0.0);
-    // Without abe2 swimmer 2 is lost: D_1 = 0.25.
-    assert_eq!(r.difference_fitness(1, 5.0), 0.25);
-    assert_eq!(fitness_without(&trajs, &swimmers, Some(0), 5.0), 0.5);
-    assert_eq!(fitness_without(&trajs, &swimmers, None, 5.01), 0.75);
-    assert_eq!(fitness_without(&trajs, &[], None, 5.0), 0.0);
+    let f = r.fitness(NO_BONUS, true);
+    assert_eq!(f.team, 0.5);
+    // Without abe1 swimmer 0 is still found by abe2: D_0 = 0; without abe2 swimmer 2 is
+    // lost: D_1 = 0.25.
+    assert_eq!(f.shaped, vec![0.0, 0.25]);
+    assert_eq!(r.fitness(NO_BONUS, false).shaped, vec![0.5, 0.5]);
+    // Only in the last sample: not counted.
+    r.trajectories = vec![traj("abe1", true, &[far, (0.0, 0.0)])];
+    assert_eq!(r.fitness(NO_BONUS, true).team, 0.0);
+    r.swimmers.clear();
+    assert_eq!(r.fitness(NO_BONUS, true).team, 0.0);
 }
 
 #[test]

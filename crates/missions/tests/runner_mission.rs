@@ -57,7 +57,8 @@ fn short_followcom_mission_rescues_every_swimmer() {
         assert!(d > 20.0, "{d}");
     }
     assert!(r.distance > 40.0);
-    assert_eq!(r.team_fitness(5.0), 1.0);
+    let scoring = missions::fitness::Scoring { time_bonus: false, max_time: 60.0 };
+    assert_eq!(r.fitness(scoring, false).team, 1.0);
     assert_eq!(r.out_of_bounds, 0);
     assert!(r.min_separation > 4.0, "{}", r.min_separation);
 }

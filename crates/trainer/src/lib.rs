@@ -3,7 +3,8 @@
 //! weight sweep (§13).
 //!
 //! * [`config`]: the authors' YAML keys plus ours, every key checked;
-//! * [`fitness`]: G and D_k from recorded trajectories;
+//! * [`fitness`]: G and D_k from recorded trajectories (`missions::fitness`, which the
+//!   runner's `MissionResult::fitness` uses too);
 //! * [`ccea`]: team formation, selection, mutation, the seed schedule;
 //! * [`rollout`]: the [`Rollouts`] trait a mission simulator implements,
 //!   swimmer placement;
@@ -14,7 +15,7 @@
 pub mod ccea;
 pub mod config;
 pub mod dynamic;
-pub mod fitness;
+pub use missions::fitness;
 pub mod kinematic;
 pub mod mission;
 pub mod report;

@@ -2,7 +2,7 @@
 //! full rescue mission (helm with the NN behavior, COLREGs, op region,
 //! simulator + PID, node reports, contact manager, rescue manager).
 
-use crate::fitness::{Sample, Trajectories};
+use crate::fitness::Trajectories;
 use crate::rollout::{RolloutError, RolloutSpec, Rollouts};
 use missions::runner::{run_mission, Policy, Scenario};
 use std::sync::Arc;
@@ -64,13 +64,7 @@ impl Rollouts for MissionRollouts {
             Policy::Networks(spec.networks.iter().cloned().map(Arc::new).collect())
         };
         let r = run_mission(&sc, &policy, spec.seed).map_err(|e| RolloutError(e.to_string()))?;
-        let vehicles = r
-            .trajectories
-            .iter()
-            .filter(|t| t.rescue)
-            .map(|t| t.points.iter().map(|&(t, x, y)| Sample { t, x, y }).collect())
-            .collect();
-        Ok(Trajectories { vehicles })
+        Ok(r.fitness_trajectories())
     }
 }
 

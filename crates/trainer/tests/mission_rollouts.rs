@@ -2,6 +2,7 @@
 //! threads, and the team / difference fitness agree with the runner's own G.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use trainer::{
     rollout_fitness, spawn_swimmers, train, MissionRollouts, RolloutSpec, Rollouts, RunOptions,
     Scoring, TrainConfig,
@@ -98,7 +99,27 @@ fn trajectories_score_like_the_runner() {
     let v0 = &t1.vehicles[0];
     let moved = (v0[v0.len() - 1].x - v0[0].x).hypot(v0[v0.len() - 1].y - v0[0].y);
     assert!(moved > 5.0, "moved {moved} m");
-    let f = rollout_fitness(&t1, &swimmers, Scoring { time_bonus: false, max_time: 25.0 }, true);
+    let scoring = Scoring { time_bonus: false, max_time: 25.0 };
+    let f = rollout_fitness(&t1, &swimmers, scoring, true);
     assert!((0.0..=1.0).contains(&f.team));
     assert!(f.shaped.iter().all(|d| (0.0..=f.team).contains(d)));
+
+    // issue 17: the runner scores the same mission with the same numbers.
+    let sc = r.scenario_for(&spec);
+    let policy = missions::runner::Policy::Networks(nets.iter().cloned().map(Arc::new).collect());
+    let run = missions::runner::run_mission(&sc, &policy, 11).expect("mission runs");
+    assert_eq!(run.fitness(scoring, true), f, "runner and trainer disagree");
+    // And both are the spec's G (mmocic.md §9), counted here independently: a swimmer counts
+    // when some rescue vehicle's logged position before its last one is strictly within 5 m.
+    let captured = swimmers
+        .iter()
+        .filter(|&&(sx, sy)| {
+            t1.vehicles.iter().any(|v| {
+                v[..v.len() - 1]
+                    .iter()
+                    .any(|p| ((p.x - sx).powi(2) + (p.y - sy).powi(2)).sqrt() < 5.0)
+            })
+        })
+        .count();
+    assert_eq!(f.team, captured as f64 / swimmers.len() as f64);
 }

@@ -45,6 +45,7 @@ mod policy;
 pub mod scenario;
 pub(crate) mod world;
 
+use crate::fitness::{rollout_fitness, RolloutFitness, Sample, Scoring, Trajectories};
 use std::path::PathBuf;
 
 use rayon::prelude::*;
@@ -149,40 +150,23 @@ pub struct MissionResult {
 }
 
 impl MissionResult {
-    /// Team fitness G (mmocic.md §9): the fraction of swimmers that some rescue vehicle's
-    /// recorded position came strictly closer than `radius` to.
-    pub fn team_fitness(&self, radius: f64) -> f64 {
-        fitness_without(&self.trajectories, &self.swimmers, None, radius)
+    /// The rescue vehicles' recorded positions (rescue-vehicle order), as the fitness of
+    /// mmocic.md §9 reads them.
+    pub fn fitness_trajectories(&self) -> Trajectories {
+        let vehicles = self
+            .trajectories
+            .iter()
+            .filter(|t| t.rescue)
+            .map(|t| t.points.iter().map(|&(t, x, y)| Sample { t, x, y }).collect())
+            .collect();
+        Trajectories { vehicles }
     }
 
-    /// Difference fitness D_k = G(T) − G(T without rescue vehicle `k`'s positions).
-    pub fn difference_fitness(&self, k: usize, radius: f64) -> f64 {
-        self.team_fitness(radius)
-            - fitness_without(&self.trajectories, &self.swimmers, Some(k), radius)
+    /// Team fitness G and, with `difference`, the D_k of every rescue vehicle: the trainer's
+    /// fitness ([`crate::fitness::rollout_fitness`]) of this mission's recording.
+    pub fn fitness(&self, scoring: Scoring, difference: bool) -> RolloutFitness {
+        rollout_fitness(&self.fitness_trajectories(), &self.swimmers, scoring, difference)
     }
-}
-
-/// G over the rescue trajectories, leaving out the `skip`-th rescue vehicle.
-pub fn fitness_without(
-    trajectories: &[Trajectory],
-    swimmers: &[(f64, f64)],
-    skip: Option<usize>,
-    radius: f64,
-) -> f64 {
-    if swimmers.is_empty() {
-        return 0.0;
-    }
-    let r2 = radius * radius;
-    let rescue: Vec<&Trajectory> = trajectories.iter().filter(|t| t.rescue).collect();
-    let found = swimmers
-        .iter()
-        .filter(|&&(sx, sy)| {
-            rescue.iter().enumerate().filter(|(i, _)| Some(*i) != skip).any(|(_, t)| {
-                t.points.iter().any(|&(_, x, y)| (x - sx) * (x - sx) + (y - sy) * (y - sy) < r2)
-            })
-        })
-        .count();
-    found as f64 / swimmers.len() as f64
 }
 
 /// Runs one mission of `scenario` with `policy` and `seed`; trajectories of the rescue

@@ -1,5 +1,6 @@
 //! Team fitness G and difference fitness D from recorded trajectories
-//! (mmocic.md §9).
+//! (mmocic.md §9), written once: the trainer scores its rollouts with it and the runner's
+//! [`crate::runner::MissionResult::fitness`] scores a mission with it.
 //!
 //! * Each vehicle's logged positions lose their **last sample** (the
 //!   authors' guard against a truncated final node report).
