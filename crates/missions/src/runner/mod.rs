@@ -15,8 +15,8 @@
 //! // A trainer's team: one network per rescue vehicle, in memory.
 //! let policy = Policy::Networks(team.iter().cloned().map(std::sync::Arc::new).collect());
 //! let r = run_mission(&sc, &policy, seed)?;
-//! let g = r.team_fitness(5.0);           // mmocic.md §9: fraction of swimmers passed < 5 m
-//! let d0 = r.difference_fitness(0, 5.0); // D_k with vehicle 0's positions removed
+//! // mmocic.md §9, the trainer's fitness: G and D_k with each vehicle's positions removed.
+//! let f = r.fitness(Scoring { time_bonus: false, max_time: 300.0 }, true);
 //! ```
 //!
 //! * Deterministic: everything random (swimmers, rescue rolls, comms drops, disruptive tours)
@@ -26,8 +26,8 @@
 //! * Cheap: a [`Scenario`] is plain data (`Clone + Send + Sync`); [`Policy`] shares networks
 //!   through `Arc`. Everything else is built inside [`run_mission`].
 //! * Trajectories: every rescue vehicle's node-report positions (4 Hz, what the authors'
-//!   trainer logs and scores), with [`MissionResult::team_fitness`] /
-//!   [`MissionResult::difference_fitness`] implementing G and D_k.
+//!   trainer logs and scores), with [`MissionResult::fitness`] scoring G and D_k through
+//!   [`crate::fitness`], the same code the trainer scores its rollouts with.
 //! * Metrics (cli.md `mmocic run`): swimmers rescued (uFldRescueMgr's rule), time to rescue
 //!   all, total distance of the rescue vehicles, close encounters (< 8 m) and near misses
 //!   (< 4 m) counted by the uFldCollisionDetect monitor on node reports (its *near_miss* and
