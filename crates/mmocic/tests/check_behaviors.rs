@@ -330,7 +330,7 @@ fn issue_15_syntax_refuses_fewer_shared_mission_files() {
     // 5 of 7 refused, every refusal an unexpanded macro; after: only the nsplug test
     // fragment with a stray `SECRET = 42` line).
     let mut files = Vec::new();
-    let mut stack = vec![data_root()];
+    let mut stack = vec![mmocic_tests::data_dir()];
     while let Some(dir) = stack.pop() {
         for e in std::fs::read_dir(&dir).unwrap().flatten() {
             let p = e.path();
