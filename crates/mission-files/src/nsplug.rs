@@ -939,7 +939,7 @@ fn parse_args_into(args: &[String], a: &mut NsplugArgs) -> Result<(), NsplugErro
         let pos = i + 1; // nsplug's argv index
         match arg {
             "-h" | "--help" | "-help" => a.help = true,
-            "-v" | "--version" | "-version" => a.version = true,
+            "-v" | "-V" | "--version" | "-version" => a.version = true,
             "-f" | "--force" => a.force = true,
             "-x" | "--xfile" => a.xfile = true,
             "-s" | "--strict" => a.expander.undefined = UndefinedMacros::Strict,

@@ -60,7 +60,7 @@ fn common_flags(args: &[String], t: &Texts) -> Action {
             "--help" | "-h" => return Action::Print(help(t)),
             "--example" | "-e" => return Action::Print((t.example)()),
             "--interface" | "-i" => return Action::Print((t.interface)()),
-            "--version" | "-v" => {
+            "--version" | "-v" | "-V" => {
                 return Action::Print(format!(
                     "{} (mmocic {})\n",
                     t.moos_name,

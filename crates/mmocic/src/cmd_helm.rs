@@ -35,7 +35,7 @@ fn common_flags(args: &[String], help: &str, example: &str, interface: &str, app
             "--help" | "-h" => return Action::Print(help.to_string()),
             "--example" | "-e" => return Action::Print(example.to_string()),
             "--interface" | "-i" => return Action::Print(interface.to_string()),
-            "--version" | "-v" => {
+            "--version" | "-v" | "-V" => {
                 return Action::Print(format!("{app} (mmocic {})\n", env!("CARGO_PKG_VERSION")))
             }
             _ => {}

@@ -110,15 +110,15 @@ struct PokeArgs {
     /// [MISSION.moos] VAR=VALUE ... (the mission gives ServerHost / ServerPort / MOOSTimeWarp).
     #[arg(required = true, allow_hyphen_values = true)]
     words: Vec<String>,
-    /// DB host (overrides the mission).
-    #[arg(long)]
+    /// DB host (overrides the mission); also `--serverhost`, as the MOOS apps take it.
+    #[arg(long, visible_alias = "serverhost")]
     host: Option<String>,
-    /// DB port (overrides the mission).
-    #[arg(long)]
+    /// DB port (overrides the mission); also `--moos_port` / `--serverport`.
+    #[arg(long, visible_aliases = ["moos_port", "serverport"])]
     port: Option<u16>,
-    /// MOOS name to connect with.
-    #[arg(long, default_value = "uPokeDB")]
-    name: String,
+    /// MOOS name to connect with (default `uPokeDB_<pid>`, unique); also `--moos_name`.
+    #[arg(long, visible_alias = "moos_name")]
+    name: Option<String>,
     /// Seconds to wait for the DB to answer.
     #[arg(long, default_value_t = 5.0)]
     timeout: f64,
@@ -157,6 +157,9 @@ pub fn poke(args: &[String]) -> anyhow::Result<ExitCode> {
             mission = Some(PathBuf::from(w));
             continue;
         }
+        if w.starts_with("--") {
+            bail!("unknown option {w:?} (see mmocic poke --help)");
+        }
         match parse_poke_word(w)? {
             Some(PokeArg::Assign { var, value }) => pokes.push((var, value)),
             Some(PokeArg::Host(h)) => word_host = Some(h),
@@ -172,7 +175,10 @@ pub fn poke(args: &[String]) -> anyhow::Result<ExitCode> {
     }
     let (host, port, warp) =
         db_address(mission.as_deref(), a.host.clone().or(word_host), a.port.or(word_port))?;
-    let mut cfg = ClientConfig::new(host, port, a.name.clone()).with_time_warp(warp);
+    // Unique by default, so two pokes at once never collide (the DB refuses a second client
+    // of the same name).
+    let name = a.name.clone().unwrap_or_else(|| format!("uPokeDB_{}", std::process::id()));
+    let mut cfg = ClientConfig::new(host, port, name.clone()).with_time_warp(warp);
     cfg.reconnect = false;
     let wait = Duration::from_secs_f64(a.timeout);
     runtime()?.block_on(async move {
@@ -217,7 +223,7 @@ pub fn poke(args: &[String]) -> anyhow::Result<ExitCode> {
             match tokio::time::timeout_at(until, mail.recv()).await {
                 Ok(Some(m)) => {
                     let k = m.key_str().into_owned();
-                    if m.source.as_ref() == a.name.as_bytes()
+                    if m.source.as_ref() == name.as_bytes()
                         && expected.get(&k) == Some(&Value::of(&m))
                     {
                         pending.retain(|p| *p != k);
@@ -249,15 +255,19 @@ struct ScopeArgs {
     /// [MISSION.moos] VAR ... (the mission gives ServerHost / ServerPort / MOOSTimeWarp).
     #[arg(required = true)]
     words: Vec<String>,
-    /// DB host (overrides the mission).
-    #[arg(long)]
+    /// DB host (overrides the mission); also `--serverhost`, as the MOOS apps take it.
+    #[arg(long, visible_alias = "serverhost")]
     host: Option<String>,
-    /// DB port (overrides the mission).
-    #[arg(long)]
+    /// DB port (overrides the mission); also `--moos_port` / `--serverport`.
+    #[arg(long, visible_aliases = ["moos_port", "serverport"])]
     port: Option<u16>,
-    /// MOOS name to connect with (default `uXMS_<pid>`).
-    #[arg(long)]
+    /// MOOS name to connect with (default `uXMS_<pid>`, unique); also `--moos_name`.
+    #[arg(long, visible_alias = "moos_name")]
     name: Option<String>,
+    /// MOOS time warp of the community (default: the mission's MOOSTimeWarp, else 1), so the
+    /// TIME column is MOOS seconds.
+    #[arg(long)]
+    warp: Option<f64>,
     /// Stop after this many seconds (default: run until Ctrl-C).
     #[arg(long)]
     duration: Option<f64>,
@@ -276,11 +286,13 @@ pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
     };
     init_logging("warn");
     let mut mission = None;
-    let mut vars = Vec::new();
+    let mut vars: Vec<String> = Vec::new();
     for w in &a.words {
         if is_mission_word(w) {
             mission = Some(PathBuf::from(w));
-        } else {
+        } else if w.starts_with('-') {
+            bail!("unknown option {w:?} (see mmocic scope --help)");
+        } else if !vars.contains(w) {
             vars.push(w.clone());
         }
     }
@@ -295,7 +307,13 @@ pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
     if !(a.timeout.is_finite() && a.timeout > 0.0) {
         bail!("--timeout must be > 0");
     }
-    let (host, port, warp) = db_address(mission.as_deref(), a.host.clone(), a.port)?;
+    let (host, port, mut warp) = db_address(mission.as_deref(), a.host.clone(), a.port)?;
+    if let Some(w) = a.warp {
+        if !(w.is_finite() && w > 0.0 && w <= 400.0) {
+            bail!("--warp must be in (0, 400]");
+        }
+        warp = w;
+    }
     let name = a.name.clone().unwrap_or_else(|| format!("uXMS_{}", std::process::id()));
     // A scope keeps watching across DB restarts (the client reconnects and re-registers).
     let cfg = ClientConfig::new(host, port, name).with_time_warp(warp);
@@ -327,10 +345,31 @@ pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
         let mut status_tick = tokio::time::interval(Duration::from_secs(2));
         println!("{:>10}  {:<28} {:<20} VALUE", "TIME", "VARIABLE", "SOURCE");
         let mut out = std::io::stdout();
+        // The last line printed per variable: a name and a wildcard that both match deliver
+        // the same notification twice; it is printed once.
+        let mut last: HashMap<String, (u64, String, String)> = HashMap::new();
+        // Variables never written are shown as n/a once the DB had time to send the current
+        // values (it sends nothing for a variable nobody wrote).
+        let na_at = tokio::time::Instant::now() + Duration::from_millis(500);
+        let na_timer = tokio::time::sleep_until(na_at);
+        tokio::pin!(na_timer);
+        let mut na_done = false;
         loop {
             tokio::select! {
                 _ = &mut stop => break,
                 _ = &mut ctrl_c => break,
+                _ = &mut na_timer, if !na_done => {
+                    na_done = true;
+                    let mut text = String::new();
+                    for v in vars.iter().filter(|v| !v.contains('*') && !v.contains('?')) {
+                        if !last.contains_key(v) {
+                            text.push_str(&format!("{:>10}  {v:<28} {:<20} n/a\n", "-", ""));
+                        }
+                    }
+                    if out.write_all(text.as_bytes()).and_then(|_| out.flush()).is_err() {
+                        break;
+                    }
+                }
                 _ = status_tick.tick() => {
                     let uptime = h.moos_time() - t0;
                     let subs: String = vars.iter().map(|v| format!("{v},")).collect();
@@ -342,6 +381,13 @@ pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
                 }
                 m = mail.recv() => match m {
                     Some(m) => {
+                        let key = m.key_str().into_owned();
+                        let value = display_value(&Value::of(&m));
+                        let id = (m.time.to_bits(), m.source_str().into_owned(), value);
+                        if last.get(&key) == Some(&id) {
+                            continue;
+                        }
+                        last.insert(key, id);
                         let line = format!(
                             "{:>10.3}  {:<28} {:<20} {}\n",
                             m.time - t0,

@@ -101,11 +101,32 @@ fn main() -> ExitCode {
         print!("{}", usage());
         return ExitCode::SUCCESS;
     }
-    if name == "--version" || name == "-V" {
+    // `-v`, `-V` and `--version` mean the same everywhere (MOOS apps use `-v`).
+    let is_version = |a: &str| a == "--version" || a == "-V" || a == "-v";
+    if is_version(name) {
         println!("mmocic {}", env!("CARGO_PKG_VERSION"));
         return ExitCode::SUCCESS;
     }
     if let Some(cmd) = COMMANDS.iter().find(|c| c.name == name) {
+        // The apps answer it themselves (with their MOOS name, as MOOS apps do).
+        const OWN_VERSION: &[&str] = &[
+            "sim",
+            "pid",
+            "report",
+            "contacts",
+            "comms",
+            "rescue",
+            "collisions",
+            "cbf",
+            "bridge",
+            "helm",
+            "sense",
+            "nsplug",
+        ];
+        if args.len() == 3 && is_version(&args[2]) && !OWN_VERSION.contains(&name.as_str()) {
+            println!("mmocic {name} {}", env!("CARGO_PKG_VERSION"));
+            return ExitCode::SUCCESS;
+        }
         // args[1] is the subcommand name; clap-style parsers expect it as argv[0].
         return match (cmd.run)(&args[1..]) {
             Ok(code) => code,

@@ -119,6 +119,34 @@ fn launch_script_dry_run_prints_every_community() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
 
+#[test]
+fn issue_15_launch_script_defaults_to_runs_team_and_has_a_clean_help() {
+    let script = launch_dir().join("launch.sh");
+    // Without --policy: `mmocic run`'s default, the scenario's own team.
+    for (name, team) in [("paper-4v-adv1", "team4"), ("paper-8v", "team8")] {
+        let o = Command::new("bash")
+            .arg(&script)
+            .arg(name)
+            .args(["--port-base", "9100", "--dry-run"])
+            .env("MMOCIC", BIN)
+            .output()
+            .expect("bash");
+        assert!(o.status.success(), "{name}: {}", text(&o));
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(out.contains("PRIMARY_BEHAVIOR=NeuralNetwork"), "{out}");
+        assert!(out.contains(&format!("nets/{team}/neural_network_abe1.csv")), "{out}");
+    }
+    let o = Command::new("bash").arg(&script).arg("--help").output().expect("bash");
+    assert!(o.status.success());
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(help.starts_with("launch.sh EXPERIMENT [options]"), "{help}");
+    assert!(help.lines().all(|l| !l.starts_with('#') && !l.contains("set -e")), "{help}");
+    assert!(help.contains("--until-finished") && help.contains("summary"), "{help}");
+    // The RESCUE_REQUEST loop connects under its own name.
+    let body = std::fs::read_to_string(&script).unwrap();
+    assert!(body.contains("--moos_name \"launch_sh_rescue_request_$name\""), "{body}");
+}
+
 /// Experiment (b) at warp 10 (baseline policy): every node report reaches the shoreside and
 /// every deployed vehicle moves.
 #[test]

@@ -37,6 +37,7 @@ struct Flags {
 pub(crate) async fn run(shared: Arc<Shared>) {
     let mut shutdown = shared.shutdown.subscribe();
     let mut generation = 0u64;
+    let mut failures: u64 = 0;
     loop {
         if shared.is_closing() {
             break;
@@ -48,6 +49,7 @@ pub(crate) async fn run(shared: Arc<Shared>) {
         };
         match attempt {
             Ok((stream, decoder, info_flags, mut info)) => {
+                failures = 0;
                 generation += 1;
                 info.generation = generation;
                 shared.counters.connections.fetch_add(1, Ordering::Relaxed);
@@ -84,7 +86,23 @@ pub(crate) async fn run(shared: Arc<Shared>) {
                 shared.set_status(ConnectionStatus::Refused(reason));
             }
             Err(ConnectError::Other(e)) => {
-                tracing::debug!(client = %shared.config.name, "connection attempt failed: {e}");
+                // Said once, then every 30 attempts: an app that cannot reach its DB says so
+                // (and keeps trying, when reconnecting).
+                failures += 1;
+                let db = format!("{}:{}", shared.config.host, shared.config.port);
+                if failures == 1 || failures % 30 == 0 {
+                    let retry = if shared.config.reconnect {
+                        format!(
+                            "; still trying every {:.1} s (attempt {failures})",
+                            shared.config.reconnect_delay.as_secs_f64()
+                        )
+                    } else {
+                        String::new()
+                    };
+                    tracing::warn!(client = %shared.config.name, "cannot reach the MOOSDB at {db}: {e}{retry}");
+                } else {
+                    tracing::debug!(client = %shared.config.name, "connection attempt failed: {e}");
+                }
                 *lock(&shared.last_error) = Some(ClientError::Io(e));
             }
         }

@@ -224,7 +224,7 @@ impl Core {
                 qos: Qos::default(),
             },
         );
-        info!(client = %String::from_utf8_lossy(&hs.name), conn = conn_id, asynchronous = hs.asynchronous, "client connected");
+        debug!(client = %String::from_utf8_lossy(&hs.name), conn = conn_id, asynchronous = hs.asynchronous, "client connected");
         let mut ev = b"connected=".to_vec();
         ev.extend_from_slice(&hs.name);
         self.publish_db("DB_EVENT", None, Some(Bytes::from(ev)), now);
@@ -251,7 +251,7 @@ impl Core {
                 }
             }
         }
-        info!(client = %String::from_utf8_lossy(name), conn = conn_id, reason, "client disconnected");
+        debug!(client = %String::from_utf8_lossy(name), conn = conn_id, reason, "client disconnected");
         let now = self.now();
         let mut ev = b"disconnected=".to_vec();
         ev.extend_from_slice(name);
