@@ -15,8 +15,8 @@
 //! // A trainer's team: one network per rescue vehicle, in memory.
 //! let policy = Policy::Networks(team.iter().cloned().map(std::sync::Arc::new).collect());
 //! let r = run_mission(&sc, &policy, seed)?;
-//! let g = r.team_fitness(5.0);           // mmocic.md §9: fraction of swimmers passed < 5 m
-//! let d0 = r.difference_fitness(0, 5.0); // D_k with vehicle 0's positions removed
+//! // mmocic.md §9, the trainer's fitness: G and D_k with each vehicle's positions removed.
+//! let f = r.fitness(Scoring { time_bonus: false, max_time: 300.0 }, true);
 //! ```
 //!
 //! * Deterministic: everything random (swimmers, rescue rolls, comms drops, disruptive tours)
@@ -26,8 +26,8 @@
 //! * Cheap: a [`Scenario`] is plain data (`Clone + Send + Sync`); [`Policy`] shares networks
 //!   through `Arc`. Everything else is built inside [`run_mission`].
 //! * Trajectories: every rescue vehicle's node-report positions (4 Hz, what the authors'
-//!   trainer logs and scores), with [`MissionResult::team_fitness`] /
-//!   [`MissionResult::difference_fitness`] implementing G and D_k.
+//!   trainer logs and scores), with [`MissionResult::fitness`] scoring G and D_k through
+//!   [`crate::fitness`], the same code the trainer scores its rollouts with.
 //! * Metrics (cli.md `mmocic run`): swimmers rescued (uFldRescueMgr's rule), time to rescue
 //!   all, total distance of the rescue vehicles, close encounters (< 8 m) and near misses
 //!   (< 4 m) counted by the uFldCollisionDetect monitor on node reports (its *near_miss* and
@@ -45,6 +45,7 @@ mod policy;
 pub mod scenario;
 pub(crate) mod world;
 
+use crate::fitness::{rollout_fitness, RolloutFitness, Sample, Scoring, Trajectories};
 use std::path::PathBuf;
 
 use rayon::prelude::*;
@@ -149,40 +150,23 @@ pub struct MissionResult {
 }
 
 impl MissionResult {
-    /// Team fitness G (mmocic.md §9): the fraction of swimmers that some rescue vehicle's
-    /// recorded position came strictly closer than `radius` to.
-    pub fn team_fitness(&self, radius: f64) -> f64 {
-        fitness_without(&self.trajectories, &self.swimmers, None, radius)
+    /// The rescue vehicles' recorded positions (rescue-vehicle order), as the fitness of
+    /// mmocic.md §9 reads them.
+    pub fn fitness_trajectories(&self) -> Trajectories {
+        let vehicles = self
+            .trajectories
+            .iter()
+            .filter(|t| t.rescue)
+            .map(|t| t.points.iter().map(|&(t, x, y)| Sample { t, x, y }).collect())
+            .collect();
+        Trajectories { vehicles }
     }
 
-    /// Difference fitness D_k = G(T) − G(T without rescue vehicle `k`'s positions).
-    pub fn difference_fitness(&self, k: usize, radius: f64) -> f64 {
-        self.team_fitness(radius)
-            - fitness_without(&self.trajectories, &self.swimmers, Some(k), radius)
+    /// Team fitness G and, with `difference`, the D_k of every rescue vehicle: the trainer's
+    /// fitness ([`crate::fitness::rollout_fitness`]) of this mission's recording.
+    pub fn fitness(&self, scoring: Scoring, difference: bool) -> RolloutFitness {
+        rollout_fitness(&self.fitness_trajectories(), &self.swimmers, scoring, difference)
     }
-}
-
-/// G over the rescue trajectories, leaving out the `skip`-th rescue vehicle.
-pub fn fitness_without(
-    trajectories: &[Trajectory],
-    swimmers: &[(f64, f64)],
-    skip: Option<usize>,
-    radius: f64,
-) -> f64 {
-    if swimmers.is_empty() {
-        return 0.0;
-    }
-    let r2 = radius * radius;
-    let rescue: Vec<&Trajectory> = trajectories.iter().filter(|t| t.rescue).collect();
-    let found = swimmers
-        .iter()
-        .filter(|&&(sx, sy)| {
-            rescue.iter().enumerate().filter(|(i, _)| Some(*i) != skip).any(|(_, t)| {
-                t.points.iter().any(|&(_, x, y)| (x - sx) * (x - sx) + (y - sy) * (y - sy) < r2)
-            })
-        })
-        .count();
-    found as f64 / swimmers.len() as f64
 }
 
 /// Runs one mission of `scenario` with `policy` and `seed`; trajectories of the rescue
@@ -202,6 +186,20 @@ pub fn run_mission_full(
     seed: u64,
 ) -> Result<MissionResult, RunError> {
     world::run(scenario, policy, seed, true)
+}
+
+/// As [`run_mission`] (rescue trajectories only), with every helm iteration's postings shown
+/// to `observer` as `(vehicle index, MOOS time, postings)`, start-up included, and BHV_IPF
+/// postings on when `post_ipfs` (the runner routes them nowhere, so the mission is the same).
+/// For pinned digests of whole runs and for benches of the encoder in a mission.
+pub fn run_mission_observed(
+    scenario: &Scenario,
+    policy: &Policy,
+    seed: u64,
+    post_ipfs: bool,
+    observer: &mut dyn FnMut(usize, f64, &[behaviors::helm::Posting]),
+) -> Result<MissionResult, RunError> {
+    world::run_observed(scenario, policy, seed, false, post_ipfs, Some(observer))
 }
 
 /// Runs one mission per seed in parallel (rayon's current pool) and returns the results in
