@@ -121,7 +121,33 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
     }
     let seeds: Vec<u64> = (0..cli.missions).map(|i| cli.seed.wrapping_add(i)).collect();
     let with_plot = cli.plot.is_some();
-    let results = pool.install(|| run_missions(&sc, &policy, &seeds, with_plot));
+    // Each mission on stderr as it finishes (the table / JSON on stdout keep their cli.md
+    // format and seed order).
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = seeds.len();
+    let results: Vec<_> = pool.install(|| {
+        use rayon::prelude::*;
+        seeds
+            .par_iter()
+            .map(|&seed| {
+                let r = run_missions(&sc, &policy, &[seed], with_plot).pop().unwrap_or_else(|| {
+                    Err(missions::runner::RunError::Model("no result".into()))
+                });
+                let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                if let Ok(m) = &r {
+                    let t = m.time_to_rescue_all.map_or("-".to_string(), |t| format!("{t:.1} s"));
+                    eprintln!(
+                        "mmocic run: [{k}/{total}] seed {seed}: rescued {}/{}, all rescued at {t}, distance {:.1} m, near misses {}",
+                        m.rescued,
+                        m.swimmers.len(),
+                        m.distance,
+                        m.near_misses
+                    );
+                }
+                r
+            })
+            .collect()
+    });
     let mut ok = Vec::with_capacity(results.len());
     for (seed, r) in seeds.iter().zip(results) {
         ok.push(r.with_context(|| format!("mission with seed {seed}"))?);

@@ -214,6 +214,9 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
     } else {
         a.out.clone().unwrap_or_else(|| PathBuf::from(format!("{stem}.run")))
     };
+    if !a.bench {
+        explain_resume(&cfg, &out, a.resume)?;
+    }
     let opts = RunOptions {
         out: out.clone(),
         resume: a.resume,
@@ -264,6 +267,54 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
     };
     println!("missions_per_second: {mps:.3}");
     Ok(ExitCode::SUCCESS)
+}
+
+/// The newest checkpoint generation of trial 0 in `out`, if any.
+fn newest_checkpoint(out: &Path) -> Option<usize> {
+    std::fs::read_dir(out.join("trial_0"))
+        .ok()?
+        .flatten()
+        .filter_map(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.strip_prefix("checkpoint_")?.strip_suffix(".json")?.parse::<usize>().ok()
+        })
+        .max()
+}
+
+/// Says what a run directory that already holds checkpoints will do, and refuses a grown
+/// `num_generations` without `--resume` (it would silently extend the run).
+fn explain_resume(cfg: &TrainConfig, out: &Path, resume: bool) -> anyhow::Result<()> {
+    let Some(g) = newest_checkpoint(out) else { return Ok(()) };
+    let old_n = std::fs::read_to_string(out.join("config.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v.get("num_generations").and_then(serde_json::Value::as_u64));
+    if !resume {
+        if let Some(old) = old_n.filter(|&o| (cfg.num_generations as u64) > o) {
+            bail!(
+                "{}: num_generations grew from {old} to {}; pass --resume to extend the run (or use another --out)",
+                out.display(),
+                cfg.num_generations
+            );
+        }
+    }
+    if resume || cfg.load_checkpoint {
+        if g >= cfg.num_generations {
+            eprintln!(
+                "mmocic train: {} is already complete (generations 0..={g} done, num_generations {}): nothing to run",
+                out.display(),
+                cfg.num_generations
+            );
+        } else {
+            eprintln!(
+                "mmocic train: resuming from generation {} (checkpoint of generation {g} in {}), up to generation {}",
+                g + 1,
+                out.display(),
+                cfg.num_generations
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Zero-shot weight sweep: NN vs COLREGs priority weights, Pareto fronts of
@@ -388,6 +439,12 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     if times.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
         bail!("--times must be positive seconds");
     }
+    if let Some(t) = times.iter().find(|t| **t > scenario.time_limit) {
+        bail!(
+            "--times {t}: beyond the scenario's time limit of {} s (a mission ends there)",
+            scenario.time_limit
+        );
+    }
     if !(a.total.is_finite() && a.total > 0.0) {
         bail!("--total must be a positive weight, got {}", a.total);
     }
@@ -478,18 +535,20 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     std::fs::write(&csv_path, trainer::sweep::to_csv(&points))
         .with_context(|| format!("writing {}", csv_path.display()))?;
     println!("policy     colregs%  nn_w    col_w   time  rescued(se)      near_misses(se)  pareto");
+    // One mission per setting has no standard error: n/a, not 0.
+    let se = |v: f64| if settings.missions > 1 { format!("{v:>5.2}") } else { "  n/a".into() };
     for p in &points {
         println!(
-            "{:<10} {:>7.1}  {:>6.1}  {:>6.1}  {:>4}  {:>6.2} ({:>5.2})  {:>6.2} ({:>5.2})   {}",
+            "{:<10} {:>7.1}  {:>6.1}  {:>6.1}  {:>4}  {:>6.2} ({})  {:>6.2} ({})   {}",
             p.policy,
             100.0 * p.colregs_fraction,
             p.nn_weight,
             p.colregs_weight,
             p.time,
             p.rescued_mean,
-            p.rescued_se,
+            se(p.rescued_se),
             p.near_misses_mean,
-            p.near_misses_se,
+            se(p.near_misses_se),
             if p.pareto { "*" } else { "" }
         );
     }
@@ -573,6 +632,9 @@ pub fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
         Err(code) => return Ok(code),
     };
     let dir = &a.run_dir;
+    if !dir.is_dir() {
+        bail!("{}: no such directory (give a `mmocic train` run directory or a `mmocic sweep` output directory)", dir.display());
+    }
     let mut made = Vec::new();
     let sweep_csv = dir.join("sweep.csv");
     if sweep_csv.exists() {

@@ -42,6 +42,14 @@ pub enum ConfigError {
         /// Why.
         reason: String,
     },
+    /// A key's problem at its place in the file (`FILE:LINE:COL: ...`).
+    #[error("{at}: {inner}")]
+    At {
+        /// `FILE:LINE:COL` of the key.
+        at: String,
+        /// The problem.
+        inner: Box<ConfigError>,
+    },
     /// A key the trainer does not know.
     #[error("unknown config key '{key}'")]
     UnknownKey {
@@ -318,8 +326,28 @@ impl TrainConfig {
         Ok(c)
     }
 
-    /// Parses YAML text; `file` names it in errors.
+    /// Parses YAML text; `file` names it in errors, which carry the key's `FILE:LINE:COL`.
     pub fn parse(text: &str, file: &str) -> Result<Self, ConfigError> {
+        Self::parse_unlocated(text, file).map_err(|e| {
+            let key = match &e {
+                ConfigError::UnknownKey { key } | ConfigError::BadValue { key, .. } => key.clone(),
+                _ => return e,
+            };
+            // The first top-level line that starts with the key (`key:`).
+            let found = text.lines().enumerate().find_map(|(i, l)| {
+                let rest = l.strip_prefix(key.as_str())?;
+                rest.trim_start().starts_with(':').then_some(i + 1)
+            });
+            match found {
+                Some(line) => {
+                    ConfigError::At { at: format!("{file}:{line}:1"), inner: Box::new(e) }
+                }
+                None => e,
+            }
+        })
+    }
+
+    fn parse_unlocated(text: &str, file: &str) -> Result<Self, ConfigError> {
         let doc: Value = serde_yaml::from_str(text)
             .map_err(|e| ConfigError::Syntax { file: file.to_string(), reason: e.to_string() })?;
         let map = match doc {

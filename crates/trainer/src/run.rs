@@ -56,11 +56,13 @@ pub enum TrainError {
     },
     /// The run directory holds a run of another configuration.
     #[error(
-        "{path} was written with a different configuration; use another --out or the same config"
+        "{path} was written with a different configuration (changed: {keys}); use another --out or the same config"
     )]
     ConfigChanged {
         /// The stored config.
         path: String,
+        /// The keys whose values differ, comma-separated.
+        keys: String,
     },
     /// Checkpoints exist but resuming was not asked for.
     #[error("{path} already holds checkpoints; pass --resume (or load_checkpoint: true) or use another --out")]
@@ -435,6 +437,20 @@ fn seed_genomes(cfg: &TrainConfig, dir: &Path) -> Result<Vec<Genome>, TrainError
         .collect()
 }
 
+/// The top-level keys whose values differ between two JSON configurations.
+fn changed_keys(old: &str, new: &str) -> String {
+    let (Ok(serde_json::Value::Object(a)), Ok(serde_json::Value::Object(b))) =
+        (serde_json::from_str::<serde_json::Value>(old), serde_json::from_str(new))
+    else {
+        return "unknown keys".into();
+    };
+    let mut keys: Vec<&str> =
+        a.keys().chain(b.keys()).filter(|k| a.get(*k) != b.get(*k)).map(String::as_str).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    keys.join(", ")
+}
+
 /// The comparable part of a configuration (what a resume must not change).
 fn config_identity(cfg: &TrainConfig) -> String {
     let mut c = cfg.clone();
@@ -680,7 +696,10 @@ pub fn train_with(
     let identity = config_identity(cfg);
     match std::fs::read_to_string(&identity_path) {
         Ok(old) if old != identity => {
-            return Err(TrainError::ConfigChanged { path: cfg_path.display().to_string() })
+            return Err(TrainError::ConfigChanged {
+                path: cfg_path.display().to_string(),
+                keys: changed_keys(&old, &identity),
+            })
         }
         Ok(_) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
