@@ -350,3 +350,23 @@ fn issue_15_syntax_refuses_fewer_shared_mission_files() {
     assert_eq!(refused.len(), 1, "{refused:?}");
     assert!(refused[0].ends_with("nsplug-cases/generated/inc_part.bhv"), "{refused:?}");
 }
+
+#[test]
+fn issue_15_the_minimal_mission_pair_checks_clean_and_launches() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../missions/minimal");
+    let m = dir.join("minimal.moos");
+    let (code, out, err) = check(&[m.to_str().unwrap()]);
+    assert_eq!((code, out.len()), (0, 0), "{out:?} {err}");
+    let o = Command::new(env!("CARGO_BIN_EXE_mmocic"))
+        .args(["launch", m.to_str().unwrap(), "--dry-run"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{o:?}");
+    let plan = String::from_utf8_lossy(&o.stdout);
+    for app in [" db ", " sim ", " pid ", " sense ", " helm "] {
+        assert!(plan.contains(app), "{app}: {plan}");
+    }
+    // The pair is what the docs describe (sectors add up to the network's 16 inputs).
+    let net = std::fs::read_to_string(dir.join("../nets/team4/neural_network_abe1.csv")).unwrap();
+    assert!(net.lines().nth(1).is_some_and(|l| l.starts_with("16,")), "structure line");
+}
