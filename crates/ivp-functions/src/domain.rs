@@ -35,6 +35,19 @@ pub enum DomainError {
         /// Given point count.
         points: i64,
     },
+    /// More points than [`MAX_VAR_POINTS`] in one variable, or more than
+    /// [`MAX_DOMAIN_POINTS`] in the whole grid.
+    #[error("domain variable '{name}': {points} points make a grid of {total:e} points, more than the limit of {limit} (MAX_VAR_POINTS {MAX_VAR_POINTS}, MAX_DOMAIN_POINTS {MAX_DOMAIN_POINTS})")]
+    TooLarge {
+        /// Variable name.
+        name: String,
+        /// Its point count.
+        points: u32,
+        /// Grid size with it.
+        total: f64,
+        /// The limit exceeded.
+        limit: u64,
+    },
     /// A textual domain could not be parsed.
     #[error("malformed domain string at byte {pos}: {reason} (in '{text}')")]
     Parse {
@@ -46,6 +59,12 @@ pub enum DomainError {
         text: String,
     },
 }
+
+/// Most points of one domain variable (issue 18: a `speed;0;4;2147483647` domain would
+/// allocate tens of GB). MOOS-IvP has no limit.
+pub const MAX_VAR_POINTS: u32 = 1 << 24;
+/// Most points of a whole domain (product over its variables).
+pub const MAX_DOMAIN_POINTS: u64 = 1 << 26;
 
 /// One decision variable: `points` values `low, low+delta, ..., high`.
 #[derive(Debug, Clone, PartialEq)]
@@ -132,6 +151,18 @@ impl IvPDomain {
             });
         }
         let delta = if points == 1 { 0.0 } else { (high - low) / f64::from(points - 1) };
+        if !delta.is_finite() {
+            // `x;-1e308;1e308;11`: the span overflows, every value would be infinite.
+            return Err(DomainError::BadRange { name: name.to_string(), low, high });
+        }
+        let total =
+            self.vars.iter().map(|v| f64::from(v.points)).product::<f64>() * f64::from(points);
+        if points > MAX_VAR_POINTS || total > MAX_DOMAIN_POINTS as f64 {
+            // Deviation: MOOS-IvP takes any size and then fails to allocate.
+            let limit =
+                if points > MAX_VAR_POINTS { u64::from(MAX_VAR_POINTS) } else { MAX_DOMAIN_POINTS };
+            return Err(DomainError::TooLarge { name: name.to_string(), points, total, limit });
+        }
         self.vars.push(DomainVar { name: name.to_string(), low, high, points, delta });
         Ok(())
     }

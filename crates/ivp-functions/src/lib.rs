@@ -53,7 +53,9 @@ pub mod solver;
 #[cfg(test)]
 mod test_rng;
 
-pub use domain::{DomainError, DomainVar, HelmDomainEntry, IvPDomain, Snap};
+pub use domain::{
+    DomainError, DomainVar, HelmDomainEntry, IvPDomain, Snap, MAX_DOMAIN_POINTS, MAX_VAR_POINTS,
+};
 pub use encoding::{decode, encode, packetize, unpacketize, DecodeError, EncodeError};
 pub use function::{IvPFunction, DEFAULT_PWT};
 pub use pbox::{Bound, BoxError, IvPBox};

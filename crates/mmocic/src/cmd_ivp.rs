@@ -101,8 +101,13 @@ fn eval(func: &str, points: &[String]) -> anyhow::Result<ExitCode> {
     if !points.is_empty() {
         // Validate every point before printing anything.
         let pts = points.iter().map(|p| parse_point(&f, p)).collect::<anyhow::Result<Vec<_>>>()?;
-        for p in pts {
-            writeln!(out, "{}", f.eval(&p))?;
+        for (p, text) in pts.iter().zip(points) {
+            let v = f.eval(p);
+            if !v.is_finite() {
+                // A NaN or infinite value is no answer (e.g. a weight that overflowed).
+                bail!("the function's value at point {text} is {v}, not a finite number");
+            }
+            writeln!(out, "{v}")?;
         }
     } else {
         let dom = f.domain();
@@ -121,7 +126,12 @@ fn eval(func: &str, points: &[String]) -> anyhow::Result<ExitCode> {
                 line.push_str(&x.to_string());
                 line.push(',');
             }
-            line.push_str(&f.eval(&p).to_string());
+            let v = f.eval(&p);
+            if !v.is_finite() {
+                out.flush()?;
+                bail!("the function's value at point {p:?} is {v}, not a finite number");
+            }
+            line.push_str(&v.to_string());
             writeln!(out, "{line}")?;
         }
     }
@@ -147,6 +157,14 @@ fn solve(file: &PathBuf) -> anyhow::Result<ExitCode> {
         bail!("{}: no encoded function found", file.display());
     }
     let d = problem.solve().context("solve failed")?;
+    if !d.utility.is_finite() || d.values.iter().any(|v| !v.is_finite()) {
+        bail!(
+            "{}: the solution is not finite (utility {}, values {:?})",
+            file.display(),
+            d.utility,
+            d.values
+        );
+    }
     let mut s = String::from("{\"point\": [");
     for (i, x) in d.point.iter().enumerate() {
         if i > 0 {

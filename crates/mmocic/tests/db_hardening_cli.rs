@@ -262,3 +262,17 @@ fn issue_18_max_queue_kb_q_all_amplification_keeps_peak_memory() {
     let peak = db.status_kib("VmHWM:");
     assert!(peak < base + 40 * 1024, "peak RSS went from {base} KiB to {peak} KiB");
 }
+
+#[test]
+fn issue_18_ivp_eval_non_finite_value_is_an_error() {
+    let nines = "9".repeat(400);
+    let f = format!("H,0,,2,1,1,10,D,x;0;1;11:y;0;1;11,G,0,0,F,0,10,0,10,0,0,{nines}.");
+    let out = Command::new(BIN).args(["ivp", "eval", &f, "3,3"]).output().expect("run");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "stdout {:?}", String::from_utf8_lossy(&out.stdout));
+    assert!(err.contains("not a finite number"), "{err}");
+    let big = "H,0,,2,1,1,10,D,x;0;1;100000:y;0;1;100000,G,0,0,F,0,10,0,10,0,0,5.";
+    let out = Command::new(BIN).args(["ivp", "eval", big, "3,3"]).output().expect("run");
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("MAX_DOMAIN_POINTS"));
+}
