@@ -155,17 +155,8 @@ pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
             return Ok(ExitCode::from(code));
         }
     };
-    // Logging never blocks the DB: lines go through a bounded queue to a writer thread
-    // (a stderr pipe nobody reads would otherwise freeze every client).
-    let sink = db::NonBlockingStderr::start().context("starting the log writer")?;
-    let _ = tracing_subscriber::fmt()
-        .with_writer(move || sink.clone())
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .try_init();
+    // Logging never blocks the DB (a stderr pipe nobody reads would freeze every client).
+    crate::logging::init_non_blocking("info");
 
     let mut cfg = DbConfig::default();
     let mut port: u16 = 9000;

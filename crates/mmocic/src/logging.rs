@@ -15,3 +15,20 @@ pub fn init(default_level: &str) {
         )
         .try_init();
 }
+
+/// Like [`init`], but lines go through a bounded queue to a writer thread, so logging never
+/// blocks the caller (a stderr pipe nobody reads would otherwise freeze a MOOSDB); lines
+/// beyond the queue are dropped and counted. Falls back to [`init`] if no thread starts.
+pub fn init_non_blocking(default_level: &str) {
+    let Ok(sink) = moos_bridge::db::NonBlockingStderr::start() else {
+        return init(default_level);
+    };
+    let _ = tracing_subscriber::fmt()
+        .with_writer(move || sink.clone())
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default_level)),
+        )
+        .try_init();
+}
