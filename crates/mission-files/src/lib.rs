@@ -17,6 +17,7 @@
 //! [`ParseError`].
 
 pub mod alog;
+pub mod alog_tools;
 pub mod bhv;
 pub mod check;
 pub mod config;

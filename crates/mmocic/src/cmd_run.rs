@@ -1,5 +1,5 @@
 //! `mmocic run SCENARIO [--policy coevolved|baseline] [--nets DIR] [--missions N] [--seed S]
-//! [--json] [--plot DIR] [--threads N] [--time-limit T] [--bench]` (cli.md "Simulation and
+//! [--json] [--plot DIR] [--alog DIR] [--threads N] [--time-limit T] [--bench]` (cli.md "Simulation and
 //! learning"): in-process missions with the paper's metrics.
 //!
 //! Missions run in parallel (rayon) with seeds S, S+1, ..., S+N−1 and are reported in seed
@@ -15,7 +15,10 @@ use std::time::Instant;
 use anyhow::{bail, Context};
 use clap::{Parser, ValueEnum};
 use missions::plot::{Chart, Color, Marker, Style};
-use missions::runner::{run_missions, MissionResult, Policy, Scenario, Summary};
+use missions::runner::record::AlogRecorder;
+use missions::runner::{
+    run_mission_recorded, run_missions, MissionResult, Policy, Scenario, Summary,
+};
 use serde_json::{json, Value};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -65,6 +68,10 @@ struct Cli {
     /// Time one mission (the first seed) this many times and print the median wall time.
     #[arg(long, value_name = "REPEATS", num_args = 0..=1, default_missing_value = "5")]
     bench: Option<usize>,
+    /// Write what each community would log with pLogger: DIR/<scenario>_seed<S>/ with
+    /// LOG_<VNAME>.alog per vehicle and XLOG_SHORESIDE.alog (for `mmocic alog`, `mmocic view`).
+    #[arg(long, value_name = "DIR")]
+    alog: Option<PathBuf>,
 }
 
 /// Entry point; `args[0]` is "run".
@@ -121,7 +128,14 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
     }
     let seeds: Vec<u64> = (0..cli.missions).map(|i| cli.seed.wrapping_add(i)).collect();
     let with_plot = cli.plot.is_some();
-    let results = pool.install(|| run_missions(&sc, &policy, &seeds, with_plot));
+    let results = match &cli.alog {
+        None => pool
+            .install(|| run_missions(&sc, &policy, &seeds, with_plot))
+            .into_iter()
+            .map(|r| r.map_err(anyhow::Error::from))
+            .collect::<Vec<_>>(),
+        Some(dir) => pool.install(|| run_missions_logged(&sc, &policy, &seeds, with_plot, dir)),
+    };
     let mut ok = Vec::with_capacity(results.len());
     for (seed, r) in seeds.iter().zip(results) {
         ok.push(r.with_context(|| format!("mission with seed {seed}"))?);
@@ -277,6 +291,29 @@ fn table(sc: &Scenario, policy: &Policy, results: &[MissionResult]) -> String {
         results.len()
     ));
     out
+}
+
+/// [`run_missions`] with one [`AlogRecorder`] per mission (`DIR/<scenario>_seed<S>/`); in seed
+/// order, as `run_missions`.
+fn run_missions_logged(
+    sc: &Scenario,
+    policy: &Policy,
+    seeds: &[u64],
+    full: bool,
+    dir: &Path,
+) -> Vec<anyhow::Result<MissionResult>> {
+    use rayon::prelude::*;
+    seeds
+        .par_iter()
+        .map(|&seed| {
+            let sub = dir.join(format!("{}_seed{seed}", sc.name));
+            let mut rec = AlogRecorder::create(&sub, &sc.vehicle_names())
+                .with_context(|| format!("creating the alogs in {}", sub.display()))?;
+            let r = run_mission_recorded(sc, policy, seed, full, &mut rec)?;
+            rec.finish().with_context(|| format!("writing the alogs in {}", sub.display()))?;
+            Ok(r)
+        })
+        .collect()
 }
 
 fn plot_mission(sc: &Scenario, r: &MissionResult, dir: &Path) -> anyhow::Result<()> {

@@ -3,6 +3,7 @@
 //! This file only dispatches on the first argument; each area owns one module that parses its
 //! own flags (so MOOS-style flags such as `--moos_port=N` can be accepted verbatim).
 
+mod cmd_alog;
 mod cmd_apps;
 mod cmd_db;
 mod cmd_files;
@@ -65,6 +66,7 @@ const COMMANDS: &[Command] = &[
     Command { name: "cbf", summary: "pCBF stand-in", run: cmd_apps::cbf },
     Command { name: "bridge", summary: "pMOOSBridge stand-in", run: cmd_apps::bridge },
     Command { name: "log", summary: "pLogger stand-in (.alog files)", run: cmd_apps::log },
+    Command { name: "alog", summary: "alog tools: grep, clip, csv, info", run: cmd_alog::alog },
     Command { name: "helm", summary: "pHelmIvP-like IvP helm", run: cmd_helm::helm },
     Command { name: "sense", summary: "pSectorSense stand-in", run: cmd_helm::sense },
     Command {

@@ -315,11 +315,8 @@ impl NeuralNetworkBhv {
     fn note_failure(&mut self, path: &Path, why: &str) {
         self.init_failed = true;
         if self.init_error.is_none() {
-            self.init_error = Some(format!(
-                "{KIND} {}: network {}: {why}",
-                self.core.name(),
-                path.display()
-            ));
+            self.init_error =
+                Some(format!("{KIND} {}: network {}: {why}", self.core.name(), path.display()));
         }
     }
 

@@ -42,6 +42,7 @@
 //!   op-region behaviors; no sensor, no rescue requests.
 
 mod policy;
+pub mod record;
 pub mod scenario;
 pub(crate) mod world;
 
@@ -215,7 +216,19 @@ pub fn run_mission_observed(
     post_ipfs: bool,
     observer: &mut dyn FnMut(usize, f64, &[behaviors::helm::Posting]),
 ) -> Result<MissionResult, RunError> {
-    world::run_observed(scenario, policy, seed, false, post_ipfs, Some(observer))
+    world::run_observed(scenario, policy, seed, false, post_ipfs, Some(observer), None)
+}
+
+/// As [`run_mission`], with every posting of every community shown to `recorder` (e.g. an
+/// [`record::AlogRecorder`] writing one `.alog` per community); the mission is the same.
+pub fn run_mission_recorded(
+    scenario: &Scenario,
+    policy: &Policy,
+    seed: u64,
+    full_trajectories: bool,
+    recorder: &mut dyn record::MissionRecorder,
+) -> Result<MissionResult, RunError> {
+    world::run_observed(scenario, policy, seed, full_trajectories, false, None, Some(recorder))
 }
 
 /// Runs one mission per seed in parallel (rayon's current pool) and returns the results in

@@ -25,6 +25,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::policy::{registry_for, Policy};
+use super::record::{MissionRecorder, RecValue};
 use super::{MissionResult, RunError, Trajectory, VehicleResult};
 use crate::cbf::{CbfConfig, CbfFilter, ControlInput, EgoState, OtherVehicle};
 use crate::collision::{CollisionConfig, CollisionDetector, ContinuousCpa, Rank};
@@ -193,7 +194,59 @@ pub(crate) fn run(
     seed: u64,
     keep_trajectories: bool,
 ) -> Result<MissionResult, RunError> {
-    run_observed(sc, policy, seed, keep_trajectories, false, None)
+    run_observed(sc, policy, seed, keep_trajectories, false, None, None)
+}
+
+/// Shows one posting to the recorder, if there is one (one `Option` test when there is not).
+macro_rules! rec {
+    ($r:expr, $c:expr, $t:expr, $var:expr, $src:expr, $val:expr) => {
+        if let Some(r) = $r.as_deref_mut() {
+            r.post($c, $t, $var, $src, $val);
+        }
+    };
+}
+
+fn rec_value(v: &Value) -> RecValue<'_> {
+    match v {
+        Value::String(s) => RecValue::Str(s),
+        Value::Double(d) => RecValue::Num(*d),
+    }
+}
+
+fn rec_post(v: &PostValue) -> RecValue<'_> {
+    match v {
+        PostValue::Str(s) => RecValue::Str(s),
+        PostValue::Num(d) => RecValue::Num(*d),
+    }
+}
+
+/// Every posting of `out` from app `src` in `community`.
+fn rec_all(
+    r: &mut Option<&mut dyn MissionRecorder>,
+    community: Option<usize>,
+    t: f64,
+    src: &str,
+    out: &[Posting],
+) {
+    if let Some(r) = r.as_deref_mut() {
+        for p in out {
+            r.post(community, t, &p.var, src, rec_post(&p.value));
+        }
+    }
+}
+
+/// The helm's postings (source `pHelmIvP`).
+fn rec_helm(
+    r: &mut Option<&mut dyn MissionRecorder>,
+    i: usize,
+    t: f64,
+    out: &[behaviors::helm::Posting],
+) {
+    if let Some(r) = r.as_deref_mut() {
+        for p in out {
+            r.post(Some(i), t, &p.var, "pHelmIvP", rec_value(&p.value));
+        }
+    }
 }
 
 /// [`run`] with BHV_IPF postings optionally on and every helm iteration's postings shown to
@@ -206,6 +259,7 @@ pub(crate) fn run_observed(
     keep_trajectories: bool,
     post_ipfs: bool,
     mut observer: Option<HelmObserver<'_>>,
+    mut recorder: Option<&mut dyn MissionRecorder>,
 ) -> Result<MissionResult, RunError> {
     let names = sc.vehicle_names();
     let poses = sc.start_poses();
@@ -332,6 +386,7 @@ pub(crate) fn run_observed(
         if let Some(o) = observer.as_mut() {
             o(i, t0, &out);
         }
+        rec_helm(&mut recorder, i, t0, &out);
         let out_echo = out.clone();
         v.helm.echo(&out_echo, t0);
         v.refresh_regs();
@@ -345,7 +400,9 @@ pub(crate) fn run_observed(
     }
     rescue_mgr.deploy_all(t0);
     let mut pending_shore: Vec<Posting> = rescue_mgr.take_postings();
-    let _ = ucd.take_postings();
+    rec_all(&mut recorder, None, t0, "uFldRescueMgr", &pending_shore);
+    let ucd_out = ucd.take_postings();
+    rec_all(&mut recorder, None, t0, "uFldCollisionDetect", &ucd_out);
 
     let mut rescue_times: Vec<(f64, String, String)> = Vec::new();
     let mut near_miss_times: Vec<f64> = Vec::new();
@@ -424,6 +481,7 @@ pub(crate) fn run_observed(
                         ("NAV_HEADING", nav.heading),
                         ("NAV_SPEED", nav.speed),
                     ] {
+                        rec!(recorder, Some(i), t, var, "uSimMarineV22", RecValue::Num(val));
                         v.inbox.push(Mail::new(var, val, t));
                     }
                     v.nav = Some(nav);
@@ -437,6 +495,14 @@ pub(crate) fn run_observed(
                 if let (Some(sense), Some(nav)) = (v.sense.as_ref(), v.nav.as_ref()) {
                     let veh: Vec<(f64, f64)> = v.contacts.values().copied().collect();
                     let r = sense.reading_string(nav.x, nav.y, nav.heading, &veh);
+                    rec!(
+                        recorder,
+                        Some(i),
+                        t,
+                        "SECTOR_SENSOR_READING",
+                        "pSectorSense",
+                        RecValue::Str(&r)
+                    );
                     v.inbox.push(Mail::new("SECTOR_SENSOR_READING", r, t));
                 }
                 let mail = std::mem::take(&mut v.inbox);
@@ -445,10 +511,20 @@ pub(crate) fn run_observed(
                 if let Some(o) = observer.as_mut() {
                     o(i, t, &out);
                 }
+                rec_helm(&mut recorder, i, t, &out);
                 v.helm.echo(&out, t);
                 v.refresh_regs();
                 route_helm(v, &out, t)?;
                 if v.reporter.iterate_into(t, &mut buf).is_some() {
+                    rec!(
+                        recorder,
+                        Some(i),
+                        t,
+                        "NODE_REPORT_LOCAL",
+                        "pNodeReporter",
+                        RecValue::Str(&buf)
+                    );
+                    rec!(recorder, None, t, "NODE_REPORT", "pNodeReporter", RecValue::Str(&buf));
                     // One parse for the three consumers of the same text (their
                     // handle_node_report is this parse then handle_node_record; a report
                     // that does not parse fails as comms, the first of them, reports it).
@@ -476,13 +552,28 @@ pub(crate) fn run_observed(
                     Rank::Clear => {}
                 }
             }
-            let _ = ucd.take_postings();
+            let ucd_out = ucd.take_postings();
+            rec_all(&mut recorder, None, t, "uFldCollisionDetect", &ucd_out);
             rescue_mgr.iterate(t);
-            pending_shore.extend(rescue_mgr.take_postings());
+            let shore_out = rescue_mgr.take_postings();
+            rec_all(&mut recorder, None, t, "uFldRescueMgr", &shore_out);
+            pending_shore.extend(shore_out);
         }
         // 1 Hz: each rescue vehicle's uTimerScript posts RESCUE_REQUEST (bridged to shore).
         if k % 20 == 0 {
-            for v in vehicles.iter().filter(|v| v.rescue) {
+            for (i, v) in vehicles.iter().enumerate().filter(|(_, v)| v.rescue) {
+                if recorder.is_some() {
+                    let req = format!("vname={}", v.name);
+                    rec!(
+                        recorder,
+                        Some(i),
+                        t,
+                        "RESCUE_REQUEST",
+                        "uTimerScript",
+                        RecValue::Str(&req)
+                    );
+                    rec!(recorder, None, t, "RESCUE_REQUEST", "uTimerScript", RecValue::Str(&req));
+                }
                 rescue_mgr
                     .handle_rescue_request(&format!("vname={}", v.name), t)
                     .map_err(|e| RunError::Model(e.to_string()))?;
@@ -491,9 +582,12 @@ pub(crate) fn run_observed(
         // 2 Hz: comms relay, contact managers, mission monitor.
         if k % 10 == 0 {
             for p in comms.iterate(t) {
+                rec!(recorder, None, t, &p.var, "uFldNodeComms", rec_post(&p.value));
                 let Some(dest) = p.var.strip_prefix("NODE_REPORT_") else { continue };
                 let Some(report) = p.as_str() else { continue };
-                let Some(v) = vehicles.iter_mut().find(|v| v.upper == dest) else { continue };
+                let Some(vi) = vehicles.iter().position(|v| v.upper == dest) else { continue };
+                let v = &mut vehicles[vi];
+                rec!(recorder, Some(vi), t, "NODE_REPORT", "uFldNodeComms", RecValue::Str(report));
                 // One parse for the contact manager and the sensor's contact positions (was
                 // the manager's handle_node_report, i.e. this parse, then a second parse).
                 let rec = NodeRecord::parse(report)
@@ -505,9 +599,10 @@ pub(crate) fn run_observed(
                 }
                 v.deliver("NODE_REPORT", Value::String(report.to_string()), t);
             }
-            for v in vehicles.iter_mut() {
+            for (i, v) in vehicles.iter_mut().enumerate() {
                 v.cm.iterate(t);
                 for p in v.cm.take_postings() {
+                    rec!(recorder, Some(i), t, &p.var, "pContactMgrV20", rec_post(&p.value));
                     v.deliver(&p.var, mail_value(&p.value), t);
                 }
             }
