@@ -108,6 +108,32 @@ fn warning(location: Option<Location>, message: impl Into<String>) -> ConfigWarn
     ConfigWarning { location, message: message.into() }
 }
 
+/// The helm configuration of `block` (a pHelmIvP block of `mission`) with its warnings: the
+/// block's own (`HelmConfig`) and the mission's `LatOrigin` / `LongOrigin`. Also returns the
+/// block without the keys the MOOS app base tolerates. `mmocic check` reports the same.
+pub fn helm_config(mission: &MoosFile, block: &ProcessConfig) -> (ProcessConfig, HelmConfig) {
+    let mut filtered: ProcessConfig = block.clone();
+    filtered.entries.retain(|e| !BASE_TOLERATED.iter().any(|k| e.is(k)));
+    let mut cfg = HelmConfig::from_process_config(&filtered);
+    if let Some(c) = mission.global("Community") {
+        cfg.community = c.value.clone();
+    }
+    for key in ["LatOrigin", "LongOrigin"] {
+        match mission.global(key) {
+            Some(e) if e.value.trim().parse::<f64>().is_ok_and(f64::is_finite) => {}
+            Some(e) => cfg.warnings.push(warning(
+                Some(e.value_location.clone()),
+                format!("{key} is not a number: '{}'", e.value),
+            )),
+            None => cfg.warnings.push(warning(
+                Some(block.location.clone()),
+                format!("{key} is missing (pHelmIvP needs LatOrigin and LongOrigin)"),
+            )),
+        }
+    }
+    (filtered, cfg)
+}
+
 /// Build the helm of block `app_name` of `mission` (helm.md §2, §4 steps 2-4). `moos_name` is
 /// the name the app connects with (the source of the helm's own postings). The only error is a
 /// missing block; everything else becomes a configuration warning (MALCONFIG).
@@ -124,26 +150,8 @@ pub fn build_helm(
             message: format!("no ProcessConfig = {app_name} block"),
         });
     };
-    let mut filtered: ProcessConfig = block.clone();
-    filtered.entries.retain(|e| !BASE_TOLERATED.iter().any(|k| e.is(k)));
-    let mut cfg = HelmConfig::from_process_config(&filtered);
+    let (filtered, mut cfg) = helm_config(mission, block);
     cfg.app_name = moos_name.to_string();
-    if let Some(c) = mission.global("Community") {
-        cfg.community = c.value.clone();
-    }
-    for key in ["LatOrigin", "LongOrigin"] {
-        match mission.global(key) {
-            Some(e) if e.value.trim().parse::<f64>().is_ok_and(f64::is_finite) => {}
-            Some(e) => cfg.warnings.push(warning(
-                Some(e.value_location.clone()),
-                format!("{key} is not a number: '{}'", e.value),
-            )),
-            None => cfg.warnings.push(warning(
-                Some(Location::new(mission.path(), 0, 0)),
-                format!("{key} is missing (pHelmIvP needs LatOrigin and LongOrigin)"),
-            )),
-        }
-    }
     let mut paths: Vec<(PathBuf, Option<Location>)> = Vec::new();
     for name in &cfg.behavior_files {
         let at = filtered
@@ -595,10 +603,9 @@ mod tests {
             resolve_bhv_path(Path::new("/a/b/m.moos"), Path::new("x.bhv")),
             PathBuf::from("/a/b/x.bhv")
         );
-        assert_eq!(
-            resolve_bhv_path(Path::new("m.moos"), Path::new("x.bhv")),
-            PathBuf::from("x.bhv")
-        );
+        // A relative mission's folder is the working directory: resolved once, absolute.
+        let cwd = std::env::current_dir().unwrap_or_else(|e| panic!("cwd: {e}"));
+        assert_eq!(resolve_bhv_path(Path::new("m.moos"), Path::new("x.bhv")), cwd.join("x.bhv"));
         assert!(is_template("Behavior = X\n{\n speed = $(SPD)\n}\n"));
         assert!(!is_template("Behavior = X\n{\n speed = 2 // $[OSX] is a flag macro\n}\n"));
         let m = Message::notify_string("pSim", "NAV_X", "oops", 3.0);
