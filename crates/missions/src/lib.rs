@@ -39,6 +39,7 @@ pub mod sense_app;
 pub mod sim;
 pub mod swim_file;
 pub mod termination;
+pub mod view;
 
 pub use cbf::{CbfApp, CbfConfig, CbfFilter, ControlInput, EgoState, FilterStatus, OtherVehicle};
 pub use collision::{

@@ -13,6 +13,7 @@ mod cmd_launch;
 mod cmd_moos;
 mod cmd_run;
 mod cmd_train;
+mod cmd_view;
 mod logging;
 
 use std::process::ExitCode;
@@ -67,6 +68,7 @@ const COMMANDS: &[Command] = &[
     Command { name: "bridge", summary: "pMOOSBridge stand-in", run: cmd_apps::bridge },
     Command { name: "log", summary: "pLogger stand-in (.alog files)", run: cmd_apps::log },
     Command { name: "alog", summary: "alog tools: grep, clip, csv, info", run: cmd_alog::alog },
+    Command { name: "view", summary: "pMarineViewer-like browser viewer", run: cmd_view::view },
     Command { name: "helm", summary: "pHelmIvP-like IvP helm", run: cmd_helm::helm },
     Command { name: "sense", summary: "pSectorSense stand-in", run: cmd_helm::sense },
     Command {

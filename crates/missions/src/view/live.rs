@@ -1,0 +1,61 @@
+//! Live state from a MOOSDB: subscribe to what the viewer draws and keep the state current.
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use moos_bridge::client::{Client, ClientConfig};
+use moos_bridge::codec::DataType;
+
+use super::state::ViewState;
+
+/// The subscriptions (pMarineViewer's drawable variables).
+pub const VARS: &[&str] = &[
+    "NODE_REPORT",
+    "NODE_REPORT_LOCAL",
+    "RESCUED_SWIMMER",
+    "FOUND_SWIMMER",
+    "RESCUE_REGION",
+    "VIEW_POLYGON",
+    "VIEW_POINT",
+    "VIEW_SEGLIST",
+    "VIEW_CIRCLE",
+    "VIEW_MARKER",
+    "DB_TIME",
+];
+
+/// Connects to the DB at `host:port` as `name` and applies its mail to `state` until
+/// `shutdown`; reconnects are the client's.
+pub async fn run(
+    host: &str,
+    port: u16,
+    name: &str,
+    state: Arc<Mutex<ViewState>>,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> Result<(), String> {
+    let (h, mut mail) =
+        Client::start(ClientConfig::new(host, port, name)).map_err(|e| e.to_string())?;
+    for v in VARS {
+        h.register(v, 0.0).map_err(|e| e.to_string())?;
+    }
+    h.register_wildcard("SWIMMER_ALERT*", "*", 0.0).map_err(|e| e.to_string())?;
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            m = mail.recv() => {
+                let Some(m) = m else { break };
+                let var = String::from_utf8_lossy(&m.key);
+                let mut s = match state.lock() { Ok(s) => s, Err(p) => p.into_inner() };
+                s.warp = h.clock().warp();
+                if var == "DB_TIME" {
+                    if m.data_type == DataType::Double && m.dval > s.time { s.time = m.dval; }
+                    continue;
+                }
+                let val = String::from_utf8_lossy(&m.sval);
+                s.apply(m.time, &var, &val);
+            }
+        }
+    }
+    h.close(Duration::from_millis(300)).await;
+    Ok(())
+}
