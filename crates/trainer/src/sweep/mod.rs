@@ -471,6 +471,24 @@ mod tests {
     }
 
     #[test]
+    fn issue_13_the_journal_is_the_same_for_any_thread_count() {
+        let s = six_missions_at(&[100.0, 300.0]);
+        let dir = scratch("journal-threads");
+        let mut texts = Vec::new();
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let path = dir.join(format!("missions-{threads}.csv"));
+            let j = SweepJournal::create(&path, "scenario paper-12v", &s.times).unwrap();
+            run_sweep(&s, "coevolved", &Linear, &pool, Some(&j), &|_| {}).unwrap();
+            drop(j);
+            texts.push(std::fs::read_to_string(&path).unwrap());
+        }
+        assert_eq!(texts[0], texts[1]);
+        assert_eq!(texts[0].lines().count(), 2 + 66);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn a_resumed_sweep_equals_an_uninterrupted_one() {
         let s = six_missions_at(&[100.0, 300.0]);
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
