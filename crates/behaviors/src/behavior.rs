@@ -31,8 +31,8 @@ use ivp_functions::{IvPDomain, IvPFunction};
 use mission_files::logic::{LogicCondition, VarLookup};
 use thiserror::Error;
 
-use crate::helm::util::{bite, compact, is_alnum_with, is_number, parse_bool, parse_number};
 use crate::info_buffer::{InfoBuffer, Value};
+use crate::util::{bite, compact, is_alnum_with, is_number, parse_bool, parse_number};
 
 /// A parsed logic condition (helm.md §12): the `mission-files` parser and evaluator, shared.
 pub type ConditionRef = Arc<LogicCondition>;
@@ -81,6 +81,39 @@ pub fn parse_flag_bool(param: &str, current: bool, value: &str) -> Result<bool, 
     parse_bool(current, value).ok_or_else(|| ParamError::bad(param, value, "not a boolean"))
 }
 
+/// Apply one parameter. In `.bhv` blocks (`common_first`) the common parameters are tried
+/// first, in update strings the behavior-specific ones first (helm.md §7).
+pub(crate) fn apply_param(
+    bhv: &mut dyn Behavior,
+    name: &str,
+    value: &str,
+    common_first: bool,
+) -> Result<bool, ParamError> {
+    let lower = name.trim().to_ascii_lowercase();
+    let lower = lower.strip_prefix('_').unwrap_or(&lower).to_string();
+    if common_first {
+        match bhv.core_mut().set_param(&lower, value) {
+            Ok(true) => Ok(true),
+            Ok(false) => bhv.set_param(&lower, value),
+            // The original then offers the pair to the behavior; keep the common error if the
+            // behavior does not take it either.
+            Err(e) => match bhv.set_param(&lower, value) {
+                Ok(true) => Ok(true),
+                _ => Err(e),
+            },
+        }
+    } else {
+        match bhv.set_param(&lower, value) {
+            Ok(true) => Ok(true),
+            Ok(false) => bhv.core_mut().set_param(&lower, value),
+            Err(e) => match bhv.core_mut().set_param(&lower, value) {
+                Ok(true) => Ok(true),
+                _ => Err(e),
+            },
+        }
+    }
+}
+
 /// What the helm hands to every behavior hook.
 #[derive(Debug, Clone, Copy)]
 pub struct HelmContext<'a> {
@@ -93,7 +126,7 @@ pub struct HelmContext<'a> {
     /// Ownship name (MOOS community).
     pub ownship: &'a str,
     /// The helm's contact ledger (latest node report per contact).
-    pub contacts: &'a crate::helm::ContactLedger,
+    pub contacts: &'a crate::contact_ledger::ContactLedger,
 }
 
 impl HelmContext<'_> {
@@ -864,7 +897,7 @@ impl BehaviorCore {
         let v = info
             .string(var)
             .map(str::to_string)
-            .or_else(|| info.double(var).map(|d| crate::helm::util::fixed(d, 6)));
+            .or_else(|| info.double(var).map(|d| crate::util::fixed(d, 6)));
         if v.is_none() && !self.info_vars_no_warning.iter().any(|x| x == var) {
             self.post_warning(&format!("{var} str info not found in helm info_buffer"));
         }
@@ -1069,8 +1102,8 @@ impl BehaviorCore {
             if itime == -1.0 || itime > *stime {
                 failed = Some(format!(
                     "VarStarve: {var}(stime:{}) (itime:{})",
-                    crate::helm::util::fixed(*stime, 5),
-                    crate::helm::util::fixed(itime, 5)
+                    crate::util::fixed(*stime, 5),
+                    crate::util::fixed(itime, 5)
                 ));
                 break;
             }
@@ -1132,7 +1165,7 @@ impl BehaviorCore {
         }
         core.update_results.clear();
         let strs: Vec<String> = info.string_deltas(&core.update_var).to_vec();
-        let time = crate::helm::util::fixed(info.local_time(), 2);
+        let time = crate::util::fixed(info.local_time(), 2);
         let mut made = false;
         for s in strs {
             let core = bhv.core_mut();

@@ -20,8 +20,8 @@ use mission_files::bhv::{is_common_name, BehaviorSpec, Param};
 use mission_files::check::BehaviorRegistry;
 use mission_files::Diagnostic;
 
+use crate::behavior::apply_param;
 use crate::behavior::{Behavior, BehaviorCore, ParamError};
-use crate::helm::set::apply_param;
 use crate::registry::Registry;
 
 /// The helm's behavior types as a `mission_files` check registry.

@@ -1,22 +1,40 @@
 //! The sans-IO helm (pHelmIvP-like) and its behaviors.
 //!
-//! This crate currently provides the IvP-independent numeric foundations the
-//! behaviors are built on:
-//! * [`geom`]: MOOS-IvP angle and geometry helpers (`angle360`, `relAng`,
-//!   `projectPoint`, ...).
-//! * [`extrapolation`]: `LinearExtrapolator` and ledger-style contact extrapolation.
-//! * [`sensor`]: the authors' sector sensor (pSectorSense) and its reading string.
-//! * [`network`]: the policy network, its CSV format and genome mapping.
-//! * [`follow_com`]: decisions of BHV_Neural_Network (`NeuralPolicy`), BHV_FollowCOM and BHV_MaxReading.
-//! * [`polygon`]: convex polygons, buffers and ray range caches for the op region.
-//! * [`opregion`]: BHV_OpRegionV24 polygons and halt/save state logic.
-//! * [`waypoint_engine`]: BHV_Waypoint's arrival logic (`WaypointEngine`).
-//! * [`contact_state`]: the per-iteration ownship/contact relations (IvPContactBehavior).
-//! * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
+//! Modules in layer order: each uses only the ones above it (no import circle; the helm is on
+//! top and nothing below it reaches into it).
+//!
+//! 1. Foundations, no behavior in sight:
+//!    * [`geom`]: MOOS-IvP angle and geometry helpers (`angle360`, `relAng`, `projectPoint`, ...).
+//!    * `util`: the MBUtils names the helm and behaviors use (the rules live once in
+//!      `mission_files::mbutils`).
+//!    * [`node_record`]: `NODE_REPORT` strings (`NodeRecord`).
+//!    * [`info_buffer`]: the helm's copy of MOOS variables (`InfoBuffer`) and its [`Value`].
+//!    * [`extrapolation`]: `LinearExtrapolator` and ledger-style contact extrapolation.
+//!    * [`polygon`]: convex polygons, buffers and ray range caches for the op region.
+//!    * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
+//!    * [`network`]: the policy network, its CSV format and genome mapping.
+//!    * [`sensor`]: the authors' sector sensor (pSectorSense) and its reading string.
+//! 2. Engines the behaviors are built from:
+//!    * [`contact_ledger`]: the helm's latest node report per contact (`ContactLedger`).
+//!    * [`contact_state`]: the per-iteration ownship/contact relations (IvPContactBehavior).
+//!    * [`follow_com`]: decisions of BHV_Neural_Network (`NeuralPolicy`), BHV_FollowCOM and
+//!      BHV_MaxReading.
+//!    * [`opregion`]: BHV_OpRegionV24 polygons and halt/save state logic.
+//!    * [`waypoint_engine`]: BHV_Waypoint's arrival logic (`WaypointEngine`).
+//! 3. [`behavior`]: the [`Behavior`] trait and [`BehaviorCore`] (IvPBehavior: common parameters,
+//!    flags, conditions, durations, postings) and `apply_param`, the one way a parameter reaches
+//!    a behavior (from a `.bhv` block or an update).
+//! 4. [`registry`]: behavior factories by `.bhv` type name.
+//! 5. [`bhv`]: the mission's behaviors (BHV_Waypoint, BHV_OpRegionV24, COLREGs, the network
+//!    behaviors, ...).
+//! 6. [`check_registry`]: `mmocic check`'s behavior validation (the real behaviors, built the way
+//!    the helm builds them).
+//! 7. [`helm`]: the helm itself (configuration, modes, the behavior set, the decision loop).
 
 pub mod behavior;
 pub mod bhv;
 pub mod check_registry;
+pub mod contact_ledger;
 pub mod contact_state;
 pub mod cpa;
 pub mod extrapolation;
@@ -30,6 +48,7 @@ pub mod opregion;
 pub mod polygon;
 pub mod registry;
 pub mod sensor;
+pub(crate) mod util;
 pub mod waypoint_engine;
 
 #[cfg(test)]

@@ -595,9 +595,10 @@ mod tests {
             resolve_bhv_path(Path::new("/a/b/m.moos"), Path::new("x.bhv")),
             PathBuf::from("/a/b/x.bhv")
         );
+        // A bare mission name: its folder is the working directory (mission_files::paths).
         assert_eq!(
             resolve_bhv_path(Path::new("m.moos"), Path::new("x.bhv")),
-            PathBuf::from("x.bhv")
+            std::env::current_dir().expect("cwd").join("x.bhv")
         );
         assert!(is_template("Behavior = X\n{\n speed = $(SPD)\n}\n"));
         assert!(!is_template("Behavior = X\n{\n speed = 2 // $[OSX] is a flag macro\n}\n"));

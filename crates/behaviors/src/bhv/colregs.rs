@@ -42,8 +42,8 @@ use crate::geom::{
     abs_rel_bearing, angle360, perp_line_int_pt, project_point, rel_ang, rel_bearing,
     speed_in_heading,
 };
-use crate::helm::util::{compact, is_number, parse_number};
 use crate::registry::Registry;
+use crate::util::{compact, is_number, parse_number};
 
 /// The `.bhv` type name.
 pub const KIND: &str = "BHV_AvdColregsV22";
@@ -518,7 +518,7 @@ impl VelocityFilter {
     pub fn parse(text: &str) -> Option<VelocityFilter> {
         let (mut min, mut max, mut pct) = (-1.0, -1.0, -1.0);
         for item in text.split(',') {
-            let (k, v) = crate::helm::util::bite(item, '=');
+            let (k, v) = crate::util::bite(item, '=');
             let v = parse_number(v.trim())?;
             match k.trim().to_ascii_lowercase().as_str() {
                 "min_spd" => min = v,

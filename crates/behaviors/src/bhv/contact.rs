@@ -21,7 +21,7 @@ use crate::contact_state::{ContactState, Pose};
 use crate::cpa::CpaEngine;
 use crate::extrapolation::{course_over_ground, extrapolate_fix, ContactFix, LedgerExtrapolation};
 use crate::geom::angle360;
-use crate::helm::util::compact;
+use crate::util::compact;
 
 /// One contact flag (`cnflag = <tag> VAR=VAL`).
 #[derive(Debug, Clone, PartialEq)]
@@ -73,7 +73,7 @@ impl ContactFlag {
             None => return Err(format!("contact flag '{text}' has no VAR=VAL part")),
         };
         let num = |s: &str| -> Result<f64, String> {
-            crate::helm::util::parse_number(s).ok_or_else(|| format!("bad range in '{tag}'"))
+            crate::util::parse_number(s).ok_or_else(|| format!("bad range in '{tag}'"))
         };
         let trigger = if let Some(r) = tag.strip_prefix("@<") {
             CnFlagTrigger::CrossBelow(num(r)?)
@@ -273,7 +273,7 @@ impl ContactBase {
             }
             "extrapolate" => self.extrapolate = parse_flag_bool(param, self.extrapolate, v)?,
             "decay" => {
-                let (a, b) = crate::helm::util::bite(v, ',');
+                let (a, b) = crate::util::bite(v, ',');
                 let beg = parse_f64(param, a)?;
                 let end = parse_f64(param, b)?;
                 if beg < 0.0 || end < beg {

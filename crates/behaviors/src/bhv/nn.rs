@@ -27,9 +27,9 @@ use crate::behavior::{
 };
 use crate::follow_com::{NeuralPolicy, SensorLayout};
 use crate::geom::angle360;
-use crate::helm::util::parse_number;
 use crate::network::{weight_count, Network};
 use crate::registry::Registry;
+use crate::util::parse_number;
 
 /// The `.bhv` type name.
 pub const KIND: &str = "BHV_Neural_Network";
@@ -315,11 +315,8 @@ impl NeuralNetworkBhv {
     fn note_failure(&mut self, path: &Path, why: &str) {
         self.init_failed = true;
         if self.init_error.is_none() {
-            self.init_error = Some(format!(
-                "{KIND} {}: network {}: {why}",
-                self.core.name(),
-                path.display()
-            ));
+            self.init_error =
+                Some(format!("{KIND} {}: network {}: {why}", self.core.name(), path.display()));
         }
     }
 

@@ -36,11 +36,11 @@ use ivp_functions::IvPFunction;
 use crate::behavior::{
     parse_f64, parse_flag_bool, Behavior, BehaviorCore, Flag, HelmContext, ParamError,
 };
-use crate::helm::util::{compact, is_number, parse_number};
 use crate::info_buffer::{InfoBuffer, Value};
 use crate::opregion::{HaltPolyMonitor, BUFFER_DEG_DELTA};
 use crate::polygon::{Polygon, RangeCache, TurnCommitment};
 use crate::registry::Registry;
+use crate::util::{compact, is_number, parse_number};
 use mission_files::logic::VarLookup;
 
 /// The `.bhv` type name.

@@ -26,9 +26,9 @@ use ivp_functions::IvPFunction;
 
 use crate::behavior::{parse_f64, Behavior, BehaviorCore, HelmContext, ParamError};
 use crate::geom::rel_ang;
-use crate::helm::util::{fixed, parse_number};
 use crate::info_buffer::InfoBuffer;
 use crate::registry::Registry;
+use crate::util::{fixed, parse_number};
 
 /// The `.bhv` type name.
 pub const KIND: &str = "BHV_StationKeep";
@@ -341,7 +341,7 @@ impl Behavior for StationKeep {
             "swing_time" => self.swing_time = parse_f64(param, value)?.clamp(0.0, 60.0),
             "extra_speed" | "transit_speed" => self.extra_speed = pos(param, value)?,
             "visual_hints" => {
-                for h in crate::helm::util::split_quoted(value, ',') {
+                for h in crate::util::split_quoted(value, ',') {
                     self.handle_hint(&h);
                 }
             }

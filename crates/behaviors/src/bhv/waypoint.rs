@@ -38,9 +38,9 @@ use crate::behavior::{
 use crate::geom::{
     angle180, angle360, deg_to_rad, dist_point_to_point, perp_seg_int_pt, project_point, rel_ang,
 };
-use crate::helm::util::{compact, parse_number};
 use crate::info_buffer::InfoBuffer;
 use crate::registry::Registry;
+use crate::util::{compact, parse_number};
 use crate::waypoint_engine::{WaypointEngine, WaypointStatus};
 use mission_files::logic::VarLookup;
 

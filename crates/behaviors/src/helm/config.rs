@@ -7,7 +7,7 @@ use ivp_functions::IvPDomain;
 use mission_files::moos::{MoosFile, ProcessConfig};
 use mission_files::Location;
 
-use crate::helm::util::{is_number, parse_bool, parse_number};
+use crate::util::{is_number, parse_bool, parse_number};
 
 /// A configuration problem. Any warning puts the helm in MALCONFIG (it never drives).
 #[derive(Debug, Clone, PartialEq)]
@@ -231,7 +231,7 @@ impl HelmConfig {
                 _ => false,
             },
             "NODE_SKEW" => {
-                let (name, secs) = crate::helm::util::bite(value, ',');
+                let (name, secs) = crate::util::bite(value, ',');
                 match parse_number(secs) {
                     Some(s) if !name.is_empty() && !self.node_skews.contains_key(name) => {
                         self.node_skews.insert(name.to_string(), s);

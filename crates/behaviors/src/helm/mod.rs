@@ -14,21 +14,22 @@
 //! it registered ([`Helm::registrations`]); [`Helm::echo`] does that for in-process loops.
 
 pub mod config;
-pub mod ledger;
+pub use crate::contact_ledger as ledger;
 pub mod modes;
 pub mod set;
-pub(crate) mod util;
+pub(crate) use crate::util;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use ivp_functions::{encode, packetize, IvPFunction, IvPProblem};
 
+use crate::behavior::apply_param;
 use crate::behavior::{drain_outbox, BehaviorCore, BehaviorMessage, FlagKind, HelmContext};
 use crate::info_buffer::{InfoBuffer, Value};
 pub use config::{ConfigWarning, HelmConfig};
 pub use ledger::ContactLedger;
 pub use modes::{ModeEntry, ModeSet};
-use set::{apply_param, Entry};
+use set::Entry;
 pub use set::{BehaviorSet, BuildError, InitVar, LifeEvent};
 use util::{compact, fixed};
 

@@ -8,11 +8,11 @@ use mission_files::bhv::{BehaviorSpec, BhvFile, PostValue, Templating};
 use mission_files::Location;
 use thiserror::Error;
 
-use crate::behavior::{Behavior, BehaviorCore, BehaviorMessage, ParamError};
+use crate::behavior::{apply_param, Behavior, BehaviorCore, BehaviorMessage, ParamError};
 use crate::helm::modes::{ModeEntry, ModeSet};
-use crate::helm::util::{split_quoted, tok_value};
 use crate::info_buffer::{InfoBuffer, Value};
 use crate::registry::Registry;
+use crate::util::{split_quoted, tok_value};
 
 /// Why a behavior set could not be built (the helm would go MALCONFIG).
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -312,7 +312,7 @@ impl BehaviorSet {
         }
         if !update.is_empty() {
             for field in split_quoted(update, '#') {
-                let (left, right) = crate::helm::util::bite(&field, '=');
+                let (left, right) = crate::util::bite(&field, '=');
                 let left = left.to_ascii_lowercase();
                 let res = if left == "name" || left == "descriptor" {
                     bhv.core_mut().augment_name(right).map(|_| true)
@@ -437,38 +437,5 @@ impl BehaviorSet {
 
     pub(crate) fn tok_name(update: &str) -> String {
         tok_value(update, "name")
-    }
-}
-
-/// Apply one parameter. In `.bhv` blocks (`common_first`) the common parameters are tried
-/// first, in update strings the behavior-specific ones first (helm.md §7).
-pub(crate) fn apply_param(
-    bhv: &mut dyn Behavior,
-    name: &str,
-    value: &str,
-    common_first: bool,
-) -> Result<bool, ParamError> {
-    let lower = name.trim().to_ascii_lowercase();
-    let lower = lower.strip_prefix('_').unwrap_or(&lower).to_string();
-    if common_first {
-        match bhv.core_mut().set_param(&lower, value) {
-            Ok(true) => Ok(true),
-            Ok(false) => bhv.set_param(&lower, value),
-            // The original then offers the pair to the behavior; keep the common error if the
-            // behavior does not take it either.
-            Err(e) => match bhv.set_param(&lower, value) {
-                Ok(true) => Ok(true),
-                _ => Err(e),
-            },
-        }
-    } else {
-        match bhv.set_param(&lower, value) {
-            Ok(true) => Ok(true),
-            Ok(false) => bhv.core_mut().set_param(&lower, value),
-            Err(e) => match bhv.core_mut().set_param(&lower, value) {
-                Ok(true) => Ok(true),
-                _ => Err(e),
-            },
-        }
     }
 }

@@ -171,9 +171,9 @@ impl Behavior for InMemoryNeuralNetwork {
     }
 
     fn init_error(&self) -> Option<String> {
-        self.load_error.as_ref().map(|e| {
-            format!("{NN_KIND} {}: in-memory network: {e}", self.core.name())
-        })
+        self.load_error
+            .as_ref()
+            .map(|e| format!("{NN_KIND} {}: in-memory network: {e}", self.core.name()))
     }
 
     fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction> {
