@@ -199,7 +199,7 @@ impl Digits {
             return true;
         }
         let t = (a * 10000.0 + 0.5).trunc();
-        if !(t < 18_446_744_073_709_551_616.0) {
+        if t.is_nan() || t >= 18_446_744_073_709_551_616.0 {
             return false;
         }
         let v = t as u64;

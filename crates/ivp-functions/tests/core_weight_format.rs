@@ -15,10 +15,17 @@ fn same(w: f64) {
     assert_eq!(a, b, "weight {w:e} (bits {:#018x})", w.to_bits());
 }
 
+/// The neighbours of `w` one ulp away in magnitude (`f64::next_up` needs Rust 1.86).
+fn ulp_neighbours(w: f64) -> [f64; 2] {
+    let b = w.to_bits();
+    [f64::from_bits(b.wrapping_add(1)), f64::from_bits(b.wrapping_sub(1))]
+}
+
 /// The value, its sign flip, its neighbours one ulp away, and the scalings that move a
 /// golden's decimals into and out of the 4-decimal window.
 fn around(w: f64) {
-    for v in [w, -w, w.next_up(), w.next_down(), w * 1e-4, w * 1e4, w * 1e-8] {
+    let [up, down] = ulp_neighbours(w);
+    for v in [w, -w, up, down, w * 1e-4, w * 1e4, w * 1e-8] {
         same(v);
     }
 }
@@ -87,7 +94,8 @@ fn issue_19_weight_format_matches_reference_on_random_and_tie_values() {
         }
     }
     let edge: f64 = 18_446_744_073_709_551_616.0 / 10_000.0;
-    for v in [edge, edge.next_up(), edge.next_down(), 9.2e14, 9.3e14, 1e300, f64::MAX] {
+    let [up, down] = ulp_neighbours(edge);
+    for v in [edge, up, down, 9.2e14, 9.3e14, 1e300, f64::MAX] {
         around(v);
     }
     for v in [0.0, -0.0, 5e-5, 4.9999e-5, 0.00005, 1e-320, f64::MIN_POSITIVE] {
