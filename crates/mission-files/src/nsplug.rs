@@ -41,6 +41,15 @@ use crate::{Diagnostic, Location};
 const DEFINED: &str = "<defined>";
 const MAX_SUBS_PER_LINE: u32 = 100;
 const MAX_INCLUDE_DEPTH: usize = 64;
+/// Longest line macro expansion may produce, bytes (nsplug has no bound: a self-referential
+/// macro such as `X=$(X)$(X)` grows without end).
+pub const MAX_EXPANDED_LINE: usize = 1 << 20;
+/// Largest whole expansion, bytes.
+pub const MAX_EXPANDED_BYTES: usize = 256 << 20;
+/// Most `#include`s one expansion may follow (an include fan-out grows exponentially).
+pub const MAX_INCLUDES: usize = 10_000;
+/// Largest file read (top file or include), bytes.
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
 
 /// Why an expansion failed.
 #[derive(Debug, thiserror::Error)]
@@ -160,6 +169,9 @@ enum Mode {
 }
 
 struct Run<'a> {
+    /// `#include`s followed so far, and bytes produced so far (bounded, issue 18).
+    includes: usize,
+    produced: usize,
     cfg: &'a Nsplug,
     modes: Vec<Mode>,
     /// Open conditional directives (for the unclosed warning).
@@ -301,6 +313,8 @@ impl<'a> Run<'a> {
             warnings: Vec::new(),
             stack: Vec::new(),
             ask,
+            includes: 0,
+            produced: 0,
         }
     }
 
@@ -442,8 +456,21 @@ impl<'a> Run<'a> {
                     if self.stack.len() >= MAX_INCLUDE_DEPTH {
                         return Err(at(loc, "#include nesting too deep"));
                     }
-                    let itext = read_latin1(&full)
-                        .map_err(|source| NsplugError::Io { path: full.clone(), source })?;
+                    self.includes += 1;
+                    if self.includes > MAX_INCLUDES {
+                        // Deviation: nsplug follows any number of includes.
+                        return Err(at(
+                            loc,
+                            format!("more than {MAX_INCLUDES} #include files in one expansion"),
+                        ));
+                    }
+                    let itext = match read_latin1(&full) {
+                        Ok(t) => t,
+                        Err(e) if e.kind() == std::io::ErrorKind::InvalidInput => {
+                            return Err(at(loc, format!("#include \"{file_str}\": {e}")))
+                        }
+                        Err(source) => return Err(NsplugError::Io { path: full.clone(), source }),
+                    };
                     self.stack.push(canon);
                     let display = self.display_path(&full);
                     let ilines = self.expand_lines(&itext, &display, macros, &strip_chevrons(&tag));
@@ -486,6 +513,13 @@ impl<'a> Run<'a> {
                 _ if !self.skip_lines() => {
                     let mut l = raw.to_string();
                     self.apply_macros(&mut l, macros, &loc)?;
+                    self.produced += l.len() + 1;
+                    if self.produced > MAX_EXPANDED_BYTES {
+                        return Err(at(
+                            loc,
+                            format!("expansion exceeds {MAX_EXPANDED_BYTES} bytes"),
+                        ));
+                    }
                     out.push(OutLine { text: l, file: path.to_path_buf(), line: lineno });
                 }
                 _ => {}
@@ -605,6 +639,18 @@ impl<'a> Run<'a> {
                     made = true;
                     subs += 1;
                 }
+                if newline.len() > MAX_EXPANDED_LINE {
+                    // Deviation: nsplug keeps substituting (100 passes of a doubling macro
+                    // never end); we stop with an error.
+                    return Err(at(
+                        loc.clone(),
+                        format!(
+                            "macro expansion of this line exceeds {MAX_EXPANDED_LINE} bytes \
+                             (is macro \"{}\" defined in terms of itself?)",
+                            from_l1(macro_name)
+                        ),
+                    ));
+                }
             }
             if !made || subs > MAX_SUBS_PER_LINE {
                 break;
@@ -684,8 +730,25 @@ fn from_l1(s: &str) -> String {
 }
 
 /// Read a file, one char per byte.
+///
+/// Only regular files of at most [`MAX_FILE_BYTES`] are read (`/dev/zero` would never end);
+/// anything else is an `InvalidInput` error.
 fn read_latin1(path: &Path) -> std::io::Result<String> {
-    let bytes = std::fs::read(path)?;
+    use std::io::Read;
+    let f = std::fs::File::open(path)?;
+    let meta = f.metadata()?;
+    let bad = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, m);
+    if !meta.is_file() {
+        return Err(bad("not a regular file".to_string()));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(bad(format!("{} bytes, more than the {MAX_FILE_BYTES} read", meta.len())));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    f.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(bad(format!("more than {MAX_FILE_BYTES} bytes")));
+    }
     Ok(bytes.into_iter().map(|b| b as char).collect())
 }
 
@@ -699,13 +762,15 @@ pub(crate) fn find_replace(s: &str, from: &str, to: &str) -> String {
     if from.is_empty() {
         return s.to_string();
     }
-    let mut out = s.to_string();
-    let mut pos = 0;
-    while let Some(k) = out.get(pos..).and_then(|t| t.find(from)) {
-        let at = pos + k;
-        out.replace_range(at..at + from.len(), to);
-        pos = at + to.len();
+    // Linear: scanning the input once is the same as scanning past each replacement.
+    let mut out = String::with_capacity(s.len());
+    let mut rest = s;
+    while let Some(k) = rest.find(from) {
+        out.push_str(&rest[..k]);
+        out.push_str(to);
+        rest = &rest[k + from.len()..];
     }
+    out.push_str(rest);
     out
 }
 
@@ -745,21 +810,34 @@ fn nibble_front(s: &str, sep: &str) -> String {
 
 /// MacroUtils getMacrosFromString for `$(..)` / `%(..)`.
 fn macros_in(line: &str, fchar: char) -> Vec<String> {
+    // The same walk as MacroUtils (bite to the next `fchar`, then `(NAME)`), by index: linear
+    // however many unclosed `$(` the line holds.
     let mut out = Vec::new();
     if !line.contains(fchar) {
         return out;
     }
-    let mut s = line.to_string();
+    let s = strip_blank_ends(line);
+    let last_close = s.rfind(')');
+    let mut pos = 0usize;
     loop {
-        bite_x(&mut s, fchar);
-        if s.len() > 2 && s.starts_with('(') && s.contains(')') {
-            s = s[1..].to_string();
-            let m = bite_x(&mut s, ')');
+        match s[pos..].find(fchar) {
+            Some(k) => pos += k + fchar.len_utf8(),
+            None => pos = s.len(),
+        }
+        // bite_x strips the blanks at the front of what is left.
+        pos += s[pos..].len() - s[pos..].trim_start_matches([' ', '\t']).len();
+        let rest = &s[pos..];
+        if rest.len() > 2 && rest.starts_with('(') && last_close.is_some_and(|c| c >= pos) {
+            let inner = &rest[1..];
+            let k = inner.find(')').unwrap_or(inner.len());
+            let m = strip_blank_ends(&inner[..k]);
+            pos += 1 + (k + 1).min(inner.len());
+            pos += s[pos..].len() - s[pos..].trim_start_matches([' ', '\t']).len();
             if !m.is_empty() {
                 out.push(m);
             }
         }
-        if s.is_empty() || !s.contains(fchar) {
+        if pos >= s.len() || !s[pos..].contains(fchar) {
             break;
         }
     }
@@ -780,9 +858,11 @@ fn expand_macros_with_default(line: &str) -> String {
     let m1 = macros_in(line, '$');
     let m2 = macros_in(line, '%');
     let mut line = line.to_string();
+    let mut seen = std::collections::HashSet::new();
     for m in m1 {
         let repl = macro_default(&m);
-        if !repl.is_empty() {
+        // A repeat is a no-op unless the default itself holds the macro text.
+        if !repl.is_empty() && (seen.insert(m.clone()) || repl.contains("$(")) {
             line = find_replace(&line, &format!("$({m})"), &repl);
         }
     }
@@ -799,18 +879,25 @@ fn reduce_macros_to_base(line: &str, sep: &str, name: &str) -> String {
     if sep.is_empty() || name.is_empty() {
         return line.to_string();
     }
+    // Only a macro written `NAME<sep>...` is reduced: without that text there is nothing to do.
+    if !line.contains(&format!("{name}{sep}")) {
+        return line.to_string();
+    }
     let m1 = macros_in(line, '$');
     let m2 = macros_in(line, '%');
     let mut line = line.to_string();
+    // Replacing `$(NAME)` by itself changes nothing: skip those (a line holding the macro
+    // thousands of times would otherwise be rescanned once per occurrence).
+    let mut seen = std::collections::HashSet::new();
     for m in m1 {
         let base = nibble_front(&m, sep);
-        if base == name {
+        if base == name && m != base && seen.insert(('$', m.clone())) {
             line = find_replace(&line, &format!("$({m})"), &format!("$({base})"));
         }
     }
     for m in m2 {
         let base = nibble_front(&m, sep);
-        if base == name {
+        if base == name && m != base && seen.insert(('%', m.clone())) {
             line = find_replace(&line, &format!("%({m})"), &format!("%({base})"));
         }
     }
@@ -859,7 +946,7 @@ fn parse_args_into(args: &[String], a: &mut NsplugArgs) -> Result<(), NsplugErro
         let pos = i + 1; // nsplug's argv index
         match arg {
             "-h" | "--help" | "-help" => a.help = true,
-            "-v" | "--version" | "-version" => a.version = true,
+            "-v" | "-V" | "--version" | "-version" => a.version = true,
             "-f" | "--force" => a.force = true,
             "-x" | "--xfile" => a.xfile = true,
             "-s" | "--strict" => a.expander.undefined = UndefinedMacros::Strict,

@@ -306,7 +306,7 @@ impl Core {
             },
         );
         self.names.entry(name.clone()).or_default();
-        info!(client = %clip(&name), conn = conn_id, asynchronous = hs.asynchronous, "client connected");
+        debug!(client = %clip(&name), conn = conn_id, asynchronous = hs.asynchronous, "client connected");
         let mut ev = b"connected=".to_vec();
         ev.extend_from_slice(&name);
         self.publish_db("DB_EVENT", None, Some(Bytes::from(ev)), now);
@@ -334,7 +334,7 @@ impl Core {
                 }
             }
         }
-        info!(client = %clip(name), conn = conn_id, reason = %clip(reason.as_bytes()), "client disconnected");
+        debug!(client = %clip(name), conn = conn_id, reason = %clip(reason.as_bytes()), "client disconnected");
         let now = self.now();
         let mut ev = b"disconnected=".to_vec();
         ev.extend_from_slice(name);
