@@ -127,6 +127,7 @@ fn main() -> ExitCode {
             "helm",
             "sense",
             "nsplug",
+            "log",
         ];
         if args.len() == 3 && is_version(&args[2]) && !OWN_VERSION.contains(&name.as_str()) {
             println!("mmocic {name} {}", env!("CARGO_PKG_VERSION"));
