@@ -112,6 +112,7 @@ fn main() -> ExitCode {
         // The apps answer it themselves (with their MOOS name, as MOOS apps do).
         const OWN_VERSION: &[&str] = &[
             "sim",
+            "log",
             "pid",
             "report",
             "contacts",
