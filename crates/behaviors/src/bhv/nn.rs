@@ -27,9 +27,9 @@ use crate::behavior::{
 };
 use crate::follow_com::{NeuralPolicy, SensorLayout};
 use crate::geom::angle360;
-use crate::helm::util::parse_number;
 use crate::network::{weight_count, Network};
 use crate::registry::Registry;
+use crate::util::parse_number;
 
 /// The `.bhv` type name.
 pub const KIND: &str = "BHV_Neural_Network";
