@@ -144,3 +144,19 @@ fn builtins_carry_the_repositorys_own_teams() {
         }
     }
 }
+
+#[test]
+fn issue_18_max_vehicles_max_swimmers_max_sectors_bound_scenario_counts() {
+    use missions::runner::scenario::{MAX_SECTORS, MAX_SWIMMERS, MAX_VEHICLES};
+    for (key, max) in [
+        ("swimmers", MAX_SWIMMERS),
+        ("disruptive_vehicles", MAX_VEHICLES),
+        ("rescue_vehicles", MAX_VEHICLES),
+        ("swimmer_sectors", MAX_SECTORS),
+    ] {
+        let e = parse(&format!("region = pts={{0,0:10,0:10,10}}\n{key} = 1000000000"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(key) && e.contains(&format!("at most {max}")), "{e}");
+    }
+}

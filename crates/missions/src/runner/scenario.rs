@@ -168,6 +168,13 @@ pub struct Scenario {
     pub builtin: bool,
 }
 
+/// Most rescue (and most disruptive) vehicles a scenario may ask for.
+pub const MAX_VEHICLES: usize = 1000;
+/// Most swimmers (and disruptive waypoints) a scenario may ask for.
+pub const MAX_SWIMMERS: usize = 100_000;
+/// Most sensor sectors.
+pub const MAX_SECTORS: usize = 360;
+
 impl Scenario {
     /// A built-in scenario by name.
     pub fn builtin(name: &str) -> Result<Scenario, ScenarioError> {
@@ -259,10 +266,20 @@ impl Scenario {
                 },
             }
         };
+        // Counts are bounded (issue 18) before anything is allocated from them.
         let count = |key: &str, default: usize| -> Result<usize, ScenarioError> {
+            let max = match key {
+                "swimmers" | "disruptive_waypoints" => MAX_SWIMMERS,
+                "swimmer_sectors" | "vehicle_sectors" => MAX_SECTORS,
+                _ => MAX_VEHICLES,
+            };
             match get(key) {
                 None => Ok(default),
-                Some(v) => v.parse::<usize>().map_err(|_| bad(key, &v, "expected a count")),
+                Some(v) => match v.parse::<usize>() {
+                    Ok(n) if n <= max => Ok(n),
+                    Ok(_) => Err(bad(key, &v, &format!("at most {max}"))),
+                    Err(_) => Err(bad(key, &v, "expected a count")),
+                },
             }
         };
         let boolean = |key: &str, default: bool| -> Result<bool, ScenarioError> {
