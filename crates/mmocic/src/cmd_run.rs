@@ -128,14 +128,39 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
     }
     let seeds: Vec<u64> = (0..cli.missions).map(|i| cli.seed.wrapping_add(i)).collect();
     let with_plot = cli.plot.is_some();
-    let results = match &cli.alog {
-        None => pool
-            .install(|| run_missions(&sc, &policy, &seeds, with_plot))
-            .into_iter()
-            .map(|r| r.map_err(anyhow::Error::from))
-            .collect::<Vec<_>>(),
-        Some(dir) => pool.install(|| run_missions_logged(&sc, &policy, &seeds, with_plot, dir)),
-    };
+    // Each mission on stderr as it finishes (the table / JSON on stdout keep their cli.md
+    // format and seed order).
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = seeds.len();
+    let results: Vec<_> = pool.install(|| {
+        use rayon::prelude::*;
+        seeds
+            .par_iter()
+            .map(|&seed| {
+                let r: anyhow::Result<MissionResult> = match &cli.alog {
+                    None => run_missions(&sc, &policy, &[seed], with_plot)
+                        .pop()
+                        .unwrap_or_else(|| {
+                            Err(missions::runner::RunError::Model("no result".into()))
+                        })
+                        .map_err(anyhow::Error::from),
+                    Some(dir) => run_mission_logged(&sc, &policy, seed, with_plot, dir),
+                };
+                let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                if let Ok(m) = &r {
+                    let t = m.time_to_rescue_all.map_or("-".to_string(), |t| format!("{t:.1} s"));
+                    eprintln!(
+                        "mmocic run: [{k}/{total}] seed {seed}: rescued {}/{}, all rescued at {t}, distance {:.1} m, near misses {}",
+                        m.rescued,
+                        m.swimmers.len(),
+                        m.distance,
+                        m.near_misses
+                    );
+                }
+                r
+            })
+            .collect()
+    });
     let mut ok = Vec::with_capacity(results.len());
     for (seed, r) in seeds.iter().zip(results) {
         ok.push(r.with_context(|| format!("mission with seed {seed}"))?);
@@ -293,27 +318,20 @@ fn table(sc: &Scenario, policy: &Policy, results: &[MissionResult]) -> String {
     out
 }
 
-/// [`run_missions`] with one [`AlogRecorder`] per mission (`DIR/<scenario>_seed<S>/`); in seed
-/// order, as `run_missions`.
-fn run_missions_logged(
+/// One mission with an [`AlogRecorder`] (`DIR/<scenario>_seed<S>/`).
+fn run_mission_logged(
     sc: &Scenario,
     policy: &Policy,
-    seeds: &[u64],
+    seed: u64,
     full: bool,
     dir: &Path,
-) -> Vec<anyhow::Result<MissionResult>> {
-    use rayon::prelude::*;
-    seeds
-        .par_iter()
-        .map(|&seed| {
-            let sub = dir.join(format!("{}_seed{seed}", sc.name));
-            let mut rec = AlogRecorder::create(&sub, &sc.vehicle_names())
-                .with_context(|| format!("creating the alogs in {}", sub.display()))?;
-            let r = run_mission_recorded(sc, policy, seed, full, &mut rec)?;
-            rec.finish().with_context(|| format!("writing the alogs in {}", sub.display()))?;
-            Ok(r)
-        })
-        .collect()
+) -> anyhow::Result<MissionResult> {
+    let sub = dir.join(format!("{}_seed{seed}", sc.name));
+    let mut rec = AlogRecorder::create(&sub, &sc.vehicle_names())
+        .with_context(|| format!("creating the alogs in {}", sub.display()))?;
+    let r = run_mission_recorded(sc, policy, seed, full, &mut rec)?;
+    rec.finish().with_context(|| format!("writing the alogs in {}", sub.display()))?;
+    Ok(r)
 }
 
 fn plot_mission(sc: &Scenario, r: &MissionResult, dir: &Path) -> anyhow::Result<()> {
