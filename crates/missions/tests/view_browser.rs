@@ -302,7 +302,7 @@ fn issue_16_view_live_and_replay_in_headless_chromium() {
     let mut rec = AlogRecorder::create(&dir, &sc.vehicle_names()).unwrap();
     run_mission_recorded(&sc, &policy, 1, true, &mut rec).unwrap();
     rec.finish().unwrap();
-    let replay = Replay::load(&[dir.clone()]).unwrap();
+    let replay = Replay::load(std::slice::from_ref(&dir)).unwrap();
     let want = replay.state_at(30.0);
     let rp = rt.block_on(async {
         let l = TcpListener::bind(("127.0.0.1", 0)).await.unwrap();
