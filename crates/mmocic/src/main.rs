@@ -116,6 +116,7 @@ fn main() -> ExitCode {
         // The apps answer it themselves (with their MOOS name, as MOOS apps do).
         const OWN_VERSION: &[&str] = &[
             "sim",
+            "log",
             "pid",
             "report",
             "contacts",
@@ -128,6 +129,7 @@ fn main() -> ExitCode {
             "helm",
             "sense",
             "nsplug",
+            "log",
         ];
         if args.len() == 3 && is_version(&args[2]) && !OWN_VERSION.contains(&name.as_str()) {
             println!("mmocic {name} {}", env!("CARGO_PKG_VERSION"));
