@@ -125,6 +125,7 @@ fn main() -> ExitCode {
             "collisions",
             "cbf",
             "bridge",
+            "log",
             "helm",
             "sense",
             "nsplug",
