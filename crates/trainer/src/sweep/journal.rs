@@ -49,6 +49,11 @@ impl SweepJournal {
     pub fn create(path: &Path, identity: &str, times: &[f64]) -> Result<Self, SweepError> {
         let mut file = File::create(path).map_err(|e| journal_err(path, e))?;
         file.write_all(header(identity, times).as_bytes()).map_err(|e| journal_err(path, e))?;
+        // Rows are appended (O_APPEND), as after a resume: a second sweep writing the same
+        // journal by mistake then adds whole rows instead of overwriting the first one's
+        // (a non-append handle wrote at its own offset, over the other's rows).
+        drop(file);
+        let file = OpenOptions::new().append(true).open(path).map_err(|e| journal_err(path, e))?;
         Ok(Self {
             path: path.to_path_buf(),
             times: times.len(),
@@ -148,4 +153,32 @@ fn parse_row(row: &str, times: usize) -> Result<(Key, Vec<SweepOutcome>), String
         .map(|t| Ok(SweepOutcome { rescued: num(4 + 2 * t)?, near_misses: num(5 + 2 * t)? }))
         .collect::<Result<_, String>>()?;
     Ok(((f[0].to_string(), num(1)?.to_bits(), num(2)?.to_bits(), seed), out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two sweeps writing one journal by mistake (found running the ablation sweep's two
+    /// policies as two processes into one --out): the first sweep's handle was not in append
+    /// mode and wrote its rows over the second's, losing some and leaving torn ones.
+    #[test]
+    fn two_writers_of_one_journal_keep_every_row_whole() {
+        let dir = std::env::temp_dir().join(format!("mmocic-journal-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+        let path = dir.join("missions.csv");
+        let times = [100.0];
+        let first = SweepJournal::create(&path, "x", &times).unwrap_or_else(|e| panic!("{e}"));
+        let second = SweepJournal::resume(&path, "x", &times).unwrap_or_else(|e| panic!("{e}"));
+        let out = [SweepOutcome { rescued: 3.0, near_misses: 1.0 }];
+        first.record("baseline", 450.0, 0.0, 1, &out).unwrap_or_else(|e| panic!("{e}"));
+        second.record("coevolved", 450.0, 0.0, 1, &out).unwrap_or_else(|e| panic!("{e}"));
+        first.record("baseline", 450.0, 0.0, 2, &out).unwrap_or_else(|e| panic!("{e}"));
+        let back = SweepJournal::resume(&path, "x", &times).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.resumed(), 3);
+        for (policy, seed) in [("baseline", 1), ("coevolved", 1), ("baseline", 2)] {
+            assert_eq!(back.get(policy, 450.0, 0.0, seed), Some(&out[..]), "{policy} {seed}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
