@@ -84,7 +84,7 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
             return Ok(if code == 0 { ExitCode::SUCCESS } else { ExitCode::from(2) });
         }
     };
-    crate::logging::init("warn");
+    crate::logging::init(crate::logging::IN_PROCESS);
     let mut sc = Scenario::load(&cli.scenario)?;
     if let Some(t) = cli.time_limit {
         if !(t.is_finite() && t > 0.0) {

@@ -180,7 +180,7 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
         Ok(a) => a,
         Err(code) => return Ok(code),
     };
-    crate::logging::init("warn");
+    crate::logging::init(crate::logging::IN_PROCESS);
     let mut cfg = TrainConfig::load(&a.config)?;
     let rollouts = rollouts_for(&cfg, &a.config)?;
     let stem = a.config.file_stem().map_or("train".into(), |s| s.to_string_lossy().to_string());
@@ -429,7 +429,7 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
         Ok(a) => a,
         Err(code) => return Ok(code),
     };
-    crate::logging::init("warn");
+    crate::logging::init(crate::logging::IN_PROCESS);
     let scenario = Scenario::load(&a.scenario)?;
     let times: Vec<f64> = a
         .times

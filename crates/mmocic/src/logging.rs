@@ -4,6 +4,12 @@
 
 use std::io::IsTerminal;
 
+/// The default filter of the in-process commands (`run`, `train`, `sweep`): warnings, but not
+/// the helm's echo of every BHV_WARNING/BHV_ERROR posting of every simulated vehicle (a sweep
+/// printed thousands of `OpRegion HaltPoly Failure` lines). pHelmIvP posts these as MOOS
+/// variables and does not print them; `RUST_LOG=warn` shows them.
+pub const IN_PROCESS: &str = "warn,behaviors::helm=error";
+
 /// Installs the subscriber (once; later calls do nothing).
 pub fn init(default_level: &str) {
     let _ = tracing_subscriber::fmt()
