@@ -87,7 +87,6 @@ impl Rollouts for DynamicRollouts {
         let mut open: Vec<(f64, f64)> = Vec::with_capacity(spec.swimmers.len());
         let mut positions: Vec<(f64, f64)> = Vec::with_capacity(n);
         let mut others: Vec<(f64, f64)> = Vec::with_capacity(n);
-        let mut rescued_all = false;
         for k in 0..=last {
             let t = k as f64 * STEP;
             if k % 2 == 0 && k > 0 {
@@ -104,13 +103,9 @@ impl Rollouts for DynamicRollouts {
                 traj.vehicles[v].push(Sample { t, x, y });
                 captures.visit(spec.swimmers, x, y);
             }
-            // One sample past the last capture: the fitness drops each vehicle's last sample
-            // (mmocic.md §9 step 2), so ending on the capturing sample would never count the
-            // last swimmer (a team that rescued everyone scored (N-1)/N and no time bonus).
-            if rescued_all {
+            if captures.past_last_capture() {
                 break;
             }
-            rescued_all = captures.all();
             captures.open_into(spec.swimmers, &mut open);
             for v in 0..n {
                 let st = *sims[v].vehicle().state();

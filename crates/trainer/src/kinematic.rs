@@ -45,19 +45,15 @@ impl Rollouts for KinematicRollouts {
         let mut traj = Trajectories { vehicles: vec![Vec::new(); n] };
         let steps = (spec.max_time / self.dt).floor() as usize;
         let mut input = Vec::with_capacity(2 * sectors);
-        let mut rescued_all = false;
         for step in 0..=steps {
             let t = step as f64 * self.dt;
             for (k, &(x, y, _)) in state.iter().enumerate() {
                 traj.vehicles[k].push(Sample { t, x, y });
                 captures.visit(spec.swimmers, x, y);
             }
-            // One sample past the last capture, as in the dynamic model: the fitness drops
-            // each vehicle's last sample (mmocic.md §9 step 2).
-            if rescued_all || step == steps {
+            if captures.past_last_capture() || step == steps {
                 break;
             }
-            rescued_all = captures.all();
             captures.open_into(spec.swimmers, &mut open);
             let positions: Vec<(f64, f64)> = state.iter().map(|s| (s.0, s.1)).collect();
             for (k, s) in state.iter_mut().enumerate() {

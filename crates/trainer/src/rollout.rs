@@ -64,15 +64,29 @@ impl<'a> RolloutSpec<'a> {
 }
 
 /// The swimmers a simplified rollout's vehicles have come strictly within
-/// [`crate::fitness::CAPTURE_RADIUS`] of (such a rollout ends once all are).
+/// [`crate::fitness::CAPTURE_RADIUS`] of (such a rollout ends one sample after all are).
 #[derive(Debug, Clone)]
 pub(crate) struct Captures {
     rescued: Vec<bool>,
+    /// Every swimmer was captured at an earlier sample.
+    all_before: bool,
 }
 
 impl Captures {
     pub(crate) fn new(swimmers: usize) -> Self {
-        Captures { rescued: vec![false; swimmers] }
+        Captures { rescued: vec![false; swimmers], all_before: false }
+    }
+
+    /// Called once per sample, after its visits: whether the rollout ends here, i.e. every
+    /// swimmer was captured at an earlier sample. The rollout takes one sample past the last
+    /// capture because the fitness drops each vehicle's last sample (mmocic.md §9 step 2):
+    /// ending on the capturing sample would never count the last swimmer.
+    pub(crate) fn past_last_capture(&mut self) -> bool {
+        if self.all_before {
+            return true;
+        }
+        self.all_before = self.all();
+        false
     }
 
     /// Marks the swimmers within the capture radius of a vehicle at (x, y).
@@ -92,7 +106,7 @@ impl Captures {
     }
 
     /// Every swimmer captured (true when there are none).
-    pub(crate) fn all(&self) -> bool {
+    fn all(&self) -> bool {
         self.rescued.iter().all(|&r| r)
     }
 
