@@ -10,15 +10,18 @@ use std::io::IsTerminal;
 /// variables and does not print them; `RUST_LOG=warn` shows them.
 pub const IN_PROCESS: &str = "warn,behaviors::helm=error";
 
+/// `RUST_LOG`, else the command's default.
+fn filter(default_level: &str) -> tracing_subscriber::EnvFilter {
+    tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default_level))
+}
+
 /// Installs the subscriber (once; later calls do nothing).
 pub fn init(default_level: &str) {
     let _ = tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_ansi(std::io::stderr().is_terminal())
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default_level)),
-        )
+        .with_env_filter(filter(default_level))
         .try_init();
 }
 
@@ -32,9 +35,6 @@ pub fn init_non_blocking(default_level: &str) {
     let _ = tracing_subscriber::fmt()
         .with_writer(move || sink.clone())
         .with_ansi(std::io::stderr().is_terminal())
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default_level)),
-        )
+        .with_env_filter(filter(default_level))
         .try_init();
 }
