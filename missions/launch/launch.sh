@@ -82,6 +82,7 @@ summary() { # from the shoreside scope's log: rescues, MOOS time, encounter tota
   if [ -z "$watch_log" ] || [ ! -f "$watch_log" ]; then return 0; fi
   awk '
     $1 == "-" { next }
+    { gsub(/"/, "", $4) }   # scope quotes string values
     $2 == "RESCUED_SWIMMER" { rescued++ }
     $2 == "NEAR_MISS_TOTAL" { close_enc = $4 }
     $2 == "COLLISION_TOTAL" { near = $4 }
@@ -149,7 +150,7 @@ watch_log="$(mktemp "${TMPDIR:-/tmp}/launch_sh_watch.XXXXXX")"
   RESCUED_SWIMMER UFRM_FINISHED NEAR_MISS_TOTAL COLLISION_TOTAL > "$watch_log" 2>/dev/null &
 pids+=($!)
 if [ "$until" = yes ]; then
-  until grep -q "UFRM_FINISHED .* true" "$watch_log" 2>/dev/null; do sleep 1; done
+  until grep -Eq 'UFRM_FINISHED .* "?true"?$' "$watch_log" 2>/dev/null; do sleep 1; done
   exit 0
 fi
 wait
