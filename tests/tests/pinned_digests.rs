@@ -144,6 +144,35 @@ fn pinned_digest_train_pav90() {
     );
 }
 
+/// COLREGs off as the trainer's `colregs: false` sets it (the scenario's COLREGs weight 0, so
+/// every AvdColregsV22 of every vehicle runs at priority weight 0), in a mission whose vehicles
+/// meet: the ablation training's full missions.
+fn colregs_off(name: &str, time_limit: f64) -> (Scenario, Policy) {
+    let (mut sc, policy) = short(name, time_limit, false);
+    sc.colregs_weight = 0.0;
+    (sc, policy)
+}
+
+#[test]
+fn pinned_digest_paper_4v_adv1_colregs_off() {
+    let (sc, policy) = colregs_off("paper-4v-adv1", 20.0);
+    check_mission(
+        "paper-4v-adv1 20 s colregs off",
+        &observed(&sc, &policy, 1, false),
+        (209702, 3416608403954431246),
+    );
+}
+
+#[test]
+fn pinned_digest_train_pav90_colregs_off() {
+    let (sc, policy) = colregs_off("train-pav90", 20.0);
+    check_mission(
+        "train-pav90 20 s colregs off",
+        &observed(&sc, &policy, 3, false),
+        (152699, 16282428773995463997),
+    );
+}
+
 /// BHV_IPF on: the encoder's output over a mission is pinned too, and turning it on changes
 /// nothing else (the same result, the same postings once the BHV_IPF lines are left out).
 #[test]
@@ -244,11 +273,11 @@ fn tree_text(dir: &Path) -> String {
     s
 }
 
-#[test]
-fn pinned_digest_train_bench_mission_model() {
-    let cfg = TrainConfig::parse(TRAIN, "train.yaml").expect("config parses");
+/// The digest of a short training run of `yaml` in the `mission` model, in `dir`.
+fn train_digest(yaml: &str, dir: &str) -> (usize, u64) {
+    let cfg = TrainConfig::parse(yaml, "train.yaml").expect("config parses");
     let r = MissionRollouts::new(Scenario::builtin(&cfg.scenario).expect("built-in"));
-    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pinned_digest_train");
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(dir);
     let _ = std::fs::remove_dir_all(&out);
     let opts = RunOptions { out: out.clone(), resume: false, stop_after: None, threads: Some(2) };
     train(&cfg, &r, &opts, &mut |_| {}).expect("trains");
@@ -259,9 +288,25 @@ fn pinned_digest_train_bench_mission_model() {
     let fitness = std::fs::read_to_string(out.join("trial_0/fitness.csv")).expect("fitness.csv");
     let nonzero = fitness.lines().skip(1).flat_map(|l| l.split(',').skip(1)).any(|v| v != "0.0");
     assert!(nonzero, "some team found a swimmer, so selection depends on the missions");
+    got
+}
+
+#[test]
+fn pinned_digest_train_bench_mission_model() {
     assert_eq!(
-        got,
+        train_digest(TRAIN, "pinned_digest_train"),
         (143932, 10123916423615918888),
+        "pinned training digest changed (see the module docs)"
+    );
+}
+
+/// The same run with `colregs: false` (the ablation team's training: COLREGs at weight 0).
+#[test]
+fn pinned_digest_train_bench_mission_model_colregs_off() {
+    let yaml = format!("{TRAIN}colregs: false\n");
+    assert_eq!(
+        train_digest(&yaml, "pinned_digest_train_colregs_off"),
+        (143739, 12697340214848193638),
         "pinned training digest changed (see the module docs)"
     );
 }
