@@ -173,6 +173,28 @@ fn pinned_digest_train_pav90_colregs_off() {
     );
 }
 
+/// At priority weight 0 the COLREGs behaviors skip building functions the helm would drop
+/// (behaviors' `colregs/zero_weight.rs`): the same COLREGs-off missions with the skip off (every
+/// function built, as MOOS-IvP does) and on give the same postings and result, bit for bit,
+/// and the skip is taken.
+#[test]
+fn issue_12_zero_weight_skip_is_unobservable() {
+    use behaviors::bhv::colregs::{set_zero_weight_skip, zero_weight_skips};
+    for (name, seed) in [("paper-4v-adv1", 1), ("train-pav90", 3)] {
+        let (sc, policy) = colregs_off(name, 20.0);
+        set_zero_weight_skip(false);
+        let before = zero_weight_skips();
+        let built = mission_text(&observed(&sc, &policy, seed, false));
+        assert_eq!(zero_weight_skips(), before, "{name}: the skip was off");
+        set_zero_weight_skip(true);
+        let skipped = mission_text(&observed(&sc, &policy, seed, false));
+        let n = zero_weight_skips() - before;
+        eprintln!("{name}: {n} builds skipped at weight 0");
+        assert!(n > 0, "{name}: COLREGs behaviors were relevant at weight 0");
+        assert!(built == skipped, "{name}: the weight-0 skip changed the mission");
+    }
+}
+
 /// BHV_IPF on: the encoder's output over a mission is pinned too, and turning it on changes
 /// nothing else (the same result, the same postings once the BHV_IPF lines are left out).
 #[test]

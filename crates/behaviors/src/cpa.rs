@@ -481,6 +481,35 @@ impl CpaEngine {
         e
     }
 
+    /// True if every CPA distance, bearing rate and pass distance the engine gives for an
+    /// ownship speed and a time on leg of magnitude at most `bound` is finite, and so is
+    /// every derived engine with the same positions and speed (AOF_R14's reference engine):
+    /// the positions and speeds are finite and at most `bound` in magnitude, ownship is not
+    /// on the contact, and the range (computed from the expanded squares, which can cancel)
+    /// is finite and at least `1 / bound`, so the tangent constant is finite too. With
+    /// `bound <= 1e12` no intermediate of the CPA formula can overflow: the squared distance
+    /// is below about 1e50.
+    pub fn well_conditioned(&self, bound: f64) -> bool {
+        let inputs = [self.cnx, self.cny, self.cnh, self.cnv, self.osx, self.osy];
+        let derived = [
+            self.stat_k0,
+            self.stat_k1,
+            self.stat_k2,
+            self.stat_range,
+            self.tn_constant,
+            self.spd_cn_at_tangent,
+            self.cos_cnh_x_cnv,
+            self.sin_cnh_x_cnv,
+            self.cn_to_os_spd,
+            self.vthresh_rel,
+        ];
+        bound <= 1e12
+            && inputs.iter().all(|v| v.is_finite() && v.abs() <= bound)
+            && derived.iter().all(|v| v.is_finite())
+            && !self.os_on_contact
+            && self.stat_range >= 1.0 / bound
+    }
+
     /// From now on each per-heading table is built on its first use, so that
     /// the queries that follow are table look-ups (call before evaluating
     /// many headings; a few queries are cheaper without). Results are the

@@ -30,6 +30,9 @@ use ivp_functions::builders::{couple, Aof, BuildError, Reflector, ZaicHdg, ZaicS
 use ivp_functions::{IvPDomain, IvPFunction};
 
 pub mod refinery;
+mod zero_weight;
+
+pub use self::zero_weight::{set_zero_weight_skip, zero_weight_skips};
 
 use self::refinery::{RefineryCpa, RefineryInput};
 use super::contact::{ContactBase, UpdateOutcome};
@@ -1688,7 +1691,13 @@ impl Behavior for AvdColregsV22 {
         }
         let mut ipf = None;
         if relevance > 0.0 {
-            ipf = self.build_mode_function();
+            if self.skip_zero_weight_build() {
+                // The helm would drop the function (pwt <= 0); its build cannot fail or
+                // produce a NaN (zero_weight.rs), so only the weight it would carry remains.
+                self.actual_pwt = relevance * self.core.pwt();
+            } else {
+                ipf = self.build_mode_function();
+            }
         }
         if self.per_contact() {
             let m = self.avoid_mode;

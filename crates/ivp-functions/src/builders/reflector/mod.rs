@@ -355,6 +355,21 @@ impl Reflector {
         p.smart_amount > 0 || p.smart_percent > 0 || p.auto_peak
     }
 
+    /// True if [`build`](Self::build) with these parameters can fail only through the AOF's
+    /// values (a non-finite sample): the parameters take the uniform or the plateau path
+    /// ([`uniform_only`](Self::uniform_only), [`plateaus_only`](Self::plateaus_only)) and pass
+    /// every structural check that path makes, without sampling. False for the general path
+    /// (refine pairs, smart refinement, auto peak), whose checks depend on the pieces built.
+    pub fn fails_only_on_values(&self) -> bool {
+        if self.uniform_only() {
+            return self.uniform_layout().is_ok();
+        }
+        if self.plateaus_only() {
+            return self.uniform_layout().is_ok() && self.disjoint_regions().is_ok();
+        }
+        false
+    }
+
     /// Build the function: MOOS-IvP `create()` followed by `extractIvPFunction(normalize)`
     /// (normalization to `[0, 100]`). The result has pwt 10 and the gel box of the uniform
     /// grid (or the default one after directed refinement).
