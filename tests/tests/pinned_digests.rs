@@ -250,7 +250,13 @@ fn pinned_digest_train_bench_mission_model() {
     let r = MissionRollouts::new(Scenario::builtin(&cfg.scenario).expect("built-in"));
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pinned_digest_train");
     let _ = std::fs::remove_dir_all(&out);
-    let opts = RunOptions { out: out.clone(), resume: false, stop_after: None, threads: Some(2) };
+    let opts = RunOptions {
+        out: out.clone(),
+        resume: false,
+        stop_after: None,
+        threads: Some(2),
+        stop_after_missions: None,
+    };
     train(&cfg, &r, &opts, &mut |_| {}).expect("trains");
     let text = tree_text(&out);
     let got = digest(&text);

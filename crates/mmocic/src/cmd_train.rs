@@ -172,6 +172,11 @@ struct TrainArgs {
     /// Stop after this generation (its checkpoint written), as if interrupted.
     #[arg(long, value_name = "GEN")]
     stop_after: Option<usize>,
+    /// Stop once this many missions run by this invocation are in the generation's journal
+    /// (trial_<t>/journal.csv), as if killed in the middle of the generation; `--resume`
+    /// reuses them.
+    #[arg(long, value_name = "N")]
+    stop_after_missions: Option<usize>,
 }
 
 /// `mmocic train CONFIG [--out DIR] [--resume] [--bench]`.
@@ -221,6 +226,7 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
         out: out.clone(),
         resume: a.resume,
         stop_after: a.stop_after,
+        stop_after_missions: a.stop_after_missions,
         threads: a.threads,
     };
     eprintln!(
@@ -244,8 +250,21 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
     );
     let on_mission = || progress.mission_done(false);
     let exec = ranks.executor().with_progress(&on_mission);
-    let summary = trainer::train_with(&exec, &cfg, rollouts.as_ref(), &opts, &mut |r| {
-        eprintln!("{}", r.line())
+    let summary = trainer::train_with(&exec, &cfg, rollouts.as_ref(), &opts, &mut |e| match e {
+        trainer::TrainEvent::Started { trial, generation, missions, reused, journal, notes } => {
+            for n in *notes {
+                eprintln!("mmocic train: {n}");
+            }
+            if *reused > 0 {
+                eprintln!(
+                    "mmocic train: trial {trial} gen {generation}: {reused} of {missions} missions reused from {}, {} to run",
+                    journal.display(),
+                    missions - reused
+                );
+            }
+            progress.begin(*missions, *reused);
+        }
+        trainer::TrainEvent::Finished(r) => eprintln!("{}", r.line()),
     })?;
     ranks.report("mmocic train");
     let wall = start.elapsed().as_secs_f64();
@@ -255,7 +274,15 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
     println!("generations: {}", summary.generations);
     println!("missions: {}", summary.missions);
     println!("seconds: {wall:.3}");
-    if summary.stopped {
+    if summary.reused > 0 {
+        println!("reused_missions: {}", summary.reused);
+    }
+    if let Some(g) = summary.stopped_in_generation {
+        println!(
+            "stopped: after {} missions, in generation {g} (its journal is kept for --resume)",
+            a.stop_after_missions.unwrap_or(0)
+        );
+    } else if summary.stopped {
         println!("stopped: after generation {}", a.stop_after.unwrap_or(0));
     } else if !a.bench {
         println!("run_dir: {}", out.display());
@@ -379,13 +406,23 @@ struct ProgressState {
     last: Instant,
     done: usize,
     reused: usize,
+    /// Missions in the current batch.
+    total: usize,
 }
 
 impl MissionProgress {
     fn new(label: String, total: usize, sweep: bool) -> Self {
         let now = Instant::now();
-        let state = ProgressState { start: now, last: now, done: 0, reused: 0 };
+        let state = ProgressState { start: now, last: now, done: 0, reused: 0, total };
         MissionProgress { label, total, sweep, state: std::sync::Mutex::new(state) }
+    }
+
+    /// A batch (a training generation) of `total` missions starts, `reused` of them taken
+    /// from a journal (they are counted done and not run).
+    fn begin(&self, total: usize, reused: usize) {
+        let Ok(mut st) = self.state.lock() else { return };
+        let now = Instant::now();
+        *st = ProgressState { start: now, last: now, done: reused, reused, total };
     }
 
     /// Counts one mission (`reused`: taken from the journal, not run).
@@ -393,13 +430,14 @@ impl MissionProgress {
         let Ok(mut st) = self.state.lock() else { return };
         st.done += 1;
         st.reused += usize::from(reused);
-        let last_of_batch = st.done >= self.total;
+        let total = st.total;
+        let last_of_batch = st.done >= total;
         if (last_of_batch && self.sweep) || (!last_of_batch && st.last.elapsed().as_secs() >= 10) {
             st.last = Instant::now();
             let secs = st.start.elapsed().as_secs_f64();
             let ran = st.done - st.reused;
             let rate = if secs > 0.0 { ran as f64 / secs } else { 0.0 };
-            let left = self.total.saturating_sub(st.done);
+            let left = total.saturating_sub(st.done);
             let secs_left = if rate > 0.0 { left as f64 / rate } else { 0.0 };
             let eta = if secs_left < 120.0 {
                 format!("{secs_left:.0} s")
@@ -408,17 +446,19 @@ impl MissionProgress {
             };
             let reused = if self.sweep {
                 format!(" ({} from missions.csv)", st.reused)
+            } else if st.reused > 0 {
+                format!(" ({} reused from the journal)", st.reused)
             } else {
                 String::new()
             };
             eprintln!(
-                "{}: {}/{} missions{reused}, {rate:.2} missions/s, about {eta} left",
-                self.label, st.done, self.total
+                "{}: {}/{total} missions{reused}, {rate:.2} missions/s, about {eta} left",
+                self.label, st.done
             );
         }
         if last_of_batch {
             let now = Instant::now();
-            *st = ProgressState { start: now, last: now, done: 0, reused: 0 };
+            *st = ProgressState { start: now, last: now, done: 0, reused: 0, total: self.total };
         }
     }
 }

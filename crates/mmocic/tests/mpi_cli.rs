@@ -288,3 +288,29 @@ fn issue_13_a_dead_rank_stops_the_run_naming_it_and_another_rank_count_resumes_i
     assert!(err.contains("2 MPI ranks"), "{err}");
     assert_same_tree(&whole, &killed, false);
 }
+
+/// Stopped in the middle of generation 1 on 3 ranks (rank 0 journals every mission as it
+/// arrives), resumed on 2: the journal's missions are reused and the run directory is the
+/// single-process one byte for byte (issue 14).
+#[test]
+fn issue_14_a_run_stopped_mid_generation_on_3_ranks_resumes_on_2_to_the_same_bytes() {
+    let dir = scratch("journal");
+    let cfg = dir.join("config.yaml");
+    std::fs::write(&cfg, DYNAMIC.replace("GENS", "3").replace("UPTIME", "40")).expect("config");
+    let cfg = cfg.to_str().expect("utf-8 path");
+    let (single, stopped) = (dir.join("single"), dir.join("stopped"));
+    let (single_s, stopped_s) = (single.display().to_string(), stopped.display().to_string());
+    run_ok(plain(&["train", cfg, "--out", &single_s, "--threads", "2"]), "single process");
+    let mut c = mpirun(3, &["train", cfg, "--out", &stopped_s, "--stop-after-missions", "25"]);
+    let o = finish(c.spawn().expect("mpirun"), 300);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && out.contains("stopped: after 25 missions, in generation 1"),
+        "{out}"
+    );
+    let journal = std::fs::read_to_string(stopped.join("trial_0/journal.csv")).expect("journal");
+    assert_eq!(journal.lines().count(), 2 + 7, "{journal}");
+    let err = run_ok(mpirun(2, &["train", cfg, "--out", &stopped_s, "--resume"]), "resume");
+    assert!(err.contains("gen 1: 7 of 18 missions reused from "), "{err}");
+    assert_same_tree(&single, &stopped, false);
+}

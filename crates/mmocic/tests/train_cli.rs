@@ -91,3 +91,120 @@ fn issue_15_sweep_and_plot_refuse_clearly() {
     let table = String::from_utf8_lossy(&o.stdout);
     assert!(table.lines().nth(1).is_some_and(|l| l.matches("(  n/a)").count() == 2), "{table}");
 }
+
+/// Every file of a run directory but the trial log, as (relative path, bytes).
+fn run_tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    fn walk(base: &Path, d: &Path, out: &mut Vec<(String, Vec<u8>)>) {
+        let mut entries: Vec<PathBuf> =
+            std::fs::read_dir(d).unwrap().map(|e| e.unwrap().path()).collect();
+        entries.sort();
+        for p in entries {
+            let rel = p.strip_prefix(base).unwrap().display().to_string();
+            if p.is_dir() {
+                walk(base, &p, out);
+            } else if !rel.ends_with("trial.log") && !rel.ends_with(".tmp") {
+                out.push((rel, std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+const DYNAMIC: &str = r#"
+population_size: 10
+num_rollouts_per_team: 4
+num_generations: 6
+n_team_elites: 1
+n_individual_elites: 1
+n_tourn_teams: 0
+config_seed: 4
+neural_network_structure: [8, 6, 2]
+max_db_uptime: 300
+rewards.same: difference
+rollout_model: dynamic
+swimmer_spawner: random
+swimmer_spawner.random.num: 4
+swimmer_spawner.random.distribution: circle
+swimmer_spawner.random.circle.radius: 25
+swimmer_spawner.random.circle.center:
+  x: 13
+  y: -40
+vehicle_spawner.fixed.vehicle_poses:
+  - {x: 13.0, y: -20.0, heading: 181.0}
+  - {x: 15.0, y: -22.0, heading: 181.0}
+"#;
+
+/// A real SIGKILL of `mmocic train` in the middle of a generation: `--resume` reuses every
+/// mission in the journal (and says so) and the run directory ends byte for byte as an
+/// uninterrupted run's, on another thread count.
+#[test]
+fn issue_14_train_killed_mid_generation_resumes_from_its_journal() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("issue14-kill");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("dynamic.yaml");
+    std::fs::write(&cfg, DYNAMIC).unwrap();
+    let (whole, killed) = (dir.join("whole"), dir.join("killed"));
+    let (ok, t) = train(&cfg, &whole, &["--threads", "2"]);
+    assert!(ok, "{t}");
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mmocic"))
+        .arg("train")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&killed)
+        .args(["--threads", "2"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Killed once generation 1 or later has journaled a mission.
+    let journal = killed.join("trial_0/journal.csv");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    loop {
+        let text = std::fs::read_to_string(&journal).unwrap_or_default();
+        if text.lines().count() > 2 && !text.contains("generation 0,") {
+            break;
+        }
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before it was killed");
+        assert!(std::time::Instant::now() < deadline, "no journal within 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    // What the kill left: whole lines are reused, a torn one is not.
+    let text = std::fs::read_to_string(&journal).unwrap();
+    let rows = text.split_inclusive('\n').skip(2).filter(|l| l.ends_with('\n')).count();
+    assert!(rows > 0, "{text}");
+    let (ok, t) = train(&cfg, &killed, &["--resume", "--threads", "1"]);
+    assert!(ok, "{t}");
+    assert!(t.contains(&format!(": {rows} of 40 missions reused from ")), "{rows} rows: {t}");
+    assert!(t.contains(&format!("reused_missions: {rows}")), "{t}");
+    let (a, b) = (run_tree(&whole), run_tree(&killed));
+    let names = |t: &[(String, Vec<u8>)]| t.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&a), names(&b));
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{name} differs after the kill and resume");
+    }
+}
+
+/// `--stop-after-missions N` stops as a kill would; the resume reuses the N missions.
+#[test]
+fn issue_14_stop_after_missions_leaves_a_journal_to_resume() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("issue14-stop");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("dynamic.yaml");
+    std::fs::write(&cfg, DYNAMIC.replace("num_generations: 6", "num_generations: 2")).unwrap();
+    let (whole, stopped) = (dir.join("whole"), dir.join("stopped"));
+    let (ok, t) = train(&cfg, &whole, &[]);
+    assert!(ok, "{t}");
+    let (ok, t) = train(&cfg, &stopped, &["--stop-after-missions", "50"]);
+    assert!(ok && t.contains("stopped: after 50 missions, in generation 1"), "{t}");
+    let (ok, t) = train(&cfg, &stopped, &["--resume"]);
+    assert!(ok && t.contains("trial 0 gen 1: 10 of 40 missions reused from "), "{t}");
+    assert!(t.contains("(10 reused from the journal)"), "{t}");
+    assert!(run_tree(&whole) == run_tree(&stopped), "the run directories differ");
+}

@@ -10,6 +10,7 @@
 //!   swimmer placement;
 //! * [`exec`]: where missions run (a thread pool, or MPI ranks with feature `mpi`);
 //! * [`run`]: generations, run directory, checkpoints, resumption;
+//! * [`journal`]: the running generation's finished rollouts, for a resume mid-generation;
 //! * [`dynamic`]: the mission's vehicle dynamics driven by the networks, no helm.
 //! * [`kinematic`]: a simplified point-mass rollout model.
 
@@ -18,6 +19,7 @@ pub mod config;
 pub mod dynamic;
 pub mod exec;
 pub use missions::fitness;
+pub mod journal;
 pub mod kinematic;
 pub mod mission;
 pub mod report;
@@ -34,5 +36,5 @@ pub use mission::{MissionRollouts, MissionSweep};
 pub use rollout::{spawn_swimmers, RolloutError, RolloutSpec, Rollouts};
 pub use run::{
     train, train_with, worker_tasks, GenerationReport, GenerationTask, RunOptions, RunSummary,
-    TrainError,
+    TrainError, TrainEvent,
 };

@@ -15,13 +15,18 @@
 //! * `trial_<t>/gen_<g>/neural_network_abe<k>.csv` and `trial_<t>/best/…`:
 //!   the best team of generation g / of the newest generation, in the
 //!   authors' network format (3 decimals) with a `# Source:` line;
-//! * `trial_<t>/trial.log`: selection and rollout details.
+//! * `trial_<t>/trial.log`: selection and rollout details;
+//! * `trial_<t>/journal.csv`, while a generation runs: its finished rollouts, exact
+//!   ([`crate::journal`]); `--resume` takes them and runs only the others, and the file
+//!   is deleted once the generation's checkpoint is written.
 //!
 //! Determinism: every rollout's seed comes from its index (team t, rollout r
 //! uses the generation's r-th rollout seed); results are collected in index
 //! order, so the run is identical for any thread count (and, through
 //! [`crate::exec`], any number of MPI ranks), and a run resumed
-//! from a checkpoint continues bit-identically (every generation reseeds).
+//! from a checkpoint continues bit-identically (every generation reseeds), also when it
+//! was killed in the middle of a generation (the journal's results are bit-exact, and a
+//! rollout depends only on its index and the generation's context).
 
 use crate::ccea::{
     form_teams, generation_rng, generation_seed, random_populations, rank_teams, rollout_seeds,
@@ -30,6 +35,7 @@ use crate::ccea::{
 use crate::config::TrainConfig;
 use crate::exec::{from_bytes, to_bytes, ExecError, Executor, Job, RemoteTask, Task, Wire};
 use crate::fitness::{rollout_fitness, RolloutFitness, Scoring};
+use crate::journal::{context_digest, Journal, JournalError, JournalKey, Outcome, JOURNAL_FILE};
 use crate::rollout::{spawn_swimmers, RolloutSpec, Rollouts};
 use behaviors::{Network, WeightFormat};
 use serde::{Deserialize, Serialize};
@@ -70,6 +76,15 @@ pub enum TrainError {
         /// The trial directory.
         path: String,
     },
+    /// A generation's journal exists but resuming was not asked for.
+    #[error("{path} holds the journal of an interrupted generation; pass --resume (or load_checkpoint: true) to go on from it, or use another --out")]
+    NotResumingJournal {
+        /// The journal.
+        path: String,
+    },
+    /// The mid-generation journal cannot be used.
+    #[error("{0}")]
+    Journal(#[from] JournalError),
     /// A checkpoint that cannot be used.
     #[error("checkpoint {path}: {reason}")]
     BadCheckpoint {
@@ -81,6 +96,9 @@ pub enum TrainError {
     /// A genome that is not a valid network for the configuration.
     #[error("network: {0}")]
     Network(String),
+    /// A generation's results do not add up (a bug, not bad input).
+    #[error("generation: {0}")]
+    Generation(String),
     /// Swimmer placement failed.
     #[error("{0}")]
     Spawn(#[from] crate::rollout::SpawnError),
@@ -97,7 +115,7 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> TrainError {
 }
 
 /// How to run.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct RunOptions {
     /// Run directory.
     pub out: PathBuf,
@@ -105,6 +123,9 @@ pub struct RunOptions {
     pub resume: bool,
     /// Stop (as if killed) after this generation's checkpoint is written.
     pub stop_after: Option<usize>,
+    /// Stop (as if killed) once this many missions run by this invocation are in the
+    /// journal: the generation they belong to is left unfinished, its journal on disk.
+    pub stop_after_missions: Option<usize>,
     /// Worker threads (default: the config's).
     pub threads: Option<usize>,
 }
@@ -124,14 +145,16 @@ pub struct GenerationReport {
     pub mean_g: f64,
     /// Missions in this generation.
     pub missions: usize,
-    /// Missions per second of wall time in this generation.
+    /// Of them, taken from the journal of an interrupted run (not run again).
+    pub reused: usize,
+    /// Missions run per second of wall time in this generation.
     pub missions_per_second: f64,
 }
 
 impl GenerationReport {
     /// The progress line printed on stderr.
     pub fn line(&self) -> String {
-        format!(
+        let mut s = format!(
             "trial {} gen {}/{}: best_G {:.4} mean_G {:.4} missions {} missions/s {:.2}",
             self.trial,
             self.generation,
@@ -140,8 +163,35 @@ impl GenerationReport {
             self.mean_g,
             self.missions,
             self.missions_per_second
-        )
+        );
+        if self.reused > 0 {
+            let _ = write!(s, " ({} reused from the journal)", self.reused);
+        }
+        s
     }
+}
+
+/// What [`train`] reports as it goes.
+#[derive(Debug, Clone, Copy)]
+pub enum TrainEvent<'a> {
+    /// A generation starts.
+    Started {
+        /// Trial.
+        trial: usize,
+        /// Generation.
+        generation: usize,
+        /// Missions in the generation.
+        missions: usize,
+        /// Of them, taken from the journal (they are not run).
+        reused: usize,
+        /// The generation's journal.
+        journal: &'a Path,
+        /// What was done to an existing journal (a torn last line ignored, an old
+        /// journal discarded).
+        notes: &'a [String],
+    },
+    /// A generation is done: its checkpoint is written next.
+    Finished(&'a GenerationReport),
 }
 
 /// What a run did.
@@ -149,10 +199,14 @@ impl GenerationReport {
 pub struct RunSummary {
     /// Missions simulated by this invocation.
     pub missions: usize,
+    /// Missions taken from journals instead (not simulated again).
+    pub reused: usize,
     /// Wall time spent in rollouts (s).
     pub rollout_seconds: f64,
-    /// Whether `stop_after` ended the run early.
+    /// Whether `stop_after` or `stop_after_missions` ended the run early.
     pub stopped: bool,
+    /// The generation `stop_after_missions` left unfinished (its journal on disk).
+    pub stopped_in_generation: Option<usize>,
     /// Generations evaluated by this invocation.
     pub generations: usize,
 }
@@ -386,21 +440,41 @@ pub fn worker_tasks<'a>(
 }
 
 /// Evaluates every team on the generation's rollouts through `exec`; results in (team,
-/// rollout) order. Failed missions get [`FAILED_ROLLOUT_FITNESS`] and are returned as
-/// log lines.
+/// rollout) order. `done[j]` is rollout j's result when it is already known (from the
+/// journal): only the others run, and `record(j, result)` is called for each as soon as
+/// it reaches this process. Failed missions get [`FAILED_ROLLOUT_FITNESS`] and are
+/// returned as log lines.
 pub fn evaluate(
     exec: &Executor<'_>,
     label: String,
     task: &GenerationTask<'_>,
     pops: &[Vec<Genome>],
     teams: &[Team],
+    mut done: Vec<Option<Outcome>>,
+    record: &mut dyn FnMut(usize, &Outcome),
 ) -> Result<(Vec<TeamSummary>, Vec<String>), TrainError> {
     let r = task.seeds.len();
-    let mut results: Vec<(RolloutFitness, Option<String>)> = Vec::with_capacity(teams.len() * r);
+    let total = teams.len() * r;
+    if done.len() != total {
+        return Err(TrainError::Generation(format!(
+            "{} known results for a generation of {total} rollouts",
+            done.len()
+        )));
+    }
     let context = || generation_context(pops, teams, &task.seeds);
     let job = Job { kind: GENERATION_JOB, label, context: &context };
-    let todo: Vec<usize> = (0..teams.len() * r).collect();
-    exec.map(&job, &todo, task, &mut |_, out| results.push(out))?;
+    let todo: Vec<usize> = (0..total).filter(|&j| done[j].is_none()).collect();
+    exec.map_as_done(&job, &todo, task, &mut |j, out| {
+        record(j, &out);
+        if let Some(slot) = done.get_mut(j) {
+            *slot = Some(out);
+        }
+    })?;
+    let results: Vec<Outcome> = done
+        .into_iter()
+        .enumerate()
+        .map(|(j, d)| d.ok_or_else(|| TrainError::Generation(format!("rollout {j} has no result"))))
+        .collect::<Result<_, _>>()?;
     let mut failures = Vec::new();
     let mut iter = results.into_iter();
     let mut summaries = Vec::with_capacity(teams.len());
@@ -658,12 +732,12 @@ impl Trial<'_> {
 }
 
 /// Runs (or resumes) the configured trials with `rollouts` on a pool of the
-/// configured threads; `progress` is called after every generation.
+/// configured threads; `progress` is called when a generation starts and ends.
 pub fn train(
     cfg: &TrainConfig,
     rollouts: &dyn Rollouts,
     opts: &RunOptions,
-    progress: &mut dyn FnMut(&GenerationReport),
+    progress: &mut dyn FnMut(&TrainEvent<'_>),
 ) -> Result<RunSummary, TrainError> {
     let threads = opts.threads.unwrap_or(cfg.threads).max(1);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -680,7 +754,7 @@ pub fn train_with(
     cfg: &TrainConfig,
     rollouts: &dyn Rollouts,
     opts: &RunOptions,
-    progress: &mut dyn FnMut(&GenerationReport),
+    progress: &mut dyn FnMut(&TrainEvent<'_>),
 ) -> Result<RunSummary, TrainError> {
     if cfg.n_team_elites + cfg.n_individual_elites + cfg.n_tourn_teams > cfg.population_size {
         return Err(TrainError::Network(format!(
@@ -710,6 +784,7 @@ pub fn train_with(
     write_atomic(&cfg_path, &cfg.to_json())?;
 
     let mut summary = RunSummary::default();
+    let mut budget = opts.stop_after_missions;
     let (k, n, r) = (cfg.team_size(), cfg.population_size, cfg.rollouts_per_team);
     for trial in 0..cfg.num_trials {
         let dir = opts.out.join(format!("trial_{trial}"));
@@ -723,6 +798,7 @@ pub fn train_with(
         let mut tr = Trial { cfg, dir: dir.clone(), trial, log };
         let fitness_path = dir.join("fitness.csv");
         let seeds_path = dir.join("seeds.csv");
+        let journal_path = dir.join(JOURNAL_FILE);
 
         // The last finished generation: its number, populations and team summaries.
         let cks = tr.checkpoints()?;
@@ -735,6 +811,11 @@ pub fn train_with(
                 Some((g, pops, sums))
             }
             Some(_) => return Err(TrainError::NotResuming { path: dir.display().to_string() }),
+            None if !resume && journal_path.exists() => {
+                return Err(TrainError::NotResumingJournal {
+                    path: journal_path.display().to_string(),
+                })
+            }
             None => {
                 write_atomic(&fitness_path, &(fitness_header(n, k, r) + "\n"))?;
                 write_atomic(&seeds_path, "generation,generation_seed,rollout_seeds\n")?;
@@ -764,18 +845,55 @@ pub fn train_with(
                 }
             };
             let teams = form_teams(&mut rng, k, n);
-            let sums = run_generation(
+            let seeds = rollout_seeds(s, cfg.rollouts_per_team);
+            let key = JournalKey {
+                trial,
+                generation: g,
+                context: context_digest(trial, g, &pops, &teams, &seeds),
+                rollouts: teams.len() * seeds.len(),
+                vehicles: k,
+            };
+            let opened = Journal::open(&journal_path, key)?;
+            let mut journal = opened.journal;
+            let reused = opened.done.iter().filter(|d| d.is_some()).count();
+            for note in &opened.notes {
+                tracing::info!("{note}");
+                tr.log(note);
+            }
+            if reused > 0 {
+                tr.log(&format!(
+                    "gen {g}: {reused} of {} missions reused from {}",
+                    key.rollouts,
+                    journal_path.display()
+                ));
+            }
+            progress(&TrainEvent::Started {
+                trial,
+                generation: g,
+                missions: key.rollouts,
+                reused,
+                journal: &journal_path,
+                notes: &opened.notes,
+            });
+            let gen = Generation { g, seed: s, seeds: &seeds, pops: &pops, teams: &teams };
+            let Some(sums) = run_generation(
                 &mut tr,
                 rollouts,
                 exec,
-                g,
-                s,
-                &pops,
-                &teams,
+                &gen,
+                opened.done,
+                &mut journal,
+                &mut budget,
                 &mut summary,
                 progress,
-            )?;
+            )?
+            else {
+                summary.stopped = true;
+                summary.stopped_in_generation = Some(g);
+                return Ok(summary);
+            };
             tr.save_checkpoint(g, &pops, &sums)?;
+            journal.remove()?;
             if opts.stop_after == Some(g) {
                 summary.stopped = true;
                 return Ok(summary);
@@ -786,31 +904,65 @@ pub fn train_with(
     Ok(summary)
 }
 
+/// The generation being run: its number, seed, rollout seeds, populations and teams.
+struct Generation<'a> {
+    g: usize,
+    seed: u64,
+    seeds: &'a [u64],
+    pops: &'a [Vec<Genome>],
+    teams: &'a [Team],
+}
+
+/// Runs generation `gen`'s missing rollouts (`done` holds the journal's), journaling each,
+/// and writes its fitness row, seeds and best team. `None`: `budget` (missions this
+/// invocation may still journal) ran out, and the generation is left as a kill would.
 #[allow(clippy::too_many_arguments)]
 fn run_generation(
     tr: &mut Trial<'_>,
     rollouts: &dyn Rollouts,
     exec: &Executor<'_>,
-    g: usize,
-    seed: u64,
-    pops: &[Vec<Genome>],
-    teams: &[Team],
+    gen: &Generation<'_>,
+    done: Vec<Option<Outcome>>,
+    journal: &mut Journal,
+    budget: &mut Option<usize>,
     summary: &mut RunSummary,
-    progress: &mut dyn FnMut(&GenerationReport),
-) -> Result<Vec<TeamSummary>, TrainError> {
+    progress: &mut dyn FnMut(&TrainEvent<'_>),
+) -> Result<Option<Vec<TeamSummary>>, TrainError> {
     let cfg = tr.cfg;
-    let seeds = rollout_seeds(seed, cfg.rollouts_per_team);
-    let task = GenerationTask::new(cfg, rollouts, pops, teams, &seeds)?;
+    let Generation { g, seed, seeds, pops, teams } = *gen;
+    let task = GenerationTask::new(cfg, rollouts, pops, teams, seeds)?;
+    let reused = done.iter().filter(|d| d.is_some()).count();
     let start = Instant::now();
     let label = format!("generation {g} in {}", tr.dir.display());
-    let (sums, failures) = evaluate(exec, label, &task, pops, teams)?;
+    let mut journal_error = None;
+    let mut record = |j: usize, out: &Outcome| {
+        match budget {
+            Some(0) => return,
+            Some(b) => *b -= 1,
+            None => {}
+        }
+        if let Err(e) = journal.record(j, out) {
+            journal_error.get_or_insert(e);
+        }
+    };
+    let (sums, failures) = evaluate(exec, label, &task, pops, teams, done, &mut record)?;
+    if let Some(e) = journal_error {
+        // The generation's results are in memory: it goes on without a journal.
+        tracing::warn!("the journal stopped: {e}");
+        tr.log(&format!("gen {g}: the journal stopped: {e}"));
+    }
+    if *budget == Some(0) {
+        return Ok(None);
+    }
     let secs = start.elapsed().as_secs_f64();
     for f in &failures {
         tracing::warn!("{f}");
         tr.log(&format!("gen {g}: FAILED {f}"));
     }
     let missions = teams.len() * seeds.len();
-    summary.missions += missions;
+    let ran = missions - reused;
+    summary.missions += ran;
+    summary.reused += reused;
     summary.rollout_seconds += secs;
     summary.generations += 1;
     append_line(&tr.dir.join("fitness.csv"), &fitness_row(g, &sums))?;
@@ -831,11 +983,12 @@ fn run_generation(
         best_g,
         mean_g,
         missions,
-        missions_per_second: if secs > 0.0 { missions as f64 / secs } else { 0.0 },
+        reused,
+        missions_per_second: if secs > 0.0 { ran as f64 / secs } else { 0.0 },
     };
     tr.log(&report.line());
-    progress(&report);
-    Ok(sums)
+    progress(&TrainEvent::Finished(&report));
+    Ok(Some(sums))
 }
 
 #[cfg(test)]

@@ -58,6 +58,7 @@ fn mission_training_is_thread_independent() {
             resume: false,
             stop_after: None,
             threads: Some(threads),
+            stop_after_missions: None,
         };
         train(&cfg, &r, &opts, &mut |_| {}).expect("trains");
         let f = std::fs::read_to_string(out.join("trial_0/fitness.csv")).expect("fitness.csv");
@@ -67,6 +68,40 @@ fn mission_training_is_thread_independent() {
     }
     assert_eq!(csv[0], csv[1]);
     assert_eq!(csv[0].0.lines().count(), 3);
+}
+
+/// Full missions, stopped after 3 of generation 0's 4 and resumed on another thread count:
+/// the same outputs as an uninterrupted run (issue 14: a run of full missions survives the
+/// end of a session in the middle of a generation).
+#[test]
+fn issue_14_mission_training_stopped_mid_generation_resumes_to_the_same_bytes() {
+    let cfg = TrainConfig::parse(CONFIG, "mission.yaml").expect("parses");
+    let r = rollouts(&cfg);
+    let opts = |out: &Path, threads, stop, resume| RunOptions {
+        out: out.to_path_buf(),
+        resume,
+        stop_after: None,
+        stop_after_missions: stop,
+        threads: Some(threads),
+    };
+    let whole = scratch("mission_journal_whole");
+    train(&cfg, &r, &opts(&whole, 2, None, false), &mut |_| {}).expect("trains");
+    let out = scratch("mission_journal_stopped");
+    let s = train(&cfg, &r, &opts(&out, 1, Some(3), false), &mut |_| {}).expect("trains");
+    assert_eq!(s.stopped_in_generation, Some(0));
+    let s = train(&cfg, &r, &opts(&out, 2, None, true), &mut |_| {}).expect("resumes");
+    assert_eq!((s.reused, s.missions), (3, 5));
+    for f in [
+        "fitness.csv",
+        "seeds.csv",
+        "checkpoint_1.json",
+        "gen_0/neural_network_abe1.csv",
+        "best/neural_network_abe2.csv",
+    ] {
+        let read = |d: &Path| std::fs::read(d.join("trial_0").join(f)).expect(f);
+        assert!(read(&whole) == read(&out), "{f} differs after the resume");
+    }
+    assert!(!out.join("trial_0/journal.csv").exists());
 }
 
 #[test]

@@ -54,7 +54,13 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn run(cfg: &TrainConfig, out: &Path, threads: usize, stop_after: Option<usize>, resume: bool) {
-    let opts = RunOptions { out: out.to_path_buf(), resume, stop_after, threads: Some(threads) };
+    let opts = RunOptions {
+        out: out.to_path_buf(),
+        resume,
+        stop_after,
+        threads: Some(threads),
+        stop_after_missions: None,
+    };
     train(cfg, &KinematicRollouts::default(), &opts, &mut |_| {}).expect("training runs");
 }
 
@@ -122,7 +128,13 @@ fn refuses_to_overwrite_or_change_config() {
     let cfg = tiny_config("load_checkpoint: false\nnum_generations: 0\n");
     let out = scratch("refuse");
     run(&cfg, &out, 1, None, false);
-    let opts = RunOptions { out: out.clone(), resume: false, stop_after: None, threads: Some(1) };
+    let opts = RunOptions {
+        out: out.clone(),
+        resume: false,
+        stop_after: None,
+        threads: Some(1),
+        stop_after_missions: None,
+    };
     let err = train(&cfg, &KinematicRollouts::default(), &opts, &mut |_| {}).unwrap_err();
     assert!(err.to_string().contains("--resume"), "{err}");
     let other = tiny_config("load_checkpoint: false\nnum_generations: 0\nmut_std: 0.5\n");
@@ -199,9 +211,188 @@ fn warm_start_with_a_wrong_structure_names_the_file() {
         seed_dir.display()
     ));
     let out = scratch("warm_wrong_second");
-    let opts =
-        RunOptions { out: out.clone(), resume: false, stop_after: Some(0), threads: Some(1) };
+    let opts = RunOptions {
+        out: out.clone(),
+        resume: false,
+        stop_after: Some(0),
+        threads: Some(1),
+        stop_after_missions: None,
+    };
     let err = train(&cfg, &KinematicRollouts::default(), &opts, &mut |_| {}).unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("neural_network_abe1.csv") && msg.contains("structure"), "{msg}");
+}
+
+// ---- The mid-generation journal (issue 14 item 5: long runs survive a hard stop). ----
+
+fn run_with(
+    cfg: &TrainConfig,
+    model: &dyn trainer::Rollouts,
+    out: &Path,
+    threads: usize,
+    stop_after_missions: Option<usize>,
+    resume: bool,
+) -> trainer::RunSummary {
+    let opts = RunOptions {
+        out: out.to_path_buf(),
+        resume,
+        stop_after: None,
+        stop_after_missions,
+        threads: Some(threads),
+    };
+    train(cfg, model, &opts, &mut |_| {}).expect("training runs")
+}
+
+/// Every file of the run directory but the trial log (a resumed run logs its resumption),
+/// as (relative path, bytes).
+fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    fn walk(base: &Path, d: &Path, out: &mut Vec<(String, Vec<u8>)>) {
+        let mut entries: Vec<PathBuf> =
+            std::fs::read_dir(d).unwrap().map(|e| e.unwrap().path()).collect();
+        entries.sort();
+        for p in entries {
+            let rel = p.strip_prefix(base).unwrap().display().to_string();
+            if p.is_dir() {
+                walk(base, &p, out);
+            } else if !rel.ends_with("trial.log") {
+                out.push((rel, std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+fn assert_same_tree(a: &Path, b: &Path) {
+    let (ta, tb) = (tree(a), tree(b));
+    let names = |t: &[(String, Vec<u8>)]| t.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&ta), names(&tb), "{} vs {}", a.display(), b.display());
+    for ((name, x), (_, y)) in ta.iter().zip(&tb) {
+        assert!(x == y, "{name} differs between {} and {}", a.display(), b.display());
+    }
+}
+
+/// The journal's result lines.
+fn journal_rows(out: &Path) -> Vec<String> {
+    read(&out.join("trial_0/journal.csv")).lines().skip(2).map(String::from).collect()
+}
+
+/// Stopped after 7, then 25 more missions (in generations 0 and 1 of 18 missions each),
+/// resumed on another thread count each time: every output equals the uninterrupted run's,
+/// for the kinematic and the dynamic model.
+#[test]
+fn issue_14_a_run_stopped_mid_generation_resumes_to_the_same_bytes() {
+    for (model_name, model) in [
+        ("kinematic", &KinematicRollouts::default() as &dyn trainer::Rollouts),
+        ("dynamic", &trainer::DynamicRollouts::default()),
+    ] {
+        let cfg = tiny_config(&format!("rollout_model: {model_name}\n"));
+        let whole = scratch(&format!("journal_whole_{model_name}"));
+        run_with(&cfg, model, &whole, 2, None, false);
+        assert!(!whole.join("trial_0/journal.csv").exists(), "deleted after its checkpoint");
+        for (first, second) in [(1, 2), (2, 1)] {
+            let out = scratch(&format!("journal_stopped_{model_name}_{first}"));
+            let s = run_with(&cfg, model, &out, first, Some(7), false);
+            assert!(s.stopped && s.stopped_in_generation == Some(0), "{s:?}");
+            assert!(!out.join("trial_0/checkpoint_0.json").exists());
+            let rows = journal_rows(&out);
+            assert_eq!(rows.len(), 7, "{rows:?}");
+            // Generation 0 reuses the 7, runs 11; generation 1 is stopped after 14 of its 18.
+            let s = run_with(&cfg, model, &out, second, Some(25), true);
+            assert_eq!((s.reused, s.stopped_in_generation), (7, Some(1)), "{s:?}");
+            assert!(out.join("trial_0/checkpoint_0.json").exists());
+            assert_eq!(journal_rows(&out).len(), 14);
+            let s = run_with(&cfg, model, &out, first, None, true);
+            assert_eq!((s.reused, s.missions, s.stopped), (14, 4 + 2 * 18, false), "{s:?}");
+            assert!(read(&out.join("trial_0/trial.log")).contains("14 of 18 missions reused"));
+            assert_same_tree(&whole, &out);
+        }
+    }
+}
+
+#[test]
+fn issue_14_a_torn_last_journal_line_is_ignored() {
+    let cfg = tiny_config("");
+    let whole = scratch("journal_torn_whole");
+    run(&cfg, &whole, 2, None, false);
+    let out = scratch("journal_torn");
+    run_with(&cfg, &KinematicRollouts::default(), &out, 2, Some(23), false);
+    // Killed while writing the next line: half of it is on disk.
+    let path = out.join("trial_0/journal.csv");
+    let rows = journal_rows(&out);
+    assert_eq!(rows.len(), 5);
+    let mut text = read(&path);
+    let half = &rows[0][..rows[0].len() / 2];
+    text.push_str(&half.replacen(&format!("1,{}", &rows[0][2..3]), "1,17", 1));
+    std::fs::write(&path, text).unwrap();
+    let s = run_with(&cfg, &KinematicRollouts::default(), &out, 1, None, true);
+    assert_eq!(s.reused, 5);
+    let log = read(&out.join("trial_0/trial.log"));
+    assert!(log.contains("journal.csv:8: ignored a torn last line"), "{log}");
+    assert_same_tree(&whole, &out);
+}
+
+#[test]
+fn issue_14_a_stale_journal_is_refused_and_an_old_one_discarded() {
+    let cfg = tiny_config("");
+    let whole = scratch("journal_stale_whole");
+    run(&cfg, &whole, 2, None, false);
+    let out = scratch("journal_stale");
+    let model = KinematicRollouts::default();
+    run_with(&cfg, &model, &out, 2, Some(22), false);
+    let path = out.join("trial_0/journal.csv");
+    let journal_1 = read(&path);
+    assert!(journal_1.starts_with("# mmocic train journal: trial 0, generation 1, context "));
+
+    // Another generation's results under this generation's number: refused, nothing run.
+    let context = journal_1.split("context ").nth(1).unwrap()[..16].to_string();
+    let other = journal_1.replace(&context, "0123456789abcdef");
+    std::fs::write(&path, &other).unwrap();
+    let opts =
+        RunOptions { out: out.clone(), resume: true, threads: Some(1), ..Default::default() };
+    let err = train(&cfg, &model, &opts, &mut |_| {}).unwrap_err().to_string();
+    assert!(
+        err.contains(
+            "journal.csv: it is the journal of trial 0, generation 1 (context 0123456789abcdef"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("Delete it to rerun the generation"), "{err}");
+    assert_eq!(read(&path), other, "a refused journal is left as it is");
+
+    // Without --resume, a journal is not silently replaced either.
+    std::fs::write(&path, &journal_1).unwrap();
+    let fresh = scratch("journal_stale_fresh");
+    std::fs::create_dir_all(fresh.join("trial_0")).unwrap();
+    std::fs::copy(&path, fresh.join("trial_0/journal.csv")).unwrap();
+    let opts = RunOptions { out: fresh.clone(), threads: Some(1), ..Default::default() };
+    let no_resume = tiny_config("load_checkpoint: false\n");
+    let err = train(&no_resume, &model, &opts, &mut |_| {}).unwrap_err().to_string();
+    assert!(err.contains("holds the journal of an interrupted generation; pass --resume"), "{err}");
+
+    // Killed after generation 1's checkpoint, before its journal was deleted: the journal
+    // of an older generation is discarded with a message.
+    let opts = RunOptions {
+        out: out.clone(),
+        resume: true,
+        stop_after: Some(1),
+        threads: Some(2),
+        ..Default::default()
+    };
+    train(&cfg, &model, &opts, &mut |_| {}).expect("generation 1");
+    assert!(!path.exists());
+    std::fs::write(&path, &journal_1).unwrap();
+    let mut notes = Vec::new();
+    let opts =
+        RunOptions { out: out.clone(), resume: true, threads: Some(1), ..Default::default() };
+    let s = train(&cfg, &model, &opts, &mut |e| {
+        if let trainer::TrainEvent::Started { notes: n, .. } = e {
+            notes.extend(n.iter().cloned());
+        }
+    })
+    .expect("resumes");
+    assert_eq!(s.reused, 0);
+    assert!(notes.iter().any(|n| n.contains("discarded the journal of generation 1")), "{notes:?}");
+    assert_same_tree(&whole, &out);
 }

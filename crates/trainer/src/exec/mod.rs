@@ -221,21 +221,30 @@ pub enum ExecError {
     Setup(String),
 }
 
-/// Calls a sink in index order as results arrive in any order.
+/// Calls a sink in index order as results arrive in any order (or, not `ordered`, as
+/// they arrive).
 pub(crate) struct InOrder<'s, O> {
     order: Vec<usize>,
+    ordered: bool,
     next: usize,
     held: BTreeMap<usize, O>,
     sink: &'s mut dyn FnMut(usize, O),
 }
 
 impl<'s, O> InOrder<'s, O> {
-    pub(crate) fn new(order: &[usize], sink: &'s mut dyn FnMut(usize, O)) -> Self {
-        InOrder { order: order.to_vec(), next: 0, held: BTreeMap::new(), sink }
+    pub(crate) fn new(order: &[usize], ordered: bool, sink: &'s mut dyn FnMut(usize, O)) -> Self {
+        InOrder { order: order.to_vec(), ordered, next: 0, held: BTreeMap::new(), sink }
     }
 
-    /// Result of `order[pos]`; passes on every result now in order.
+    /// Result of `order[pos]`; passes on every result now in order (or this one at once).
     pub(crate) fn push(&mut self, pos: usize, out: O) {
+        if !self.ordered {
+            if let Some(&i) = self.order.get(pos) {
+                (self.sink)(i, out);
+                self.next += 1;
+            }
+            return;
+        }
         self.held.insert(pos, out);
         while let Some(o) = self.held.remove(&self.next) {
             (self.sink)(self.order[self.next], o);
@@ -302,16 +311,40 @@ impl<'a> Executor<'a> {
         task: &T,
         sink: &mut dyn FnMut(usize, T::Out),
     ) -> Result<(), ExecError> {
+        self.map_with(job, todo, task, true, sink)
+    }
+
+    /// [`Self::map`], but `sink(index, result)` is called (on the calling thread) as soon
+    /// as each result reaches rank 0, in an order that depends on timing. For a journal of
+    /// finished work: what is on disk when the process is killed is everything finished.
+    pub fn map_as_done<T: Task>(
+        &self,
+        job: &Job<'_>,
+        todo: &[usize],
+        task: &T,
+        sink: &mut dyn FnMut(usize, T::Out),
+    ) -> Result<(), ExecError> {
+        self.map_with(job, todo, task, false, sink)
+    }
+
+    fn map_with<T: Task>(
+        &self,
+        job: &Job<'_>,
+        todo: &[usize],
+        task: &T,
+        ordered: bool,
+        sink: &mut dyn FnMut(usize, T::Out),
+    ) -> Result<(), ExecError> {
         #[cfg(feature = "mpi")]
         if let Some(c) = self.cluster {
             if c.size() > 1 {
-                return c.map(job, todo, task, sink, self.progress);
+                return c.map(job, todo, task, ordered, sink, self.progress);
             }
         }
         let _ = job;
         let progress = self.progress;
         let pool = self.pool;
-        let mut order = InOrder::new(todo, sink);
+        let mut order = InOrder::new(todo, ordered, sink);
         let (tx, rx) = std::sync::mpsc::channel::<(usize, T::Out)>();
         std::thread::scope(|s| {
             s.spawn(move || {
@@ -376,6 +409,21 @@ mod tests {
         let job = Job { kind: "square", label: "test".into(), context: &Vec::new };
         Executor::local(&pool).map(&job, &todo, &Square, &mut |i, o| got.push((i, o))).unwrap();
         let want: Vec<_> = todo.iter().map(|&i| (i, Square.run(i))).collect();
+        assert_eq!(got, want);
+    }
+
+    #[test]
+    fn map_as_done_delivers_every_index_once() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+        let todo: Vec<usize> = (0..50).rev().step_by(2).collect();
+        let mut got = Vec::new();
+        let job = Job { kind: "square", label: "test".into(), context: &Vec::new };
+        Executor::local(&pool)
+            .map_as_done(&job, &todo, &Square, &mut |i, o| got.push((i, o)))
+            .unwrap();
+        got.sort();
+        let mut want: Vec<_> = todo.iter().map(|&i| (i, Square.run(i))).collect();
+        want.sort();
         assert_eq!(got, want);
     }
 }

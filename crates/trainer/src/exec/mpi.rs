@@ -253,6 +253,7 @@ impl Cluster {
         job: &Job<'_>,
         todo: &[usize],
         task: &T,
+        ordered: bool,
         sink: &mut dyn FnMut(usize, T::Out),
         progress: Option<&(dyn Fn() + Sync)>,
     ) -> Result<(), ExecError> {
@@ -280,7 +281,7 @@ impl Cluster {
             (a..b).collect()
         };
         let left = || todo.len() - next.lock().map_or(todo.len(), |n| *n);
-        let mut order = InOrder::new(todo, sink);
+        let mut order = InOrder::new(todo, ordered, sink);
         let mut out_of: Vec<Vec<usize>> = vec![Vec::new(); self.size];
         let local_batches = AtomicUsize::new(0);
         let threads = self.threads_per_rank();
