@@ -185,3 +185,114 @@ fn empty_and_non_finite_svg_is_sensible() {
     let lower = svg.to_lowercase();
     assert!(!lower.contains("nan") && !lower.contains("inf"), "non-finite number in SVG");
 }
+
+/// `(x, y, text)` of every `<text>` element (its x, y attributes as written).
+fn texts(svg: &str) -> Vec<(f64, f64, String)> {
+    let mut out = Vec::new();
+    for part in svg.split("<text ").skip(1) {
+        let attr = |k: &str| -> f64 {
+            let i = part.find(&format!("{k}=\"")).expect("attribute") + k.len() + 2;
+            part[i..].split('"').next().unwrap().parse().unwrap()
+        };
+        let body = part.split_once('>').unwrap().1.split("</text>").next().unwrap();
+        out.push((attr("x"), attr("y"), body.to_string()));
+    }
+    out
+}
+
+#[test]
+fn issue_16_pareto_point_labels_do_not_overprint() {
+    // Ten front points packed within a few pixels of each other, as the sweep's 300 s front.
+    let mut c = Chart::new("front");
+    let pts: Vec<(f64, f64)> =
+        (0..10).map(|i| (0.1 * f64::from(i), 19.5 + 0.02 * f64::from(i))).collect();
+    c.scatter(&pts, Style::new(Color::BLUE).size(6.0))
+        .line(&[(0.0, 0.0), (40.0, 20.0)], Style::new(Color::GRAY));
+    for (i, &p) in pts.iter().enumerate() {
+        c.point_label(p, format!("{}0%", i), Style::new(Color::BLUE));
+    }
+    let svg = c.to_svg().unwrap();
+    check_well_formed(&svg).unwrap();
+    let labels: Vec<_> = texts(&svg).into_iter().filter(|t| t.2.ends_with('%')).collect();
+    assert!(labels.len() >= 6, "most labels find a place: {labels:?}");
+    // Boxes at scale 2: 12 px per character less the last gap, 14 px tall.
+    for (i, a) in labels.iter().enumerate() {
+        for b in &labels[i + 1..] {
+            let (wa, wb) = (12.0 * a.2.len() as f64 - 2.0, 12.0 * b.2.len() as f64 - 2.0);
+            let apart = a.0 + wa <= b.0 || b.0 + wb <= a.0 || (a.1 - b.1).abs() >= 14.0;
+            assert!(apart, "labels overprint: {a:?} {b:?}");
+        }
+    }
+}
+
+#[test]
+fn issue_16_generation_ticks_are_integers() {
+    // Three generations: without integer ticks the axis reads 0.0, 0.5, 1.0, ...
+    let mut c = Chart::new("Training curve");
+    c.line(&[(0.0, 0.0), (1.0, 100.0), (2.0, 50.0)], Style::new(Color::BLUE)).integer_x(true);
+    let svg = c.to_svg().unwrap();
+    let ticks: Vec<String> =
+        texts(&svg).into_iter().map(|t| t.2).filter(|t| t.parse::<f64>().is_ok()).collect();
+    assert!(ticks.iter().any(|t| t == "1") && ticks.iter().any(|t| t == "2"), "{ticks:?}");
+    assert!(ticks.iter().all(|t| !t.contains('.')), "fractional ticks: {ticks:?}");
+}
+
+#[test]
+fn issue_16_mission_map_marks_encounters_rescuers_and_disruptive_agents() {
+    use missions::plot::mission::{encounter_place, mission_map, vehicle_colors};
+    use missions::runner::{MissionResult, TerminationCause, Trajectory};
+    let track = |name: &str, rescue: bool, f: &dyn Fn(f64) -> (f64, f64)| Trajectory {
+        name: name.into(),
+        rescue,
+        points: (0..=40).map(|i| f64::from(i) * 0.5).map(|t| (t, f(t).0, f(t).1)).collect(),
+    };
+    // abe1 east along y = 0, adv1 west along y = 3: closest (3 m) at t = 10 s near x = 10.
+    let trajectories =
+        vec![track("abe1", true, &|t| (t, 0.0)), track("adv1", false, &|t| (20.0 - t, 3.0))];
+    let r = MissionResult {
+        seed: 7,
+        swimmers: vec![(5.0, 1.0), (30.0, -5.0)],
+        swimmer_rescued: vec![true, false],
+        swimmer_rescuer: vec!["abe1".into(), String::new()],
+        rescued: 1,
+        rescue_events: vec![(5.0, "01".into(), "abe1".into())],
+        time_to_rescue_all: None,
+        duration: 20.0,
+        cause: TerminationCause::TimeLimit,
+        distance: 20.0,
+        close_encounters: 1,
+        near_misses: 1,
+        encounters: 2,
+        close_encounter_times: vec![8.0],
+        near_miss_times: vec![10.0],
+        continuous_close_encounters: 1,
+        continuous_near_misses: 1,
+        out_of_bounds: 0,
+        min_separation: 3.0,
+        vehicles: Vec::new(),
+        trajectories,
+    };
+    let place = encounter_place(&r.trajectories, 10.0).unwrap();
+    assert!((place.0 - 10.0).abs() < 1e-9 && (place.1 - 1.5).abs() < 1e-9, "{place:?}");
+    let region = [(-5.0, -10.0), (35.0, -10.0), (35.0, 10.0), (-5.0, 10.0)];
+    let svg = mission_map("test", &region, &r).to_svg().unwrap();
+    check_well_formed(&svg).unwrap();
+    for want in [
+        "test seed 7: 1/2 rescued in 20 s, 1 near misses",
+        "adv1 (disruptive)",
+        "near miss (&lt; 4 m)",
+        "close encounter (&lt; 8 m)",
+        "swimmer not rescued",
+        "rescued (by colour)",
+    ] {
+        assert!(svg.contains(want), "{want}");
+    }
+    // The rescued swimmer is filled with abe1's colour; adv1's track is dashed in its own.
+    let colors = vehicle_colors(&r.trajectories);
+    assert_ne!(colors[0], colors[1]);
+    assert!(
+        svg.contains(&format!("fill=\"{}\"", colors[0].hex())),
+        "abe1's colour fills a swimmer"
+    );
+    assert!(svg.contains("stroke-dasharray"), "the disruptive agent is dashed");
+}

@@ -16,6 +16,7 @@ fn result(seed: u64, rescued: usize, t_all: Option<f64>, ce: u32, nm: u32) -> Mi
         seed,
         swimmers: vec![(0.0, 0.0); 4],
         swimmer_rescued: vec![false; 4],
+        swimmer_rescuer: vec![String::new(); 4],
         rescued,
         rescue_events: Vec::new(),
         time_to_rescue_all: t_all,

@@ -248,7 +248,8 @@ pub fn poke(args: &[String]) -> anyhow::Result<ExitCode> {
 /// Watch variables in a MOOSDB as they change, like uXMS.
 ///
 /// Names with `*` or `?` are wildcard subscriptions (any writer). Prints one line per update:
-/// seconds since start, variable, source, value. Stops after --duration or on Ctrl-C.
+/// TIME (MOOS seconds since the DB started, by the DB's own clock, DB_TIME - DB_UPTIME, so at
+/// the community's warp), variable, source, value. Stops after --duration or on Ctrl-C.
 #[derive(Debug, Parser)]
 #[command(name = "mmocic scope", bin_name = "mmocic scope", version)]
 struct ScopeArgs {
@@ -264,8 +265,8 @@ struct ScopeArgs {
     /// MOOS name to connect with (default `uXMS_<pid>`, unique); also `--moos_name`.
     #[arg(long, visible_alias = "moos_name")]
     name: Option<String>,
-    /// MOOS time warp of the community (default: the mission's MOOSTimeWarp, else 1), so the
-    /// TIME column is MOOS seconds.
+    /// MOOS time warp of this client (default: the mission's MOOSTimeWarp, else 1); the TIME
+    /// column follows the DB's clock either way.
     #[arg(long)]
     warp: Option<f64>,
     /// Stop after this many seconds (default: run until Ctrl-C).
@@ -320,6 +321,15 @@ pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
     let wait = Duration::from_secs_f64(a.timeout);
     runtime()?.block_on(async move {
         let (h, mut mail) = connect_tool(cfg, wait).await?;
+        // The DB's own clock gives the TIME column's origin (DB_TIME - DB_UPTIME: the MOOS
+        // time at which the DB started), so the column is MOOS seconds of the community at
+        // the DB's warp whatever this process's warp is. Registered first, so that their
+        // current values come before the others'; shown only if asked for.
+        let hidden: Vec<&str> =
+            ["DB_TIME", "DB_UPTIME"].into_iter().filter(|d| !vars.iter().any(|v| v == d)).collect();
+        for d in &hidden {
+            h.register(d, 0.0)?;
+        }
         for v in &vars {
             if v.contains('*') || v.contains('?') {
                 h.register_wildcard(v, "*", a.interval)?;
@@ -328,6 +338,10 @@ pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
             }
         }
         let t0 = h.moos_time();
+        // Until the DB's clock is known (or 0.5 s passed: a DB without DB_UPTIME), lines wait.
+        let mut origin: Option<f64> = None;
+        let (mut db_time, mut db_uptime) = (None, None);
+        let mut pending: Vec<moos_bridge::codec::Message> = Vec::new();
         let end = a.duration.map(|d| tokio::time::Instant::now() + Duration::from_secs_f64(d));
         let stop = async move {
             match end {
@@ -360,7 +374,11 @@ pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
                 _ = &mut ctrl_c => break,
                 _ = &mut na_timer, if !na_done => {
                     na_done = true;
+                    let o = *origin.get_or_insert(t0);
                     let mut text = String::new();
+                    for m in pending.drain(..) {
+                        scope_line(&mut text, &m, o, &mut last);
+                    }
                     for v in vars.iter().filter(|v| !v.contains('*') && !v.contains('?')) {
                         if !last.contains_key(v) {
                             text.push_str(&format!("{:>10}  {v:<28} {:<20} n/a\n", "-", ""));
@@ -382,19 +400,30 @@ pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
                 m = mail.recv() => match m {
                     Some(m) => {
                         let key = m.key_str().into_owned();
-                        let value = display_value(&Value::of(&m));
-                        let id = (m.time.to_bits(), m.source_str().into_owned(), value);
-                        if last.get(&key) == Some(&id) {
+                        if origin.is_none() && m.data_type == moos_bridge::codec::DataType::Double {
+                            match key.as_str() {
+                                "DB_TIME" => db_time = Some(m.dval),
+                                "DB_UPTIME" => db_uptime = Some(m.dval),
+                                _ => {}
+                            }
+                        }
+                        let hide = hidden.contains(&key.as_str());
+                        if !hide {
+                            pending.push(m);
+                        }
+                        if origin.is_none() {
+                            if let (Some(t), Some(u)) = (db_time, db_uptime) {
+                                origin = Some(t - u);
+                            }
+                        }
+                        let Some(o) = origin else { continue };
+                        let mut line = String::new();
+                        for m in pending.drain(..) {
+                            scope_line(&mut line, &m, o, &mut last);
+                        }
+                        if line.is_empty() {
                             continue;
                         }
-                        last.insert(key, id);
-                        let line = format!(
-                            "{:>10.3}  {:<28} {:<20} {}\n",
-                            m.time - t0,
-                            m.key_str(),
-                            m.source_str(),
-                            display_value(&Value::of(&m))
-                        );
                         if out.write_all(line.as_bytes()).and_then(|_| out.flush()).is_err() {
                             break; // stdout closed (e.g. piped into head)
                         }
@@ -406,6 +435,30 @@ pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
         h.close(Duration::from_secs(1)).await;
         Ok(ExitCode::SUCCESS)
     })
+}
+
+/// One scope line for `m` (TIME = its MOOS time since `origin`), unless it repeats the last
+/// line of its variable (a name and a wildcard that both match deliver it twice).
+fn scope_line(
+    out: &mut String,
+    m: &moos_bridge::codec::Message,
+    origin: f64,
+    last: &mut HashMap<String, (u64, String, String)>,
+) {
+    let key = m.key_str().into_owned();
+    let value = display_value(&Value::of(m));
+    let id = (m.time.to_bits(), m.source_str().into_owned(), value.clone());
+    if last.get(&key) == Some(&id) {
+        return;
+    }
+    last.insert(key, id);
+    out.push_str(&format!(
+        "{:>10.3}  {:<28} {:<20} {}\n",
+        m.time - origin,
+        m.key_str(),
+        m.source_str(),
+        value
+    ));
 }
 
 /// Load generator for any MOOSDB (ours or the C++ one; standard protocol only).

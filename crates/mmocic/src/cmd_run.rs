@@ -14,7 +14,6 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use clap::{Parser, ValueEnum};
-use missions::plot::{Chart, Color, Marker, Style};
 use missions::runner::record::AlogRecorder;
 use missions::runner::{
     run_mission_recorded, run_missions, MissionResult, Policy, Scenario, Summary,
@@ -343,42 +342,7 @@ fn run_missions_logged(
 }
 
 fn plot_mission(sc: &Scenario, r: &MissionResult, dir: &Path) -> anyhow::Result<()> {
-    let title = format!(
-        "{} seed {}: {}/{} rescued in {:.0} s",
-        sc.name,
-        r.seed,
-        r.rescued,
-        r.swimmers.len(),
-        r.duration
-    );
-    let mut map = Chart::new(title);
-    map.x_label("x (m)").y_label("y (m)").equal_aspect(true);
-    map.polygon(
-        &sc.region.pts,
-        Style::new(Color::GRAY).fill(Color::rgba(128, 128, 128, 30)).label("op region"),
-    );
-    let (saved, lost): (Vec<_>, Vec<_>) =
-        r.swimmers.iter().zip(&r.swimmer_rescued).partition(|(_, &ok)| ok);
-    for (i, (p, _)) in saved.iter().enumerate() {
-        let st = Style::new(Color::GREEN).fill(Color::rgba(44, 160, 44, 90));
-        map.circle(**p, 1.5, if i == 0 { st.label("rescued swimmer") } else { st });
-    }
-    for (i, (p, _)) in lost.iter().enumerate() {
-        let st = Style::new(Color::RED).fill(Color::rgba(214, 39, 40, 90));
-        map.circle(**p, 1.5, if i == 0 { st.label("swimmer") } else { st });
-    }
-    for (k, t) in r.trajectories.iter().enumerate() {
-        let pts: Vec<(f64, f64)> = t.points.iter().map(|&(_, x, y)| (x, y)).collect();
-        let color = if t.rescue { Color::palette(k) } else { Color::BLACK };
-        let mut style = Style::new(color).width(1.5).label(t.name.clone());
-        if !t.rescue {
-            style = style.dashed();
-        }
-        map.line(&pts, style);
-        if let Some(first) = pts.first() {
-            map.scatter(&[*first], Style::new(color).marker(Marker::Square).size(6.0));
-        }
-    }
+    let map = missions::plot::mission::mission_map(&sc.name, &sc.region.pts, r);
     let stem = dir.join(format!("{}_seed{}", sc.name, r.seed));
     map.save(&stem).with_context(|| format!("writing {}", stem.display()))?;
     Ok(())

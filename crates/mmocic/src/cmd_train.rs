@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use clap::Parser;
-use missions::plot::{Anchor, Chart, Color, Figure, Marker, Style};
+use missions::plot::{Chart, Color, Figure, Marker, Style};
 use missions::runner::{Policy, Scenario};
 use trainer::report::training_curve;
 use trainer::sweep::{run_sweep_with, SweepJournal, SweepSettings, SweepTask};
@@ -636,9 +636,10 @@ fn pareto_figure(points: &[trainer::sweep::SweepPoint]) -> anyhow::Result<Figure
             );
             c.line(&front, Style::new(color).width(2.0).label(format!("{pol} Pareto front")));
             // The front's settings by their COLREGs share.
+            // Placed so that they overprint neither each other nor the points.
             for p in at.iter().filter(|p| p.pareto) {
-                let pct = format!("  {:.0}%", 100.0 * p.colregs_fraction);
-                c.text((p.near_misses_mean, p.rescued_mean), pct, Anchor::Start, Style::new(color));
+                let pct = format!("{:.0}%", 100.0 * p.colregs_fraction);
+                c.point_label((p.near_misses_mean, p.rescued_mean), pct, Style::new(color));
             }
         }
         fig.push(c);
@@ -718,7 +719,7 @@ pub fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
             }
             let base = if base_path.exists() { Some(read_baseline(&base_path)?) } else { None };
             let mut c = Chart::new(format!("Training curve (trial {t})"));
-            c.x_label("generation").y_label("G of the best team (mean ± s.e.)");
+            c.x_label("generation").y_label("G of the best team (mean ± s.e.)").integer_x(true);
             let gens: Vec<f64> = curve.iter().map(|p| p.generation as f64).collect();
             let mean: Vec<f64> = curve.iter().map(|p| p.mean).collect();
             let se: Vec<f64> = curve.iter().map(|p| p.se).collect();

@@ -194,7 +194,7 @@ fn any_drawn_point(chart: &Chart, a: &PlotArea, f: &mut dyn FnMut(f64, f64) -> b
                     along(&[(px, a.top), (px, a.top + a.height)], false, f)
                 }
             }
-            Item::Text { at, text, .. } => {
+            Item::Text { at, text, .. } | Item::PointLabel { at, text, .. } => {
                 at.0.is_finite() && at.1.is_finite() && {
                     let (px, py) = a.to_px(at.0, at.1);
                     let w = f64::from(font::text_width(text) * chart.text_scale);
@@ -232,7 +232,7 @@ fn legend_entries(chart: &Chart) -> Vec<(String, Swatch)> {
             Item::Polygon { style, .. } | Item::Circle { style, .. } => {
                 (style, Swatch::Patch(style.fill, style.color, style.width))
             }
-            Item::Text { .. } => continue,
+            Item::Text { .. } | Item::PointLabel { .. } => continue,
         };
         if let Some(l) = &style.label {
             // One entry per label: items labelled alike (e.g. every swimmer) share it.
@@ -284,7 +284,7 @@ fn data_bounds(chart: &Chart) -> ((f64, f64), (f64, f64)) {
             }
             Item::HLine { y, .. } => add(&mut by, *y),
             Item::VLine { x, .. } => add(&mut bx, *x),
-            Item::Text { at, .. } => {
+            Item::Text { at, .. } | Item::PointLabel { at, .. } => {
                 if at.0.is_finite() && at.1.is_finite() {
                     add(&mut bx, at.0);
                     add(&mut by, at.1);
@@ -314,10 +314,17 @@ fn equalize(xr: (f64, f64), yr: (f64, f64), pw: f64, ph: f64) -> ((f64, f64), (f
     (widen(xr, pw), widen(yr, ph))
 }
 
-fn x_ticks(xr: (f64, f64), pw: f64, scale: u32) -> (Vec<f64>, f64) {
+fn x_ticks(xr: (f64, f64), pw: f64, scale: u32, integer: bool) -> (Vec<f64>, f64) {
     let mut target = ((pw / 90.0) as usize).clamp(3, 10);
     loop {
-        let (t, step) = ticks::ticks(xr.0, xr.1, target);
+        let (mut t, mut step) = ticks::ticks(xr.0, xr.1, target);
+        if integer && step.fract() != 0.0 {
+            // A whole step (1, 2, 3, 5, ...) at its multiples in the range.
+            step = step.ceil();
+            let first = (xr.0 / step).ceil() as i64;
+            let last = (xr.1 / step).floor() as i64;
+            t = (first..=last).map(|k| k as f64 * step).collect();
+        }
         let lw = label_width(&t, step, scale) + 14.0;
         let spacing = if t.len() > 1 { pw * step / (xr.1 - xr.0) } else { f64::INFINITY };
         if lw <= spacing || target <= 2 {
@@ -409,7 +416,7 @@ fn compute_with(chart: &Chart, ox: f64, oy: f64, legend_pos: LegendPos) -> Layou
         (xr, yr) = equalize(xr0, yr0, pw, ph.round());
     }
     let (yticks, ystep) = ticks::ticks(yr.0, yr.1, ytarget);
-    let (xticks, xstep) = x_ticks(xr, pw, s);
+    let (xticks, xstep) = x_ticks(xr, pw, s, chart.integer_x);
     let area = PlotArea {
         left: ox + left,
         top: (oy + top).round(),
@@ -521,6 +528,7 @@ fn draw_item(item: &Item, area: &PlotArea, scale: u32, c: &mut dyn Canvas) {
                 c.stroke(&pts, style.color, style.width, style.dashed, false);
             }
         }
+        Item::PointLabel { .. } => {} // placed together by `draw_point_labels`
         Item::Text { at, text, anchor, style } => {
             if at.0.is_finite() && at.1.is_finite() {
                 let (px, py) = area.to_px(at.0, at.1);
@@ -536,6 +544,82 @@ fn draw_item(item: &Item, area: &PlotArea, scale: u32, c: &mut dyn Canvas) {
                 });
             }
         }
+    }
+}
+
+/// Places and draws every [`Item::PointLabel`], in order: each at the first of the
+/// candidate places around its point (right, left, above, below, the diagonals; then the
+/// same further out, with a leader line) whose box stays in the plot area and overlaps no
+/// label placed before and no scatter marker. A label with no such place is left out.
+fn draw_point_labels(chart: &Chart, a: &PlotArea, scale: u32, c: &mut dyn Canvas) {
+    let h = f64::from(CAP * scale);
+    let overlaps = |p: &Rect, q: &Rect| {
+        p.x < q.x + q.w && q.x < p.x + p.w && p.y < q.y + q.h && q.y < p.y + p.h
+    };
+    // Scatter markers (and the label points themselves) are obstacles.
+    let mut taken: Vec<Rect> = Vec::new();
+    for item in &chart.items {
+        let (pts, r): (Vec<(f64, f64)>, f64) = match item {
+            Item::Scatter { pts, style } => (pts.clone(), style.marker_size / 2.0 + 1.0),
+            Item::PointLabel { at, .. } => (vec![*at], 3.0),
+            _ => continue,
+        };
+        for (x, y) in pts.into_iter().filter(|(x, y)| x.is_finite() && y.is_finite()) {
+            let (px, py) = a.to_px(x, y);
+            taken.push(Rect { x: px - r, y: py - r, w: 2.0 * r, h: 2.0 * r });
+        }
+    }
+    let area = a.rect();
+    for item in &chart.items {
+        let Item::PointLabel { at, text, style } = item else { continue };
+        if !(at.0.is_finite() && at.1.is_finite()) {
+            continue;
+        }
+        let (px, py) = a.to_px(at.0, at.1);
+        let w = f64::from(font::text_width(text) * scale);
+        let mut placed = None;
+        'search: for ring in 1..=6 {
+            let d = 6.0 * f64::from(ring) + if ring > 1 { 6.0 } else { 0.0 };
+            // Box top-left corners around the point at distance d.
+            let cands = [
+                (px + d, py - h / 2.0),
+                (px - d - w, py - h / 2.0),
+                (px - w / 2.0, py - d - h),
+                (px - w / 2.0, py + d),
+                (px + d * 0.7, py - d * 0.7 - h),
+                (px - d * 0.7 - w, py - d * 0.7 - h),
+                (px + d * 0.7, py + d * 0.7),
+                (px - d * 0.7 - w, py + d * 0.7),
+            ];
+            for (x, y) in cands {
+                let r = Rect { x: x.round(), y: y.round(), w, h };
+                let inside = r.x >= area.x
+                    && r.y >= area.y
+                    && r.x + r.w <= area.x + area.w
+                    && r.y + r.h <= area.y + area.h;
+                if inside && !taken.iter().any(|t| overlaps(t, &r)) {
+                    placed = Some((r, ring));
+                    break 'search;
+                }
+            }
+        }
+        let Some((r, ring)) = placed else { continue };
+        taken.push(Rect { x: r.x - 1.0, y: r.y - 1.0, w: r.w + 2.0, h: r.h + 2.0 });
+        if ring > 1 {
+            // Leader from the point to the nearest point of the box.
+            let (qx, qy) = (px.clamp(r.x, r.x + r.w), py.clamp(r.y, r.y + r.h));
+            c.stroke(&[(px, py), (qx, qy)], style.color.with_alpha(160), 1.0, false, false);
+        }
+        c.text(&TextSpec {
+            x: r.x,
+            y: r.y,
+            text,
+            scale,
+            color: style.color,
+            h: Anchor::Start,
+            v: VAlign::Top,
+            rotated: false,
+        });
     }
 }
 
@@ -599,6 +683,7 @@ fn draw_chart(chart: &Chart, ox: f64, oy: f64, cw: f64, ch: f64, c: &mut dyn Can
     for item in &chart.items {
         draw_item(item, &a, s, c);
     }
+    draw_point_labels(chart, &a, s, c);
     c.clip(None);
     // Frame, ticks and tick labels.
     let frame = [

@@ -51,6 +51,7 @@
 
 mod font;
 mod layout;
+pub mod mission;
 mod png;
 mod raster;
 mod svg;
@@ -293,14 +294,50 @@ impl Style {
 
 #[derive(Clone, Debug)]
 pub(crate) enum Item {
-    Line { pts: Vec<(f64, f64)>, style: Style },
-    Band { xs: Vec<f64>, lo: Vec<f64>, hi: Vec<f64>, style: Style },
-    Scatter { pts: Vec<(f64, f64)>, style: Style },
-    Polygon { pts: Vec<(f64, f64)>, style: Style },
-    Circle { center: (f64, f64), radius: f64, style: Style },
-    HLine { y: f64, style: Style },
-    VLine { x: f64, style: Style },
-    Text { at: (f64, f64), text: String, anchor: Anchor, style: Style },
+    Line {
+        pts: Vec<(f64, f64)>,
+        style: Style,
+    },
+    Band {
+        xs: Vec<f64>,
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+        style: Style,
+    },
+    Scatter {
+        pts: Vec<(f64, f64)>,
+        style: Style,
+    },
+    Polygon {
+        pts: Vec<(f64, f64)>,
+        style: Style,
+    },
+    Circle {
+        center: (f64, f64),
+        radius: f64,
+        style: Style,
+    },
+    HLine {
+        y: f64,
+        style: Style,
+    },
+    VLine {
+        x: f64,
+        style: Style,
+    },
+    Text {
+        at: (f64, f64),
+        text: String,
+        anchor: Anchor,
+        style: Style,
+    },
+    /// A label of a data point, placed at draw time where it overprints no other label
+    /// and no marker (with a leader line when moved away from its point).
+    PointLabel {
+        at: (f64, f64),
+        text: String,
+        style: Style,
+    },
 }
 
 /// One set of axes. See the [module docs](self) for examples.
@@ -317,6 +354,7 @@ pub struct Chart {
     pub(crate) grid: bool,
     pub(crate) legend: LegendPos,
     pub(crate) text_scale: u32,
+    pub(crate) integer_x: bool,
     pub(crate) items: Vec<Item>,
 }
 
@@ -335,6 +373,7 @@ impl Chart {
             grid: true,
             legend: LegendPos::Auto,
             text_scale: 2,
+            integer_x: false,
             items: Vec::new(),
         }
     }
@@ -386,6 +425,23 @@ impl Chart {
         check_range("y", lo, hi)?;
         self.y_range = Some((lo, hi));
         Ok(self)
+    }
+    /// Only integer x ticks (generations, counts): never 0.5 steps on a short axis.
+    pub fn integer_x(&mut self, on: bool) -> &mut Self {
+        self.integer_x = on;
+        self
+    }
+    /// Labels a data point. Unlike [`Chart::text`], the label is placed when drawn: next to
+    /// its point where it covers no other point label and no scatter marker, else further
+    /// out with a thin leader line to its point; a label with no free place is left out.
+    pub fn point_label(
+        &mut self,
+        at: (f64, f64),
+        text: impl Into<String>,
+        style: Style,
+    ) -> &mut Self {
+        self.items.push(Item::PointLabel { at, text: text.into(), style });
+        self
     }
     /// A polyline through `pts` (broken at non-finite points).
     pub fn line(&mut self, pts: &[(f64, f64)], style: Style) -> &mut Self {

@@ -114,6 +114,8 @@ pub struct MissionResult {
     pub swimmers: Vec<(f64, f64)>,
     /// Per swimmer (same order): rescued by the end of the mission.
     pub swimmer_rescued: Vec<bool>,
+    /// Per swimmer (same order): the vehicle that rescued it (empty if none).
+    pub swimmer_rescuer: Vec<String>,
     /// Swimmers rescued (uFldRescueMgr).
     pub rescued: usize,
     /// `(time, swimmer id, finder)` per rescue.

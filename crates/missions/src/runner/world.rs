@@ -642,6 +642,12 @@ pub(crate) fn run_observed(
     let swimmer_rescued: Vec<bool> = (1..=swimmers.len())
         .map(|i| rescue_mgr.swimmers().get(&format!("p{i:02}")).is_some_and(|s| s.rescued))
         .collect();
+    let swimmer_rescuer: Vec<String> = (1..=swimmers.len())
+        .map(|i| match rescue_mgr.swimmers().get(&format!("p{i:02}")) {
+            Some(s) if s.rescued => s.savior.clone(),
+            _ => String::new(),
+        })
+        .collect();
     let time_to_rescue_all = (total > 0 && rescued == total)
         .then(|| rescue_times.iter().map(|r| r.0).fold(0.0, f64::max));
     let per_vehicle: Vec<VehicleResult> = vehicles
@@ -658,6 +664,7 @@ pub(crate) fn run_observed(
         seed,
         swimmers,
         swimmer_rescued,
+        swimmer_rescuer,
         rescued,
         rescue_events: rescue_times,
         time_to_rescue_all,
