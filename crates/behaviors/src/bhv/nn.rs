@@ -16,8 +16,13 @@
 //! bounds; in every failure case no function. A load failure is sticky, as in the original.
 //! Relative `csv_directory` paths are relative to the helm's working directory (or to the base
 //! directory given to [`register`]).
+//!
+//! The network comes from a [`NetworkSource`]: the authors' file (`csv_directory`), or a
+//! network given in memory (a trainer's team, `missions::runner::Policy::Networks`), which
+//! skips the file and steers identically to the same network read from a file.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use ivp_functions::builders::{couple, BuildError, ZaicPeak};
 use ivp_functions::{IvPDomain, IvPFunction};
@@ -102,6 +107,25 @@ pub(crate) fn parse_sectors(param: &str, value: &str) -> Result<usize, ParamErro
     Ok(v.trunc() as usize)
 }
 
+/// Where a [`NeuralNetworkBhv`] gets its network.
+#[derive(Debug, Clone)]
+pub enum NetworkSource {
+    /// The authors' CSV file named by `csv_directory`, a relative path resolved against the
+    /// base directory when given (else the working directory).
+    File {
+        /// The directory relative paths are taken from.
+        base_dir: Option<PathBuf>,
+    },
+    /// A network given in memory (`csv_directory` is accepted and ignored).
+    ///
+    /// Deviation (not observable in a MOOS mission, which always reads a file): a network in
+    /// memory posts none of the authors' progress `BHV_EVENT`s ("Running onRunState() in
+    /// NeuralNetwork", "Ran forward propogation ...", one per tick), and a missing or
+    /// malformed reading or heading returns no function without the authors' extra warning;
+    /// the trainer's runs (and their pinned digests) are these quiet ones.
+    Memory(Arc<Network>),
+}
+
 /// The lines of a text file as MOOS `fileBuffer` returns them (`None` if unreadable).
 fn read_lines(path: &Path) -> Option<Vec<String>> {
     let text = std::fs::read_to_string(path).ok()?;
@@ -168,7 +192,7 @@ fn build_network(
 /// BHV_Neural_Network.
 pub struct NeuralNetworkBhv {
     core: BehaviorCore,
-    base_dir: Option<PathBuf>,
+    source: NetworkSource,
     csv_directory: String,
     layout: SensorLayout,
     policy: Option<NeuralPolicy>,
@@ -180,15 +204,26 @@ pub struct NeuralNetworkBhv {
 }
 
 impl NeuralNetworkBhv {
-    /// A behavior around `core` (default sectors 0/0, sense_vehicles false, as the original).
-    pub fn new(mut core: BehaviorCore, base_dir: Option<PathBuf>) -> Self {
+    /// A behavior around `core` reading its network file (`csv_directory`) relative to
+    /// `base_dir` (default sectors 0/0, sense_vehicles false, as the original).
+    pub fn new(core: BehaviorCore, base_dir: Option<PathBuf>) -> Self {
+        Self::with_source(core, NetworkSource::File { base_dir })
+    }
+
+    /// A behavior around `core` steering with `network`, given in memory.
+    pub fn with_network(core: BehaviorCore, network: Arc<Network>) -> Self {
+        Self::with_source(core, NetworkSource::Memory(network))
+    }
+
+    /// A behavior around `core` with its network from `source`.
+    pub fn with_source(mut core: BehaviorCore, source: NetworkSource) -> Self {
         let _ = core.set_name("defaultname");
         core.narrow_to_course_speed();
         core.add_info_vars("NAV_HEADING", false);
         core.add_info_vars("SECTOR_SENSOR_READING", false);
         NeuralNetworkBhv {
             core,
-            base_dir,
+            source,
             csv_directory: String::new(),
             layout: SensorLayout { swimmer_sectors: 0, vehicle_sectors: 0, sense_vehicles: false },
             policy: None,
@@ -208,10 +243,36 @@ impl NeuralNetworkBhv {
         self.last
     }
 
-    fn csv_path(&self) -> PathBuf {
+    fn csv_path(&self, base_dir: Option<&Path>) -> PathBuf {
         // The one rule (mission_files::paths): relative to the base directory (the mission
         // file's folder) when given, else to the working directory.
-        mission_files::paths::resolve_in(self.base_dir.as_deref(), Path::new(&self.csv_directory))
+        mission_files::paths::resolve_in(base_dir, Path::new(&self.csv_directory))
+    }
+
+    /// Whether the authors' progress events and extra warnings are posted (a file source).
+    fn chatty(&self) -> bool {
+        matches!(self.source, NetworkSource::File { .. })
+    }
+
+    fn event(&mut self, msg: &str) {
+        if self.chatty() {
+            self.core.post_event(msg);
+        }
+    }
+
+    /// Build the policy from the in-memory `network` (`onSetParamComplete` without the file).
+    fn load_memory(&mut self, network: &Network) {
+        match NeuralPolicy::new(network.clone(), self.layout) {
+            Ok(p) => self.policy = Some(p),
+            Err(e) => {
+                tracing::warn!(error = %e, "in-memory network does not fit the sensor layout");
+                self.core.post_warning(&format!("Neural Network failed to initialize. {e}"));
+                if self.init_error.is_none() {
+                    self.init_error =
+                        Some(format!("{KIND} {}: in-memory network: {e}", self.core.name()));
+                }
+            }
+        }
     }
 
     /// Load the network (the original's `onSetParamComplete`), step by step with the
@@ -220,8 +281,8 @@ impl NeuralNetworkBhv {
     /// `BHV_ERROR` ("Neural Network failed to initialize. ..."). A failure is sticky, as in the
     /// original (`m_initialization_failed` is never cleared); a later successful load (after an
     /// update) replaces the network but the behavior stays silent.
-    fn load(&mut self) {
-        let path = self.csv_path();
+    fn load(&mut self, base_dir: Option<&Path>) {
+        let path = self.csv_path(base_dir);
         let shown = self.csv_directory.clone();
         let lines = match read_lines(&path) {
             Some(l) if !l.is_empty() => l,
@@ -308,7 +369,11 @@ impl NeuralNetworkBhv {
     fn fail_warn(&mut self, msg: &str) {
         tracing::warn!(behavior = self.core.name(), "BHV_Neural_Network: {msg}");
         self.core.post_warning(msg);
-        let path = self.csv_path();
+        let base_dir = match &self.source {
+            NetworkSource::File { base_dir } => base_dir.clone(),
+            NetworkSource::Memory(_) => None,
+        };
+        let path = self.csv_path(base_dir.as_deref());
         self.note_failure(&path, msg);
     }
 
@@ -321,18 +386,27 @@ impl NeuralNetworkBhv {
     }
 
     fn sensor_readings(&mut self, ctx: &HelmContext<'_>) -> Option<Vec<f64>> {
+        let chatty = self.chatty();
         let Some(s) = self.core.buffer_string(ctx.info, "SECTOR_SENSOR_READING") else {
-            self.core.post_warning("No ownship sensor info in info_buffer.");
+            if chatty {
+                self.core.post_warning("No ownship sensor info in info_buffer.");
+            }
             return None;
         };
         let r = match parse_reading(&s) {
             Ok(r) => r,
             Err((i, f)) => {
-                self.core.post_warning(&format!("Bad reading in index: i={i}, val={f}"));
+                if chatty {
+                    self.core.post_warning(&format!("Bad reading in index: i={i}, val={f}"));
+                }
                 return None;
             }
         };
         let expected = self.layout.expected_size();
+        if r.len() != expected && !chatty {
+            self.core.post_warning("Sensor reading size mismatch.");
+            return None;
+        }
         if r.len() != expected {
             self.core.post_warning(&format!(
                 "Sensor reading size mismatch. Expected: {expected} (swimmer_sectors={}, vehicle_sectors={}, sense_vehicles={}), but received: {}",
@@ -374,7 +448,16 @@ impl Behavior for NeuralNetworkBhv {
     }
 
     fn on_set_param_complete(&mut self, _ctx: &HelmContext<'_>) {
-        self.load();
+        match &self.source {
+            NetworkSource::File { base_dir } => {
+                let base_dir = base_dir.clone();
+                self.load(base_dir.as_deref());
+            }
+            NetworkSource::Memory(net) => {
+                let net = Arc::clone(net);
+                self.load_memory(&net);
+            }
+        }
     }
 
     fn init_error(&self) -> Option<String> {
@@ -382,14 +465,16 @@ impl Behavior for NeuralNetworkBhv {
     }
 
     fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction> {
-        self.core.post_event("Running onRunState() in NeuralNetwork");
+        self.event("Running onRunState() in NeuralNetwork");
         let readings = self.sensor_readings(ctx)?;
-        self.core.post_event("Got the sensor readings.");
+        self.event("Got the sensor readings.");
         let Some(heading) = self.core.buffer_double(ctx.info, "NAV_HEADING") else {
-            self.core.post_warning("No ownship sensor info in info_buffer.");
+            if self.chatty() {
+                self.core.post_warning("No ownship sensor info in info_buffer.");
+            }
             return None;
         };
-        self.core.post_event("Got the heading.");
+        self.event("Got the heading.");
         if self.init_failed {
             self.core.post_warning("Cannot initialize - previous initialization failure detected.");
             return None;
@@ -403,14 +488,16 @@ impl Behavior for NeuralNetworkBhv {
             }
         };
         self.last = Some((d.speed, d.delta_heading, d.course));
-        self.core.post_event(&format!(
-            "Ran forward propogation on neural network. Velocity: {:.6} | Heading: {:.6}",
-            d.speed, d.delta_heading
-        ));
+        if self.chatty() {
+            self.core.post_event(&format!(
+                "Ran forward propogation on neural network. Velocity: {:.6} | Heading: {:.6}",
+                d.speed, d.delta_heading
+            ));
+        }
         let course = angle360(d.delta_heading + heading);
         match sensor_objective(&self.core.domain, course, d.speed, self.core.pwt()) {
             Ok(f) => {
-                self.core.post_event("Built the IvP function.");
+                self.event("Built the IvP function.");
                 Some(f)
             }
             Err(e) => {

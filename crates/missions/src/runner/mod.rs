@@ -52,7 +52,7 @@ use std::path::PathBuf;
 use rayon::prelude::*;
 use thiserror::Error;
 
-pub use policy::{InMemoryNeuralNetwork, Policy};
+pub use policy::Policy;
 pub use scenario::{Scenario, ScenarioError, BUILTIN_NAMES};
 
 pub use crate::termination::TerminationCause;
