@@ -8,6 +8,8 @@
 //! * [`Polygon::dist_to_point`], [`Polygon::dist_along_ray`]: distance to the
 //!   nearest edge, and along a compass ray (−1 if the ray misses).
 //! * [`Polygon::buffered`]: outward buffer with rounded corners (`XYPolyExpander`).
+//! * [`Polygon::sample_uniform`]: points uniform in the polygon by rejection from its bounding
+//!   box (the one sampler of swimmers and waypoints; it errors, never returns fewer points).
 //! * [`RangeCache`]: the per-course ray distances and their normalisation
 //!   used by the op-region recovery objective.
 
@@ -32,6 +34,26 @@ pub enum PolygonParseError {
     /// Fewer than three vertices.
     #[error("polygon needs at least 3 vertices, got {0}")]
     TooFew(usize),
+    /// `pts=` without its braces.
+    #[error("pts= must be followed by {{...}}")]
+    NoBraces,
+}
+
+/// How many bounding-box draws [`Polygon::sample_uniform`] makes at the most.
+pub const MAX_SAMPLE_DRAWS: usize = 1_000_000;
+
+/// [`Polygon::sample_uniform`] found too few points.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error(
+    "found {found} of {wanted} points inside the polygon after {draws} draws (degenerate polygon?)"
+)]
+pub struct SampleError {
+    /// Points found.
+    pub found: usize,
+    /// Points asked for.
+    pub wanted: usize,
+    /// Draws made ([`MAX_SAMPLE_DRAWS`]).
+    pub draws: usize,
 }
 
 /// A polygon with MOOS-IvP's convexity bookkeeping.
@@ -93,15 +115,18 @@ impl Polygon {
         p
     }
 
-    /// Parses `x,y:x,y:...`, optionally wrapped as `pts={...}` (other
-    /// `key=value` fields of a MOOS polygon spec such as `label=` are ignored).
+    /// Parses `x,y:x,y:...`, optionally wrapped as `pts={...}` (blanks allowed before the
+    /// brace; other `key=value` fields of a MOOS polygon spec such as `label=` are ignored)
+    /// or as `{...}`. At least three vertices; empty vertex fields are skipped.
     pub fn parse(spec: &str) -> Result<Self, PolygonParseError> {
         let s = spec.trim();
-        let body = match s.find("pts={") {
+        let body = match s.find("pts=") {
             Some(i) => {
-                let rest = &s[i + 5..];
-                rest.split('}').next().unwrap_or("")
+                let rest = s[i + 4..].trim_start();
+                let inner = rest.strip_prefix('{').ok_or(PolygonParseError::NoBraces)?;
+                inner.split('}').next().unwrap_or("")
             }
+            None if s.starts_with('{') && s.ends_with('}') => &s[1..s.len() - 1],
             None => s,
         };
         let mut pts = Vec::new();
@@ -131,6 +156,50 @@ impl Polygon {
     /// All vertices.
     pub fn vertices(&self) -> Vec<(f64, f64)> {
         self.vx.iter().copied().zip(self.vy.iter().copied()).collect()
+    }
+
+    /// The bounding box `((x_min, x_max), (y_min, y_max))`; infinite bounds for no vertices.
+    pub fn bounding_box(&self) -> ((f64, f64), (f64, f64)) {
+        let (mut x0, mut x1, mut y0, mut y1) =
+            (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        for (&x, &y) in self.vx.iter().zip(&self.vy) {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        ((x0, x1), (y0, y1))
+    }
+
+    /// `n` points uniform in the polygon by rejection: `draw(x_range, y_range)` gives a point
+    /// of the bounding box (the caller's random source and rule), kept if [`Self::contains`]
+    /// it. A convex polygon with positive area accepts a positive fraction of the draws;
+    /// after [`MAX_SAMPLE_DRAWS`] draws in all it is an error, never fewer points.
+    pub fn sample_uniform(
+        &self,
+        n: usize,
+        mut draw: impl FnMut((f64, f64), (f64, f64)) -> (f64, f64),
+    ) -> Result<Vec<(f64, f64)>, SampleError> {
+        let (xr, yr) = self.bounding_box();
+        let mut out = Vec::with_capacity(n);
+        let mut draws = 0;
+        while out.len() < n {
+            if draws >= MAX_SAMPLE_DRAWS {
+                return Err(SampleError { found: out.len(), wanted: n, draws });
+            }
+            draws += 1;
+            let (x, y) = draw(xr, yr);
+            if self.contains(x, y) {
+                out.push((x, y));
+            }
+        }
+        Ok(out)
+    }
+
+    /// True if `(x, y)` lies within `offset` of the polygon (inside, or outside but no
+    /// farther than `offset` from an edge): the polygon buffered outward by `offset`.
+    pub fn contains_buffered(&self, x: f64, y: f64, offset: f64) -> bool {
+        self.contains(x, y) || self.dist_to_point(x, y) <= offset
     }
 
     /// Convex with at least 3 vertices (`is_convex`).
@@ -496,6 +565,23 @@ impl Polygon {
             return Some(self.clone());
         }
         Some(out)
+    }
+
+    /// `XYPolygon::get_spec()`'s vertices, `pts={x,y:x,y:...}`, each number with at most
+    /// `precision` decimals and trailing zeros dropped (`doubleToStringX`); [`Self::spec`]
+    /// is the fixed-decimals form BHV_OpRegion posts.
+    pub fn spec_x(&self, precision: usize) -> String {
+        let mut out = String::from("pts={");
+        for (i, (x, y)) in self.vx.iter().zip(&self.vy).enumerate() {
+            if i > 0 {
+                out.push(':');
+            }
+            out.push_str(&crate::util::compact(*x, precision));
+            out.push(',');
+            out.push_str(&crate::util::compact(*y, precision));
+        }
+        out.push('}');
+        out
     }
 
     /// MOOS polygon spec `pts={x,y:x,y:...}` with `precision` decimals.
@@ -949,6 +1035,37 @@ impl RangeCache {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn issue_17_the_one_sampler_errors_instead_of_returning_fewer_points() {
+        let sq = Polygon::parse("pts={0,0:10,0:10,10:0,10}").expect("parse");
+        let mut k = 0u32;
+        // A deterministic walk over the box: every draw inside.
+        let pts = sq
+            .sample_uniform(5, |(x0, x1), (y0, y1)| {
+                k += 1;
+                (x0 + (x1 - x0) * f64::from(k) / 10.0, y0 + (y1 - y0) / 2.0)
+            })
+            .expect("inside");
+        assert_eq!(pts.len(), 5);
+        assert_eq!(pts[0], (1.0, 5.0));
+        // Draws that never land inside: an error naming what was found, not a short list.
+        let e = sq.sample_uniform(3, |_, _| (20.0, 20.0)).unwrap_err();
+        assert_eq!(e, SampleError { found: 0, wanted: 3, draws: MAX_SAMPLE_DRAWS });
+        assert!(e.to_string().contains("found 0 of 3 points"), "{e}");
+    }
+
+    #[test]
+    fn issue_17_parse_takes_the_swim_file_forms() {
+        let a = Polygon::parse("pts={0,0:10,0:10,10}").unwrap();
+        assert_eq!(Polygon::parse("pts= {0,0:10,0:10,10},label=r").unwrap(), a);
+        assert_eq!(Polygon::parse("{0,0:10,0:10,10}").unwrap(), a);
+        assert_eq!(Polygon::parse("0,0:10,0:10,10").unwrap(), a);
+        assert_eq!(Polygon::parse("pts=0,0:10,0"), Err(PolygonParseError::NoBraces));
+        assert_eq!(a.spec_x(2), "pts={0,0:10,0:10,10}");
+        assert_eq!(a.spec(1), "pts={0.0,0.0:10.0,0.0:10.0,10.0}");
+        assert!(a.contains_buffered(11.0, 5.0, 1.5) && !a.contains_buffered(12.0, 5.0, 1.5));
+    }
 
     #[test]
     fn square_basics() {

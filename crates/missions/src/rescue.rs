@@ -360,7 +360,7 @@ impl<R: Rng> RescueMgr<R> {
     pub fn region_spec(&self) -> Option<String> {
         let p = self.region.as_ref()?;
         p.is_convex().then(|| {
-            format!("{},edge_color=gray90,vertex_color=dodger_blue,vertex_size=5", p.spec(1))
+            format!("{},edge_color=gray90,vertex_color=dodger_blue,vertex_size=5", p.spec_x(1))
         })
     }
 

@@ -3,7 +3,6 @@
 
 use std::collections::BTreeSet;
 
-use behaviors::node_record::double_to_string_x;
 use thiserror::Error;
 
 /// Why a swim file (or one of its lines) was rejected. Line numbers are 1-based.
@@ -83,143 +82,8 @@ pub enum SwimFileError {
     },
 }
 
-/// A polygon given by its vertices (x east, y north), as in `pts={x1,y1:x2,y2:...}`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Polygon {
-    /// Vertices in order.
-    pub pts: Vec<(f64, f64)>,
-}
-
-impl Polygon {
-    /// Parses `pts={x1,y1:x2,y2:...}` (extra `,key=value` attributes after the braces, e.g.
-    /// `label=`, are ignored) or the bare `x1,y1:x2,y2:...` form.
-    pub fn parse(spec: &str) -> Result<Self, String> {
-        let s = spec.trim();
-        let body = if let Some(rest) = s.strip_prefix("pts=") {
-            let rest = rest.trim_start();
-            let inner = rest.strip_prefix('{').ok_or("pts= must be followed by {")?;
-            let end = inner.find('}').ok_or("missing closing } after pts={")?;
-            &inner[..end]
-        } else if s.starts_with('{') && s.ends_with('}') {
-            &s[1..s.len() - 1]
-        } else {
-            s
-        };
-        let mut pts = Vec::new();
-        for (i, v) in body.split(':').enumerate() {
-            let mut it = v.split(',');
-            let (Some(x), Some(y)) = (it.next(), it.next()) else {
-                return Err(format!("vertex #{i} {v:?} is not x,y"));
-            };
-            let x: f64 =
-                x.trim().parse().map_err(|_| format!("vertex #{i}: x {x:?} is not a number"))?;
-            let y: f64 =
-                y.trim().parse().map_err(|_| format!("vertex #{i}: y {y:?} is not a number"))?;
-            if !x.is_finite() || !y.is_finite() {
-                return Err(format!("vertex #{i} is not finite"));
-            }
-            pts.push((x, y));
-        }
-        Ok(Self { pts })
-    }
-
-    /// Convexity as MOOS `XYPolygon` understands it: at least 3 vertices, not all collinear,
-    /// and every vertex on the same side of every edge (points on an edge's line allowed).
-    pub fn is_convex(&self) -> bool {
-        let n = self.pts.len();
-        if n < 3 {
-            return false;
-        }
-        let mut sign = 0.0f64;
-        for i in 0..n {
-            let (x1, y1) = self.pts[i];
-            let (x2, y2) = self.pts[(i + 1) % n];
-            if x1 == x2 && y1 == y2 {
-                return false;
-            }
-            for (j, &(px, py)) in self.pts.iter().enumerate() {
-                if j == i || j == (i + 1) % n {
-                    continue;
-                }
-                let c = (x2 - x1) * (py - y1) - (y2 - y1) * (px - x1);
-                if c == 0.0 {
-                    continue;
-                }
-                if sign == 0.0 {
-                    sign = c.signum();
-                } else if c.signum() != sign {
-                    return false;
-                }
-            }
-        }
-        sign != 0.0
-    }
-
-    /// True if `(x, y)` is inside or on the boundary (convex polygons only; false otherwise).
-    pub fn contains(&self, x: f64, y: f64) -> bool {
-        if !self.is_convex() {
-            return false;
-        }
-        let n = self.pts.len();
-        let mut sign = 0.0f64;
-        for i in 0..n {
-            let (x1, y1) = self.pts[i];
-            let (x2, y2) = self.pts[(i + 1) % n];
-            let c = (x2 - x1) * (y - y1) - (y2 - y1) * (x - x1);
-            if c == 0.0 {
-                continue;
-            }
-            if sign == 0.0 {
-                sign = c.signum();
-            } else if c.signum() != sign {
-                return false;
-            }
-        }
-        true
-    }
-
-    /// Distance from `(x, y)` to the polygon boundary (0 on it).
-    pub fn dist_to_boundary(&self, x: f64, y: f64) -> f64 {
-        let n = self.pts.len();
-        let mut best = f64::INFINITY;
-        for i in 0..n {
-            let (x1, y1) = self.pts[i];
-            let (x2, y2) = self.pts[(i + 1) % n];
-            let (dx, dy) = (x2 - x1, y2 - y1);
-            let len2 = dx * dx + dy * dy;
-            let t = if len2 > 0.0 {
-                (((x - x1) * dx + (y - y1) * dy) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let d = (x - (x1 + t * dx)).hypot(y - (y1 + t * dy));
-            best = best.min(d);
-        }
-        best
-    }
-
-    /// True if `(x, y)` lies within `offset` metres of the polygon (inside, or outside but
-    /// closer than `offset` to it): the polygon buffered outward by `offset`.
-    pub fn contains_buffered(&self, x: f64, y: f64, offset: f64) -> bool {
-        self.contains(x, y) || self.dist_to_boundary(x, y) <= offset
-    }
-
-    /// The spec MOOS `XYPolygon::get_spec()` posts (vertex precision 1 by default):
-    /// `pts={x1,y1:x2,y2:...}`.
-    pub fn spec(&self, precision: usize) -> String {
-        let mut s = String::from("pts={");
-        for (i, &(x, y)) in self.pts.iter().enumerate() {
-            if i > 0 {
-                s.push(':');
-            }
-            s.push_str(&double_to_string_x(x, precision));
-            s.push(',');
-            s.push_str(&double_to_string_x(y, precision));
-        }
-        s.push('}');
-        s
-    }
-}
+/// The rescue region: the one `pts={}` polygon type (MOOS `XYPolygon`), re-exported.
+pub use behaviors::polygon::Polygon;
 
 /// Registered (broadcast, counts for finishing) or unregistered (must be scouted).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -413,8 +277,10 @@ impl SwimFile {
                     swimmers.push(s);
                 }
                 "poly" | "region" => {
-                    let poly = Polygon::parse(value).map_err(|reason| {
-                        SwimFileError::BadPolygon { source_name: src(), line: line_no, reason }
+                    let poly = Polygon::parse(value).map_err(|e| SwimFileError::BadPolygon {
+                        source_name: src(),
+                        line: line_no,
+                        reason: e.to_string(),
                     })?;
                     if !poly.is_convex() {
                         return Err(SwimFileError::NotConvex { source_name: src(), line: line_no });

@@ -24,7 +24,7 @@ fn builtins_have_the_papers_sizes() {
         assert_eq!(s.time_limit, 300.0);
         assert!(s.sense_vehicles);
         assert_eq!((s.primary_behavior_weight, s.colregs_weight), (100.0, 350.0));
-        let pts = &s.region.pts;
+        let pts = &s.region.vertices();
         let a: f64 = (0..pts.len())
             .map(|i| {
                 let (p, q) = (pts[i], pts[(i + 1) % pts.len()]);

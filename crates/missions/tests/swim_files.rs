@@ -30,7 +30,7 @@ fn all_author_swim_files_parse() {
             "{rel}"
         );
         let region = sf.region.as_ref().expect("region");
-        assert_eq!(region.pts.len(), 4);
+        assert_eq!(region.size(), 4);
         assert!(region.is_convex());
         // Every generated swimmer lies inside its region.
         for s in &sf.swimmers {
@@ -48,10 +48,10 @@ fn mit_00_contents() {
     let sf = SwimFile::parse(&common::read_data(rel), rel).unwrap();
     let region = sf.region.unwrap();
     assert_eq!(
-        region.pts,
+        region.vertices(),
         vec![(60.0, 10.0), (-75.5402, -54.2561), (-36.9866, -135.58), (98.5536, -71.3241)]
     );
-    assert_eq!(region.spec(1), "pts={60,10:-75.5,-54.3:-37,-135.6:98.6,-71.3}");
+    assert_eq!(region.spec_x(1), "pts={60,10:-75.5,-54.3:-37,-135.6:98.6,-71.3}");
     let names: Vec<&str> = sf.swimmers.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(names, ["p01", "p02", "p03", "p04", "p05"]);
     assert_eq!((sf.swimmers[0].curr_x, sf.swimmers[0].curr_y), (64.7, -39.7));

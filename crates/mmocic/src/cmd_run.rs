@@ -354,7 +354,7 @@ fn plot_mission(sc: &Scenario, r: &MissionResult, dir: &Path) -> anyhow::Result<
     let mut map = Chart::new(title);
     map.x_label("x (m)").y_label("y (m)").equal_aspect(true);
     map.polygon(
-        &sc.region.pts,
+        &sc.region.vertices(),
         Style::new(Color::GRAY).fill(Color::rgba(128, 128, 128, 30)).label("op region"),
     );
     let (saved, lost): (Vec<_>, Vec<_>) =

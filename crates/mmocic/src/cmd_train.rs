@@ -825,7 +825,7 @@ fn trajectory_map(
         (KinematicRollouts::default().rollout(&spec)?, None)
     } else {
         let sc = run_dir_scenario(cfg, dir)?;
-        let region = sc.region.pts.clone();
+        let region = sc.region.vertices();
         (MissionRollouts::new(sc).rollout(&spec)?, Some(region))
     };
     let g_val = trainer::team_fitness(

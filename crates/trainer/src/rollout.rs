@@ -135,12 +135,10 @@ pub enum SpawnError {
     /// The polygon could not be parsed.
     #[error("swimmer polygon: {0}")]
     Polygon(String),
-    /// Rejection sampling found no point (degenerate polygon).
-    #[error("no point found inside the swimmer polygon after {0} draws")]
-    Exhausted(usize),
+    /// Rejection sampling found too few points (degenerate polygon).
+    #[error("swimmer polygon: {0}")]
+    Exhausted(#[from] behaviors::polygon::SampleError),
 }
-
-const MAX_DRAWS: usize = 1_000_000;
 
 /// Swimmers of rollout `rollout_id` with rollout seed `seed`.
 pub fn spawn_swimmers(
@@ -154,28 +152,13 @@ pub fn spawn_swimmers(
         SwimmerSpawner::Rotate(sets) => Ok(sets[rollout_id % sets.len()].clone()),
         SwimmerSpawner::Uniform { num, polygon } => {
             let poly = Polygon::parse(polygon).map_err(|e| SpawnError::Polygon(e.to_string()))?;
-            let vs = poly.vertices();
-            let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-            for &(x, y) in &vs {
-                x0 = x0.min(x);
-                y0 = y0.min(y);
-                x1 = x1.max(x);
-                y1 = y1.max(y);
-            }
-            let mut out = Vec::with_capacity(*num);
-            let mut draws = 0;
-            while out.len() < *num {
-                if draws >= MAX_DRAWS {
-                    return Err(SpawnError::Exhausted(draws));
-                }
-                draws += 1;
+            // This spawner's draw: a unit uniform scaled to the bounding box, x then y.
+            poly.sample_uniform(*num, |(x0, x1), (y0, y1)| {
                 let x = x0 + (x1 - x0) * rng.gen::<f64>();
                 let y = y0 + (y1 - y0) * rng.gen::<f64>();
-                if poly.contains(x, y) {
-                    out.push((x, y));
-                }
-            }
-            Ok(out)
+                (x, y)
+            })
+            .map_err(SpawnError::Exhausted)
         }
         SwimmerSpawner::Circle { num, center, radius } => Ok((0..*num)
             .map(|_| {

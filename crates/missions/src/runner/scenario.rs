@@ -294,7 +294,8 @@ impl Scenario {
             path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
         });
         let region_spec = get("region").ok_or_else(|| bad("region", "", "missing"))?;
-        let region = Polygon::parse(&region_spec).map_err(|e| bad("region", &region_spec, &e))?;
+        let region = Polygon::parse(&region_spec)
+            .map_err(|e| bad("region", &region_spec, &e.to_string()))?;
         if !region.is_convex() {
             return Err(bad("region", &region_spec, "the region must be a convex polygon"));
         }
@@ -386,7 +387,7 @@ impl Scenario {
             return self.start_poses.clone();
         }
         let n = self.vehicle_count();
-        let pts = &self.region.pts;
+        let pts = &self.region.vertices();
         let (a, b) = (pts[0], pts[1 % pts.len()]);
         let (dx, dy) = (b.0 - a.0, b.1 - a.1);
         let len = dx.hypot(dy).max(1e-9);

@@ -70,34 +70,25 @@ fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
     r
 }
 
-/// Uniform points in a convex polygon by rejection from its bounding box (mmocic.md §8.4).
+/// Uniform points in the region (mmocic.md §8.4): [`Polygon::sample_uniform`] with this
+/// runner's draw (`gen_range` over the closed bounding box, x then y), each kept point
+/// rounded to two decimals as gen_swimmers writes them.
+///
+/// [`Polygon::sample_uniform`]: behaviors::Polygon::sample_uniform
 pub(crate) fn uniform_points<R: Rng>(
     region: &crate::swim_file::Polygon,
     n: usize,
     rng: &mut R,
-) -> Vec<(f64, f64)> {
-    let (mut x0, mut x1, mut y0, mut y1) =
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for &(x, y) in &region.pts {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    let mut out = Vec::with_capacity(n);
-    // A convex polygon with positive area accepts a positive fraction of draws; the bound
-    // only guards degenerate regions.
-    let mut tries = 0u64;
-    while out.len() < n && tries < 1_000_000 {
-        tries += 1;
+) -> Result<Vec<(f64, f64)>, behaviors::polygon::SampleError> {
+    let pts = region.sample_uniform(n, |(x0, x1), (y0, y1)| {
         let x = rng.gen_range(x0..=x1);
         let y = rng.gen_range(y0..=y1);
-        if region.contains(x, y) {
-            // Two decimals, as gen_swimmers writes them.
-            out.push(((x * 100.0).round() / 100.0, (y * 100.0).round() / 100.0));
-        }
-    }
-    out
+        (x, y)
+    })?;
+    Ok(pts
+        .into_iter()
+        .map(|(x, y)| ((x * 100.0).round() / 100.0, (y * 100.0).round() / 100.0))
+        .collect())
 }
 
 fn mail_value(v: &PostValue) -> Value {
@@ -263,11 +254,12 @@ pub(crate) fn run_observed(
 ) -> Result<MissionResult, RunError> {
     let names = sc.vehicle_names();
     let poses = sc.start_poses();
-    let region_spec = sc.region.spec(4);
+    let region_spec = sc.region.spec_x(4);
     // Swimmers: fixed, or uniform in the region from the mission seed.
     let swimmers = match &sc.swimmer_positions {
         Some(p) => p.clone(),
-        None => uniform_points(&sc.region, sc.swimmers, &mut rng(seed, stream::SWIMMERS)),
+        None => uniform_points(&sc.region, sc.swimmers, &mut rng(seed, stream::SWIMMERS))
+            .map_err(|e| RunError::Scenario(format!("swimmers: {e}")))?,
     };
     let mut swim_text = format!("poly = {region_spec}\n");
     for (i, (x, y)) in swimmers.iter().enumerate() {
@@ -297,7 +289,8 @@ pub(crate) fn run_observed(
             macros.push(("NET_FILE", policy.net_file(name)));
             (&sc.rescue_bhv, "rescue.bhv")
         } else {
-            let pts = uniform_points(&sc.region, sc.disruptive_waypoints, &mut wp_rng);
+            let pts = uniform_points(&sc.region, sc.disruptive_waypoints, &mut wp_rng)
+                .map_err(|e| RunError::Scenario(format!("{name} waypoints: {e}")))?;
             let wp = pts
                 .iter()
                 .map(|(x, y)| format!("{},{}", fmt_num(*x), fmt_num(*y)))
