@@ -884,9 +884,124 @@ fn expand_vars(
     (out, problems)
 }
 
+/// A MOOS global whose value its typed reader ([`MoosFile::server_port`] and the others)
+/// refuses; `location` is where the value starts.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{location}: {key} {value:?} {why}")]
+pub struct GlobalError {
+    /// The global's name as MOOS spells it (`ServerPort`, `MOOSTimeWarp`, ...).
+    pub key: &'static str,
+    /// The value as written (blanks removed).
+    pub value: String,
+    /// Where the value starts.
+    pub location: Location,
+    /// Why it is refused (`is not a port number`, ...).
+    pub why: &'static str,
+}
+
+/// The typed reader of the MOOS globals every app and the DB read (CMOOSApp's
+/// `ServerHost`, `ServerPort`, `MOOSTimeWarp`, `Community`, and the `LatOrigin` /
+/// `LongOrigin` of the geodesy): one place for the names and the value rules. Each lookup is
+/// [`MoosFile::global`] (the first matching line anywhere in the file, case-insensitive).
+impl MoosFile {
+    fn typed_global<T>(
+        &self,
+        key: &'static str,
+        why: &'static str,
+        parse: impl FnOnce(&str) -> Option<T>,
+    ) -> Result<Option<T>, GlobalError> {
+        match self.global(key) {
+            None => Ok(None),
+            Some(e) => parse(&e.value).map(Some).ok_or_else(|| GlobalError {
+                key,
+                value: e.value.clone(),
+                location: e.value_location.clone(),
+                why,
+            }),
+        }
+    }
+
+    /// `ServerHost` (where a client connects), as written.
+    pub fn server_host(&self) -> Option<&str> {
+        self.global("ServerHost").map(|e| e.value.as_str())
+    }
+
+    /// `Community` (the community name), as written.
+    pub fn community(&self) -> Option<&str> {
+        self.global("Community").map(|e| e.value.as_str())
+    }
+
+    /// `ServerPort` of a client: a port number 1..=65535.
+    pub fn server_port(&self) -> Result<Option<u16>, GlobalError> {
+        self.typed_global("ServerPort", "is not a port number", parse_server_port)
+    }
+
+    /// `MOOSTimeWarp` of a client: a number in (0, 400].
+    pub fn time_warp(&self) -> Result<Option<f64>, GlobalError> {
+        self.typed_global("MOOSTimeWarp", "must be in (0, 400]", parse_time_warp)
+    }
+
+    /// `LatOrigin`: a finite number.
+    pub fn lat_origin(&self) -> Result<Option<f64>, GlobalError> {
+        self.typed_global("LatOrigin", "is not a number", finite)
+    }
+
+    /// `LongOrigin`: a finite number.
+    pub fn long_origin(&self) -> Result<Option<f64>, GlobalError> {
+        self.typed_global("LongOrigin", "is not a number", finite)
+    }
+}
+
+/// A client's `ServerPort` (global or `--serverport`): a port number 1..=65535.
+pub fn parse_server_port(v: &str) -> Option<u16> {
+    v.trim().parse::<u16>().ok().filter(|p| *p > 0)
+}
+
+/// A client's `MOOSTimeWarp` (global or command line): a number in (0, 400].
+pub fn parse_time_warp(v: &str) -> Option<f64> {
+    v.trim().parse::<f64>().ok().filter(|w| w.is_finite() && *w > 0.0 && *w <= 400.0)
+}
+
+fn finite(v: &str) -> Option<f64> {
+    v.trim().parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn issue_17_typed_globals_read_once_with_their_locations() {
+        let text = "ServerHost = 10.0.0.2\nservERPORT = 9101\nMOOSTimeWarp = 10\n\
+                    Community = alpha\nLatOrigin = 43.8\nLongOrigin = -70.3\n";
+        let f = MoosFile::parse(text, Path::new("m.moos")).unwrap();
+        assert_eq!(f.server_host(), Some("10.0.0.2"));
+        assert_eq!(f.server_port(), Ok(Some(9101)));
+        assert_eq!(f.time_warp(), Ok(Some(10.0)));
+        assert_eq!(f.community(), Some("alpha"));
+        assert_eq!(f.lat_origin(), Ok(Some(43.8)));
+        assert_eq!(f.long_origin(), Ok(Some(-70.3)));
+        let empty = MoosFile::parse("", Path::new("e.moos")).unwrap();
+        assert_eq!((empty.server_port(), empty.time_warp()), (Ok(None), Ok(None)));
+        assert_eq!(empty.lat_origin(), Ok(None));
+        let bad = MoosFile::parse(
+            "ServerPort = 0\nMOOSTimeWarp = 500\nLatOrigin = north\n",
+            Path::new("b.moos"),
+        )
+        .unwrap();
+        assert_eq!(
+            bad.server_port().unwrap_err().to_string(),
+            "b.moos:1:14: ServerPort \"0\" is not a port number"
+        );
+        assert_eq!(
+            bad.time_warp().unwrap_err().to_string(),
+            "b.moos:2:16: MOOSTimeWarp \"500\" must be in (0, 400]"
+        );
+        assert_eq!(
+            bad.lat_origin().unwrap_err().to_string(),
+            "b.moos:3:13: LatOrigin \"north\" is not a number"
+        );
+    }
 
     fn p(text: &str) -> MoosFile {
         MoosFile::parse(text, Path::new("t.moos")).unwrap()

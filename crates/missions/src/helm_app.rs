@@ -115,17 +115,18 @@ pub fn helm_config(mission: &MoosFile, block: &ProcessConfig) -> (ProcessConfig,
     let mut filtered: ProcessConfig = block.clone();
     filtered.entries.retain(|e| !BASE_TOLERATED.iter().any(|k| e.is(k)));
     let mut cfg = HelmConfig::from_process_config(&filtered);
-    if let Some(c) = mission.global("Community") {
-        cfg.community = c.value.clone();
+    if let Some(c) = mission.community() {
+        cfg.community = c.to_string();
     }
-    for key in ["LatOrigin", "LongOrigin"] {
-        match mission.global(key) {
-            Some(e) if e.value.trim().parse::<f64>().is_ok_and(f64::is_finite) => {}
-            Some(e) => cfg.warnings.push(warning(
-                Some(e.value_location.clone()),
-                format!("{key} is not a number: '{}'", e.value),
-            )),
-            None => cfg.warnings.push(warning(
+    for (key, origin) in
+        [("LatOrigin", mission.lat_origin()), ("LongOrigin", mission.long_origin())]
+    {
+        match origin {
+            Ok(Some(_)) => {}
+            Err(e) => cfg
+                .warnings
+                .push(warning(Some(e.location), format!("{key} is not a number: '{}'", e.value))),
+            Ok(None) => cfg.warnings.push(warning(
                 Some(block.location.clone()),
                 format!("{key} is missing (pHelmIvP needs LatOrigin and LongOrigin)"),
             )),

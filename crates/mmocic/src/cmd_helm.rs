@@ -202,18 +202,9 @@ pub fn sense(args: &[String]) -> anyhow::Result<ExitCode> {
     if mission.process_config(&settings.app_name).is_none() {
         bail!("{}: no ProcessConfig = {} block", path.display(), settings.app_name);
     }
-    let origin = |key: &str| -> anyhow::Result<f64> {
-        match mission.global(key) {
-            Some(e) => {
-                e.value.trim().parse::<f64>().ok().filter(|v| v.is_finite()).with_context(|| {
-                    format!("{}: {key} {:?} is not a number", e.value_location, e.value)
-                })
-            }
-            // Only needed for node reports that carry LAT/LON without X/Y.
-            None => Ok(0.0),
-        }
-    };
-    let geo = Geodesy::new(origin("LatOrigin")?, origin("LongOrigin")?);
+    // The origin is only needed for node reports that carry LAT/LON without X/Y (0 if absent).
+    let geo =
+        Geodesy::new(mission.lat_origin()?.unwrap_or(0.0), mission.long_origin()?.unwrap_or(0.0));
     run(SenseApp::new(geo), settings, block)
 }
 

@@ -54,23 +54,14 @@ fn db_address(
     let mut warp = 1.0;
     if let Some(m) = mission {
         let f = MoosFile::read(m).with_context(|| format!("reading {}", m.display()))?;
-        if let Some(e) = f.global("ServerHost") {
-            h = e.value.clone();
+        if let Some(host) = f.server_host() {
+            h = host.to_string();
         }
-        if let Some(e) = f.global("ServerPort") {
-            p = e.value.parse::<u16>().ok().filter(|p| *p > 0).with_context(|| {
-                format!("{}: ServerPort {:?} is not a port", e.value_location, e.value)
-            })?;
+        if let Some(port) = f.server_port()? {
+            p = port;
         }
-        if let Some(e) = f.global("MOOSTimeWarp") {
-            warp = e
-                .value
-                .parse::<f64>()
-                .ok()
-                .filter(|w| w.is_finite() && *w > 0.0 && *w <= 400.0)
-                .with_context(|| {
-                    format!("{}: MOOSTimeWarp {:?} must be in (0, 400]", e.value_location, e.value)
-                })?;
+        if let Some(w) = f.time_warp()? {
+            warp = w;
         }
     }
     if let Some(x) = host {

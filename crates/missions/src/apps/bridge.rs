@@ -187,16 +187,13 @@ impl BridgeConfig {
 
     /// Reads the block and the mission globals (`Community`, `ServerHost`, `ServerPort`).
     pub fn from_mission(file: Option<&MoosFile>, block: &ProcessConfig) -> Result<Self, AppError> {
-        let g = |k: &str| file.and_then(|f| f.global(k)).map(|e| e.value.clone());
-        let port = match file.and_then(|f| f.global("ServerPort")) {
-            Some(e) => e.value.parse::<u16>().ok().filter(|p| *p > 0).ok_or_else(|| {
-                AppError::config(e, format!("ServerPort {:?} is not a port number", e.value))
-            })?,
+        let port = match file {
+            Some(f) => f.server_port()?.unwrap_or(9000),
             None => 9000,
         };
         let local = Endpoint {
-            community: g("Community").unwrap_or_else(|| "#1".into()),
-            host: g("ServerHost").unwrap_or_else(|| "localhost".into()),
+            community: file.and_then(|f| f.community()).unwrap_or("#1").to_string(),
+            host: file.and_then(|f| f.server_host()).unwrap_or("localhost").to_string(),
             port,
         };
         let mut cfg = BridgeConfig::new(local);

@@ -57,18 +57,8 @@ impl MissionContext {
         let Some(f) = file else {
             return Ok(Self::default());
         };
-        let community = f.global("Community").map(|e| e.value.clone()).filter(|c| !c.is_empty());
-        let num = |key: &str| -> Result<Option<f64>, AppError> {
-            match f.global(key) {
-                None => Ok(None),
-                Some(e) => {
-                    e.value.parse::<f64>().ok().filter(|v| v.is_finite()).map(Some).ok_or_else(
-                        || AppError::config(e, format!("{key} {:?} is not a number", e.value)),
-                    )
-                }
-            }
-        };
-        let geodesy = match (num("LatOrigin")?, num("LongOrigin")?) {
+        let community = f.community().filter(|c| !c.is_empty()).map(str::to_string);
+        let geodesy = match (f.lat_origin()?, f.long_origin()?) {
             (Some(lat), Some(lon)) => Some(Geodesy::new(lat, lon)),
             _ => None,
         };

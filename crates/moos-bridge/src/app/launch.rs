@@ -2,7 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
-use mission_files::moos::{MoosFile, ProcessConfig};
+use mission_files::moos::{
+    parse_server_port as parse_port, parse_time_warp as parse_warp, MoosFile, ProcessConfig,
+};
 use mission_files::Location;
 
 use super::AppError;
@@ -80,18 +82,14 @@ impl AppSettings {
         file: &MoosFile,
         block: &ProcessConfig,
     ) -> Result<(), AppError> {
-        if let Some(e) = file.global("ServerHost") {
-            self.server_host = e.value.clone();
+        if let Some(h) = file.server_host() {
+            self.server_host = h.to_string();
         }
-        if let Some(e) = file.global("ServerPort") {
-            self.server_port = parse_port(&e.value).ok_or_else(|| {
-                AppError::config(e, format!("ServerPort {:?} is not a port number", e.value))
-            })?;
+        if let Some(p) = file.server_port()? {
+            self.server_port = p;
         }
-        if let Some(e) = file.global("MOOSTimeWarp") {
-            self.time_warp = parse_warp(&e.value).ok_or_else(|| {
-                AppError::config(e, format!("MOOSTimeWarp {:?} must be in (0, 400]", e.value))
-            })?;
+        if let Some(w) = file.time_warp()? {
+            self.time_warp = w;
         }
         let num = |key: &str, dst: &mut f64| -> Result<(), AppError> {
             if let Some(e) = block.get(key) {
@@ -116,14 +114,6 @@ impl AppSettings {
         }
         Ok(())
     }
-}
-
-fn parse_port(s: &str) -> Option<u16> {
-    s.trim().parse::<u16>().ok().filter(|p| *p > 0)
-}
-
-fn parse_warp(s: &str) -> Option<f64> {
-    s.trim().parse::<f64>().ok().filter(|w| w.is_finite() && *w > 0.0 && *w <= 400.0)
 }
 
 fn parse_mode(s: &str) -> Option<IterateMode> {

@@ -173,6 +173,16 @@ pub enum AppError {
     App(String),
 }
 
+/// A mission global the typed reader refused, at the value's `FILE:LINE:COL`.
+impl From<mission_files::moos::GlobalError> for AppError {
+    fn from(e: mission_files::moos::GlobalError) -> Self {
+        AppError::Config {
+            location: format!("{}: ", e.location),
+            message: format!("{} {:?} {}", e.key, e.value, e.why),
+        }
+    }
+}
+
 impl AppError {
     /// A configuration error pointing at an entry of the mission file.
     pub fn config(entry: &Entry, message: impl Into<String>) -> Self {
