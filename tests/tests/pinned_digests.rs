@@ -144,6 +144,57 @@ fn pinned_digest_train_pav90() {
     );
 }
 
+/// COLREGs off as the trainer's `colregs: false` sets it (the scenario's COLREGs weight 0, so
+/// every AvdColregsV22 of every vehicle runs at priority weight 0), in a mission whose vehicles
+/// meet: the ablation training's full missions.
+fn colregs_off(name: &str, time_limit: f64) -> (Scenario, Policy) {
+    let (mut sc, policy) = short(name, time_limit, false);
+    sc.colregs_weight = 0.0;
+    (sc, policy)
+}
+
+#[test]
+fn pinned_digest_paper_4v_adv1_colregs_off() {
+    let (sc, policy) = colregs_off("paper-4v-adv1", 20.0);
+    check_mission(
+        "paper-4v-adv1 20 s colregs off",
+        &observed(&sc, &policy, 1, false),
+        (209702, 3416608403954431246),
+    );
+}
+
+#[test]
+fn pinned_digest_train_pav90_colregs_off() {
+    let (sc, policy) = colregs_off("train-pav90", 20.0);
+    check_mission(
+        "train-pav90 20 s colregs off",
+        &observed(&sc, &policy, 3, false),
+        (152699, 16282428773995463997),
+    );
+}
+
+/// At priority weight 0 the COLREGs behaviors skip building functions the helm would drop
+/// (behaviors' `colregs/zero_weight.rs`): the same COLREGs-off missions with the skip off (every
+/// function built, as MOOS-IvP does) and on give the same postings and result, bit for bit,
+/// and the skip is taken.
+#[test]
+fn issue_12_zero_weight_skip_is_unobservable() {
+    use behaviors::bhv::colregs::{set_zero_weight_skip, zero_weight_skips};
+    for (name, seed) in [("paper-4v-adv1", 1), ("train-pav90", 3)] {
+        let (sc, policy) = colregs_off(name, 20.0);
+        set_zero_weight_skip(false);
+        let before = zero_weight_skips();
+        let built = mission_text(&observed(&sc, &policy, seed, false));
+        assert_eq!(zero_weight_skips(), before, "{name}: the skip was off");
+        set_zero_weight_skip(true);
+        let skipped = mission_text(&observed(&sc, &policy, seed, false));
+        let n = zero_weight_skips() - before;
+        eprintln!("{name}: {n} builds skipped at weight 0");
+        assert!(n > 0, "{name}: COLREGs behaviors were relevant at weight 0");
+        assert!(built == skipped, "{name}: the weight-0 skip changed the mission");
+    }
+}
+
 /// BHV_IPF on: the encoder's output over a mission is pinned too, and turning it on changes
 /// nothing else (the same result, the same postings once the BHV_IPF lines are left out).
 #[test]
@@ -244,13 +295,19 @@ fn tree_text(dir: &Path) -> String {
     s
 }
 
-#[test]
-fn pinned_digest_train_bench_mission_model() {
-    let cfg = TrainConfig::parse(TRAIN, "train.yaml").expect("config parses");
+/// The digest of a short training run of `yaml` in the `mission` model, in `dir`.
+fn train_digest(yaml: &str, dir: &str) -> (usize, u64) {
+    let cfg = TrainConfig::parse(yaml, "train.yaml").expect("config parses");
     let r = MissionRollouts::new(Scenario::builtin(&cfg.scenario).expect("built-in"));
-    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pinned_digest_train");
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(dir);
     let _ = std::fs::remove_dir_all(&out);
-    let opts = RunOptions { out: out.clone(), resume: false, stop_after: None, threads: Some(2) };
+    let opts = RunOptions {
+        out: out.clone(),
+        resume: false,
+        stop_after: None,
+        threads: Some(2),
+        stop_after_missions: None,
+    };
     train(&cfg, &r, &opts, &mut |_| {}).expect("trains");
     let text = tree_text(&out);
     let got = digest(&text);
@@ -259,9 +316,25 @@ fn pinned_digest_train_bench_mission_model() {
     let fitness = std::fs::read_to_string(out.join("trial_0/fitness.csv")).expect("fitness.csv");
     let nonzero = fitness.lines().skip(1).flat_map(|l| l.split(',').skip(1)).any(|v| v != "0.0");
     assert!(nonzero, "some team found a swimmer, so selection depends on the missions");
+    got
+}
+
+#[test]
+fn pinned_digest_train_bench_mission_model() {
     assert_eq!(
-        got,
+        train_digest(TRAIN, "pinned_digest_train"),
         (143932, 10123916423615918888),
+        "pinned training digest changed (see the module docs)"
+    );
+}
+
+/// The same run with `colregs: false` (the ablation team's training: COLREGs at weight 0).
+#[test]
+fn pinned_digest_train_bench_mission_model_colregs_off() {
+    let yaml = format!("{TRAIN}colregs: false\n");
+    assert_eq!(
+        train_digest(&yaml, "pinned_digest_train_colregs_off"),
+        (143739, 12697340214848193638),
         "pinned training digest changed (see the module docs)"
     );
 }
