@@ -155,3 +155,19 @@ fn cbf_filter_in_the_loop_runs_and_keeps_vehicles_moving() {
     // Same swimmers, different control path.
     assert_eq!(r.swimmers, plain.swimmers);
 }
+
+#[test]
+fn issue_17_a_broken_behavior_template_keeps_its_type_and_location() {
+    let mut sc = small(1, 0, 5.0);
+    // A block that never closes: the parser's error, not a string, reaches the caller.
+    sc.rescue_bhv.push_str("\nBehavior = BHV_Waypoint\n{\n  pwt = 100\n");
+    let e = run_mission(&sc, &Policy::Baseline, 1).unwrap_err();
+    match &e {
+        missions::runner::RunError::BehaviorFile(pe) => {
+            assert!(!pe.diagnostics().is_empty(), "{pe}");
+            assert!(pe.to_string().starts_with("rescue.bhv:"), "{pe}");
+        }
+        other => panic!("expected a typed behavior-file error, got {other:?}"),
+    }
+    assert!(e.to_string().starts_with("behaviors: rescue.bhv:"), "{e}");
+}

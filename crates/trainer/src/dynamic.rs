@@ -59,7 +59,11 @@ impl Rollouts for DynamicRollouts {
     fn rollout(&self, spec: &RolloutSpec<'_>) -> Result<Trajectories, RolloutError> {
         let n = spec.poses.len();
         if !self.baseline && spec.networks.len() != n {
-            return Err(RolloutError(format!("{} networks for {n} poses", spec.networks.len())));
+            return Err(RolloutError::Networks {
+                networks: spec.networks.len(),
+                vehicles: n,
+                what: "poses",
+            });
         }
         let sense_vehicles = spec.sense_vehicles && !self.baseline;
         let sectors = if self.baseline {
@@ -68,8 +72,7 @@ impl Rollouts for DynamicRollouts {
             spec.sectors(follow_com().swimmer_sectors)
         };
         let sensor =
-            SectorSensor::dynamic(spec.observation_radius, self.saturation_radius, sectors)
-                .map_err(|e| RolloutError(e.to_string()))?;
+            SectorSensor::dynamic(spec.observation_radius, self.saturation_radius, sectors)?;
         let mut sims: Vec<SimApp> = spec
             .poses
             .iter()
@@ -119,12 +122,10 @@ impl Rollouts for DynamicRollouts {
                     sensor.query_into(&others, st.x, st.y, st.heading, &mut input);
                 }
                 let (course, speed) = if self.baseline {
-                    let d = follow_com_decision(&follow_com(), &input, st.heading)
-                        .map_err(|e| RolloutError(e.to_string()))?;
+                    let d = follow_com_decision(&follow_com(), &input, st.heading)?;
                     snap(d.course, d.speed)
                 } else {
-                    let out =
-                        spec.networks[v].policy(&input).map_err(|e| RolloutError(e.to_string()))?;
+                    let out = spec.networks[v].policy(&input)?;
                     snap(out.desired_course(st.heading), out.speed)
                 };
                 mail[v].desired_heading = Some(course);

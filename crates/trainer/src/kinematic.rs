@@ -29,15 +29,21 @@ impl Rollouts for KinematicRollouts {
     fn rollout(&self, spec: &RolloutSpec<'_>) -> Result<Trajectories, RolloutError> {
         let n = spec.networks.len();
         if n != spec.poses.len() {
-            return Err(RolloutError(format!("{} networks for {} poses", n, spec.poses.len())));
+            return Err(RolloutError::Networks {
+                networks: n,
+                vehicles: spec.poses.len(),
+                what: "poses",
+            });
         }
         if self.dt.is_nan() || self.dt <= 0.0 {
-            return Err(RolloutError(format!("time step must be positive, got {}", self.dt)));
+            return Err(RolloutError::Model(format!(
+                "time step must be positive, got {}",
+                self.dt
+            )));
         }
         let sectors = spec.sectors(8);
         let sensor =
-            SectorSensor::dynamic(spec.observation_radius, self.saturation_radius, sectors)
-                .map_err(|e| RolloutError(e.to_string()))?;
+            SectorSensor::dynamic(spec.observation_radius, self.saturation_radius, sectors)?;
         let mut state: Vec<(f64, f64, f64)> =
             spec.poses.iter().map(|p| (p.x, p.y, p.heading)).collect();
         let mut captures = Captures::new(spec.swimmers.len());
@@ -68,8 +74,7 @@ impl Rollouts for KinematicRollouts {
                         .collect();
                     sensor.query_into(&others, s.0, s.1, s.2, &mut input);
                 }
-                let out =
-                    spec.networks[k].policy(&input).map_err(|e| RolloutError(e.to_string()))?;
+                let out = spec.networks[k].policy(&input)?;
                 let course = out.desired_course(s.2);
                 let rad = course.to_radians();
                 s.0 += out.speed * self.dt * rad.sin();

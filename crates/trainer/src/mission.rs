@@ -55,15 +55,15 @@ impl Rollouts for MissionRollouts {
             Policy::Baseline
         } else {
             if spec.networks.len() != spec.poses.len() {
-                return Err(RolloutError(format!(
-                    "{} networks for {} vehicles",
-                    spec.networks.len(),
-                    spec.poses.len()
-                )));
+                return Err(RolloutError::Networks {
+                    networks: spec.networks.len(),
+                    vehicles: spec.poses.len(),
+                    what: "vehicles",
+                });
             }
             Policy::Networks(spec.networks.iter().cloned().map(Arc::new).collect())
         };
-        let r = run_mission(&sc, &policy, spec.seed).map_err(|e| RolloutError(e.to_string()))?;
+        let r = run_mission(&sc, &policy, spec.seed)?;
         Ok(r.fitness_trajectories())
     }
 }

@@ -117,10 +117,36 @@ impl Captures {
     }
 }
 
-/// A rollout that could not run.
+/// A rollout that could not run. Each cause keeps its typed error (a scenario's or a behavior
+/// file's carries its `FILE:LINE:COL`); the text is `rollout failed: <cause>`.
 #[derive(Debug, Error)]
-#[error("rollout failed: {0}")]
-pub struct RolloutError(pub String);
+pub enum RolloutError {
+    /// The spec names a different number of networks than there are vehicles.
+    #[error("rollout failed: {networks} networks for {vehicles} {what}")]
+    Networks {
+        /// Networks given.
+        networks: usize,
+        /// Vehicles (poses) of the spec.
+        vehicles: usize,
+        /// `poses` or `vehicles`, as the model counts them.
+        what: &'static str,
+    },
+    /// A bad setting of the model.
+    #[error("rollout failed: {0}")]
+    Model(String),
+    /// The sector sensor refused its configuration.
+    #[error("rollout failed: {0}")]
+    Sensor(#[from] behaviors::sensor::SensorError),
+    /// A network refused its input.
+    #[error("rollout failed: {0}")]
+    Network(#[from] behaviors::network::NetworkError),
+    /// FollowCOM refused its reading.
+    #[error("rollout failed: {0}")]
+    FollowCom(#[from] behaviors::follow_com::DecisionError),
+    /// The mission runner failed.
+    #[error("rollout failed: {0}")]
+    Mission(#[from] missions::runner::RunError),
+}
 
 /// A mission simulator usable by the trainer. Must be deterministic in
 /// `spec` (same spec → same trajectories), whatever thread runs it.

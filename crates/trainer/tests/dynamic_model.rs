@@ -120,3 +120,30 @@ fn issue_14_a_team_that_rescues_everyone_scores_every_swimmer_and_the_time_bonus
         assert!(f.shaped[0] > 1.0, "D of the only vehicle is its G: {:?}", f.shaped);
     }
 }
+
+#[test]
+fn issue_17_rollout_errors_are_typed() {
+    let nets = [constant(1.0, 0.0)];
+    let poses = [Pose { x: 0.0, y: 0.0, heading: 0.0 }, Pose { x: 5.0, y: 0.0, heading: 0.0 }];
+    let spec = RolloutSpec {
+        networks: &nets,
+        poses: &poses,
+        swimmers: &[(0.0, 40.0)],
+        seed: 1,
+        max_time: 10.0,
+        colregs: false,
+        observation_radius: 100.0,
+        sense_vehicles: false,
+    };
+    for model in [&DynamicRollouts::default() as &dyn Rollouts, &KinematicRollouts::default()] {
+        let e = model.rollout(&spec).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                trainer::RolloutError::Networks { networks: 1, vehicles: 2, what: "poses" }
+            ),
+            "{e:?}"
+        );
+        assert_eq!(e.to_string(), "rollout failed: 1 networks for 2 poses");
+    }
+}

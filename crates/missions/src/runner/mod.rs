@@ -66,6 +66,28 @@ pub enum RunError {
     /// A behavior file does not expand, parse or build.
     #[error("behaviors: {0}")]
     Behaviors(String),
+    /// A behavior (or the helm's) file does not parse; the error keeps its `FILE:LINE:COL`.
+    #[error("behaviors: {0}")]
+    BehaviorFile(#[from] mission_files::ParseError),
+    /// A behavior template does not expand (nsplug, with its location).
+    #[error("behaviors: {file}: nsplug: {source}")]
+    Nsplug {
+        /// The template's name.
+        file: String,
+        /// Why.
+        source: mission_files::nsplug::NsplugError,
+    },
+    /// The mission's swim file does not parse.
+    #[error("scenario: {0}")]
+    SwimFile(#[from] crate::swim_file::SwimFileError),
+    /// The region gives too few swimmers or waypoints.
+    #[error("scenario: {what}: {source}")]
+    Sample {
+        /// `swimmers` or `<vehicle> waypoints`.
+        what: String,
+        /// The sampler's error.
+        source: behaviors::polygon::SampleError,
+    },
     /// A network could not be loaded.
     #[error("network {path}: {reason}")]
     Network {

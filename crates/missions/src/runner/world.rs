@@ -150,13 +150,12 @@ fn expand_bhv(template: &str, file: &str, macros: &[(&str, String)]) -> Result<B
     let path = std::path::Path::new(file);
     let exp = ns
         .expand_str(template, path)
-        .map_err(|e| RunError::Behaviors(format!("{file}: nsplug: {e}")))?;
-    BhvFile::parse(&exp.to_text(), path).map_err(|e| RunError::Behaviors(e.to_string()))
+        .map_err(|source| RunError::Nsplug { file: file.to_string(), source })?;
+    Ok(BhvFile::parse(&exp.to_text(), path)?)
 }
 
 fn helm_config(name: &str, post_ipfs: bool) -> Result<HelmConfig, RunError> {
-    let moos = MoosFile::parse(HELM_BLOCK, std::path::Path::new("runner-helm.moos"))
-        .map_err(|e| RunError::Behaviors(e.to_string()))?;
+    let moos = MoosFile::parse(HELM_BLOCK, std::path::Path::new("runner-helm.moos"))?;
     let pc = moos
         .process_config("pHelmIvP")
         .ok_or_else(|| RunError::Behaviors("internal helm block missing".into()))?;
@@ -259,14 +258,13 @@ pub(crate) fn run_observed(
     let swimmers = match &sc.swimmer_positions {
         Some(p) => p.clone(),
         None => uniform_points(&sc.region, sc.swimmers, &mut rng(seed, stream::SWIMMERS))
-            .map_err(|e| RunError::Scenario(format!("swimmers: {e}")))?,
+            .map_err(|source| RunError::Sample { what: "swimmers".into(), source })?,
     };
     let mut swim_text = format!("poly = {region_spec}\n");
     for (i, (x, y)) in swimmers.iter().enumerate() {
         swim_text.push_str(&format!("swimmer = name=p{:02}, x={x}, y={y}\n", i + 1));
     }
-    let swim = SwimFile::parse(&swim_text, "mission-swimmers")
-        .map_err(|e| RunError::Scenario(e.to_string()))?;
+    let swim = SwimFile::parse(&swim_text, "mission-swimmers")?;
     let mut wp_rng = rng(seed, stream::WAYPOINTS);
 
     let mut vehicles: Vec<VehicleRt> = Vec::with_capacity(names.len());
@@ -290,7 +288,7 @@ pub(crate) fn run_observed(
             (&sc.rescue_bhv, "rescue.bhv")
         } else {
             let pts = uniform_points(&sc.region, sc.disruptive_waypoints, &mut wp_rng)
-                .map_err(|e| RunError::Scenario(format!("{name} waypoints: {e}")))?;
+                .map_err(|source| RunError::Sample { what: format!("{name} waypoints"), source })?;
             let wp = pts
                 .iter()
                 .map(|(x, y)| format!("{},{}", fmt_num(*x), fmt_num(*y)))
