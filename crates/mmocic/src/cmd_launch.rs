@@ -27,6 +27,7 @@ use std::process::{Child, Command, ExitCode};
 use std::time::Duration;
 
 use anyhow::{bail, Context};
+use mission_files::check::{looks_like_template, FileKind};
 use mission_files::moos::MoosFile;
 
 /// Original names we stand in for, and our subcommand.
@@ -83,20 +84,12 @@ struct Prepared {
     temporary: bool,
 }
 
-fn looks_like_template(text: &str) -> bool {
-    text.lines().any(|l| {
-        let t = l.trim_start();
-        t.starts_with("#include")
-            || t.starts_with("#define")
-            || t.starts_with("#ifdef")
-            || t.starts_with("#ifndef")
-    }) || text.contains("$(")
-}
-
 fn prepare(path: &Path, macros: &[String]) -> anyhow::Result<Prepared> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading mission file {}", path.display()))?;
-    if macros.is_empty() && !looks_like_template(&text) {
+    // The one .moos template rule (`mmocic check` and `mmocic nsplug` use it too): any nsplug
+    // directive, or a `$(` / `%(` macro, which strict expansion then requires to be defined.
+    if macros.is_empty() && !looks_like_template(&text, FileKind::Moos) {
         return Ok(Prepared { file: path.to_path_buf(), temporary: false });
     }
     let m: Vec<&str> = macros.iter().map(String::as_str).collect();
@@ -365,4 +358,32 @@ fn run_plan(plan: &[Planned]) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn issue_17_launch_uses_the_one_moos_template_rule() {
+        let dir = std::env::temp_dir().join(format!("mmocic-launch-tpl-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // A plain mission is launched as it is.
+        let plain = dir.join("plain.moos");
+        std::fs::write(&plain, "ServerPort = 9000\nCommunity = alpha\n").unwrap();
+        let p = prepare(&plain, &[]).unwrap();
+        assert!(!p.temporary && p.file == plain);
+        // A `%(` macro makes it a template (the old launch rule only knew `$(`): strict
+        // expansion refuses the undefined macro instead of launching the text unexpanded.
+        let pct = dir.join("pct.moos");
+        std::fs::write(&pct, "ServerPort = 9000\nCommunity = %(VNAME)\n").unwrap();
+        let e = prepare(&pct, &[]).err().expect("an undefined macro is an error");
+        assert!(format!("{e:#}").contains("VNAME"), "{e:#}");
+        let p = prepare(&pct, &["VNAME=abe".to_string()]).unwrap();
+        assert!(p.temporary);
+        let text = std::fs::read_to_string(&p.file).unwrap();
+        // `%(` is the upper-cased substitution.
+        assert!(text.contains("Community = ABE"), "{text}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
