@@ -342,7 +342,7 @@ fn run_missions_logged(
 }
 
 fn plot_mission(sc: &Scenario, r: &MissionResult, dir: &Path) -> anyhow::Result<()> {
-    let map = missions::plot::mission::mission_map(&sc.name, &sc.region.pts, r);
+    let map = missions::plot::mission::mission_map(&sc.name, &sc.region.vertices(), r);
     let stem = dir.join(format!("{}_seed{}", sc.name, r.seed));
     map.save(&stem).with_context(|| format!("writing {}", stem.display()))?;
     Ok(())
