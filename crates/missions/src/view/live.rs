@@ -21,7 +21,11 @@ pub const VARS: &[&str] = &[
     "VIEW_CIRCLE",
     "VIEW_MARKER",
     "DB_TIME",
+    "DB_UPTIME",
 ];
+
+/// Wall seconds over which the DB's warp is measured before it is shown.
+const WARP_WINDOW: f64 = 2.0;
 
 /// Connects to the DB at `host:port` as `name` and applies its mail to `state` until
 /// `shutdown`; reconnects are the client's.
@@ -39,6 +43,10 @@ pub async fn run(
     }
     h.register_wildcard("SWIMMER_ALERT*", "*", 0.0).map_err(|e| e.to_string())?;
     tokio::pin!(shutdown);
+    // Deviation: pMarineViewer shows its own MOOSTimeWarp; the viewer has no mission file,
+    // so it shows the DB's, measured as DB_UPTIME's rate against wall time.
+    let mut db_time: Option<f64> = None;
+    let mut first_uptime: Option<(std::time::Instant, f64)> = None;
     loop {
         tokio::select! {
             _ = &mut shutdown => break,
@@ -46,9 +54,28 @@ pub async fn run(
                 let Some(m) = m else { break };
                 let var = String::from_utf8_lossy(&m.key);
                 let mut s = match state.lock() { Ok(s) => s, Err(p) => p.into_inner() };
-                s.warp = h.clock().warp();
+                if first_uptime.is_none() { s.warp = h.clock().warp(); }
                 if var == "DB_TIME" {
-                    if m.data_type == DataType::Double && m.dval > s.time { s.time = m.dval; }
+                    if m.data_type == DataType::Double {
+                        db_time = Some(m.dval);
+                        if m.dval > s.time { s.time = m.dval; }
+                    }
+                    continue;
+                }
+                if var == "DB_UPTIME" {
+                    if m.data_type == DataType::Double {
+                        if let Some(t) = db_time { s.start = t - m.dval; }
+                        let now = std::time::Instant::now();
+                        match first_uptime {
+                            None => first_uptime = Some((now, m.dval)),
+                            Some((t0, u0)) => {
+                                let dt = now.duration_since(t0).as_secs_f64();
+                                if dt >= WARP_WINDOW && m.dval > u0 {
+                                    s.warp = ((m.dval - u0) / dt * 10.0).round() / 10.0;
+                                }
+                            }
+                        }
+                    }
                     continue;
                 }
                 let val = String::from_utf8_lossy(&m.sval);

@@ -29,7 +29,17 @@ fn drawn(var: &str) -> bool {
 pub struct Replay {
     events: Vec<(f64, String, String)>,
     files: Vec<PathBuf>,
+    /// The state after every [`CHECKPOINT`]-th event (`checkpoints[k]`: after `k *
+    /// CHECKPOINT` events), so that a seek applies at most that many events: a 12-vehicle
+    /// mission has some 10^5 drawable postings, far too many to apply from the start at
+    /// every frame.
+    checkpoints: Vec<ViewState>,
+    /// The MOOS time shown as 0 (the earliest LOGSTART when times are absolute).
+    start: f64,
 }
+
+/// Events between two replay checkpoints.
+const CHECKPOINT: usize = 2000;
 
 impl Replay {
     /// Loads alog files and the `.alog` files under directories (recursively, sorted).
@@ -62,13 +72,28 @@ impl Replay {
             per_file.push((start, ev));
         }
         let same = per_file.windows(2).all(|w| w[0].0 == w[1].0);
+        let start =
+            if same { 0.0 } else { per_file.iter().map(|f| f.0).fold(f64::INFINITY, f64::min) };
         let mut events = Vec::new();
         for (start, ev) in per_file {
             let off = if same { 0.0 } else { start };
             events.extend(ev.into_iter().map(|(t, v, s)| (t + off, v, s)));
         }
         events.sort_by(|a, b| a.0.total_cmp(&b.0));
-        Ok(Replay { events, files })
+        Ok(Replay::from_events(events, files, start))
+    }
+
+    /// A replay of `events` (sorted by time), with its checkpoints.
+    fn from_events(events: Vec<(f64, String, String)>, files: Vec<PathBuf>, start: f64) -> Replay {
+        let mut checkpoints = Vec::with_capacity(events.len() / CHECKPOINT + 1);
+        let mut s = ViewState { warp: 1.0, start, ..ViewState::default() };
+        for (i, (t, var, val)) in events.iter().enumerate() {
+            if i % CHECKPOINT == 0 {
+                checkpoints.push(s.clone());
+            }
+            s.apply(*t, var, val);
+        }
+        Replay { events, files, checkpoints, start }
     }
 
     /// The files read.
@@ -86,9 +111,16 @@ impl Replay {
 
     /// The state at time `t`: every posting up to `t` applied.
     pub fn state_at(&self, t: f64) -> ViewState {
-        let mut s = ViewState { warp: 1.0, ..ViewState::default() };
         let end = self.events.partition_point(|e| e.0 <= t);
-        for (et, var, val) in &self.events[..end] {
+        // The last checkpoint at or before `end`, then the events after it: the same state
+        // as applying every event from the start (`apply` depends only on the order).
+        let k = (end / CHECKPOINT).min(self.checkpoints.len().saturating_sub(1));
+        let mut s = match self.checkpoints.get(k) {
+            Some(c) => c.clone(),
+            None => ViewState { warp: 1.0, start: self.start, ..ViewState::default() },
+        };
+        let from = if self.checkpoints.is_empty() { 0 } else { k * CHECKPOINT };
+        for (et, var, val) in &self.events[from..end] {
             s.apply(*et, var, val);
         }
         s.time = t;
@@ -119,4 +151,32 @@ fn collect(p: &Path, out: &mut Vec<PathBuf>) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_seek_from_a_checkpoint_is_the_state_from_the_start() {
+        let mut events = Vec::new();
+        for i in 0..(3 * CHECKPOINT + 77) {
+            let t = i as f64 * 0.05;
+            let v = i % 12;
+            let r = format!("NAME=v{v},X={},Y={},HDG={},SPD=1", i % 97, i % 31, i % 360);
+            events.push((t, "NODE_REPORT".to_string(), r));
+            if i % 500 == 0 {
+                events.push((t, "SWIMMER_ALERT".to_string(), format!("x=1,y=2,id={i}")));
+            }
+        }
+        let replay = Replay::from_events(events.clone(), Vec::new(), 0.0);
+        for t in [0.0, 12.34, 100.0, 199.99, 300.0, 1e9] {
+            let mut want = ViewState { warp: 1.0, ..ViewState::default() };
+            for (et, var, val) in events.iter().filter(|e| e.0 <= t) {
+                want.apply(*et, var, val);
+            }
+            want.time = t;
+            assert_eq!(replay.state_at(t), want, "t = {t}");
+        }
+    }
 }

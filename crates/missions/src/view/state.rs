@@ -50,7 +50,11 @@ pub struct Swimmer {
 pub struct ViewState {
     /// MOOS time of the latest posting (replay: the requested time).
     pub time: f64,
-    /// MOOS time warp (live: the DB's).
+    /// MOOS time at the start (live: the DB's start, DB_TIME - DB_UPTIME; replay: 0, alog
+    /// times count from LOGSTART): the page shows `time - start`, as pMarineViewer shows
+    /// the time since start, not epoch seconds.
+    pub start: f64,
+    /// MOOS time warp (live: measured from the DB's clock, DB_UPTIME against wall time).
     pub warp: f64,
     /// Vehicles by name.
     pub vehicles: BTreeMap<String, Vehicle>,

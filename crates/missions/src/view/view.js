@@ -121,7 +121,8 @@
       t.textContent = name;
       g.addEventListener("click", ev => { ev.stopPropagation(); app.selected = name; showPanel(); draw(app.state); });
     }
-    document.getElementById("clock").textContent = "t = " + s.time.toFixed(2) + " s";
+    // Time since start (pMarineViewer's), not epoch seconds.
+    document.getElementById("clock").textContent = "t = " + (s.time - (s.start || 0)).toFixed(1) + " s";
     document.getElementById("warp").textContent = app.mode === "live" ? "warp " + s.warp : "";
     if (app.mode === "replay") document.getElementById("slider").value = s.time;
     showPanel();
@@ -131,7 +132,7 @@
   function showPanel() {
     const p = document.getElementById("panel");
     const v = app.state && app.selected && app.state.vehicles[app.selected];
-    p.textContent = v ? `${app.selected}\nx=${v.x} y=${v.y}\nheading=${v.heading} speed=${v.speed}\nhelm: ${v.mode}\nt=${v.t}\n\n${v.report.split(",").join("\n")}` : "click a vehicle";
+    p.textContent = v ? `${app.selected}\nx=${v.x} y=${v.y}\nheading=${v.heading} speed=${v.speed}\nhelm: ${v.mode}\nt=${(v.t - (app.state.start || 0)).toFixed(2)} s\n\n${v.report.split(",").join("\n")}` : "click a vehicle";
   }
 
   async function fetchState(t) {
