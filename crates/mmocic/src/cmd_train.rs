@@ -177,6 +177,14 @@ struct TrainArgs {
     /// reuses them.
     #[arg(long, value_name = "N")]
     stop_after_missions: Option<usize>,
+    /// Do not train: (re)draw the training curve of the run directory (--out), e.g. of a
+    /// run in progress or resumed. Writes DIR/training_curve.csv (per generation: missions
+    /// so far, best team's G and standard error over its rollouts, mean G of all teams,
+    /// FollowCOM's G and standard error on the same rollouts) and training_curve.svg/.png.
+    /// FollowCOM runs in the run's model on the generations not yet in
+    /// trial_<t>/baseline.csv (kept there); the kinematic model has no FollowCOM.
+    #[arg(long, conflicts_with_all = ["bench", "resume", "stop_after", "stop_after_missions"])]
+    curve: bool,
 }
 
 /// `mmocic train CONFIG [--out DIR] [--resume] [--bench]`.
@@ -200,9 +208,37 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
         cfg.n_tourn_teams = cfg.n_tourn_teams.min(2);
         cfg.load_checkpoint = false;
     }
+    // FollowCOM in the run's model, for --curve.
+    let base_model = if a.curve { follow_com_model(&cfg, &a.config)? } else { None };
     let ranks = Ranks::start(a.threads, cfg.threads)?;
-    if let Some(code) = ranks.serve(&trainer::worker_tasks(&cfg, rollouts.as_ref()))? {
+    let gen_tasks = trainer::worker_tasks(&cfg, rollouts.as_ref());
+    let base_tasks = base_model.as_deref().map(|m| trainer::report::baseline_tasks(&cfg, m));
+    let factory = |kind: &str, context: &[u8]| match &base_tasks {
+        Some(b) if kind == trainer::report::BASELINE_JOB => b(kind, context),
+        _ => gen_tasks(kind, context),
+    };
+    if let Some(code) = ranks.serve(&factory)? {
         return Ok(code);
+    }
+    if a.curve {
+        let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("{stem}.run")));
+        trainer::run::check_run_dir(&cfg, &out)?;
+        let exec = ranks.executor();
+        for t in 0..cfg.num_trials {
+            let tdir = out.join(format!("trial_{t}"));
+            if !tdir.join("fitness.csv").exists() {
+                continue;
+            }
+            if let Some(m) = &base_model {
+                update_baseline(&cfg, &tdir, m.as_ref(), &exec)?;
+            }
+            let (csv, svg, png) = write_curve(&cfg, &out, &tdir, t, base_model.is_some())?;
+            println!("curve_csv: {}", csv.display());
+            println!("curve_plot: {}", svg.display());
+            println!("curve_png: {}", png.display());
+        }
+        ranks.report("mmocic train --curve");
+        return Ok(ExitCode::SUCCESS);
     }
     let mut temp_out = None;
     let out = if a.bench {
@@ -294,6 +330,25 @@ pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
     };
     println!("missions_per_second: {mps:.3}");
     Ok(ExitCode::SUCCESS)
+}
+
+/// FollowCOM in the model of a config (`config_path` resolves its scenario); `None` for the
+/// kinematic model, which has no FollowCOM.
+fn follow_com_model(
+    cfg: &TrainConfig,
+    config_path: &Path,
+) -> anyhow::Result<Option<Box<dyn Rollouts>>> {
+    Ok(match cfg.rollout_model.as_str() {
+        "kinematic" => None,
+        "dynamic" => {
+            Some(Box::new(DynamicRollouts { baseline: true, ..DynamicRollouts::default() }))
+        }
+        _ => {
+            let mut m = MissionRollouts::new(load_scenario(cfg, config_path)?);
+            m.baseline = true;
+            Some(Box::new(m))
+        }
+    })
 }
 
 /// The newest checkpoint generation of trial 0 in `out`, if any.
@@ -706,48 +761,12 @@ pub fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
             if !fpath.exists() {
                 continue;
             }
-            let ftext = std::fs::read_to_string(&fpath)
-                .with_context(|| format!("reading {}", fpath.display()))?;
-            let curve =
-                training_curve(&ftext).map_err(|e| anyhow::anyhow!("{}: {e}", fpath.display()))?;
             let base_path = tdir.join("baseline.csv");
-            if let (Some(r), false) = (&ranks, base_path.exists()) {
-                let b = baseline(&cfg, dir, &tdir, &r.executor())?;
-                std::fs::write(&base_path, b)
-                    .with_context(|| format!("writing {}", base_path.display()))?;
+            if let Some(r) = &ranks {
+                let m = baseline_model(&cfg, dir)?;
+                update_baseline(&cfg, &tdir, m.as_ref(), &r.executor())?;
             }
-            let base = if base_path.exists() { Some(read_baseline(&base_path)?) } else { None };
-            let mut c = Chart::new(format!("Training curve (trial {t})"));
-            c.x_label("generation").y_label("G of the best team (mean ± s.e.)");
-            let gens: Vec<f64> = curve.iter().map(|p| p.generation as f64).collect();
-            let mean: Vec<f64> = curve.iter().map(|p| p.mean).collect();
-            let se: Vec<f64> = curve.iter().map(|p| p.se).collect();
-            c.line_band(
-                &gens,
-                &mean,
-                &se,
-                Style::new(Color::palette(0)).width(2.0).label("best team"),
-            )?;
-            let pm: Vec<(f64, f64)> =
-                curve.iter().map(|p| (p.generation as f64, p.population_mean)).collect();
-            c.line(&pm, Style::new(Color::palette(1)).dashed().label("mean of all teams"));
-            if let Some(b) = base {
-                let bx: Vec<f64> = b.iter().map(|p| p.0).collect();
-                let bm: Vec<f64> = b.iter().map(|p| p.1).collect();
-                let bs: Vec<f64> = b.iter().map(|p| p.2).collect();
-                c.line_band(
-                    &bx,
-                    &bm,
-                    &bs,
-                    Style::new(Color::palette(2)).width(2.0).label("FollowCOM baseline"),
-                )?;
-            }
-            let stem = if t == 0 {
-                dir.join("training_curve")
-            } else {
-                dir.join(format!("training_curve_trial_{t}"))
-            };
-            let (svg, png) = c.save(stem)?;
+            let (_, svg, png) = write_curve(&cfg, dir, &tdir, t, base_path.exists())?;
             made.extend([svg, png]);
             if !a.no_trajectories {
                 if let Some(files) = trajectory_map(&cfg, dir, &tdir, t)? {
@@ -811,24 +830,118 @@ fn baseline_model(cfg: &TrainConfig, dir: &Path) -> anyhow::Result<Box<dyn Rollo
     })
 }
 
-/// FollowCOM on each generation's rollout seeds: `generation,mean,se` lines.
-fn baseline(
+/// FollowCOM (`model`, the run's model running FollowCOM) on each generation's rollout
+/// seeds (seeds.csv), in `trial_<t>/baseline.csv` (`generation,mean,se`): the generations
+/// it already holds are kept, only the missing ones run (a resumed run's new generations),
+/// so the file is the same as when computed in one go.
+fn update_baseline(
+    cfg: &TrainConfig,
+    tdir: &Path,
+    model: &dyn Rollouts,
+    exec: &Executor<'_>,
+) -> anyhow::Result<()> {
+    let path = tdir.join("baseline.csv");
+    let mut have = std::collections::BTreeMap::new();
+    if path.exists() {
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
+            if let Some(g) = line.split(',').next().and_then(|g| g.parse::<usize>().ok()) {
+                have.insert(g, line.to_string());
+            }
+        }
+    }
+    let mut s = String::from("generation,mean,se\n");
+    let mut ran = 0;
+    for (g, seeds) in read_seeds(tdir)? {
+        let line = match have.get(&g) {
+            Some(l) => l.clone(),
+            None => {
+                let label = format!("the baseline of generation {g} in {}", tdir.display());
+                let gs = trainer::report::baseline_fitness_with(exec, cfg, model, &seeds, label)
+                    .map_err(|e| anyhow::anyhow!("baseline gen {g}: {e}"))?;
+                let (mean, se) = trainer::sweep::mean_se(&gs);
+                eprintln!("baseline gen {g}: G {mean:.4} ± {se:.4}");
+                ran += 1;
+                format!("{g},{mean},{se}")
+            }
+        };
+        s.push_str(&line);
+        s.push('\n');
+    }
+    if ran > 0 || !path.exists() {
+        let tmp = path.with_extension("csv.tmp");
+        std::fs::write(&tmp, s).with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// The training curve of trial `t`: `DIR/training_curve.csv` (per generation: missions so
+/// far, the best team's mean G and standard error over its rollouts, the mean over all
+/// teams, FollowCOM's mean G and standard error on the same rollouts when
+/// `trial_<t>/baseline.csv` has them, else empty) and its plot; `_trial_<t>` in the names
+/// of trials after the first. Returns the three files.
+fn write_curve(
     cfg: &TrainConfig,
     dir: &Path,
     tdir: &Path,
-    exec: &Executor<'_>,
-) -> anyhow::Result<String> {
-    let m = baseline_model(cfg, dir)?;
-    let mut s = String::from("generation,mean,se\n");
-    for (g, seeds) in read_seeds(tdir)? {
-        let label = format!("the baseline of generation {g} in {}", tdir.display());
-        let gs = trainer::report::baseline_fitness_with(exec, cfg, m.as_ref(), &seeds, label)
-            .map_err(|e| anyhow::anyhow!("baseline gen {g}: {e}"))?;
-        let (mean, se) = trainer::sweep::mean_se(&gs);
-        eprintln!("baseline gen {g}: G {mean:.4} ± {se:.4}");
-        s.push_str(&format!("{g},{mean},{se}\n"));
+    t: usize,
+    with_baseline: bool,
+) -> anyhow::Result<(PathBuf, PathBuf, PathBuf)> {
+    let fpath = tdir.join("fitness.csv");
+    let ftext =
+        std::fs::read_to_string(&fpath).with_context(|| format!("reading {}", fpath.display()))?;
+    let curve = training_curve(&ftext).map_err(|e| anyhow::anyhow!("{}: {e}", fpath.display()))?;
+    let base_path = tdir.join("baseline.csv");
+    let base = if with_baseline { Some(read_baseline(&base_path)?) } else { None };
+    let per_gen = cfg.population_size * cfg.rollouts_per_team;
+    let mut csv = String::from(
+        "generation,missions,best_team_G,best_team_se,mean_team_G,baseline_G,baseline_se\n",
+    );
+    for p in &curve {
+        let b = base
+            .as_ref()
+            .and_then(|b| b.iter().find(|x| x.0 == p.generation as f64))
+            .map_or(",".to_string(), |x| format!("{:.4},{:.4}", x.1, x.2));
+        csv.push_str(&format!(
+            "{},{},{:.4},{:.4},{:.4},{b}\n",
+            p.generation,
+            (p.generation + 1) * per_gen,
+            p.mean,
+            p.se,
+            p.population_mean
+        ));
     }
-    Ok(s)
+    let stem = if t == 0 {
+        dir.join("training_curve")
+    } else {
+        dir.join(format!("training_curve_trial_{t}"))
+    };
+    let csv_path = stem.with_extension("csv");
+    std::fs::write(&csv_path, csv).with_context(|| format!("writing {}", csv_path.display()))?;
+    let mut c = Chart::new(format!("Training curve (trial {t})"));
+    c.x_label("generation").y_label("G of the best team (mean ± s.e.)");
+    let gens: Vec<f64> = curve.iter().map(|p| p.generation as f64).collect();
+    let mean: Vec<f64> = curve.iter().map(|p| p.mean).collect();
+    let se: Vec<f64> = curve.iter().map(|p| p.se).collect();
+    c.line_band(&gens, &mean, &se, Style::new(Color::palette(0)).width(2.0).label("best team"))?;
+    let pm: Vec<(f64, f64)> =
+        curve.iter().map(|p| (p.generation as f64, p.population_mean)).collect();
+    c.line(&pm, Style::new(Color::palette(1)).dashed().label("mean of all teams"));
+    if let Some(b) = base {
+        let bx: Vec<f64> = b.iter().map(|p| p.0).collect();
+        let bm: Vec<f64> = b.iter().map(|p| p.1).collect();
+        let bs: Vec<f64> = b.iter().map(|p| p.2).collect();
+        c.line_band(
+            &bx,
+            &bm,
+            &bs,
+            Style::new(Color::palette(2)).width(2.0).label("FollowCOM baseline"),
+        )?;
+    }
+    let (svg, png) = c.save(stem)?;
+    Ok((csv_path, svg, png))
 }
 
 fn read_baseline(p: &Path) -> anyhow::Result<Vec<(f64, f64, f64)>> {

@@ -203,8 +203,50 @@ fn issue_14_stop_after_missions_leaves_a_journal_to_resume() {
     assert!(ok, "{t}");
     let (ok, t) = train(&cfg, &stopped, &["--stop-after-missions", "50"]);
     assert!(ok && t.contains("stopped: after 50 missions, in generation 1"), "{t}");
+    // The curve of the run in progress: generation 0 only.
+    let (ok, t) = train(&cfg, &stopped, &["--curve"]);
+    assert!(ok && t.contains("curve_csv: "), "{t}");
+    let curve = |d: &Path| std::fs::read_to_string(d.join("training_curve.csv")).unwrap();
+    assert_eq!(curve(&stopped).lines().count(), 2, "{}", curve(&stopped));
     let (ok, t) = train(&cfg, &stopped, &["--resume"]);
     assert!(ok && t.contains("trial 0 gen 1: 10 of 40 missions reused from "), "{t}");
     assert!(t.contains("(10 reused from the journal)"), "{t}");
+
+    // The resumed run's curve (its baseline extended by the new generations) is the
+    // uninterrupted run's, with the columns of missions/nets/team4/training/curve.csv.
+    let (ok, t) = train(&cfg, &stopped, &["--curve"]);
+    assert!(ok && t.contains("baseline gen 2: G "), "only the new generations run: {t}");
+    assert!(!t.contains("baseline gen 0: G "), "{t}");
+    let (ok, t) = train(&cfg, &whole, &["--curve"]);
+    assert!(ok, "{t}");
+    // Every file, the training run's and the curve's, equals the uninterrupted run's.
     assert!(run_tree(&whole) == run_tree(&stopped), "the run directories differ");
+    let text = curve(&whole);
+    let team4 = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../missions/nets/team4/training/curve.csv");
+    let want_header = std::fs::read_to_string(team4).unwrap().lines().next().unwrap().to_string();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(want_header.as_str()));
+    // Each row: the best team's G is the largest team_<i>_team_fitness of fitness.csv.
+    let fitness = std::fs::read_to_string(whole.join("trial_0/fitness.csv")).unwrap();
+    let header: Vec<&str> = fitness.lines().next().unwrap().split(',').collect();
+    for (row, fit) in lines.zip(fitness.lines().skip(1)) {
+        let c: Vec<&str> = row.split(',').collect();
+        let f: Vec<&str> = fit.split(',').collect();
+        let best = header
+            .iter()
+            .zip(&f)
+            .filter(|(h, _)| h.ends_with("_team_fitness") && !h.contains("rollout"))
+            .map(|(_, v)| v.parse::<f64>().unwrap())
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(c.len(), 7, "{row}");
+        assert_eq!(c[0], f[0], "{row}");
+        assert_eq!(c[1], ((c[0].parse::<usize>().unwrap() + 1) * 40).to_string(), "{row}");
+        assert_eq!(c[2], format!("{best:.4}"), "{row}");
+        let base: f64 = c[5].parse().unwrap_or_else(|_| panic!("a FollowCOM column: {row}"));
+        assert!((0.0..=1.0).contains(&base), "{row}");
+    }
+    for f in ["training_curve.svg", "training_curve.png", "trial_0/baseline.csv"] {
+        assert!(whole.join(f).exists(), "{f}");
+    }
 }

@@ -525,6 +525,36 @@ fn changed_keys(old: &str, new: &str) -> String {
     keys.join(", ")
 }
 
+/// Whether `out` holds a run of `cfg` (the same configuration but for `num_generations`
+/// and the thread count): `Ok(false)` when it holds no run yet, an error when it holds
+/// another configuration's.
+fn check_identity(cfg: &TrainConfig, out: &Path) -> Result<bool, TrainError> {
+    let identity_path = out.join(".config-identity.json");
+    let identity = config_identity(cfg);
+    match std::fs::read_to_string(&identity_path) {
+        Ok(old) if old != identity => Err(TrainError::ConfigChanged {
+            path: out.join("config.json").display().to_string(),
+            keys: changed_keys(&old, &identity),
+        }),
+        Ok(_) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
+        Err(e) => Err(io_err(&identity_path, e)),
+    }
+}
+
+/// Checks that `out` is a run directory of `cfg` (see [`train`]), without writing to it.
+pub fn check_run_dir(cfg: &TrainConfig, out: &Path) -> Result<(), TrainError> {
+    if check_identity(cfg, out)? {
+        Ok(())
+    } else {
+        Err(TrainError::Io {
+            path: out.display().to_string(),
+            reason: "not a run directory of this config (no .config-identity.json): train first"
+                .into(),
+        })
+    }
+}
+
 /// The comparable part of a configuration (what a resume must not change).
 fn config_identity(cfg: &TrainConfig) -> String {
     let mut c = cfg.clone();
@@ -766,20 +796,8 @@ pub fn train_with(
     std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
     let resume = opts.resume || cfg.load_checkpoint;
     let cfg_path = opts.out.join("config.json");
-    let identity_path = opts.out.join(".config-identity.json");
-    let identity = config_identity(cfg);
-    match std::fs::read_to_string(&identity_path) {
-        Ok(old) if old != identity => {
-            return Err(TrainError::ConfigChanged {
-                path: cfg_path.display().to_string(),
-                keys: changed_keys(&old, &identity),
-            })
-        }
-        Ok(_) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            write_atomic(&identity_path, &identity)?
-        }
-        Err(e) => return Err(io_err(&identity_path, e)),
+    if !check_identity(cfg, &opts.out)? {
+        write_atomic(&opts.out.join(".config-identity.json"), &config_identity(cfg))?;
     }
     write_atomic(&cfg_path, &cfg.to_json())?;
 
