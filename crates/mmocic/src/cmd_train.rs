@@ -157,7 +157,8 @@ struct TrainArgs {
     /// Run directory (default: ./<config stem>.run).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Continue from the newest checkpoint in the run directory.
+    /// Continue from the newest checkpoint in the run directory, reusing the missions its
+    /// journal holds of the generation that was running (trial_<t>/journal.csv).
     #[arg(long)]
     resume: bool,
     /// Run a fixed short workload (2 generations, 8 teams, 2 rollouts each) and print
