@@ -175,7 +175,8 @@ struct TrainArgs {
     stop_after: Option<usize>,
     /// Stop once this many missions run by this invocation are in the generation's journal
     /// (trial_<t>/journal.csv), as if killed in the middle of the generation; `--resume`
-    /// reuses them.
+    /// reuses them. With 0 and --resume: checks the journal (how many missions it gives the
+    /// next generation) and stops without running any.
     #[arg(long, value_name = "N")]
     stop_after_missions: Option<usize>,
     /// Do not train: (re)draw the training curve of the run directory (--out), e.g. of a

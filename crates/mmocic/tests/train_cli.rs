@@ -208,6 +208,15 @@ fn issue_14_stop_after_missions_leaves_a_journal_to_resume() {
     assert!(ok && t.contains("curve_csv: "), "{t}");
     let curve = |d: &Path| std::fs::read_to_string(d.join("training_curve.csv")).unwrap();
     assert_eq!(curve(&stopped).lines().count(), 2, "{}", curve(&stopped));
+    // `--stop-after-missions 0`: says what the journal gives the next generation, runs nothing.
+    let journal = std::fs::read(stopped.join("trial_0/journal.csv")).unwrap();
+    let (ok, t) = train(&cfg, &stopped, &["--resume", "--stop-after-missions", "0"]);
+    assert!(ok && t.contains("trial 0 gen 1: 10 of 40 missions reused from "), "{t}");
+    assert!(
+        t.contains("missions: 0\n") && t.contains("stopped: after 0 missions, in generation 1"),
+        "{t}"
+    );
+    assert!(std::fs::read(stopped.join("trial_0/journal.csv")).unwrap() == journal);
     let (ok, t) = train(&cfg, &stopped, &["--resume"]);
     assert!(ok && t.contains("trial 0 gen 1: 10 of 40 missions reused from "), "{t}");
     assert!(t.contains("(10 reused from the journal)"), "{t}");

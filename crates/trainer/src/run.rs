@@ -125,6 +125,7 @@ pub struct RunOptions {
     pub stop_after: Option<usize>,
     /// Stop (as if killed) once this many missions run by this invocation are in the
     /// journal: the generation they belong to is left unfinished, its journal on disk.
+    /// 0: stop as soon as the next generation's journal is opened (and reported).
     pub stop_after_missions: Option<usize>,
     /// Worker threads (default: the config's).
     pub threads: Option<usize>,
@@ -948,6 +949,11 @@ fn run_generation(
 ) -> Result<Option<Vec<TeamSummary>>, TrainError> {
     let cfg = tr.cfg;
     let Generation { g, seed, seeds, pops, teams } = *gen;
+    if *budget == Some(0) {
+        // Nothing more may be journaled: stop before running anything (with
+        // `stop_after_missions: 0`, a check that the journal is taken, and of how much).
+        return Ok(None);
+    }
     let task = GenerationTask::new(cfg, rollouts, pops, teams, seeds)?;
     let reused = done.iter().filter(|d| d.is_some()).count();
     let start = Instant::now();
