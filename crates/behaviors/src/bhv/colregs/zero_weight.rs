@@ -141,17 +141,17 @@ mod tests {
         let vars = CrsSpd { crs: 0, spd: 1 };
         let speeds = [0.0, 0.05, 1.0, 3.9, 250.0, 1e6, BOUND];
         let (mut checked, mut refused) = (0u32, 0u32);
-        for g in 0..400 {
-            let scale = 10f64.powi((g % 13) as i32);
+        for g in 0..400i32 {
+            let scale = 10f64.powi(g % 13);
             fn u(rng: &mut XorShift, s: f64) -> f64 {
                 (rng.next_f64() * 2.0 - 1.0) * s
             }
             let (osx, osy) = (u(&mut rng, scale), u(&mut rng, scale));
             // Every fourth geometry puts the contact within a few ulps to a few metres.
-            let near = if g % 4 == 0 { 10f64.powi(-((g % 17) as i32)) } else { scale };
+            let near = if g % 4 == 0 { 10f64.powi(-(g % 17)) } else { scale };
             let (cnx, cny) = (osx + u(&mut rng, near), osy + u(&mut rng, near));
             let cnh = u(&mut rng, 720.0);
-            let cnv = if g % 5 == 0 { 0.0 } else { u(&mut rng, 10f64.powi((g % 7) as i32)).abs() };
+            let cnv = if g % 5 == 0 { 0.0 } else { u(&mut rng, 10f64.powi(g % 7)).abs() };
             let engine = CpaEngine::new(cnx, cny, cnh, cnv, osx, osy);
             if !engine.well_conditioned(BOUND) {
                 refused += 1;

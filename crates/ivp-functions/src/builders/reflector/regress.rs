@@ -127,10 +127,11 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
         let (l0, l1, h0, h1) = (lo[0], lo[1], hi[0], hi[1]);
         let aof = self.aof;
         let (t0, t1) = self.table.split_at(self.offset[1]);
-        // AOF value at a grid point (MOOS-IvP's "exactly 0.0 means ask evalBox" fallback).
-        let sample = |i0: i32, i1: i32| -> f64 {
+        // AOF value at a grid point with its native values (MOOS-IvP's "exactly 0.0 means
+        // ask evalBox" fallback).
+        let sample = |i0: i32, i1: i32, n0: f64, n1: f64| -> f64 {
             let idx = [i0, i1];
-            let nat = [t0[i0 as usize], t1[i1 as usize]];
+            let nat = [n0, n1];
             let v = aof.eval(&idx, &nat);
             if v == 0.0 {
                 return aof.eval_box(&idx, &nat);
@@ -139,15 +140,21 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
         };
         let px = [l0, h0, l0, h0];
         let py = [l1, l1, h1, h1];
+        // The native values of the corners, looked up once per piece (the same table values
+        // the samples read one by one before).
+        let (nl0, nh0, nl1, nh1) =
+            (t0[l0 as usize], t0[h0 as usize], t1[l1 as usize], t1[h1 as usize]);
+        let nx = [nl0, nh0, nl0, nh0];
+        let ny = [nl1, nl1, nh1, nh1];
         let emask = usize::from(h0 == l0) + 2 * usize::from(h1 == l1);
         let mut cv = [0.0f64; 4];
         let mut evals = 1u64;
-        cv[0] = sample(l0, l1);
+        cv[0] = sample(l0, l1, nl0, nl1);
         for i in 1..4 {
             if emask & i != 0 {
                 cv[i] = cv[(emask & i) ^ i];
             } else {
-                cv[i] = sample(px[i], py[i]);
+                cv[i] = sample(px[i], py[i], nx[i], ny[i]);
                 evals += 1;
             }
         }
@@ -156,7 +163,7 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
         let (c0, c1) = (l0 + d0 / 2, l1 + d1 / 2);
         let center_val = if center_flag {
             evals += 1;
-            sample(c0, c1)
+            sample(c0, c1, t0[c0 as usize], t1[c1 as usize])
         } else {
             0.0
         };
