@@ -125,6 +125,7 @@ pub struct RunOptions {
     pub stop_after: Option<usize>,
     /// Stop (as if killed) once this many missions run by this invocation are in the
     /// journal: the generation they belong to is left unfinished, its journal on disk.
+    /// 0: stop as soon as the next generation's journal is opened (and reported).
     pub stop_after_missions: Option<usize>,
     /// Worker threads (default: the config's).
     pub threads: Option<usize>,
@@ -525,6 +526,36 @@ fn changed_keys(old: &str, new: &str) -> String {
     keys.join(", ")
 }
 
+/// Whether `out` holds a run of `cfg` (the same configuration but for `num_generations`
+/// and the thread count): `Ok(false)` when it holds no run yet, an error when it holds
+/// another configuration's.
+fn check_identity(cfg: &TrainConfig, out: &Path) -> Result<bool, TrainError> {
+    let identity_path = out.join(".config-identity.json");
+    let identity = config_identity(cfg);
+    match std::fs::read_to_string(&identity_path) {
+        Ok(old) if old != identity => Err(TrainError::ConfigChanged {
+            path: out.join("config.json").display().to_string(),
+            keys: changed_keys(&old, &identity),
+        }),
+        Ok(_) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
+        Err(e) => Err(io_err(&identity_path, e)),
+    }
+}
+
+/// Checks that `out` is a run directory of `cfg` (see [`train`]), without writing to it.
+pub fn check_run_dir(cfg: &TrainConfig, out: &Path) -> Result<(), TrainError> {
+    if check_identity(cfg, out)? {
+        Ok(())
+    } else {
+        Err(TrainError::Io {
+            path: out.display().to_string(),
+            reason: "not a run directory of this config (no .config-identity.json): train first"
+                .into(),
+        })
+    }
+}
+
 /// The comparable part of a configuration (what a resume must not change).
 fn config_identity(cfg: &TrainConfig) -> String {
     let mut c = cfg.clone();
@@ -766,20 +797,8 @@ pub fn train_with(
     std::fs::create_dir_all(&opts.out).map_err(|e| io_err(&opts.out, e))?;
     let resume = opts.resume || cfg.load_checkpoint;
     let cfg_path = opts.out.join("config.json");
-    let identity_path = opts.out.join(".config-identity.json");
-    let identity = config_identity(cfg);
-    match std::fs::read_to_string(&identity_path) {
-        Ok(old) if old != identity => {
-            return Err(TrainError::ConfigChanged {
-                path: cfg_path.display().to_string(),
-                keys: changed_keys(&old, &identity),
-            })
-        }
-        Ok(_) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            write_atomic(&identity_path, &identity)?
-        }
-        Err(e) => return Err(io_err(&identity_path, e)),
+    if !check_identity(cfg, &opts.out)? {
+        write_atomic(&opts.out.join(".config-identity.json"), &config_identity(cfg))?;
     }
     write_atomic(&cfg_path, &cfg.to_json())?;
 
@@ -930,6 +949,11 @@ fn run_generation(
 ) -> Result<Option<Vec<TeamSummary>>, TrainError> {
     let cfg = tr.cfg;
     let Generation { g, seed, seeds, pops, teams } = *gen;
+    if *budget == Some(0) {
+        // Nothing more may be journaled: stop before running anything (with
+        // `stop_after_missions: 0`, a check that the journal is taken, and of how much).
+        return Ok(None);
+    }
     let task = GenerationTask::new(cfg, rollouts, pops, teams, seeds)?;
     let reused = done.iter().filter(|d| d.is_some()).count();
     let start = Instant::now();
