@@ -252,6 +252,13 @@ const PLANS: &[(&str, &str, Plan)] = &[
         check: |c, _| assert!(c.root().join("runs/small").is_dir(), "no runs/small"),
     }),
     ("README.md", "mmocic sweep --resume", Skip("a flag named in prose")),
+    ("README.md", "mmocic train CONFIG --out DIR --curve", Run {
+        edits: &[("CONFIG", "missions/train-small.yaml"), ("DIR", "runs/small")],
+        check: |c, _| assert_plots(&c.root().join("runs/small")),
+    }),
+    ("README.md", "mmocic plot DIR --baseline", Skip(
+        "the baseline needs a run on the mission or dynamic model (train-small is kinematic)",
+    )),
     ("README.md", "RUST_LOG=debug mmocic run paper-8v", Run {
         edits: &[(END, " --missions 1 --time-limit 2")],
         check: |_, o| {
