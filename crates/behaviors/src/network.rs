@@ -108,9 +108,13 @@ pub enum NetworkFileError {
     },
 }
 
-/// Number of weights of a structure: `Σ (n_i + 1)·n_{i+1}`.
+/// Number of weights of a structure: `Σ (n_i + 1)·n_{i+1}` (saturating at `usize::MAX`, so an
+/// absurd structure read from a file is a weight-count mismatch, not an overflow).
 pub fn weight_count(structure: &[usize]) -> usize {
-    structure.windows(2).map(|w| (w[0] + 1) * w[1]).sum()
+    structure
+        .windows(2)
+        .map(|w| w[0].saturating_add(1).saturating_mul(w[1]))
+        .fold(0usize, usize::saturating_add)
 }
 
 /// How weights are printed when writing a CSV file.

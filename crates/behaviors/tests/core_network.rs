@@ -151,3 +151,14 @@ fn malformed_files_report_line_and_reason() {
         other => panic!("expected Io error, got {other:?}"),
     }
 }
+
+#[test]
+fn issue_18_max_layer_width_a_huge_structure_in_a_file_is_an_error_not_an_overflow() {
+    // 1e9-wide and 2^62-wide layers: the weight count saturates instead of overflowing, and
+    // the file's three weights do not match it.
+    for structure in ["16,1000000000,2", "16,4611686018427387904,4611686018427387904,2"] {
+        let text = format!("0.1,0.2,0.3\n{structure}\n0,1,-180,180\n");
+        let e = Network::parse_csv(&text, "wide.csv").expect_err("must fail").to_string();
+        assert!(e.contains("wide.csv"), "{e}");
+    }
+}

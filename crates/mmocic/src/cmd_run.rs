@@ -99,13 +99,20 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
         (_, Some(dir)) => {
             // A command-line path: relative to the working directory, resolved once.
             let dir = mission_files::paths::resolve_arg(&dir);
-            check_nets(&dir, sc.rescue_vehicles)?;
+            check_nets(&dir, &sc, &cli.scenario)?;
             Policy::NetworkDir(dir)
         }
         (choice, None) => match Policy::from_scenario(&sc)? {
             Some(p) => {
-                if let Policy::NetworkDir(dir) = &p {
-                    check_nets(dir, sc.rescue_vehicles)?;
+                match &p {
+                    Policy::NetworkDir(dir) => check_nets(dir, &sc, &cli.scenario)?,
+                    Policy::Networks(team) => {
+                        for (k, net) in team.iter().enumerate() {
+                            let name = format!("built-in network of abe{}", k + 1);
+                            check_fit(net, &name, &sc, &cli.scenario)?;
+                        }
+                    }
+                    Policy::Baseline => {}
                 }
                 p
             }
@@ -118,8 +125,16 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
     if cli.missions == 0 {
         bail!("--missions must be at least 1");
     }
+    // Counts that allocate are bounded (issue 18) before anything is allocated from them.
+    if cli.missions > MAX_MISSIONS {
+        bail!("--missions {}: at most {MAX_MISSIONS} per run", cli.missions);
+    }
+    if let Some(r) = cli.bench.filter(|&r| r > MAX_BENCH_REPEATS) {
+        bail!("--bench {r}: at most {MAX_BENCH_REPEATS} repeats");
+    }
     let pool = match cli.threads {
         Some(0) => bail!("--threads must be at least 1"),
+        Some(n) if n > MAX_THREADS => bail!("--threads {n}: at most {MAX_THREADS}"),
         Some(n) => rayon::ThreadPoolBuilder::new().num_threads(n).build()?,
         None => rayon::ThreadPoolBuilder::new().build()?,
     };
@@ -180,18 +195,47 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Every rescue vehicle's network file exists and parses (its fit to the sensor is checked
-/// by the behavior when the mission starts, a hard error too).
-fn check_nets(dir: &Path, n: usize) -> anyhow::Result<()> {
+/// Most missions one `mmocic run` takes (seeds and results are held in memory).
+pub const MAX_MISSIONS: u64 = 1_000_000;
+/// Most `--bench` repeats.
+pub const MAX_BENCH_REPEATS: usize = 100_000;
+/// Most worker threads.
+pub const MAX_THREADS: usize = 1024;
+
+/// Every rescue vehicle's network file exists, parses and fits the scenario's sensor, before
+/// any mission starts (the behavior checks the fit again when it is built).
+fn check_nets(dir: &Path, sc: &Scenario, spec: &str) -> anyhow::Result<()> {
     if !dir.is_dir() {
         bail!("networks {}: not a directory", dir.display());
     }
-    for k in 1..=n {
+    for k in 1..=sc.rescue_vehicles {
         let f = dir.join(format!("neural_network_abe{k}.csv"));
-        behaviors::Network::load(&f)
+        let net = behaviors::Network::load(&f)
             .with_context(|| format!("network of abe{k}: {}", f.display()))?;
+        check_fit(&net, &f.display().to_string(), sc, spec)?;
     }
     Ok(())
+}
+
+/// The network `name` takes as many inputs as the scenario `spec` senses (issue 18 finding 19:
+/// a mismatch used to start missions whose vehicles never moved).
+fn check_fit(
+    net: &behaviors::Network,
+    name: &str,
+    sc: &Scenario,
+    spec: &str,
+) -> anyhow::Result<()> {
+    if net.input_size() == sc.sensor_inputs() {
+        return Ok(());
+    }
+    let at = Scenario::key_location(Path::new(spec), "swimmer_sectors")
+        .unwrap_or_else(|| spec.to_string());
+    bail!(
+        "{at}: the scenario's sensor gives {}, but {name} expects {} inputs (structure {:?})",
+        sc.describe_sensor_inputs(),
+        net.input_size(),
+        net.structure()
+    )
 }
 
 fn bench(sc: &Scenario, policy: &Policy, seed: u64, repeats: usize) -> anyhow::Result<ExitCode> {

@@ -45,6 +45,9 @@ impl Ranks {
     /// `threads`: the --threads option; else `default` in one process, and per MPI rank
     /// SLURM's --cpus-per-task, else OMP_NUM_THREADS, else 1 (one rank per core).
     fn start(threads: Option<usize>, default: usize) -> anyhow::Result<Self> {
+        if let Some(n) = threads.filter(|&n| n > crate::cmd_run::MAX_THREADS) {
+            anyhow::bail!("--threads {n}: at most {}", crate::cmd_run::MAX_THREADS);
+        }
         #[cfg(feature = "mpi")]
         if trainer::exec::mpi::launched_by_mpi() {
             let from_env = |v: &str| std::env::var(v).ok().and_then(|s| s.trim().parse().ok());
@@ -450,6 +453,9 @@ pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     }
     if a.missions == 0 {
         bail!("--missions must be at least 1");
+    }
+    if a.missions as u64 > crate::cmd_run::MAX_MISSIONS {
+        bail!("--missions {}: at most {} per setting", a.missions, crate::cmd_run::MAX_MISSIONS);
     }
     let mut times = times;
     times.sort_by(f64::total_cmp);

@@ -140,3 +140,73 @@ fn issue_15_a_network_that_does_not_load_is_a_hard_error_naming_the_file() {
     let err = run_fails(&tmp, &["run", s.to_str().unwrap(), "--missions", "1"]);
     assert!(err.contains("neural_network_abe3.csv"), "{err}");
 }
+
+/// `mmocic ARGS` must fail within 60 s (a count that allocates, or starts that many missions,
+/// must be refused up front): its stderr.
+fn fails_quickly(cwd: &std::path::Path, args: &[&str]) -> String {
+    use std::time::{Duration, Instant};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mmocic"))
+        .current_dir(cwd)
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("mmocic {args:?} still running after 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    assert_eq!(status.code(), Some(1), "mmocic {args:?}: {err}");
+    err
+}
+
+#[test]
+fn issue_18_max_missions_max_threads_max_bench_repeats_are_errors() {
+    let tmp = std::env::temp_dir();
+    let err = fails_quickly(&tmp, &["run", "paper-8v", "--missions", "1000000000"]);
+    assert!(err.contains("--missions 1000000000: at most 1000000"), "{err}");
+    let err =
+        fails_quickly(&tmp, &["run", "paper-8v", "--missions", "1", "--threads", "1000000000"]);
+    assert!(err.contains("--threads 1000000000: at most 1024"), "{err}");
+    let err = fails_quickly(&tmp, &["run", "paper-8v", "--bench", "1000000000"]);
+    assert!(err.contains("--bench 1000000000: at most"), "{err}");
+    let err = fails_quickly(
+        &tmp,
+        &["sweep", "--scenario", "paper-4v-adv1", "--missions", "1000000000", "--times", "2"],
+    );
+    assert!(err.contains("--missions 1000000000: at most"), "{err}");
+}
+
+#[test]
+fn issue_19_swimmer_sectors_must_fit_the_networks_named_with_file_line_col() {
+    // 9 swimmer sectors + 8 vehicle sectors = 17 inputs for networks of 16.
+    let dir = scenario_copy("issue19-sectors", &|t| {
+        t.replace("swimmer_sectors     = 8", "swimmer_sectors     = 9")
+    });
+    let s = dir.join("s.moos");
+    let text = std::fs::read_to_string(&s).unwrap();
+    let line = 1 + text.lines().position(|l| l.contains("swimmer_sectors")).unwrap();
+    let col = 1 + text.lines().nth(line - 1).unwrap().find("swimmer_sectors").unwrap();
+    let s = s.to_str().unwrap();
+    let err = fails_quickly(&std::env::temp_dir(), &["run", s, "--missions", "1"]);
+    assert!(err.contains(&format!("{s}:{line}:{col}:")), "{err}");
+    assert!(
+        err.contains(
+            "swimmer_sectors = 9 + vehicle_sectors = 8 (sense_vehicles = true) = 17 inputs"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("neural_network_abe1.csv expects 16 inputs"), "{err}");
+    // The error comes before any mission starts: no mission line on stderr.
+    assert!(!err.contains("seed 1:"), "{err}");
+}

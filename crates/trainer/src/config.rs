@@ -66,6 +66,29 @@ pub enum ConfigError {
     },
 }
 
+/// Most individuals per population (`population_size`).
+pub const MAX_POPULATION_SIZE: usize = 100_000;
+/// Most rollouts per team and generation (`num_rollouts_per_team`).
+pub const MAX_ROLLOUTS_PER_TEAM: usize = 100_000;
+/// Most neurons in one layer of `neural_network_structure`.
+pub const MAX_LAYER_WIDTH: usize = 100_000;
+/// Most layers in `neural_network_structure`.
+pub const MAX_LAYERS: usize = 1_000;
+/// Most weights of one network (the genome length).
+pub const MAX_GENOME_LEN: usize = 10_000_000;
+/// Most weights held by all populations together (team size x population x genome length;
+/// 2^27 doubles = 1 GiB per copy of the populations).
+pub const MAX_POPULATION_WEIGHTS: usize = 1 << 27;
+/// Most fitness cells per generation (population x rollouts x (team size + 1)): the columns
+/// of a `fitness.csv` row and the rollout results held in memory.
+pub const MAX_GENERATION_CELLS: usize = 1 << 22;
+/// Most trials (`num_trials`).
+pub const MAX_TRIALS: usize = 1_000_000;
+/// Most generations per trial.
+pub const MAX_GENERATIONS: usize = 10_000_000;
+/// Most worker threads (`num_processes`, `num_threads`).
+pub const MAX_THREADS: usize = 1024;
+
 fn bad(key: &str, reason: impl Into<String>) -> ConfigError {
     ConfigError::BadValue { key: key.to_string(), reason: reason.into() }
 }
@@ -352,7 +375,16 @@ impl TrainConfig {
             .map_err(|e| ConfigError::Syntax { file: file.to_string(), reason: e.to_string() })?;
         let map = match doc {
             Value::Mapping(m) => m,
-            Value::Null => serde_yaml::Mapping::new(),
+            // Deviation: coevolve.py would crash on an empty file (a None config); an empty
+            // (or comments-only) file is refused here rather than run with every default.
+            Value::Null => {
+                return Err(ConfigError::Syntax {
+                    file: file.to_string(),
+                    reason: "the config is empty (no keys); give at least one key, e.g. \
+                             `population_size: 50`"
+                        .into(),
+                })
+            }
             _ => {
                 return Err(ConfigError::Syntax {
                     file: file.to_string(),
@@ -419,7 +451,16 @@ impl TrainConfig {
                     c.action_bounds = s
                         .iter()
                         .map(|b| match b.as_sequence().map(|p| p.as_slice()) {
-                            Some([lo, hi]) => Ok([as_f64(key, lo)?, as_f64(key, hi)?]),
+                            Some([lo, hi]) => {
+                                let (lo, hi) = (as_f64(key, lo)?, as_f64(key, hi)?);
+                                if lo > hi {
+                                    return Err(bad(
+                                        key,
+                                        format!("bound [{lo}, {hi}] is reversed (lo > hi)"),
+                                    ));
+                                }
+                                Ok([lo, hi])
+                            }
                             _ => Err(bad(key, "each bound must be a pair [lo, hi]")),
                         })
                         .collect::<Result<_, _>>()?;
@@ -568,6 +609,15 @@ impl TrainConfig {
             return Err(bad("swimmer_spawner", "every rollout needs at least one swimmer"));
         }
 
+        let max_sectors = missions::runner::scenario::MAX_SECTORS;
+        for (key, n) in [
+            ("num_swimmer_sectors", c.num_swimmer_sectors),
+            ("num_vehicle_sectors", c.num_vehicle_sectors),
+        ] {
+            if n > max_sectors {
+                return Err(bad(key, format!("{n}: at most {max_sectors}")));
+            }
+        }
         let inputs =
             c.num_swimmer_sectors + if c.sense_vehicles { c.num_vehicle_sectors } else { 0 };
         c.structure = structure
@@ -582,6 +632,12 @@ impl TrainConfig {
             })
             .collect::<Result<_, _>>()?;
         let key = "neural_network_structure";
+        if c.structure.len() > MAX_LAYERS {
+            return Err(bad(key, format!("{} layers: at most {MAX_LAYERS}", c.structure.len())));
+        }
+        if let Some(&w) = c.structure.iter().find(|&&w| w > MAX_LAYER_WIDTH) {
+            return Err(bad(key, format!("a layer of {w} neurons: at most {MAX_LAYER_WIDTH}")));
+        }
         if c.structure.len() < 3 {
             return Err(bad(key, "needs at least input, hidden and output layers"));
         }
@@ -619,6 +675,59 @@ impl TrainConfig {
         }
         if c.population_size == 0 {
             return Err(bad("population_size", "must be at least 1"));
+        }
+        // Sizes that allocate are bounded (issue 18) before anything is built from them.
+        let limit = |key: &str, n: usize, max: usize| {
+            if n > max {
+                Err(bad(key, format!("{n}: at most {max}")))
+            } else {
+                Ok(())
+            }
+        };
+        limit("population_size", c.population_size, MAX_POPULATION_SIZE)?;
+        limit("num_rollouts_per_team", c.rollouts_per_team, MAX_ROLLOUTS_PER_TEAM)?;
+        limit("num_trials", c.num_trials, MAX_TRIALS)?;
+        limit("num_generations", c.num_generations, MAX_GENERATIONS)?;
+        limit("num_processes", c.threads, MAX_THREADS)?;
+        limit(
+            "swimmer_spawner.random.num",
+            swimmer_count,
+            missions::runner::scenario::MAX_SWIMMERS,
+        )?;
+        limit(
+            "vehicle_spawner.fixed.vehicle_poses",
+            c.vehicle_poses.len(),
+            missions::runner::scenario::MAX_VEHICLES,
+        )?;
+        let genome = c.genome_len();
+        limit("neural_network_structure", genome, MAX_GENOME_LEN).map_err(|_| {
+            bad(key, format!("{genome} weights per network: at most {MAX_GENOME_LEN}"))
+        })?;
+        let weights = genome.saturating_mul(c.population_size).saturating_mul(c.team_size());
+        if weights > MAX_POPULATION_WEIGHTS {
+            return Err(bad(
+                "population_size",
+                format!(
+                    "{} vehicles x {} individuals x {genome} weights = {weights} weights: at most {MAX_POPULATION_WEIGHTS}",
+                    c.team_size(),
+                    c.population_size
+                ),
+            ));
+        }
+        let cells = c
+            .population_size
+            .saturating_mul(c.rollouts_per_team)
+            .saturating_mul(c.team_size().saturating_add(1));
+        if cells > MAX_GENERATION_CELLS {
+            return Err(bad(
+                "num_rollouts_per_team",
+                format!(
+                    "{} teams x {} rollouts x ({} vehicles + 1) = {cells} fitness values per generation: at most {MAX_GENERATION_CELLS}",
+                    c.population_size,
+                    c.rollouts_per_team,
+                    c.team_size()
+                ),
+            ));
         }
         if c.rollouts_per_team == 0 {
             return Err(bad("num_rollouts_per_team", "must be at least 1"));

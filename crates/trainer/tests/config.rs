@@ -110,3 +110,68 @@ fn seed_networks_resolve_against_the_config_directory() {
     let e = TrainConfig::parse("seed_networks: [1, 2]\n", "x.yaml").unwrap_err().to_string();
     assert!(e.contains("seed_networks"), "{e}");
 }
+
+/// `err` with the location: the message starts with `t.yaml:LINE:1:`.
+fn err_at(text: &str, line: usize) -> String {
+    let e = err(text);
+    assert!(e.starts_with(&format!("t.yaml:{line}:1:")), "{e}");
+    e
+}
+
+#[test]
+fn issue_18_max_population_size_is_an_error_before_allocating() {
+    let e = err_at("num_trials: 1\npopulation_size: 1000000000\n", 2);
+    assert!(e.contains("'population_size'") && e.contains("at most 100000"), "{e}");
+    // Within the per-key cap, the product with the team and the genome is capped too.
+    let e = err_at(
+        "population_size: 100000\nneural_network_structure: [8, 10000, 2]\nnum_trials: 1\n",
+        1,
+    );
+    assert!(e.contains("weights: at most"), "{e}");
+}
+
+#[test]
+fn issue_18_max_layer_width_is_an_error_before_allocating() {
+    let e = err_at("neural_network_structure: [8, 1000000000, 2]\n", 1);
+    assert!(e.contains("'neural_network_structure'") && e.contains("at most 100000"), "{e}");
+    // A wide-but-allowed layer whose genome is still too long.
+    let e = err("neural_network_structure: [8, 100000, 100000, 2]\n");
+    assert!(e.contains("weights per network: at most"), "{e}");
+}
+
+#[test]
+fn issue_18_max_rollouts_and_generation_cells_are_errors() {
+    let e = err_at("num_rollouts_per_team: 1000000000\n", 1);
+    assert!(e.contains("at most 100000"), "{e}");
+    let e = err("population_size: 100000\nnum_rollouts_per_team: 100000\n");
+    assert!(e.contains("fitness values per generation: at most"), "{e}");
+}
+
+#[test]
+fn issue_18_max_sectors_threads_trials_swimmers_are_errors() {
+    let e = err_at("num_swimmer_sectors: 1000000000\n", 1);
+    assert!(e.contains("'num_swimmer_sectors'") && e.contains("at most 360"), "{e}");
+    let e = err_at("num_processes: 1000000000\n", 1);
+    assert!(e.contains("at most 1024"), "{e}");
+    let e = err_at("num_trials: 1000000000\n", 1);
+    assert!(e.contains("at most 1000000"), "{e}");
+    let e = err("swimmer_spawner: random\nswimmer_spawner.random.num: 1000000000\n");
+    assert!(e.contains("'swimmer_spawner.random.num'") && e.contains("at most 100000"), "{e}");
+}
+
+#[test]
+fn issue_19_reversed_action_bounds_are_an_error() {
+    let e = err_at("neural_network_action_bounds: [[1.0, 0.0], [-180, 180]]\n", 1);
+    assert!(e.contains("'neural_network_action_bounds'") && e.contains("reversed"), "{e}");
+    // Equal bounds (a constant output) stay allowed.
+    TrainConfig::parse("neural_network_action_bounds: [[0.5, 0.5], [-180, 180]]\n", "t.yaml")
+        .expect("equal bounds parse");
+}
+
+#[test]
+fn issue_19_empty_config_is_an_error() {
+    for text in ["", "\n\n", "# only a comment\n"] {
+        let e = err(text);
+        assert!(e.contains("t.yaml") && e.contains("empty"), "{text:?}: {e}");
+    }
+}

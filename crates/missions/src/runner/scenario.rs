@@ -365,6 +365,40 @@ impl Scenario {
         Ok(s)
     }
 
+    /// Inputs each rescue vehicle's network gets from pSectorSense: the swimmer sectors, plus
+    /// the vehicle sectors when vehicles are sensed.
+    pub fn sensor_inputs(&self) -> usize {
+        self.swimmer_sectors + if self.sense_vehicles { self.vehicle_sectors } else { 0 }
+    }
+
+    /// A one-line account of [`Scenario::sensor_inputs`] for error messages, e.g.
+    /// `swimmer_sectors = 9 + vehicle_sectors = 8 (sense_vehicles = true) = 17 inputs`.
+    pub fn describe_sensor_inputs(&self) -> String {
+        if self.sense_vehicles {
+            format!(
+                "swimmer_sectors = {} + vehicle_sectors = {} (sense_vehicles = true) = {} inputs",
+                self.swimmer_sectors,
+                self.vehicle_sectors,
+                self.sensor_inputs()
+            )
+        } else {
+            format!(
+                "swimmer_sectors = {} (sense_vehicles = false) = {} inputs",
+                self.swimmer_sectors,
+                self.sensor_inputs()
+            )
+        }
+    }
+
+    /// `FILE:LINE:COL` of `key` in the scenario block of the file `path`, if the file sets it
+    /// (for error messages about a value read from it).
+    pub fn key_location(path: &Path, key: &str) -> Option<String> {
+        let text = std::fs::read_to_string(path).ok()?;
+        let moos = MoosFile::parse(&text, path).ok()?;
+        let e = moos.process_config(SCENARIO_BLOCK)?.get(key)?;
+        Some(e.location.to_string())
+    }
+
     /// Total vehicle count.
     pub fn vehicle_count(&self) -> usize {
         self.rescue_vehicles + self.disruptive_vehicles
