@@ -276,3 +276,429 @@ fn issue_18_ivp_eval_non_finite_value_is_an_error() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("MAX_DOMAIN_POINTS"));
 }
+
+// ---------------------------------------------------------------------------------------------
+// Soak bench (issue 18): under each DB attack, a well-behaved publisher/subscriber pair at
+// 50 Hz; prints p99 latency, loss and DB RSS before / peak / after per attack. Ignored by
+// default (about 2 minutes); figures, not assertions on time:
+//   MMOCIC_SOAK_BIN=target/release/mmocic cargo test -p mmocic --test db_hardening_cli \
+//     -- --ignored --nocapture soak
+
+/// `mmocic` to soak: `MMOCIC_SOAK_BIN` (e.g. a release build), else this build's.
+fn soak_bin() -> String {
+    std::env::var("MMOCIC_SOAK_BIN").unwrap_or_else(|_| BIN.to_string())
+}
+
+fn rss_kib(pid: u32, field: &str) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .ok()
+        .and_then(|s| {
+            let l = s.lines().find(|l| l.starts_with(field))?.to_string();
+            l.split_whitespace().nth(1)?.parse().ok()
+        })
+        .unwrap_or(0)
+}
+
+struct SoakFigures {
+    sent: u64,
+    received: u64,
+    p50_ms: f64,
+    p99_ms: f64,
+    max_ms: f64,
+    disconnects: u64,
+}
+
+/// The well-behaved pair: `soak_pub` writes SOAK_SEQ (sval "seq,unix_time") at 50 Hz until
+/// `stop`; `soak_sub` receives it (reconnecting if dropped) and records each latency.
+fn soak_pair(
+    port: u16,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> std::thread::JoinHandle<SoakFigures> {
+    use std::sync::atomic::Ordering;
+    let (sub_ready_tx, sub_ready_rx) = std::sync::mpsc::channel::<()>();
+    let pub_done = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(u64::MAX));
+    let sub = {
+        let pub_done = pub_done.clone();
+        std::thread::spawn(move || {
+            let mut lat = Vec::new();
+            let mut seen = std::collections::HashSet::new();
+            let mut disconnects = 0u64;
+            let mut ready = Some(sub_ready_tx);
+            let mut grace: Option<Instant> = None;
+            'connect: loop {
+                let Ok((mut c, _)) = Client::connect(port, "soak_sub") else {
+                    if std::env::var_os("MMOCIC_SOAK_DEBUG").is_some() {
+                        eprintln!("soak_sub: connect failed");
+                    }
+                    disconnects += 1;
+                    std::thread::sleep(Duration::from_millis(50));
+                    continue;
+                };
+                c.s.set_read_timeout(Some(Duration::from_millis(100))).expect("timeout");
+                c.send(vec![Message::register("soak_sub", "SOAK_SEQ", 0.0, now())]);
+                if let Some(tx) = ready.take() {
+                    let _ = tx.send(());
+                }
+                let mut b = vec![0u8; 1 << 16];
+                let mut beat = Instant::now();
+                loop {
+                    // A heartbeat as libMOOS sends, so the DB's client timeout keeps us.
+                    if beat.elapsed() > Duration::from_millis(500) {
+                        c.send(vec![Message::timing(now())]);
+                        beat = Instant::now();
+                    }
+                    let total = pub_done.load(Ordering::Relaxed);
+                    if total != u64::MAX {
+                        // The publisher is done: up to 3 s more for the last messages.
+                        let g =
+                            *grace.get_or_insert_with(|| Instant::now() + Duration::from_secs(3));
+                        if seen.len() as u64 >= total || Instant::now() > g {
+                            break 'connect;
+                        }
+                    }
+                    match c.s.read(&mut b) {
+                        Ok(0) => {
+                            if std::env::var_os("MMOCIC_SOAK_DEBUG").is_some() {
+                                eprintln!("soak_sub: EOF after {} messages", seen.len());
+                            }
+                            disconnects += 1;
+                            continue 'connect;
+                        }
+                        Ok(n) => c.dec.extend_from_slice(&b[..n]),
+                        Err(e)
+                            if matches!(
+                                e.kind(),
+                                std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                            ) =>
+                        {
+                            continue
+                        }
+                        Err(e) => {
+                            if std::env::var_os("MMOCIC_SOAK_DEBUG").is_some() {
+                                eprintln!("soak_sub: read error {e}");
+                            }
+                            disconnects += 1;
+                            continue 'connect;
+                        }
+                    }
+                    let t = now();
+                    loop {
+                        match c.dec.decode() {
+                            Ok(Some(p)) => {
+                                for m in p.messages.iter().filter(|m| m.key.as_ref() == b"SOAK_SEQ")
+                                {
+                                    let s = m.sval_str();
+                                    let mut it = s.split(',');
+                                    let seq = it.next().and_then(|v| v.parse::<u64>().ok());
+                                    let t0 = it.next().and_then(|v| v.parse::<f64>().ok());
+                                    if let (Some(seq), Some(t0)) = (seq, t0) {
+                                        if seen.insert(seq) {
+                                            lat.push((t - t0) * 1e3);
+                                        }
+                                    }
+                                }
+                            }
+                            Ok(None) => break,
+                            Err(e) => {
+                                if std::env::var_os("MMOCIC_SOAK_DEBUG").is_some() {
+                                    eprintln!("soak_sub: decode error {e}");
+                                }
+                                disconnects += 1;
+                                continue 'connect;
+                            }
+                        }
+                    }
+                }
+            }
+            (lat, seen.len() as u64, disconnects)
+        })
+    };
+    std::thread::spawn(move || {
+        let _ = sub_ready_rx.recv_timeout(Duration::from_secs(10));
+        std::thread::sleep(Duration::from_millis(200));
+        let (mut p, _) = Client::connect(port, "soak_pub").expect("publisher connects");
+        let mut seq = 0u64;
+        let start = Instant::now();
+        while !stop.load(Ordering::Relaxed) {
+            seq += 1;
+            let t = now();
+            p.send(vec![Message::notify_string(
+                "soak_pub",
+                "SOAK_SEQ",
+                format!("{seq},{t:.6}"),
+                t,
+            )]);
+            let next = start + Duration::from_millis(20 * seq);
+            if let Some(d) = next.checked_duration_since(Instant::now()) {
+                std::thread::sleep(d);
+            }
+        }
+        pub_done.store(seq, Ordering::Relaxed);
+        let (mut lat, received, disconnects) = sub.join().expect("subscriber");
+        lat.sort_by(f64::total_cmp);
+        let q = |f: f64| {
+            lat.get(((lat.len() as f64 - 1.0) * f).round() as usize).copied().unwrap_or(f64::NAN)
+        };
+        SoakFigures {
+            sent: seq,
+            received,
+            p50_ms: q(0.5),
+            p99_ms: q(0.99),
+            max_ms: lat.last().copied().unwrap_or(f64::NAN),
+            disconnects,
+        }
+    })
+}
+
+/// Connects `name` raw (no reply awaited beyond the handshake); `None` if refused.
+fn attacker(port: u16, name: &str) -> Option<Client> {
+    match Client::connect(port, name) {
+        Ok((c, HandshakeReply::Welcome(_))) => Some(c),
+        _ => None,
+    }
+}
+
+fn attack(n: u32, port: u16) {
+    match n {
+        1 => {
+            // 300 handshaken connections (max_clients 200) sending empty packets for 3 s.
+            let mut cs: Vec<Client> =
+                (0..300).filter_map(|i| attacker(port, &format!("fd{i}"))).collect();
+            for _ in 0..3 {
+                for c in &mut cs {
+                    let mut buf = BytesMut::new();
+                    Packet::new(vec![]).encode(&mut buf).expect("encode");
+                    let _ = c.s.write_all(&buf);
+                }
+                std::thread::sleep(Duration::from_secs(1));
+            }
+        }
+        2 => {
+            // Tiny variables written beside 3 MiB throwaway values, 100 times (300 MiB).
+            let mut c = attacker(port, "pin").expect("connect");
+            let big = "x".repeat(3 << 20);
+            for i in 0..100 {
+                c.send(vec![
+                    Message::notify_double("pin", format!("TINY_{i}"), 1.0, now()),
+                    Message::notify_string("pin", "THROWAWAY", big.clone(), now()),
+                ]);
+            }
+            let _ = c.round_trip("pin", "PIN_DONE");
+        }
+        3 => {
+            // 1000 variables, then 2000 x `Q ALL` in one packet.
+            let mut c = attacker(port, "amp").expect("connect");
+            c.send(
+                (0..1000)
+                    .map(|i| Message::notify_double("amp", format!("AV{i:04}"), 1.0, now()))
+                    .collect(),
+            );
+            c.send((0..2000).map(|_| Message::server_request("amp", "ALL", now())).collect());
+            let deadline = Instant::now() + Duration::from_secs(10);
+            while Instant::now() < deadline && c.recv().is_some() {}
+        }
+        4 => {
+            // 200,000 registrations of SOAK_SEQ with forged sources.
+            let mut c = attacker(port, "forger").expect("connect");
+            for chunk in 0..20 {
+                c.send(
+                    (0..10_000)
+                        .map(|i| {
+                            Message::register(
+                                format!("ghost{}", chunk * 10_000 + i),
+                                "SOAK_SEQ",
+                                0.0,
+                                now(),
+                            )
+                        })
+                        .collect(),
+                );
+            }
+            let _ = c.round_trip("forger", "FORGE_DONE");
+        }
+        5 => {
+            // 30,000 distinct `*` registrations in one packet.
+            let mut c = attacker(port, "wild").expect("connect");
+            c.send(
+                (0..30_000)
+                    .map(|i| {
+                        Message::wildcard_register(
+                            "wild",
+                            &WildcardSpec::new("*", format!("W{i}*"), 0.0),
+                            now(),
+                        )
+                    })
+                    .collect(),
+            );
+            let _ = c.round_trip("wild", "WILD_DONE");
+        }
+        6 => {
+            // 300,000 variables in one packet (max_variables 200,000).
+            let mut c = attacker(port, "vars").expect("connect");
+            c.send(
+                (0..300_000)
+                    .map(|i| Message::notify_double("vars", format!("V{i}"), 1.0, now()))
+                    .collect(),
+            );
+            let _ = c.round_trip("vars", "VARS_DONE");
+        }
+        7 => {
+            // A 9 MiB client name, and long keys from a normal client.
+            let _ = Client::connect(port, &"n".repeat(9 << 20));
+            let mut c = attacker(port, "longkey").expect("connect");
+            c.send(
+                (0..20)
+                    .map(|i| {
+                        Message::notify_double(
+                            "longkey",
+                            format!("{i}{}", "k".repeat(1 << 20)),
+                            1.0,
+                            now(),
+                        )
+                    })
+                    .collect(),
+            );
+            let _ = c.round_trip("longkey", "LONG_DONE");
+        }
+        8 => {
+            // A 9 MiB value written to the pair's own variable.
+            let mut c = attacker(port, "huge").expect("connect");
+            c.send(vec![Message::notify_string("huge", "SOAK_SEQ", "v".repeat(9 << 20), now())]);
+            let _ = c.round_trip("huge", "HUGE_DONE");
+        }
+        9 => {
+            // A type-clash flood: 200,000 string writes to a double variable.
+            let mut c = attacker(port, "clash").expect("connect");
+            c.send(vec![Message::notify_double("clash", "CLASH", 1.0, now())]);
+            for _ in 0..20 {
+                c.send(
+                    (0..10_000)
+                        .map(|i| Message::notify_string("clash", "CLASH", format!("{i}"), now()))
+                        .collect(),
+                );
+            }
+            let _ = c.round_trip("clash", "CLASH_DONE");
+        }
+        12 => {
+            // 50 connections dribbling a packet one byte per 100 ms for 4 s.
+            let mut cs: Vec<Client> =
+                (0..50).filter_map(|i| attacker(port, &format!("drib{i}"))).collect();
+            let mut buf = BytesMut::new();
+            Packet::new(vec![Message::notify_double("x", "DRIB", 1.0, now())])
+                .encode(&mut buf)
+                .expect("encode");
+            for k in 0..40 {
+                for c in &mut cs {
+                    let _ = c.s.write_all(&buf[k % buf.len()..k % buf.len() + 1]);
+                }
+                std::thread::sleep(Duration::from_millis(100));
+            }
+        }
+        13 => {
+            // A forged `U` of the subscriber's variable and `Q DB_CLEAR` (DB admins set).
+            let mut c = attacker(port, "evil").expect("connect");
+            for _ in 0..100 {
+                c.send(vec![
+                    Message::unregister("soak_sub", "SOAK_SEQ", now()),
+                    Message::server_request("evil", "DB_CLEAR", now()),
+                ]);
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+        _ => unreachable!(),
+    }
+}
+
+#[test]
+#[ignore = "soak bench: about 2 minutes; prints figures"]
+fn soak_issue_18_attacks_well_behaved_pair_p99_loss_rss() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let bin = soak_bin();
+    println!(
+        "soak: {bin}; load {}",
+        std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim()
+    );
+    println!(
+        "| # | attack | sent | lost | p50 ms | p99 ms | max ms | sub drops | RSS before MB | peak MB | after MB |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    let names = [
+        (1, "300 connections (max_clients 200), empty packets"),
+        (2, "300 MiB of throwaway values beside tiny vars"),
+        (3, "1000 vars, 2000 x Q ALL in one packet"),
+        (4, "200,000 forged-source registrations"),
+        (5, "30,000 wildcard registrations, one packet"),
+        (6, "300,000 variables, one packet"),
+        (7, "9 MiB client name, 1 MiB keys"),
+        (8, "9 MiB value on the pair's variable"),
+        (9, "200,000 type-clash writes (log flood)"),
+        (12, "50 connections dribbling 1 byte / 100 ms"),
+        (13, "forged U of the subscriber + Q DB_CLEAR"),
+    ];
+    let only: Option<u32> = std::env::var("MMOCIC_SOAK_ONLY").ok().and_then(|v| v.parse().ok());
+    for (n, what) in names.into_iter().filter(|(n, _)| only.is_none_or(|o| o == *n)) {
+        let port = free_port();
+        let mut args = vec![format!("--moos_port={port}")];
+        if n == 1 {
+            args.push("--max_clients=200".into());
+        }
+        if n == 13 {
+            args.push("--db_admins=admin".into());
+        }
+        let mut child = Command::new(&bin)
+            .arg("db")
+            .args(&args)
+            .env("RUST_LOG", "info")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn mmocic db");
+        let pid = child.id();
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(Instant::now() < deadline, "mmocic db did not start");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let stop = Arc::new(AtomicBool::new(false));
+        let pair = soak_pair(port, stop.clone());
+        std::thread::sleep(Duration::from_secs(2));
+        let before = rss_kib(pid, "VmRSS:");
+        let sampling = Arc::new(AtomicBool::new(true));
+        let sampler = {
+            let sampling = sampling.clone();
+            std::thread::spawn(move || {
+                let mut peak = 0;
+                while sampling.load(Ordering::Relaxed) {
+                    peak = peak.max(rss_kib(pid, "VmRSS:"));
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+                peak
+            })
+        };
+        attack(n, port);
+        // The attacker has left (its sockets are closed); let the DB settle.
+        std::thread::sleep(Duration::from_secs(3));
+        sampling.store(false, Ordering::Relaxed);
+        let peak = sampler.join().expect("sampler");
+        let after = rss_kib(pid, "VmRSS:");
+        stop.store(true, Ordering::Relaxed);
+        let f = pair.join().expect("pair");
+        let _ = child.kill();
+        let _ = child.wait();
+        let mb = |k: u64| k as f64 / 1024.0;
+        println!(
+            "| {n} | {what} | {} | {} | {:.2} | {:.2} | {:.1} | {} | {:.1} | {:.1} | {:.1} |",
+            f.sent,
+            f.sent.saturating_sub(f.received),
+            f.p50_ms,
+            f.p99_ms,
+            f.max_ms,
+            f.disconnects,
+            mb(before),
+            mb(peak),
+            mb(after)
+        );
+    }
+}
