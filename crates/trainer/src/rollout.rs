@@ -117,10 +117,36 @@ impl Captures {
     }
 }
 
-/// A rollout that could not run.
+/// A rollout that could not run. Each cause keeps its typed error (a scenario's or a behavior
+/// file's carries its `FILE:LINE:COL`); the text is `rollout failed: <cause>`.
 #[derive(Debug, Error)]
-#[error("rollout failed: {0}")]
-pub struct RolloutError(pub String);
+pub enum RolloutError {
+    /// The spec names a different number of networks than there are vehicles.
+    #[error("rollout failed: {networks} networks for {vehicles} {what}")]
+    Networks {
+        /// Networks given.
+        networks: usize,
+        /// Vehicles (poses) of the spec.
+        vehicles: usize,
+        /// `poses` or `vehicles`, as the model counts them.
+        what: &'static str,
+    },
+    /// A bad setting of the model.
+    #[error("rollout failed: {0}")]
+    Model(String),
+    /// The sector sensor refused its configuration.
+    #[error("rollout failed: {0}")]
+    Sensor(#[from] behaviors::sensor::SensorError),
+    /// A network refused its input.
+    #[error("rollout failed: {0}")]
+    Network(#[from] behaviors::network::NetworkError),
+    /// FollowCOM refused its reading.
+    #[error("rollout failed: {0}")]
+    FollowCom(#[from] behaviors::follow_com::DecisionError),
+    /// The mission runner failed.
+    #[error("rollout failed: {0}")]
+    Mission(#[from] missions::runner::RunError),
+}
 
 /// A mission simulator usable by the trainer. Must be deterministic in
 /// `spec` (same spec → same trajectories), whatever thread runs it.
@@ -135,12 +161,10 @@ pub enum SpawnError {
     /// The polygon could not be parsed.
     #[error("swimmer polygon: {0}")]
     Polygon(String),
-    /// Rejection sampling found no point (degenerate polygon).
-    #[error("no point found inside the swimmer polygon after {0} draws")]
-    Exhausted(usize),
+    /// Rejection sampling found too few points (degenerate polygon).
+    #[error("swimmer polygon: {0}")]
+    Exhausted(#[from] behaviors::polygon::SampleError),
 }
-
-const MAX_DRAWS: usize = 1_000_000;
 
 /// Swimmers of rollout `rollout_id` with rollout seed `seed`.
 pub fn spawn_swimmers(
@@ -154,28 +178,13 @@ pub fn spawn_swimmers(
         SwimmerSpawner::Rotate(sets) => Ok(sets[rollout_id % sets.len()].clone()),
         SwimmerSpawner::Uniform { num, polygon } => {
             let poly = Polygon::parse(polygon).map_err(|e| SpawnError::Polygon(e.to_string()))?;
-            let vs = poly.vertices();
-            let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-            for &(x, y) in &vs {
-                x0 = x0.min(x);
-                y0 = y0.min(y);
-                x1 = x1.max(x);
-                y1 = y1.max(y);
-            }
-            let mut out = Vec::with_capacity(*num);
-            let mut draws = 0;
-            while out.len() < *num {
-                if draws >= MAX_DRAWS {
-                    return Err(SpawnError::Exhausted(draws));
-                }
-                draws += 1;
+            // This spawner's draw: a unit uniform scaled to the bounding box, x then y.
+            poly.sample_uniform(*num, |(x0, x1), (y0, y1)| {
                 let x = x0 + (x1 - x0) * rng.gen::<f64>();
                 let y = y0 + (y1 - y0) * rng.gen::<f64>();
-                if poly.contains(x, y) {
-                    out.push((x, y));
-                }
-            }
-            Ok(out)
+                (x, y)
+            })
+            .map_err(SpawnError::Exhausted)
         }
         SwimmerSpawner::Circle { num, center, radius } => Ok((0..*num)
             .map(|_| {
