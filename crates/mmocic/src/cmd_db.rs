@@ -145,6 +145,30 @@ fn parse_bool(e: &mission_files::moos::Entry) -> anyhow::Result<bool> {
     }
 }
 
+/// Issue 18 (soak bench): glibc malloc raises its mmap threshold after the first multi-MiB
+/// free, so later big frames and values come from the heap arenas and stay resident after the
+/// client that sent them has left (+27 MB after 300 MiB of 3 MiB values). A fixed 1 MiB
+/// threshold hands such buffers back to the system when they are freed (+3.5 MB). glibc reads
+/// the setting only at start-up, so the DB re-executes itself once with it set (same pid, same
+/// arguments); a user's own `MALLOC_MMAP_THRESHOLD_` is kept, and if the exec fails the DB
+/// simply runs on. Ignored by other allocators.
+fn give_back_big_buffers() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        use std::os::unix::process::CommandExt;
+        const KEY: &str = "MALLOC_MMAP_THRESHOLD_";
+        if std::env::var_os(KEY).is_some() {
+            return;
+        }
+        let Ok(exe) = std::env::current_exe() else { return };
+        // Only returns on failure.
+        let _ = std::process::Command::new(exe)
+            .args(std::env::args_os().skip(1))
+            .env(KEY, "1048576")
+            .exec();
+    }
+}
+
 /// Runs the DB until SIGINT/SIGTERM.
 pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     let args = match Args::try_parse_from(args) {
@@ -155,6 +179,7 @@ pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
             return Ok(ExitCode::from(code));
         }
     };
+    give_back_big_buffers();
     // Logging never blocks the DB (a stderr pipe nobody reads would freeze every client).
     crate::logging::init_non_blocking("info");
 
