@@ -95,20 +95,14 @@ pub enum DecodeError {
 /// [`format_weight_reference`]'s. Tested against it on every number of the IvP goldens and on
 /// millions of random and tie values.
 pub fn format_weight(w: f64, out: &mut String) {
-    let mut buf = Digits::new();
+    // The encoder's own writer (one weight after a `,`), so this is the code it runs.
+    let mut buf = PieceBuf::<64>::new();
     if buf.weight(w) {
         // Only ASCII digits, '.' and '-' were written.
-        out.push_str(std::str::from_utf8(buf.text()).unwrap_or_default());
+        out.push_str(std::str::from_utf8(&buf.buf[1..buf.n]).unwrap_or_default());
     } else {
         format_weight_reference(w, out);
     }
-}
-
-/// A small text buffer on the stack that the encoder fills number by number and flushes into
-/// its output when nearly full (one copy per ~200 bytes instead of one per number).
-struct Digits {
-    buf: [u8; Digits::CAP],
-    n: usize,
 }
 
 /// "00", "01", ..., "99".
@@ -122,111 +116,6 @@ const PAIRS: [u8; 200] = {
     }
     t
 };
-
-impl Digits {
-    const CAP: usize = 256;
-    /// The longest number written at once: `X` + 10 digits + `,` for a bound, `,-` + 20
-    /// digits + `.` for a weight.
-    const ROOM: usize = 32;
-
-    fn new() -> Digits {
-        Digits { buf: [0; Digits::CAP], n: 0 }
-    }
-
-    fn text(&self) -> &[u8] {
-        &self.buf[..self.n]
-    }
-
-    /// Make room for one more number.
-    #[inline]
-    fn room(&mut self, out: &mut Vec<u8>) {
-        if self.n > Digits::CAP - Digits::ROOM {
-            self.flush(out);
-        }
-    }
-
-    fn flush(&mut self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.buf[..self.n]);
-        self.n = 0;
-    }
-
-    #[inline]
-    fn byte(&mut self, b: u8) {
-        self.buf[self.n] = b;
-        self.n += 1;
-    }
-
-    /// `v` in decimal, at least `min` digits (zero-padded), two digits per step.
-    #[inline]
-    fn uint(&mut self, v: u64, min: u32) {
-        let nd = if v < 10 {
-            1
-        } else if v < 100 {
-            2
-        } else if v < 1000 {
-            3
-        } else if v < 10_000 {
-            4
-        } else {
-            v.ilog10() + 1
-        };
-        let start = self.n;
-        let end = start + nd.max(min) as usize;
-        let dst = &mut self.buf[start..end];
-        let mut k = dst.len();
-        let mut v = v;
-        while k >= 2 {
-            let d = (v % 100) as usize * 2;
-            v /= 100;
-            dst[k - 2] = PAIRS[d];
-            dst[k - 1] = PAIRS[d + 1];
-            k -= 2;
-        }
-        if k == 1 {
-            dst[0] = b'0' + (v % 10) as u8;
-        }
-        self.n = end;
-    }
-
-    /// The weight's text (see [`format_weight`]); false (nothing written) when it is not one
-    /// the integer path covers: a rounded value of 2^64 and beyond, a NaN or an infinity.
-    #[inline]
-    fn weight(&mut self, w: f64) -> bool {
-        let a = w.abs();
-        if a == 0.0 {
-            // Either zero, -0.0 included (`w < 0.0` is false for it): `0`.
-            self.byte(b'0');
-            return true;
-        }
-        let t = (a * 10000.0 + 0.5).trunc();
-        if t.is_nan() || t >= 18_446_744_073_709_551_616.0 {
-            return false;
-        }
-        let v = t as u64;
-        if w < 0.0 {
-            self.byte(b'-');
-        }
-        self.uint(v / 10_000, 1);
-        self.byte(b'.');
-        let frac = v % 10_000;
-        if v == 0 {
-            self.uint(0, 4);
-        } else if frac != 0 {
-            // Trailing zero decimals dropped.
-            let (f, d) = if frac % 1000 == 0 {
-                (frac / 1000, 1)
-            } else if frac % 100 == 0 {
-                (frac / 100, 2)
-            } else if frac % 10 == 0 {
-                (frac / 10, 3)
-            } else {
-                (frac, 4)
-            };
-            self.uint(f, d);
-        }
-        true
-    }
-}
 
 /// [`format_weight`] by general float formatting (`{:.0}` of the rounded value, which prints an
 /// integral double exactly): the formatter it replaced, kept as its reference and for values
@@ -308,31 +197,186 @@ pub fn encode_into(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
     r
 }
 
+/// Decimal text of 0..=1023 packed for one unaligned 8-byte store: the digits in the low bytes
+/// (little-endian order), the digit count in the top byte.
+const SMALL: [u64; 1024] = {
+    let mut t = [0u64; 1024];
+    let mut v = 0;
+    while v < 1024 {
+        let nd = if v < 10 {
+            1
+        } else if v < 100 {
+            2
+        } else if v < 1000 {
+            3
+        } else {
+            4
+        };
+        let mut x = v;
+        let mut k = nd;
+        let mut packed = 0u64;
+        while k > 0 {
+            k -= 1;
+            packed |= ((b'0' + (x % 10) as u8) as u64) << (8 * k);
+            x /= 10;
+        }
+        t[v] = packed | ((nd as u64) << 56);
+        v += 1;
+    }
+    t
+};
+
+/// How many of the 4 fraction digits of a weight are printed (trailing zeros dropped), for the
+/// fraction's low pair of digits: 2 minus that pair's trailing zeros when the pair is not 0.
+const PAIR_LEN: [u8; 100] = {
+    let mut t = [0u8; 100];
+    let mut i = 1;
+    while i < 100 {
+        t[i] = if i % 10 == 0 { 1 } else { 2 };
+        i += 1;
+    }
+    t
+};
+
+/// The encoder's output chunk: pieces are written into it without per-number capacity checks
+/// (a piece is at most [`PieceBuf::PIECE_MAX`] bytes) and it is appended to the output when it
+/// has less than that left.
+struct PieceBuf<const CAP: usize> {
+    buf: [u8; CAP],
+    n: usize,
+}
+
+/// The encoder's chunk size.
+const CHUNK: usize = 8192;
+
+impl<const CAP: usize> PieceBuf<CAP> {
+    /// The longest piece text: 2 x MAX_DIM bounds of `,X` + 10 digits, MAX_DIM + 1 weights of
+    /// `,-` + 20 digits + `.` + 4 digits, and 8 bytes of slack for the packed stores.
+    const PIECE_MAX: usize = 2 * crate::pbox::MAX_DIM * 12 + (crate::pbox::MAX_DIM + 1) * 27 + 8;
+
+    fn new() -> Self {
+        PieceBuf { buf: [0; CAP], n: 0 }
+    }
+
+    #[inline]
+    fn flush(&mut self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.buf[..self.n]);
+        self.n = 0;
+    }
+
+    /// An unsigned number in decimal.
+    #[inline(always)]
+    fn uint(&mut self, v: u64) {
+        if v < 1024 {
+            let p = SMALL[v as usize];
+            self.buf[self.n..self.n + 8].copy_from_slice(&p.to_le_bytes());
+            self.n += (p >> 56) as usize;
+        } else {
+            self.uint_long(v);
+        }
+    }
+
+    #[inline(never)]
+    fn uint_long(&mut self, v: u64) {
+        // At most 20 digits, written from the end of a scratch array.
+        let mut t = [0u8; 20];
+        let mut k = t.len();
+        let mut v = v;
+        while v >= 100 {
+            let d = (v % 100) as usize * 2;
+            v /= 100;
+            t[k - 2] = PAIRS[d];
+            t[k - 1] = PAIRS[d + 1];
+            k -= 2;
+        }
+        if v >= 10 {
+            let d = v as usize * 2;
+            t[k - 2] = PAIRS[d];
+            t[k - 1] = PAIRS[d + 1];
+            k -= 2;
+        } else {
+            t[k - 1] = b'0' + v as u8;
+            k -= 1;
+        }
+        let digits = &t[k..];
+        self.buf[self.n..self.n + digits.len()].copy_from_slice(digits);
+        self.n += digits.len();
+    }
+
+    /// `,` then `X` if the bound is exclusive, then the index.
+    #[inline(always)]
+    fn bound(&mut self, incl: bool, v: u32) {
+        self.buf[self.n] = b',';
+        self.buf[self.n + 1] = b'X';
+        self.n += 1 + usize::from(!incl);
+        self.uint(u64::from(v));
+    }
+
+    /// `,` then the weight as [`format_weight`] prints it; false (nothing but the comma
+    /// written) when the integer path does not cover it (a rounded value of 2^64 and beyond, a NaN or an infinity).
+    #[inline(always)]
+    fn weight(&mut self, w: f64) -> bool {
+        self.buf[self.n] = b',';
+        self.n += 1;
+        let a = w.abs();
+        if a == 0.0 {
+            // Either zero, -0.0 included: `0`.
+            self.buf[self.n] = b'0';
+            self.n += 1;
+            return true;
+        }
+        let t = (a * 10000.0 + 0.5).trunc();
+        if !(t < 18_446_744_073_709_551_616.0) {
+            return false;
+        }
+        let v = t as u64;
+        self.buf[self.n] = b'-';
+        self.n += usize::from(w < 0.0);
+        self.uint(v / 10_000);
+        let frac = (v % 10_000) as usize;
+        let (hi, lo) = (frac / 100, frac % 100);
+        let at = self.n;
+        self.buf[at] = b'.';
+        self.buf[at + 1] = PAIRS[2 * hi];
+        self.buf[at + 2] = PAIRS[2 * hi + 1];
+        self.buf[at + 3] = PAIRS[2 * lo];
+        self.buf[at + 4] = PAIRS[2 * lo + 1];
+        // Trailing zero decimals dropped; a non-zero value that rounds to 0 keeps `0.0000`.
+        let digits = if lo != 0 {
+            2 + usize::from(PAIR_LEN[lo])
+        } else if hi != 0 {
+            usize::from(PAIR_LEN[hi])
+        } else if v == 0 {
+            4
+        } else {
+            0
+        };
+        self.n = at + 1 + digits;
+        true
+    }
+}
+
 /// The `,lo,hi,...,w0,w1,...` fields of every piece (the part after `F`).
 fn encode_pieces(m: &PdMap, out: &mut Vec<u8>) -> Result<(), EncodeError> {
-    let mut d = Digits::new();
+    let mut d = PieceBuf::<CHUNK>::new();
     for (i, b) in m.boxes().iter().enumerate() {
+        if d.n > CHUNK - PieceBuf::<CHUNK>::PIECE_MAX {
+            d.flush(out);
+        }
         for bd in b.bounds() {
-            for (incl, v) in [(bd.lo_incl, bd.lo), (bd.hi_incl, bd.hi)] {
-                if v < 0 {
-                    d.flush(out);
-                    return Err(EncodeError::NegativeBound { piece: i, value: v });
-                }
-                d.room(out);
-                d.byte(b',');
-                if !incl {
-                    d.byte(b'X');
-                }
-                d.uint(v as u64, 1);
+            if bd.lo < 0 || bd.hi < 0 {
+                d.flush(out);
+                let value = if bd.lo < 0 { bd.lo } else { bd.hi };
+                return Err(EncodeError::NegativeBound { piece: i, value });
             }
+            d.bound(bd.lo_incl, bd.lo as u32);
+            d.bound(bd.hi_incl, bd.hi as u32);
         }
         for (j, &w) in b.weights().iter().enumerate() {
             if !w.is_finite() {
                 d.flush(out);
                 return Err(EncodeError::NonFinite { piece: i, weight: j, value: w });
             }
-            d.room(out);
-            d.byte(b',');
             if !d.weight(w) {
                 d.flush(out);
                 let mut t = String::new();

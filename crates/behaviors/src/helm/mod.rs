@@ -21,7 +21,8 @@ pub(crate) use crate::util;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
-use ivp_functions::{encode, packetize, IvPFunction, IvPProblem};
+use ivp_functions::encoding::{encode_into, HELM_PACKET_SIZE};
+use ivp_functions::{packetize, IvPFunction, IvPProblem};
 
 use crate::behavior::apply_param;
 use crate::behavior::{drain_outbox, BehaviorCore, BehaviorMessage, FlagKind, HelmContext};
@@ -196,6 +197,8 @@ pub struct Helm {
     init_vars_done: bool,
     nav_warned: bool,
     prev_funcs: HashMap<String, IvPFunction>,
+    /// The BHV_IPF encoding buffer, reused by every function of every iteration.
+    ipf_text: String,
     problem: IvPProblem,
     report: HelmReport,
     prev_summary: Option<Vec<(String, String)>>,
@@ -269,6 +272,7 @@ impl Helm {
             init_vars_done: false,
             nav_warned: false,
             prev_funcs: HashMap::new(),
+            ipf_text: String::new(),
             report: HelmReport::default(),
             prev_summary: None,
             rejournal: false,
@@ -920,7 +924,7 @@ impl Helm {
         let mut funcs: BTreeMap<String, IvPFunction> = BTreeMap::new();
         let mut messages: Vec<(String, Vec<BehaviorMessage>)> =
             Vec::with_capacity(self.set.entries.len());
-        let post_ipfs = self.cfg.post_ipfs;
+        let mut ipf_text = self.cfg.post_ipfs.then_some(&mut self.ipf_text);
         let mut any_update = false;
         let mut reusers: Vec<String> = Vec::new();
         {
@@ -930,7 +934,8 @@ impl Helm {
             for e in self.set.entries.iter_mut() {
                 e.bhv.core_mut().reset_state_ok();
                 let prev = self.prev_funcs.get(e.bhv.core().name());
-                let (ipf, state, updated) = produce_of(e, &ctx, iteration, prev, post_ipfs);
+                let (ipf, state, updated) =
+                    produce_of(e, &ctx, iteration, prev, ipf_text.as_deref_mut());
                 any_update |= updated;
                 let name = e.bhv.core().name().to_string();
                 let mut msgs = Vec::new();
@@ -1134,16 +1139,9 @@ impl Helm {
         for (bname, msgs) in messages {
             for m in msgs {
                 if m.var == "BHV_IPF" {
-                    let Value::String(s) = &m.value else { continue };
-                    let id = format!("{bname}^{iter}");
-                    match packetize(s, &id, 2000) {
-                        Ok(packets) => {
-                            for p in packets {
-                                self.notify("BHV_IPF", p, &bname);
-                            }
-                        }
-                        Err(e) => tracing::warn!("pHelmIvP: BHV_IPF of {bname} not posted: {e}"),
-                    }
+                    // Already a packet (produce_of packetizes), posted with the behavior's
+                    // name as the source auxiliary.
+                    self.notify("BHV_IPF", m.value, &bname);
                     continue;
                 }
                 match m.var.as_str() {
@@ -1360,13 +1358,15 @@ pub fn desired_alias(var: &str) -> String {
 }
 
 /// BehaviorSet::produceOF for one behavior (helm.md §6.1). Returns the function (if any) and
-/// the new state.
+/// the new state. With `ipf_text` (the helm's reused encoding buffer) the function is encoded
+/// and posted as BHV_IPF packets `P,<name>^<iteration>,...` (one message per packet, in
+/// order), as pHelmIvP does.
 fn produce_of(
     e: &mut Entry,
     ctx: &HelmContext<'_>,
     iteration: u64,
     prev: Option<&IvPFunction>,
-    post_ipfs: bool,
+    ipf_text: Option<&mut String>,
 ) -> (Option<IvPFunction>, &'static str, bool) {
     let info = ctx.info;
     let now = info.now();
@@ -1449,13 +1449,20 @@ fn produce_of(
         }
         if let Some(f) = ipf.as_mut() {
             f.set_context(format!("{iteration}:{}", bhv.core().name()));
-            if post_ipfs {
-                match encode(f) {
-                    Ok(s) => bhv.core_mut().post_message("BHV_IPF", s),
-                    Err(err) => tracing::warn!(
-                        "pHelmIvP: cannot encode the function of {}: {err}",
-                        bhv.core().name()
-                    ),
+            if let Some(text) = ipf_text {
+                let name = bhv.core().name();
+                let packets = encode_into(f, text).and_then(|()| {
+                    packetize(text, &format!("{name}^{iteration}"), HELM_PACKET_SIZE)
+                });
+                match packets {
+                    Ok(packets) => {
+                        for p in packets {
+                            bhv.core_mut().post_repeatable("BHV_IPF", p);
+                        }
+                    }
+                    Err(err) => {
+                        tracing::warn!("pHelmIvP: BHV_IPF of {name} not posted: {err}")
+                    }
                 }
             }
         }
