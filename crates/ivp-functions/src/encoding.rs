@@ -247,7 +247,7 @@ struct PieceBuf<const CAP: usize> {
 }
 
 /// The encoder's chunk size.
-const CHUNK: usize = 8192;
+const CHUNK: usize = 4096;
 
 impl<const CAP: usize> PieceBuf<CAP> {
     /// The longest piece text: 2 x MAX_DIM bounds of `,X` + 10 digits, MAX_DIM + 1 weights of
@@ -325,11 +325,14 @@ impl<const CAP: usize> PieceBuf<CAP> {
             self.n += 1;
             return true;
         }
-        let t = (a * 10000.0 + 0.5).trunc();
-        if !(t < 18_446_744_073_709_551_616.0) {
+        // `x as u64` truncates toward zero, so it is `trunc(x)` exactly for 0 <= x < 2^64
+        // (trunc(x) < 2^64 iff x < 2^64) without a call to `f64::trunc`, which is a libm call
+        // on baseline x86-64. A NaN fails the comparison.
+        let x = a * 10000.0 + 0.5;
+        if x.is_nan() || x >= 18_446_744_073_709_551_616.0 {
             return false;
         }
-        let v = t as u64;
+        let v = x as u64;
         self.buf[self.n] = b'-';
         self.n += usize::from(w < 0.0);
         self.uint(v / 10_000);
