@@ -122,7 +122,7 @@
       g.addEventListener("click", ev => { ev.stopPropagation(); app.selected = name; showPanel(); draw(app.state); });
     }
     // Time since start (pMarineViewer's), not epoch seconds.
-    document.getElementById("clock").textContent = "t = " + (s.time - (s.start || 0)).toFixed(1) + " s";
+    document.getElementById("clock").textContent = "t = " + (s.time - (s.start || 0)).toFixed(2) + " s";
     document.getElementById("warp").textContent = app.mode === "live" ? "warp " + s.warp : "";
     if (app.mode === "replay") document.getElementById("slider").value = s.time;
     showPanel();
