@@ -93,3 +93,35 @@ fn issue_15_version_flags_mean_the_same_everywhere() {
         }
     }
 }
+
+#[test]
+fn issue_15_scope_time_follows_the_dbs_clock_without_warp() {
+    // A DB at warp 10; scope with its own warp 1 (no --warp, no mission). The TIME column is
+    // MOOS seconds since the DB started (DB_TIME - DB_UPTIME), not this client's epoch
+    // seconds (before: about 1.6e10 for the DB's own postings).
+    let port = common::free_port();
+    let mut db = Command::new(BIN)
+        .args(["db", &format!("--moos_port={port}"), "--moos_time_warp=10"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("db");
+    let t0 = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(t0.elapsed() < Duration::from_secs(10), "db did not start");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let o = mmocic(&["scope", "--port", &port.to_string(), "--duration", "2.5", "DB_CLIENTS"]);
+    let _ = db.kill();
+    let _ = db.wait();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let times: Vec<f64> = out
+        .lines()
+        .filter(|l| l.contains(" DB_CLIENTS "))
+        .filter_map(|l| l.split_whitespace().next()?.parse().ok())
+        .collect();
+    assert!(!times.is_empty(), "{out}");
+    // The DB ran for at most ~15 wall seconds here: at warp 10 that is < 200 MOOS seconds.
+    assert!(times.iter().all(|&t| (0.0..200.0).contains(&t)), "{out}");
+}
