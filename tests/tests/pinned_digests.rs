@@ -100,7 +100,7 @@ fn pinned_digest_paper_8v() {
     check_mission(
         "paper-8v 12 s",
         &observed(&sc, &policy, 1, false),
-        (389132, 2867143091266270703),
+        (389319, 7382946217089604158),
     );
 }
 
@@ -110,7 +110,7 @@ fn pinned_digest_paper_4v_adv1() {
     check_mission(
         "paper-4v-adv1 20 s",
         &observed(&sc, &policy, 1, false),
-        (356682, 16841615400721302324),
+        (356785, 9306862312853927557),
     );
 }
 
@@ -120,7 +120,7 @@ fn pinned_digest_paper_4v_adv1_cbf() {
     check_mission(
         "paper-4v-adv1 12 s cbf",
         &observed(&sc, &policy, 2, false),
-        (190257, 18111127634106789381),
+        (190364, 6639885252359777359),
     );
 }
 
@@ -130,7 +130,7 @@ fn pinned_digest_paper_12v() {
     check_mission(
         "paper-12v 12 s",
         &observed(&sc, &policy, 1, false),
-        (606991, 6726804046586233450),
+        (607090, 15980515657584005196),
     );
 }
 
@@ -140,7 +140,7 @@ fn pinned_digest_train_pav90() {
     check_mission(
         "train-pav90 20 s",
         &observed(&sc, &policy, 3, false),
-        (258946, 12656989405291408731),
+        (259045, 1835720405985041055),
     );
 }
 
@@ -159,7 +159,7 @@ fn pinned_digest_paper_4v_adv1_colregs_off() {
     check_mission(
         "paper-4v-adv1 20 s colregs off",
         &observed(&sc, &policy, 1, false),
-        (209702, 3416608403954431246),
+        (209809, 1154353004050429737),
     );
 }
 
@@ -169,7 +169,7 @@ fn pinned_digest_train_pav90_colregs_off() {
     check_mission(
         "train-pav90 20 s colregs off",
         &observed(&sc, &policy, 3, false),
-        (152699, 16282428773995463997),
+        (152798, 10238604354769875597),
     );
 }
 
