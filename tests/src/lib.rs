@@ -45,6 +45,32 @@ pub fn read_data_bytes(rel: impl AsRef<Path>) -> Vec<u8> {
     std::fs::read(&p).unwrap_or_else(|e| missing(&p, "file", Some(&e)))
 }
 
+/// Every file under `dir`, as (path relative to `dir`, bytes), directories walked in sorted
+/// order: the one reader the run-directory comparisons (train, resume, MPI) filter and compare.
+pub fn dir_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    fn walk(base: &Path, d: &Path, out: &mut Vec<(String, Vec<u8>)>) {
+        let fail = |e: std::io::Error| -> ! { panic!("reading {}: {e}", d.display()) };
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(d)
+            .unwrap_or_else(|e| fail(e))
+            .map(|e| e.unwrap_or_else(|e| fail(e)).path())
+            .collect();
+        entries.sort();
+        for p in entries {
+            if p.is_dir() {
+                walk(base, &p, out);
+            } else {
+                let rel = p.strip_prefix(base).unwrap_or(&p).display().to_string();
+                let bytes =
+                    std::fs::read(&p).unwrap_or_else(|e| panic!("reading {}: {e}", p.display()));
+                out.push((rel, bytes));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
 /// The one failure message of a missing golden file.
 fn missing(p: &Path, what: &str, err: Option<&std::io::Error>) -> ! {
     let why = err.map(|e| format!(" ({e})")).unwrap_or_default();

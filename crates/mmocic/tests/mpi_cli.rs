@@ -64,31 +64,19 @@ fn run_ok(mut c: Command, what: &str) -> String {
 /// (missions/s is wall time) or, without `log`, left out (a resumed run logs its
 /// resumption); leftovers of a killed write (`*.tmp`) left out.
 fn tree(dir: &Path, log: bool) -> Vec<(String, Vec<u8>)> {
-    fn walk(base: &Path, d: &Path, log: bool, out: &mut Vec<(String, Vec<u8>)>) {
-        let mut entries: Vec<_> =
-            std::fs::read_dir(d).expect("read_dir").map(|e| e.expect("entry").path()).collect();
-        entries.sort();
-        for p in entries {
-            let rel = p.strip_prefix(base).expect("prefix").display().to_string();
-            if p.is_dir() {
-                walk(base, &p, log, out);
-            } else if !rel.ends_with(".tmp") && (log || !rel.ends_with("trial.log")) {
-                let mut bytes = std::fs::read(&p).expect("read");
-                if rel.ends_with("trial.log") {
-                    let text = String::from_utf8_lossy(&bytes);
-                    bytes = text
-                        .lines()
-                        .map(|l| l.split(" missions/s ").next().unwrap_or(l).to_string() + "\n")
-                        .collect::<String>()
-                        .into_bytes();
-                }
-                out.push((rel, bytes));
-            }
+    let mut files = mmocic_tests::dir_files(dir);
+    files.retain(|(rel, _)| !rel.ends_with(".tmp") && (log || !rel.ends_with("trial.log")));
+    for (rel, bytes) in &mut files {
+        if rel.ends_with("trial.log") {
+            let text = String::from_utf8_lossy(bytes);
+            *bytes = text
+                .lines()
+                .map(|l| l.split(" missions/s ").next().unwrap_or(l).to_string() + "\n")
+                .collect::<String>()
+                .into_bytes();
         }
     }
-    let mut out = Vec::new();
-    walk(dir, dir, log, &mut out);
-    out
+    files
 }
 
 fn assert_same_tree(a: &Path, b: &Path, log: bool) {

@@ -94,22 +94,9 @@ fn issue_15_sweep_and_plot_refuse_clearly() {
 
 /// Every file of a run directory but the trial log, as (relative path, bytes).
 fn run_tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    fn walk(base: &Path, d: &Path, out: &mut Vec<(String, Vec<u8>)>) {
-        let mut entries: Vec<PathBuf> =
-            std::fs::read_dir(d).unwrap().map(|e| e.unwrap().path()).collect();
-        entries.sort();
-        for p in entries {
-            let rel = p.strip_prefix(base).unwrap().display().to_string();
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else if !rel.ends_with("trial.log") && !rel.ends_with(".tmp") {
-                out.push((rel, std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    let mut out = Vec::new();
-    walk(dir, dir, &mut out);
-    out
+    let mut files = mmocic_tests::dir_files(dir);
+    files.retain(|(rel, _)| !rel.ends_with("trial.log") && !rel.ends_with(".tmp"));
+    files
 }
 
 const DYNAMIC: &str = r#"

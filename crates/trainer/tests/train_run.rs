@@ -246,22 +246,9 @@ fn run_with(
 /// Every file of the run directory but the trial log (a resumed run logs its resumption),
 /// as (relative path, bytes).
 fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    fn walk(base: &Path, d: &Path, out: &mut Vec<(String, Vec<u8>)>) {
-        let mut entries: Vec<PathBuf> =
-            std::fs::read_dir(d).unwrap().map(|e| e.unwrap().path()).collect();
-        entries.sort();
-        for p in entries {
-            let rel = p.strip_prefix(base).unwrap().display().to_string();
-            if p.is_dir() {
-                walk(base, &p, out);
-            } else if !rel.ends_with("trial.log") {
-                out.push((rel, std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    let mut out = Vec::new();
-    walk(dir, dir, &mut out);
-    out
+    let mut files = mmocic_tests::dir_files(dir);
+    files.retain(|(rel, _)| !rel.ends_with("trial.log"));
+    files
 }
 
 fn assert_same_tree(a: &Path, b: &Path) {
