@@ -154,6 +154,18 @@ pub fn encode(f: &IvPFunction) -> Result<String, EncodeError> {
 /// [`encode`] into `s` (cleared first), so a caller can keep one buffer across iterations. On
 /// an error `s` holds a partial text.
 pub fn encode_into(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
+    encode_header(f, s)?;
+    // The pieces: written through a stack buffer into the bytes of `s` (ASCII only).
+    let mut bytes = std::mem::take(s).into_bytes();
+    let r = encode_pieces(f.pdmap(), &mut bytes);
+    // Everything written is ASCII or came from a `str`, so this never takes the lossy arm.
+    *s = String::from_utf8(bytes)
+        .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned());
+    r
+}
+
+/// Everything up to and including the `F` before the pieces, into `s` (cleared first).
+fn encode_header(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
     s.clear();
     let m = f.pdmap();
     let ctx = f.context();
@@ -188,13 +200,7 @@ pub fn encode_into(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
         s.push(',');
     }
     s.push('F');
-    // The pieces: written through a stack buffer into the bytes of `s` (ASCII only).
-    let mut bytes = std::mem::take(s).into_bytes();
-    let r = encode_pieces(m, &mut bytes);
-    // Everything written is ASCII or came from a `str`, so this never takes the lossy arm.
-    *s = String::from_utf8(bytes)
-        .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned());
-    r
+    Ok(())
 }
 
 /// Decimal text of 0..=1023 packed for one unaligned 8-byte store: the digits in the low bytes
@@ -238,6 +244,21 @@ const PAIR_LEN: [u8; 100] = {
     t
 };
 
+/// "00" ... "99" as little-endian `u16`s (the two digit bytes in text order).
+const PAIRS16: [u16; 100] = {
+    let mut t = [0u16; 100];
+    let mut i = 0;
+    while i < 100 {
+        t[i] = (b'0' + (i / 10) as u8) as u16 | (((b'0' + (i % 10) as u8) as u16) << 8);
+        i += 1;
+    }
+    t
+};
+
+/// Below this the rounded weight `x = |w| * 10^4 + 0.5` is converted with one signed
+/// conversion (`x as i64` is `trunc(x)` exactly for 0 <= x < 2^63); a NaN fails the test.
+const FAST_WEIGHT_LIMIT: f64 = 9_223_372_036_854_775_808.0;
+
 /// The encoder's output chunk: pieces are written into it without per-number capacity checks
 /// (a piece is at most [`PieceBuf::PIECE_MAX`] bytes) and it is appended to the output when it
 /// has less than that left.
@@ -251,8 +272,8 @@ const CHUNK: usize = 4096;
 
 impl<const CAP: usize> PieceBuf<CAP> {
     /// The longest piece text: 2 x MAX_DIM bounds of `,X` + 10 digits, MAX_DIM + 1 weights of
-    /// `,-` + 20 digits + `.` + 4 digits, and 8 bytes of slack for the packed stores.
-    const PIECE_MAX: usize = 2 * crate::pbox::MAX_DIM * 12 + (crate::pbox::MAX_DIM + 1) * 27 + 8;
+    /// `,-` + 20 digits + `.` + 4 digits, and 16 bytes of slack for the packed stores.
+    const PIECE_MAX: usize = 2 * crate::pbox::MAX_DIM * 12 + (crate::pbox::MAX_DIM + 1) * 27 + 16;
 
     fn new() -> Self {
         PieceBuf { buf: [0; CAP], n: 0 }
@@ -264,20 +285,26 @@ impl<const CAP: usize> PieceBuf<CAP> {
         self.n = 0;
     }
 
-    /// An unsigned number in decimal.
+    /// 8 bytes at `at` (the text is the low bytes; the rest is overwritten by what follows).
     #[inline(always)]
-    fn uint(&mut self, v: u64) {
+    fn put8(&mut self, at: usize, v: u64) {
+        self.buf[at..at + 8].copy_from_slice(&v.to_le_bytes());
+    }
+
+    /// An unsigned number in decimal at `at`; returns the end.
+    #[inline(always)]
+    fn uint_at(&mut self, at: usize, v: u64) -> usize {
         if v < 1024 {
             let p = SMALL[v as usize];
-            self.buf[self.n..self.n + 8].copy_from_slice(&p.to_le_bytes());
-            self.n += (p >> 56) as usize;
+            self.put8(at, p);
+            at + (p >> 56) as usize
         } else {
-            self.uint_long(v);
+            self.uint_long(at, v)
         }
     }
 
     #[inline(never)]
-    fn uint_long(&mut self, v: u64) {
+    fn uint_long(&mut self, at: usize, v: u64) -> usize {
         // At most 20 digits, written from the end of a scratch array.
         let mut t = [0u8; 20];
         let mut k = t.len();
@@ -299,51 +326,60 @@ impl<const CAP: usize> PieceBuf<CAP> {
             k -= 1;
         }
         let digits = &t[k..];
-        self.buf[self.n..self.n + digits.len()].copy_from_slice(digits);
-        self.n += digits.len();
+        self.buf[at..at + digits.len()].copy_from_slice(digits);
+        at + digits.len()
     }
 
-    /// `,` then `X` if the bound is exclusive, then the index.
-    #[inline(always)]
+    /// `,` then `X` if the bound is exclusive, then the index (uncached path).
+    #[inline]
     fn bound(&mut self, incl: bool, v: u32) {
         self.buf[self.n] = b',';
         self.buf[self.n + 1] = b'X';
-        self.n += 1 + usize::from(!incl);
-        self.uint(u64::from(v));
+        let at = self.n + 1 + usize::from(!incl);
+        self.n = self.uint_at(at, u64::from(v));
     }
 
-    /// `,` then the weight as [`format_weight`] prints it; false (nothing but the comma
-    /// written) when the integer path does not cover it (a rounded value of 2^64 and beyond, a NaN or an infinity).
+    /// 16 packed bytes (text in the low 15, its length in the top byte) at the end.
+    #[inline(always)]
+    fn packed(&mut self, t: u128) {
+        let n = self.n;
+        self.buf[n..n + 16].copy_from_slice(&t.to_le_bytes());
+        self.n = n + (t >> 120) as usize;
+    }
+
+    /// `,` then the weight as [`format_weight`] prints it. False, with nothing written, when
+    /// the fast path does not cover it (a rounded value of 2^63 and beyond, a NaN or an
+    /// infinity).
     #[inline(always)]
     fn weight(&mut self, w: f64) -> bool {
-        self.buf[self.n] = b',';
-        self.n += 1;
+        let n = self.n;
+        // One range check for the whole weight (at most 27 bytes and an 8-byte store); the
+        // writes below index a window of known length.
+        let Some(win) = self.buf.get_mut(n..n + 40) else { return false };
         let a = w.abs();
         if a == 0.0 {
             // Either zero, -0.0 included: `0`.
-            self.buf[self.n] = b'0';
-            self.n += 1;
+            win[0] = b',';
+            win[1] = b'0';
+            self.n = n + 2;
             return true;
         }
-        // `x as u64` truncates toward zero, so it is `trunc(x)` exactly for 0 <= x < 2^64
-        // (trunc(x) < 2^64 iff x < 2^64) without a call to `f64::trunc`, which is a libm call
-        // on baseline x86-64. A NaN fails the comparison.
         let x = a * 10000.0 + 0.5;
-        if x.is_nan() || x >= 18_446_744_073_709_551_616.0 {
+        // (A NaN is not `Less`.)
+        if x.partial_cmp(&FAST_WEIGHT_LIMIT) != Some(std::cmp::Ordering::Less) {
             return false;
         }
-        let v = x as u64;
-        self.buf[self.n] = b'-';
-        self.n += usize::from(w < 0.0);
-        self.uint(v / 10_000);
-        let frac = (v % 10_000) as usize;
+        // `x as i64` truncates toward zero: `trunc(x)` exactly for 0 <= x < 2^63, without a
+        // call to `f64::trunc` (a libm call on baseline x86-64).
+        let v = x as i64 as u64;
+        win[0] = b',';
+        win[1] = b'-';
+        let at = 1 + usize::from(w.is_sign_negative());
+        let int = v / 10_000;
+        let frac = (v - int * 10_000) as usize;
         let (hi, lo) = (frac / 100, frac % 100);
-        let at = self.n;
-        self.buf[at] = b'.';
-        self.buf[at + 1] = PAIRS[2 * hi];
-        self.buf[at + 2] = PAIRS[2 * hi + 1];
-        self.buf[at + 3] = PAIRS[2 * lo];
-        self.buf[at + 4] = PAIRS[2 * lo + 1];
+        // `.` and the 4 fraction digits as one 5-byte text.
+        let dot = u64::from(b'.') | u64::from(PAIRS16[hi]) << 8 | u64::from(PAIRS16[lo]) << 24;
         // Trailing zero decimals dropped; a non-zero value that rounds to 0 keeps `0.0000`.
         let digits = if lo != 0 {
             2 + usize::from(PAIR_LEN[lo])
@@ -354,42 +390,238 @@ impl<const CAP: usize> PieceBuf<CAP> {
         } else {
             0
         };
-        self.n = at + 1 + digits;
+        if int < 1000 {
+            // Up to 3 integer digits and the 5 bytes of the fraction: one 8-byte store.
+            let p = SMALL[int as usize];
+            let nd = (p >> 56) as usize & 3;
+            let t = (p & 0xff_ffff) | dot << (8 * nd);
+            win[at..at + 8].copy_from_slice(&t.to_le_bytes());
+            self.n = n + at + nd + 1 + digits;
+        } else {
+            let e = self.uint_at(n + at, int);
+            self.put8(e, dot);
+            self.n = e + 1 + digits;
+        }
         true
+    }
+}
+
+/// The text `,[X]lo,[X]hi` of a piece's interval in one dimension, packed as
+/// [`PieceBuf::packed`] writes it: the pieces of a function share few distinct intervals per
+/// dimension (a uniform grid and a few refined regions), so each function caches them, one
+/// slot per (dimension, low index), holding the last interval seen with that low index.
+struct IntervalTexts {
+    /// Slot `offset[d] + lo`: 0 (empty) or the cached interval's `(text index + 1) << 13 |
+    /// key` (see [`IntervalTexts::key`]).
+    slots: Vec<u32>,
+    /// The texts the slots point at (appended on every miss).
+    texts: Vec<u128>,
+    offset: [usize; crate::pbox::MAX_DIM],
+    /// Low indices below `limit[d]` are cached.
+    limit: [u32; crate::pbox::MAX_DIM],
+}
+
+impl IntervalTexts {
+    /// Indices up to this (exclusive) are cached (their digits come from [`SMALL`]).
+    const MAX_INDEX: u32 = 1024;
+    /// Most texts one function caches (the slot keeps the index in 19 bits).
+    const MAX_TEXTS: usize = (1 << 19) - 1;
+
+    fn new(m: &PdMap) -> Self {
+        let dom = m.domain();
+        let mut offset = [0; crate::pbox::MAX_DIM];
+        let mut limit = [0; crate::pbox::MAX_DIM];
+        let mut total = 0usize;
+        for d in 0..dom.size().min(crate::pbox::MAX_DIM) {
+            offset[d] = total;
+            limit[d] = dom.points(d).min(Self::MAX_INDEX);
+            total += limit[d] as usize;
+        }
+        IntervalTexts { slots: vec![0; total], texts: Vec::new(), offset, limit }
+    }
+
+    /// The high index and the two flags of an interval (13 bits; the low index is the slot).
+    #[inline(always)]
+    fn key(b: &Bound) -> u32 {
+        (b.hi as u32) << 2 | u32::from(b.lo_incl) << 1 | u32::from(b.hi_incl)
+    }
+
+    /// The packed text of `b` (both indices below [`Self::MAX_INDEX`]).
+    fn text(b: &Bound) -> u128 {
+        let mut t = [0u8; 16];
+        let mut k = 0;
+        for (incl, v) in [(b.lo_incl, b.lo), (b.hi_incl, b.hi)] {
+            t[k] = b',';
+            t[k + 1] = b'X';
+            k += 1 + usize::from(!incl);
+            let p = SMALL[v as usize];
+            let nd = (p >> 56) as usize;
+            t[k..k + nd].copy_from_slice(&p.to_le_bytes()[..nd]);
+            k += nd;
+        }
+        t[15] = k as u8;
+        u128::from_le_bytes(t)
+    }
+
+    /// Write `b` (non-negative) of dimension `d`.
+    #[inline(always)]
+    fn write<const CAP: usize>(&mut self, d: usize, b: &Bound, out: &mut PieceBuf<CAP>) {
+        let (lo, hi) = (b.lo as u32, b.hi as u32);
+        if lo < self.limit[d] && hi < Self::MAX_INDEX {
+            let slot = self.offset[d] + lo as usize;
+            let key = Self::key(b);
+            let e = self.slots[slot];
+            if e != 0 && e & 0x1fff == key {
+                out.packed(self.texts[(e >> 13) as usize - 1]);
+                return;
+            }
+            let t = Self::text(b);
+            if self.texts.len() < Self::MAX_TEXTS {
+                self.texts.push(t);
+                self.slots[slot] = (self.texts.len() as u32) << 13 | key;
+            }
+            out.packed(t);
+        } else {
+            out.bound(b.lo_incl, lo);
+            out.bound(b.hi_incl, hi);
+        }
     }
 }
 
 /// The `,lo,hi,...,w0,w1,...` fields of every piece (the part after `F`).
 fn encode_pieces(m: &PdMap, out: &mut Vec<u8>) -> Result<(), EncodeError> {
+    let Some(first) = m.boxes().first() else { return Ok(()) };
+    // Unrolled for the piece shape of the first piece (dimensions, weight count); a piece of
+    // another shape takes the general writer.
+    match (first.dim(), first.weights().len()) {
+        (1, 1) => pieces::<1, 1>(m, out),
+        (1, 2) => pieces::<1, 2>(m, out),
+        (2, 1) => pieces::<2, 1>(m, out),
+        (2, 3) => pieces::<2, 3>(m, out),
+        (3, 1) => pieces::<3, 1>(m, out),
+        (3, 4) => pieces::<3, 4>(m, out),
+        (4, 1) => pieces::<4, 1>(m, out),
+        (4, 5) => pieces::<4, 5>(m, out),
+        _ => pieces::<0, 0>(m, out),
+    }
+}
+
+/// [`encode_pieces`] for pieces of `D` dimensions and `W` weights (`D = 0`: any shape).
+fn pieces<const D: usize, const W: usize>(m: &PdMap, out: &mut Vec<u8>) -> Result<(), EncodeError> {
     let mut d = PieceBuf::<CHUNK>::new();
+    let mut texts = IntervalTexts::new(m);
     for (i, b) in m.boxes().iter().enumerate() {
         if d.n > CHUNK - PieceBuf::<CHUNK>::PIECE_MAX {
             d.flush(out);
         }
-        for bd in b.bounds() {
-            if bd.lo < 0 || bd.hi < 0 {
-                d.flush(out);
-                let value = if bd.lo < 0 { bd.lo } else { bd.hi };
-                return Err(EncodeError::NegativeBound { piece: i, value });
-            }
-            d.bound(bd.lo_incl, bd.lo as u32);
-            d.bound(bd.hi_incl, bd.hi as u32);
-        }
-        for (j, &w) in b.weights().iter().enumerate() {
-            if !w.is_finite() {
-                d.flush(out);
-                return Err(EncodeError::NonFinite { piece: i, weight: j, value: w });
-            }
-            if !d.weight(w) {
-                d.flush(out);
-                let mut t = String::new();
-                format_weight_reference(w, &mut t);
-                out.extend_from_slice(t.as_bytes());
-            }
+        let shaped = if D == 0 {
+            None
+        } else {
+            <&[Bound; D]>::try_from(b.bounds()).ok().zip(<&[f64; W]>::try_from(b.weights()).ok())
+        };
+        let r = match shaped {
+            Some((bounds, ws)) => d.piece(&mut texts, bounds, ws),
+            None => d.piece(&mut texts, b.bounds(), b.weights()),
+        };
+        if let Err(bad) = r {
+            d.flush(out);
+            piece_error(b, i, bad, out)?;
         }
     }
     d.flush(out);
     Ok(())
+}
+
+/// What stopped [`PieceBuf::piece`]: a negative bound, or a weight the fast writer does not
+/// cover (its index; the weights before it are written).
+enum PieceStop {
+    Negative(i32),
+    Weight(usize),
+}
+
+/// The rest of piece `i` after a [`PieceStop`]: an error, or the remaining weights by the
+/// reference formatter.
+#[cold]
+#[inline(never)]
+fn piece_error(
+    b: &IvPBox,
+    i: usize,
+    stop: PieceStop,
+    out: &mut Vec<u8>,
+) -> Result<(), EncodeError> {
+    let j0 = match stop {
+        PieceStop::Negative(value) => return Err(EncodeError::NegativeBound { piece: i, value }),
+        PieceStop::Weight(j) => j,
+    };
+    let mut t = String::new();
+    for (j, &w) in b.weights().iter().enumerate().skip(j0) {
+        if !w.is_finite() {
+            return Err(EncodeError::NonFinite { piece: i, weight: j, value: w });
+        }
+        t.push(',');
+        format_weight_reference(w, &mut t);
+    }
+    out.extend_from_slice(t.as_bytes());
+    Ok(())
+}
+
+impl<const CAP: usize> PieceBuf<CAP> {
+    /// One piece: its intervals from `texts`, then its weights. The bounds and weights come as
+    /// arrays when the shape is known (the loops unroll) or as slices.
+    #[inline(always)]
+    fn piece<B, Wt>(
+        &mut self,
+        texts: &mut IntervalTexts,
+        bounds: &B,
+        ws: &Wt,
+    ) -> Result<(), PieceStop>
+    where
+        B: AsRef<[Bound]> + ?Sized,
+        Wt: AsRef<[f64]> + ?Sized,
+    {
+        for (k, bd) in bounds.as_ref().iter().enumerate() {
+            if (bd.lo | bd.hi) < 0 {
+                return Err(PieceStop::Negative(if bd.lo < 0 { bd.lo } else { bd.hi }));
+            }
+            texts.write(k, bd, self);
+        }
+        for (j, &w) in ws.as_ref().iter().enumerate() {
+            if !self.weight(w) {
+                return Err(PieceStop::Weight(j));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// [`encode`] by general formatting (`to_string` of every bound, [`format_weight_reference`]
+/// of every weight): the straightforward encoder the fast piece writer is tested against.
+#[doc(hidden)]
+pub fn encode_reference(f: &IvPFunction) -> Result<String, EncodeError> {
+    let mut s = String::new();
+    encode_header(f, &mut s)?;
+    for (i, b) in f.pdmap().boxes().iter().enumerate() {
+        for bd in b.bounds() {
+            for (incl, v) in [(bd.lo_incl, bd.lo), (bd.hi_incl, bd.hi)] {
+                if v < 0 {
+                    return Err(EncodeError::NegativeBound { piece: i, value: v });
+                }
+                s.push(',');
+                if !incl {
+                    s.push('X');
+                }
+                s.push_str(&v.to_string());
+            }
+        }
+        for (j, &w) in b.weights().iter().enumerate() {
+            if !w.is_finite() {
+                return Err(EncodeError::NonFinite { piece: i, weight: j, value: w });
+            }
+            s.push(',');
+            format_weight_reference(w, &mut s);
+        }
+    }
+    Ok(s)
 }
 
 /// Byte cursor over the encoded text.

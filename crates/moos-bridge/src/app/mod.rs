@@ -246,11 +246,14 @@ pub struct AppCore<A: MoosApp> {
     subscribed: BTreeSet<String>,
     app_error: Option<String>,
     quit: bool,
+    /// `<APPNAME>_STATUS`, formed once (it is compared with every posting).
+    status_var: String,
 }
 
 impl<A: MoosApp> AppCore<A> {
     /// Wrap an app.
     pub fn new(app: A, settings: AppSettings) -> Self {
+        let status_var = format!("{}_STATUS", settings.app_name.to_uppercase());
         AppCore {
             app,
             settings,
@@ -262,6 +265,7 @@ impl<A: MoosApp> AppCore<A> {
             subscribed: BTreeSet::new(),
             app_error: None,
             quit: false,
+            status_var,
         }
     }
 
@@ -334,7 +338,7 @@ impl<A: MoosApp> AppCore<A> {
         let mut out = Vec::new();
         if self.status_due(now) {
             self.last_status = Some(now);
-            out.push(Posting::notify(self.status_var(), self.status_string(now, figures)));
+            out.push(Posting::notify(self.status_var.clone(), self.status_string(now, figures)));
         }
         self.iterations += 1;
         out.extend(self.app.iterate(now));
@@ -342,8 +346,8 @@ impl<A: MoosApp> AppCore<A> {
     }
 
     /// `<APPNAME>_STATUS`, upper-cased.
-    pub fn status_var(&self) -> String {
-        format!("{}_STATUS", self.settings.app_name.to_uppercase())
+    pub fn status_var(&self) -> &str {
+        &self.status_var
     }
 
     /// The status text CMOOSApp publishes (§12), e.g.
@@ -371,7 +375,7 @@ impl<A: MoosApp> AppCore<A> {
         let mut published = self.published.clone();
         // The status variable itself is published from its first posting on.
         if self.last_status.is_some() {
-            published.insert(self.status_var());
+            published.insert(self.status_var.clone());
         }
         let list = |set: &BTreeSet<String>| set.iter().map(|v| format!("{v},")).collect::<String>();
         s.push_str(&format!("Publishing=\"{}\",", list(&published)));
@@ -384,10 +388,15 @@ impl<A: MoosApp> AppCore<A> {
         let mut out = Vec::with_capacity(postings.len());
         for p in postings {
             match &p {
-                Posting::Notify { var, .. } if *var != self.status_var() => {
+                // (Looked up first: no allocation for a variable already recorded.)
+                Posting::Notify { var, .. }
+                    if *var != self.status_var && !self.published.contains(var) =>
+                {
                     self.published.insert(var.clone());
                 }
-                Posting::Subscribe(Subscription::Var { name, .. }) => {
+                Posting::Subscribe(Subscription::Var { name, .. })
+                    if !self.subscribed.contains(name) =>
+                {
                     self.subscribed.insert(name.clone());
                 }
                 Posting::Unregister(name) => {

@@ -158,15 +158,14 @@ pub async fn termination_signal() {
 
 /// Carry out postings on the client.
 fn apply(h: &ClientHandle, posts: Vec<Posting>) -> Result<(), AppError> {
+    // The client sets every notification's source to its own name (one shared `Bytes`), so
+    // the messages are built without one.
+    let no_source = Bytes::new();
     for p in posts {
         match p {
             Posting::Notify { var, value, source_aux, time } => {
-                let mut m = notify_message(
-                    &Bytes::copy_from_slice(h.name().as_bytes()),
-                    &var,
-                    value,
-                    time.unwrap_or_else(|| h.moos_time()),
-                );
+                let mut m =
+                    notify_message(&no_source, &var, value, time.unwrap_or_else(|| h.moos_time()));
                 if let Some(a) = source_aux {
                     m.source_aux = Bytes::from(a);
                 }

@@ -173,13 +173,22 @@ impl From<&[u8]> for Value {
     }
 }
 
-/// Build the `'N'` message for a value (§3.1, §8), not yet numbered.
+/// Build the `'N'` message for a value (§3.1, §8), not yet numbered. The name is shared (a
+/// reference count, not a copy) and a string value becomes the message's `sval` without a
+/// copy: a helm's BHV_IPF packets (about 400 KB per iteration) are copied once, when the
+/// packet is written.
 pub(crate) fn notify_message(name: &Bytes, var: &str, value: Value, time: f64) -> Message {
-    match value {
-        Value::Double(d) => Message::notify_double(name, var, d, time),
-        Value::String(s) => Message::notify_string(name, var, s, time),
-        Value::Binary(b) => Message::notify_binary(name, var, b, time),
-    }
+    let mut m = match value {
+        Value::Double(d) => Message::notify_double(b"", var, d, time),
+        Value::String(s) => {
+            let mut m = Message::notify_string(b"", var, b"", time);
+            m.sval = Bytes::from(s);
+            m
+        }
+        Value::Binary(b) => Message::notify_binary(b"", var, b, time),
+    };
+    m.source = name.clone();
+    m
 }
 
 /// Is this a message type a DB delivers as mail?
