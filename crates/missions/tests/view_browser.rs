@@ -200,6 +200,25 @@ fn report_field(r: &str, k: &str) -> f64 {
         .unwrap()
 }
 
+/// Our MOOSDB at `warp` and a live `mmocic view` of it, both on 127.0.0.1:0: (DB port, HTTP port).
+fn live_stack(rt: &tokio::runtime::Runtime, warp: f64) -> (u16, u16) {
+    rt.block_on(async {
+        let l = TcpListener::bind(("127.0.0.1", 0)).await.unwrap();
+        let db_port = l.local_addr().unwrap().port();
+        let cfg = DbConfig { community: "shoreside".into(), time_warp: warp, ..Default::default() };
+        tokio::spawn(moos_bridge::db::run(l, cfg, std::future::pending()));
+        let state = Arc::new(Mutex::new(ViewState::default()));
+        let s2 = state.clone();
+        tokio::spawn(async move {
+            view::live::run("127.0.0.1", db_port, "mmocic_view", s2, std::future::pending()).await
+        });
+        let vl = TcpListener::bind(("127.0.0.1", 0)).await.unwrap();
+        let view_port = vl.local_addr().unwrap().port();
+        tokio::spawn(view::serve(vl, Source::Live(state), std::future::pending()));
+        (db_port, view_port)
+    })
+}
+
 #[test]
 fn issue_16_view_live_and_replay_in_headless_chromium() {
     let mut sc = Scenario::builtin("paper-4v-adv1").expect("scenario");
@@ -213,21 +232,7 @@ fn issue_16_view_live_and_replay_in_headless_chromium() {
 
     let rt =
         tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
-    let (db_port, view_port) = rt.block_on(async {
-        let l = TcpListener::bind(("127.0.0.1", 0)).await.unwrap();
-        let db_port = l.local_addr().unwrap().port();
-        let cfg = DbConfig { community: "shoreside".into(), ..Default::default() };
-        tokio::spawn(moos_bridge::db::run(l, cfg, std::future::pending()));
-        let state = Arc::new(Mutex::new(ViewState::default()));
-        let s2 = state.clone();
-        tokio::spawn(async move {
-            view::live::run("127.0.0.1", db_port, "mmocic_view", s2, std::future::pending()).await
-        });
-        let vl = TcpListener::bind(("127.0.0.1", 0)).await.unwrap();
-        let view_port = vl.local_addr().unwrap().port();
-        tokio::spawn(view::serve(vl, Source::Live(state), std::future::pending()));
-        (db_port, view_port)
-    });
+    let (db_port, view_port) = live_stack(&rt, 1.0);
     let (h, _mail) = rt.block_on(async {
         let (h, m) = Client::start(ClientConfig::new("127.0.0.1", db_port, "uMission")).unwrap();
         tokio::time::timeout(WAIT, h.wait_connected()).await.expect("in time").expect("connected");
@@ -341,4 +346,118 @@ fn issue_16_view_live_and_replay_in_headless_chromium() {
     drop(d);
     rt.block_on(h.close(Duration::from_millis(200)));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The live viewer at the size the issue names: paper-12v's 12 vehicles (4 rescue + 8
+/// disruptive), its shoreside postings streamed into the DB paced at warp 10 (100 MOOS seconds
+/// in about 10 s of wall time). Every half second the test reads the page: the frames drawn and,
+/// per vehicle, how far (in MOOS seconds) the drawn report trails the newest one posted. The
+/// figures are printed and saved as `view_12v_warp10.json` beside the screenshots; they are
+/// measurements, not assertions (the machine may be loaded). What is asserted: all 12 vehicles
+/// are drawn, and once the stream ends each is drawn at its last report.
+#[test]
+fn issue_16_view_live_paper_12v_at_warp_10() {
+    const WARP: f64 = 10.0;
+    let mut sc = Scenario::builtin("paper-12v").expect("scenario");
+    sc.time_limit = 100.0;
+    let policy = Policy::from_scenario(&sc).expect("policy").unwrap_or(Policy::Baseline);
+    let mut shore = Shore::default();
+    run_mission_recorded(&sc, &policy, 1, true, &mut shore).expect("mission");
+    // Each vehicle's reports in order: (MOOS time, x, y), and its last report.
+    let mut history: std::collections::BTreeMap<String, Vec<(f64, f64, f64)>> = Default::default();
+    let mut last: std::collections::BTreeMap<String, String> = Default::default();
+    for (t, var, val) in &shore.0 {
+        if var == "NODE_REPORT" {
+            let name = val.split(',').next().unwrap().trim_start_matches("NAME=").to_string();
+            history.entry(name.clone()).or_default().push((
+                *t,
+                report_field(val, "X"),
+                report_field(val, "Y"),
+            ));
+            last.insert(name, val.clone());
+        }
+    }
+    assert_eq!(last.len(), 12, "paper-12v reports 12 vehicles");
+
+    let rt =
+        tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    // The DB and the feeder run at warp 10, as a launched community would; the viewer is
+    // `mmocic view --moos_port` (its own client at warp 1), as a user would start it.
+    let (db_port, view_port) = live_stack(&rt, WARP);
+    let (h, _mail) = rt.block_on(async {
+        let cfg =
+            ClientConfig { time_warp: WARP, ..ClientConfig::new("127.0.0.1", db_port, "uMission") };
+        let (h, m) = Client::start(cfg).unwrap();
+        tokio::time::timeout(WAIT, h.wait_connected()).await.expect("in time").expect("connected");
+        (h, m)
+    });
+    let d = Driver::start();
+    d.go(&format!("http://127.0.0.1:{view_port}/"));
+    d.wait_for(
+        "return window.mmocicView && window.mmocicView.ready === true;",
+        "page ready",
+        |v| v == true,
+    );
+
+    let frames = |d: &Driver| d.js("return window.mmocicView.frames;").as_f64().unwrap_or(0.0);
+    let t0 = shore.0[0].0;
+    let start = Instant::now();
+    let f0 = frames(&d);
+    let (mut i, mut next_sample, mut lags, mut drawn_counts) = (0, 0.5, Vec::new(), Vec::new());
+    while i < shore.0.len() {
+        let now = t0 + WARP * start.elapsed().as_secs_f64();
+        while i < shore.0.len() && shore.0[i].0 <= now {
+            h.notify(&shore.0[i].1, shore.0[i].2.as_str()).expect("notify");
+            i += 1;
+        }
+        if start.elapsed().as_secs_f64() >= next_sample {
+            next_sample += 0.5;
+            let posted = shore.0[i - 1].0;
+            let drawn = d.js(VEHICLES_JS);
+            let a = drawn.as_array().cloned().unwrap_or_default();
+            drawn_counts.push(a.len());
+            for g in &a {
+                let Some(hist) = history.get(g[0].as_str().unwrap_or("")) else { continue };
+                let (x, y) = (g[1].as_f64().unwrap_or(f64::NAN), g[2].as_f64().unwrap_or(f64::NAN));
+                let newest = hist.iter().rev().find(|r| r.0 <= posted);
+                let shown = hist
+                    .iter()
+                    .rev()
+                    .filter(|r| r.0 <= posted)
+                    .find(|r| (r.1 - x).abs() < 0.01 && (r.2 - y).abs() < 0.01);
+                if let (Some(n), Some(s)) = (newest, shown) {
+                    lags.push(n.0 - s.0);
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let fps = (frames(&d) - f0) / wall;
+    d.wait_for(VEHICLES_JS, "all 12 vehicles at their last report", |v| {
+        let Some(a) = v.as_array() else { return false };
+        a.len() == 12
+            && a.iter().all(|g| {
+                last.get(g[0].as_str().unwrap_or("")).is_some_and(|r| {
+                    (g[1].as_f64().unwrap() - report_field(r, "X")).abs() < 0.01
+                        && (g[2].as_f64().unwrap() - report_field(r, "Y")).abs() < 0.01
+                })
+            })
+    });
+    let clock = d.js("return document.getElementById('clock').textContent + ' ' + document.getElementById('warp').textContent;");
+    let shot = d.screenshot("view_live_12v_warp10.png");
+    assert!(std::fs::metadata(&shot).unwrap().len() > 10_000);
+    lags.sort_by(f64::total_cmp);
+    let q = |p: f64| lags.get(((lags.len() as f64 - 1.0) * p).round() as usize).copied();
+    let figures = json!({
+        "vehicles": 12, "warp": WARP, "moos_seconds": sc.time_limit, "postings": shore.0.len(),
+        "wall_seconds": wall, "frames_per_second": fps, "samples": drawn_counts.len(),
+        "vehicles_drawn_min": drawn_counts.iter().min(), "lag_samples": lags.len(),
+        "lag_moos_s_p50": q(0.5), "lag_moos_s_p95": q(0.95), "lag_moos_s_max": lags.last(), "page_clock": clock,
+    });
+    eprintln!("view at 12 vehicles, warp {WARP}: {figures}");
+    std::fs::write(artifacts().join("view_12v_warp10.json"), figures.to_string()).unwrap();
+    assert!(drawn_counts.iter().skip(4).all(|&n| n == 12), "12 vehicles drawn: {drawn_counts:?}");
+    drop(d);
+    rt.block_on(h.close(Duration::from_millis(200)));
 }
