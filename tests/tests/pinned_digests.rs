@@ -57,6 +57,12 @@ fn short(name: &str, time_limit: f64, cbf: bool) -> (Scenario, Policy) {
     let mut sc = Scenario::builtin(name).expect("built-in scenario");
     sc.time_limit = time_limit;
     sc.cbf = cbf;
+    // The pins were taken with team4 on every 4-vehicle scenario. paper-4v-adv1's default is
+    // the ablation team since session 8; the pins keep team4 (embedded too), so they pin the
+    // pipeline, not the choice of default team.
+    if sc.rescue_vehicles == 4 {
+        sc.nets = Some(PathBuf::from("nets/team4"));
+    }
     let policy = Policy::from_scenario(&sc).expect("policy").expect("the scenario names its nets");
     (sc, policy)
 }

@@ -125,7 +125,7 @@ fn explicit_poses_and_swim_file() {
 
 #[test]
 fn builtins_carry_the_repositorys_own_teams() {
-    // Built-in scenarios name missions/nets/team4 or team8, embedded in the binary; the same
+    // Built-in scenarios name missions/nets/ablation, team4 or team8, embedded in the binary; the same
     // scenario read from its file resolves the directory on disk instead.
     for (name, n) in [("paper-4v-adv1", 4), ("paper-12v", 4), ("train-pav90", 4), ("paper-8v", 8)] {
         let s = Scenario::builtin(name).unwrap();
