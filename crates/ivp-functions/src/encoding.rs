@@ -411,8 +411,8 @@ impl<const CAP: usize> PieceBuf<CAP> {
 /// dimension (a uniform grid and a few refined regions), so each function caches them, one
 /// slot per (dimension, low index), holding the last interval seen with that low index.
 struct IntervalTexts {
-    /// Slot `offset[d] + lo`: 0 (empty) or the cached interval's `(text index + 1) << 13 |
-    /// key` (see [`IntervalTexts::key`]).
+    /// Slot `offset[d] + lo`: 0 (empty) or the cached interval's `text index << 14 | key`
+    /// (see [`IntervalTexts::key`]).
     slots: Vec<u32>,
     /// The texts the slots point at (appended on every miss).
     texts: Vec<u128>,
@@ -424,8 +424,8 @@ struct IntervalTexts {
 impl IntervalTexts {
     /// Indices up to this (exclusive) are cached (their digits come from [`SMALL`]).
     const MAX_INDEX: u32 = 1024;
-    /// Most texts one function caches (the slot keeps the index in 19 bits).
-    const MAX_TEXTS: usize = (1 << 19) - 1;
+    /// Most texts one function caches (the slot keeps the index in 18 bits).
+    const MAX_TEXTS: usize = 1 << 18;
 
     fn new(m: &PdMap) -> Self {
         let dom = m.domain();
@@ -440,10 +440,11 @@ impl IntervalTexts {
         IntervalTexts { slots: vec![0; total], texts: Vec::new(), offset, limit }
     }
 
-    /// The high index and the two flags of an interval (13 bits; the low index is the slot).
+    /// The high index, the two flags of an interval and a set bit (14 bits, never 0; the low
+    /// index is the slot).
     #[inline(always)]
     fn key(b: &Bound) -> u32 {
-        (b.hi as u32) << 2 | u32::from(b.lo_incl) << 1 | u32::from(b.hi_incl)
+        (b.hi as u32) << 3 | u32::from(b.lo_incl) << 2 | u32::from(b.hi_incl) << 1 | 1
     }
 
     /// The packed text of `b` (both indices below [`Self::MAX_INDEX`]).
@@ -463,28 +464,33 @@ impl IntervalTexts {
         u128::from_le_bytes(t)
     }
 
-    /// Write `b` (non-negative) of dimension `d`.
+    /// Write `b` of dimension `d`; false (nothing written) for a negative bound.
     #[inline(always)]
-    fn write<const CAP: usize>(&mut self, d: usize, b: &Bound, out: &mut PieceBuf<CAP>) {
+    fn write<const CAP: usize>(&mut self, d: usize, b: &Bound, out: &mut PieceBuf<CAP>) -> bool {
+        // (A negative index, as a `u32`, fails both tests.)
         let (lo, hi) = (b.lo as u32, b.hi as u32);
         if lo < self.limit[d] && hi < Self::MAX_INDEX {
             let slot = self.offset[d] + lo as usize;
             let key = Self::key(b);
             let e = self.slots[slot];
-            if e != 0 && e & 0x1fff == key {
-                out.packed(self.texts[(e >> 13) as usize - 1]);
-                return;
+            if e & 0x3fff == key {
+                out.packed(self.texts[(e >> 14) as usize]);
+                return true;
             }
             let t = Self::text(b);
             if self.texts.len() < Self::MAX_TEXTS {
+                self.slots[slot] = (self.texts.len() as u32) << 14 | key;
                 self.texts.push(t);
-                self.slots[slot] = (self.texts.len() as u32) << 13 | key;
             }
             out.packed(t);
         } else {
+            if (b.lo | b.hi) < 0 {
+                return false;
+            }
             out.bound(b.lo_incl, lo);
             out.bound(b.hi_incl, hi);
         }
+        true
     }
 }
 
@@ -580,10 +586,9 @@ impl<const CAP: usize> PieceBuf<CAP> {
         Wt: AsRef<[f64]> + ?Sized,
     {
         for (k, bd) in bounds.as_ref().iter().enumerate() {
-            if (bd.lo | bd.hi) < 0 {
+            if !texts.write(k, bd, self) {
                 return Err(PieceStop::Negative(if bd.lo < 0 { bd.lo } else { bd.hi }));
             }
-            texts.write(k, bd, self);
         }
         for (j, &w) in ws.as_ref().iter().enumerate() {
             if !self.weight(w) {
