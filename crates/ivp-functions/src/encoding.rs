@@ -1,6 +1,8 @@
 //! MOOS-IvP string encoding of IvP functions (`IvPFunctionToString` / `StringToIvPFunction`)
 //! and the helm's `BHV_IPF` packetizing (ivp.md §9).
 
+use std::fmt::Write as _;
+
 use thiserror::Error;
 
 use crate::domain::{compact_fixed5, parse_tuples, DomainError};
@@ -896,10 +898,11 @@ pub fn packetize(encoded: &str, id: &str, packet_size: usize) -> Result<Vec<Stri
         let b = ((k + 1) * body).min(len);
         // ASCII, so every byte offset is a character boundary.
         let chunk = encoded.get(a..b).unwrap_or_default();
-        let index = (k + 1).to_string();
-        let mut p = String::with_capacity(head.len() + index.len() + 1 + chunk.len());
+        // The index written in place (no string of its own per packet).
+        let index_len = (k + 1).checked_ilog10().unwrap_or(0) as usize + 1;
+        let mut p = String::with_capacity(head.len() + index_len + 1 + chunk.len());
         p.push_str(&head);
-        p.push_str(&index);
+        let _ = write!(p, "{}", k + 1);
         p.push(',');
         p.push_str(chunk);
         out.push(p);
