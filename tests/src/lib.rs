@@ -71,6 +71,42 @@ pub fn dir_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     out
 }
 
+/// SplitMix64 (Steele, Lea and Flood; the `splitmix64` of Vigna's generators): the one small
+/// deterministic random stream of the tests that need draws without a `rand` dependency (the
+/// weight-format sweep, the fuzz mutator). The same seed gives the same sequence everywhere.
+#[derive(Debug, Clone)]
+pub struct SplitMix64(u64);
+
+impl SplitMix64 {
+    /// A stream starting from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform draw in [0, 1) from the top 53 bits.
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A draw in `0..n` (by remainder; 0 when `n` is 0).
+    pub fn below(&mut self, n: usize) -> usize {
+        if n == 0 {
+            0
+        } else {
+            (self.next_u64() % n as u64) as usize
+        }
+    }
+}
+
 /// The one failure message of a missing golden file.
 fn missing(p: &Path, what: &str, err: Option<&std::io::Error>) -> ! {
     let why = err.map(|e| format!(" ({e})")).unwrap_or_default();

@@ -40,25 +40,8 @@ fn vm_hwm_kib() -> Option<u64> {
 // ---------------------------------------------------------------------------------------------
 // A small deterministic mutator.
 
-/// SplitMix64.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        if n == 0 {
-            0
-        } else {
-            (self.next() % n as u64) as usize
-        }
-    }
-}
+/// The mutator's draws: the shared SplitMix64 stream.
+type Rng = mmocic_tests::SplitMix64;
 
 /// Tokens every text target gets inserted (numbers at the edges of every bound, separators,
 /// the preprocessor's and the readers' syntax).
@@ -228,7 +211,7 @@ fn fuzz(
             .name(format!("fuzz-{target}"))
             .stack_size(64 << 20)
             .spawn(move || {
-                let mut rng = Rng(seed);
+                let mut rng = Rng::new(seed);
                 let budget = Duration::from_secs(secs);
                 let mut n = 0u64;
                 loop {

@@ -13,6 +13,9 @@ use mission_files::bhv::BhvFile;
 
 use mmocic_tests::read_data;
 
+mod helm_support;
+use helm_support::values as find;
+
 /// The text of the `Behavior = <kind>` block of `text` named `name`.
 fn block(text: &str, kind: &str, name: &str) -> String {
     let mut cur: Option<String> = None;
@@ -38,10 +41,6 @@ fn block(text: &str, kind: &str, name: &str) -> String {
         }
     }
     panic!("no {kind} block named {name}");
-}
-
-fn find<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a Value> {
-    posts.iter().filter(|p| p.var == var).map(|p| &p.value).collect()
 }
 
 fn domain() -> IvPDomain {

@@ -16,6 +16,9 @@ use mission_files::bhv::BhvFile;
 
 use mmocic_tests::read_data as read_golden;
 
+mod helm_support;
+use helm_support::values as find;
+
 const BHV: &str = "
 Behavior = BHV_OpRegionV24
 {
@@ -41,10 +44,6 @@ fn helm() -> Helm {
     behaviors::bhv::opregion::register(&mut reg);
     let set = BehaviorSet::build(&[file], reg, &cfg.domain, &cfg.community).expect("set");
     Helm::new(cfg, set)
-}
-
-fn find<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a Value> {
-    posts.iter().filter(|p| p.var == var).map(|p| &p.value).collect()
 }
 
 struct Row {

@@ -11,6 +11,9 @@ use behaviors::registry::Registry;
 use ivp_functions::{IvPDomain, IvPFunction};
 use mission_files::bhv::BhvFile;
 
+mod helm_support;
+use helm_support::values as find;
+
 fn domain() -> IvPDomain {
     IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").expect("domain")
 }
@@ -145,10 +148,6 @@ fn hibernation_state_machine() {
     assert_eq!(r.b.set_param("hibernation_radius", "off"), Ok(true));
     assert_eq!(r.b.pskeep_state(), "disabled");
     assert!(r.b.set_param("hibernation_radius", "-5").is_err());
-}
-
-fn find<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a Value> {
-    posts.iter().filter(|p| p.var == var).map(|p| &p.value).collect()
 }
 
 #[test]

@@ -14,6 +14,9 @@ use mission_files::bhv::BhvFile;
 
 use mmocic_tests::read_data;
 
+mod helm_support;
+use helm_support::values as find;
+
 /// The text of every `Behavior = <kind>` block of `text` (up to its closing brace).
 fn blocks(text: &str, kind: &str) -> Vec<String> {
     let mut out = Vec::new();
@@ -34,10 +37,6 @@ fn blocks(text: &str, kind: &str) -> Vec<String> {
         }
     }
     out
-}
-
-fn find<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a Value> {
-    posts.iter().filter(|p| p.var == var).map(|p| &p.value).collect()
 }
 
 #[test]

@@ -17,22 +17,15 @@ use mission_files::bhv::BhvFile;
 
 use mmocic_tests::read_data as read_golden;
 
+mod helm_support;
+use helm_support::{helm_registered, values as find};
+
 fn domain() -> IvPDomain {
     IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").expect("domain")
 }
 
 fn helm(text: &str) -> Helm {
-    let mut cfg = HelmConfig::new(domain(), "abe");
-    cfg.start_engaged = true;
-    let file = BhvFile::parse(text, Path::new("wpt.bhv")).expect("bhv parses");
-    let mut reg = Registry::new();
-    behaviors::bhv::waypoint::register(&mut reg);
-    let set = BehaviorSet::build(&[file], reg, &cfg.domain, &cfg.community).expect("set");
-    Helm::new(cfg, set)
-}
-
-fn find<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a Value> {
-    posts.iter().filter(|p| p.var == var).map(|p| &p.value).collect()
+    helm_registered(text, "wpt.bhv", domain(), behaviors::bhv::waypoint::register)
 }
 
 const DIAMOND: &str = "

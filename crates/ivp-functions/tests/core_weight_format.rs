@@ -30,21 +30,7 @@ fn around(w: f64) {
     }
 }
 
-/// SplitMix64: the random draws of this test.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use mmocic_tests::SplitMix64;
 
 #[test]
 fn issue_19_weight_format_matches_reference_on_every_golden_number() {
@@ -72,10 +58,10 @@ fn issue_19_weight_format_matches_reference_on_every_golden_number() {
 
 #[test]
 fn issue_19_weight_format_matches_reference_on_random_and_tie_values() {
-    let mut r = SplitMix(19);
+    let mut r = SplitMix64::new(19);
     // Ties of the 4-decimal rounding (k + 0.5) / 10^4 and their neighbours, small and large k.
     for k in 0..400_000u64 {
-        let k = if k % 2 == 0 { k } else { r.next() >> (11 + r.next() % 50) };
+        let k = if k % 2 == 0 { k } else { r.next_u64() >> (11 + r.next_u64() % 50) };
         let tie = (k as f64 + 0.5) / 10_000.0;
         around(tie);
     }
@@ -83,12 +69,12 @@ fn issue_19_weight_format_matches_reference_on_random_and_tie_values() {
     for i in 0..600_000u32 {
         let span = [1.0, 100.0, 1e4, 1e9, 1e15][(i % 5) as usize];
         same((r.unit() * 2.0 - 1.0) * span);
-        let e = (r.next() % 140) as i32 - 70;
+        let e = (r.next_u64() % 140) as i32 - 70;
         same((r.unit() * 2.0 - 1.0) * 10f64.powi(e));
     }
     // Arbitrary finite bit patterns (subnormals included) and the u64 boundary of the fast path.
     for _ in 0..400_000 {
-        let v = f64::from_bits(r.next());
+        let v = f64::from_bits(r.next_u64());
         if v.is_finite() {
             same(v);
         }

@@ -5,8 +5,6 @@
 use std::process::Command;
 use std::time::Duration;
 
-use moos_bridge::client::{Client, ClientConfig};
-
 mod common;
 use common::{free_port, runtime, spawn_launch, temp_dir, terminate, write, BIN};
 
@@ -91,12 +89,7 @@ fn launch_runs_a_two_app_mission_until_sigterm() {
 
     let rt = runtime();
     let report = rt.block_on(async {
-        let cfg = ClientConfig::new("127.0.0.1", port, "test_watch").with_time_warp(4.0);
-        let (h, mut mail) = Client::start(cfg).expect("client");
-        tokio::time::timeout(WAIT, h.wait_connected())
-            .await
-            .expect("the launched DB accepts clients in time")
-            .expect("connected");
+        let (h, mut mail) = common::connect(port, "test_watch", 4.0, WAIT).await;
         h.register("NODE_REPORT_LOCAL", 0.0).expect("register");
         let deadline = tokio::time::Instant::now() + WAIT;
         let report = loop {

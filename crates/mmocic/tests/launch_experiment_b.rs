@@ -8,10 +8,8 @@
 
 use std::time::Duration;
 
-use moos_bridge::client::{Client, ClientConfig};
-
 mod common;
-use common::{free_port, runtime, spawn_launch, temp_dir, terminate, write};
+use common::{connect, free_port, runtime, spawn_launch, temp_dir, terminate, write};
 
 const WARP: f64 = 10.0;
 /// Real-time budget (60 MOOS s at warp 10 is 6 s; generous for a loaded machine).
@@ -86,18 +84,8 @@ fn neural_network_vehicle_rescues_within_60_moos_seconds() {
 
     let rt = runtime();
     let outcome = rt.block_on(async {
-        let connect = |port: u16, name: &str| {
-            let cfg = ClientConfig::new("127.0.0.1", port, name).with_time_warp(WARP);
-            Client::start(cfg).expect("client")
-        };
-        let (hv, mut mv) = connect(abe, "test_timer_script");
-        let (hs, mut ms) = connect(shore, "test_shore");
-        for h in [&hv, &hs] {
-            tokio::time::timeout(WAIT, h.wait_connected())
-                .await
-                .expect("the launched DBs accept clients in time")
-                .expect("connected");
-        }
+        let (hv, mut mv) = connect(abe, "test_timer_script", WARP, WAIT).await;
+        let (hs, mut ms) = connect(shore, "test_shore", WARP, WAIT).await;
         hs.register("RESCUED_SWIMMER", 0.0).expect("register");
         hv.register("SWIMMER_ALERT", 0.0).expect("register");
         hv.register("DESIRED_HEADING", 0.0).expect("register");

@@ -373,11 +373,6 @@ fn experiment_b_rescue_manager_records_rescues_within_60_moos_seconds() {
         assert!(st.success(), "launch {id}: {st}\n{tail}");
     }
     // The expansions next to the templates are removed at the end.
-    let left: Vec<_> = std::fs::read_dir(&dir)
-        .expect("read dir")
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.contains(".launch-") && ids.iter().any(|id| n.contains(&id.to_string())))
-        .collect();
+    let left = common::expansions_left(&dir, &ids);
     assert!(left.is_empty(), "expansions left behind: {left:?}");
 }

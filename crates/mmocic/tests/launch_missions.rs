@@ -9,8 +9,6 @@ use std::path::Path;
 use std::process::{Command, Output};
 use std::time::Duration;
 
-use moos_bridge::client::{Client, ClientConfig};
-
 mod common;
 use common::experiment::{launch_dir, nets_dir, read_experiment, shore_macros, vehicle_macros};
 use common::{free_port, Launched};
@@ -171,12 +169,7 @@ fn experiment_b_node_reports_reach_the_shoreside() {
     let names: Vec<String> = ex.vehicles.iter().map(|v| v.name.clone()).collect();
     let wait = Duration::from_secs(90);
     let (reports, moved, elapsed) = rt.block_on(async {
-        let cfg = ClientConfig::new("127.0.0.1", shore, "test_shore").with_time_warp(WARP);
-        let (h, mut mail) = Client::start(cfg).expect("client");
-        tokio::time::timeout(wait, h.wait_connected())
-            .await
-            .expect("the shoreside DB accepts clients in time")
-            .expect("connected");
+        let (h, mut mail) = common::connect(shore, "test_shore", WARP, wait).await;
         h.register("NODE_REPORT", 0.0).expect("register");
         // MOOS time counts from the moment every vehicle has reported (the communities start one
         // by one); on a loaded machine the warped apps fall behind, so the vehicles get up to
@@ -242,11 +235,6 @@ fn experiment_b_node_reports_reach_the_shoreside() {
         "not every vehicle moved after DEPLOY in {elapsed} MOOS s: {moved:?} {reports:?}\n{tail}"
     );
     // The expansions next to the templates are removed at the end.
-    let left: Vec<_> = std::fs::read_dir(&dir)
-        .expect("read dir")
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.contains(".launch-") && ids.iter().any(|id| n.contains(&id.to_string())))
-        .collect();
+    let left = common::expansions_left(&dir, &ids);
     assert!(left.is_empty(), "expansions left behind: {left:?}");
 }

@@ -8,10 +8,8 @@
 
 use std::time::Duration;
 
-use moos_bridge::client::{Client, ClientConfig};
-
 mod common;
-use common::{free_port, runtime, spawn_launch, temp_dir, terminate, write};
+use common::{connect, free_port, runtime, spawn_launch, temp_dir, terminate, write};
 
 const WARP: f64 = 10.0;
 const WAIT: Duration = Duration::from_secs(40);
@@ -62,18 +60,8 @@ fn launched_missions_rescue_swimmers_through_the_bridges() {
 
     let rt = runtime();
     let outcome = rt.block_on(async {
-        let connect = |port: u16, name: &str| {
-            let cfg = ClientConfig::new("127.0.0.1", port, name).with_time_warp(WARP);
-            Client::start(cfg).expect("client")
-        };
-        let (hv, mut mv) = connect(abe, "test_helm");
-        let (hs, mut ms) = connect(shore, "test_shore");
-        for h in [&hv, &hs] {
-            tokio::time::timeout(WAIT, h.wait_connected())
-                .await
-                .expect("the launched DBs accept clients in time")
-                .expect("connected");
-        }
+        let (hv, mut mv) = connect(abe, "test_helm", WARP, WAIT).await;
+        let (hs, mut ms) = connect(shore, "test_shore", WARP, WAIT).await;
         hs.register("RESCUED_SWIMMER", 0.0).expect("register");
         hs.register("UFRM_FINISHED", 0.0).expect("register");
         hv.register("SWIMMER_ALERT", 0.0).expect("register");

@@ -200,6 +200,25 @@ pub fn helm_from(text: &str, cfg: HelmConfig) -> Helm {
     Helm::new(cfg, set)
 }
 
+/// Build an engaged helm named `abe` on `domain` from `.bhv` text (read as `name`) with a
+/// registry of the real behaviors that `register` adds.
+pub fn helm_registered(
+    text: &str,
+    name: &str,
+    domain: IvPDomain,
+    register: fn(&mut Registry),
+) -> Helm {
+    let mut cfg = HelmConfig::new(domain, "abe");
+    cfg.start_engaged = true;
+    let mut reg = Registry::new();
+    register(&mut reg);
+    let set = match BehaviorSet::build(&[bhv(text, name)], reg, &cfg.domain, &cfg.community) {
+        Ok(s) => s,
+        Err(e) => panic!("behavior set: {e}"),
+    };
+    Helm::new(cfg, set)
+}
+
 pub fn config() -> HelmConfig {
     HelmConfig::new(domain(), "abe")
 }

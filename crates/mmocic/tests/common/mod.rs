@@ -207,3 +207,31 @@ impl Drop for Launched {
         }
     }
 }
+
+/// A MOOS client named `name` at the launched DB on `port` (MOOS time warped by `warp`),
+/// connected within `wait` (a failure names the port and the client).
+pub async fn connect(
+    port: u16,
+    name: &str,
+    warp: f64,
+    wait: Duration,
+) -> (moos_bridge::client::ClientHandle, moos_bridge::client::MailReceiver) {
+    let cfg = moos_bridge::client::ClientConfig::new("127.0.0.1", port, name).with_time_warp(warp);
+    let (h, mail) = moos_bridge::client::Client::start(cfg).expect("client");
+    tokio::time::timeout(wait, h.wait_connected())
+        .await
+        .unwrap_or_else(|_| panic!("the launched DB on port {port} accepts {name} in time"))
+        .expect("connected");
+    (h, mail)
+}
+
+/// The launch expansions (`*.launch-<id>*`) of the launches `ids` still in `dir`; the launcher
+/// removes them at the end, so a finished test expects none.
+pub fn expansions_left(dir: &Path, ids: &[u32]) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .expect("read dir")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".launch-") && ids.iter().any(|id| n.contains(&id.to_string())))
+        .collect()
+}
