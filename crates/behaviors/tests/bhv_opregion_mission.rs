@@ -5,8 +5,7 @@
 
 use std::path::Path;
 
-use behaviors::helm::{BehaviorSet, Helm, HelmConfig, Mail, Posting};
-use behaviors::info_buffer::Value;
+use behaviors::helm::{BehaviorSet, Helm, HelmConfig, Mail};
 use behaviors::registry::Registry;
 use ivp_functions::IvPDomain;
 use mission_files::bhv::BhvFile;

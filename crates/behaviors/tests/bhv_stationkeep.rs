@@ -5,7 +5,7 @@ use std::path::Path;
 
 use behaviors::behavior::{Behavior, BehaviorCore, HelmContext};
 use behaviors::bhv::stationkeep::{StationKeep, KIND};
-use behaviors::helm::{BehaviorSet, ContactLedger, Helm, HelmConfig, Mail, Posting};
+use behaviors::helm::{BehaviorSet, ContactLedger, Helm, HelmConfig, Mail};
 use behaviors::info_buffer::{InfoBuffer, Value};
 use behaviors::registry::Registry;
 use ivp_functions::{IvPDomain, IvPFunction};

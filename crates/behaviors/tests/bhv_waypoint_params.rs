@@ -1,16 +1,13 @@
 //! BHV_Waypoint parameters: order, repeat, capture line, lead (with damper, lead_to_start and
 //! lead_condition), xpoints, currix, greedy tour, reset_on_idle, status variables and suffix.
 
-use std::path::Path;
 
 use behaviors::behavior::{Behavior, BehaviorCore, HelmContext};
 use behaviors::bhv::waypoint::{Waypoint, KIND};
-use behaviors::helm::{BehaviorSet, ContactLedger, Helm, HelmConfig, Mail, Posting};
+use behaviors::helm::{ContactLedger, Helm, Mail, Posting};
 use behaviors::info_buffer::{InfoBuffer, Value};
-use behaviors::registry::Registry;
 use behaviors::waypoint_engine::WaypointStatus;
 use ivp_functions::IvPDomain;
-use mission_files::bhv::BhvFile;
 
 mod helm_support;
 use helm_support::{helm_registered, values as find};

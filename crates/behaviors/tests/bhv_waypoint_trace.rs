@@ -4,16 +4,13 @@
 //! (position, heading, decided course and speed, WPT_INDEX postings) must be reproduced, and
 //! the objective must match waypoint_of_example.txt.
 
-use std::path::Path;
 
 use behaviors::behavior::{Behavior, BehaviorCore, HelmContext};
 use behaviors::bhv::waypoint::{zaic_objective, Waypoint, WaypointObjective, KIND};
 use behaviors::geom::project_point;
-use behaviors::helm::{BehaviorSet, ContactLedger, Helm, HelmConfig, Mail, Posting};
+use behaviors::helm::{ContactLedger, Helm, Mail};
 use behaviors::info_buffer::{InfoBuffer, Value};
-use behaviors::registry::Registry;
 use ivp_functions::IvPDomain;
-use mission_files::bhv::BhvFile;
 
 use mmocic_tests::read_data as read_golden;
 
