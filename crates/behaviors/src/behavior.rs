@@ -71,6 +71,22 @@ impl ParamError {
     }
 }
 
+/// Why a behavior refuses its parameter combination as a whole (build time, after every
+/// parameter was applied): the veto of [`Behavior::check_config`].
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ConfigError {
+    /// The behavior needs `course` and `speed` in the helm's domain (a deviation: the
+    /// originals build nothing without them; we refuse the configuration).
+    #[error("{kind} needs {domain} with course and speed")]
+    NeedsCourseSpeed {
+        /// The behavior type.
+        kind: &'static str,
+        /// How the message names the domain (`a helm domain`, `a domain`), as each
+        /// behavior's message always has.
+        domain: &'static str,
+    },
+}
+
 /// Parse a number parameter (MOOS `isNumber` rules) or fail naming the parameter.
 pub fn parse_f64(param: &str, value: &str) -> Result<f64, ParamError> {
     parse_number(value).ok_or_else(|| ParamError::bad(param, value, "not a number"))
@@ -1311,7 +1327,7 @@ pub trait Behavior: Send {
     /// Conditions hold: produce an objective function (its pwt is normally the core pwt).
     fn on_run_state(&mut self, ctx: &HelmContext<'_>) -> Option<IvPFunction>;
     /// Veto a parameter combination after all parameters were applied (build time).
-    fn check_config(&self) -> Result<(), String> {
+    fn check_config(&self) -> Result<(), ConfigError> {
         Ok(())
     }
     /// Why the behavior failed to initialize when its parameters were completed (e.g.

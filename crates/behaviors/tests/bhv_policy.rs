@@ -395,7 +395,7 @@ fn sensor_behaviors_need_course_and_speed_in_the_helm_domain() {
             let r = b.check_config();
             assert_eq!(r.is_ok(), ok, "{} on {}: {r:?}", b.core().kind(), dom.to_moos_string());
             if let Err(e) = r {
-                assert!(e.contains("needs a helm domain with course and speed"), "{e}");
+                assert!(e.to_string().contains("needs a helm domain with course and speed"), "{e}");
             }
         }
     }

@@ -1,7 +1,6 @@
 //! BHV_Waypoint parameters: order, repeat, capture line, lead (with damper, lead_to_start and
 //! lead_condition), xpoints, currix, greedy tour, reset_on_idle, status variables and suffix.
 
-
 use behaviors::behavior::{Behavior, BehaviorCore, HelmContext};
 use behaviors::bhv::waypoint::{Waypoint, KIND};
 use behaviors::helm::{ContactLedger, Helm, Mail, Posting};

@@ -4,7 +4,6 @@
 //! (position, heading, decided course and speed, WPT_INDEX postings) must be reproduced, and
 //! the objective must match waypoint_of_example.txt.
 
-
 use behaviors::behavior::{Behavior, BehaviorCore, HelmContext};
 use behaviors::bhv::waypoint::{zaic_objective, Waypoint, WaypointObjective, KIND};
 use behaviors::geom::project_point;

@@ -33,7 +33,7 @@ pub enum CommsError {
     /// Report without name/time/position (ledger acceptance rule), or an auv/glider without
     /// depth.
     #[error("node comms: NODE_REPORT rejected by the ledger: {0}")]
-    Rejected(String),
+    Rejected(#[from] Refusal),
     /// Malformed UNC_STEALTH / UNC_EARANGE.
     #[error("node comms: bad {var} value {value:?}")]
     BadSetting {
@@ -101,6 +101,34 @@ struct Entry {
     new: bool,
 }
 
+/// Why the ledger's acceptance rule refuses a node record (sim.md §4.3).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum Refusal {
+    /// The record has no NAME.
+    #[error("no NAME")]
+    NoName,
+    /// The record has no TIME.
+    #[error("{name}: no TIME")]
+    NoTime {
+        /// The record's NAME.
+        name: String,
+    },
+    /// The record has neither X,Y nor LAT,LON.
+    #[error("{name}: neither X,Y nor LAT,LON")]
+    NoPosition {
+        /// The record's NAME.
+        name: String,
+    },
+    /// An auv or glider reports no depth.
+    #[error("{name}: {vtype} without depth")]
+    NoDepth {
+        /// The record's NAME.
+        name: String,
+        /// The type, lower case (`auv` or `glider`).
+        vtype: String,
+    },
+}
+
 /// Ledger-style completion of a received record (sim.md §4.3): COG from the previous record
 /// (identical positions give 0; the first record uses its heading) unless the report has
 /// COG; LAT/LON or X/Y filled from the geodesy; type fixed; missing/zero LENGTH defaulted.
@@ -109,15 +137,15 @@ pub fn ledger_complete(
     mut rec: NodeRecord,
     prev: Option<&NodeRecord>,
     geo: &Geodesy,
-) -> Result<NodeRecord, String> {
+) -> Result<NodeRecord, Refusal> {
     if rec.name.is_empty() {
-        return Err("no NAME".into());
+        return Err(Refusal::NoName);
     }
     if rec.time.is_none() {
-        return Err(format!("{}: no TIME", rec.name));
+        return Err(Refusal::NoTime { name: rec.name });
     }
     if !rec.has_xy() && !rec.has_latlon() {
-        return Err(format!("{}: neither X,Y nor LAT,LON", rec.name));
+        return Err(Refusal::NoPosition { name: rec.name });
     }
     if !rec.has_xy() {
         let (x, y) = geo.to_local(rec.lat.unwrap_or(0.0), rec.lon.unwrap_or(0.0));
@@ -133,7 +161,7 @@ pub fn ledger_complete(
     }
     let t = rec.vtype.to_ascii_lowercase();
     if (t == "auv" || t == "glider") && rec.depth.is_none() {
-        return Err(format!("{}: {t} without depth", rec.name));
+        return Err(Refusal::NoDepth { name: rec.name, vtype: t });
     }
     if rec.length.is_none_or(|l| l == 0.0) {
         if let Some(l) = NodeRecord::default_length_for_type(&rec.vtype) {
@@ -211,7 +239,7 @@ impl<R: Rng> NodeComms<R> {
     pub fn handle_node_record(&mut self, rec: NodeRecord, now: f64) -> Result<(), CommsError> {
         let uname = rec.name.to_ascii_uppercase();
         let prev = self.entries.get(&uname).map(|e| &e.rec);
-        let rec = ledger_complete(rec, prev, &self.geo).map_err(CommsError::Rejected)?;
+        let rec = ledger_complete(rec, prev, &self.geo)?;
         let group = rec.group.to_ascii_uppercase();
         self.entries.insert(uname, Entry { rec, group, time_rcvd: now, new: true });
         self.reports_rcvd += 1;

@@ -20,7 +20,7 @@ pub enum LedgerError {
     Parse(#[from] NodeRecordError),
     /// Acceptance rule failed (no NAME / TIME / position, auv or glider without depth).
     #[error("ledger: NODE_REPORT rejected: {0}")]
-    Rejected(String),
+    Rejected(#[from] crate::comms::Refusal),
 }
 
 /// One ledger entry.
@@ -66,7 +66,7 @@ impl NodeLedger {
         let had_cog = rec.cog.is_some();
         let prev = self.entries.get(&rec.name).map(|e| &e.record);
         let cog_derived = !had_cog && prev.is_some_and(NodeRecord::has_xy);
-        let rec = ledger_complete(rec, prev, &self.geo).map_err(LedgerError::Rejected)?;
+        let rec = ledger_complete(rec, prev, &self.geo)?;
         let name = rec.name.clone();
         self.entries.insert(name.clone(), LedgerEntry { record: rec, recv_time: now, cog_derived });
         Ok(name)

@@ -16,7 +16,7 @@ use anyhow::{bail, Context};
 use clap::{Parser, ValueEnum};
 use missions::runner::record::AlogRecorder;
 use missions::runner::{
-    run_mission_recorded, run_missions, MissionResult, Policy, Scenario, Summary,
+    run_mission, run_mission_full, run_mission_recorded, MissionResult, Policy, Scenario, Summary,
 };
 use serde_json::{json, Value};
 
@@ -152,9 +152,11 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
         seeds
             .par_iter()
             .map(|&seed| {
-                let r = run_missions(&sc, &policy, &[seed], with_plot).pop().unwrap_or_else(|| {
-                    Err(missions::runner::RunError::Model("no result".into()))
-                });
+                let r = if with_plot {
+                    run_mission_full(&sc, &policy, seed)
+                } else {
+                    run_mission(&sc, &policy, seed)
+                };
                 let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                 if let Ok(m) = &r {
                     let t = m.time_to_rescue_all.map_or("-".to_string(), |t| format!("{t:.1} s"));
@@ -362,7 +364,7 @@ fn table(sc: &Scenario, policy: &Policy, results: &[MissionResult]) -> String {
     out
 }
 
-/// [`run_missions`] with one [`AlogRecorder`] per mission (`DIR/<scenario>_seed<S>/`); in seed
+/// `missions::runner::run_missions` with one [`AlogRecorder`] per mission (`DIR/<scenario>_seed<S>/`); in seed
 /// order, as `run_missions`.
 fn run_missions_logged(
     sc: &Scenario,

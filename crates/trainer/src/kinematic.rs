@@ -36,10 +36,7 @@ impl Rollouts for KinematicRollouts {
             });
         }
         if self.dt.is_nan() || self.dt <= 0.0 {
-            return Err(RolloutError::Model(format!(
-                "time step must be positive, got {}",
-                self.dt
-            )));
+            return Err(RolloutError::TimeStep { dt: self.dt });
         }
         let sectors = spec.sectors(8);
         let sensor =

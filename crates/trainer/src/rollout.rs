@@ -131,9 +131,12 @@ pub enum RolloutError {
         /// `poses` or `vehicles`, as the model counts them.
         what: &'static str,
     },
-    /// A bad setting of the model.
-    #[error("rollout failed: {0}")]
-    Model(String),
+    /// The model's time step is not positive.
+    #[error("rollout failed: time step must be positive, got {dt}")]
+    TimeStep {
+        /// The step given (s).
+        dt: f64,
+    },
     /// The sector sensor refused its configuration.
     #[error("rollout failed: {0}")]
     Sensor(#[from] behaviors::sensor::SensorError),
@@ -160,7 +163,7 @@ pub trait Rollouts: Sync {
 pub enum SpawnError {
     /// The polygon could not be parsed.
     #[error("swimmer polygon: {0}")]
-    Polygon(String),
+    Polygon(#[from] behaviors::polygon::PolygonParseError),
     /// Rejection sampling found too few points (degenerate polygon).
     #[error("swimmer polygon: {0}")]
     Exhausted(#[from] behaviors::polygon::SampleError),
@@ -177,7 +180,7 @@ pub fn spawn_swimmers(
         SwimmerSpawner::Fixed(p) => Ok(p.clone()),
         SwimmerSpawner::Rotate(sets) => Ok(sets[rollout_id % sets.len()].clone()),
         SwimmerSpawner::Uniform { num, polygon } => {
-            let poly = Polygon::parse(polygon).map_err(|e| SpawnError::Polygon(e.to_string()))?;
+            let poly = Polygon::parse(polygon)?;
             // This spawner's draw: a unit uniform scaled to the bounding box, x then y.
             poly.sample_uniform(*num, |(x0, x1), (y0, y1)| {
                 let x = x0 + (x1 - x0) * rng.gen::<f64>();

@@ -1158,9 +1158,12 @@ impl Behavior for AvdColregsV22 {
         self.set_colregs_param(param, value)
     }
 
-    fn check_config(&self) -> Result<(), String> {
+    fn check_config(&self) -> Result<(), crate::behavior::ConfigError> {
         if !self.domain_ok {
-            return Err("BHV_AvdColregsV22 needs a domain with course and speed".to_string());
+            return Err(crate::behavior::ConfigError::NeedsCourseSpeed {
+                kind: "BHV_AvdColregsV22",
+                domain: "a domain",
+            });
         }
         Ok(())
     }

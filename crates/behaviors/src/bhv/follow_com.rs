@@ -94,7 +94,7 @@ impl Behavior for FollowComBhv {
         Ok(true)
     }
 
-    fn check_config(&self) -> Result<(), String> {
+    fn check_config(&self) -> Result<(), crate::behavior::ConfigError> {
         require_course_speed(KIND, &self.core.domain)
     }
 

@@ -53,7 +53,7 @@ impl Behavior for MaxReadingBhv {
         Ok(true)
     }
 
-    fn check_config(&self) -> Result<(), String> {
+    fn check_config(&self) -> Result<(), crate::behavior::ConfigError> {
         require_course_speed(KIND, &self.core.domain)
     }
 

@@ -28,7 +28,7 @@ use ivp_functions::builders::{couple, BuildError, ZaicPeak};
 use ivp_functions::{IvPDomain, IvPFunction};
 
 use crate::behavior::{
-    parse_f64, parse_flag_bool, Behavior, BehaviorCore, HelmContext, ParamError,
+    parse_f64, parse_flag_bool, Behavior, BehaviorCore, ConfigError, HelmContext, ParamError,
 };
 use crate::follow_com::{NeuralPolicy, SensorLayout};
 use crate::geom::angle360;
@@ -87,11 +87,14 @@ pub fn parse_reading(s: &str) -> Result<Vec<f64>, (usize, String)> {
 
 /// Deviation (shared by BHV_Neural_Network, BHV_FollowCOM and BHV_MaxReading): the original
 /// builds nothing without a course/speed domain; we refuse such a configuration.
-pub(crate) fn require_course_speed(kind: &str, domain: &IvPDomain) -> Result<(), String> {
+pub(crate) fn require_course_speed(
+    kind: &'static str,
+    domain: &IvPDomain,
+) -> Result<(), ConfigError> {
     if domain.index_of("course").is_some() && domain.index_of("speed").is_some() {
         Ok(())
     } else {
-        Err(format!("{kind} needs a helm domain with course and speed"))
+        Err(ConfigError::NeedsCourseSpeed { kind, domain: "a helm domain" })
     }
 }
 
@@ -443,7 +446,7 @@ impl Behavior for NeuralNetworkBhv {
         Ok(true)
     }
 
-    fn check_config(&self) -> Result<(), String> {
+    fn check_config(&self) -> Result<(), ConfigError> {
         require_course_speed(KIND, &self.core.domain)
     }
 

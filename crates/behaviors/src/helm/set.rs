@@ -47,7 +47,8 @@ pub enum BuildError {
         /// Where the behavior block starts.
         location: Location,
         /// Why.
-        reason: String,
+        #[source]
+        reason: crate::behavior::ConfigError,
     },
     /// Two behaviors share a name.
     #[error("{location}: duplicate behavior name '{name}'")]

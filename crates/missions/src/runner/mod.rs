@@ -60,12 +60,43 @@ pub use crate::termination::TerminationCause;
 /// Why a mission could not be run.
 #[derive(Debug, Error)]
 pub enum RunError {
-    /// The scenario is inconsistent.
-    #[error("scenario: {0}")]
-    Scenario(String),
-    /// A behavior file does not expand, parse or build.
-    #[error("behaviors: {0}")]
-    Behaviors(String),
+    /// The policy gives a different number of networks than there are rescue vehicles.
+    #[error("scenario: {networks} networks for {rescue_vehicles} rescue vehicles")]
+    Networks {
+        /// Networks given.
+        networks: usize,
+        /// Rescue vehicles of the scenario.
+        rescue_vehicles: usize,
+    },
+    /// The CBF safety filter refused its configuration or an input.
+    #[error("scenario: cbf: {0}")]
+    Cbf(#[from] crate::cbf::CbfError),
+    /// The sector sensor refused its configuration.
+    #[error("scenario: sensor: {0}")]
+    Sensor(#[from] behaviors::sensor::SensorError),
+    /// The runner's own pHelmIvP block is missing (a bug of the runner).
+    #[error("behaviors: internal helm block missing")]
+    HelmBlock,
+    /// The helm configuration has a warning (with its location in the helm block).
+    #[error("behaviors: helm configuration: {0}")]
+    HelmConfig(behaviors::helm::ConfigWarning),
+    /// A vehicle's behavior set does not build.
+    #[error("behaviors: {vehicle}: {source}")]
+    BehaviorSet {
+        /// The vehicle.
+        vehicle: String,
+        /// Why.
+        source: behaviors::helm::BuildError,
+    },
+    /// A behavior of a vehicle could not initialize (a missing network, one that does not fit
+    /// the sensor).
+    #[error("behaviors: {vehicle}: {message}")]
+    BehaviorInit {
+        /// The vehicle.
+        vehicle: String,
+        /// The behavior's init error.
+        message: String,
+    },
     /// A behavior (or the helm's) file does not parse; the error keeps its `FILE:LINE:COL`.
     #[error("behaviors: {0}")]
     BehaviorFile(#[from] mission_files::ParseError),
@@ -96,10 +127,33 @@ pub enum RunError {
         /// Why.
         reason: String,
     },
-    /// A model refused a message another model produced (a bug, reported not hidden).
+    /// uFldNodeComms refused a message another model produced (a bug, reported not hidden).
     #[error("model: {0}")]
-    Model(String),
+    Comms(#[from] crate::comms::CommsError),
+    /// The collision detector refused a node report.
+    #[error("model: {0}")]
+    Collision(#[from] crate::collision::CollisionReportError),
+    /// The rescue manager refused a node report or a rescue request.
+    #[error("model: {0}")]
+    Rescue(#[from] crate::rescue::RescueMailError),
+    /// A contact manager refused a node report.
+    #[error("model: {0}")]
+    ContactMgr(#[from] crate::contact_mgr::ContactMgrError),
+    /// A vehicle's contact manager refused its helm's `BCM_ALERT_REQUEST`.
+    #[error("model: {vehicle}: BCM_ALERT_REQUEST: {source}")]
+    AlertRequest {
+        /// The vehicle.
+        vehicle: String,
+        /// Why.
+        source: crate::contact_mgr::ContactMgrError,
+    },
+    /// The sector sensor refused a swimmer message.
+    #[error("model: {0}")]
+    SenseMessage(#[from] behaviors::sensor::SenseMessageError),
 }
+
+/// The result of the mission runner.
+pub type Result<T, E = RunError> = std::result::Result<T, E>;
 
 /// One vehicle's recorded path: `(time, x, y)` at every node report.
 #[derive(Debug, Clone, PartialEq)]

@@ -74,12 +74,9 @@ pub(crate) fn registry_for(
     behaviors::bhv::register_standard_in(&mut reg, sc.base_dir.clone());
     if let Policy::Networks(nets) = policy {
         if index < sc.rescue_vehicles {
-            let net = nets.get(index).cloned().ok_or_else(|| {
-                RunError::Scenario(format!(
-                    "{} networks for {} rescue vehicles",
-                    nets.len(),
-                    sc.rescue_vehicles
-                ))
+            let net = nets.get(index).cloned().ok_or_else(|| RunError::Networks {
+                networks: nets.len(),
+                rescue_vehicles: sc.rescue_vehicles,
             })?;
             reg.register(NN_KIND, move |core| {
                 Box::new(NeuralNetworkBhv::with_network(core, Arc::clone(&net)))

@@ -156,14 +156,12 @@ fn expand_bhv(template: &str, file: &str, macros: &[(&str, String)]) -> Result<B
 
 fn helm_config(name: &str, post_ipfs: bool) -> Result<HelmConfig, RunError> {
     let moos = MoosFile::parse(HELM_BLOCK, std::path::Path::new("runner-helm.moos"))?;
-    let pc = moos
-        .process_config("pHelmIvP")
-        .ok_or_else(|| RunError::Behaviors("internal helm block missing".into()))?;
+    let pc = moos.process_config("pHelmIvP").ok_or(RunError::HelmBlock)?;
     let mut cfg = HelmConfig::from_process_config(pc);
     cfg.community = name.to_string();
     cfg.post_ipfs = post_ipfs;
     if let Some(w) = cfg.warnings.first() {
-        return Err(RunError::Behaviors(format!("helm configuration: {}", w.message)));
+        return Err(RunError::HelmConfig(w.clone()));
     }
     Ok(cfg)
 }
@@ -301,28 +299,24 @@ pub(crate) fn run_observed(
         let cfg = helm_config(name, post_ipfs)?;
         let registry = registry_for(policy, i, sc)?;
         let set = BehaviorSet::build(&[bhv], registry, &cfg.domain, name)
-            .map_err(|e| RunError::Behaviors(format!("{name}: {e}")))?;
+            .map_err(|source| RunError::BehaviorSet { vehicle: name.to_string(), source })?;
         let helm = Helm::new(cfg, set);
         let start = StartPose { x, y, heading, ..StartPose::default() };
         let (sim, cbf) = if sc.cbf {
-            let filter = CbfFilter::new(CbfConfig::default())
-                .map_err(|e| RunError::Scenario(format!("cbf: {e}")))?;
+            let filter = CbfFilter::new(CbfConfig::default())?;
             let pid = PidEngine::new(PidConfig::mission_sim());
             (SimApp::new(SimConfig::mission(start), None, 0.0), Some(Cbf { filter, pid }))
         } else {
             (SimApp::mission(start, 0.0), None)
         };
         let sense = if rescue {
-            Some(
-                SectorSense::new(SectorSenseConfig {
-                    sensor_rad: sc.sensor_rad,
-                    saturation_rad: sc.saturation_rad,
-                    swimmer_sectors: sc.swimmer_sectors,
-                    vehicle_sectors: sc.vehicle_sectors,
-                    sense_vehicles: sc.sense_vehicles,
-                })
-                .map_err(|e| RunError::Scenario(format!("sensor: {e}")))?,
-            )
+            Some(SectorSense::new(SectorSenseConfig {
+                sensor_rad: sc.sensor_rad,
+                saturation_rad: sc.saturation_rad,
+                swimmer_sectors: sc.swimmer_sectors,
+                vehicle_sectors: sc.vehicle_sectors,
+                sense_vehicles: sc.sense_vehicles,
+            })?)
         } else {
             None
         };
@@ -372,7 +366,7 @@ pub(crate) fn run_observed(
         // A behavior that could not initialize (a missing network, one that does not fit the
         // sensor) would leave its vehicle doing nothing: refuse the mission instead.
         if let Some(e) = v.helm.behaviors().init_errors().into_iter().next() {
-            return Err(RunError::Behaviors(format!("{}: {e}", v.name)));
+            return Err(RunError::BehaviorInit { vehicle: v.name.clone(), message: e });
         }
         if let Some(o) = observer.as_mut() {
             o(i, t0, &out);
@@ -446,10 +440,7 @@ pub(crate) fn run_observed(
                         .collect();
                     let ego = EgoState { x: st.x, y: st.y, heading: st.heading };
                     let u = ControlInput { thrust: nominal.thrust, rudder: nominal.rudder };
-                    let out = c
-                        .filter
-                        .filter(&ego, u, &rest)
-                        .map_err(|e| RunError::Scenario(format!("cbf: {e}")))?;
+                    let out = c.filter.filter(&ego, u, &rest)?;
                     v.mail.desired_thrust = Some(out.control.thrust);
                     v.mail.desired_rudder = Some(out.control.rudder);
                 }
@@ -519,16 +510,10 @@ pub(crate) fn run_observed(
                     // One parse for the three consumers of the same text (their
                     // handle_node_report is this parse then handle_node_record; a report
                     // that does not parse fails as comms, the first of them, reports it).
-                    let rec = NodeRecord::parse(&buf)
-                        .map_err(|e| RunError::Model(CommsError::from(e).to_string()))?;
-                    comms
-                        .handle_node_record(rec.clone(), t)
-                        .map_err(|e| RunError::Model(e.to_string()))?;
-                    ucd.handle_node_record(rec.clone())
-                        .map_err(|e| RunError::Model(e.to_string()))?;
-                    rescue_mgr
-                        .handle_node_record(rec)
-                        .map_err(|e| RunError::Model(e.to_string()))?;
+                    let rec = NodeRecord::parse(&buf).map_err(CommsError::from)?;
+                    comms.handle_node_record(rec.clone(), t)?;
+                    ucd.handle_node_record(rec.clone())?;
+                    rescue_mgr.handle_node_record(rec)?;
                     if keep_trajectories || v.rescue {
                         let (x, y) = v.last_xy;
                         v.traj.points.push((t, x, y));
@@ -565,9 +550,7 @@ pub(crate) fn run_observed(
                     );
                     rec!(recorder, None, t, "RESCUE_REQUEST", "uTimerScript", RecValue::Str(&req));
                 }
-                rescue_mgr
-                    .handle_rescue_request(&format!("vname={}", v.name), t)
-                    .map_err(|e| RunError::Model(e.to_string()))?;
+                rescue_mgr.handle_rescue_request(&format!("vname={}", v.name), t)?;
             }
         }
         // 2 Hz: comms relay, contact managers, mission monitor.
@@ -581,10 +564,9 @@ pub(crate) fn run_observed(
                 rec!(recorder, Some(vi), t, "NODE_REPORT", "uFldNodeComms", RecValue::Str(report));
                 // One parse for the contact manager and the sensor's contact positions (was
                 // the manager's handle_node_report, i.e. this parse, then a second parse).
-                let rec = NodeRecord::parse(report)
-                    .map_err(|e| RunError::Model(ContactMgrError::from(e).to_string()))?;
+                let rec = NodeRecord::parse(report).map_err(ContactMgrError::from)?;
                 let (name, xy) = (rec.name.clone(), (rec.x, rec.y));
-                v.cm.handle_node_record(rec).map_err(|e| RunError::Model(e.to_string()))?;
+                v.cm.handle_node_record(rec)?;
                 if let (Some(x), Some(y)) = xy {
                     v.contacts.insert(name, (x, y));
                 }
@@ -698,7 +680,7 @@ fn deliver_shore(
     if let Some(dest) = p.var.strip_prefix("SWIMMER_ALERT_") {
         if let (Some(v), Some(s)) = (vehicles.iter_mut().find(|v| v.upper == dest), p.as_str()) {
             if let Some(sense) = v.sense.as_mut() {
-                sense.on_swimmer_alert(s).map_err(|e| RunError::Model(e.to_string()))?;
+                sense.on_swimmer_alert(s)?;
             }
             v.deliver("SWIMMER_ALERT", Value::String(s.to_string()), t);
         }
@@ -709,7 +691,7 @@ fn deliver_shore(
             if let Some(s) = p.as_str() {
                 for v in vehicles.iter_mut() {
                     if let Some(sense) = v.sense.as_mut() {
-                        sense.on_found_swimmer(s).map_err(|e| RunError::Model(e.to_string()))?;
+                        sense.on_found_swimmer(s)?;
                     }
                     v.deliver("FOUND_SWIMMER", Value::String(s.to_string()), t);
                 }
@@ -755,8 +737,9 @@ fn route_helm(v: &mut VehicleRt, out: &[behaviors::helm::Posting], t: f64) -> Re
             }
             "BCM_ALERT_REQUEST" => {
                 if let Some(s) = p.value.as_str() {
-                    v.cm.handle_alert_request(s).map_err(|e| {
-                        RunError::Model(format!("{}: BCM_ALERT_REQUEST: {e}", v.name))
+                    v.cm.handle_alert_request(s).map_err(|source| RunError::AlertRequest {
+                        vehicle: v.name.clone(),
+                        source,
                     })?;
                 }
             }
