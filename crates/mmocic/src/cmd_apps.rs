@@ -9,6 +9,7 @@
 
 use std::process::ExitCode;
 
+use crate::app_table::{self, App};
 use anyhow::{bail, Context};
 use mission_files::moos::MoosFile;
 use missions::apps::{self, MissionContext};
@@ -19,13 +20,21 @@ fn init_logging() {
     crate::logging::init("warn");
 }
 
-/// An app's texts.
+/// An app's texts: its names and summary from the app table, its example block and
+/// interface from the app.
 struct Texts {
-    moos_name: &'static str,
-    command: &'static str,
-    summary: &'static str,
+    app: &'static App,
     example: fn() -> String,
     interface: fn() -> String,
+}
+
+impl Texts {
+    fn moos_name(&self) -> &'static str {
+        self.app.moos_name
+    }
+    fn command(&self) -> &'static str {
+        self.app.command
+    }
 }
 
 fn help(t: &Texts) -> String {
@@ -42,9 +51,9 @@ fn help(t: &Texts) -> String {
          --moos_iterate_mode=0|1|2 --moos_name=N --moos_app_name=N\n  \
          --version, -v      print the version\n  \
          --help, -h         this text\n",
-        cmd = t.command,
-        summary = t.summary,
-        name = t.moos_name,
+        cmd = t.command(),
+        summary = t.app.summary,
+        name = t.moos_name(),
     )
 }
 
@@ -63,7 +72,7 @@ fn common_flags(args: &[String], t: &Texts) -> Action {
             "--version" | "-v" | "-V" => {
                 return Action::Print(format!(
                     "{} (mmocic {})\n",
-                    t.moos_name,
+                    t.moos_name(),
                     env!("CARGO_PKG_VERSION")
                 ))
             }
@@ -96,12 +105,15 @@ fn load(t: &Texts, args: &[String]) -> anyhow::Result<Result<Loaded, ExitCode>> 
         }
         Action::Run(r) => r,
     };
-    let launch = Launch::from_args(t.moos_name, &rest)?;
+    let launch = Launch::from_args(t.moos_name(), &rest)?;
     if let Some(x) = launch.extra.first() {
-        bail!("unknown argument '{x}' (see mmocic {} --help)", t.command);
+        bail!("unknown argument '{x}' (see mmocic {} --help)", t.command());
     }
     let Some(path) = launch.mission.clone() else {
-        bail!("a mission file is required: mmocic {} MISSION.moos [ALIAS] (see --help)", t.command);
+        bail!(
+            "a mission file is required: mmocic {} MISSION.moos [ALIAS] (see --help)",
+            t.command()
+        );
     };
     let file = MoosFile::read(&path).with_context(|| format!("reading {}", path.display()))?;
     let (settings, block) = launch.settings_from(Some(&file))?;
@@ -133,14 +145,12 @@ fn run_generic<A: MoosApp + 'static>(
         .build()
         .context("starting the async runtime")?;
     rt.block_on(run_app(app, l.settings, l.block, termination_signal()))
-        .with_context(|| format!("{} ({})", l.launch.app_name, t.moos_name))?;
+        .with_context(|| format!("{} ({})", l.launch.app_name, t.moos_name()))?;
     Ok(ExitCode::SUCCESS)
 }
 
 const SIM: Texts = Texts {
-    moos_name: apps::sim::MOOS_NAME,
-    command: "sim",
-    summary: "vehicle simulator with optional embedded PID",
+    app: &app_table::SIM,
     example: apps::sim::example_block,
     interface: apps::sim::interface_text,
 };
@@ -151,9 +161,7 @@ pub fn sim(args: &[String]) -> anyhow::Result<ExitCode> {
 }
 
 const PID: Texts = Texts {
-    moos_name: apps::pid::MOOS_NAME,
-    command: "pid",
-    summary: "heading/speed/depth PID",
+    app: &app_table::PID,
     example: apps::pid::example_block,
     interface: apps::pid::interface_text,
 };
@@ -164,9 +172,7 @@ pub fn pid(args: &[String]) -> anyhow::Result<ExitCode> {
 }
 
 const REPORT: Texts = Texts {
-    moos_name: apps::report::MOOS_NAME,
-    command: "report",
-    summary: "node reports of this vehicle",
+    app: &app_table::REPORT,
     example: apps::report::example_block,
     interface: apps::report::interface_text,
 };
@@ -177,9 +183,7 @@ pub fn report(args: &[String]) -> anyhow::Result<ExitCode> {
 }
 
 const CONTACTS: Texts = Texts {
-    moos_name: apps::contacts::MOOS_NAME,
-    command: "contacts",
-    summary: "contact manager",
+    app: &app_table::CONTACTS,
     example: apps::contacts::example_block,
     interface: apps::contacts::interface_text,
 };
@@ -190,9 +194,7 @@ pub fn contacts(args: &[String]) -> anyhow::Result<ExitCode> {
 }
 
 const COMMS: Texts = Texts {
-    moos_name: apps::comms::MOOS_NAME,
-    command: "comms",
-    summary: "shoreside node report relay",
+    app: &app_table::COMMS,
     example: apps::comms::example_block,
     interface: apps::comms::interface_text,
 };
@@ -203,9 +205,7 @@ pub fn comms(args: &[String]) -> anyhow::Result<ExitCode> {
 }
 
 const RESCUE: Texts = Texts {
-    moos_name: apps::rescue::MOOS_NAME,
-    command: "rescue",
-    summary: "shoreside swimmer rescue manager",
+    app: &app_table::RESCUE,
     example: apps::rescue::example_block,
     interface: apps::rescue::interface_text,
 };
@@ -216,9 +216,7 @@ pub fn rescue(args: &[String]) -> anyhow::Result<ExitCode> {
 }
 
 const COLLISIONS: Texts = Texts {
-    moos_name: apps::collisions::MOOS_NAME,
-    command: "collisions",
-    summary: "shoreside collision / near-miss detector",
+    app: &app_table::COLLISIONS,
     example: apps::collisions::example_block,
     interface: apps::collisions::interface_text,
 };
@@ -229,9 +227,7 @@ pub fn collisions(args: &[String]) -> anyhow::Result<ExitCode> {
 }
 
 const CBF: Texts = Texts {
-    moos_name: "pCBF",
-    command: "cbf",
-    summary: "control-barrier-function safety filter",
+    app: &app_table::CBF,
     example: cbf::app::example_block,
     interface: cbf::app::interface_text,
 };
@@ -242,9 +238,7 @@ pub fn cbf(args: &[String]) -> anyhow::Result<ExitCode> {
 }
 
 const BRIDGE: Texts = Texts {
-    moos_name: apps::bridge::MOOS_NAME,
-    command: "bridge",
-    summary: "forwards variables between MOOS communities",
+    app: &app_table::BRIDGE,
     example: apps::bridge::example_block,
     interface: apps::bridge::interface_text,
 };
@@ -278,9 +272,7 @@ pub fn bridge(args: &[String]) -> anyhow::Result<ExitCode> {
 }
 
 const LOG: Texts = Texts {
-    moos_name: apps::logger::MOOS_NAME,
-    command: "log",
-    summary: "the community's asynchronous log (.alog)",
+    app: &app_table::LOG,
     example: apps::logger::example_block,
     interface: apps::logger::interface_text,
 };
@@ -301,7 +293,7 @@ pub fn log(args: &[String]) -> anyhow::Result<ExitCode> {
         .context("starting the async runtime")?;
     let app = rt
         .block_on(run_app(app, l.settings, l.block, termination_signal()))
-        .with_context(|| format!("{} ({})", l.launch.app_name, LOG.moos_name))?;
+        .with_context(|| format!("{} ({})", l.launch.app_name, LOG.moos_name()))?;
     tracing::info!(logged = app.logged(), "pLogger stopped");
     Ok(ExitCode::SUCCESS)
 }

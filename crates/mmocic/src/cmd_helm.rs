@@ -185,7 +185,7 @@ pub fn sense(args: &[String]) -> anyhow::Result<ExitCode> {
         SENSE_HELP,
         sense_app::EXAMPLE,
         sense_app::INTERFACE,
-        "pSectorSense",
+        crate::app_table::SENSE.moos_name,
     ) {
         Action::Print(s) => {
             print!("{s}");
@@ -193,7 +193,7 @@ pub fn sense(args: &[String]) -> anyhow::Result<ExitCode> {
         }
         Action::Run(a) => a,
     };
-    let launch = Launch::from_args("pSectorSense", &args)?;
+    let launch = Launch::from_args(crate::app_table::SENSE.moos_name, &args)?;
     check_extra(&launch, "sense")?;
     init_logging();
     let path = launch.mission.clone().unwrap_or_default();

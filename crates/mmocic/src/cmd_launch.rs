@@ -8,9 +8,8 @@
 //! `MSBetweenLaunches` ms apart. A child's argv is pAntler's: `PROGRAM MISSION MOOSNAME
 //! [args...] [ExtraProcessParams...]` (only `PROGRAM [extra]` with `InhibitMOOSParams`).
 //!
-//! Names we provide (MOOSDB, pHelmIvP, uSimMarineV22, pNodeReporter, pContactMgrV20,
-//! pSectorSense, uFldNodeComms, uFldRescueMgr, uFldCollisionDetect, pCBF, pMOOSBridge,
-//! pMarinePIDV22, pLogger) run as subcommands of this very binary; any other name is looked up
+//! Names we provide (the originals of [`app_table::APPS`]: MOOSDB, pHelmIvP, uSimMarineV22, ...)
+//! run as subcommands of this very binary; any other name is looked up
 //! in the Run line's `Path=`, the block's `ExecutablePath`, or `PATH`. Every program is resolved
 //! before anything starts, so a missing one is a clear error naming its line.
 //!
@@ -30,37 +29,38 @@ use anyhow::{bail, Context};
 use mission_files::check::{looks_like_template, FileKind};
 use mission_files::moos::MoosFile;
 
-/// Original names we stand in for, and our subcommand.
-pub const PROVIDED: &[(&str, &str)] = &[
-    ("MOOSDB", "db"),
-    ("pHelmIvP", "helm"),
-    ("uSimMarineV22", "sim"),
-    ("pNodeReporter", "report"),
-    ("pContactMgrV20", "contacts"),
-    ("pSectorSense", "sense"),
-    ("uFldNodeComms", "comms"),
-    ("uFldRescueMgr", "rescue"),
-    ("uFldCollisionDetect", "collisions"),
-    ("pCBF", "cbf"),
-    ("pMOOSBridge", "bridge"),
-    ("pMarinePIDV22", "pid"),
-    ("pLogger", "log"),
-];
+use crate::app_table;
 
-const HELP: &str = "mmocic launch: pAntler-like mission launcher\n\n\
+/// The launcher's help; the names this binary provides come from the app table, wrapped as
+/// the rest of the text.
+fn help() -> String {
+    let mut provided = String::new();
+    let mut line = String::from(" ");
+    for a in app_table::APPS {
+        let word = format!("{}={}", a.moos_name, a.command);
+        if line.len() + 1 + word.len() > 92 {
+            provided.push_str(&line);
+            provided.push('\n');
+            line = String::from(" ");
+        }
+        line.push(' ');
+        line.push_str(&word);
+    }
+    provided.push_str(&line);
+    format!(
+        "mmocic launch: pAntler-like mission launcher\n\n\
 usage: mmocic launch MISSION.moos [MISSION2.moos ...] [VAR=VAL ...] [--dry-run]\n\n\
 Starts the ANTLER block of every mission (one MOOS community each): all MOOSDBs first, then\n\
 the apps in file order, MSBetweenLaunches ms apart. VAR=VAL are nsplug macros (a template is\n\
 expanded strictly: an undefined macro is an error). Names this binary provides run as its\n\
-subcommands:\n  \
-MOOSDB=db pHelmIvP=helm uSimMarineV22=sim pNodeReporter=report pContactMgrV20=contacts\n  \
-pSectorSense=sense uFldNodeComms=comms uFldRescueMgr=rescue uFldCollisionDetect=collisions\n  \
-pCBF=cbf pMOOSBridge=bridge pMarinePIDV22=pid pLogger=log\n\
+subcommands:\n{provided}\n\
 any other name is run from Path=, ExecutablePath or PATH; a missing one is an error before\n\
 anything starts. Ctrl-C / SIGTERM stops every child (SIGTERM, then SIGKILL after 5 s).\n\n\
 options:\n  \
 --dry-run    print the command lines (one per child, in launch order) and exit\n  \
---help, -h   this text\n";
+--help, -h   this text\n"
+    )
+}
 
 /// One child to start.
 #[derive(Debug, Clone)]
@@ -143,9 +143,9 @@ fn plan_mission(prep: &Prepared, original: &Path, me: &Path) -> anyhow::Result<V
     for run in &antler.runs {
         let base = run.program.rsplit('/').next().unwrap_or(&run.program).to_string();
         let mut args = Vec::new();
-        let program = match PROVIDED.iter().find(|(n, _)| *n == run.program) {
-            Some((_, sub)) => {
-                args.push((*sub).to_string());
+        let program = match app_table::by_moos_name(&run.program) {
+            Some(app) => {
+                args.push(app.command.to_string());
                 me.to_path_buf()
             }
             None => {
@@ -194,7 +194,7 @@ fn plan_mission(prep: &Prepared, original: &Path, me: &Path) -> anyhow::Result<V
 }
 
 fn usage_error(msg: &str) -> anyhow::Result<ExitCode> {
-    eprintln!("mmocic launch: {msg}\n\n{HELP}");
+    eprintln!("mmocic launch: {msg}\n\n{}", help());
     Ok(ExitCode::from(2))
 }
 
@@ -206,7 +206,7 @@ pub fn launch(args: &[String]) -> anyhow::Result<ExitCode> {
     for a in &args[1..] {
         match a.as_str() {
             "--help" | "-h" => {
-                print!("{HELP}");
+                print!("{}", help());
                 return Ok(ExitCode::SUCCESS);
             }
             "--dry-run" => dry_run = true,
@@ -363,6 +363,29 @@ fn run_plan(plan: &[Planned]) -> anyhow::Result<ExitCode> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The help's list of provided names is the app table's, in its order, wrapped as the
+    /// text that was written by hand before (three lines of at most 92 columns).
+    #[test]
+    fn issue_17_launch_help_lists_the_app_table() {
+        let h = help();
+        let words: Vec<String> =
+            app_table::APPS.iter().map(|a| format!("{}={}", a.moos_name, a.command)).collect();
+        let listed: Vec<&str> = h
+            .lines()
+            .skip_while(|l| !l.starts_with("subcommands:"))
+            .skip(1)
+            .take_while(|l| l.starts_with("  "))
+            .flat_map(|l| l.split_whitespace())
+            .collect();
+        assert_eq!(listed, words);
+        assert!(h.contains(
+            "  MOOSDB=db pHelmIvP=helm uSimMarineV22=sim pNodeReporter=report pContactMgrV20=contacts\n"
+        ));
+        assert!(
+            h.contains("  pCBF=cbf pMOOSBridge=bridge pMarinePIDV22=pid pLogger=log\nany other")
+        );
+    }
 
     #[test]
     fn issue_17_launch_uses_the_one_moos_template_rule() {

@@ -3,6 +3,7 @@
 //! This file only dispatches on the first argument; each area owns one module that parses its
 //! own flags (so MOOS-style flags such as `--moos_port=N` can be accepted verbatim).
 
+mod app_table;
 mod cmd_alog;
 mod cmd_apps;
 mod cmd_db;
@@ -18,7 +19,8 @@ mod logging;
 
 use std::process::ExitCode;
 
-/// A subcommand: its name, a one-line summary and the function that runs it.
+/// A tool (a subcommand that is not one of the MOOS apps of [`app_table::APPS`]): its name, a
+/// one-line summary and the function that runs it.
 struct Command {
     name: &'static str,
     summary: &'static str,
@@ -26,7 +28,6 @@ struct Command {
 }
 
 const COMMANDS: &[Command] = &[
-    Command { name: "db", summary: "standalone MOOSDB", run: cmd_moos::db },
     Command {
         name: "poke",
         summary: "write variables to a MOOSDB (like uPokeDB)",
@@ -53,24 +54,8 @@ const COMMANDS: &[Command] = &[
         run: cmd_files::nsplug,
     },
     Command { name: "ivp", summary: "IvP function tools: eval, solve, zaic", run: cmd_ivp::run },
-    Command { name: "sim", summary: "uSimMarineV22 stand-in", run: cmd_apps::sim },
-    Command { name: "pid", summary: "pMarinePIDV22 stand-in", run: cmd_apps::pid },
-    Command { name: "report", summary: "pNodeReporter stand-in", run: cmd_apps::report },
-    Command { name: "contacts", summary: "pContactMgrV20 stand-in", run: cmd_apps::contacts },
-    Command { name: "comms", summary: "uFldNodeComms stand-in", run: cmd_apps::comms },
-    Command { name: "rescue", summary: "uFldRescueMgr stand-in", run: cmd_apps::rescue },
-    Command {
-        name: "collisions",
-        summary: "uFldCollisionDetect stand-in",
-        run: cmd_apps::collisions,
-    },
-    Command { name: "cbf", summary: "pCBF stand-in", run: cmd_apps::cbf },
-    Command { name: "bridge", summary: "pMOOSBridge stand-in", run: cmd_apps::bridge },
-    Command { name: "log", summary: "pLogger stand-in (.alog files)", run: cmd_apps::log },
     Command { name: "alog", summary: "alog tools: grep, clip, csv, info", run: cmd_alog::alog },
     Command { name: "view", summary: "pMarineViewer-like browser viewer", run: cmd_view::view },
-    Command { name: "helm", summary: "pHelmIvP-like IvP helm", run: cmd_helm::helm },
-    Command { name: "sense", summary: "pSectorSense stand-in", run: cmd_helm::sense },
     Command {
         name: "run",
         summary: "fast in-process missions with the paper's metrics",
@@ -86,12 +71,19 @@ const COMMANDS: &[Command] = &[
     },
 ];
 
+/// Tools that answer `--version` themselves (as the apps with `own_version` do).
+const TOOLS_WITH_OWN_VERSION: &[&str] = &["nsplug"];
+
 fn usage() -> String {
     let mut s = String::from(
         "usage: mmocic <COMMAND> [ARGS...]   (mmocic <COMMAND> --help)\n\ncommands:\n",
     );
     for c in COMMANDS {
         s.push_str(&format!("  {:<10} {}\n", c.name, c.summary));
+    }
+    s.push_str("\nMOOS apps (run by `mmocic launch` for the originals they stand in for):\n");
+    for a in app_table::APPS {
+        s.push_str(&format!("  {:<10} {}\n", a.command, a.listing()));
     }
     s
 }
@@ -112,31 +104,21 @@ fn main() -> ExitCode {
         println!("mmocic {}", env!("CARGO_PKG_VERSION"));
         return ExitCode::SUCCESS;
     }
-    if let Some(cmd) = COMMANDS.iter().find(|c| c.name == name) {
+    let found = match app_table::by_command(name) {
+        Some(a) => Some((a.run, a.own_version)),
+        None => COMMANDS
+            .iter()
+            .find(|c| c.name == name)
+            .map(|c| (c.run, TOOLS_WITH_OWN_VERSION.contains(&c.name))),
+    };
+    if let Some((run, own_version)) = found {
         // The apps answer it themselves (with their MOOS name, as MOOS apps do).
-        const OWN_VERSION: &[&str] = &[
-            "sim",
-            "log",
-            "pid",
-            "report",
-            "contacts",
-            "comms",
-            "rescue",
-            "collisions",
-            "cbf",
-            "bridge",
-            "log",
-            "helm",
-            "sense",
-            "nsplug",
-            "log",
-        ];
-        if args.len() == 3 && is_version(&args[2]) && !OWN_VERSION.contains(&name.as_str()) {
+        if args.len() == 3 && is_version(&args[2]) && !own_version {
             println!("mmocic {name} {}", env!("CARGO_PKG_VERSION"));
             return ExitCode::SUCCESS;
         }
         // args[1] is the subcommand name; clap-style parsers expect it as argv[0].
-        return match (cmd.run)(&args[1..]) {
+        return match run(&args[1..]) {
             Ok(code) => code,
             Err(e) => {
                 eprintln!("mmocic {name}: error: {e:#}");
