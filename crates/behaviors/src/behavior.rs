@@ -28,7 +28,9 @@ use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 
 use ivp_functions::{IvPDomain, IvPFunction};
+use mission_files::bhv::{is_common_name, CommonParam, CommonParamError, PostValue};
 use mission_files::logic::{LogicCondition, VarLookup};
+use mission_files::mbutils::is_quoted;
 use thiserror::Error;
 
 use crate::info_buffer::{InfoBuffer, Value};
@@ -152,61 +154,8 @@ impl HelmContext<'_> {
     }
 }
 
-/// The flag lists of a behavior (helm.md §6.1, §7).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum FlagKind {
-    /// `runflag`: on entering running from idle or from the very start.
-    Run,
-    /// `runxflag`: every running iteration.
-    Runx,
-    /// `activeflag`: on entering active.
-    Active,
-    /// `inactiveflag`: on leaving active, and with the idle flags.
-    Inactive,
-    /// `idleflag`: on entering idle.
-    Idle,
-    /// `endflag`: on completion.
-    End,
-    /// `spawnflag`: when spawned.
-    Spawn,
-    /// `spawnxflag`: on the first iteration.
-    Spawnx,
-    /// `configflag`: first iteration and after each successful update.
-    Config,
-}
-
-impl FlagKind {
-    const ALL: [FlagKind; 9] = [
-        FlagKind::Run,
-        FlagKind::Runx,
-        FlagKind::Active,
-        FlagKind::Inactive,
-        FlagKind::Idle,
-        FlagKind::End,
-        FlagKind::Spawn,
-        FlagKind::Spawnx,
-        FlagKind::Config,
-    ];
-
-    fn index(self) -> usize {
-        self as usize
-    }
-
-    fn from_param(p: &str) -> Option<FlagKind> {
-        Some(match p {
-            "runflag" | "run_flag" => FlagKind::Run,
-            "runxflag" | "runx_flag" => FlagKind::Runx,
-            "activeflag" | "active_flag" => FlagKind::Active,
-            "inactiveflag" | "inactive_flag" => FlagKind::Inactive,
-            "idleflag" | "idle_flag" => FlagKind::Idle,
-            "endflag" | "end_flag" => FlagKind::End,
-            "spawnflag" | "spawn_flag" => FlagKind::Spawn,
-            "spawnxflag" | "spawnx_flag" => FlagKind::Spawnx,
-            "configflag" | "config_flag" => FlagKind::Config,
-            _ => return None,
-        })
-    }
-}
+/// The flag lists of a behavior (helm.md §6.1, §7): the `.bhv` reader's kinds.
+pub use mission_files::bhv::FlagKind;
 
 /// One flag: `[post_tag] [#dest_tag] VAR = VALUE [ [if] CONDITION ]` (helm.md §10.2).
 #[derive(Debug, Clone)]
@@ -226,60 +175,36 @@ pub struct Flag {
 }
 
 impl Flag {
-    /// Parse a flag string (see the type documentation).
-    pub fn parse(text: &str) -> Result<Flag, String> {
-        let mut body = text.trim();
-        let mut condition = None;
-        if let Some(pos) = body.rfind("[if]") {
-            let cond = body[pos + 4..].trim();
-            if !cond.is_empty() {
-                condition = Some(parse_condition(cond)?);
+    /// Parse a flag string (see the type documentation) with the `.bhv` reader's parser
+    /// ([`mission_files::bhv::Flag::parse`], the one rule for files and runtime updates).
+    pub fn parse(text: &str) -> Result<Flag, CommonParamError> {
+        mission_files::bhv::Flag::parse(text).map(Flag::from)
+    }
+}
+
+impl From<mission_files::bhv::Flag> for Flag {
+    fn from(f: mission_files::bhv::Flag) -> Flag {
+        let raw = f.raw_value.as_str();
+        let (value, solo_macro) = match f.value {
+            PostValue::Num(d) => (Value::Double(d), false),
+            PostValue::Str(s) => {
+                // The value is exactly one `$[MACRO]` (not quoted): posted as a double when it
+                // expands to a number.
+                let solo = !is_quoted(raw)
+                    && raw.starts_with("$[")
+                    && raw.ends_with(']')
+                    && raw.matches("$[").count() == 1;
+                (Value::String(s), solo)
             }
-            body = body[..pos].trim();
-        }
-        let mut post_tag = String::new();
-        let mut dest_tag = String::new();
-        loop {
-            let first = body.split_whitespace().next().unwrap_or("");
-            let is_post =
-                first.starts_with('@') || first.starts_with('<') || first.starts_with('>');
-            let is_dest = first.starts_with('#');
-            if !(is_post || is_dest) || first.contains('=') {
-                break;
-            }
-            if is_post {
-                post_tag = first.to_string();
-            } else {
-                dest_tag = first[1..].to_ascii_lowercase();
-            }
-            body = body[first.len()..].trim_start();
-        }
-        if !matches!(dest_tag.as_str(), "" | "group" | "all" | "group+" | "all+") {
-            return Err(format!("unknown destination tag '#{dest_tag}'"));
-        }
-        let Some(eq) = body.find('=') else {
-            return Err(format!("flag '{text}' is not of the form VAR = VALUE"));
         };
-        let var = body[..eq].trim();
-        let raw_val = body[eq + 1..].trim();
-        if var.is_empty() || var.contains(char::is_whitespace) {
-            return Err(format!("flag '{text}' has no valid variable name"));
+        Flag {
+            var: f.var,
+            value,
+            solo_macro,
+            post_tag: f.post_tag.unwrap_or_default(),
+            dest_tag: f.dest_tag.unwrap_or_default(),
+            condition: f.condition.map(Arc::new),
         }
-        let (value, solo_macro) =
-            if raw_val.len() >= 2 && raw_val.starts_with('"') && raw_val.ends_with('"') {
-                (Value::String(raw_val[1..raw_val.len() - 1].to_string()), false)
-            } else if is_number(raw_val) {
-                match parse_number(raw_val) {
-                    Some(d) => (Value::Double(d), false),
-                    None => (Value::String(raw_val.to_string()), false),
-                }
-            } else {
-                let solo = raw_val.starts_with("$[")
-                    && raw_val.ends_with(']')
-                    && raw_val.matches("$[").count() == 1;
-                (Value::String(raw_val.to_string()), solo)
-            };
-        Ok(Flag { var: var.to_string(), value, solo_macro, post_tag, dest_tag, condition })
     }
 }
 
@@ -616,120 +541,81 @@ impl BehaviorCore {
 
     /// The common parameters of helm.md §7. `Ok(true)`: handled; `Ok(false)`: not a common
     /// parameter; `Err`: a common parameter with a bad value. Names are lower-cased and a
-    /// leading `_` is ignored.
+    /// leading `_` is ignored. The value is read by the `.bhv` reader's parser
+    /// ([`CommonParam::parse_update`]), so a runtime update follows the rules of a file; `name`,
+    /// `descriptor`, `templating` and `max_spawnings` are the helm's (not handled here).
     pub fn set_param(&mut self, param: &str, value: &str) -> Result<bool, ParamError> {
         let value = value.trim();
         let lower = param.trim().to_ascii_lowercase();
         let p = lower.strip_prefix('_').unwrap_or(&lower);
-        if let Some(kind) = FlagKind::from_param(p) {
-            return self.add_flag(kind, p, value).map(|_| true);
+        if !is_common_name(p) || matches!(p, "name" | "descriptor" | "templating" | "max_spawnings")
+        {
+            return Ok(false);
         }
-        match p {
-            "us" => self.us = value.to_string(),
-            "pwt" | "priwt" | "priority" => match parse_number(value) {
-                Some(v) if v >= 0.0 => self.pwt = v,
-                _ => return Err(ParamError::bad(p, value, "must be a number >= 0")),
-            },
-            "condition" => {
-                // As in the original, commas in a condition become '='.
-                let text = value.replace(',', "=");
-                let c = parse_condition(&text).map_err(|e| ParamError::bad(p, value, e))?;
-                self.conditions.push(c);
-            }
-            "comms_policy" => {
-                let v = value.to_ascii_lowercase();
-                if !matches!(v.as_str(), "open" | "lean" | "dire") {
-                    return Err(ParamError::bad(p, value, "must be open, lean or dire"));
-                }
-                self.comms_policy = v.clone();
-                self.comms_policy_config = v;
-            }
-            "duration_status" => self.duration_status = value.to_string(),
-            "duration_reset" => {
-                let (var, val) = bite(value, '=');
-                if var.is_empty() {
-                    return Err(ParamError::bad(p, value, "expected VAR=VAL or VAR="));
-                }
-                self.duration_reset_var = var.to_string();
-                self.duration_reset_val = val.to_string();
-            }
-            "duration_idle_decay" => {
-                self.duration_idle_decay = parse_flag_bool(p, self.duration_idle_decay, value)?;
-            }
-            "post_mapping" => {
-                let (left, right) = bite(value, ',');
-                if left.contains(char::is_whitespace) || right.contains(char::is_whitespace) {
-                    return Err(ParamError::bad(p, value, "expected VAR,NEWVAR without blanks"));
-                }
-                self.remap.insert(left.to_string(), right.to_string());
-            }
-            "no_starve" | "nostarve" => {
-                let parts: Vec<&str> = value.split(',').collect();
-                if parts.len() < 2 {
-                    return Err(ParamError::bad(p, value, "expected VAR1,...,SECONDS"));
-                }
-                // atof semantics: a non-numeric time reads as 0 and is refused.
-                let stime = parse_number(parts[parts.len() - 1]).unwrap_or(0.0);
-                if stime <= 0.0 {
-                    return Err(ParamError::bad(p, value, "the time must be > 0"));
-                }
-                for v in &parts[..parts.len() - 1] {
-                    self.starve_vars.insert(v.trim().to_string(), stime);
-                }
-            }
-            "perpetual" => self.perpetual = value.eq_ignore_ascii_case("true"),
-            "duration" => {
-                if value == "no-time-limit" || value == "-1" {
-                    self.duration = -1.0;
-                } else {
-                    match parse_number(value) {
-                        Some(v) if v >= 0.0 => self.duration = v,
-                        _ => {
-                            return Err(ParamError::bad(
-                                p,
-                                value,
-                                "must be seconds >= 0, -1 or no-time-limit",
-                            ))
-                        }
-                    }
-                }
-            }
-            "build_info" => {
-                let v = value.to_ascii_lowercase();
-                if v == "clear" {
-                    self.build_info.clear();
-                } else if self.build_info.is_empty() {
-                    self.build_info = v;
-                } else {
-                    self.build_info = format!("{v} # {}", self.build_info);
-                }
-            }
-            "updates" => {
-                self.update_var = value.to_string();
-                if !value.is_empty() && !self.info_vars.iter().any(|x| x == value) {
-                    self.info_vars.push(value.to_string());
-                }
-            }
-            "precision" => {
-                let v = format!("precision={}", value.to_ascii_lowercase());
-                return self.set_param("build_info", &v);
-            }
-            _ => return Ok(false),
-        }
+        let common = CommonParam::parse_update(p, value, self.duration_idle_decay)
+            .map_err(|e| ParamError::bad(p, value, e.to_string()))?;
+        self.apply_common(common);
         Ok(true)
     }
 
-    fn add_flag(&mut self, kind: FlagKind, p: &str, value: &str) -> Result<(), ParamError> {
-        if value.eq_ignore_ascii_case("clearall") {
-            self.flags[kind.index()].clear();
-            return Ok(());
+    /// Apply one interpreted common parameter (IvPBehavior::setParam's effects).
+    fn apply_common(&mut self, common: CommonParam) {
+        match common {
+            CommonParam::Us(v) => self.us = v,
+            CommonParam::Pwt(w) => self.pwt = w,
+            CommonParam::Condition(c) => self.conditions.push(Arc::new(c)),
+            CommonParam::CommsPolicy(v) => {
+                self.comms_policy = v.clone();
+                self.comms_policy_config = v;
+            }
+            CommonParam::DurationStatus(v) => self.duration_status = v,
+            CommonParam::DurationReset { var, value } => {
+                self.duration_reset_var = var;
+                self.duration_reset_val = value;
+            }
+            CommonParam::DurationIdleDecay(b) => self.duration_idle_decay = b,
+            CommonParam::PostMapping { from, to } => {
+                self.remap.insert(from, to);
+            }
+            CommonParam::NoStarve { vars, seconds } => {
+                for v in vars {
+                    self.starve_vars.insert(v, seconds);
+                }
+            }
+            CommonParam::Perpetual(b) => self.perpetual = b,
+            CommonParam::Duration(d) => self.duration = d.unwrap_or(-1.0),
+            CommonParam::BuildInfo(v) => self.add_build_info(v.to_ascii_lowercase()),
+            CommonParam::Precision(v) => {
+                self.add_build_info(format!("precision={}", v.to_ascii_lowercase()))
+            }
+            CommonParam::Updates(v) => {
+                if !v.is_empty() && !self.info_vars.iter().any(|x| *x == v) {
+                    self.info_vars.push(v.clone());
+                }
+                self.update_var = v;
+            }
+            CommonParam::ClearFlags(kind) => self.flags[kind.index()].clear(),
+            CommonParam::Flag(kind, flag) => {
+                let flag = Flag::from(flag);
+                if let Some(c) = &flag.condition {
+                    self.flag_conditions.push(c.clone());
+                }
+                self.flags[kind.index()].push(flag);
+            }
+            // The helm's parameters (set_param hands them back before parsing).
+            CommonParam::Name(_) | CommonParam::Templating(_) | CommonParam::MaxSpawnings(_) => {}
         }
-        let flag = Flag::parse(value).map_err(|e| ParamError::bad(p, value, e))?;
-        if let Some(c) = &flag.condition {
-            self.flag_conditions.push(c.clone());
+    }
+
+    /// `build_info` (lower case): `clear` empties it, anything else goes on the front.
+    fn add_build_info(&mut self, v: String) {
+        if v == "clear" {
+            self.build_info.clear();
+        } else if self.build_info.is_empty() {
+            self.build_info = v;
+        } else {
+            self.build_info = format!("{v} # {}", self.build_info);
         }
-        self.flags[kind.index()].push(flag);
-        Ok(())
     }
 
     // ----------------------------------------------------------------- postings
@@ -1424,4 +1310,38 @@ pub(crate) fn drain_outbox(
 /// Every flag kind, in a fixed order.
 pub fn flag_kinds() -> [FlagKind; 9] {
     FlagKind::ALL
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 17: a runtime update of a common parameter goes through the `.bhv` reader's parser
+    /// (`CommonParam`), so it follows the file's rules: MOOS's flag tags (lower-cased), the
+    /// destination check, `atof` for the starve time, `toggle` on the current setting.
+    #[test]
+    fn issue_17_common_parameters_are_read_by_the_one_bhv_parser() {
+        let mut core = BehaviorCore::new("BHV_X", IvPDomain::new());
+        assert_eq!(core.set_param("endflag", "@CPA X=1"), Ok(true));
+        assert_eq!(core.flags(FlagKind::End)[0].post_tag, "@cpa");
+        assert_eq!(core.set_param("endflag", "#group Y = 2"), Ok(true));
+        assert_eq!(core.flags(FlagKind::End)[1].dest_tag, "group");
+        assert_eq!(core.flags(FlagKind::End)[1].value, Value::Double(2.0));
+        let e = core.set_param("endflag", "#foo X=1").expect_err("unknown destination");
+        assert!(e.to_string().contains("unknown destination tag '#foo'"), "{e}");
+        assert!(core.set_param("runflag", "A B = 1").is_err(), "a variable name has no blanks");
+        assert_eq!(core.set_param("endflag", "clearall"), Ok(true));
+        assert!(core.flags(FlagKind::End).is_empty());
+        // duration_idle_decay: true by default; toggle flips the current value each time.
+        assert_eq!(core.set_param("duration_idle_decay", "toggle"), Ok(true));
+        assert!(!core.duration_idle_decay);
+        assert_eq!(core.set_param("duration_idle_decay", "toggle"), Ok(true));
+        assert!(core.duration_idle_decay);
+        assert!(core.set_param("duration_idle_decay", "1").is_err(), "1 is not a MOOS boolean");
+        // The starve time is read with atof, as IvPBehavior does.
+        assert_eq!(core.set_param("nostarve", "NAV_X, NAV_Y, 5s"), Ok(true));
+        assert_eq!(core.starve_vars.get("NAV_Y"), Some(&5.0));
+        assert_eq!(core.set_param("unknown_thing", "1"), Ok(false));
+        assert_eq!(core.set_param("name", "b1"), Ok(false), "the name is the helm's");
+    }
 }

@@ -819,19 +819,19 @@ impl Reader {
         let name = normalize_param_name(&raw_name);
         let mut p = Param { name, raw_name, value, location: here, value_location, common: None };
         if p.is_common() {
-            match common_param(&p.name, &p.value) {
+            match CommonParam::parse(&p.name, &p.value) {
                 Ok(c) => p.common = Some(c),
-                Err(CommonError::Msg(m)) if p.value.contains("$(") => {
+                Err(CommonParamError::Invalid(m)) if p.value.contains("$(") => {
                     // A macro left unexpanded (a template checked without its macros; nsplug
                     // warned about it): the value is not known, so not refused.
                     let l = p.value_location.clone();
                     self.warn(l, format!("{}: {m} (it holds an unexpanded macro)", p.raw_name));
                 }
-                Err(CommonError::Msg(m)) => {
+                Err(CommonParamError::Invalid(m)) => {
                     let l = p.value_location.clone();
                     self.value_error(l, format!("{}: {m}", p.raw_name));
                 }
-                Err(CommonError::Cond(e, text, base)) => {
+                Err(CommonParamError::Condition { error: e, text, offset: base }) => {
                     let at = p.value_location.clone();
                     let (l, c) = (at.line, at.col);
                     let off = p.value.get(..base).map_or(0, |s| s.chars().count() as u32)
@@ -1006,15 +1006,80 @@ pub fn is_common_name(name: &str) -> bool {
     COMMON_NAMES.contains(&name) || FLAG_NAMES.iter().any(|(n, _)| *n == name)
 }
 
-enum CommonError {
-    Msg(String),
-    /// A condition error, the condition text and its byte offset in the parameter value.
-    Cond(ConditionError, String, usize),
+/// Why a common parameter's (or a flag's) value is refused: the one parser of helm.md §7, used
+/// by the `.bhv` reader (which adds the location) and by the helm for runtime updates.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CommonParamError {
+    /// The value is not acceptable (the text says why).
+    #[error("{0}")]
+    Invalid(String),
+    /// The condition does not parse.
+    #[error("bad condition '{text}': {}", error.message)]
+    Condition {
+        /// Why.
+        error: ConditionError,
+        /// The condition text as parsed (commas of a `condition` line turned into `=`).
+        text: String,
+        /// Byte offset of the condition text in the parameter value.
+        offset: usize,
+    },
 }
 
-impl From<String> for CommonError {
+impl From<String> for CommonParamError {
     fn from(s: String) -> Self {
-        CommonError::Msg(s)
+        CommonParamError::Invalid(s)
+    }
+}
+
+impl CommonParam {
+    /// Interpret common parameter `name` (normalized: lower case, a leading `_` removed) with
+    /// value `value` as IvPBehavior::setParam does; a `toggle` of `duration_idle_decay` flips
+    /// IvPBehavior's default (true).
+    pub fn parse(name: &str, value: &str) -> Result<CommonParam, CommonParamError> {
+        common_param(name, value, true)
+    }
+
+    /// [`CommonParam::parse`] for a runtime update: a `toggle` of `duration_idle_decay` flips
+    /// the behavior's current setting `idle_decay`.
+    pub fn parse_update(
+        name: &str,
+        value: &str,
+        idle_decay: bool,
+    ) -> Result<CommonParam, CommonParamError> {
+        common_param(name, value, idle_decay)
+    }
+}
+
+impl FlagKind {
+    /// Every kind, in the order of [`FlagKind::index`].
+    pub const ALL: [FlagKind; 9] = [
+        FlagKind::Run,
+        FlagKind::RunX,
+        FlagKind::Active,
+        FlagKind::Inactive,
+        FlagKind::Idle,
+        FlagKind::End,
+        FlagKind::Spawn,
+        FlagKind::SpawnX,
+        FlagKind::Config,
+    ];
+
+    /// Position in [`FlagKind::ALL`] (for a per-kind table).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The kind of a flag parameter name (normalized: `endflag`, `end_flag`, ...).
+    pub fn from_param(name: &str) -> Option<FlagKind> {
+        FLAG_NAMES.iter().find(|(n, _)| *n == name).map(|(_, k)| *k)
+    }
+}
+
+impl Flag {
+    /// Parse a flag value, `[post_tag] [#dest_tag] VAR = VALUE [ [if] CONDITION ]`
+    /// (VarDataPairUtils `setVarDataPairOnString`, plus the `[if]` condition).
+    pub fn parse(text: &str) -> Result<Flag, CommonParamError> {
+        parse_flag(text)
     }
 }
 
@@ -1023,7 +1088,7 @@ fn is_alnum_plus(s: &str, extra: &str) -> bool {
 }
 
 /// Interpret a common parameter (helm.md §7; validation as IvPBehavior::setParam does it).
-fn common_param(name: &str, v: &str) -> Result<CommonParam, CommonError> {
+fn common_param(name: &str, v: &str, idle_decay: bool) -> Result<CommonParam, CommonParamError> {
     if let Some((_, kind)) = FLAG_NAMES.iter().find(|(n, _)| *n == name) {
         if v == "clearall" {
             return Ok(CommonParam::ClearFlags(*kind));
@@ -1050,7 +1115,7 @@ fn common_param(name: &str, v: &str) -> Result<CommonParam, CommonError> {
             let text = v.replace(',', "=");
             match LogicCondition::parse(&text) {
                 Ok(c) => CommonParam::Condition(c),
-                Err(e) => return Err(CommonError::Cond(e, text, 0)),
+                Err(error) => return Err(CommonParamError::Condition { error, text, offset: 0 }),
             }
         }
         "updates" => CommonParam::Updates(v.to_string()),
@@ -1075,9 +1140,10 @@ fn common_param(name: &str, v: &str) -> Result<CommonParam, CommonError> {
             }
             CommonParam::DurationReset { var, value: r }
         }
-        // IvPBehavior: setBooleanOnString on the default (true), so `toggle` gives false.
+        // IvPBehavior: setBooleanOnString on the current setting (the default is true, so in
+        // a file `toggle` gives false).
         "duration_idle_decay" => CommonParam::DurationIdleDecay(
-            set_boolean_on_string(true, v)
+            set_boolean_on_string(idle_decay, v)
                 .ok_or_else(|| format!("'{v}' is not true/false/on/off/yes/no/toggle"))?,
         ),
         "perpetual" => CommonParam::Perpetual(v.eq_ignore_ascii_case("true")),
@@ -1127,7 +1193,7 @@ fn common_param(name: &str, v: &str) -> Result<CommonParam, CommonError> {
 }
 
 /// Parse a flag value (VarDataPairUtils setVarDataPairOnString).
-fn parse_flag(original: &str) -> Result<Flag, CommonError> {
+fn parse_flag(original: &str) -> Result<Flag, CommonParamError> {
     let mut s = strip_blank_ends(original);
     if s.is_empty() {
         return Err("empty flag (expected VAR = VALUE)".to_string().into());
@@ -1142,10 +1208,17 @@ fn parse_flag(original: &str) -> Result<Flag, CommonError> {
     let mut dest_tag = None;
     if s.starts_with('#') {
         bite_x(&mut s, '#');
-        dest_tag = Some(bite_x(&mut s, ' ').to_ascii_lowercase());
+        let tag = bite_x(&mut s, ' ').to_ascii_lowercase();
         if s.is_empty() {
             return Err("flag has a destination tag but no VAR = VALUE".to_string().into());
         }
+        // Deviation: the helm posts a flag locally, to its group or to all (`#group`, `#all`,
+        // `#group+`, `#all+`); any other tag would be dropped at posting time, so it is refused
+        // here (the original accepts it and posts nothing).
+        if !matches!(tag.as_str(), "group" | "all" | "group+" | "all+") {
+            return Err(format!("unknown destination tag '#{tag}'").into());
+        }
+        dest_tag = Some(tag);
     }
     let mut condition = None;
     if let Some(k) = s.rfind("[if]") {
@@ -1157,7 +1230,9 @@ fn parse_flag(original: &str) -> Result<Flag, CommonError> {
             let base = base + orig[base..].find(c.as_str()).unwrap_or(0);
             match LogicCondition::parse(&c) {
                 Ok(lc) => condition = Some(lc),
-                Err(e) => return Err(CommonError::Cond(e, c, base)),
+                Err(error) => {
+                    return Err(CommonParamError::Condition { error, text: c, offset: base })
+                }
             }
         }
         s = strip_blank_ends(&s[..k]);
@@ -1165,6 +1240,13 @@ fn parse_flag(original: &str) -> Result<Flag, CommonError> {
     let var = bite_x(&mut s, '=');
     if var.is_empty() || s.is_empty() {
         return Err(format!("flag '{}' is not VAR = VALUE", strip_blank_ends(&s)).into());
+    }
+    // Deviation: a MOOS variable name holds no blanks (the original would post to a variable
+    // nobody can subscribe to); the helm always refused it, now the file does too.
+    if var.contains(char::is_whitespace) {
+        return Err(
+            format!("flag '{}' has no valid variable name", strip_blank_ends(original)).into()
+        );
     }
     Ok(Flag { post_tag, dest_tag, var, value: PostValue::auto(&s), raw_value: s, condition })
 }
@@ -1229,5 +1311,29 @@ mod tests {
             Path::new("t.bhv"),
         );
         assert!(d.iter().any(|d| d.is_error()), "1 is not a MOOS boolean");
+    }
+
+    /// Issue 17: the flag parser is the helm's too, so what the helm would refuse is refused
+    /// in the file, with its location.
+    #[test]
+    fn issue_17_flags_the_helm_refuses_are_refused_in_the_file() {
+        let errs = |body: &str| {
+            let t = format!("Behavior = BHV_X\n{{\n {body}\n}}\n");
+            let (_, d) = BhvFile::parse_diagnostics(&t, Path::new("t.bhv"));
+            d.into_iter().filter(|d| d.is_error()).map(|d| d.to_string()).collect::<Vec<_>>()
+        };
+        let e = errs("endflag = #foo X=1");
+        assert!(e.len() == 1 && e[0].starts_with("t.bhv:3:"), "{e:?}");
+        assert!(e[0].contains("unknown destination tag '#foo'"), "{e:?}");
+        assert!(errs("endflag = A B = 1")[0].contains("has no valid variable name"));
+        assert!(errs("endflag = #all+ X=1").is_empty());
+        assert_eq!(
+            CommonParam::parse_update("duration_idle_decay", "toggle", false),
+            Ok(CommonParam::DurationIdleDecay(true))
+        );
+        assert_eq!(
+            CommonParam::parse("duration_idle_decay", "toggle"),
+            Ok(CommonParam::DurationIdleDecay(false))
+        );
     }
 }

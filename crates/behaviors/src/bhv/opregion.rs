@@ -115,7 +115,7 @@ pub(crate) fn expand_list(text: &str, macros: &[(&str, String)]) -> String {
 
 /// Parse a flag parameter value or fail naming the parameter.
 pub(crate) fn parse_flag(param: &str, value: &str) -> Result<Flag, ParamError> {
-    Flag::parse(value).map_err(|e| ParamError::bad(param, value, e))
+    Flag::parse(value).map_err(|e| ParamError::bad(param, value, e.to_string()))
 }
 
 fn non_neg(param: &str, value: &str) -> Result<f64, ParamError> {

@@ -1212,7 +1212,7 @@ impl Helm {
             let mut vars: Vec<String> = c.conditions().iter().flat_map(|c| c.var_names()).collect();
             for k in [
                 FlagKind::Run,
-                FlagKind::Runx,
+                FlagKind::RunX,
                 FlagKind::Idle,
                 FlagKind::End,
                 FlagKind::Active,
@@ -1419,7 +1419,7 @@ fn produce_of(
         if old == "idle" || old.is_empty() {
             bhv.core_mut().post_flags(FlagKind::Run, true);
         }
-        bhv.core_mut().post_flags(FlagKind::Runx, true);
+        bhv.core_mut().post_flags(FlagKind::RunX, true);
         bhv.core_mut().post_duration_status(now);
         if old == "idle" {
             bhv.on_idle_to_run_state(ctx);
@@ -1491,7 +1491,7 @@ fn produce_of(
     bhv.core_mut().status_info_add("state", state);
     bhv.core_mut().status_info_post();
     if bhv.core().bhv_iter == 1 {
-        bhv.core_mut().post_flags(FlagKind::Spawnx, true);
+        bhv.core_mut().post_flags(FlagKind::SpawnX, true);
     }
     if old != state {
         e.state_time_entered = now;
