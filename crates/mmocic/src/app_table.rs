@@ -186,8 +186,8 @@ mod tests {
                 assert_ne!(a.command, b.command);
                 assert_ne!(a.moos_name, b.moos_name);
             }
-            assert!(by_command(a.command).is_some_and(|b| std::ptr::eq(*a, b)));
-            assert!(by_moos_name(a.moos_name).is_some_and(|b| std::ptr::eq(*a, b)));
+            assert_eq!(by_command(a.command).map(|b| b.moos_name), Some(a.moos_name));
+            assert_eq!(by_moos_name(a.moos_name).map(|b| b.command), Some(a.command));
         }
         assert_eq!(APPS[0].moos_name, "MOOSDB", "the launcher lists the DB first");
         assert!(by_moos_name("pNoSuchApp").is_none());
