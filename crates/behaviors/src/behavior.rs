@@ -73,6 +73,46 @@ impl ParamError {
     }
 }
 
+/// A behavior's activity state in one helm iteration: MOOS-IvP's `isRunnable` result, or
+/// `active` when a running behavior produced an objective function. [`BehaviorState::as_str`]
+/// is the text the helm posts (`state=` of the status, the IVPHELM_* lists).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum BehaviorState {
+    /// Before the behavior's first iteration (posted as the empty text).
+    #[default]
+    Unset,
+    /// Its conditions do not hold (or it is starved of mail, or has no domain).
+    Idle,
+    /// Its conditions hold; it produced no objective function.
+    Running,
+    /// Running, and it produced an objective function.
+    Active,
+    /// Disabled (e.g. by its own behavior logic).
+    Disabled,
+    /// Completed (removed from the helm unless perpetual).
+    Completed,
+}
+
+impl BehaviorState {
+    /// The posted text: ``, `idle`, `running`, `active`, `disabled`, `completed`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BehaviorState::Unset => "",
+            BehaviorState::Idle => "idle",
+            BehaviorState::Running => "running",
+            BehaviorState::Active => "active",
+            BehaviorState::Disabled => "disabled",
+            BehaviorState::Completed => "completed",
+        }
+    }
+}
+
+impl std::fmt::Display for BehaviorState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// Why a behavior refuses its parameter combination as a whole (build time, after every
 /// parameter was applied): the veto of [`Behavior::check_config`].
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -251,7 +291,7 @@ pub struct BehaviorCore {
     duration_running_time: f64,
     duration_idle_time: f64,
     duration_prev_timestamp: f64,
-    duration_prev_state: String,
+    duration_prev_state: BehaviorState,
     perpetual: bool,
     flags: [Vec<Flag>; 9],
     starve_vars: BTreeMap<String, f64>,
@@ -319,7 +359,7 @@ impl BehaviorCore {
             duration_running_time: 0.0,
             duration_idle_time: 0.0,
             duration_prev_timestamp: 0.0,
-            duration_prev_state: String::new(),
+            duration_prev_state: BehaviorState::Unset,
             perpetual: false,
             flags: Default::default(),
             starve_vars: BTreeMap::new(),
@@ -966,20 +1006,20 @@ impl BehaviorCore {
         self.post_remaining(remaining);
     }
 
-    pub(crate) fn update_state_durations(&mut self, state: &str, now: f64) {
-        if self.duration_prev_state.is_empty() {
-            self.duration_prev_state = state.to_string();
+    pub(crate) fn update_state_durations(&mut self, state: BehaviorState, now: f64) {
+        if self.duration_prev_state == BehaviorState::Unset {
+            self.duration_prev_state = state;
             self.duration_prev_timestamp = now;
             return;
         }
         let dt = now - self.duration_prev_timestamp;
-        if state == "idle" {
+        if state == BehaviorState::Idle {
             self.duration_idle_time += dt;
-        } else if state == "running" {
+        } else if state == BehaviorState::Running {
             self.duration_running_time += dt;
         }
         self.duration_prev_timestamp = now;
-        self.duration_prev_state = state.to_string();
+        self.duration_prev_state = state;
     }
 
     pub(crate) fn check_comms_policy(&mut self, info: &InfoBuffer) {
@@ -1020,15 +1060,15 @@ impl BehaviorCore {
     }
 
     /// MOOS-IvP `isRunnable`: `completed`, `disabled`, `idle` or `running`.
-    pub(crate) fn is_runnable(&mut self, info: &InfoBuffer) -> &'static str {
+    pub(crate) fn is_runnable(&mut self, info: &InfoBuffer) -> BehaviorState {
         if self.completed {
-            return "completed";
+            return BehaviorState::Completed;
         }
         if self.disabled {
-            return "disabled";
+            return BehaviorState::Disabled;
         }
         if !self.check_conditions(info) {
-            return "idle";
+            return BehaviorState::Idle;
         }
         if self.duration_reset_pending {
             self.duration_reset();
@@ -1039,18 +1079,18 @@ impl BehaviorCore {
             if self.perpetual {
                 self.duration_reset_pending = true;
             } else {
-                return "completed";
+                return BehaviorState::Completed;
             }
         }
         if self.domain.is_empty() {
             self.post_error("Null IvPDomain given to Behavior");
             self.status_info_add("pc", "null-domain");
-            return "idle";
+            return BehaviorState::Idle;
         }
         if !self.check_no_starve(info) {
-            return "idle";
+            return BehaviorState::Idle;
         }
-        "running"
+        BehaviorState::Running
     }
 
     pub(crate) fn mark_completed(&mut self) {
@@ -1185,7 +1225,7 @@ pub trait Behavior: Send {
     /// Just spawned from a template.
     fn on_spawn(&mut self, _ctx: &HelmContext<'_>) {}
     /// Every iteration after the state was determined (before the state hooks).
-    fn on_every_state(&mut self, _ctx: &HelmContext<'_>, _state: &str) {}
+    fn on_every_state(&mut self, _ctx: &HelmContext<'_>, _state: BehaviorState) {}
     /// Conditions do not hold.
     fn on_idle_state(&mut self, _ctx: &HelmContext<'_>) {}
     /// Transition running/active -> idle.

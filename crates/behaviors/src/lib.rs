@@ -54,7 +54,7 @@ pub mod waypoint_engine;
 #[cfg(test)]
 mod test_rng;
 
-pub use behavior::{Behavior, BehaviorCore, ConfigError, HelmContext, ParamError};
+pub use behavior::{Behavior, BehaviorCore, BehaviorState, ConfigError, HelmContext, ParamError};
 pub use check_registry::CheckRegistry;
 pub use contact_state::{ContactState, Pose};
 pub use cpa::CpaEngine;

@@ -9,6 +9,7 @@ use behaviors::helm::{BehaviorSet, Helm, Posting};
 use behaviors::info_buffer::Value;
 use behaviors::network::Network;
 use behaviors::registry::Registry;
+use behaviors::BehaviorState;
 use helm_support::*;
 use mission_files::nsplug::Nsplug;
 
@@ -232,7 +233,7 @@ fn mode_transitions_and_flags() {
     );
     assert_eq!(one_str(&out, "IVPHELM_ALLSTOP"), Some("NothingToDo"));
     assert!(!has(&out, "DESIRED_HEADING"));
-    assert_eq!(helm.behaviors().state_of("waypt_return"), Some("running"));
+    assert_eq!(helm.behaviors().state_of("waypt_return"), Some(BehaviorState::Running));
 
     // The flags reached the buffer after all behaviors ran: now ACTIVE:STATION-KEEPING, and
     // entry (3) sees MODE=ACTIVE:STATION-KEEPING so it produces nothing.
@@ -306,7 +307,7 @@ fn contact_spawning_and_death() {
     // The contact goes silent: it stays in the ledger for 2 x 45 s because a behavior reasons
     // about it, then the instance completes with its endflag and dies.
     let out = tick(&mut helm, vec![], 150.0);
-    assert_eq!(helm.behaviors().state_of("avdcol_ben"), Some("active"));
+    assert_eq!(helm.behaviors().state_of("avdcol_ben"), Some(BehaviorState::Active));
     assert!(!has(&out, "CONTACT_RESOLVED"));
     let out = tick(&mut helm, vec![], 192.0);
     assert_eq!(strs(&out, "CONTACT_RESOLVED"), ["ben"]);

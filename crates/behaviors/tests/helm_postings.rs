@@ -5,6 +5,7 @@ mod helm_support;
 
 use behaviors::helm::{Helm, HelmConfig, Posting};
 use behaviors::info_buffer::Value;
+use behaviors::BehaviorState;
 use helm_support::*;
 use ivp_functions::{decode, unpacketize, IvPProblem};
 
@@ -70,7 +71,7 @@ fn flag_timing_and_macros() {
     // Active -> running without function: inactive flags.
     let out = tick(&mut helm, vec![mail("SILENT", "true", 2.0)], 2.0);
     assert_eq!(flags_of(&out), ["F_RUNX=3", "F_INACTIVE=off"]);
-    assert_eq!(helm.behaviors().state_of("b"), Some("running"));
+    assert_eq!(helm.behaviors().state_of("b"), Some(BehaviorState::Running));
     let out = tick(&mut helm, vec![mail("SILENT", "false", 2.25)], 2.25);
     assert_eq!(flags_of(&out), ["F_RUNX=4", "F_ACTIVE=on"]);
     // Idle again: both idle flags (the conditional one holds now: MARK = 1).
@@ -203,7 +204,7 @@ Behavior = BHV_Waypoint
     assert_eq!(strs(&out, "F_ONCE_END"), ["true"]);
     assert_eq!(strs(&out, "F_FOREVER_END"), ["true"]);
     assert!(helm.behaviors().state_of("once").is_none(), "non-perpetual: completed and removed");
-    assert_eq!(helm.behaviors().state_of("forever"), Some("active"));
+    assert_eq!(helm.behaviors().state_of("forever"), Some(BehaviorState::Active));
     // The perpetual clock is reset on the next iteration (2.5), so the next end is at 3.5.
     let out = tick(&mut helm, vec![], 2.5);
     assert!(!has(&out, "F_FOREVER_END"));
@@ -308,7 +309,7 @@ fn function_reuse_when_the_behavior_skips_running() {
     let b = tick(&mut helm, vec![], 1.25);
     assert_eq!(last_f64(&a, "DESIRED_HEADING"), Some(90.0));
     assert_eq!(last_f64(&b, "DESIRED_HEADING"), Some(90.0), "previous function reused");
-    assert_eq!(helm.behaviors().state_of("r"), Some("active"));
+    assert_eq!(helm.behaviors().state_of("r"), Some(BehaviorState::Active));
     assert_eq!(last_f64(&b, "IVPHELM_IPF_CNT"), Some(1.0));
 }
 

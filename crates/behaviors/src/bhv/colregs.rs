@@ -1183,7 +1183,7 @@ impl Behavior for AvdColregsV22 {
         self.core.post_message("BCM_ALERT_REQUEST", req);
     }
 
-    fn on_every_state(&mut self, ctx: &HelmContext<'_>, state: &str) {
+    fn on_every_state(&mut self, ctx: &HelmContext<'_>, state: crate::behavior::BehaviorState) {
         // IvPContactBehavior::onEveryState updates the platform info on every iteration, in
         // every state, before the state hooks (which update it again). [quirk] reproduced:
         // onRunState reads `cn_port_of_os` as its "previous" value *after* this update, so
@@ -1192,7 +1192,10 @@ impl Behavior for AvdColregsV22 {
         // standon#[inextremis] after the contact crossed ahead of ownship).
         let outcome = self.platform_update(ctx);
         self.every_state_update = Some((ctx.iteration, ctx.now().to_bits(), outcome));
-        if state != "running" || self.base.cnflags.is_empty() || self.base.state.is_none() {
+        if state != crate::behavior::BehaviorState::Running
+            || self.base.cnflags.is_empty()
+            || self.base.state.is_none()
+        {
             return;
         }
         for f in self.base.triggered_flags() {

@@ -25,7 +25,9 @@ use ivp_functions::encoding::{encode_into, HELM_PACKET_SIZE};
 use ivp_functions::{packetize, IvPFunction, IvPProblem};
 
 use crate::behavior::apply_param;
-use crate::behavior::{drain_outbox, BehaviorCore, BehaviorMessage, FlagKind, HelmContext};
+use crate::behavior::{
+    drain_outbox, BehaviorCore, BehaviorMessage, BehaviorState, FlagKind, HelmContext,
+};
 use crate::info_buffer::{InfoBuffer, Value};
 pub use config::{ConfigWarning, HelmConfig};
 pub use ledger::ContactLedger;
@@ -172,6 +174,52 @@ const ALWAYS_REGISTERED: &[&str] = &[
 
 const NODE_REPORT_VARS: &[&str] = &["AIS_REPORT", "NODE_REPORT", "AIS_REPORT_LOCAL"];
 
+/// Why the helm stops the vehicle (IVPHELM_ALLSTOP, helm.md §5.4): pHelmIvP's reasons;
+/// [`AllStop::as_str`] is the posted text (`clear` when the helm decides).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum AllStop {
+    /// The helm decided (every decision variable has a value).
+    Clear,
+    /// A behavior failed (the helm halted).
+    BehaviorError,
+    /// No behavior produced an objective function.
+    NothingToDo,
+    /// `goals_mandatory` and no goal behavior is active.
+    NoGoalBehavior,
+    /// Decision variables no behavior decided; the posted text, `MissingDecVars:A,B`.
+    MissingDecVars(String),
+    /// MOOS_MANUAL_OVERRIDE: the helm is not in control.
+    ManualOverride,
+    /// Another helm took over (IVPHELM_STATE of a standby helm).
+    DisabledByStandbyHelm,
+    /// Kept after the first `NothingToDo` / `MissingDecVars` (posted on a repeat).
+    IncompleteOrEmptyDecision,
+    /// Kept after the first `NoGoalBehavior` (posted on a repeat).
+    NoActiveGoalBehavior,
+}
+
+impl AllStop {
+    /// `MissingDecVars:` and the undecided variables, comma-separated.
+    pub fn missing_dec_vars(vars: &[String]) -> AllStop {
+        AllStop::MissingDecVars(format!("MissingDecVars:{}", vars.join(",")))
+    }
+
+    /// The posted text.
+    pub fn as_str(&self) -> &str {
+        match self {
+            AllStop::Clear => "clear",
+            AllStop::BehaviorError => "BehaviorError",
+            AllStop::NothingToDo => "NothingToDo",
+            AllStop::NoGoalBehavior => "NoGoalBehavior",
+            AllStop::MissingDecVars(text) => text,
+            AllStop::ManualOverride => "ManualOverride",
+            AllStop::DisabledByStandbyHelm => "DisabledByStandbyHelm",
+            AllStop::IncompleteOrEmptyDecision => "IncompleteOrEmptyDecision",
+            AllStop::NoActiveGoalBehavior => "NoActiveGoalBehavior",
+        }
+    }
+}
+
 /// The helm (see the module documentation).
 pub struct Helm {
     cfg: HelmConfig,
@@ -185,7 +233,7 @@ pub struct Helm {
     started: bool,
     start_time: f64,
     iteration: u64,
-    allstop_msg: String,
+    allstop: Option<AllStop>,
     no_decisions: u32,
     no_goal_decisions: u32,
     key_strings: HashMap<String, String>,
@@ -260,7 +308,7 @@ impl Helm {
             started: false,
             start_time: 0.0,
             iteration: 0,
-            allstop_msg: String::new(),
+            allstop: None,
             no_decisions: 0,
             no_goal_decisions: 0,
             key_strings: HashMap::new(),
@@ -558,7 +606,7 @@ impl Helm {
                     && !self.standby_helm
                 {
                     // Another helm took over.
-                    self.post_all_stop("DisabledByStandbyHelm");
+                    self.post_all_stop(AllStop::DisabledByStandbyHelm);
                     self.status = HelmStatus::Disabled;
                 }
             }
@@ -742,7 +790,7 @@ impl Helm {
         }
         // Deviation: IVPHELM_LEDGER_SUMMARY (ContactLedger::getSummary) is not posted.
         if !self.has_control {
-            self.post_all_stop("ManualOverride");
+            self.post_all_stop(AllStop::ManualOverride);
             self.info.clear_deltas();
             result.append(&mut self.out);
             return result;
@@ -778,15 +826,15 @@ impl Helm {
         self.post_life_events(now);
         self.post_report();
         // All-stop and decisions (helm.md §5.4).
-        let mut allstop = "clear".to_string();
+        let mut allstop = AllStop::Clear;
         if self.report.halted {
-            allstop = "BehaviorError".to_string();
+            allstop = AllStop::BehaviorError;
         } else if self.report.ofnum == 0 {
-            allstop = "NothingToDo".to_string();
+            allstop = AllStop::NothingToDo;
         } else if self.cfg.goals_mandatory && !self.report.active_goal {
-            allstop = "NoGoalBehavior".to_string();
+            allstop = AllStop::NoGoalBehavior;
         }
-        if allstop == "clear" {
+        if allstop == AllStop::Clear {
             let missing: Vec<String> = self
                 .cfg
                 .domain
@@ -798,14 +846,14 @@ impl Helm {
                 })
                 .collect();
             if !missing.is_empty() {
-                allstop = format!("MissingDecVars:{}", missing.join(","));
-                self.notify("BHV_ERROR", allstop.clone(), "");
+                allstop = AllStop::missing_dec_vars(&missing);
+                self.notify("BHV_ERROR", allstop.as_str().to_string(), "");
             }
         }
-        if allstop != "clear" {
-            self.post_all_stop(&allstop);
+        if allstop != AllStop::Clear {
+            self.post_all_stop(allstop.clone());
         } else {
-            self.post_all_stop("clear");
+            self.post_all_stop(AllStop::Clear);
             let vars: Vec<String> =
                 self.cfg.domain.vars().iter().map(|v| v.name().to_string()).collect();
             for v in vars {
@@ -823,7 +871,7 @@ impl Helm {
             }
         }
         self.vars_dirty = std::mem::take(&mut self.dirty_next);
-        if allstop != "clear" && self.cfg.allow_park && self.cfg.park_on_allstop {
+        if allstop != AllStop::Clear && self.cfg.allow_park && self.cfg.park_on_allstop {
             self.has_control = false;
         }
         self.info.clear_deltas();
@@ -869,37 +917,35 @@ impl Helm {
     }
 
     /// pHelmIvP `postAllStop` (helm.md §5.4).
-    fn post_all_stop(&mut self, msg: &str) {
+    fn post_all_stop(&mut self, msg: AllStop) {
         if !self.status.enabled() {
             return;
         }
-        if msg == self.allstop_msg {
+        if self.allstop.as_ref() == Some(&msg) {
             return;
         }
-        if !msg.is_empty() {
-            self.allstop_msg = msg.to_string();
-        }
-        if msg == "NothingToDo" || msg.starts_with("MissingDecVars") {
+        if matches!(msg, AllStop::NothingToDo | AllStop::MissingDecVars(_)) {
             self.no_decisions += 1;
         } else {
             self.no_decisions = 0;
         }
-        if msg == "NoGoalBehavior" {
+        if msg == AllStop::NoGoalBehavior {
             self.no_goal_decisions += 1;
         } else {
             self.no_goal_decisions = 0;
         }
-        let posted = self.allstop_msg.clone();
-        self.notify("IVPHELM_ALLSTOP", posted, "");
-        if self.allstop_msg.eq_ignore_ascii_case("clear") {
+        let clear = msg == AllStop::Clear;
+        self.notify("IVPHELM_ALLSTOP", msg.as_str().to_string(), "");
+        self.allstop = Some(msg);
+        if clear {
             return;
         }
         if self.no_decisions == 1 {
-            self.allstop_msg = "IncompleteOrEmptyDecision".to_string();
+            self.allstop = Some(AllStop::IncompleteOrEmptyDecision);
             return;
         }
         if self.no_goal_decisions == 1 {
-            self.allstop_msg = "NoActiveGoalBehavior".to_string();
+            self.allstop = Some(AllStop::NoActiveGoalBehavior);
             return;
         }
         let vars: Vec<String> =
@@ -941,7 +987,7 @@ impl Helm {
                 let mut msgs = Vec::new();
                 drain_outbox(e.bhv.as_mut(), info, &mut msgs);
                 match state {
-                    "active" => {
+                    BehaviorState::Active => {
                         if let Some(f) = &ipf {
                             report.active.push((name.clone(), f.pwt(), f.pdmap().len()));
                             if !e.bhv.is_constraint() {
@@ -949,11 +995,11 @@ impl Helm {
                             }
                         }
                     }
-                    "running" => report.running.push(name.clone()),
-                    "idle" => report.idle.push(name.clone()),
-                    "disabled" => report.disabled.push(name.clone()),
-                    "completed" => report.completed.push(name.clone()),
-                    _ => {}
+                    BehaviorState::Running => report.running.push(name.clone()),
+                    BehaviorState::Idle => report.idle.push(name.clone()),
+                    BehaviorState::Disabled => report.disabled.push(name.clone()),
+                    BehaviorState::Completed => report.completed.push(name.clone()),
+                    BehaviorState::Unset => {}
                 }
                 let failed = !e.bhv.core().state_ok();
                 if let Some(f) = ipf {
@@ -1086,7 +1132,11 @@ impl Helm {
                             event: "spawn".to_string(),
                             seed: s.clone(),
                         });
-                        self.set.entries.push(Entry { bhv, state: "", state_time_entered: now });
+                        self.set.entries.push(Entry {
+                            bhv,
+                            state: BehaviorState::Unset,
+                            state_time_entered: now,
+                        });
                         self.set.total_ever += 1;
                         self.set.templates[ti].spawns_made += 1;
                         self.vars_dirty = true;
@@ -1178,7 +1228,7 @@ impl Helm {
         let mut removed = 0;
         let mut deaths = Vec::new();
         self.set.entries.retain(|e| {
-            if e.state == "completed" {
+            if e.state == BehaviorState::Completed {
                 removed += 1;
                 deaths.push((e.bhv.core().name().to_string(), e.bhv.core().kind().to_string()));
                 false
@@ -1367,7 +1417,7 @@ fn produce_of(
     iteration: u64,
     prev: Option<&IvPFunction>,
     ipf_text: Option<&mut String>,
-) -> (Option<IvPFunction>, &'static str, bool) {
+) -> (Option<IvPFunction>, BehaviorState, bool) {
     let info = ctx.info;
     let now = info.now();
     let old = e.state;
@@ -1384,44 +1434,44 @@ fn produce_of(
         && bhv.core().is_spawned()
         && !bhv.core().contact.is_empty()
         && !ctx.contacts.contains(&bhv.core().contact);
-    let mut state: &'static str = if contact_gone && !bhv.core().is_completed() {
+    let mut state = if contact_gone && !bhv.core().is_completed() {
         bhv.core_mut().status_info_add("pc", "contact-gone");
         bhv.core_mut().set_complete();
         bhv.core_mut().mark_completed();
-        "completed"
+        BehaviorState::Completed
     } else {
         bhv.core_mut().is_runnable(info)
     };
     bhv.on_every_state(ctx, state);
-    if state == "completed" {
+    if state == BehaviorState::Completed {
         bhv.on_complete_state(ctx);
     }
     if !bhv.core().config_posted {
         bhv.core_mut().config_posted = true;
         bhv.core_mut().post_flags(FlagKind::Config, false);
     }
-    if state == "disabled" && old != "disabled" {
+    if state == BehaviorState::Disabled && old != BehaviorState::Disabled {
         bhv.on_disabled_state(ctx);
     }
     let mut ipf: Option<IvPFunction> = None;
-    if state == "idle" {
-        if old != "idle" {
+    if state == BehaviorState::Idle {
+        if old != BehaviorState::Idle {
             bhv.core_mut().post_flags(FlagKind::Idle, true);
             bhv.core_mut().post_flags(FlagKind::Inactive, true);
         }
-        if old == "running" || old == "active" {
+        if old == BehaviorState::Running || old == BehaviorState::Active {
             bhv.on_run_to_idle_state(ctx);
         }
         bhv.on_idle_state(ctx);
-        bhv.core_mut().update_state_durations("idle", now);
+        bhv.core_mut().update_state_durations(BehaviorState::Idle, now);
     }
-    if state == "running" {
-        if old == "idle" || old.is_empty() {
+    if state == BehaviorState::Running {
+        if old == BehaviorState::Idle || old == BehaviorState::Unset {
             bhv.core_mut().post_flags(FlagKind::Run, true);
         }
         bhv.core_mut().post_flags(FlagKind::RunX, true);
         bhv.core_mut().post_duration_status(now);
-        if old == "idle" {
+        if old == BehaviorState::Idle {
             bhv.on_idle_to_run_state(ctx);
         }
         let mut reused = false;
@@ -1467,28 +1517,28 @@ fn produce_of(
             }
         }
         if ipf.is_some() {
-            if old != "active" {
+            if old != BehaviorState::Active {
                 bhv.core_mut().post_flags(FlagKind::Active, true);
             }
-            state = "active";
+            state = BehaviorState::Active;
             bhv.core_mut().status_info_add("pwt", &fixed(pwt, 5));
             bhv.core_mut().status_info_add("pcs", &pcs.to_string());
         } else {
-            if old == "active" {
+            if old == BehaviorState::Active {
                 bhv.core_mut().post_flags(FlagKind::Inactive, true);
             }
             if !reused {
                 bhv.on_inactive_state(ctx);
             }
         }
-        bhv.core_mut().update_state_durations("running", now);
+        bhv.core_mut().update_state_durations(BehaviorState::Running, now);
     }
     // The behavior may have completed itself during its hooks.
-    if bhv.core().is_completed() && state != "completed" {
-        state = "completed";
+    if bhv.core().is_completed() && state != BehaviorState::Completed {
+        state = BehaviorState::Completed;
         bhv.on_complete_state(ctx);
     }
-    bhv.core_mut().status_info_add("state", state);
+    bhv.core_mut().status_info_add("state", state.as_str());
     bhv.core_mut().status_info_post();
     if bhv.core().bhv_iter == 1 {
         bhv.core_mut().post_flags(FlagKind::SpawnX, true);

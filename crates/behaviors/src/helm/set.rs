@@ -8,7 +8,9 @@ use mission_files::bhv::{BehaviorSpec, BhvFile, PostValue, Templating};
 use mission_files::Location;
 use thiserror::Error;
 
-use crate::behavior::{apply_param, Behavior, BehaviorCore, BehaviorMessage, ParamError};
+use crate::behavior::{
+    apply_param, Behavior, BehaviorCore, BehaviorMessage, BehaviorState, ParamError,
+};
 use crate::helm::modes::{ModeEntry, ModeSet};
 use crate::info_buffer::{InfoBuffer, Value};
 use crate::registry::Registry;
@@ -125,7 +127,7 @@ impl LifeEvent {
 pub(crate) struct Entry {
     pub(crate) bhv: Box<dyn Behavior>,
     /// `""`, `idle`, `running`, `active`, `completed`, `disabled`.
-    pub(crate) state: &'static str,
+    pub(crate) state: BehaviorState,
     pub(crate) state_time_entered: f64,
 }
 
@@ -252,7 +254,11 @@ impl BehaviorSet {
                     event: "spawn".to_string(),
                     seed: "helm startup".to_string(),
                 });
-                set.entries.push(Entry { bhv, state: "", state_time_entered: 0.0 });
+                set.entries.push(Entry {
+                    bhv,
+                    state: BehaviorState::Unset,
+                    state_time_entered: 0.0,
+                });
                 set.total_ever += 1;
             }
         }
@@ -378,7 +384,7 @@ impl BehaviorSet {
     }
 
     /// The activity state of a behavior (`""` before its first iteration).
-    pub fn state_of(&self, name: &str) -> Option<&'static str> {
+    pub fn state_of(&self, name: &str) -> Option<BehaviorState> {
         self.entries.iter().find(|e| e.bhv.core().name() == name).map(|e| e.state)
     }
 

@@ -11,6 +11,7 @@ use behaviors::bhv::colregs::{AvdColregsV22, KIND};
 use behaviors::helm::ContactLedger;
 use behaviors::info_buffer::InfoBuffer;
 use behaviors::node_record::NodeRecord;
+use behaviors::BehaviorState;
 use behaviors::Pose;
 use ivp_functions::{IvPDomain, IvPFunction};
 
@@ -107,9 +108,13 @@ impl Driver {
             ownship: "abe",
             contacts: &self.ledger,
         };
-        let state = if self.bhv.core().is_completed() { "completed" } else { "running" };
+        let state = if self.bhv.core().is_completed() {
+            BehaviorState::Completed
+        } else {
+            BehaviorState::Running
+        };
         self.bhv.on_every_state(&ctx, state);
-        if state == "completed" {
+        if state == BehaviorState::Completed {
             self.bhv.on_complete_state(&ctx);
             return None;
         }
