@@ -67,3 +67,53 @@ pub use polygon::{Polygon, RangeCache};
 pub use registry::Registry;
 pub use sensor::{SectorSense, SectorSenseConfig, SectorSensor};
 pub use waypoint_engine::{WaypointEngine, WaypointStatus};
+
+/// Any error of this crate's public API, for a caller that `?`s several of them: each variant
+/// wraps one of the crate's typed errors unchanged (its text, and its `FILE:LINE:COL` where it
+/// has one, pass through).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// See [`ParamError`](crate::behavior::ParamError).
+    #[error(transparent)]
+    Param(#[from] crate::behavior::ParamError),
+    /// See [`ConfigError`](crate::behavior::ConfigError).
+    #[error(transparent)]
+    Config(#[from] crate::behavior::ConfigError),
+    /// See [`BuildError`](crate::helm::BuildError).
+    #[error(transparent)]
+    Build(#[from] crate::helm::BuildError),
+    /// See [`NetworkError`](crate::network::NetworkError).
+    #[error(transparent)]
+    Network(#[from] crate::network::NetworkError),
+    /// See [`NetworkFileError`](crate::network::NetworkFileError).
+    #[error(transparent)]
+    NetworkFile(#[from] crate::network::NetworkFileError),
+    /// See [`SensorError`](crate::sensor::SensorError).
+    #[error(transparent)]
+    Sensor(#[from] crate::sensor::SensorError),
+    /// See [`SenseMessageError`](crate::sensor::SenseMessageError).
+    #[error(transparent)]
+    SenseMessage(#[from] crate::sensor::SenseMessageError),
+    /// See [`PolygonParseError`](crate::polygon::PolygonParseError).
+    #[error(transparent)]
+    Polygon(#[from] crate::polygon::PolygonParseError),
+    /// See [`SampleError`](crate::polygon::SampleError).
+    #[error(transparent)]
+    Sample(#[from] crate::polygon::SampleError),
+    /// See [`NodeRecordError`](crate::node_record::NodeRecordError).
+    #[error(transparent)]
+    NodeRecord(#[from] crate::node_record::NodeRecordError),
+    /// See [`DecisionError`](crate::follow_com::DecisionError).
+    #[error(transparent)]
+    Decision(#[from] crate::follow_com::DecisionError),
+    /// See [`NeuralPolicyError`](crate::follow_com::NeuralPolicyError).
+    #[error(transparent)]
+    NeuralPolicy(#[from] crate::follow_com::NeuralPolicyError),
+    /// See [`ExtrapolationError`](crate::extrapolation::ExtrapolationError).
+    #[error(transparent)]
+    Extrapolation(#[from] crate::extrapolation::ExtrapolationError),
+}
+
+/// The crate's result type: [`Error`] unless a function names its own error.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -61,3 +61,35 @@ pub use function::{IvPFunction, DEFAULT_PWT};
 pub use pbox::{Bound, BoxError, IvPBox};
 pub use pdmap::{PdMap, PdMapError};
 pub use solver::{BruteForce, Decision, IvPProblem, SolveError};
+
+/// Any error of this crate's public API, for a caller that `?`s several of them: each variant
+/// wraps one of the crate's typed errors unchanged (its text, and its `FILE:LINE:COL` where it
+/// has one, pass through).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// See [`BoxError`](crate::pbox::BoxError).
+    #[error(transparent)]
+    Box(#[from] crate::pbox::BoxError),
+    /// See [`PdMapError`](crate::pdmap::PdMapError).
+    #[error(transparent)]
+    PdMap(#[from] crate::pdmap::PdMapError),
+    /// See [`SolveError`](crate::solver::SolveError).
+    #[error(transparent)]
+    Solve(#[from] crate::solver::SolveError),
+    /// See [`EncodeError`](crate::encoding::EncodeError).
+    #[error(transparent)]
+    Encode(#[from] crate::encoding::EncodeError),
+    /// See [`DecodeError`](crate::encoding::DecodeError).
+    #[error(transparent)]
+    Decode(#[from] crate::encoding::DecodeError),
+    /// See [`DomainError`](crate::domain::DomainError).
+    #[error(transparent)]
+    Domain(#[from] crate::domain::DomainError),
+    /// See [`BuildError`](crate::builders::BuildError).
+    #[error(transparent)]
+    Build(#[from] crate::builders::BuildError),
+}
+
+/// The crate's result type: [`Error`] unless a function names its own error.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

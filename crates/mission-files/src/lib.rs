@@ -175,3 +175,35 @@ pub(crate) fn read_text(path: &Path) -> Result<String, ParseError> {
         .map_err(|source| ParseError::Io { path: path.to_path_buf(), source })?;
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
+
+/// Any error of this crate's public API, for a caller that `?`s several of them: each variant
+/// wraps one of the crate's typed errors unchanged (its text, and its `FILE:LINE:COL` where it
+/// has one, pass through).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// See [`ParseError`](crate::ParseError).
+    #[error(transparent)]
+    Parse(#[from] crate::ParseError),
+    /// See [`NsplugError`](crate::nsplug::NsplugError).
+    #[error(transparent)]
+    Nsplug(#[from] crate::nsplug::NsplugError),
+    /// See [`CommonParamError`](crate::bhv::CommonParamError).
+    #[error(transparent)]
+    CommonParam(#[from] crate::bhv::CommonParamError),
+    /// See [`AlogError`](crate::alog::AlogError).
+    #[error(transparent)]
+    Alog(#[from] crate::alog::AlogError),
+    /// See [`GlobalError`](crate::moos::GlobalError).
+    #[error(transparent)]
+    Global(#[from] crate::moos::GlobalError),
+    /// See [`ConfigError`](crate::config::ConfigError).
+    #[error(transparent)]
+    Config(#[from] crate::config::ConfigError),
+    /// See [`ConditionError`](crate::logic::ConditionError).
+    #[error(transparent)]
+    Condition(#[from] crate::logic::ConditionError),
+}
+
+/// The crate's result type: [`Error`] unless a function names its own error.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -175,7 +175,8 @@ pub fn parse_number(text: &str) -> Option<f64> {
 
 /// MBUtils `setBooleanOnString(current, s)` (MOOS-IvP): the text lower-cased (and blank-stripped)
 /// is `true`/`on`/`yes`, `false`/`off`/`no`, or `toggle` (flips `current`); anything else is
-/// `None`. IvPBehavior's `duration_idle_decay`, `perpetual` and the apps' flags use it.
+/// `None`. IvPBehavior's `duration_idle_decay` and the apps' flags use it (`perpetual` is
+/// only `true` when the text is `true`, any case).
 pub fn set_boolean_on_string(current: bool, text: &str) -> Option<bool> {
     match strip_blank_ends(text).to_ascii_lowercase().as_str() {
         "true" | "on" | "yes" => Some(true),

@@ -62,3 +62,53 @@ pub use sim::{
 };
 pub use swim_file::{Polygon, SwimFile, SwimFileError, SwimmerKind, SwimmerSpec};
 pub use termination::{BoundsCondition, MissionMonitor, TerminationCause};
+
+/// Any error of this crate's public API, for a caller that `?`s several of them: each variant
+/// wraps one of the crate's typed errors unchanged (its text, and its `FILE:LINE:COL` where it
+/// has one, pass through).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// See [`RunError`](crate::runner::RunError).
+    #[error(transparent)]
+    Run(#[from] crate::runner::RunError),
+    /// See [`ScenarioError`](crate::runner::ScenarioError).
+    #[error(transparent)]
+    Scenario(#[from] crate::runner::ScenarioError),
+    /// See [`SwimFileError`](crate::swim_file::SwimFileError).
+    #[error(transparent)]
+    SwimFile(#[from] crate::swim_file::SwimFileError),
+    /// See [`ContactMgrError`](crate::contact_mgr::ContactMgrError).
+    #[error(transparent)]
+    ContactMgr(#[from] crate::contact_mgr::ContactMgrError),
+    /// See [`LedgerError`](crate::ledger::LedgerError).
+    #[error(transparent)]
+    Ledger(#[from] crate::ledger::LedgerError),
+    /// See [`RescueMailError`](crate::rescue::RescueMailError).
+    #[error(transparent)]
+    RescueMail(#[from] crate::rescue::RescueMailError),
+    /// See [`CommsError`](crate::comms::CommsError).
+    #[error(transparent)]
+    Comms(#[from] crate::comms::CommsError),
+    /// See [`NodeMessageError`](crate::comms::NodeMessageError).
+    #[error(transparent)]
+    NodeMessage(#[from] crate::comms::NodeMessageError),
+    /// See [`Refusal`](crate::comms::Refusal).
+    #[error(transparent)]
+    Refusal(#[from] crate::comms::Refusal),
+    /// See [`CollisionReportError`](crate::collision::CollisionReportError).
+    #[error(transparent)]
+    Collision(#[from] crate::collision::CollisionReportError),
+    /// See [`CbfError`](crate::cbf::CbfError).
+    #[error(transparent)]
+    Cbf(#[from] crate::cbf::CbfError),
+    /// See [`ThrustMapError`](crate::sim::ThrustMapError).
+    #[error(transparent)]
+    ThrustMap(#[from] crate::sim::ThrustMapError),
+    /// See [`PlotError`](crate::plot::PlotError).
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+}
+
+/// The crate's result type: [`Error`] unless a function names its own error.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

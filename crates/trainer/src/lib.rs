@@ -38,3 +38,35 @@ pub use run::{
     train, train_with, worker_tasks, GenerationReport, GenerationTask, RunOptions, RunSummary,
     TrainError, TrainEvent,
 };
+
+/// Any error of this crate's public API, for a caller that `?`s several of them: each variant
+/// wraps one of the crate's typed errors unchanged (its text, and its `FILE:LINE:COL` where it
+/// has one, pass through).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// See [`TrainError`](crate::run::TrainError).
+    #[error(transparent)]
+    Train(#[from] crate::run::TrainError),
+    /// See [`ConfigError`](crate::config::ConfigError).
+    #[error(transparent)]
+    Config(#[from] crate::config::ConfigError),
+    /// See [`RolloutError`](crate::rollout::RolloutError).
+    #[error(transparent)]
+    Rollout(#[from] crate::rollout::RolloutError),
+    /// See [`SpawnError`](crate::rollout::SpawnError).
+    #[error(transparent)]
+    Spawn(#[from] crate::rollout::SpawnError),
+    /// See [`SweepError`](crate::sweep::SweepError).
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
+    /// See [`JournalError`](crate::journal::JournalError).
+    #[error(transparent)]
+    Journal(#[from] crate::journal::JournalError),
+    /// See [`ExecError`](crate::exec::ExecError).
+    #[error(transparent)]
+    Exec(#[from] crate::exec::ExecError),
+}
+
+/// The crate's result type: [`Error`] unless a function names its own error.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
