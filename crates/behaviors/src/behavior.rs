@@ -629,7 +629,7 @@ impl BehaviorCore {
                 self.add_build_info(format!("precision={}", v.to_ascii_lowercase()))
             }
             CommonParam::Updates(v) => {
-                if !v.is_empty() && !self.info_vars.iter().any(|x| *x == v) {
+                if !v.is_empty() && !self.info_vars.contains(&v) {
                     self.info_vars.push(v.clone());
                 }
                 self.update_var = v;

@@ -10,7 +10,7 @@ use missions::apps;
 use crate::{cmd_apps, cmd_helm, cmd_moos};
 
 /// One app: the original we stand in for and our subcommand.
-pub struct App {
+pub(crate) struct App {
     /// The original's MOOS name (what an Antler `Run` line names; the default block and
     /// MOOS name of the app).
     pub moos_name: &'static str,
@@ -26,13 +26,13 @@ pub struct App {
 
 impl App {
     /// The line of `mmocic --help`.
-    pub fn listing(&self) -> String {
+    pub(crate) fn listing(&self) -> String {
         format!("{} ({} stand-in)", self.summary, self.moos_name)
     }
 }
 
 /// `mmocic db`.
-pub const DB: App = App {
+pub(crate) const DB: App = App {
     moos_name: "MOOSDB",
     command: "db",
     summary: "MOOS database server",
@@ -41,7 +41,7 @@ pub const DB: App = App {
 };
 
 /// `mmocic helm`.
-pub const HELM: App = App {
+pub(crate) const HELM: App = App {
     moos_name: missions::helm_app::APP_NAME,
     command: "helm",
     summary: "IvP helm",
@@ -50,7 +50,7 @@ pub const HELM: App = App {
 };
 
 /// `mmocic sim`.
-pub const SIM: App = App {
+pub(crate) const SIM: App = App {
     moos_name: apps::sim::MOOS_NAME,
     command: "sim",
     summary: "vehicle simulator with optional embedded PID",
@@ -59,7 +59,7 @@ pub const SIM: App = App {
 };
 
 /// `mmocic report`.
-pub const REPORT: App = App {
+pub(crate) const REPORT: App = App {
     moos_name: apps::report::MOOS_NAME,
     command: "report",
     summary: "node reports of this vehicle",
@@ -68,7 +68,7 @@ pub const REPORT: App = App {
 };
 
 /// `mmocic contacts`.
-pub const CONTACTS: App = App {
+pub(crate) const CONTACTS: App = App {
     moos_name: apps::contacts::MOOS_NAME,
     command: "contacts",
     summary: "contact manager",
@@ -77,7 +77,7 @@ pub const CONTACTS: App = App {
 };
 
 /// `mmocic sense`.
-pub const SENSE: App = App {
+pub(crate) const SENSE: App = App {
     moos_name: missions::check::SENSE_NAME,
     command: "sense",
     summary: "the authors' sector sensor",
@@ -86,7 +86,7 @@ pub const SENSE: App = App {
 };
 
 /// `mmocic comms`.
-pub const COMMS: App = App {
+pub(crate) const COMMS: App = App {
     moos_name: apps::comms::MOOS_NAME,
     command: "comms",
     summary: "shoreside node report relay",
@@ -95,7 +95,7 @@ pub const COMMS: App = App {
 };
 
 /// `mmocic rescue`.
-pub const RESCUE: App = App {
+pub(crate) const RESCUE: App = App {
     moos_name: apps::rescue::MOOS_NAME,
     command: "rescue",
     summary: "shoreside swimmer rescue manager",
@@ -104,7 +104,7 @@ pub const RESCUE: App = App {
 };
 
 /// `mmocic collisions`.
-pub const COLLISIONS: App = App {
+pub(crate) const COLLISIONS: App = App {
     moos_name: apps::collisions::MOOS_NAME,
     command: "collisions",
     summary: "shoreside collision / near-miss detector",
@@ -113,7 +113,7 @@ pub const COLLISIONS: App = App {
 };
 
 /// `mmocic cbf`.
-pub const CBF: App = App {
+pub(crate) const CBF: App = App {
     moos_name: "pCBF",
     command: "cbf",
     summary: "control-barrier-function safety filter",
@@ -122,7 +122,7 @@ pub const CBF: App = App {
 };
 
 /// `mmocic bridge`.
-pub const BRIDGE: App = App {
+pub(crate) const BRIDGE: App = App {
     moos_name: apps::bridge::MOOS_NAME,
     command: "bridge",
     summary: "forwards variables between MOOS communities",
@@ -131,7 +131,7 @@ pub const BRIDGE: App = App {
 };
 
 /// `mmocic pid`.
-pub const PID: App = App {
+pub(crate) const PID: App = App {
     moos_name: apps::pid::MOOS_NAME,
     command: "pid",
     summary: "heading/speed/depth PID",
@@ -140,7 +140,7 @@ pub const PID: App = App {
 };
 
 /// `mmocic log`.
-pub const LOG: App = App {
+pub(crate) const LOG: App = App {
     moos_name: apps::logger::MOOS_NAME,
     command: "log",
     summary: "the community's asynchronous log (.alog)",
@@ -149,7 +149,7 @@ pub const LOG: App = App {
 };
 
 /// Every app, in the launcher's order (the MOOSDB first).
-pub const APPS: &[&App] = &[
+pub(crate) const APPS: &[&App] = &[
     &DB,
     &HELM,
     &SIM,
@@ -166,12 +166,12 @@ pub const APPS: &[&App] = &[
 ];
 
 /// The app standing in for the original named `moos_name`.
-pub fn by_moos_name(moos_name: &str) -> Option<&'static App> {
+pub(crate) fn by_moos_name(moos_name: &str) -> Option<&'static App> {
     APPS.iter().copied().find(|a| a.moos_name == moos_name)
 }
 
 /// The app of subcommand `command`.
-pub fn by_command(command: &str) -> Option<&'static App> {
+pub(crate) fn by_command(command: &str) -> Option<&'static App> {
     APPS.iter().copied().find(|a| a.command == command)
 }
 

@@ -45,7 +45,7 @@ fn time_arg(s: &str, what: &str) -> anyhow::Result<f64> {
 }
 
 /// Entry point; `args[0]` is "alog".
-pub fn alog(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn alog(args: &[String]) -> anyhow::Result<ExitCode> {
     let rest: Vec<&str> = args.iter().skip(1).map(String::as_str).collect();
     let Some((&cmd, rest)) = rest.split_first() else {
         eprint!("{HELP}");

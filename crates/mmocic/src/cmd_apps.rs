@@ -156,7 +156,7 @@ const SIM: Texts = Texts {
 };
 
 /// `mmocic sim`: uSimMarineV22.
-pub fn sim(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn sim(args: &[String]) -> anyhow::Result<ExitCode> {
     run_generic(&SIM, args, apps::sim::SimMoosApp::new)
 }
 
@@ -167,7 +167,7 @@ const PID: Texts = Texts {
 };
 
 /// `mmocic pid`: pMarinePIDV22.
-pub fn pid(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn pid(args: &[String]) -> anyhow::Result<ExitCode> {
     run_generic(&PID, args, |_| apps::pid::PidApp::new())
 }
 
@@ -178,7 +178,7 @@ const REPORT: Texts = Texts {
 };
 
 /// `mmocic report`: pNodeReporter.
-pub fn report(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn report(args: &[String]) -> anyhow::Result<ExitCode> {
     run_generic(&REPORT, args, apps::report::ReportApp::new)
 }
 
@@ -189,7 +189,7 @@ const CONTACTS: Texts = Texts {
 };
 
 /// `mmocic contacts`: pContactMgrV20.
-pub fn contacts(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn contacts(args: &[String]) -> anyhow::Result<ExitCode> {
     run_generic(&CONTACTS, args, apps::contacts::ContactsApp::new)
 }
 
@@ -200,7 +200,7 @@ const COMMS: Texts = Texts {
 };
 
 /// `mmocic comms`: uFldNodeComms.
-pub fn comms(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn comms(args: &[String]) -> anyhow::Result<ExitCode> {
     run_generic(&COMMS, args, apps::comms::CommsApp::new)
 }
 
@@ -211,7 +211,7 @@ const RESCUE: Texts = Texts {
 };
 
 /// `mmocic rescue`: uFldRescueMgr.
-pub fn rescue(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn rescue(args: &[String]) -> anyhow::Result<ExitCode> {
     run_generic(&RESCUE, args, apps::rescue::RescueApp::new)
 }
 
@@ -222,7 +222,7 @@ const COLLISIONS: Texts = Texts {
 };
 
 /// `mmocic collisions`: uFldCollisionDetect.
-pub fn collisions(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn collisions(args: &[String]) -> anyhow::Result<ExitCode> {
     run_generic(&COLLISIONS, args, |_| apps::collisions::CollisionsApp::new())
 }
 
@@ -233,7 +233,7 @@ const CBF: Texts = Texts {
 };
 
 /// `mmocic cbf`: pCBF (the vehicle name, to skip its own reports, is the Community).
-pub fn cbf(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn cbf(args: &[String]) -> anyhow::Result<ExitCode> {
     run_generic(&CBF, args, |ctx| CbfApp::new(ctx.community))
 }
 
@@ -244,7 +244,7 @@ const BRIDGE: Texts = Texts {
 };
 
 /// `mmocic bridge`: pMOOSBridge.
-pub fn bridge(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn bridge(args: &[String]) -> anyhow::Result<ExitCode> {
     init_logging();
     let l = match load(&BRIDGE, &args[1..])? {
         Ok(l) => l,
@@ -278,7 +278,7 @@ const LOG: Texts = Texts {
 };
 
 /// `mmocic log`: pLogger (the mission file is copied beside the alog).
-pub fn log(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn log(args: &[String]) -> anyhow::Result<ExitCode> {
     init_logging();
     let l = match load(&LOG, &args[1..])? {
         Ok(l) => l,

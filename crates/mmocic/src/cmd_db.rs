@@ -170,7 +170,7 @@ fn give_back_big_buffers() {
 }
 
 /// Runs the DB until SIGINT/SIGTERM.
-pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     let args = match Args::try_parse_from(args) {
         Ok(a) => a,
         Err(e) => {

@@ -28,7 +28,7 @@ struct CheckArgs {
 
 /// `mmocic check [--syntax] [VAR=VAL ...] FILE ...`: prints `FILE:LINE:COL: message` per
 /// problem; exit 1 if any file has an error (warnings alone exit 0).
-pub fn check(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn check(args: &[String]) -> anyhow::Result<ExitCode> {
     let a = match CheckArgs::try_parse_from(args) {
         Ok(a) => a,
         Err(e) => {
@@ -178,7 +178,7 @@ fn helm_behavior_files(moos: &Path, macros: &[String], paths: &[String]) -> Vec<
 
 /// `mmocic nsplug IN OUT [VAR=VAL ...] [--path DIR ...] [-f]`: drop-in for MOOS-IvP's nsplug
 /// (also `-s`, `-l`, `-x`, `-i`, `-I`, `-t`, `--path=DIRS`, `--tag=TAG`, `--macros=FILE`).
-pub fn nsplug(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn nsplug(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut err = std::io::stderr();
     let code = mission_files::nsplug::run_cli(args.get(1..).unwrap_or(&[]), &mut err);
     Ok(ExitCode::from(code))

@@ -127,7 +127,7 @@ fn is_macro_word(w: &str) -> bool {
 }
 
 /// `mmocic helm MISSION.moos [ALIAS] ...`
-pub fn helm(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn helm(args: &[String]) -> anyhow::Result<ExitCode> {
     let args = match common_flags(
         &args[1.min(args.len())..],
         HELM_HELP,
@@ -179,7 +179,7 @@ fn read_mission(path: &std::path::Path, macros: &[String]) -> anyhow::Result<Moo
 }
 
 /// `mmocic sense MISSION.moos [ALIAS] ...`
-pub fn sense(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn sense(args: &[String]) -> anyhow::Result<ExitCode> {
     let args = match common_flags(
         &args[1.min(args.len())..],
         SENSE_HELP,

@@ -46,7 +46,7 @@ enum Cmd {
 }
 
 /// Entry point; `args[0]` is "ivp".
-pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn run(args: &[String]) -> anyhow::Result<ExitCode> {
     // `zaic` parses its own arguments (including its own --help).
     if args.get(1).map(String::as_str) == Some("zaic") {
         return zaic(&args[1..]);

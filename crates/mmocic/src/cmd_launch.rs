@@ -199,7 +199,7 @@ fn usage_error(msg: &str) -> anyhow::Result<ExitCode> {
 }
 
 /// `mmocic launch`.
-pub fn launch(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn launch(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut missions = Vec::new();
     let mut macros = Vec::new();
     let mut dry_run = false;

@@ -14,7 +14,7 @@ use moos_bridge::client::tools::{display_value, parse_poke_word, PokeArg, PokeVa
 use moos_bridge::client::{Client, ClientConfig, ClientHandle, MailReceiver, Value};
 use moos_bridge::codec::Message;
 
-pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     crate::cmd_db::db(args)
 }
 
@@ -133,7 +133,7 @@ fn print_poke_report(title: &str, vars: &[String], seen: &HashMap<String, Seen>,
     }
 }
 
-pub fn poke(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn poke(args: &[String]) -> anyhow::Result<ExitCode> {
     let a = match parse_args::<PokeArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),
@@ -271,7 +271,7 @@ struct ScopeArgs {
     timeout: f64,
 }
 
-pub fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
     let a = match parse_args::<ScopeArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),
@@ -487,7 +487,7 @@ struct BenchArgs {
     window: u64,
 }
 
-pub fn bench_db(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn bench_db(args: &[String]) -> anyhow::Result<ExitCode> {
     let a = match parse_args::<BenchArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),

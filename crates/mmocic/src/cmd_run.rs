@@ -74,7 +74,7 @@ struct Cli {
 }
 
 /// Entry point; `args[0]` is "run".
-pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn run(args: &[String]) -> anyhow::Result<ExitCode> {
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
         Err(e) => {
@@ -197,11 +197,11 @@ pub fn run(args: &[String]) -> anyhow::Result<ExitCode> {
 }
 
 /// Most missions one `mmocic run` takes (seeds and results are held in memory).
-pub const MAX_MISSIONS: u64 = 1_000_000;
+pub(crate) const MAX_MISSIONS: u64 = 1_000_000;
 /// Most `--bench` repeats.
-pub const MAX_BENCH_REPEATS: usize = 100_000;
+pub(crate) const MAX_BENCH_REPEATS: usize = 100_000;
 /// Most worker threads.
-pub const MAX_THREADS: usize = 1024;
+pub(crate) const MAX_THREADS: usize = 1024;
 
 /// Every rescue vehicle's network file exists, parses and fits the scenario's sensor, before
 /// any mission starts (the behavior checks the fit again when it is built).

@@ -193,7 +193,7 @@ struct TrainArgs {
 }
 
 /// `mmocic train CONFIG [--out DIR] [--resume] [--bench]`.
-pub fn train(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn train(args: &[String]) -> anyhow::Result<ExitCode> {
     let a = match parse::<TrainArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),
@@ -524,7 +524,7 @@ impl MissionProgress {
 }
 
 /// `mmocic sweep ...`.
-pub fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     let a = match parse::<SweepArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),
@@ -730,7 +730,7 @@ struct PlotArgs {
 }
 
 /// `mmocic plot RUN_DIR`.
-pub fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
     let a = match parse::<PlotArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),

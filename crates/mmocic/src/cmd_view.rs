@@ -20,7 +20,7 @@ play/pause, speed and a time slider. Zoom with the wheel, pan by dragging, click
 for its latest report.\n";
 
 /// Entry point; `args[0]` is "view".
-pub fn view(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn view(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut http = "127.0.0.1:8080".to_string();
     let mut port: Option<u16> = None;
     let mut host = "localhost".to_string();

@@ -8,7 +8,7 @@ use std::io::IsTerminal;
 /// the helm's echo of every BHV_WARNING/BHV_ERROR posting of every simulated vehicle (a sweep
 /// printed thousands of `OpRegion HaltPoly Failure` lines). pHelmIvP posts these as MOOS
 /// variables and does not print them; `RUST_LOG=warn` shows them.
-pub const IN_PROCESS: &str = "warn,behaviors::helm=error";
+pub(crate) const IN_PROCESS: &str = "warn,behaviors::helm=error";
 
 /// `RUST_LOG`, else the command's default.
 fn filter(default_level: &str) -> tracing_subscriber::EnvFilter {
@@ -17,7 +17,7 @@ fn filter(default_level: &str) -> tracing_subscriber::EnvFilter {
 }
 
 /// Installs the subscriber (once; later calls do nothing).
-pub fn init(default_level: &str) {
+pub(crate) fn init(default_level: &str) {
     let _ = tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_ansi(std::io::stderr().is_terminal())
@@ -28,7 +28,7 @@ pub fn init(default_level: &str) {
 /// Like [`init`], but lines go through a bounded queue to a writer thread, so logging never
 /// blocks the caller (a stderr pipe nobody reads would otherwise freeze a MOOSDB); lines
 /// beyond the queue are dropped and counted. Falls back to [`init`] if no thread starts.
-pub fn init_non_blocking(default_level: &str) {
+pub(crate) fn init_non_blocking(default_level: &str) {
     let Ok(sink) = moos_bridge::db::NonBlockingStderr::start() else {
         return init(default_level);
     };

@@ -6,14 +6,14 @@
 //! font pixels (one column and one row of spacing).
 
 /// Horizontal advance of one character, in font pixels.
-pub const ADVANCE: u32 = 6;
+pub(super) const ADVANCE: u32 = 6;
 /// Height of a text line, in font pixels.
-pub const LINE: u32 = 10;
+pub(super) const LINE: u32 = 10;
 /// Height of capitals (rows 0..CAP), in font pixels.
-pub const CAP: u32 = 7;
+pub(super) const CAP: u32 = 7;
 
 /// One glyph: 9 rows, bit 4 is the leftmost column.
-pub type Glyph = [u8; 9];
+pub(super) type Glyph = [u8; 9];
 
 /// Parses `"..#..|.#.#."` (rows separated by `|`, `#` = ink) at compile time.
 const fn g(s: &str) -> Glyph {
@@ -148,7 +148,7 @@ const DASH: Glyph = g(".....|.....|.....|#####");
 const UNKNOWN: Glyph = g("#####|#...#|#...#|#...#|#...#|#...#|#####");
 
 /// The glyph for `c` (a hollow box for characters the font lacks).
-pub fn glyph(c: char) -> &'static Glyph {
+pub(super) fn glyph(c: char) -> &'static Glyph {
     match c {
         ' '..='~' => &ASCII[c as usize - 32],
         '±' => &PLUS_MINUS,
@@ -161,7 +161,7 @@ pub fn glyph(c: char) -> &'static Glyph {
 }
 
 /// Width of `s` in font pixels (without the trailing spacing column).
-pub fn text_width(s: &str) -> u32 {
+pub(super) fn text_width(s: &str) -> u32 {
     let n = s.chars().count() as u32;
     if n == 0 {
         0

@@ -38,7 +38,7 @@ pub(crate) struct TextSpec<'a> {
 impl TextSpec<'_> {
     /// Offsets (along the text, across the text, downwards) of the box's start/top corner
     /// from the anchor point.
-    pub fn box_offsets(&self) -> (f64, f64) {
+    pub(super) fn box_offsets(&self) -> (f64, f64) {
         let w = f64::from(font::text_width(self.text) * self.scale);
         let h = f64::from(CAP * self.scale);
         let u = match self.h {

@@ -21,7 +21,7 @@ fn crc32_update(mut crc: u32, data: &[u8]) -> u32 {
 }
 
 /// Adler-32 (the zlib trailer).
-pub fn adler32(data: &[u8]) -> u32 {
+pub(super) fn adler32(data: &[u8]) -> u32 {
     let (mut a, mut b) = (1u32, 0u32);
     for chunk in data.chunks(5552) {
         for &x in chunk {
@@ -104,7 +104,7 @@ fn write_match(w: &mut BitWriter, len: usize, dist: usize) {
 }
 
 /// Raw deflate (one fixed-Huffman block) with a hash-chain LZ77 matcher.
-pub fn deflate(data: &[u8]) -> Vec<u8> {
+pub(super) fn deflate(data: &[u8]) -> Vec<u8> {
     const WINDOW: usize = 32 * 1024;
     const HASH_BITS: u32 = 15;
     const MAX_CHAIN: usize = 48;
@@ -172,7 +172,7 @@ pub fn deflate(data: &[u8]) -> Vec<u8> {
 }
 
 /// A zlib stream (RFC 1950) around [`deflate`].
-pub fn zlib(data: &[u8]) -> Vec<u8> {
+pub(super) fn zlib(data: &[u8]) -> Vec<u8> {
     let mut out = vec![0x78, 0x01];
     out.extend(deflate(data));
     out.extend(adler32(data).to_be_bytes());
@@ -202,7 +202,7 @@ fn paeth(a: u8, b: u8, c: u8) -> u8 {
 
 /// Encodes `rgb` (row-major, 3 bytes per pixel, `width * height * 3` bytes) as a PNG file.
 /// Callers guarantee the length (the rasterizer owns the buffer).
-pub fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
+pub(super) fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
     let stride = width as usize * 3;
     let mut filtered = Vec::with_capacity((stride + 1) * height as usize);
     let zero = vec![0u8; stride];

@@ -151,12 +151,12 @@ fn dashes(pts: &[(f64, f64)], on: f64, off: f64) -> Vec<Vec<(f64, f64)>> {
 }
 
 impl Raster {
-    pub fn new(w: u32, h: u32) -> Self {
+    pub(super) fn new(w: u32, h: u32) -> Self {
         let (w, h) = (w as usize, h as usize);
         Self { w, h, buf: vec![255; w * h * 3], clip: (0, 0, w, h), cov: vec![0; w] }
     }
 
-    pub fn finish(self) -> RgbImage {
+    pub(super) fn finish(self) -> RgbImage {
         RgbImage { width: self.w as u32, height: self.h as u32, data: self.buf }
     }
 

@@ -65,7 +65,7 @@ pub(crate) fn dash_pattern(width: f64) -> (f64, f64) {
 }
 
 impl SvgCanvas {
-    pub fn new(w: u32, h: u32) -> Self {
+    pub(super) fn new(w: u32, h: u32) -> Self {
         let mut out = String::new();
         let _ = write!(
             out,
@@ -75,7 +75,7 @@ impl SvgCanvas {
         );
         Self { out, clip_id: 0, in_clip: false }
     }
-    pub fn finish(mut self) -> String {
+    pub(super) fn finish(mut self) -> String {
         self.clip(None);
         self.out.push_str("</svg>\n");
         self.out

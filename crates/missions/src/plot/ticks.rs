@@ -1,7 +1,7 @@
 //! "Nice" axis ranges, tick positions (1, 2, 2.5, 5 x 10^k steps) and tick labels.
 
 /// A step from {1, 2, 2.5, 5} x 10^k close to `raw` (> 0).
-pub fn nice_step(raw: f64) -> f64 {
+pub(super) fn nice_step(raw: f64) -> f64 {
     let exp = raw.log10().floor();
     let base = 10f64.powf(exp);
     let f = raw / base;
@@ -21,7 +21,7 @@ pub fn nice_step(raw: f64) -> f64 {
 
 /// Tick positions within `[lo, hi]` (about `target` of them), with the step used: the
 /// {1, 2, 2.5, 5} x 10^k step whose tick count is closest to `target`.
-pub fn ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64) {
+pub(super) fn ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64) {
     let span = hi - lo;
     if !(span.is_finite() && span > 0.0) {
         return (vec![lo], 1.0);
@@ -62,7 +62,7 @@ pub fn ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64) {
 }
 
 /// Number of decimals needed to tell ticks `step` apart.
-pub fn decimals(step: f64) -> usize {
+pub(super) fn decimals(step: f64) -> usize {
     if !(step.is_finite() && step > 0.0) {
         return 0;
     }
@@ -77,7 +77,7 @@ pub fn decimals(step: f64) -> usize {
 
 /// A tick label: fixed notation with `decimals(step)` decimals, or exponent notation for
 /// very large or very small magnitudes.
-pub fn format_tick(v: f64, step: f64) -> String {
+pub(super) fn format_tick(v: f64, step: f64) -> String {
     let mag = v.abs().max(step.abs());
     if mag >= 1e6 || (step < 1e-4 && v != 0.0) {
         let s = format!("{v:.2e}");
@@ -93,7 +93,7 @@ pub fn format_tick(v: f64, step: f64) -> String {
 
 /// Expands a data range to a plotting range: degenerate ranges get a width, and a small
 /// margin (`pad` as a fraction of the span) is added on both sides.
-pub fn padded_range(lo: f64, hi: f64, pad: f64) -> (f64, f64) {
+pub(super) fn padded_range(lo: f64, hi: f64, pad: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) || lo > hi {
         return (0.0, 1.0);
     }

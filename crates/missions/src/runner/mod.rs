@@ -85,8 +85,8 @@ pub enum RunError {
     BehaviorSet {
         /// The vehicle.
         vehicle: String,
-        /// Why.
-        source: behaviors::helm::BuildError,
+        /// Why (boxed: a build error is large and rare).
+        source: Box<behaviors::helm::BuildError>,
     },
     /// A behavior of a vehicle could not initialize (a missing network, one that does not fit
     /// the sensor).

@@ -74,7 +74,7 @@ pub(crate) fn registry_for(
     behaviors::bhv::register_standard_in(&mut reg, sc.base_dir.clone());
     if let Policy::Networks(nets) = policy {
         if index < sc.rescue_vehicles {
-            let net = nets.get(index).cloned().ok_or_else(|| RunError::Networks {
+            let net = nets.get(index).cloned().ok_or(RunError::Networks {
                 networks: nets.len(),
                 rescue_vehicles: sc.rescue_vehicles,
             })?;

@@ -58,10 +58,10 @@ pub(crate) fn compass_bearing(dx: f64, dy: f64) -> f64 {
 
 /// ChaCha8 stream numbers of the per-mission random sources.
 mod stream {
-    pub const SWIMMERS: u64 = 1;
-    pub const RESCUE: u64 = 2;
-    pub const COMMS: u64 = 3;
-    pub const WAYPOINTS: u64 = 4;
+    pub(super) const SWIMMERS: u64 = 1;
+    pub(super) const RESCUE: u64 = 2;
+    pub(super) const COMMS: u64 = 3;
+    pub(super) const WAYPOINTS: u64 = 4;
 }
 
 fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -298,8 +298,9 @@ pub(crate) fn run_observed(
         let bhv = expand_bhv(template, file, &macros)?;
         let cfg = helm_config(name, post_ipfs)?;
         let registry = registry_for(policy, i, sc)?;
-        let set = BehaviorSet::build(&[bhv], registry, &cfg.domain, name)
-            .map_err(|source| RunError::BehaviorSet { vehicle: name.to_string(), source })?;
+        let set = BehaviorSet::build(&[bhv], registry, &cfg.domain, name).map_err(|e| {
+            RunError::BehaviorSet { vehicle: name.to_string(), source: Box::new(e) }
+        })?;
         let helm = Helm::new(cfg, set);
         let start = StartPose { x, y, heading, ..StartPose::default() };
         let (sim, cbf) = if sc.cbf {

@@ -5,7 +5,7 @@ use std::collections::{BTreeMap, VecDeque};
 use serde::Serialize;
 
 /// Trail points kept per vehicle.
-pub const TRAIL_POINTS: usize = 600;
+pub(super) const TRAIL_POINTS: usize = 600;
 
 /// One vehicle as its latest node report gives it.
 #[derive(Debug, Clone, Serialize, PartialEq)]
