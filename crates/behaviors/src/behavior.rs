@@ -29,7 +29,7 @@ use std::sync::Arc;
 
 use ivp_functions::{IvPDomain, IvPFunction};
 use mission_files::bhv::{is_common_name, CommonParam, CommonParamError, PostValue};
-use mission_files::logic::{LogicCondition, VarLookup};
+use mission_files::logic::{ConditionError, LogicCondition, VarLookup};
 use mission_files::mbutils::is_quoted;
 use thiserror::Error;
 
@@ -40,8 +40,8 @@ use crate::util::{bite, compact, is_alnum_with, is_number, parse_bool, parse_num
 pub type ConditionRef = Arc<LogicCondition>;
 
 /// Parse a behavior condition (`==` allowed) with the `mission-files` logic parser.
-pub fn parse_condition(text: &str) -> Result<ConditionRef, String> {
-    LogicCondition::parse(text).map(Arc::new).map_err(|e| e.to_string())
+pub fn parse_condition(text: &str) -> Result<ConditionRef, ConditionError> {
+    LogicCondition::parse(text).map(Arc::new)
 }
 
 /// Why a parameter was refused.
@@ -1355,6 +1355,24 @@ pub fn flag_kinds() -> [FlagKind; 9] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 17: the states are enums; the posted texts are pinned here (and by the digests).
+    #[test]
+    fn issue_17_behavior_states_post_their_moos_texts() {
+        let all = [
+            (BehaviorState::Unset, ""),
+            (BehaviorState::Idle, "idle"),
+            (BehaviorState::Running, "running"),
+            (BehaviorState::Active, "active"),
+            (BehaviorState::Disabled, "disabled"),
+            (BehaviorState::Completed, "completed"),
+        ];
+        for (s, text) in all {
+            assert_eq!(s.as_str(), text);
+            assert_eq!(s.to_string(), text);
+        }
+        assert_eq!(BehaviorState::default(), BehaviorState::Unset);
+    }
 
     /// Issue 17: a runtime update of a common parameter goes through the `.bhv` reader's parser
     /// (`CommonParam`), so it follows the file's rules: MOOS's flag tags (lower-cased), the

@@ -803,7 +803,7 @@ impl Behavior for Waypoint {
             }
             "lead_condition" => {
                 let c = parse_condition(&value.replace(',', "="))
-                    .map_err(|e| ParamError::bad(param, value, e))?;
+                    .map_err(|e| ParamError::bad(param, value, e.to_string()))?;
                 let vars = c.var_names().join(",");
                 self.core.add_info_vars(&vars, true);
                 self.lead_conditions.push(c);

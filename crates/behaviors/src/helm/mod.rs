@@ -1558,3 +1558,29 @@ pub fn apply_update_param(
 ) -> Result<bool, crate::behavior::ParamError> {
     apply_param(bhv, param, value, false)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::AllStop;
+
+    /// Issue 17: the all-stop reasons are an enum; their posted IVPHELM_ALLSTOP texts are
+    /// pHelmIvP's (pinned here and by the digests).
+    #[test]
+    fn issue_17_all_stop_reasons_post_their_moos_texts() {
+        let all = [
+            (AllStop::Clear, "clear"),
+            (AllStop::BehaviorError, "BehaviorError"),
+            (AllStop::NothingToDo, "NothingToDo"),
+            (AllStop::NoGoalBehavior, "NoGoalBehavior"),
+            (AllStop::ManualOverride, "ManualOverride"),
+            (AllStop::DisabledByStandbyHelm, "DisabledByStandbyHelm"),
+            (AllStop::IncompleteOrEmptyDecision, "IncompleteOrEmptyDecision"),
+            (AllStop::NoActiveGoalBehavior, "NoActiveGoalBehavior"),
+        ];
+        for (a, text) in &all {
+            assert_eq!(a.as_str(), *text);
+        }
+        let m = AllStop::missing_dec_vars(&["course".to_string(), "speed".to_string()]);
+        assert_eq!(m.as_str(), "MissingDecVars:course,speed");
+    }
+}
