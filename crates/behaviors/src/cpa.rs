@@ -86,6 +86,12 @@ impl HeadingIx {
         (ix < 360).then_some(HeadingIx(ix))
     }
 
+    /// [`from_index`](Self::from_index) of a signed index (None if negative).
+    #[inline(always)]
+    pub fn from_index_i32(ix: i32) -> Option<HeadingIx> {
+        usize::try_from(ix).ok().and_then(HeadingIx::from_index)
+    }
+
     /// The index, `0..360`.
     #[inline]
     pub fn get(self) -> usize {

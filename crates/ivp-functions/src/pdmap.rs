@@ -482,6 +482,15 @@ impl PdMap {
         }
         let c = base - mn;
         let k = range / r;
+        if c == 0.0 && k == 1.0 && self.unit_shift_scale_is_identity() {
+            // Adding +0.0 and multiplying by 1.0 leaves every weight's bits as they are (no
+            // intercept is -0.0), so the pieces, their value ranges and the min/max stay; the
+            // weights are bounded, so every value range is finite (as the pass would record).
+            self.minmax = Some((mn, mx));
+            self.finite_vals = true;
+            self.refresh_bounds();
+            return;
+        }
         if self.domain.size() == 2 {
             self.normalize_2d(c, k);
             return;
@@ -490,6 +499,20 @@ impl PdMap {
             b.add_scalar(c);
             b.scale(k);
         });
+    }
+
+    /// True if `add_scalar(0.0)` then `scale(1.0)` keeps every weight's bits (no intercept is
+    /// -0.0, which the addition would turn into +0.0) and every weight is at most 1e290 in
+    /// magnitude (so that every piece's value range, a sum of at most `MAX_DIM + 1` products
+    /// of a weight and an i32 index, is finite). The normalization of a map already spanning
+    /// exactly `[base, base + range]` then changes nothing (the helm's second normalization of
+    /// a COLREGs function, and often the first).
+    fn unit_shift_scale_is_identity(&self) -> bool {
+        const NEG_ZERO: u64 = 0x8000_0000_0000_0000;
+        self.boxes.iter().all(|b| {
+            let w = b.weights();
+            w.last().is_some_and(|i| i.to_bits() != NEG_ZERO) && w.iter().all(|x| x.abs() <= 1e290)
+        })
     }
 
     /// `transform(|b| { b.add_scalar(c); b.scale(k) })` for a 2-D map, with the linear
@@ -694,6 +717,47 @@ mod tests {
                 let bits = |x: &IvPBox| x.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(a), bits(b));
             }
+            let (f, s) = (fast.min_max(), slow.min_max());
+            assert_eq!((f.0.to_bits(), f.1.to_bits()), (s.0.to_bits(), s.1.to_bits()));
+            assert_eq!(fast.finite_vals, slow.finite_vals);
+        }
+    }
+
+    /// A map already spanning exactly [0, 100] is normalized without a pass over its pieces
+    /// when nothing can change; the result (weights, min/max, finiteness record) is the
+    /// generic transform's, with and without -0.0 intercepts (which force the pass).
+    #[test]
+    fn issue_12_unit_normalize_fast_path_keeps_bits() {
+        let dom = IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").unwrap();
+        let mut rng = crate::test_rng::Lcg::new(7);
+        let mut next = |m: i32| rng.below(m);
+        let bits = |m: &PdMap| -> Vec<u64> {
+            m.boxes().iter().flat_map(|b| b.weights().iter().map(|w| w.to_bits())).collect()
+        };
+        for round in 0..60 {
+            let mut boxes = vec![
+                IvPBox::constant(&[(0, 359), (0, 0)], 0.0).unwrap(),
+                IvPBox::constant(&[(0, 359), (30, 30)], 100.0).unwrap(),
+            ];
+            for _ in 0..30 {
+                let a = next(350);
+                let c = next(25) + 1;
+                let r = [(a, a + 5), (c, c + 3)];
+                let v = if next(5) == 0 { -0.0 } else { f64::from(next(50)) };
+                let s = [f64::from(next(3)) / 8.0, f64::from(next(3)) / 16.0];
+                boxes.push(IvPBox::linear(&r, &s, v).unwrap());
+            }
+            if round % 2 == 0 {
+                // No -0.0 intercept: the fast path applies.
+                for b in &mut boxes {
+                    b.add_scalar(0.0);
+                }
+            }
+            let mut fast = PdMap::new(dom.clone(), boxes).unwrap();
+            let mut slow = fast.clone();
+            fast.normalize(0.0, 100.0);
+            normalize_by_transform(&mut slow);
+            assert_eq!(bits(&fast), bits(&slow), "round {round}");
             let (f, s) = (fast.min_max(), slow.min_max());
             assert_eq!((f.0.to_bits(), f.1.to_bits()), (s.0.to_bits(), s.1.to_bits()));
             assert_eq!(fast.finite_vals, slow.finite_vals);

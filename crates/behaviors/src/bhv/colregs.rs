@@ -1386,7 +1386,8 @@ mod tests {
 
     /// The grid-indexed AOFs ([`CpaOnGrid`], [`Tabled`] with `on_grid`) give their
     /// reference's bits at every point of course and speed lines, for every AOF, in
-    /// geometries all around, also with the course second in the domain.
+    /// geometries all around, also with the course second in the domain; through `eval` and
+    /// through the reflector's `eval2`.
     #[test]
     fn grid_aofs_match_eval() {
         let speeds: Vec<f64> = (0..31).map(|j| f64::from(j) * 0.1).collect();
@@ -1407,6 +1408,9 @@ mod tests {
                         let want = reference.eval(&pi, &pn);
                         let got = aof.eval(&pi, &pn);
                         assert_eq!(got.to_bits(), want.to_bits(), "{what} crs {c} dim {d} k {k}");
+                        // The reflector's two-variable entry point: the same bits.
+                        let got2 = aof.eval2(pi[0], pi[1], pn[0], pn[1]);
+                        assert_eq!(got2.to_bits(), want.to_bits(), "{what} eval2 crs {c} k {k}");
                     }
                 }
             }

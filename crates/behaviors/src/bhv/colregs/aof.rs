@@ -108,6 +108,23 @@ impl Aof for CpaOnGrid<'_> {
             None => self.aof.eval(index, native),
         }
     }
+
+    /// `eval(&[i0, i1], &[n0, n1])`, inlined into the reflector's fit (the variables picked
+    /// without indexing, so that the point stays in registers).
+    #[inline(always)]
+    fn eval2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        let v = self.aof.vars;
+        let j = match v.crs {
+            0 => Some(i0),
+            1 => Some(i1),
+            _ => None,
+        };
+        let t = j.and_then(|j| usize::try_from(j).ok()).and_then(|j| self.table.get(j));
+        match t {
+            Some(t) => self.value(t, pick2(v.spd, n0, n1)),
+            None => self.aof.eval(&[i0, i1], &[n0, n1]),
+        }
+    }
 }
 
 /// AOF_R14 (head-on): zero for candidates that cross the contact's bow from its port side or
@@ -372,6 +389,31 @@ impl<T: QueryAof> Aof for Tabled<'_, T> {
         let crs = native[v.crs];
         self.aof.eval_q(&self.tabs, self.heading(index, v.crs, crs), crs, native[v.spd])
     }
+
+    /// `eval(&[i0, i1], &[n0, n1])`, inlined into the reflector's fit (the variables picked
+    /// without indexing, so that the point stays in registers).
+    #[inline(always)]
+    fn eval2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        let v = self.aof.vars();
+        let crs = pick2(v.crs, n0, n1);
+        let h = match (self.on_grid, v.crs) {
+            (true, 0) => HeadingIx::from_index_i32(i0),
+            (true, 1) => HeadingIx::from_index_i32(i1),
+            _ => None,
+        };
+        let h = h.unwrap_or_else(|| HeadingIx::of(crs));
+        self.aof.eval_q(&self.tabs, h, crs, pick2(v.spd, n0, n1))
+    }
+}
+
+/// `[a, b][k]` without building the array (out-of-range `k` panics, as the indexing).
+#[inline(always)]
+fn pick2(k: usize, a: f64, b: f64) -> f64 {
+    match k {
+        0 => a,
+        1 => b,
+        _ => [a, b][k],
+    }
 }
 
 /// Memoizes an AOF on the integer grid of a two-variable domain (`points1` points in the
@@ -416,6 +458,22 @@ impl<A: Aof + ?Sized> Aof for GridMemo<'_, A> {
     }
     fn eval_box(&self, index: &[i32], native: &[f64]) -> f64 {
         self.inner.eval_box(index, native)
+    }
+    #[inline]
+    fn eval2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        let idx = [i0, i1];
+        let Some(c) = self.slot(&idx) else { return self.inner.eval2(i0, i1, n0, n1) };
+        let v = c.get();
+        if !v.is_nan() {
+            return v;
+        }
+        let v = self.inner.eval2(i0, i1, n0, n1);
+        c.set(v);
+        v
+    }
+    #[inline]
+    fn eval_box2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        self.inner.eval_box2(i0, i1, n0, n1)
     }
     fn known_max(&self) -> Option<f64> {
         self.inner.known_max()

@@ -38,6 +38,22 @@ pub trait Aof {
         0.0
     }
 
+    /// [`eval`](Aof::eval) at the point `[i0, i1]` with native values `[n0, n1]` of a
+    /// two-variable domain (the reflector's course x speed fast path). The default calls
+    /// `eval`; an override must return the same value, bit for bit (it exists so that an AOF
+    /// can be evaluated inline, without building the index and native slices).
+    #[inline]
+    fn eval2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        self.eval(&[i0, i1], &[n0, n1])
+    }
+
+    /// [`eval_box`](Aof::eval_box) at the point `[i0, i1]`, as [`eval2`](Aof::eval2) is to
+    /// `eval`: the same value, bit for bit.
+    #[inline]
+    fn eval_box2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        self.eval_box(&[i0, i1], &[n0, n1])
+    }
+
     /// Known maximum of the function, used for `plateau_region` pieces (constant value).
     fn known_max(&self) -> Option<f64> {
         None
@@ -55,6 +71,14 @@ impl<T: Aof + ?Sized> Aof for &T {
     }
     fn eval_box(&self, index: &[i32], native: &[f64]) -> f64 {
         (**self).eval_box(index, native)
+    }
+    #[inline]
+    fn eval2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        (**self).eval2(i0, i1, n0, n1)
+    }
+    #[inline]
+    fn eval_box2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        (**self).eval_box2(i0, i1, n0, n1)
     }
     fn known_max(&self) -> Option<f64> {
         (**self).known_max()

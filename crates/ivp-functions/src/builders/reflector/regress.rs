@@ -130,11 +130,9 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
         // AOF value at a grid point with its native values (MOOS-IvP's "exactly 0.0 means
         // ask evalBox" fallback).
         let sample = |i0: i32, i1: i32, n0: f64, n1: f64| -> f64 {
-            let idx = [i0, i1];
-            let nat = [n0, n1];
-            let v = aof.eval(&idx, &nat);
+            let v = aof.eval2(i0, i1, n0, n1);
             if v == 0.0 {
-                return aof.eval_box(&idx, &nat);
+                return aof.eval_box2(i0, i1, n0, n1);
             }
             v
         };
@@ -144,20 +142,21 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
         // the samples read one by one before).
         let (nl0, nh0, nl1, nh1) =
             (t0[l0 as usize], t0[h0 as usize], t1[l1 as usize], t1[h1 as usize]);
-        let nx = [nl0, nh0, nl0, nh0];
-        let ny = [nl1, nl1, nh1, nh1];
-        let emask = usize::from(h0 == l0) + 2 * usize::from(h1 == l1);
-        let mut cv = [0.0f64; 4];
-        let mut evals = 1u64;
-        cv[0] = sample(l0, l1, nl0, nl1);
-        for i in 1..4 {
-            if emask & i != 0 {
-                cv[i] = cv[(emask & i) ^ i];
-            } else {
-                cv[i] = sample(px[i], py[i], nx[i], ny[i]);
-                evals += 1;
-            }
-        }
+        // The corners in set_corners' order, a corner on a flat edge copied from its lender
+        // (corner `i` with flat-edge mask `m` copies corner `(m & i) ^ i`).
+        let (flat0, flat1) = (h0 == l0, h1 == l1);
+        let v0 = sample(l0, l1, nl0, nl1);
+        let v1 = if flat0 { v0 } else { sample(h0, l1, nh0, nl1) };
+        let v2 = if flat1 { v0 } else { sample(l0, h1, nl0, nh1) };
+        let v3 = if flat0 {
+            v2
+        } else if flat1 {
+            v1
+        } else {
+            sample(h0, h1, nh0, nh1)
+        };
+        let cv = [v0, v1, v2, v3];
+        let mut evals = 1 + u64::from(!flat0) + u64::from(!flat1) + u64::from(!(flat0 || flat1));
         let (d0, d1) = (h0 - l0, h1 - l1);
         let center_flag = d0 > 1 || d1 > 1;
         let (c0, c1) = (l0 + d0 / 2, l1 + d1 / 2);
