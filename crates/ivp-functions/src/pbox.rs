@@ -602,8 +602,8 @@ impl IvPBox {
     }
 
     /// [`embed_unchecked`](Self::embed_unchecked) in place (the same box, without building a
-    /// copy), with a short path for a 1-D box (a course-only or speed-only function in a
-    /// course x speed problem). The entries beyond the old dimension and weight count are zero
+    /// copy), with short paths for a 1-D box (a course-only or speed-only function in a
+    /// course x speed problem) and for two swapped variables. The entries beyond the old dimension and weight count are zero
     /// (every constructor leaves them so), as `embed_unchecked` writes them.
     #[inline]
     pub(crate) fn embed_mut(&mut self, map: &[usize], full: &[Bound; MAX_DIM], nd: usize) {
@@ -617,6 +617,18 @@ impl IvPBox {
                 self.w[nd] = w1;
             }
             self.dim = nd as u8;
+            return;
+        }
+        if let ([1, 0], 2, 2) = (map, nd, self.dim) {
+            // The two variables swapped (a course x speed function in pHelmIvP's speed x
+            // course problem): the same moves as embed_unchecked, the weights beyond the
+            // intercept staying zero.
+            let b = self.bnd;
+            self.bnd = *full;
+            (self.bnd[0], self.bnd[1]) = (b[1], b[0]);
+            if self.degree == 1 {
+                self.w.swap(0, 1);
+            }
             return;
         }
         *self = self.embed_unchecked(map, full, nd);

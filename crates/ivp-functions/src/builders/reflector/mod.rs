@@ -830,7 +830,7 @@ fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
                 mx = bh;
             }
         }
-        boxes.push(IvPBox::incl_unchecked(&lo, &hi, degree, &w[..wtc]));
+        boxes.push(piece_box(&lo, &hi, degree, &w));
         for d in 0..D {
             if t[d] > 0 {
                 t[d] -= 1;
@@ -840,6 +840,23 @@ fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
         }
     }
     (total > 0).then_some((mn, mx))
+}
+
+/// `IvPBox::incl_unchecked(lo, hi, degree, &w[..wtc])` with the weight count a constant of
+/// each branch (1 for degree 0, else `D + 1`), so that the weights are copied by moves rather
+/// than a `memcpy` call of run-time length.
+#[inline(always)]
+fn piece_box<const D: usize>(
+    lo: &[i32; D],
+    hi: &[i32; D],
+    degree: u8,
+    w: &[f64; MAX_DIM + 1],
+) -> IvPBox {
+    if degree == 0 {
+        IvPBox::incl_unchecked(lo, hi, 0, &w[..1])
+    } else {
+        IvPBox::incl_unchecked(lo, hi, degree, &w[..D + 1])
+    }
 }
 
 /// An inclusive index box of `D` dimensions, by value.
@@ -950,7 +967,7 @@ fn plateau_pieces<const D: usize, A: Aof + ?Sized>(
         } else {
             reg.fit(lo, hi, &mut w[..wtc], false);
         }
-        let b = IvPBox::incl_unchecked(lo, hi, degree, &w[..wtc]);
+        let b = piece_box(lo, hi, degree, &w);
         let (bl, bh) = (b.min_val(), b.max_val());
         mm = Some(match mm {
             None => (bl, bh),

@@ -111,7 +111,7 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
 
     /// Fit the piece `[lo, hi]`, write its weights (`dim + 1` for degree 1, one for degree 0)
     /// into `w`, and return the fit error if `feedback` (else 0, as MOOS-IvP).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn fit(&mut self, lo: &[i32], hi: &[i32], w: &mut [f64], feedback: bool) -> f64 {
         if self.dim == 2 && self.degree == 1 {
             return self.fit2(lo, hi, w, feedback);
@@ -121,8 +121,9 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
 
     /// [`fit_general`](Self::fit_general) unrolled for two dimensions, degree 1 (the helm's
     /// course x speed case). Same samples in the same order, same operations in the same
-    /// order, so the same bits (checked against the general code by a unit test).
-    #[inline]
+    /// order, so the same bits (checked against the general code by a unit test). Inlined
+    /// into the piece loops, where the slices' lengths are known.
+    #[inline(always)]
     fn fit2(&mut self, lo: &[i32], hi: &[i32], w: &mut [f64], feedback: bool) -> f64 {
         let (l0, l1, h0, h1) = (lo[0], lo[1], hi[0], hi[1]);
         let aof = self.aof;
