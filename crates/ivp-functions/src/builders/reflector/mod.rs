@@ -38,6 +38,22 @@ pub trait Aof {
         0.0
     }
 
+    /// [`eval`](Aof::eval) at the point `[i0, i1]` with native values `[n0, n1]` of a
+    /// two-variable domain (the reflector's course x speed fast path). The default calls
+    /// `eval`; an override must return the same value, bit for bit (it exists so that an AOF
+    /// can be evaluated inline, without building the index and native slices).
+    #[inline]
+    fn eval2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        self.eval(&[i0, i1], &[n0, n1])
+    }
+
+    /// [`eval_box`](Aof::eval_box) at the point `[i0, i1]`, as [`eval2`](Aof::eval2) is to
+    /// `eval`: the same value, bit for bit.
+    #[inline]
+    fn eval_box2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        self.eval_box(&[i0, i1], &[n0, n1])
+    }
+
     /// Known maximum of the function, used for `plateau_region` pieces (constant value).
     fn known_max(&self) -> Option<f64> {
         None
@@ -55,6 +71,14 @@ impl<T: Aof + ?Sized> Aof for &T {
     }
     fn eval_box(&self, index: &[i32], native: &[f64]) -> f64 {
         (**self).eval_box(index, native)
+    }
+    #[inline]
+    fn eval2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        (**self).eval2(i0, i1, n0, n1)
+    }
+    #[inline]
+    fn eval_box2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        (**self).eval_box2(i0, i1, n0, n1)
     }
     fn known_max(&self) -> Option<f64> {
         (**self).known_max()
@@ -806,7 +830,7 @@ fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
                 mx = bh;
             }
         }
-        boxes.push(IvPBox::incl_unchecked(&lo, &hi, degree, &w[..wtc]));
+        boxes.push(piece_box(&lo, &hi, degree, &w));
         for d in 0..D {
             if t[d] > 0 {
                 t[d] -= 1;
@@ -816,6 +840,23 @@ fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
         }
     }
     (total > 0).then_some((mn, mx))
+}
+
+/// `IvPBox::incl_unchecked(lo, hi, degree, &w[..wtc])` with the weight count a constant of
+/// each branch (1 for degree 0, else `D + 1`), so that the weights are copied by moves rather
+/// than a `memcpy` call of run-time length.
+#[inline(always)]
+fn piece_box<const D: usize>(
+    lo: &[i32; D],
+    hi: &[i32; D],
+    degree: u8,
+    w: &[f64; MAX_DIM + 1],
+) -> IvPBox {
+    if degree == 0 {
+        IvPBox::incl_unchecked(lo, hi, 0, &w[..1])
+    } else {
+        IvPBox::incl_unchecked(lo, hi, degree, &w[..D + 1])
+    }
 }
 
 /// An inclusive index box of `D` dimensions, by value.
@@ -926,7 +967,7 @@ fn plateau_pieces<const D: usize, A: Aof + ?Sized>(
         } else {
             reg.fit(lo, hi, &mut w[..wtc], false);
         }
-        let b = IvPBox::incl_unchecked(lo, hi, degree, &w[..wtc]);
+        let b = piece_box(lo, hi, degree, &w);
         let (bl, bh) = (b.min_val(), b.max_val());
         mm = Some(match mm {
             None => (bl, bh),
