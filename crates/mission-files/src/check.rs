@@ -118,8 +118,8 @@ pub fn check_text(
         }
         let display = PathBuf::from(path.file_name().unwrap_or(path.as_os_str()));
         match n.expand_str(text, &display) {
-            Ok(e) => {
-                for mut w in e.warnings.clone() {
+            Ok(mut e) => {
+                for mut w in std::mem::take(&mut e.warnings) {
                     w.location = relocate(&w.location, path, base);
                     let undefined = w.message.starts_with("undefined macro");
                     // Grammar only (`--syntax`): an undefined macro of a template is a
@@ -132,7 +132,7 @@ pub fn check_text(
                     }
                     diags.push(w);
                 }
-                expanded = e.to_text();
+                expanded = e.take_text();
                 expansion = Some(e);
                 &expanded
             }
@@ -177,7 +177,7 @@ pub fn check_text(
                         if let Some(ds) = apps.check_block(&b.name, b, &file) {
                             // A value with an undefined macro was reported as such (one
                             // problem, one report).
-                            let macro_lines: Vec<(PathBuf, u32)> = diags
+                            let macro_lines: Vec<(std::sync::Arc<Path>, u32)> = diags
                                 .iter()
                                 .filter(|d| d.message.starts_with("undefined macro"))
                                 .map(|d| (d.location.file.clone(), d.location.line))
@@ -248,14 +248,13 @@ fn check_behavior(reg: &dyn BehaviorRegistry, b: &BehaviorSpec) -> Vec<Diagnosti
 /// Express a location of an included/expanded file relative to where the checked file lives.
 fn relocate(loc: &Location, checked: &Path, base: &Path) -> Location {
     let f = &loc.file;
-    let file = if f.as_path() == Path::new(checked.file_name().unwrap_or_default()) {
-        checked.to_path_buf()
+    if **f == *Path::new(checked.file_name().unwrap_or_default()) {
+        Location::new(checked, loc.line, loc.col)
     } else if f.is_relative() && base != Path::new(".") {
-        base.join(f)
+        Location::new(base.join(f), loc.line, loc.col)
     } else {
-        f.clone()
-    };
-    Location::new(file, loc.line, loc.col)
+        loc.clone()
+    }
 }
 
 /// Whether any diagnostic is an error.

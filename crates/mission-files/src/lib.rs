@@ -30,18 +30,28 @@ pub(crate) mod text;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A position in a file: 1-based line and column (columns count characters).
+///
+/// The file name is shared: the readers give every location of one file the same
+/// [`Arc<Path>`], so a million-line file does not hold a million copies of its name
+/// (issue 18, finding 15).
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Location {
-    pub file: PathBuf,
+    pub file: Arc<Path>,
     pub line: u32,
     pub col: u32,
 }
 
 impl Location {
-    pub fn new(file: impl Into<PathBuf>, line: u32, col: u32) -> Self {
-        Location { file: file.into(), line, col }
+    pub fn new(file: impl AsRef<Path>, line: u32, col: u32) -> Self {
+        Location { file: Arc::from(file.as_ref()), line, col }
+    }
+
+    /// A location in `file`, sharing its name.
+    pub fn shared(file: &Arc<Path>, line: u32, col: u32) -> Self {
+        Location { file: Arc::clone(file), line, col }
     }
 }
 
@@ -136,9 +146,7 @@ pub fn expand_template(path: &Path, macros: &[&str]) -> Result<nsplug::Expansion
     tracing::debug!(file = %path.display(), macros = macros.len(), "nsplug expansion");
     match n.expand_file(&name) {
         Ok(mut e) => {
-            for l in &mut e.lines {
-                l.file = base.join(&l.file);
-            }
+            e.map_files(|f| base.join(f));
             Ok(e)
         }
         Err(nsplug::NsplugError::Io { path: p, source }) => {
@@ -146,7 +154,7 @@ pub fn expand_template(path: &Path, macros: &[&str]) -> Result<nsplug::Expansion
         }
         Err(nsplug::NsplugError::At(mut d)) => {
             if d.location.file.is_relative() {
-                d.location.file = base.join(&d.location.file);
+                d.location.file = base.join(&d.location.file).into();
             }
             Err(ParseError::Syntax { first: d.clone(), all: vec![d] })
         }

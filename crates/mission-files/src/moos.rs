@@ -208,11 +208,11 @@ pub struct MoosFile {
 }
 
 /// A line as `GetNextValidLine` returns it, with its origin.
-struct ValidLine {
+struct ValidLine<'t> {
     /// 1-based line number.
     line: u32,
     /// The original text of the line.
-    raw: String,
+    raw: &'t str,
     /// After trimming, comment removal, quote handling and `${}` expansion.
     text: String,
     /// Byte offset in `raw` where `text` starts (first non-blank).
@@ -287,7 +287,7 @@ impl MoosFile {
         path: &Path,
         opts: &ReadOptions,
     ) -> (MoosFile, Vec<Diagnostic>) {
-        let mut p = Parser { path, opts, diags: Vec::new() };
+        let mut p = Parser { path, file: path.into(), opts, diags: Vec::new() };
         let file = p.run(text);
         let mut diags = p.diags;
         diags.sort_by(|a, b| a.location.cmp(&b.location));
@@ -346,13 +346,15 @@ impl MoosFile {
 
 struct Parser<'a> {
     path: &'a Path,
+    /// `path`, shared by every location.
+    file: std::sync::Arc<Path>,
     opts: &'a ReadOptions,
     diags: Vec<Diagnostic>,
 }
 
 impl Parser<'_> {
     fn loc(&self, line: u32, col: u32) -> Location {
-        Location::new(self.path, line, col)
+        Location::shared(&self.file, line, col)
     }
 
     fn err(&mut self, line: u32, col: u32, msg: impl Into<String>) {
@@ -366,7 +368,7 @@ impl Parser<'_> {
     }
 
     /// `GetNextValidLine` minus variable expansion: trim, skip comments, cut trailing comments.
-    fn valid_lines(&mut self, text: &str) -> Vec<ValidLine> {
+    fn valid_lines<'t>(&mut self, text: &'t str) -> Vec<ValidLine<'t>> {
         let mut out = Vec::new();
         for (i, raw) in lines(text).into_iter().enumerate() {
             let line = (i + 1) as u32;
@@ -385,7 +387,7 @@ impl Parser<'_> {
             let start =
                 raw.len() - raw.trim_start_matches(|c: char| is_blank(c) || c == '\n').len();
             let text = cut_comment(trimmed, self.opts.verbatim_quoting);
-            out.push(ValidLine { line, raw: raw.to_string(), text, start });
+            out.push(ValidLine { line, raw, text, start });
         }
         out
     }
@@ -420,7 +422,7 @@ impl Parser<'_> {
             if vl.text.contains("${") {
                 let (expanded, problems) = expand_vars(&vl.text, &vars, self.opts);
                 for (off, msg) in problems {
-                    let col = col_of(&vl.raw, vl.start + off);
+                    let col = col_of(vl.raw, vl.start + off);
                     self.err(vl.line, col, msg);
                 }
                 vl.text = expanded;
@@ -435,7 +437,7 @@ impl Parser<'_> {
         while i < lines.len() {
             let vl = &lines[i];
             let compact = remove_blanks(&vl.text);
-            let col0 = col_of(&vl.raw, vl.start);
+            let col0 = col_of(vl.raw, vl.start);
             if let LineKind::ProcessConfig(name) = classify(&compact) {
                 let name = name.to_string();
                 if let Some(e) = self.pair_entry(vl, &vl.text, vl.start) {
@@ -445,7 +447,7 @@ impl Parser<'_> {
                 let mut name = name;
                 let body_start;
                 if let Some(k) = name.find('{') {
-                    let c = col_of(&vl.raw, vl.start + vl.text.find('{').unwrap_or(0));
+                    let c = col_of(vl.raw, vl.start + vl.text.find('{').unwrap_or(0));
                     self.err(
                         vl.line,
                         c,
@@ -470,7 +472,7 @@ impl Parser<'_> {
                         break;
                     };
                     if !matches!(classify(&remove_blanks(&open.text)), LineKind::Open(_)) {
-                        let c = col_of(&open.raw, open.start);
+                        let c = col_of(open.raw, open.start);
                         self.err(
                             open.line,
                             c,
@@ -487,7 +489,7 @@ impl Parser<'_> {
                         body_start = i + 1;
                     } else {
                         if open.text.len() > 1 {
-                            let c = col_of(&open.raw, open.start + 1);
+                            let c = col_of(open.raw, open.start + 1);
                             self.warn(open.line, c, "text after '{' is ignored by the MOOS reader");
                         }
                         body_start = i + 2;
@@ -503,7 +505,7 @@ impl Parser<'_> {
                 while j < lines.len() {
                     let bl = &lines[j];
                     let bcompact = remove_blanks(&bl.text);
-                    let bcol = col_of(&bl.raw, bl.start);
+                    let bcol = col_of(bl.raw, bl.start);
                     let kind = classify(&bcompact);
                     if let LineKind::Close(after) = kind {
                         if !after.is_empty() {
@@ -672,22 +674,22 @@ impl Parser<'_> {
 
     /// Split `text` (a suffix of `vl.text` starting at byte `raw_off` of `vl.raw`, best effort)
     /// into an entry at the first `=`. None if there is no `=`.
-    fn pair_entry(&self, vl: &ValidLine, text: &str, raw_off: usize) -> Option<Entry> {
+    fn pair_entry(&self, vl: &ValidLine<'_>, text: &str, raw_off: usize) -> Option<Entry> {
         let eq = text.find('=')?;
         let key_part = &text[..eq];
         let val_part = &text[eq + 1..];
-        let key_off = skip_blanks(&vl.raw, raw_off);
+        let key_off = skip_blanks(vl.raw, raw_off);
         // Column of the value: after the '=' in the raw line when it can be found there.
         let raw_eq = vl.raw[key_off.min(vl.raw.len())..].find('=').map(|k| k + key_off);
         let val_col = match raw_eq {
-            Some(e) => col_of(&vl.raw, skip_blanks(&vl.raw, e + 1)),
-            None => col_of(&vl.raw, key_off),
+            Some(e) => col_of(vl.raw, skip_blanks(vl.raw, e + 1)),
+            None => col_of(vl.raw, key_off),
         };
         Some(Entry {
             key: remove_blanks(key_part),
             value: remove_blanks(val_part),
             spaced: trim_blanks(val_part).to_string(),
-            location: self.loc(vl.line, col_of(&vl.raw, key_off)),
+            location: self.loc(vl.line, col_of(vl.raw, key_off)),
             value_location: self.loc(vl.line, val_col),
         })
     }

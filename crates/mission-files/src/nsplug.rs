@@ -71,44 +71,122 @@ pub enum NsplugError {
     Aborted(Location),
 }
 
-/// One output line and where it came from.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct OutLine {
-    /// The line (bytes as chars, see the module notes), without the newline.
-    pub text: String,
+/// One output line and where it came from (a view into an [`Expansion`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutLine<'a> {
+    /// The line's bytes, without the newline.
+    pub text: &'a [u8],
     /// File and 1-based line it came from.
-    pub file: PathBuf,
+    pub file: &'a Path,
     pub line: u32,
 }
 
-/// The result of an expansion.
+/// Where one output line starts in the output and where it came from (12 bytes a line).
+#[derive(Debug, Clone, Copy)]
+struct LineOrigin {
+    start: u32,
+    file: u32,
+    line: u32,
+}
+
+/// The result of an expansion: the output bytes and, per line, its origin.
+///
+/// The output is kept as one byte buffer and the origins as file-table indices, so an
+/// expansion costs about its output size plus 12 bytes a line (issue 18, finding 15: a
+/// 1M-line file no longer costs an allocation and a path copy per line).
 #[derive(Debug, Clone, Default)]
 pub struct Expansion {
-    pub lines: Vec<OutLine>,
+    bytes: Vec<u8>,
+    lines: Vec<LineOrigin>,
+    files: Vec<PathBuf>,
     /// Warnings (undefined macros, redefinitions, mixed logic, unclosed `#ifdef`).
     pub warnings: Vec<Diagnostic>,
 }
 
 impl Expansion {
     /// The output bytes exactly as nsplug writes them (every line followed by `\n`).
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
+    }
+
+    /// [`Expansion::bytes`], copied.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut out = Vec::new();
-        for l in &self.lines {
-            out.extend(l.text.chars().map(|c| c as u32 as u8));
-            out.push(b'\n');
-        }
-        out
+        self.bytes.clone()
     }
 
     /// The output as UTF-8 text (invalid sequences replaced), for the parsers.
+    pub fn text(&self) -> std::borrow::Cow<'_, str> {
+        String::from_utf8_lossy(&self.bytes)
+    }
+
+    /// [`Expansion::text`], owned.
     pub fn to_text(&self) -> String {
-        String::from_utf8_lossy(&self.to_bytes()).into_owned()
+        self.text().into_owned()
+    }
+
+    /// Moves the output text out (as [`Expansion::text`]); the line origins stay, so
+    /// [`Expansion::origin`] and [`Expansion::remap`] still work, but the lines' text is gone.
+    pub fn take_text(&mut self) -> String {
+        let bytes = std::mem::take(&mut self.bytes);
+        match String::from_utf8(bytes) {
+            Ok(s) => s,
+            Err(e) => String::from_utf8_lossy(e.as_bytes()).into_owned(),
+        }
+    }
+
+    /// Number of output lines.
+    pub fn len(&self) -> usize {
+        self.lines.len()
+    }
+
+    /// True if the expansion produced no line.
+    pub fn is_empty(&self) -> bool {
+        self.lines.is_empty()
+    }
+
+    /// Output line `i` (0-based).
+    pub fn line(&self, i: usize) -> Option<OutLine<'_>> {
+        let o = self.lines.get(i)?;
+        let end = self.lines.get(i + 1).map(|n| n.start as usize).unwrap_or(self.bytes.len());
+        let text = self.bytes.get(o.start as usize..end.saturating_sub(1))?;
+        let file = self.files.get(o.file as usize)?;
+        Some(OutLine { text, file, line: o.line })
+    }
+
+    /// The output lines in order.
+    pub fn lines(&self) -> impl Iterator<Item = OutLine<'_>> + '_ {
+        (0..self.lines.len()).filter_map(|i| self.line(i))
+    }
+
+    /// Rewrite the file names the lines came from (e.g. to join them to a folder).
+    pub fn map_files(&mut self, mut f: impl FnMut(&Path) -> PathBuf) {
+        for p in &mut self.files {
+            *p = f(p);
+        }
     }
 
     /// Where 1-based output line `line` came from.
     pub fn origin(&self, line: u32) -> Option<(&Path, u32)> {
-        let l = self.lines.get((line as usize).checked_sub(1)?)?;
-        Some((&l.file, l.line))
+        let o = self.lines.get((line as usize).checked_sub(1)?)?;
+        Some((self.files.get(o.file as usize)?, o.line))
+    }
+
+    /// Appends a line (one char per byte) from file-table entry `file`.
+    fn push_line(&mut self, text: &str, file: u32, line: u32) {
+        // Bounded by MAX_EXPANDED_BYTES, far below u32::MAX.
+        let start = u32::try_from(self.bytes.len()).unwrap_or(u32::MAX);
+        self.lines.push(LineOrigin { start, file, line });
+        self.bytes.extend(text.chars().map(|c| c as u32 as u8));
+        self.bytes.push(b'\n');
+    }
+
+    /// Adds `path` to the file table; returns its index.
+    fn add_file(&mut self, path: &Path) -> u32 {
+        if let Some(k) = self.files.iter().rposition(|p| p == path) {
+            return k as u32;
+        }
+        self.files.push(path.to_path_buf());
+        (self.files.len() - 1) as u32
     }
 
     /// Map a location in the expanded text back to the template line it came from (the column
@@ -169,9 +247,10 @@ enum Mode {
 }
 
 struct Run<'a> {
-    /// `#include`s followed so far, and bytes produced so far (bounded, issue 18).
+    /// `#include`s followed so far (bounded, issue 18).
     includes: usize,
-    produced: usize,
+    /// The output so far (its size is bounded too).
+    out: Expansion,
     cfg: &'a Nsplug,
     modes: Vec<Mode>,
     /// Open conditional directives (for the unclosed warning).
@@ -296,11 +375,10 @@ impl Nsplug {
     /// Expand text as if it were the file `path` (includes are still read from disk).
     pub fn expand_str(&self, text: &str, path: &Path) -> Result<Expansion, NsplugError> {
         let mut run = Run::new(self, None);
-        let latin: String = text.bytes().map(|b| b as char).collect();
         let mut macros = self.macros.clone();
-        let lines =
-            run.expand_lines(&latin, path, &mut macros, &strip_chevrons(&to_l1(&self.tag)))?;
-        Ok(run.finish(lines))
+        let mut src = Lines::Text(Some(text.as_bytes()));
+        run.expand_lines(&mut src, path, &mut macros, &strip_chevrons(&to_l1(&self.tag)))?;
+        Ok(run.finish())
     }
 }
 
@@ -314,29 +392,30 @@ impl<'a> Run<'a> {
             stack: Vec::new(),
             ask,
             includes: 0,
-            produced: 0,
+            out: Expansion::default(),
         }
     }
 
     fn top(&mut self, path: &Path) -> Result<Expansion, NsplugError> {
         let full = self.cfg.resolve(&path.to_string_lossy());
-        let text = read_latin1(&full)
+        let mut src = Lines::open(&full)
             .map_err(|source| NsplugError::Io { path: path.to_path_buf(), source })?;
         self.stack.push(std::fs::canonicalize(&full).unwrap_or(full));
         let mut macros = self.cfg.macros.clone();
-        let lines =
-            self.expand_lines(&text, path, &mut macros, &strip_chevrons(&to_l1(&self.cfg.tag)))?;
-        Ok(self.finish(lines))
+        self.expand_lines(&mut src, path, &mut macros, &strip_chevrons(&to_l1(&self.cfg.tag)))?;
+        Ok(self.finish())
     }
 
-    fn finish(&mut self, lines: Vec<OutLine>) -> Expansion {
+    fn finish(&mut self) -> Expansion {
         for loc in std::mem::take(&mut self.open) {
             self.warnings.push(Diagnostic::warning(
                 loc,
                 "conditional is never closed with #endif (the rest of the input is affected)",
             ));
         }
-        Expansion { lines, warnings: std::mem::take(&mut self.warnings) }
+        let mut out = std::mem::take(&mut self.out);
+        out.warnings = std::mem::take(&mut self.warnings);
+        out
     }
 
     fn curr(&self) -> Mode {
@@ -362,17 +441,22 @@ impl<'a> Run<'a> {
         !matches!(self.curr(), Mode::Top | Mode::IfdefYes | Mode::ElseYes | Mode::IfndefYes)
     }
 
+    /// Expands the lines of `src` (the file `path`) into `self.out`, one line at a time.
     fn expand_lines(
         &mut self,
-        text: &str,
+        src: &mut Lines<'_>,
         path: &Path,
         macros: &mut BTreeMap<String, String>,
         inctag: &str,
-    ) -> Result<Vec<OutLine>, NsplugError> {
-        let mut out = Vec::new();
+    ) -> Result<(), NsplugError> {
+        let file_idx = self.out.add_file(path);
         let mut curr_tag = String::new();
-        for (i, raw) in file_lines(text).into_iter().enumerate() {
-            let lineno = (i + 1) as u32;
+        let mut i = 0usize;
+        while let Some(raw) = src.next_line() {
+            let raw = raw.map_err(|source| NsplugError::Io { path: path.to_path_buf(), source })?;
+            let raw = raw.as_str();
+            i += 1;
+            let lineno = i as u32;
             let tabless = raw.replace('\t', " ");
             let line_orig = strip_blank_ends(&tabless);
             let mut rest = line_orig.clone();
@@ -464,7 +548,7 @@ impl<'a> Run<'a> {
                             format!("more than {MAX_INCLUDES} #include files in one expansion"),
                         ));
                     }
-                    let itext = match read_latin1(&full) {
+                    let mut isrc = match Lines::open(&full) {
                         Ok(t) => t,
                         Err(e) if e.kind() == std::io::ErrorKind::InvalidInput => {
                             return Err(at(loc, format!("#include \"{file_str}\": {e}")))
@@ -473,16 +557,16 @@ impl<'a> Run<'a> {
                     };
                     self.stack.push(canon);
                     let display = self.display_path(&full);
-                    let ilines = self.expand_lines(&itext, &display, macros, &strip_chevrons(&tag));
+                    let done =
+                        self.expand_lines(&mut isrc, &display, macros, &strip_chevrons(&tag));
                     self.stack.pop();
-                    let ilines = ilines.map_err(|e| match e {
+                    done.map_err(|e| match e {
                         NsplugError::At(mut d) => {
                             d.message = format!("{} (included from {})", d.message, loc);
                             NsplugError::At(d)
                         }
                         other => other,
                     })?;
-                    out.extend(ilines);
                 }
                 "#define" if !self.skip_lines() => {
                     let mut r = compact_consecutive(&rest, ' ');
@@ -513,19 +597,18 @@ impl<'a> Run<'a> {
                 _ if !self.skip_lines() => {
                     let mut l = raw.to_string();
                     self.apply_macros(&mut l, macros, &loc)?;
-                    self.produced += l.len() + 1;
-                    if self.produced > MAX_EXPANDED_BYTES {
+                    if self.out.bytes.len() + l.chars().count() + 1 > MAX_EXPANDED_BYTES {
                         return Err(at(
                             loc,
                             format!("expansion exceeds {MAX_EXPANDED_BYTES} bytes"),
                         ));
                     }
-                    out.push(OutLine { text: l, file: path.to_path_buf(), line: lineno });
+                    self.out.push_line(&l, file_idx, lineno);
                 }
                 _ => {}
             }
         }
-        Ok(out)
+        Ok(())
     }
 
     fn display_path(&self, full: &Path) -> PathBuf {
@@ -755,6 +838,97 @@ fn read_latin1(path: &Path) -> std::io::Result<String> {
 /// nsplug's fileBuffer: split on `\n`; the text after the last `\n` (possibly empty) is a line.
 fn file_lines(text: &str) -> Vec<&str> {
     text.split('\n').collect()
+}
+
+/// The lines of one input, read one at a time (one char per byte), split as nsplug's
+/// fileBuffer splits them: on `\n`, and the text after the last `\n` (possibly empty) is a
+/// line. A file is read as it is expanded, never held whole (issue 18, finding 15).
+enum Lines<'t> {
+    /// Text in memory; `None` once the last line was returned.
+    Text(Option<&'t [u8]>),
+    File(FileLines),
+}
+
+struct FileLines {
+    reader: std::io::BufReader<std::io::Take<std::fs::File>>,
+    buf: Vec<u8>,
+    read: u64,
+    /// The last line read ended with `\n` (so one more, empty, line follows at the end).
+    newline: bool,
+    done: bool,
+}
+
+impl Lines<'_> {
+    /// Opens a file for reading. Only regular files of at most [`MAX_FILE_BYTES`] are read
+    /// (`/dev/zero` would never end); anything else is an `InvalidInput` error.
+    fn open(path: &Path) -> std::io::Result<Lines<'static>> {
+        use std::io::Read;
+        let f = std::fs::File::open(path)?;
+        let meta = f.metadata()?;
+        let bad = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, m);
+        if !meta.is_file() {
+            return Err(bad("not a regular file".to_string()));
+        }
+        if meta.len() > MAX_FILE_BYTES {
+            return Err(bad(format!("{} bytes, more than the {MAX_FILE_BYTES} read", meta.len())));
+        }
+        Ok(Lines::File(FileLines {
+            reader: std::io::BufReader::with_capacity(64 << 10, f.take(MAX_FILE_BYTES + 1)),
+            buf: Vec::new(),
+            read: 0,
+            newline: true,
+            done: false,
+        }))
+    }
+
+    fn next_line(&mut self) -> Option<std::io::Result<String>> {
+        match self {
+            Lines::Text(rest) => {
+                let r = (*rest)?;
+                let line = match r.iter().position(|&b| b == b'\n') {
+                    Some(k) => {
+                        *rest = Some(&r[k + 1..]);
+                        &r[..k]
+                    }
+                    None => {
+                        *rest = None;
+                        r
+                    }
+                };
+                Some(Ok(line.iter().map(|&b| b as char).collect()))
+            }
+            Lines::File(f) => {
+                if f.done {
+                    return None;
+                }
+                f.buf.clear();
+                let n = match f.reader.read_until(b'\n', &mut f.buf) {
+                    Ok(n) => n,
+                    Err(e) => {
+                        f.done = true;
+                        return Some(Err(e));
+                    }
+                };
+                f.read += n as u64;
+                if f.read > MAX_FILE_BYTES {
+                    f.done = true;
+                    return Some(Err(std::io::Error::new(
+                        std::io::ErrorKind::InvalidInput,
+                        format!("more than {MAX_FILE_BYTES} bytes"),
+                    )));
+                }
+                if n == 0 {
+                    f.done = true;
+                    return f.newline.then(|| Ok(String::new()));
+                }
+                f.newline = f.buf.last() == Some(&b'\n');
+                if f.newline {
+                    f.buf.pop();
+                }
+                Some(Ok(f.buf.iter().map(|&b| b as char).collect()))
+            }
+        }
+    }
 }
 
 /// Replace every occurrence, scanning left to right past each replacement.
@@ -1068,10 +1242,10 @@ fn run_parsed(a: NsplugArgs, err: &mut dyn Write) -> Result<u8, NsplugError> {
     for w in &exp.warnings {
         let _ = writeln!(err, "{w}");
     }
-    let bytes = exp.to_bytes();
+    let bytes = exp.bytes();
     if a.terminal {
         let mut so = std::io::stdout().lock();
-        so.write_all(&bytes)
+        so.write_all(bytes)
             .map_err(|source| NsplugError::Io { path: "<stdout>".into(), source })?;
         return Ok(0);
     }
@@ -1079,7 +1253,7 @@ fn run_parsed(a: NsplugArgs, err: &mut dyn Write) -> Result<u8, NsplugError> {
     if out_path.exists() && !a.force {
         return Err(NsplugError::OutputExists(output));
     }
-    std::fs::write(&out_path, &bytes).map_err(|source| NsplugError::Io { path: output, source })?;
+    std::fs::write(&out_path, bytes).map_err(|source| NsplugError::Io { path: output, source })?;
     Ok(0)
 }
 
@@ -1130,6 +1304,39 @@ mod tests {
         // CR kept, invalid UTF-8 kept, tab kept, UTF-8 macro value inserted as its bytes,
         // no trailing empty line (no final newline).
         assert_eq!(out, b"a = \xc3\xa9\r\n\xff\xfe caf\xc3\xa9 \t\nx\n".to_vec());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Finding 15: files are read a line at a time; the lines must split exactly as
+    /// nsplug's fileBuffer (and `expand_str`) split them, whatever the line ends.
+    #[test]
+    fn issue_18_streamed_file_lines_split_as_nsplug_file_buffer() {
+        let dir = std::env::temp_dir().join(format!("mmocic-mf-stream-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let cases: [&[u8]; 9] =
+            [b"", b"\n", b"a", b"a\n", b"a\n\n", b"\r\n", b"a\nb", b"\n\nx\n\n\n", b"\xff\n\xfe"];
+        for (k, input) in cases.iter().enumerate() {
+            let name = format!("in{k}.txt");
+            std::fs::write(dir.join(&name), input).unwrap();
+            let n = Nsplug::new().with_base_dir(&dir);
+            let from_file = n.expand_file(Path::new(&name)).unwrap();
+            let want: Vec<&[u8]> = input.split(|&b| b == b'\n').collect();
+            let got: Vec<&[u8]> = from_file.lines().map(|l| l.text).collect();
+            assert_eq!(got, want, "case {k}: {input:?}");
+            let numbers: Vec<u32> = from_file.lines().map(|l| l.line).collect();
+            assert_eq!(numbers, (1..=want.len() as u32).collect::<Vec<_>>(), "case {k}");
+            if let Ok(text) = std::str::from_utf8(input) {
+                let from_str = n.expand_str(text, Path::new(&name)).unwrap();
+                assert_eq!(from_str.bytes(), from_file.bytes(), "case {k}");
+            }
+        }
+        // An include is streamed too, and its lines keep their own origin.
+        std::fs::write(dir.join("top.txt"), b"x\n#include inc.txt\ny").unwrap();
+        std::fs::write(dir.join("inc.txt"), b"i1\ni2").unwrap();
+        let e = Nsplug::new().with_base_dir(&dir).expand_file(Path::new("top.txt")).unwrap();
+        assert_eq!(e.bytes(), b"x\ni1\ni2\ny\n");
+        assert_eq!(e.origin(3), Some((Path::new("inc.txt"), 2)));
+        assert_eq!(e.origin(4), Some((Path::new("top.txt"), 3)));
         let _ = std::fs::remove_dir_all(&dir);
     }
 

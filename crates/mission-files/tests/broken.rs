@@ -62,7 +62,7 @@ fn broken_moos_and_bhv_files() {
             && errors[0].location.line == e.line
             && e.col.is_none_or(|c| errors[0].location.col == c)
             && errors[0].message.contains(&e.words)
-            && errors[0].location.file == *f;
+            && *errors[0].location.file == **f;
         if !ok {
             failures.push(format!(
                 "{}: expected one error at {}:{} containing '{}', got {:?}",

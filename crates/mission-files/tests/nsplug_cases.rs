@@ -33,7 +33,8 @@ fn generated_default_and_lenient_byte_exact() {
     assert!(e.warnings.iter().any(|w| w.location.line == 9 && w.message.contains("UNDEFINED_ONE")));
     assert!(e.warnings.iter().any(|w| w.location.line == 27 && w.message.contains("mixed")));
     // Origins: the included line maps back to inc_part.bhv.
-    let speed = e.lines.iter().find(|l| l.text.contains("speed = 2.5")).unwrap();
+    let speed =
+        e.lines().find(|l| String::from_utf8_lossy(l.text).contains("speed = 2.5")).unwrap();
     assert_eq!(speed.file, Path::new("inc_part.bhv"));
     assert_eq!(speed.line, 5);
 
