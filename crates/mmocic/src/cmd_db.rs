@@ -355,7 +355,12 @@ pub fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     }
     cfg.validate().map_err(anyhow::Error::msg)?;
 
-    let rt = tokio::runtime::Builder::new_multi_thread()
+    // One thread (issue 12, target 4): the DB state is one mutex anyway, and on one thread a
+    // reader's wake-ups of the subscribers' writers queue behind the other readers that are
+    // ready, so their mail shares packets and sends; no cross-thread wake-ups (futex) either.
+    // Measured against the multi-thread runtime under bench-db's 32 x 32 x 100 Hz load: about
+    // 20% less CPU per delivered message and 60% fewer sends (s8-db report).
+    let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .context("starting the async runtime")?;

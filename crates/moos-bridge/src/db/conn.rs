@@ -202,6 +202,13 @@ async fn write_loop(mut wr: OwnedWriteHalf, outbox: Arc<Outbox>) {
     let mut buf = BytesMut::with_capacity(16 * 1024);
     loop {
         outbox.wake.notified().await;
+        // Coalesce (issue 12, target 4): let every task that is ready now run first, and the
+        // runtime look for more input once, before taking the queue. The readers of packets
+        // that arrived together (publishers ticking at the same rate) then queue their mail
+        // here before this one write, so a subscriber gets one packet and one `send` for
+        // several publishers' messages instead of one each. This costs one scheduler round
+        // of latency, never a timer.
+        tokio::task::yield_now().await;
         loop {
             if let Err(reason) = outbox.take(&mut segments) {
                 debug!(%reason, "writer ends");
