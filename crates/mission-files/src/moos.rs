@@ -194,8 +194,13 @@ impl Default for ReadOptions {
 #[derive(Debug, Clone)]
 pub struct MoosFile {
     path: PathBuf,
-    /// Every `KEY = VALUE` line of the file, file order (global lookup scans these).
-    all_pairs: Vec<Entry>,
+    /// Every `KEY = VALUE` line of the file, file order (global lookup scans these), as
+    /// places in `globals`, `processes` and `other_pairs`: each entry is kept once (issue 18,
+    /// finding 15: a million-line file held every entry twice).
+    pairs: Vec<PairAt>,
+    /// `KEY = VALUE` lines that are neither globals nor block parameters apps see (the
+    /// `ProcessConfig = NAME` lines, parameters with an empty value).
+    other_pairs: Vec<Entry>,
     /// Top-level `KEY = VALUE` lines (outside process blocks), file order.
     globals: Vec<Entry>,
     /// Process blocks, file order.
@@ -205,6 +210,21 @@ pub struct MoosFile {
     antler: Option<Antler>,
     /// Warnings found while reading.
     warnings: Vec<Diagnostic>,
+}
+
+/// Where one `KEY = VALUE` line of the file is kept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PairAt {
+    /// `globals[i]`.
+    Global(u32),
+    /// Block `p`, parameter `k` in file order (`entries` hold them reversed).
+    Block(u32, u32),
+    /// `other_pairs[i]`.
+    Other(u32),
+}
+
+fn idx(n: usize) -> u32 {
+    u32::try_from(n).unwrap_or(u32::MAX)
 }
 
 /// A line as `GetNextValidLine` returns it, with its origin.
@@ -247,7 +267,7 @@ impl MoosFile {
             e.location = f(&e.location);
             e.value_location = f(&e.value_location);
         };
-        self.all_pairs.iter_mut().for_each(fe);
+        self.other_pairs.iter_mut().for_each(fe);
         self.globals.iter_mut().for_each(fe);
         self.defines.iter_mut().for_each(fe);
         for p in &mut self.processes {
@@ -303,7 +323,18 @@ impl MoosFile {
     /// inside process blocks) whose key matches case-insensitively.
     pub fn global(&self, key: &str) -> Option<&Entry> {
         let key = remove_blanks(key);
-        self.all_pairs.iter().find(|e| eq_nocase(&e.key, &key))
+        self.all_pairs().find(|e| eq_nocase(&e.key, &key))
+    }
+
+    fn pair(&self, at: PairAt) -> Option<&Entry> {
+        match at {
+            PairAt::Global(i) => self.globals.get(i as usize),
+            PairAt::Block(p, k) => {
+                let pc = self.processes.get(p as usize)?;
+                pc.entries.get(pc.entries.len().checked_sub(1 + k as usize)?)
+            }
+            PairAt::Other(i) => self.other_pairs.get(i as usize),
+        }
     }
 
     /// The top-level `KEY = VALUE` lines (outside blocks), file order.
@@ -312,8 +343,8 @@ impl MoosFile {
     }
 
     /// Every `KEY = VALUE` line of the file in file order (what a global lookup scans).
-    pub fn all_pairs(&self) -> &[Entry] {
-        &self.all_pairs
+    pub fn all_pairs(&self) -> impl Iterator<Item = &Entry> + '_ {
+        self.pairs.iter().filter_map(|a| self.pair(*a))
     }
 
     /// The block an app named `app` reads: the first `ProcessConfig = NAME` whose name matches
@@ -429,7 +460,11 @@ impl Parser<'_> {
             }
         }
 
-        let mut all_pairs = Vec::new();
+        let mut pairs: Vec<PairAt> = Vec::new();
+        let mut other_pairs: Vec<Entry> = Vec::new();
+        // First global / block of each name (lowercase), for the duplicate checks.
+        let mut global_names: HashMap<String, usize> = HashMap::new();
+        let mut block_names: HashMap<String, usize> = HashMap::new();
         let mut globals: Vec<Entry> = Vec::new();
         let mut processes: Vec<ProcessConfig> = Vec::new();
 
@@ -441,7 +476,8 @@ impl Parser<'_> {
             if let LineKind::ProcessConfig(name) = classify(&compact) {
                 let name = name.to_string();
                 if let Some(e) = self.pair_entry(vl, &vl.text, vl.start) {
-                    all_pairs.push(e);
+                    pairs.push(PairAt::Other(idx(other_pairs.len())));
+                    other_pairs.push(e);
                 }
                 let here = self.loc(vl.line, col0);
                 let mut name = name;
@@ -560,9 +596,11 @@ impl Parser<'_> {
                         }
                         _ => {
                             if let Some(e) = self.pair_entry(bl, &bl.text, bl.start) {
-                                all_pairs.push(e.clone());
+                                let here_at =
+                                    PairAt::Block(idx(processes.len()), idx(file_order.len()));
                                 if e.key.is_empty() {
                                     self.warn(bl.line, bcol, "parameter without a key");
+                                    pairs.push(here_at);
                                     file_order.push(e);
                                 } else if e.value.is_empty()
                                     && !(bcompact.contains('[') || bcompact.contains(']'))
@@ -572,7 +610,10 @@ impl Parser<'_> {
                                         e.key
                                     );
                                     self.warn(bl.line, bcol, msg);
+                                    pairs.push(PairAt::Other(idx(other_pairs.len())));
+                                    other_pairs.push(e);
                                 } else {
+                                    pairs.push(here_at);
                                     file_order.push(e);
                                 }
                             }
@@ -590,6 +631,7 @@ impl Parser<'_> {
                     }
                     // A ProcessConfig inside: resume there.
                     file_order.reverse();
+                    block_names.entry(name.to_ascii_lowercase()).or_insert(processes.len());
                     processes.push(ProcessConfig {
                         name,
                         entries: file_order,
@@ -599,7 +641,9 @@ impl Parser<'_> {
                     i = j;
                     continue;
                 };
-                if let Some(first) = processes.iter().find(|p| eq_nocase(&p.name, &name)) {
+                let first =
+                    block_names.get(&name.to_ascii_lowercase()).and_then(|&k| processes.get(k));
+                if let Some(first) = first {
                     let msg = format!(
                         "duplicate block 'ProcessConfig = {name}' (first at {}); MOOS apps \
                          only read the first",
@@ -608,6 +652,7 @@ impl Parser<'_> {
                     self.err(vl.line, col0, msg);
                 }
                 file_order.reverse();
+                block_names.entry(name.to_ascii_lowercase()).or_insert(processes.len());
                 processes.push(ProcessConfig { name, entries: file_order, location: here, end });
                 i = j + 1;
                 continue;
@@ -622,9 +667,11 @@ impl Parser<'_> {
                     if e.key.is_empty() {
                         self.warn(vl.line, col0, "global entry without a key");
                     }
-                    all_pairs.push(e.clone());
+                    pairs.push(PairAt::Global(idx(globals.len())));
+                    let lower = e.key.to_ascii_lowercase();
                     if !e.key.is_empty() && !e.key.starts_with("define:") {
-                        if let Some(first) = globals.iter().find(|g| eq_nocase(&g.key, &e.key)) {
+                        let first = global_names.get(&lower).and_then(|&k| globals.get(k));
+                        if let Some(first) = first {
                             let msg = format!(
                                 "duplicate global key '{}' (first at {}); MOOS apps only read \
                                  the first",
@@ -633,6 +680,7 @@ impl Parser<'_> {
                             self.err(vl.line, col0, msg);
                         }
                     }
+                    global_names.entry(lower).or_insert(globals.len());
                     globals.push(e);
                 }
             } else {
@@ -641,9 +689,34 @@ impl Parser<'_> {
             i += 1;
         }
 
-        // A global shadowed by an earlier in-block line of the same key.
-        for g in &globals {
-            if let Some(first) = all_pairs.iter().find(|e| eq_nocase(&e.key, &g.key)) {
+        let antler = processes
+            .iter()
+            .find(|p| eq_nocase(&p.name, "ANTLER"))
+            .cloned()
+            .map(|pc| self.antler(&pc));
+
+        let file = MoosFile {
+            path: self.path.to_path_buf(),
+            pairs,
+            other_pairs,
+            globals,
+            processes,
+            defines,
+            antler,
+            warnings: Vec::new(),
+        };
+
+        // A global shadowed by an earlier in-block line of the same key: one pass over the
+        // lines for the first line of each global key.
+        let mut first_of: HashMap<String, Option<&Entry>> =
+            file.globals.iter().map(|g| (g.key.to_ascii_lowercase(), None)).collect();
+        for e in file.all_pairs() {
+            if let Some(slot @ None) = first_of.get_mut(&e.key.to_ascii_lowercase()) {
+                *slot = Some(e);
+            }
+        }
+        for g in &file.globals {
+            if let Some(Some(first)) = first_of.get(&g.key.to_ascii_lowercase()) {
                 if first.location != g.location {
                     let msg = format!(
                         "global '{}' is shadowed by the earlier line at {} (a global lookup \
@@ -654,22 +727,7 @@ impl Parser<'_> {
                 }
             }
         }
-
-        let antler = processes
-            .iter()
-            .find(|p| eq_nocase(&p.name, "ANTLER"))
-            .cloned()
-            .map(|pc| self.antler(&pc));
-
-        MoosFile {
-            path: self.path.to_path_buf(),
-            all_pairs,
-            globals,
-            processes,
-            defines,
-            antler,
-            warnings: Vec::new(),
-        }
+        file
     }
 
     /// Split `text` (a suffix of `vl.text` starting at byte `raw_off` of `vl.raw`, best effort)
@@ -1003,6 +1061,25 @@ mod tests {
             bad.lat_origin().unwrap_err().to_string(),
             "b.moos:3:13: LatOrigin \"north\" is not a number"
         );
+    }
+
+    /// Finding 15: every entry is kept once; the global lookup still scans every line in
+    /// file order (block parameters, empty values and `ProcessConfig` lines included).
+    #[test]
+    fn issue_18_each_entry_kept_once_global_lookup_and_shadow_warning() {
+        let text = "ProcessConfig = A\n{\n  Port = 1\n  Empty =\n}\nport = 2\nOther = 3\n";
+        let (f, diags) =
+            MoosFile::parse_diagnostics(text, Path::new("m.moos"), &ReadOptions::default());
+        let keys: Vec<&str> = f.all_pairs().map(|e| e.key.as_str()).collect();
+        assert_eq!(keys, ["ProcessConfig", "Port", "Empty", "port", "Other"]);
+        let port = f.global("PORT").expect("port");
+        assert_eq!((port.value.as_str(), port.location.line), ("1", 3));
+        assert_eq!(f.global("empty").map(|e| e.location.line), Some(4));
+        assert_eq!(f.global("other").map(|e| e.value.as_str()), Some("3"));
+        let shadow: Vec<_> = diags.iter().filter(|d| d.message.contains("shadowed")).collect();
+        assert_eq!(shadow.len(), 1, "{diags:?}");
+        assert_eq!(shadow[0].location.line, 6);
+        assert!(shadow[0].message.contains("m.moos:3:3"), "{}", shadow[0].message);
     }
 
     fn p(text: &str) -> MoosFile {
