@@ -202,6 +202,7 @@ async fn write_loop(mut wr: OwnedWriteHalf, outbox: Arc<Outbox>) {
     let mut buf = BytesMut::with_capacity(16 * 1024);
     loop {
         outbox.wake.notified().await;
+        // Deviation (README): the C++ DB sends one packet per incoming packet and subscriber.
         // Coalesce (issue 12, target 4): let every task that is ready now run first, and the
         // runtime look for more input once, before taking the queue. The readers of packets
         // that arrived together (publishers ticking at the same rate) then queue their mail
