@@ -138,9 +138,17 @@ async fn read_loop(
     let mut stop = shared.shutdown.clone();
     // When the bytes of a packet not yet complete began to arrive.
     let mut frame_started: Option<tokio::time::Instant> = None;
+    // When this task last gave the other clients a turn.
+    let mut turn = std::time::Instant::now();
     loop {
         // Decode everything already buffered (bytes that came with the handshake included).
         loop {
+            // A client with many packets buffered does not keep the (one-thread) DB to
+            // itself: after a slice, the others get a turn.
+            if turn.elapsed() >= SLICE_BUDGET {
+                tokio::task::yield_now().await;
+                turn = std::time::Instant::now();
+            }
             match dec.decode() {
                 Ok(Some(p)) => {
                     frame_started = None;
@@ -151,6 +159,7 @@ async fn read_loop(
                     let mut first = true;
                     while shared.core().handle_some(name, &mut msgs, &mut first, SLICE_BUDGET) {
                         tokio::task::yield_now().await;
+                        turn = std::time::Instant::now();
                     }
                 }
                 Ok(None) => break,
@@ -232,6 +241,9 @@ async fn write_loop(mut wr: OwnedWriteHalf, outbox: Arc<Outbox>) {
                         return;
                     }
                     buf.clear();
+                    // A big backlog (Q ALL replies) to a fast reader: other clients get a
+                    // turn between MiBs.
+                    tokio::task::yield_now().await;
                 }
             }
             if !buf.is_empty() {
