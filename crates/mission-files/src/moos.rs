@@ -194,8 +194,13 @@ impl Default for ReadOptions {
 #[derive(Debug, Clone)]
 pub struct MoosFile {
     path: PathBuf,
-    /// Every `KEY = VALUE` line of the file, file order (global lookup scans these).
-    all_pairs: Vec<Entry>,
+    /// Every `KEY = VALUE` line of the file, file order (global lookup scans these), as
+    /// places in `globals`, `processes` and `other_pairs`: each entry is kept once (issue 18,
+    /// finding 15: a million-line file held every entry twice).
+    pairs: Vec<PairAt>,
+    /// `KEY = VALUE` lines that are neither globals nor block parameters apps see (the
+    /// `ProcessConfig = NAME` lines, parameters with an empty value).
+    other_pairs: Vec<Entry>,
     /// Top-level `KEY = VALUE` lines (outside process blocks), file order.
     globals: Vec<Entry>,
     /// Process blocks, file order.
@@ -207,12 +212,27 @@ pub struct MoosFile {
     warnings: Vec<Diagnostic>,
 }
 
+/// Where one `KEY = VALUE` line of the file is kept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PairAt {
+    /// `globals[i]`.
+    Global(u32),
+    /// Block `p`, parameter `k` in file order (`entries` hold them reversed).
+    Block(u32, u32),
+    /// `other_pairs[i]`.
+    Other(u32),
+}
+
+fn idx(n: usize) -> u32 {
+    u32::try_from(n).unwrap_or(u32::MAX)
+}
+
 /// A line as `GetNextValidLine` returns it, with its origin.
-struct ValidLine {
+struct ValidLine<'t> {
     /// 1-based line number.
     line: u32,
     /// The original text of the line.
-    raw: String,
+    raw: &'t str,
     /// After trimming, comment removal, quote handling and `${}` expansion.
     text: String,
     /// Byte offset in `raw` where `text` starts (first non-blank).
@@ -247,7 +267,7 @@ impl MoosFile {
             e.location = f(&e.location);
             e.value_location = f(&e.value_location);
         };
-        self.all_pairs.iter_mut().for_each(fe);
+        self.other_pairs.iter_mut().for_each(fe);
         self.globals.iter_mut().for_each(fe);
         self.defines.iter_mut().for_each(fe);
         for p in &mut self.processes {
@@ -287,7 +307,7 @@ impl MoosFile {
         path: &Path,
         opts: &ReadOptions,
     ) -> (MoosFile, Vec<Diagnostic>) {
-        let mut p = Parser { path, opts, diags: Vec::new() };
+        let mut p = Parser { path, file: path.into(), opts, diags: Vec::new() };
         let file = p.run(text);
         let mut diags = p.diags;
         diags.sort_by(|a, b| a.location.cmp(&b.location));
@@ -303,7 +323,18 @@ impl MoosFile {
     /// inside process blocks) whose key matches case-insensitively.
     pub fn global(&self, key: &str) -> Option<&Entry> {
         let key = remove_blanks(key);
-        self.all_pairs.iter().find(|e| eq_nocase(&e.key, &key))
+        self.all_pairs().find(|e| eq_nocase(&e.key, &key))
+    }
+
+    fn pair(&self, at: PairAt) -> Option<&Entry> {
+        match at {
+            PairAt::Global(i) => self.globals.get(i as usize),
+            PairAt::Block(p, k) => {
+                let pc = self.processes.get(p as usize)?;
+                pc.entries.get(pc.entries.len().checked_sub(1 + k as usize)?)
+            }
+            PairAt::Other(i) => self.other_pairs.get(i as usize),
+        }
     }
 
     /// The top-level `KEY = VALUE` lines (outside blocks), file order.
@@ -312,8 +343,8 @@ impl MoosFile {
     }
 
     /// Every `KEY = VALUE` line of the file in file order (what a global lookup scans).
-    pub fn all_pairs(&self) -> &[Entry] {
-        &self.all_pairs
+    pub fn all_pairs(&self) -> impl Iterator<Item = &Entry> + '_ {
+        self.pairs.iter().filter_map(|a| self.pair(*a))
     }
 
     /// The block an app named `app` reads: the first `ProcessConfig = NAME` whose name matches
@@ -346,13 +377,15 @@ impl MoosFile {
 
 struct Parser<'a> {
     path: &'a Path,
+    /// `path`, shared by every location.
+    file: std::sync::Arc<Path>,
     opts: &'a ReadOptions,
     diags: Vec<Diagnostic>,
 }
 
 impl Parser<'_> {
     fn loc(&self, line: u32, col: u32) -> Location {
-        Location::new(self.path, line, col)
+        Location::shared(&self.file, line, col)
     }
 
     fn err(&mut self, line: u32, col: u32, msg: impl Into<String>) {
@@ -366,7 +399,7 @@ impl Parser<'_> {
     }
 
     /// `GetNextValidLine` minus variable expansion: trim, skip comments, cut trailing comments.
-    fn valid_lines(&mut self, text: &str) -> Vec<ValidLine> {
+    fn valid_lines<'t>(&mut self, text: &'t str) -> Vec<ValidLine<'t>> {
         let mut out = Vec::new();
         for (i, raw) in lines(text).into_iter().enumerate() {
             let line = (i + 1) as u32;
@@ -385,7 +418,7 @@ impl Parser<'_> {
             let start =
                 raw.len() - raw.trim_start_matches(|c: char| is_blank(c) || c == '\n').len();
             let text = cut_comment(trimmed, self.opts.verbatim_quoting);
-            out.push(ValidLine { line, raw: raw.to_string(), text, start });
+            out.push(ValidLine { line, raw, text, start });
         }
         out
     }
@@ -420,14 +453,18 @@ impl Parser<'_> {
             if vl.text.contains("${") {
                 let (expanded, problems) = expand_vars(&vl.text, &vars, self.opts);
                 for (off, msg) in problems {
-                    let col = col_of(&vl.raw, vl.start + off);
+                    let col = col_of(vl.raw, vl.start + off);
                     self.err(vl.line, col, msg);
                 }
                 vl.text = expanded;
             }
         }
 
-        let mut all_pairs = Vec::new();
+        let mut pairs: Vec<PairAt> = Vec::new();
+        let mut other_pairs: Vec<Entry> = Vec::new();
+        // First global / block of each name (lowercase), for the duplicate checks.
+        let mut global_names: HashMap<String, usize> = HashMap::new();
+        let mut block_names: HashMap<String, usize> = HashMap::new();
         let mut globals: Vec<Entry> = Vec::new();
         let mut processes: Vec<ProcessConfig> = Vec::new();
 
@@ -435,17 +472,18 @@ impl Parser<'_> {
         while i < lines.len() {
             let vl = &lines[i];
             let compact = remove_blanks(&vl.text);
-            let col0 = col_of(&vl.raw, vl.start);
+            let col0 = col_of(vl.raw, vl.start);
             if let LineKind::ProcessConfig(name) = classify(&compact) {
                 let name = name.to_string();
                 if let Some(e) = self.pair_entry(vl, &vl.text, vl.start) {
-                    all_pairs.push(e);
+                    pairs.push(PairAt::Other(idx(other_pairs.len())));
+                    other_pairs.push(e);
                 }
                 let here = self.loc(vl.line, col0);
                 let mut name = name;
                 let body_start;
                 if let Some(k) = name.find('{') {
-                    let c = col_of(&vl.raw, vl.start + vl.text.find('{').unwrap_or(0));
+                    let c = col_of(vl.raw, vl.start + vl.text.find('{').unwrap_or(0));
                     self.err(
                         vl.line,
                         c,
@@ -470,7 +508,7 @@ impl Parser<'_> {
                         break;
                     };
                     if !matches!(classify(&remove_blanks(&open.text)), LineKind::Open(_)) {
-                        let c = col_of(&open.raw, open.start);
+                        let c = col_of(open.raw, open.start);
                         self.err(
                             open.line,
                             c,
@@ -487,7 +525,7 @@ impl Parser<'_> {
                         body_start = i + 1;
                     } else {
                         if open.text.len() > 1 {
-                            let c = col_of(&open.raw, open.start + 1);
+                            let c = col_of(open.raw, open.start + 1);
                             self.warn(open.line, c, "text after '{' is ignored by the MOOS reader");
                         }
                         body_start = i + 2;
@@ -503,7 +541,7 @@ impl Parser<'_> {
                 while j < lines.len() {
                     let bl = &lines[j];
                     let bcompact = remove_blanks(&bl.text);
-                    let bcol = col_of(&bl.raw, bl.start);
+                    let bcol = col_of(bl.raw, bl.start);
                     let kind = classify(&bcompact);
                     if let LineKind::Close(after) = kind {
                         if !after.is_empty() {
@@ -558,9 +596,11 @@ impl Parser<'_> {
                         }
                         _ => {
                             if let Some(e) = self.pair_entry(bl, &bl.text, bl.start) {
-                                all_pairs.push(e.clone());
+                                let here_at =
+                                    PairAt::Block(idx(processes.len()), idx(file_order.len()));
                                 if e.key.is_empty() {
                                     self.warn(bl.line, bcol, "parameter without a key");
+                                    pairs.push(here_at);
                                     file_order.push(e);
                                 } else if e.value.is_empty()
                                     && !(bcompact.contains('[') || bcompact.contains(']'))
@@ -570,7 +610,10 @@ impl Parser<'_> {
                                         e.key
                                     );
                                     self.warn(bl.line, bcol, msg);
+                                    pairs.push(PairAt::Other(idx(other_pairs.len())));
+                                    other_pairs.push(e);
                                 } else {
+                                    pairs.push(here_at);
                                     file_order.push(e);
                                 }
                             }
@@ -588,6 +631,7 @@ impl Parser<'_> {
                     }
                     // A ProcessConfig inside: resume there.
                     file_order.reverse();
+                    block_names.entry(name.to_ascii_lowercase()).or_insert(processes.len());
                     processes.push(ProcessConfig {
                         name,
                         entries: file_order,
@@ -597,7 +641,9 @@ impl Parser<'_> {
                     i = j;
                     continue;
                 };
-                if let Some(first) = processes.iter().find(|p| eq_nocase(&p.name, &name)) {
+                let first =
+                    block_names.get(&name.to_ascii_lowercase()).and_then(|&k| processes.get(k));
+                if let Some(first) = first {
                     let msg = format!(
                         "duplicate block 'ProcessConfig = {name}' (first at {}); MOOS apps \
                          only read the first",
@@ -606,6 +652,7 @@ impl Parser<'_> {
                     self.err(vl.line, col0, msg);
                 }
                 file_order.reverse();
+                block_names.entry(name.to_ascii_lowercase()).or_insert(processes.len());
                 processes.push(ProcessConfig { name, entries: file_order, location: here, end });
                 i = j + 1;
                 continue;
@@ -620,9 +667,11 @@ impl Parser<'_> {
                     if e.key.is_empty() {
                         self.warn(vl.line, col0, "global entry without a key");
                     }
-                    all_pairs.push(e.clone());
+                    pairs.push(PairAt::Global(idx(globals.len())));
+                    let lower = e.key.to_ascii_lowercase();
                     if !e.key.is_empty() && !e.key.starts_with("define:") {
-                        if let Some(first) = globals.iter().find(|g| eq_nocase(&g.key, &e.key)) {
+                        let first = global_names.get(&lower).and_then(|&k| globals.get(k));
+                        if let Some(first) = first {
                             let msg = format!(
                                 "duplicate global key '{}' (first at {}); MOOS apps only read \
                                  the first",
@@ -631,6 +680,7 @@ impl Parser<'_> {
                             self.err(vl.line, col0, msg);
                         }
                     }
+                    global_names.entry(lower).or_insert(globals.len());
                     globals.push(e);
                 }
             } else {
@@ -639,9 +689,34 @@ impl Parser<'_> {
             i += 1;
         }
 
-        // A global shadowed by an earlier in-block line of the same key.
-        for g in &globals {
-            if let Some(first) = all_pairs.iter().find(|e| eq_nocase(&e.key, &g.key)) {
+        let antler = processes
+            .iter()
+            .find(|p| eq_nocase(&p.name, "ANTLER"))
+            .cloned()
+            .map(|pc| self.antler(&pc));
+
+        let file = MoosFile {
+            path: self.path.to_path_buf(),
+            pairs,
+            other_pairs,
+            globals,
+            processes,
+            defines,
+            antler,
+            warnings: Vec::new(),
+        };
+
+        // A global shadowed by an earlier in-block line of the same key: one pass over the
+        // lines for the first line of each global key.
+        let mut first_of: HashMap<String, Option<&Entry>> =
+            file.globals.iter().map(|g| (g.key.to_ascii_lowercase(), None)).collect();
+        for e in file.all_pairs() {
+            if let Some(slot @ None) = first_of.get_mut(&e.key.to_ascii_lowercase()) {
+                *slot = Some(e);
+            }
+        }
+        for g in &file.globals {
+            if let Some(Some(first)) = first_of.get(&g.key.to_ascii_lowercase()) {
                 if first.location != g.location {
                     let msg = format!(
                         "global '{}' is shadowed by the earlier line at {} (a global lookup \
@@ -652,42 +727,27 @@ impl Parser<'_> {
                 }
             }
         }
-
-        let antler = processes
-            .iter()
-            .find(|p| eq_nocase(&p.name, "ANTLER"))
-            .cloned()
-            .map(|pc| self.antler(&pc));
-
-        MoosFile {
-            path: self.path.to_path_buf(),
-            all_pairs,
-            globals,
-            processes,
-            defines,
-            antler,
-            warnings: Vec::new(),
-        }
+        file
     }
 
     /// Split `text` (a suffix of `vl.text` starting at byte `raw_off` of `vl.raw`, best effort)
     /// into an entry at the first `=`. None if there is no `=`.
-    fn pair_entry(&self, vl: &ValidLine, text: &str, raw_off: usize) -> Option<Entry> {
+    fn pair_entry(&self, vl: &ValidLine<'_>, text: &str, raw_off: usize) -> Option<Entry> {
         let eq = text.find('=')?;
         let key_part = &text[..eq];
         let val_part = &text[eq + 1..];
-        let key_off = skip_blanks(&vl.raw, raw_off);
+        let key_off = skip_blanks(vl.raw, raw_off);
         // Column of the value: after the '=' in the raw line when it can be found there.
         let raw_eq = vl.raw[key_off.min(vl.raw.len())..].find('=').map(|k| k + key_off);
         let val_col = match raw_eq {
-            Some(e) => col_of(&vl.raw, skip_blanks(&vl.raw, e + 1)),
-            None => col_of(&vl.raw, key_off),
+            Some(e) => col_of(vl.raw, skip_blanks(vl.raw, e + 1)),
+            None => col_of(vl.raw, key_off),
         };
         Some(Entry {
             key: remove_blanks(key_part),
             value: remove_blanks(val_part),
             spaced: trim_blanks(val_part).to_string(),
-            location: self.loc(vl.line, col_of(&vl.raw, key_off)),
+            location: self.loc(vl.line, col_of(vl.raw, key_off)),
             value_location: self.loc(vl.line, val_col),
         })
     }
@@ -1001,6 +1061,25 @@ mod tests {
             bad.lat_origin().unwrap_err().to_string(),
             "b.moos:3:13: LatOrigin \"north\" is not a number"
         );
+    }
+
+    /// Finding 15: every entry is kept once; the global lookup still scans every line in
+    /// file order (block parameters, empty values and `ProcessConfig` lines included).
+    #[test]
+    fn issue_18_each_entry_kept_once_global_lookup_and_shadow_warning() {
+        let text = "ProcessConfig = A\n{\n  Port = 1\n  Empty =\n}\nport = 2\nOther = 3\n";
+        let (f, diags) =
+            MoosFile::parse_diagnostics(text, Path::new("m.moos"), &ReadOptions::default());
+        let keys: Vec<&str> = f.all_pairs().map(|e| e.key.as_str()).collect();
+        assert_eq!(keys, ["ProcessConfig", "Port", "Empty", "port", "Other"]);
+        let port = f.global("PORT").expect("port");
+        assert_eq!((port.value.as_str(), port.location.line), ("1", 3));
+        assert_eq!(f.global("empty").map(|e| e.location.line), Some(4));
+        assert_eq!(f.global("other").map(|e| e.value.as_str()), Some("3"));
+        let shadow: Vec<_> = diags.iter().filter(|d| d.message.contains("shadowed")).collect();
+        assert_eq!(shadow.len(), 1, "{diags:?}");
+        assert_eq!(shadow[0].location.line, 6);
+        assert!(shadow[0].message.contains("m.moos:3:3"), "{}", shadow[0].message);
     }
 
     fn p(text: &str) -> MoosFile {
