@@ -1,16 +1,15 @@
 //! BHV_Waypoint parameters: order, repeat, capture line, lead (with damper, lead_to_start and
 //! lead_condition), xpoints, currix, greedy tour, reset_on_idle, status variables and suffix.
 
-use std::path::Path;
-
 use behaviors::behavior::{Behavior, BehaviorCore, HelmContext};
 use behaviors::bhv::waypoint::{Waypoint, KIND};
-use behaviors::helm::{BehaviorSet, ContactLedger, Helm, HelmConfig, Mail, Posting};
+use behaviors::helm::{ContactLedger, Helm, Mail, Posting};
 use behaviors::info_buffer::{InfoBuffer, Value};
-use behaviors::registry::Registry;
 use behaviors::waypoint_engine::WaypointStatus;
 use ivp_functions::IvPDomain;
-use mission_files::bhv::BhvFile;
+
+mod helm_support;
+use helm_support::{helm_registered, values as find};
 
 fn domain() -> IvPDomain {
     IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31").expect("domain")
@@ -181,17 +180,7 @@ fn greedy_tour_from_ownship() {
 }
 
 fn helm(text: &str) -> Helm {
-    let mut cfg = HelmConfig::new(domain(), "abe");
-    cfg.start_engaged = true;
-    let file = BhvFile::parse(text, Path::new("w.bhv")).expect("bhv");
-    let mut reg = Registry::new();
-    behaviors::bhv::waypoint::register(&mut reg);
-    let set = BehaviorSet::build(&[file], reg, &cfg.domain, &cfg.community).expect("set");
-    Helm::new(cfg, set)
-}
-
-fn find<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a Value> {
-    posts.iter().filter(|p| p.var == var).map(|p| &p.value).collect()
+    helm_registered(text, "w.bhv", domain(), behaviors::bhv::waypoint::register)
 }
 
 #[test]

@@ -127,7 +127,7 @@ fn is_macro_word(w: &str) -> bool {
 }
 
 /// `mmocic helm MISSION.moos [ALIAS] ...`
-pub fn helm(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn helm(args: &[String]) -> anyhow::Result<ExitCode> {
     let args = match common_flags(
         &args[1.min(args.len())..],
         HELM_HELP,
@@ -179,13 +179,13 @@ fn read_mission(path: &std::path::Path, macros: &[String]) -> anyhow::Result<Moo
 }
 
 /// `mmocic sense MISSION.moos [ALIAS] ...`
-pub fn sense(args: &[String]) -> anyhow::Result<ExitCode> {
+pub(crate) fn sense(args: &[String]) -> anyhow::Result<ExitCode> {
     let args = match common_flags(
         &args[1.min(args.len())..],
         SENSE_HELP,
         sense_app::EXAMPLE,
         sense_app::INTERFACE,
-        "pSectorSense",
+        crate::app_table::SENSE.moos_name,
     ) {
         Action::Print(s) => {
             print!("{s}");
@@ -193,7 +193,7 @@ pub fn sense(args: &[String]) -> anyhow::Result<ExitCode> {
         }
         Action::Run(a) => a,
     };
-    let launch = Launch::from_args("pSectorSense", &args)?;
+    let launch = Launch::from_args(crate::app_table::SENSE.moos_name, &args)?;
     check_extra(&launch, "sense")?;
     init_logging();
     let path = launch.mission.clone().unwrap_or_default();

@@ -1158,9 +1158,12 @@ impl Behavior for AvdColregsV22 {
         self.set_colregs_param(param, value)
     }
 
-    fn check_config(&self) -> Result<(), String> {
+    fn check_config(&self) -> Result<(), crate::behavior::ConfigError> {
         if !self.domain_ok {
-            return Err("BHV_AvdColregsV22 needs a domain with course and speed".to_string());
+            return Err(crate::behavior::ConfigError::NeedsCourseSpeed {
+                kind: "BHV_AvdColregsV22",
+                domain: "a domain",
+            });
         }
         Ok(())
     }
@@ -1180,7 +1183,7 @@ impl Behavior for AvdColregsV22 {
         self.core.post_message("BCM_ALERT_REQUEST", req);
     }
 
-    fn on_every_state(&mut self, ctx: &HelmContext<'_>, state: &str) {
+    fn on_every_state(&mut self, ctx: &HelmContext<'_>, state: crate::behavior::BehaviorState) {
         // IvPContactBehavior::onEveryState updates the platform info on every iteration, in
         // every state, before the state hooks (which update it again). [quirk] reproduced:
         // onRunState reads `cn_port_of_os` as its "previous" value *after* this update, so
@@ -1189,7 +1192,10 @@ impl Behavior for AvdColregsV22 {
         // standon#[inextremis] after the contact crossed ahead of ownship).
         let outcome = self.platform_update(ctx);
         self.every_state_update = Some((ctx.iteration, ctx.now().to_bits(), outcome));
-        if state != "running" || self.base.cnflags.is_empty() || self.base.state.is_none() {
+        if state != crate::behavior::BehaviorState::Running
+            || self.base.cnflags.is_empty()
+            || self.base.state.is_none()
+        {
             return;
         }
         for f in self.base.triggered_flags() {
@@ -1386,7 +1392,8 @@ mod tests {
 
     /// The grid-indexed AOFs ([`CpaOnGrid`], [`Tabled`] with `on_grid`) give their
     /// reference's bits at every point of course and speed lines, for every AOF, in
-    /// geometries all around, also with the course second in the domain.
+    /// geometries all around, also with the course second in the domain; through `eval` and
+    /// through the reflector's `eval2`.
     #[test]
     fn grid_aofs_match_eval() {
         let speeds: Vec<f64> = (0..31).map(|j| f64::from(j) * 0.1).collect();
@@ -1407,6 +1414,9 @@ mod tests {
                         let want = reference.eval(&pi, &pn);
                         let got = aof.eval(&pi, &pn);
                         assert_eq!(got.to_bits(), want.to_bits(), "{what} crs {c} dim {d} k {k}");
+                        // The reflector's two-variable entry point: the same bits.
+                        let got2 = aof.eval2(pi[0], pi[1], pn[0], pn[1]);
+                        assert_eq!(got2.to_bits(), want.to_bits(), "{what} eval2 crs {c} k {k}");
                     }
                 }
             }

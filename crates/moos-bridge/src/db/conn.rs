@@ -138,9 +138,17 @@ async fn read_loop(
     let mut stop = shared.shutdown.clone();
     // When the bytes of a packet not yet complete began to arrive.
     let mut frame_started: Option<tokio::time::Instant> = None;
+    // When this task last gave the other clients a turn.
+    let mut turn = std::time::Instant::now();
     loop {
         // Decode everything already buffered (bytes that came with the handshake included).
         loop {
+            // A client with many packets buffered does not keep the (one-thread) DB to
+            // itself: after a slice, the others get a turn.
+            if turn.elapsed() >= SLICE_BUDGET {
+                tokio::task::yield_now().await;
+                turn = std::time::Instant::now();
+            }
             match dec.decode() {
                 Ok(Some(p)) => {
                     frame_started = None;
@@ -151,6 +159,7 @@ async fn read_loop(
                     let mut first = true;
                     while shared.core().handle_some(name, &mut msgs, &mut first, SLICE_BUDGET) {
                         tokio::task::yield_now().await;
+                        turn = std::time::Instant::now();
                     }
                 }
                 Ok(None) => break,
@@ -202,6 +211,14 @@ async fn write_loop(mut wr: OwnedWriteHalf, outbox: Arc<Outbox>) {
     let mut buf = BytesMut::with_capacity(16 * 1024);
     loop {
         outbox.wake.notified().await;
+        // Deviation (README): the C++ DB sends one packet per incoming packet and subscriber.
+        // Coalesce (issue 12, target 4): let every task that is ready now run first, and the
+        // runtime look for more input once, before taking the queue. The readers of packets
+        // that arrived together (publishers ticking at the same rate) then queue their mail
+        // here before this one write, so a subscriber gets one packet and one `send` for
+        // several publishers' messages instead of one each. This costs one scheduler round
+        // of latency, never a timer.
+        tokio::task::yield_now().await;
         loop {
             if let Err(reason) = outbox.take(&mut segments) {
                 debug!(%reason, "writer ends");
@@ -224,6 +241,9 @@ async fn write_loop(mut wr: OwnedWriteHalf, outbox: Arc<Outbox>) {
                         return;
                     }
                     buf.clear();
+                    // A big backlog (Q ALL replies) to a fast reader: other clients get a
+                    // turn between MiBs.
+                    tokio::task::yield_now().await;
                 }
             }
             if !buf.is_empty() {
