@@ -818,21 +818,34 @@ fn from_l1(s: &str) -> String {
 /// anything else is an `InvalidInput` error.
 fn read_latin1(path: &Path) -> std::io::Result<String> {
     use std::io::Read;
-    let f = std::fs::File::open(path)?;
-    let meta = f.metadata()?;
-    let bad = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, m);
-    if !meta.is_file() {
-        return Err(bad("not a regular file".to_string()));
-    }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(bad(format!("{} bytes, more than the {MAX_FILE_BYTES} read", meta.len())));
-    }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    let (f, len) = open_bounded(path)?;
+    let mut bytes = Vec::with_capacity(len as usize);
     f.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(bad(format!("more than {MAX_FILE_BYTES} bytes")));
+        return Err(invalid_input(format!("more than {MAX_FILE_BYTES} bytes")));
     }
     Ok(bytes.into_iter().map(|b| b as char).collect())
+}
+
+fn invalid_input(m: String) -> std::io::Error {
+    std::io::Error::new(std::io::ErrorKind::InvalidInput, m)
+}
+
+/// Opens `path` if it is a regular file of at most [`MAX_FILE_BYTES`]: the file and its
+/// length; anything else is an `InvalidInput` error.
+fn open_bounded(path: &Path) -> std::io::Result<(std::fs::File, u64)> {
+    let f = std::fs::File::open(path)?;
+    let meta = f.metadata()?;
+    if !meta.is_file() {
+        return Err(invalid_input("not a regular file".to_string()));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(invalid_input(format!(
+            "{} bytes, more than the {MAX_FILE_BYTES} read",
+            meta.len()
+        )));
+    }
+    Ok((f, meta.len()))
 }
 
 /// nsplug's fileBuffer: split on `\n`; the text after the last `\n` (possibly empty) is a line.
@@ -863,15 +876,7 @@ impl Lines<'_> {
     /// (`/dev/zero` would never end); anything else is an `InvalidInput` error.
     fn open(path: &Path) -> std::io::Result<Lines<'static>> {
         use std::io::Read;
-        let f = std::fs::File::open(path)?;
-        let meta = f.metadata()?;
-        let bad = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, m);
-        if !meta.is_file() {
-            return Err(bad("not a regular file".to_string()));
-        }
-        if meta.len() > MAX_FILE_BYTES {
-            return Err(bad(format!("{} bytes, more than the {MAX_FILE_BYTES} read", meta.len())));
-        }
+        let (f, _) = open_bounded(path)?;
         Ok(Lines::File(FileLines {
             reader: std::io::BufReader::with_capacity(64 << 10, f.take(MAX_FILE_BYTES + 1)),
             buf: Vec::new(),
@@ -912,10 +917,7 @@ impl Lines<'_> {
                 f.read += n as u64;
                 if f.read > MAX_FILE_BYTES {
                     f.done = true;
-                    return Some(Err(std::io::Error::new(
-                        std::io::ErrorKind::InvalidInput,
-                        format!("more than {MAX_FILE_BYTES} bytes"),
-                    )));
+                    return Some(Err(invalid_input(format!("more than {MAX_FILE_BYTES} bytes"))));
                 }
                 if n == 0 {
                     f.done = true;

@@ -15,9 +15,15 @@ fn mmocic(args: &[&str]) -> std::process::Output {
 
 /// A DB on a free port; waits (bounded) until it accepts connections.
 fn start_db() -> (std::process::Child, u16) {
+    start_db_with(&[])
+}
+
+/// [`start_db`] with extra `mmocic db` arguments.
+fn start_db_with(extra: &[&str]) -> (std::process::Child, u16) {
     let port = common::free_port();
     let child = Command::new(BIN)
         .args(["db", &format!("--moos_port={port}")])
+        .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -99,18 +105,7 @@ fn issue_15_scope_time_follows_the_dbs_clock_without_warp() {
     // A DB at warp 10; scope with its own warp 1 (no --warp, no mission). The TIME column is
     // MOOS seconds since the DB started (DB_TIME - DB_UPTIME), not this client's epoch
     // seconds (before: about 1.6e10 for the DB's own postings).
-    let port = common::free_port();
-    let mut db = Command::new(BIN)
-        .args(["db", &format!("--moos_port={port}"), "--moos_time_warp=10"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("db");
-    let t0 = Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(t0.elapsed() < Duration::from_secs(10), "db did not start");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let (mut db, port) = start_db_with(&["--moos_time_warp=10"]);
     let o = mmocic(&["scope", "--port", &port.to_string(), "--duration", "2.5", "DB_CLIENTS"]);
     let _ = db.kill();
     let _ = db.wait();
