@@ -1341,6 +1341,7 @@ fn set_pair(low: &mut f64, high: &mut f64, end: PairEnd) {
 
 #[cfg(test)]
 mod tests {
+    use super::aof::CourseSpeed;
     use super::*;
     use ivp_functions::builders::Aof;
     use ivp_functions::IvPDomain;
@@ -1422,6 +1423,21 @@ mod tests {
             }
         };
         let check = |aof: &dyn Aof, vars: CrsSpd, what: &str| check2(aof, aof, vars, what);
+        // The course-speed forms of both Tabled variants against the plain one.
+        fn check_fixed<T: super::aof::QueryAof>(
+            plain: &Tabled<'_, T>,
+            grid: &Tabled<'_, T>,
+            vars: CrsSpd,
+            what: &str,
+            check2: &dyn Fn(&dyn Aof, &dyn Aof, CrsSpd, &str),
+        ) {
+            for t in [plain, grid] {
+                assert_eq!(t.course_speed().is_some(), vars.crs == 0, "{what}");
+                if let Some(fixed) = t.course_speed() {
+                    check2(&fixed, plain, vars, what);
+                }
+            }
+        }
         for k in 0..24 {
             let kf = f64::from(k);
             let ang = (kf * 41.0).to_radians();
@@ -1436,6 +1452,10 @@ mod tests {
                 // Course grid index j has native value j (course:0:359:360).
                 let grid = CpaOnGrid { aof: cpa, table: e.terms_table() };
                 check2(&grid, &cpa, vars, "cpa grid");
+                assert_eq!(grid.course_speed().is_some(), vars.crs == 0);
+                if let Some(fixed) = grid.course_speed() {
+                    check2(&fixed, &cpa, vars, "cpa grid course-speed");
+                }
                 let r14 = AofR14::new(&e, 0.0, 0.0, 60.0, c, a, vars);
                 let (plain, grid) = (
                     Tabled { aof: &r14, tabs: e.tables(), on_grid: false },
@@ -1443,6 +1463,7 @@ mod tests {
                 );
                 check(&plain, vars, "r14");
                 check2(&grid, &plain, vars, "r14 grid");
+                check_fixed(&plain, &grid, vars, "r14", &check2);
                 for side in [PassingSide::Port, PassingSide::Starboard, PassingSide::None] {
                     let tol = 60.0;
                     let r13 = AofR13 { engine: &e, tol, collision: c, all_clear: a, side, vars };
@@ -1452,6 +1473,7 @@ mod tests {
                     );
                     check(&plain, vars, "r13");
                     check2(&grid, &plain, vars, "r13 grid");
+                    check_fixed(&plain, &grid, vars, "r13", &check2);
                 }
                 for (pass_to_stern, port_turns_ok) in [(true, true), (true, false), (false, true)] {
                     let r16 = AofR16 {
@@ -1470,6 +1492,7 @@ mod tests {
                     );
                     check(&plain, vars, "r16");
                     check2(&grid, &plain, vars, "r16 grid");
+                    check_fixed(&plain, &grid, vars, "r16", &check2);
                 }
             }
         }

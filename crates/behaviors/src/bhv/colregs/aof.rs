@@ -336,7 +336,7 @@ impl QueryAof for AofR16<'_> {
 
 /// An AOF written against [`CpaQuery`], so that it can read its engine's lazy tables (its
 /// [`Aof`] implementation) or the built ones ([`Tabled`]).
-trait QueryAof {
+pub(super) trait QueryAof {
     /// The value at course `crs` (truncated: `h`) and speed `spd`.
     fn eval_q<Q: CpaQuery>(&self, q: &Q, h: HeadingIx, crs: f64, spd: f64) -> f64;
     /// Where the course and speed are in the domain.
@@ -486,7 +486,10 @@ impl<A: Aof + ?Sized> Aof for GridMemo<'_, A> {
 /// Build `aof`'s function (normalized), through a [`GridMemo`] over `cells` grid points only
 /// if the reflector may sample a point twice (smart refinement, auto peak): the uniform,
 /// plateau and refinement stages fit disjoint pieces once each, so a memo would never hit.
-pub(super) fn build_memo<A: Aof>(
+///
+/// Without the memo, an AOF on a (course, speed) domain is built through its
+/// [`CourseSpeed`] form (the same values, with the variable order fixed at compile time).
+pub(super) fn build_memo<A: CourseSpeed>(
     refl: &Reflector,
     aof: &A,
     points1: usize,
@@ -494,9 +497,122 @@ pub(super) fn build_memo<A: Aof>(
     memo: &mut Vec<Cell<f64>>,
 ) -> Result<IvPFunction, BuildError> {
     if cells == 0 || !refl.samples_may_repeat() {
+        if let Some(fixed) = aof.course_speed() {
+            return refl.build(&fixed, true);
+        }
         return refl.build(aof, true);
     }
     memo.clear();
     memo.resize(cells, Cell::new(f64::NAN));
     refl.build(&GridMemo::new(aof, points1, memo), true)
+}
+
+/// An AOF that has a form specialised to a two-variable domain whose variable 0 is the
+/// course and variable 1 the speed (the helm's `course x speed`): the same values, bit for
+/// bit, with the variables picked at compile time instead of per sample.
+pub(super) trait CourseSpeed: Aof {
+    /// The specialised form.
+    type Fixed<'b>: Aof
+    where
+        Self: 'b;
+    /// The specialised form, if this AOF's variables are (course, speed) in that order.
+    fn course_speed(&self) -> Option<Self::Fixed<'_>>;
+}
+
+impl CourseSpeed for AofCpa<'_> {
+    type Fixed<'b>
+        = &'b Self
+    where
+        Self: 'b;
+    fn course_speed(&self) -> Option<&Self> {
+        None
+    }
+}
+
+/// True if `vars` are (course, speed) = (0, 1).
+fn is_course_speed(vars: CrsSpd) -> bool {
+    vars.crs == 0 && vars.spd == 1
+}
+
+/// [`CpaOnGrid`] with course = variable 0, speed = variable 1 ([`CourseSpeed`]).
+pub(super) struct CsGrid<'b, 'a>(&'b CpaOnGrid<'a>);
+
+impl CourseSpeed for CpaOnGrid<'_> {
+    type Fixed<'b>
+        = CsGrid<'b, 'b>
+    where
+        Self: 'b;
+    fn course_speed(&self) -> Option<CsGrid<'_, '_>> {
+        is_course_speed(self.aof.vars).then_some(CsGrid(self))
+    }
+}
+
+impl Aof for CsGrid<'_, '_> {
+    #[inline]
+    fn eval(&self, index: &[i32], native: &[f64]) -> f64 {
+        self.0.eval(index, native)
+    }
+    fn eval_box(&self, index: &[i32], native: &[f64]) -> f64 {
+        self.0.eval_box(index, native)
+    }
+    /// [`CpaOnGrid::eval2`] with `vars.crs == 0`, `vars.spd == 1`.
+    #[inline(always)]
+    fn eval2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        let g = self.0;
+        match usize::try_from(i0).ok().and_then(|j| g.table.get(j)) {
+            Some(t) => g.value(t, n1),
+            None => g.aof.eval(&[i0, i1], &[n0, n1]),
+        }
+    }
+    #[inline(always)]
+    fn eval_box2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        self.0.eval_box2(i0, i1, n0, n1)
+    }
+    fn known_max(&self) -> Option<f64> {
+        self.0.known_max()
+    }
+    fn known_min(&self) -> Option<f64> {
+        self.0.known_min()
+    }
+}
+
+/// [`Tabled`] with course = variable 0, speed = variable 1 ([`CourseSpeed`]).
+pub(super) struct CsTabled<'b, 'a, T>(&'b Tabled<'a, T>);
+
+impl<T: QueryAof> CourseSpeed for Tabled<'_, T> {
+    type Fixed<'b>
+        = CsTabled<'b, 'b, T>
+    where
+        Self: 'b;
+    fn course_speed(&self) -> Option<CsTabled<'_, '_, T>> {
+        is_course_speed(self.aof.vars()).then_some(CsTabled(self))
+    }
+}
+
+impl<T: QueryAof> Aof for CsTabled<'_, '_, T> {
+    #[inline]
+    fn eval(&self, index: &[i32], native: &[f64]) -> f64 {
+        self.0.eval(index, native)
+    }
+    fn eval_box(&self, index: &[i32], native: &[f64]) -> f64 {
+        self.0.eval_box(index, native)
+    }
+    /// [`Tabled::eval2`] with `vars.crs == 0`, `vars.spd == 1`.
+    #[inline(always)]
+    fn eval2(&self, i0: i32, _i1: i32, n0: f64, n1: f64) -> f64 {
+        let t = self.0;
+        let h = if t.on_grid { HeadingIx::from_index_i32(i0) } else { None };
+        let h = h.unwrap_or_else(|| HeadingIx::of(n0));
+        t.aof.eval_q(&t.tabs, h, n0, n1)
+    }
+    #[inline(always)]
+    fn eval_box2(&self, i0: i32, i1: i32, n0: f64, n1: f64) -> f64 {
+        self.0.eval_box2(i0, i1, n0, n1)
+    }
+    fn known_max(&self) -> Option<f64> {
+        self.0.known_max()
+    }
+    fn known_min(&self) -> Option<f64> {
+        self.0.known_min()
+    }
 }

@@ -809,17 +809,7 @@ fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
         }
         reg.fit(&lo, &hi, &mut w[..wtc], false);
         // IvPBox::min_val / max_val, then PdMap::min_max's comparisons in its order.
-        let (bl, bh) = if degree == 0 {
-            (w[0], w[0])
-        } else {
-            let (mut bl, mut bh) = (w[D], w[D]);
-            for d in 0..D {
-                let s = w[d];
-                bl += if s < 0.0 { s * f64::from(hi[d]) } else { s * f64::from(lo[d]) };
-                bh += if s < 0.0 { s * f64::from(lo[d]) } else { s * f64::from(hi[d]) };
-            }
-            (bl, bh)
-        };
+        let (bl, bh) = box_min_max::<D>(&lo, &hi, degree, &w);
         if i == 0 {
             (mn, mx) = (bl, bh);
         } else {
@@ -840,6 +830,27 @@ fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
         }
     }
     (total > 0).then_some((mn, mx))
+}
+
+/// `IvPBox::min_val` and `max_val` of the piece `[lo, hi]` with weights `w` (the same
+/// operations in the same order), without building the box first.
+#[inline(always)]
+fn box_min_max<const D: usize>(
+    lo: &[i32; D],
+    hi: &[i32; D],
+    degree: u8,
+    w: &[f64; MAX_DIM + 1],
+) -> (f64, f64) {
+    if degree == 0 {
+        return (w[0], w[0]);
+    }
+    let (mut bl, mut bh) = (w[D], w[D]);
+    for d in 0..D {
+        let s = w[d];
+        bl += if s < 0.0 { s * f64::from(hi[d]) } else { s * f64::from(lo[d]) };
+        bh += if s < 0.0 { s * f64::from(lo[d]) } else { s * f64::from(hi[d]) };
+    }
+    (bl, bh)
 }
 
 /// `IvPBox::incl_unchecked(lo, hi, degree, &w[..wtc])` with the weight count a constant of
@@ -953,7 +964,8 @@ fn plateau_pieces<const D: usize, A: Aof + ?Sized>(
     let mut w = [0.0f64; MAX_DIM + 1];
     let mut boxes = Vec::with_capacity(list.len() + order.len());
     let mut mm: Option<(f64, f64)> = None;
-    let pieces = list.iter().map(|b| (b, 0i8));
+    // One loop over the pieces then the regions, so that the fit is inlined once into it.
+    let pieces = list.iter().map(|b| (*b, 0i8));
     let regions = order.iter().map(|(r, plat)| (dbox(r), *plat));
     let mut fit = |lo: &[i32; D], hi: &[i32; D], plat: i8| {
         let known = match plat {
@@ -967,8 +979,8 @@ fn plateau_pieces<const D: usize, A: Aof + ?Sized>(
         } else {
             reg.fit(lo, hi, &mut w[..wtc], false);
         }
+        let (bl, bh) = box_min_max::<D>(lo, hi, degree, &w);
         let b = piece_box(lo, hi, degree, &w);
-        let (bl, bh) = (b.min_val(), b.max_val());
         mm = Some(match mm {
             None => (bl, bh),
             Some((mut mn, mut mx)) => {
@@ -983,10 +995,7 @@ fn plateau_pieces<const D: usize, A: Aof + ?Sized>(
         });
         boxes.push(b);
     };
-    for (b, plat) in pieces {
-        fit(&b.0, &b.1, plat);
-    }
-    for (b, plat) in regions {
+    for (b, plat) in pieces.chain(regions) {
         fit(&b.0, &b.1, plat);
     }
     (boxes, mm)

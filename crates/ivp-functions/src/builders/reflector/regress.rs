@@ -168,6 +168,44 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
             0.0
         };
         self.evals += evals;
+        // A constant piece: every sample the same finite value `v` (bit for bit). Then the
+        // general code below gives slopes +0.0 (each rise is a sum of `v - v = +0.0` over a
+        // positive run), every plane value +0.0 (at indices >= 0), `cv[i] - pl = v`, and
+        // with strict_range both intercept bounds `v`; only the average is left to compute,
+        // with the same additions and division in the same order.
+        let b = v0.to_bits();
+        if !feedback
+            && v0.is_finite()
+            && v1.to_bits() == b
+            && v2.to_bits() == b
+            && v3.to_bits() == b
+            && (!center_flag || center_val.to_bits() == b)
+        {
+            let mut total = 0.0;
+            total += v0;
+            total += v0;
+            total += v0;
+            total += v0;
+            let count = if center_flag {
+                total += v0;
+                5.0
+            } else {
+                4.0
+            };
+            let mut avg = total / count;
+            if self.strict_range {
+                if avg > v0 {
+                    avg = v0;
+                }
+                if avg < v0 {
+                    avg = v0;
+                }
+            }
+            w[0] = 0.0;
+            w[1] = 0.0;
+            w[2] = avg;
+            return 0.0;
+        }
         let mut high_val = cv[0];
         let mut low_val = cv[0];
         for &v in &cv[1..] {
@@ -463,5 +501,67 @@ mod tests {
                 assert_eq!(e1.to_bits(), e2.to_bits());
             }
         }
+    }
+
+    /// A piecewise-constant AOF (blocks of 7 x 5 grid points) whose values include both zeros,
+    /// tiny, huge, infinite and NaN values; its box fallback gives -0.0 on even courses.
+    struct Blocks;
+
+    const BLOCK_VALUES: [f64; 11] = [
+        0.0,
+        100.0,
+        1.0 / 3.0,
+        25.0,
+        1e308,
+        -1e308,
+        5e-324,
+        f64::INFINITY,
+        f64::NAN,
+        -7.25,
+        f64::MAX,
+    ];
+
+    impl crate::builders::reflector::Aof for Blocks {
+        fn eval(&self, index: &[i32], _native: &[f64]) -> f64 {
+            let k = (index[0] / 7 + 3 * (index[1] / 5)) as usize;
+            BLOCK_VALUES[k % BLOCK_VALUES.len()]
+        }
+        fn eval_box(&self, index: &[i32], _native: &[f64]) -> f64 {
+            if index[0] % 2 == 0 {
+                -0.0
+            } else {
+                0.0
+            }
+        }
+    }
+
+    /// The constant-piece fast path of the 2-D fit (taken without feedback) must give the
+    /// general fit's bits, constant or not.
+    #[test]
+    fn issue_12_constant_piece_fast_path_keeps_bits() {
+        let tables =
+            vec![(0..360).map(f64::from).collect(), (0..31).map(|j| 0.1 * f64::from(j)).collect()];
+        let mut constant = 0;
+        for strict in [true, false] {
+            let mut r = Regressor::new(&Blocks, tables.clone(), 1, strict);
+            let mut seed = 987u64;
+            let mut next = |m: i32| {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((seed >> 33) % m as u64) as i32
+            };
+            for _ in 0..20000 {
+                let (a, c) = (next(360), next(31));
+                let (b, d) = ((a + next(9)).min(359), (c + next(6)).min(30));
+                let (lo, hi) = ([a, c], [b, d]);
+                let (mut w1, mut w2) = ([0.0; 3], [0.0; 3]);
+                r.fit2(&lo, &hi, &mut w1, false);
+                r.fit_general(&lo, &hi, &mut w2, false);
+                assert_eq!(w1.map(f64::to_bits), w2.map(f64::to_bits), "{lo:?} {hi:?} {strict}");
+                if w1[0].to_bits() == 0 && w1[1].to_bits() == 0 {
+                    constant += 1;
+                }
+            }
+        }
+        assert!(constant > 5000, "too few constant pieces exercised: {constant}");
     }
 }
