@@ -5,6 +5,7 @@
 mod colregs_support;
 
 use behaviors::behavior::Behavior;
+use behaviors::bhv::colregs::AvoidMode;
 use behaviors::Pose;
 use colregs_support::*;
 use ivp_functions::IvPFunction;
@@ -62,7 +63,7 @@ fn being_overtaken_is_standon_ot_with_a_keep_course_and_speed_objective() {
     let os = Pose { x: 0.0, y: 0.5, heading: 30.0, speed: 1.0 };
     let cn = Pose { x: 1.0, y: -13.5, heading: 0.0, speed: 1.5 };
     let f = d.step(1.0, os, cn);
-    assert_eq!(d.bhv.avoid_mode(), "standon_ot");
+    assert_eq!(d.bhv.avoid_mode(), AvoidMode::StandOnOt);
     let f = match f {
         Some(f) => f,
         None => panic!("no stand-on function at t=1"),
@@ -155,7 +156,7 @@ fn completes_at_one_point_one_times_completed_dist() {
     assert!(d.step(0.25, os, cn(33.0)).is_none());
     assert!(d.bhv.core().is_completed());
     assert!(d.step(0.5, os, cn(5.0)).is_none(), "a completed behavior stays quiet");
-    assert_eq!(d.bhv.avoid_mode(), "complete");
+    assert_eq!(d.bhv.avoid_mode(), AvoidMode::Complete);
     assert_eq!(d.bhv.avoid_mode_ix(), 3);
 }
 

@@ -30,11 +30,13 @@ use ivp_functions::builders::{couple, Reflector, ZaicHdg, ZaicSpd};
 use ivp_functions::IvPFunction;
 
 mod aof;
+mod mode;
 pub mod refinery;
 mod zero_weight;
 
 use self::aof::{build_memo, CpaOnGrid, Tabled};
 pub use self::aof::{cpa_metric, AofCpa, AofR13, AofR14, AofR16, CrsSpd, GridMemo, PassingSide};
+pub use self::mode::{AvoidMode, AvoidSubmode};
 pub use self::zero_weight::{set_zero_weight_skip, zero_weight_skips};
 
 use self::refinery::{RefineryCpa, RefineryInput};
@@ -154,8 +156,8 @@ pub struct AvdColregsV22 {
     can_disable: bool,
     domain_ok: bool,
 
-    avoid_mode: &'static str,
-    avoid_submode: &'static str,
+    avoid_mode: AvoidMode,
+    avoid_submode: AvoidSubmode,
     avoid_mode_ix: u32,
     avoid_mode_start_time: f64,
     avoid_submode_start_time: f64,
@@ -178,29 +180,6 @@ pub struct AvdColregsV22 {
 const MEMORY_TIME: f64 = 5.0;
 const OVERTAKING_BNG_RANGE: f64 = 67.5;
 const HEADON_THRESH: f64 = 12.0;
-
-const MODES: [&str; 8] =
-    ["none", "cpa", "headon", "overtaking", "giveway", "standon", "standon_ot", "complete"];
-const SUBMODES: [&str; 14] = [
-    "none",
-    "cpa",
-    "port",
-    "starboard",
-    "stern",
-    "bow",
-    "bow_must",
-    "neither",
-    "unsure",
-    "unsure_bow",
-    "unsure_stern",
-    "inextremis",
-    "complete",
-    "unknown",
-];
-
-fn intern(list: &[&'static str], s: &str) -> Option<&'static str> {
-    list.iter().copied().find(|m| *m == s)
-}
 
 impl AvdColregsV22 {
     /// Wrap a core prepared by the helm (defaults of behaviors.md §4.1).
@@ -242,8 +221,8 @@ impl AvdColregsV22 {
             pcheck_thresh: 0.001,
             can_disable: false,
             domain_ok,
-            avoid_mode: "none",
-            avoid_submode: "none",
+            avoid_mode: AvoidMode::None,
+            avoid_submode: AvoidSubmode::None,
             avoid_mode_ix: 0,
             avoid_mode_start_time: 0.0,
             avoid_submode_start_time: 0.0,
@@ -262,13 +241,12 @@ impl AvdColregsV22 {
         }
     }
 
-    /// Current mode (`none`, `cpa`, `headon`, `overtaking`, `giveway`, `standon`,
-    /// `standon_ot`, `complete`).
-    pub fn avoid_mode(&self) -> &str {
+    /// Current mode.
+    pub fn avoid_mode(&self) -> AvoidMode {
         self.avoid_mode
     }
     /// Current submode.
-    pub fn avoid_submode(&self) -> &str {
+    pub fn avoid_submode(&self) -> AvoidSubmode {
         self.avoid_submode
     }
     /// `mode#[submode]` as the traces print it.
@@ -306,36 +284,19 @@ impl AvdColregsV22 {
         self.base.state.as_ref()
     }
 
-    fn reset_modes(&mut self, mode: &str, submode: &str) -> bool {
+    fn reset_modes(&mut self, mode: AvoidMode, submode: AvoidSubmode) -> bool {
         // resetAvoidModes: only these combinations are accepted.
-        let valid_mode =
-            matches!(mode, "headon" | "giveway" | "none" | "overtaking" | "standon" | "cpa");
-        let valid = valid_mode
-            && match mode {
-                "giveway" => matches!(submode, "stern" | "bow" | "neither" | "none"),
-                "overtaking" => matches!(submode, "port" | "starboard" | "none"),
-                "standon" => {
-                    matches!(
-                        submode,
-                        "bow" | "stern" | "unsure" | "neither" | "none" | "inextremis"
-                    )
-                }
-                _ => true,
-            };
-        if !valid {
+        if !mode.accepts(submode) {
             return false;
         }
-        let (Some(m), Some(s)) = (intern(&MODES, mode), intern(&SUBMODES, submode)) else {
-            return false;
-        };
-        self.avoid_mode = m;
-        self.avoid_submode = s;
+        self.avoid_mode = mode;
+        self.avoid_submode = submode;
         true
     }
 
     fn reset(&mut self) {
-        self.avoid_mode = "none";
-        self.avoid_submode = "none";
+        self.avoid_mode = AvoidMode::None;
+        self.avoid_submode = AvoidSubmode::None;
     }
 
     fn per_contact(&self) -> bool {
@@ -397,13 +358,16 @@ impl AvdColregsV22 {
             }
             "avoid_mode" => {
                 let sub = self.avoid_submode;
-                if !self.reset_modes(v, sub) && !self.reset_modes(v, "none") {
+                let ok = AvoidMode::parse(v).is_some_and(|m| {
+                    self.reset_modes(m, sub) || self.reset_modes(m, AvoidSubmode::None)
+                });
+                if !ok {
                     return Err(ParamError::bad(param, v, "unknown avoid mode"));
                 }
             }
             "avoid_submode" => {
                 let m = self.avoid_mode;
-                if !self.reset_modes(m, v) {
+                if !AvoidSubmode::parse(v).is_some_and(|s| self.reset_modes(m, s)) {
                     return Err(ParamError::bad(param, v, "submode not valid for the mode"));
                 }
             }
@@ -516,23 +480,23 @@ impl AvdColregsV22 {
     fn update_avoid_mode(&mut self, now: f64) {
         let prev_mode = self.avoid_mode;
         let prev_sub = self.avoid_submode;
-        let m = |s: &Self, own: &str| matches!(s.avoid_mode, "none" | "cpa") || s.avoid_mode == own;
-        if m(self, "overtaking") {
+        let m = |s: &Self, own: AvoidMode| s.avoid_mode.is_open() || s.avoid_mode == own;
+        if m(self, AvoidMode::Overtaking) {
             self.check_overtaking();
         }
-        if m(self, "headon") {
+        if m(self, AvoidMode::HeadOn) {
             self.check_headon();
         }
-        if m(self, "standon_ot") {
+        if m(self, AvoidMode::StandOnOt) {
             self.check_standon_ot();
         }
-        if m(self, "giveway") {
+        if m(self, AvoidMode::GiveWay) {
             self.check_giveway();
         }
-        if m(self, "standon") {
+        if m(self, AvoidMode::StandOn) {
             self.check_standon();
         }
-        if matches!(self.avoid_mode, "none" | "cpa") {
+        if self.avoid_mode.is_open() {
             self.check_cpa();
         }
         if prev_mode != self.avoid_mode {
@@ -541,8 +505,7 @@ impl AvdColregsV22 {
         if prev_mode != self.avoid_mode || prev_sub != self.avoid_submode {
             self.avoid_submode_start_time = now;
         }
-        let is_so = |s: &str| s == "standon" || s == "standon_ot";
-        if !is_so(prev_mode) && is_so(self.avoid_mode) {
+        if !prev_mode.is_standon() && self.avoid_mode.is_standon() {
             if !self.standon_set {
                 self.osh_orig_standon = self.base.os.heading;
                 self.spd_orig_standon = self.base.os.speed;
@@ -552,45 +515,22 @@ impl AvdColregsV22 {
             self.standon_set = false;
         }
         if self.headon_only
-            && matches!(self.avoid_mode, "overtaking" | "giveway" | "standon_ot" | "standon")
+            && matches!(
+                self.avoid_mode,
+                AvoidMode::Overtaking
+                    | AvoidMode::GiveWay
+                    | AvoidMode::StandOnOt
+                    | AvoidMode::StandOn
+            )
         {
-            self.avoid_mode = "cpa";
-            self.avoid_submode = "none";
+            self.avoid_mode = AvoidMode::Cpa;
+            self.avoid_submode = AvoidSubmode::None;
         }
         self.set_mode_index();
     }
 
     fn set_mode_index(&mut self) {
-        let sub = self.avoid_submode;
-        self.avoid_mode_ix = match self.avoid_mode {
-            "complete" => 3,
-            "headon" => 10,
-            "giveway" => match sub {
-                "stern" => 20,
-                "bow" => 22,
-                "bow_must" => 25,
-                _ => 0,
-            },
-            "standon" => match sub {
-                "stern" => 30,
-                "inextremis" => 31,
-                "bow" => 32,
-                "unsure_stern" => 34,
-                "unsure_bow" => 36,
-                "unsure" => 38,
-                "neither" => 39,
-                _ => 0,
-            },
-            "overtaking" => {
-                if sub == "port" {
-                    43
-                } else {
-                    47
-                }
-            }
-            "cpa" => 50,
-            _ => 0,
-        };
+        self.avoid_mode_ix = self.avoid_mode.index(self.avoid_submode);
     }
 
     fn check_overtaking(&mut self) {
@@ -600,17 +540,17 @@ impl AvdColregsV22 {
             self.reset();
             return;
         }
-        if self.avoid_mode == "overtaking" {
+        if self.avoid_mode == AvoidMode::Overtaking {
             if s.cn_os_rel_bng > 337.5 || s.cn_os_rel_bng < 22.5 {
-                self.reset_modes("cpa", "cpa");
+                self.reset_modes(AvoidMode::Cpa, AvoidSubmode::Cpa);
             }
             let thrash = 5.0;
-            if self.avoid_submode == "port" {
+            if self.avoid_submode == AvoidSubmode::Port {
                 if s.os_cn_rel_bng > 180.0 && s.os_cn_rel_bng < 360.0 - thrash {
-                    self.avoid_submode = "starboard";
+                    self.avoid_submode = AvoidSubmode::Starboard;
                 }
             } else if s.os_cn_rel_bng < thrash {
-                self.avoid_submode = "port";
+                self.avoid_submode = AvoidSubmode::Port;
             }
             return;
         }
@@ -619,8 +559,9 @@ impl AvdColregsV22 {
             self.reset();
             return;
         }
-        self.avoid_mode = "overtaking";
-        self.avoid_submode = if s.cn_port_of_os { "starboard" } else { "port" };
+        self.avoid_mode = AvoidMode::Overtaking;
+        self.avoid_submode =
+            if s.cn_port_of_os { AvoidSubmode::Starboard } else { AvoidSubmode::Port };
     }
 
     fn headon_debug(&mut self, msg: &str) {
@@ -634,7 +575,7 @@ impl AvdColregsV22 {
     fn check_headon(&mut self) {
         let Some(s) = self.cnos().cloned() else { return };
         let range = self.base.contact_range;
-        if self.avoid_mode == "headon" {
+        if self.avoid_mode == AvoidMode::HeadOn {
             if range > self.min_util_cpa_dist && s.rate_of_closure < 0.0 {
                 self.headon_debug("release due to opening range");
                 self.reset();
@@ -667,8 +608,8 @@ impl AvdColregsV22 {
             return;
         }
         self.headon_debug("entered head-on mode");
-        self.avoid_mode = "headon";
-        self.avoid_submode = "none";
+        self.avoid_mode = AvoidMode::HeadOn;
+        self.avoid_submode = AvoidSubmode::None;
     }
 
     fn check_standon_ot(&mut self) {
@@ -678,7 +619,7 @@ impl AvdColregsV22 {
             self.reset();
             return;
         }
-        if self.avoid_mode == "standon_ot" {
+        if self.avoid_mode == AvoidMode::StandOnOt {
             if self.cn_crossed_os_port_star || s.rate_of_closure < 0.0 {
                 self.reset();
                 return;
@@ -691,16 +632,16 @@ impl AvdColregsV22 {
             self.reset();
             return;
         }
-        self.avoid_mode = "standon_ot";
+        self.avoid_mode = AvoidMode::StandOnOt;
         // The submode is reset just before its guard, so the "keep inextremis" guard never
         // triggers [quirk]: it is recomputed every iteration.
         self.avoid_submode =
             if range <= self.max_util_cpa_dist && s.os_curr_cpa_dist <= self.min_util_cpa_dist {
-                "inextremis"
+                AvoidSubmode::InExtremis
             } else if s.cn_port_of_os {
-                "port"
+                AvoidSubmode::Port
             } else {
-                "starboard"
+                AvoidSubmode::Starboard
             };
     }
 
@@ -721,12 +662,12 @@ impl AvdColregsV22 {
             self.reset();
             return;
         }
-        if self.avoid_mode == "giveway" {
+        if self.avoid_mode == AvoidMode::GiveWay {
             if range > self.min_util_cpa_dist && s.rate_of_closure < 0.0 {
-                self.reset_modes("cpa", "none");
+                self.reset_modes(AvoidMode::Cpa, AvoidSubmode::None);
             }
             if s.os_star_of_cn {
-                self.reset_modes("cpa", "none");
+                self.reset_modes(AvoidMode::Cpa, AvoidSubmode::None);
             }
             return;
         }
@@ -734,8 +675,8 @@ impl AvdColregsV22 {
             self.reset();
             return;
         }
-        self.avoid_mode = "giveway";
-        self.avoid_submode = "stern";
+        self.avoid_mode = AvoidMode::GiveWay;
+        self.avoid_submode = AvoidSubmode::Stern;
         if self.per_contact() {
             let var = format!("XCN_BOW_DIST_{}", self.base.contact.to_ascii_uppercase());
             self.core.post_message(&var, s.os_crosses_cn_bow_dist);
@@ -746,11 +687,11 @@ impl AvdColregsV22 {
                 acceptable = self.giveway_bow_dist;
             }
             if s.os_crosses_cn_bow_dist > acceptable {
-                self.avoid_submode = "bow";
+                self.avoid_submode = AvoidSubmode::Bow;
             }
             let gap = self.turn_gap();
             if gap < acceptable {
-                self.avoid_submode = "bow";
+                self.avoid_submode = AvoidSubmode::Bow;
             }
             if self.per_contact() {
                 let var = format!("XCN_BOW_TURN_GAP_{}", self.base.contact.to_ascii_uppercase());
@@ -761,7 +702,7 @@ impl AvdColregsV22 {
         if !s.os_crosses_cn_bow_or_stern
             && speed_in_heading(os.heading, os.speed, self.base.cn.heading) > 0.0
         {
-            self.avoid_submode = "bow";
+            self.avoid_submode = AvoidSubmode::Bow;
         }
     }
 
@@ -772,7 +713,7 @@ impl AvdColregsV22 {
             self.reset();
             return;
         }
-        if self.avoid_mode == "standon" {
+        if self.avoid_mode == AvoidMode::StandOn {
             if self.cn_crossed_os_port_star {
                 self.reset();
                 return;
@@ -789,17 +730,17 @@ impl AvdColregsV22 {
         if !s.cn_crosses_os_bow_or_stern || s.rate_of_closure < 0.0 {
             return;
         }
-        self.avoid_mode = "standon";
-        self.avoid_submode = "unsure";
+        self.avoid_mode = AvoidMode::StandOn;
+        self.avoid_submode = AvoidSubmode::Unsure;
         // [quirk] the submode was just reset to "unsure": the keep-bow/stern/neither/
         // inextremis guards of the original never trigger.
         let (min_u, max_u) = (self.min_util_cpa_dist, self.max_util_cpa_dist);
         if range <= max_u && s.os_curr_cpa_dist <= min_u {
-            self.avoid_submode = "inextremis";
+            self.avoid_submode = AvoidSubmode::InExtremis;
             return;
         }
         if s.os_port_of_cn {
-            self.avoid_submode = "neither";
+            self.avoid_submode = AvoidSubmode::Neither;
             return;
         }
         let rate = self.heading_rate(4.0);
@@ -807,85 +748,86 @@ impl AvdColregsV22 {
         let half = (max_u + min_u) / 2.0;
         let b = s.os_cn_rel_bng;
         let d = s.cn_crosses_os_bow_dist;
+        use AvoidSubmode as S;
         self.avoid_submode = if b > 350.0 {
             if d >= min_u {
                 if lt(0.0) {
-                    "bow"
+                    S::Bow
                 } else {
-                    "unsure_bow"
+                    S::UnsureBow
                 }
             } else if d > 0.0 {
                 if lt(0.0) {
-                    "unsure_bow"
+                    S::UnsureBow
                 } else {
-                    "unsure"
+                    S::Unsure
                 }
             } else {
-                "unsure_stern"
+                S::UnsureStern
             }
         } else if b > 315.0 {
             if d >= half {
                 if lt(3.0) {
-                    "bow"
+                    S::Bow
                 } else {
-                    "unsure_bow"
+                    S::UnsureBow
                 }
             } else if d >= min_u {
                 if lt(0.1) {
-                    "bow"
+                    S::Bow
                 } else {
-                    "unsure_bow"
+                    S::UnsureBow
                 }
             } else if d > 0.0 {
                 if lt(0.0) {
-                    "unsure_bow"
+                    S::UnsureBow
                 } else {
-                    "unsure"
+                    S::Unsure
                 }
             } else {
-                "stern"
+                S::Stern
             }
         } else if b >= 270.0 {
             if d >= max_u {
-                "bow"
+                S::Bow
             } else if d >= half {
                 if lt(0.1) {
-                    "bow"
+                    S::Bow
                 } else {
-                    "unsure_bow"
+                    S::UnsureBow
                 }
             } else if d > 0.0 {
                 if lt(0.0) {
-                    "unsure_bow"
+                    S::UnsureBow
                 } else {
-                    "unsure"
+                    S::Unsure
                 }
             } else {
-                "stern"
+                S::Stern
             }
         } else if d >= half {
             if lt(0.1) {
-                "unsure_bow"
+                S::UnsureBow
             } else {
-                "unsure"
+                S::Unsure
             }
         } else if d > 0.0 {
-            "unsure"
+            S::Unsure
         } else {
-            "stern"
+            S::Stern
         };
     }
 
     fn check_cpa(&mut self) {
-        if !matches!(self.avoid_mode, "none" | "cpa") {
+        if !self.avoid_mode.is_open() {
             return;
         }
         if self.base.contact_range > self.pwt_outer_dist {
             self.reset();
             return;
         }
-        self.avoid_mode = "cpa";
-        self.avoid_submode = "none";
+        self.avoid_mode = AvoidMode::Cpa;
+        self.avoid_submode = AvoidSubmode::None;
     }
 
     /// Relevance (§4.4) for the current range.
@@ -969,19 +911,19 @@ impl AvdColregsV22 {
         let (osx, osy, osh) = (self.base.os.x, self.base.os.y, self.base.os.heading);
         let mode = self.avoid_mode;
         let sub = self.avoid_submode;
-        if matches!(mode, "standon" | "standon_ot") && sub != "inextremis" {
+        if mode.is_standon() && sub != AvoidSubmode::InExtremis {
             return self.build_standon();
         }
         // The AOFs query the engine at every course of the domain.
         engine.use_tables();
-        let pass_to_stern = sub != "bow";
+        let pass_to_stern = sub != AvoidSubmode::Bow;
         let side = match sub {
-            "port" => PassingSide::Port,
-            "starboard" => PassingSide::Starboard,
+            AvoidSubmode::Port => PassingSide::Port,
+            AvoidSubmode::Starboard => PassingSide::Starboard,
             _ => PassingSide::None,
         };
         let port_ok = self.pts_port_turns_ok;
-        let cpa_like = matches!(mode, "cpa" | "standon" | "standon_ot");
+        let cpa_like = mode.is_cpa_like();
         let on_grid = CpaOnGrid::fits(&self.core.domain, vars.crs);
         let plateaus = if self.use_refinery && cpa_like {
             let cn = self.base.cn;
@@ -1008,17 +950,17 @@ impl AvdColregsV22 {
             }
         };
         let res = match mode {
-            "headon" => {
+            AvoidMode::HeadOn => {
                 let aof = AofR14::new(engine, osx, osy, tol_leg, c, a, vars);
                 let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
                 build_memo(refl, &tab, points1, cells, memo)
             }
-            "overtaking" => {
+            AvoidMode::Overtaking => {
                 let aof = AofR13 { engine, tol: tol_leg, collision: c, all_clear: a, side, vars };
                 let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
                 build_memo(refl, &tab, points1, cells, memo)
             }
-            "giveway" => {
+            AvoidMode::GiveWay => {
                 let aof = AofR16 {
                     engine,
                     tol: 120.0,
@@ -1032,7 +974,7 @@ impl AvdColregsV22 {
                 let tab = Tabled { aof: &aof, tabs: engine.tables(), on_grid };
                 build_memo(refl, &tab, points1, cells, memo)
             }
-            "cpa" | "standon" | "standon_ot" => {
+            AvoidMode::Cpa | AvoidMode::StandOn | AvoidMode::StandOnOt => {
                 let aof = AofCpa { engine, tol: 120.0, collision: c, all_clear: a, vars };
                 let p = refl.params_mut();
                 p.clear_plateaus_and_basins();
@@ -1112,9 +1054,9 @@ impl AvdColregsV22 {
         }
         let Some(s) = self.cnos().cloned() else { return };
         let mut full = self.avoid_mode.to_string();
-        if self.avoid_submode != "none" {
+        if self.avoid_submode != AvoidSubmode::None {
             full.push(':');
-            full.push_str(self.avoid_submode);
+            full.push_str(self.avoid_submode.as_str());
         }
         let suffix = format!("_{}", self.base.contact.to_ascii_uppercase());
         let b = |v: bool| if v { 1.0 } else { 0.0 };
@@ -1228,7 +1170,7 @@ impl Behavior for AvdColregsV22 {
     }
 
     fn on_complete_state(&mut self, _ctx: &HelmContext<'_>) {
-        self.avoid_mode = "complete";
+        self.avoid_mode = AvoidMode::Complete;
         self.set_mode_index();
         self.post_status_info();
     }
@@ -1274,7 +1216,7 @@ impl Behavior for AvdColregsV22 {
             }
         }
         if self.per_contact() {
-            let m = self.avoid_mode;
+            let m = self.avoid_mode.as_str();
             self.core.post_message(&format!("COL22_AVOID_MODE_{upper}"), m);
         }
         (self.min_util_cpa_dist, self.max_util_cpa_dist) = held;

@@ -27,7 +27,7 @@
 use std::cell::Cell;
 
 use super::refinery::{RefineryCpa, RefineryInput};
-use super::{AvdColregsV22, CrsSpd};
+use super::{AvdColregsV22, AvoidMode, AvoidSubmode, CrsSpd};
 use crate::cpa::CpaEngine;
 
 /// Magnitude bound of the inputs for which the AOFs are shown finite.
@@ -74,10 +74,9 @@ impl AvdColregsV22 {
     fn build_is_unobservable(&mut self, engine: &CpaEngine) -> bool {
         let Some(vars) = CrsSpd::of(&self.core.domain) else { return false };
         let (mode, sub) = (self.avoid_mode, self.avoid_submode);
-        let cpa_like = matches!(mode, "cpa" | "standon" | "standon_ot");
-        if !(cpa_like || matches!(mode, "headon" | "overtaking" | "giveway"))
-            || (matches!(mode, "standon" | "standon_ot") && sub != "inextremis")
-        {
+        let cpa_like = mode.is_cpa_like();
+        let rule = matches!(mode, AvoidMode::HeadOn | AvoidMode::Overtaking | AvoidMode::GiveWay);
+        if !(cpa_like || rule) || (mode.is_standon() && sub != AvoidSubmode::InExtremis) {
             return false;
         }
         let dom = &self.core.domain;
