@@ -7,7 +7,7 @@
 #   --policy P          coevolved (BHV_Neural_Network, default, as `mmocic run`) | baseline
 #                       (BHV_FollowCOM)
 #   --nets DIR          with coevolved: DIR/neural_network_<vname>.csv per rescue vehicle
-#                       (default: the scenario's own team, missions/nets/team4 or team8)
+#                       (default: the scenario's own team, its `nets =` under missions/)
 #   --warp W            MOOS time warp (default 10)
 #   --port-base N       shoreside port N, vehicle ports N+1.. (default 9000)
 #   --until-finished    stop everything once the rescue manager posts UFRM_FINISHED = true

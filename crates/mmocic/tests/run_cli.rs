@@ -74,8 +74,11 @@ fn issue_15_a_scenario_file_resolves_its_nets_once_from_any_directory() {
     let from_dir = run_in(&root.join("missions"), &[&["paper-4v-adv1.moos"][..], &short].concat());
     let by_flag = run_in(
         &root,
-        &[&["missions/paper-4v-adv1.moos", "--nets", "missions/nets/ablation"][..], &short]
-            .concat(),
+        &[
+            &["missions/paper-4v-adv1.moos", "--nets", "missions/nets/ablation/colregs-team"][..],
+            &short,
+        ]
+        .concat(),
     );
     for v in [&from_root, &from_dir, &by_flag] {
         assert_eq!(v["missions"], builtin["missions"], "{v}");
@@ -83,17 +86,17 @@ fn issue_15_a_scenario_file_resolves_its_nets_once_from_any_directory() {
 }
 
 /// A copy of missions/paper-4v-adv1.moos and its templates in a fresh folder, with `edit`
-/// applied to the scenario text and the team copied to `nets/ablation`.
+/// applied to the scenario text and the team copied to `nets/ablation/colregs-team`.
 fn scenario_copy(name: &str, edit: &dyn Fn(String) -> String) -> std::path::PathBuf {
     let root = repo_root().join("missions");
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(dir.join("nets/ablation")).unwrap();
+    std::fs::create_dir_all(dir.join("nets/ablation/colregs-team")).unwrap();
     for f in ["rescue.bhv", "disruptive.bhv"] {
         std::fs::copy(root.join(f), dir.join(f)).unwrap();
     }
     for k in 1..=4 {
-        let f = format!("nets/ablation/neural_network_abe{k}.csv");
+        let f = format!("nets/ablation/colregs-team/neural_network_abe{k}.csv");
         std::fs::copy(root.join(&f), dir.join(&f)).unwrap();
     }
     let text = std::fs::read_to_string(root.join("paper-4v-adv1.moos")).unwrap();
@@ -136,7 +139,7 @@ fn issue_15_a_network_that_does_not_load_is_a_hard_error_naming_the_file() {
 
     // A missing network file of one vehicle.
     let dir = scenario_copy("issue15-missing", &|t| t);
-    std::fs::remove_file(dir.join("nets/ablation/neural_network_abe3.csv")).unwrap();
+    std::fs::remove_file(dir.join("nets/ablation/colregs-team/neural_network_abe3.csv")).unwrap();
     let s = dir.join("s.moos");
     let err = run_fails(&tmp, &["run", s.to_str().unwrap(), "--missions", "1"]);
     assert!(err.contains("neural_network_abe3.csv"), "{err}");

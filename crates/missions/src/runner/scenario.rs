@@ -42,20 +42,20 @@ const EMBEDDED: &[(&str, &str)] = &[
         include_str!("../../../../missions/nets/team4/neural_network_abe4.csv"),
     ),
     (
-        "nets/ablation/neural_network_abe1.csv",
-        include_str!("../../../../missions/nets/ablation/neural_network_abe1.csv"),
+        "nets/ablation/colregs-team/neural_network_abe1.csv",
+        include_str!("../../../../missions/nets/ablation/colregs-team/neural_network_abe1.csv"),
     ),
     (
-        "nets/ablation/neural_network_abe2.csv",
-        include_str!("../../../../missions/nets/ablation/neural_network_abe2.csv"),
+        "nets/ablation/colregs-team/neural_network_abe2.csv",
+        include_str!("../../../../missions/nets/ablation/colregs-team/neural_network_abe2.csv"),
     ),
     (
-        "nets/ablation/neural_network_abe3.csv",
-        include_str!("../../../../missions/nets/ablation/neural_network_abe3.csv"),
+        "nets/ablation/colregs-team/neural_network_abe3.csv",
+        include_str!("../../../../missions/nets/ablation/colregs-team/neural_network_abe3.csv"),
     ),
     (
-        "nets/ablation/neural_network_abe4.csv",
-        include_str!("../../../../missions/nets/ablation/neural_network_abe4.csv"),
+        "nets/ablation/colregs-team/neural_network_abe4.csv",
+        include_str!("../../../../missions/nets/ablation/colregs-team/neural_network_abe4.csv"),
     ),
     (
         "nets/team8/neural_network_abe1.csv",
