@@ -278,7 +278,7 @@ fn issue_16_mission_map_marks_encounters_rescuers_and_disruptive_agents() {
     let svg = mission_map("test", &region, &r).to_svg().unwrap();
     check_well_formed(&svg).unwrap();
     for want in [
-        "test seed 7: 1/2 rescued in 20 s, 1 near misses",
+        "test seed 7: 1/2 rescued in 20 s, 1 near miss<",
         "adv1 (disruptive)",
         "near miss (&lt; 4 m)",
         "close encounter (&lt; 8 m)",

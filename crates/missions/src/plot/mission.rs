@@ -76,7 +76,11 @@ pub fn mission_map(name: &str, region: &[(f64, f64)], r: &MissionResult) -> Char
         None => format!("{}/{n} rescued in {:.0} s", r.rescued, r.duration),
     };
     // Short enough for the title's full size; the encounters are marked on the map.
-    let title = format!("{name} seed {}: {when}, {} near misses", r.seed, r.near_misses);
+    let misses = match r.near_misses {
+        1 => "1 near miss".to_string(),
+        k => format!("{k} near misses"),
+    };
+    let title = format!("{name} seed {}: {when}, {misses}", r.seed);
     let mut map = Chart::new(title);
     map.x_label("x (m)").y_label("y (m)").equal_aspect(true);
     map.polygon(
