@@ -1366,12 +1366,13 @@ mod tests {
         };
         let check = |aof: &dyn Aof, vars: CrsSpd, what: &str| check2(aof, aof, vars, what);
         // The course-speed forms of both Tabled variants against the plain one.
+        type Check2<'c> = &'c dyn Fn(&dyn Aof, &dyn Aof, CrsSpd, &str);
         fn check_fixed<T: super::aof::QueryAof>(
             plain: &Tabled<'_, T>,
             grid: &Tabled<'_, T>,
             vars: CrsSpd,
             what: &str,
-            check2: &dyn Fn(&dyn Aof, &dyn Aof, CrsSpd, &str),
+            check2: Check2<'_>,
         ) {
             for t in [plain, grid] {
                 assert_eq!(t.course_speed().is_some(), vars.crs == 0, "{what}");
