@@ -106,7 +106,7 @@ fn pinned_digest_paper_8v() {
     check_mission(
         "paper-8v 12 s",
         &observed(&sc, &policy, 1, false),
-        (389319, 7382946217089604158),
+        (386978, 3093898623863736647),
     );
 }
 
@@ -116,7 +116,7 @@ fn pinned_digest_paper_4v_adv1() {
     check_mission(
         "paper-4v-adv1 20 s",
         &observed(&sc, &policy, 1, false),
-        (356785, 9306862312853927557),
+        (353816, 17490569788325148277),
     );
 }
 
@@ -126,7 +126,7 @@ fn pinned_digest_paper_4v_adv1_cbf() {
     check_mission(
         "paper-4v-adv1 12 s cbf",
         &observed(&sc, &policy, 2, false),
-        (190364, 6639885252359777359),
+        (190298, 1519535483387214697),
     );
 }
 
@@ -136,7 +136,7 @@ fn pinned_digest_paper_12v() {
     check_mission(
         "paper-12v 12 s",
         &observed(&sc, &policy, 1, false),
-        (607090, 15980515657584005196),
+        (607431, 119124323055984549),
     );
 }
 
@@ -146,7 +146,7 @@ fn pinned_digest_train_pav90() {
     check_mission(
         "train-pav90 20 s",
         &observed(&sc, &policy, 3, false),
-        (259045, 1835720405985041055),
+        (259714, 13914685173193275056),
     );
 }
 
@@ -222,7 +222,7 @@ fn pinned_digest_paper_4v_adv1_bhv_ipf() {
     assert!(on.ipfs.lines().count() > 100, "the mission posts BHV_IPF packets");
     assert_eq!(
         got,
-        (8034482, 4716075442978731052),
+        (8283479, 17864474618228757633),
         "pinned BHV_IPF digest changed (see the module docs)"
     );
 }

@@ -1,6 +1,8 @@
 //! OF_Reflector: approximate an analytic function by IvP pieces (ivp.md §6.8).
 
+mod apart;
 mod autopeak;
+mod cxx_sort;
 mod parse;
 mod pqueue;
 mod regress;
@@ -129,9 +131,6 @@ pub(crate) struct IBox {
 impl IBox {
     fn intersects(&self, o: &IBox) -> bool {
         (0..self.lo.len()).all(|d| self.lo[d] <= o.hi[d] && o.lo[d] <= self.hi[d])
-    }
-    fn size(&self) -> u64 {
-        (0..self.lo.len()).map(|d| (self.hi[d] - self.lo[d] + 1) as u64).product()
     }
     fn is_point(&self) -> bool {
         (0..self.lo.len()).all(|d| self.lo[d] == self.hi[d])
@@ -694,53 +693,11 @@ impl Reflector {
         Ok((pcs, gel_hi))
     }
 
-    /// The plateau / basin regions made disjoint (ivp.md §6.8.3), plateaus first, then basins
-    /// (the order RT_UniformX subtracts them in), with +1 for a plateau, -1 for a basin.
+    /// The plateau / basin regions made disjoint (ivp.md §6.8.3) as RT_UniformX does
+    /// ([`apart::disjoint_regions`]): plateaus first, then basins, in the order they are
+    /// subtracted, with +1 for a plateau, -1 for a basin.
     fn disjoint_regions(&self) -> Result<Vec<(IBox, i8)>, BuildError> {
-        let p = &self.params;
-        let mut incoming: std::collections::VecDeque<(IBox, i8)> = p
-            .plateaus
-            .iter()
-            .map(|r| (r.clone(), 1i8))
-            .chain(p.basins.iter().map(|r| (r.clone(), -1i8)))
-            .collect();
-        let mut accepted: Vec<(IBox, i8)> = Vec::new();
-        let mut guard = 0usize;
-        while let Some((r, plat)) = incoming.pop_front() {
-            guard += 1;
-            if guard > 100_000 {
-                return Err(BuildError::invalid(
-                    B,
-                    "plateau_region",
-                    "too many overlapping regions",
-                ));
-            }
-            match accepted.iter().position(|(a, _)| a.intersects(&r)) {
-                None => accepted.push((r, plat)),
-                Some(ix) => {
-                    let a = accepted[ix].0.clone();
-                    if a.size() >= r.size() {
-                        let mut rem = Vec::new();
-                        remainder(&r, &a, &mut rem);
-                        for (k, q) in rem.into_iter().enumerate() {
-                            incoming.insert(k, (q, plat));
-                        }
-                    } else {
-                        let (a, aplat) = accepted.remove(ix);
-                        let mut rem = Vec::new();
-                        remainder(&a, &r, &mut rem);
-                        incoming.push_front((r, plat));
-                        for q in rem {
-                            incoming.push_back((q, aplat));
-                        }
-                    }
-                }
-            }
-        }
-        let mut order: Vec<(IBox, i8)> = Vec::with_capacity(accepted.len());
-        order.extend(accepted.iter().filter(|(_, p)| *p > 0).cloned());
-        order.extend(accepted.into_iter().filter(|(_, p)| *p < 0));
-        Ok(order)
+        apart::disjoint_regions(&self.params.plateaus, &self.params.basins)
     }
 
     /// Plateau / basin regions (ivp.md §6.8.3): made disjoint, tiles touching them replaced by
