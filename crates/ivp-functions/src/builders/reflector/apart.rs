@@ -276,4 +276,24 @@ mod tests {
             [b([7, 0], [10, 10]), b([0, 0], [2, 10]), b([3, 8], [6, 10]), b([3, 0], [6, 3])]
         );
     }
+
+    /// The two overlapping region sets of the helm_tick situation (RefineryCPA boxes of
+    /// avdcol_c02 and avdcol_c10). The region kept whole is the one with the larger sum of
+    /// upper indices, not the one with more points, so one box is trimmed instead of another
+    /// being cut in two: 3 regions each where the volume rule made 4, one piece fewer in each
+    /// function (helm_tick: 949 -> 948 and 963 -> 962 pieces, 14,559 -> 14,557 in all).
+    #[test]
+    fn issue_19_helm_tick_overlaps_keep_the_larger_upper_index_sum() {
+        let r1 = b([28, 19], [226, 30]); // size 256
+        let r2 = b([31, 17], [224, 18]); // size 242, 388 points
+        let r3 = b([44, 13], [214, 18]); // size 232, 1026 points
+        let want = [r1.clone(), r2.clone(), b([44, 13], [214, 16])];
+        assert_eq!(plateaus(&[r1, r2, r3]), want);
+
+        let a = b([97, 22], [305, 30]); // size 335
+        let bb = b([120, 11], [210, 21]); // size 231, 1001 points
+        let c = b([99, 19], [301, 21]); // size 322, 609 points
+        let want = [a.clone(), c.clone(), b([120, 11], [210, 18])];
+        assert_eq!(plateaus(&[a, bb, c]), want);
+    }
 }
