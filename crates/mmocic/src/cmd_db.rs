@@ -67,6 +67,9 @@ struct Args {
     /// Most variables (MaxVariables, default 200000).
     #[arg(long = "max_variables")]
     max_variables: Option<usize>,
+    /// Most variables one client may create (MaxVariablesPerClient, default 20000).
+    #[arg(long = "max_variables_per_client")]
+    max_variables_per_client: Option<usize>,
     /// Longest client name, variable name, source or community, bytes (MaxNameLength, 1024).
     #[arg(long = "max_name_len")]
     max_name_len: Option<usize>,
@@ -191,8 +194,8 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut queue_kb: Option<usize> = None;
     let mut packet_kb: Option<usize> = None;
     // max_clients, max_variables, max_name_len, max_message, max_wildcards, max_writers,
-    // summary (bytes, from the mission file).
-    let mut limits: [Option<usize>; 7] = [None; 7];
+    // summary (bytes, from the mission file), max_variables_per_client.
+    let mut limits: [Option<usize>; 8] = [None; 8];
     let (path, explicit) = match &args.mission {
         Some(p) => (p.clone(), true),
         None => (PathBuf::from("Mission.moos"), false),
@@ -240,6 +243,7 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
                 ("MaxWildcardsPerClient", 1),
                 ("MaxWritersPerVariable", 1),
                 ("MaxSummaryKB", 1024),
+                ("MaxVariablesPerClient", 1),
                 ("MaxQueueKB", 1024),
                 ("MaxPacketKB", 1024),
             ]
@@ -252,8 +256,8 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
                         anyhow::anyhow!("{}: {key} {} is too large", e.location, e.value)
                     })?;
                     match i {
-                        7 => queue_kb = Some(v),
-                        8 => packet_kb = Some(v),
+                        8 => queue_kb = Some(v),
+                        9 => packet_kb = Some(v),
                         _ => limits[i] = Some(v),
                     }
                 }
@@ -309,6 +313,7 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
         args.max_wildcards_per_client,
         args.max_writers_per_variable,
         args.max_summary_kb.map(|v| kib("max_summary_kb", v)).transpose()?,
+        args.max_variables_per_client,
     ]
     .into_iter()
     .enumerate()
@@ -323,9 +328,10 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     if let Some(p) = packet_kb {
         cfg.max_packet_len = p;
     }
-    let [clients, vars, name_len, message, wildcards, writers, summary] = limits;
+    let [clients, vars, name_len, message, wildcards, writers, summary, vars_per_client] = limits;
     cfg.max_clients = clients.unwrap_or(cfg.max_clients);
     cfg.max_variables = vars.unwrap_or(cfg.max_variables);
+    cfg.max_variables_per_client = vars_per_client.unwrap_or(cfg.max_variables_per_client);
     cfg.max_name_len = name_len.unwrap_or(cfg.max_name_len);
     cfg.max_message_bytes = message.unwrap_or(cfg.max_message_bytes);
     cfg.max_wildcards_per_client = wildcards.unwrap_or(cfg.max_wildcards_per_client);

@@ -165,6 +165,45 @@ async fn issue_18_max_variables_and_max_summary_kb_bound_the_db() {
     db.stop().await;
 }
 
+/// Finding 6: one client cannot fill the DB with variables; what it created stays after it
+/// leaves (MOOS keeps variables), another client still creates its own, and the capped
+/// client still writes the variables that exist.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn issue_18_max_variables_per_client_caps_creation_by_one_client() {
+    let cfg = DbConfig { max_variables_per_client: 30, ..Db::alpha() };
+    let db = Db::start(cfg).await;
+    let mut w = Raw::connect(db.addr, "many").await;
+    // 20 by writing, 20 more by registering: only 10 of the registrations create a name.
+    let writes = (0..20).map(|i| Message::notify_double("many", format!("W{i:03}"), 1.0, now()));
+    w.send(writes.collect()).await;
+    let regs = (0..20).map(|i| Message::register("many", format!("R{i:03}"), 0.0, now()));
+    w.send(regs.collect()).await;
+    // Writes of existing variables still go through; new names do not.
+    w.send(vec![
+        Message::notify_double("many", "W000", 2.0, now()),
+        Message::notify_double("many", "NEW_ONE", 1.0, now()),
+    ])
+    .await;
+    round_trip(&mut w, "W001").await;
+    drop(w);
+    let mut o = Raw::connect(db.addr, "other").await;
+    round_trip(&mut o, "OTHERS_OWN").await;
+    o.send(vec![Message::server_request("other", "VAR_SUMMARY", now())]).await;
+    let m = o.wait_for("VAR_SUMMARY", |m| m.key.as_ref() == b"VAR_SUMMARY").await;
+    let names: Vec<String> =
+        m.sval.split(|&b| b == b',').map(|k| String::from_utf8_lossy(k).into_owned()).collect();
+    let count = |p: char| names.iter().filter(|k| k.starts_with(p) && k.len() == 4).count();
+    assert_eq!(count('W'), 20, "writes within the cap: {names:?}");
+    assert_eq!(count('R'), 10, "registrations beyond max_variables_per_client = 30: {names:?}");
+    assert!(!names.iter().any(|k| k == "NEW_ONE"), "created beyond the cap: {names:?}");
+    assert!(names.iter().any(|k| k == "OTHERS_OWN"), "another client's variable: {names:?}");
+    // The capped client's existing variable took its last write.
+    o.register("W000", 0.0).await;
+    let v = o.wait_mail("W000").await;
+    assert_eq!(v.dval, 2.0, "a capped client still writes existing variables");
+    db.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn issue_18_max_name_len_refuses_long_names_keys_sources() {
     let cfg = DbConfig { max_name_len: 256, ..Db::alpha() };

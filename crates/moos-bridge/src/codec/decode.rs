@@ -17,7 +17,7 @@ type NomErr<'a> = nom::error::Error<&'a [u8]>;
 
 /// Reads the fields of one message out of a packet frame held in `frame`.
 struct Cursor<'a> {
-    frame: &'a Bytes,
+    frame: &'a [u8],
     pos: usize,
     end: usize,
     index: usize,
@@ -58,7 +58,8 @@ impl<'a> Cursor<'a> {
         Ok(v)
     }
 
-    fn string(&mut self, field: &'static str) -> Result<Bytes, CodecError> {
+    /// A length-prefixed string: its byte range in the frame.
+    fn string(&mut self, field: &'static str) -> Result<std::ops::Range<usize>, CodecError> {
         let n = self.i32(field)?;
         if n < 0 {
             return Err(self.err(field, FieldProblem::NegativeLength(n)));
@@ -67,20 +68,52 @@ impl<'a> Cursor<'a> {
         if self.end - self.pos < n {
             return Err(self.truncated(field, n));
         }
-        let s = self.frame.slice(self.pos..self.pos + n);
+        let r = self.pos..self.pos + n;
         self.pos += n;
-        Ok(s)
+        Ok(r)
     }
 }
 
-/// Parses the message starting at `start` in `frame`, which must not extend beyond `end`.
-/// Returns the message and its length.
-fn parse_message_at(
-    frame: &Bytes,
+/// One message's fields as read from a frame: scalars, and the byte ranges of its strings
+/// (source, source_aux, community, key, sval), before anything is sliced or allocated.
+struct Scanned {
+    kind: MsgType,
+    data_type: DataType,
+    id: i32,
+    strings: [std::ops::Range<usize>; 5],
+    time: f64,
+    dval: f64,
+    dval2: f64,
+    len: usize,
+}
+
+impl Scanned {
+    /// The message, its strings sharing `frame`'s memory.
+    fn message(self, frame: &Bytes) -> Message {
+        let [source, source_aux, community, key, sval] = self.strings;
+        Message {
+            kind: self.kind,
+            data_type: self.data_type,
+            id: self.id,
+            source: frame.slice(source),
+            source_aux: frame.slice(source_aux),
+            community: frame.slice(community),
+            key: frame.slice(key),
+            time: self.time,
+            dval: self.dval,
+            dval2: self.dval2,
+            sval: frame.slice(sval),
+        }
+    }
+}
+
+/// Reads the message starting at `start` in `frame`, which must not extend beyond `end`.
+fn scan_message_at(
+    frame: &[u8],
     start: usize,
     end: usize,
     index: usize,
-) -> Result<(Message, usize), CodecError> {
+) -> Result<Scanned, CodecError> {
     let mut c = Cursor { frame, pos: start, end, index, msg_start: start };
     let declared = c.i32("msg_len")?;
     if declared < 0 {
@@ -112,22 +145,29 @@ fn parse_message_at(
     if parsed != declared as usize {
         return Err(CodecError::MessageLengthMismatch { index, offset: start, declared, parsed });
     }
-    Ok((
-        Message {
-            kind,
-            data_type,
-            id,
-            source,
-            source_aux,
-            community,
-            key,
-            time,
-            dval,
-            dval2,
-            sval,
-        },
-        parsed,
-    ))
+    Ok(Scanned {
+        kind,
+        data_type,
+        id,
+        strings: [source, source_aux, community, key, sval],
+        time,
+        dval,
+        dval2,
+        len: parsed,
+    })
+}
+
+/// Parses the message starting at `start` in `frame`, which must not extend beyond `end`.
+/// Returns the message and its length.
+fn parse_message_at(
+    frame: &Bytes,
+    start: usize,
+    end: usize,
+    index: usize,
+) -> Result<(Message, usize), CodecError> {
+    let s = scan_message_at(frame, start, end, index)?;
+    let len = s.len;
+    Ok((s.message(frame), len))
 }
 
 /// Decodes one whole message (exactly the bytes of one message, as in a capture's data block).
@@ -156,9 +196,8 @@ pub fn peek_packet_len(buf: &[u8], max_packet_len: usize) -> Result<Option<usize
     Ok(Some(declared as usize))
 }
 
-/// Decodes a complete packet frame (exactly `pkt_len` bytes). String fields of the returned
-/// messages share `frame`'s memory (no copies).
-pub fn decode_packet_frame(frame: &Bytes) -> Result<Packet, CodecError> {
+/// Checks a frame's header: its length and message count. Returns the count.
+fn frame_header(frame: &[u8]) -> Result<usize, CodecError> {
     let pkt_len = match peek_packet_len(frame, usize::MAX)? {
         Some(l) => l,
         None => return Err(CodecError::FrameLengthMismatch { declared: -1, actual: frame.len() }),
@@ -174,28 +213,99 @@ pub fn decode_packet_frame(frame: &Bytes) -> Result<Packet, CodecError> {
         return Err(CodecError::NegativeMessageCount { count });
     }
     // frame[8] is the historical compression flag: skipped unread, as libMOOS does.
+    Ok(count as usize)
+}
+
+/// Walks the `count` messages of a frame whose header is checked, handing each to `each`.
+fn walk_frame(frame: &[u8], count: usize, mut each: impl FnMut(Scanned)) -> Result<(), CodecError> {
     let end = frame.len();
-    // Never trust `count` for allocation: a message is at least 54 bytes.
-    let cap = (count as usize).min((end - PACKET_HEADER_LEN) / MESSAGE_FIXED_LEN);
-    let mut messages = Vec::with_capacity(cap);
     let mut pos = PACKET_HEADER_LEN;
-    for index in 0..count as usize {
+    for index in 0..count {
         if pos == end {
             return Err(CodecError::MissingMessages {
-                declared: count,
+                declared: count as i32,
                 found: index,
                 pkt_len: end,
             });
         }
-        let (m, used) = parse_message_at(frame, pos, end, index)?;
-        messages.push(m);
-        pos += used;
+        let s = scan_message_at(frame, pos, end, index)?;
+        pos += s.len;
+        each(s);
     }
     if pos != end {
-        return Err(CodecError::TrailingBytes { trailing: end - pos, count: count as usize });
+        return Err(CodecError::TrailingBytes { trailing: end - pos, count });
     }
+    Ok(())
+}
+
+/// Decodes a complete packet frame (exactly `pkt_len` bytes). String fields of the returned
+/// messages share `frame`'s memory (no copies).
+pub fn decode_packet_frame(frame: &Bytes) -> Result<Packet, CodecError> {
+    let count = frame_header(frame)?;
+    // Never trust `count` for allocation: a message is at least 54 bytes.
+    let cap = count.min((frame.len() - PACKET_HEADER_LEN) / MESSAGE_FIXED_LEN);
+    let mut messages = Vec::with_capacity(cap);
+    walk_frame(frame, count, |s| messages.push(s.message(frame)))?;
     Ok(Packet { messages })
 }
+
+/// A validated packet frame whose messages are read one at a time as they are taken, so
+/// that a big packet is never held as a whole list of messages (issue 18, finding 6).
+///
+/// The frame is checked whole when it is made ([`FrameMessages::new`], the same checks and
+/// errors as [`decode_packet_frame`]), so a malformed packet is refused before any of its
+/// messages is seen.
+#[derive(Debug, Clone)]
+pub struct FrameMessages {
+    frame: Bytes,
+    pos: usize,
+    index: usize,
+    remaining: usize,
+}
+
+impl FrameMessages {
+    /// Checks `frame` (exactly `pkt_len` bytes) whole; its messages then come from the
+    /// iterator, their strings sharing `frame`'s memory.
+    pub fn new(frame: Bytes) -> Result<Self, CodecError> {
+        let count = frame_header(&frame)?;
+        walk_frame(&frame, count, |_| ())?;
+        Ok(Self { frame, pos: PACKET_HEADER_LEN, index: 0, remaining: count })
+    }
+
+    /// Size of the frame, bytes.
+    pub fn frame_len(&self) -> usize {
+        self.frame.len()
+    }
+}
+
+impl Iterator for FrameMessages {
+    type Item = Message;
+
+    fn next(&mut self) -> Option<Message> {
+        if self.remaining == 0 {
+            return None;
+        }
+        // The frame was checked whole, so this cannot fail; if it did, the rest is dropped.
+        match parse_message_at(&self.frame, self.pos, self.frame.len(), self.index) {
+            Ok((m, used)) => {
+                self.pos += used;
+                self.index += 1;
+                self.remaining -= 1;
+                Some(m)
+            }
+            Err(_) => {
+                self.remaining = 0;
+                None
+            }
+        }
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        (self.remaining, Some(self.remaining))
+    }
+}
+
+impl ExactSizeIterator for FrameMessages {}
 
 /// Decodes the first packet of `buf`.
 ///
@@ -283,7 +393,30 @@ impl PacketDecoder {
         }
     }
 
+    /// Like [`PacketDecoder::decode`], but the next complete packet comes as a checked
+    /// frame whose messages are read as they are taken ([`FrameMessages`]).
+    pub fn decode_frame(&mut self) -> Result<Option<FrameMessages>, CodecError> {
+        if let Some(e) = &self.failed {
+            return Err(e.clone());
+        }
+        match self.next_frame().and_then(|f| f.map(FrameMessages::new).transpose()) {
+            Err(e) => {
+                self.failed = Some(e.clone());
+                Err(e)
+            }
+            ok => ok,
+        }
+    }
+
     fn decode_inner(&mut self) -> Result<Option<Packet>, CodecError> {
+        match self.next_frame()? {
+            Some(frame) => decode_packet_frame(&frame).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// The next complete frame, taken out of the buffer.
+    fn next_frame(&mut self) -> Result<Option<Bytes>, CodecError> {
         let Some(len) = peek_packet_len(&self.buf, self.max_packet_len)? else {
             return Ok(None);
         };
@@ -294,7 +427,6 @@ impl PacketDecoder {
             self.buf.reserve(want);
             return Ok(None);
         }
-        let frame = self.buf.split_to(len).freeze();
-        decode_packet_frame(&frame).map(Some)
+        Ok(Some(self.buf.split_to(len).freeze()))
     }
 }

@@ -19,7 +19,8 @@ mod types;
 mod wildcard;
 
 pub use decode::{
-    decode_message, decode_packet, decode_packet_frame, peek_packet_len, PacketDecoder,
+    decode_message, decode_packet, decode_packet_frame, peek_packet_len, FrameMessages,
+    PacketDecoder,
 };
 pub use encode::{encode_message, encode_packet, EncodeError};
 pub use handshake::{

@@ -149,13 +149,14 @@ async fn read_loop(
                 tokio::task::yield_now().await;
                 turn = std::time::Instant::now();
             }
-            match dec.decode() {
-                Ok(Some(p)) => {
+            // The packet is checked whole, then its messages are read one at a time as they
+            // are processed (a big packet is never a whole list of messages in memory).
+            match dec.decode_frame() {
+                Ok(Some(mut msgs)) => {
                     frame_started = None;
                     if !shared.core().begin_packet(name) {
                         break;
                     }
-                    let mut msgs = p.messages.into_iter();
                     let mut first = true;
                     while shared.core().handle_some(name, &mut msgs, &mut first, SLICE_BUDGET) {
                         tokio::task::yield_now().await;

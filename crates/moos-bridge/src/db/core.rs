@@ -96,7 +96,64 @@ struct Var {
     freq: f64,
     subscribers: HashMap<Bytes, Sub>,
     /// Everyone who ever wrote it (wildcard app patterns are matched against all of them).
-    writers: HashSet<Bytes>,
+    writers: Writers,
+}
+
+/// The writers of a variable: nearly always one, so one name is held inline and a set is
+/// made only for the second (a DB of many variables keeps no per-variable table).
+#[derive(Debug, Default)]
+enum Writers {
+    #[default]
+    None,
+    One(Bytes),
+    Many(HashSet<Bytes>),
+}
+
+impl Writers {
+    fn contains(&self, w: &[u8]) -> bool {
+        match self {
+            Writers::None => false,
+            Writers::One(x) => x.as_ref() == w,
+            Writers::Many(set) => set.contains(w),
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Writers::None => 0,
+            Writers::One(_) => 1,
+            Writers::Many(set) => set.len(),
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn insert(&mut self, w: Bytes) {
+        match std::mem::take(self) {
+            Writers::None => *self = Writers::One(w),
+            Writers::One(x) if x == w => *self = Writers::One(x),
+            Writers::One(x) => *self = Writers::Many(HashSet::from([x, w])),
+            Writers::Many(mut set) => {
+                set.insert(w);
+                *self = Writers::Many(set);
+            }
+        }
+    }
+
+    fn iter(&self) -> impl Iterator<Item = &Bytes> {
+        let (one, many) = match self {
+            Writers::None => (None, None),
+            Writers::One(x) => (Some(x), None),
+            Writers::Many(set) => (None, Some(set.iter())),
+        };
+        one.into_iter().chain(many.into_iter().flatten())
+    }
+
+    fn clear(&mut self) {
+        *self = Writers::None;
+    }
 }
 
 impl Var {
@@ -114,7 +171,7 @@ impl Var {
             write_count: 0,
             freq: 0.0,
             subscribers: HashMap::new(),
-            writers: HashSet::new(),
+            writers: Writers::None,
         }
     }
 
@@ -145,6 +202,9 @@ struct NameRec {
     filters: Vec<WildcardSpec>,
     /// `(app pattern, var pattern)` of `filters`, for duplicate checks in O(1).
     filter_keys: HashSet<(String, String)>,
+    /// Variables this name has created (first write or registration), for
+    /// `max_variables_per_client`.
+    created: usize,
 }
 
 #[derive(Debug, Default)]
@@ -200,7 +260,11 @@ fn now_unix() -> f64 {
 }
 
 fn own(b: &[u8]) -> Bytes {
-    Bytes::copy_from_slice(b)
+    if b.is_empty() {
+        Bytes::new()
+    } else {
+        Bytes::copy_from_slice(b)
+    }
 }
 
 /// Logs a warning about client `$who` within that client's log budget.
@@ -361,7 +425,7 @@ impl Core {
     pub fn handle_some(
         &mut self,
         name: &Bytes,
-        msgs: &mut std::vec::IntoIter<Message>,
+        msgs: &mut impl ExactSizeIterator<Item = Message>,
         first: &mut bool,
         budget: std::time::Duration,
     ) -> bool {
@@ -518,12 +582,54 @@ impl Core {
             client_warn!(self, conn, var = %clip(&msg.key), "write refused: only DBAdmins may write the DB's own variables");
             return;
         }
-        if !self.vars.contains_key(&msg.key) && self.vars.len() >= self.cfg.max_variables {
+        let exists = self.vars.contains_key(&msg.key);
+        if !exists && self.vars.len() >= self.cfg.max_variables {
             client_warn!(self, conn, var = %clip(&msg.key), "write refused: the DB holds MaxVariables = {} variables", self.cfg.max_variables);
             return;
         }
-        // Own the bytes: stored values and queued mail must not keep the received packet.
-        self.notify(msg.into_owned(), now, Some(conn));
+        if !exists && !self.may_create(conn) {
+            client_warn!(self, conn, var = %clip(&msg.key), "write refused: the client has created MaxVariablesPerClient = {} variables", self.cfg.max_variables_per_client);
+            return;
+        }
+        let msg = self.own_message(conn, msg);
+        if !exists {
+            self.count_created(conn);
+        }
+        self.notify(msg, now, Some(conn));
+    }
+
+    /// True if client `name` may create another variable (`max_variables_per_client`).
+    fn may_create(&self, name: &Bytes) -> bool {
+        self.names.get(name).map_or(0, |r| r.created) < self.cfg.max_variables_per_client
+    }
+
+    fn count_created(&mut self, name: &Bytes) {
+        self.names.entry(name.clone()).or_default().created += 1;
+    }
+
+    /// `msg` with bytes of its own: stored values and queued mail must not keep the
+    /// received packet alive. What the DB already holds is shared rather than copied (the
+    /// stored variable's name, the sender's name as source, the community), so that a
+    /// variable costs little more than its value.
+    fn own_message(&self, conn: &Bytes, msg: Message) -> Message {
+        let key = match self.vars.get_key_value(&msg.key) {
+            Some((k, _)) => k.clone(),
+            None => own(&msg.key),
+        };
+        let source = if msg.source == *conn { conn.clone() } else { own(&msg.source) };
+        let community = if msg.community == self.community {
+            self.community.clone()
+        } else {
+            own(&msg.community)
+        };
+        Message {
+            key,
+            source,
+            community,
+            source_aux: own(&msg.source_aux),
+            sval: own(&msg.sval),
+            ..msg
+        }
     }
 
     fn notify(&mut self, mut msg: Message, now: f64, conn: Option<&Bytes>) {
@@ -531,11 +637,9 @@ impl Core {
             msg.community = self.community.clone();
         }
         msg.kind = MsgType::Notify;
+        // The key is the DB's own (`own_message`, or a DB variable's static name).
         let key = msg.key.clone();
-        let var = match self.vars.get_mut(&key) {
-            Some(v) => v,
-            None => self.vars.entry(own(&key)).or_insert_with(|| Var::new(DataType::NotSet)),
-        };
+        let var = self.vars.entry(key.clone()).or_insert_with(|| Var::new(DataType::NotSet));
         if var.data_type != DataType::NotSet && var.data_type != msg.data_type {
             let have = var.data_type.as_u8() as char;
             let got = msg.data_type.as_u8() as char;
@@ -562,10 +666,10 @@ impl Core {
         // matching happen only when somebody writes this variable for the first time.
         if !var.writers.contains(&msg.source) {
             if var.writers.len() < self.cfg.max_writers_per_variable {
-                let writer = own(&msg.source);
+                let writer = msg.source.clone();
                 var.writers.insert(writer.clone());
                 if let Some(rec) = self.names.get_mut(&writer) {
-                    rec.published.insert(own(&key));
+                    rec.published.insert(key.clone());
                 }
                 self.apply_filters_on_new_writer(&key, &writer);
             } else if let Some(conn) = conn {
@@ -617,15 +721,24 @@ impl Core {
                     last_sent: f64::NEG_INFINITY,
                 },
             );
-            self.names.entry(client).or_default().subscribed.insert(own(key));
+            self.names.entry(client).or_default().subscribed.insert(key.clone());
         }
     }
 
     fn subscribe(&mut self, who: &Bytes, key: &Bytes, interval: f64, now: f64) {
         let limit = self.cfg.outbox_limit_bytes;
-        let var = match self.vars.get_mut(key) {
-            Some(v) => v,
-            None => self.vars.entry(own(key)).or_insert_with(|| Var::new(DataType::NotSet)),
+        // The DB's own copy of the name (`key` may be a slice of the received packet).
+        let key = match self.vars.get_key_value(key) {
+            Some((k, _)) => k.clone(),
+            None => {
+                let k = own(key);
+                self.vars.insert(k.clone(), Var::new(DataType::NotSet));
+                k
+            }
+        };
+        let key = &key;
+        let Some(var) = self.vars.get_mut(key) else {
+            return;
         };
         let mut last_sent = f64::NEG_INFINITY;
         if var.written {
@@ -636,7 +749,7 @@ impl Core {
             who.clone(),
             Sub { interval: if interval.is_finite() { interval.max(0.0) } else { 0.0 }, last_sent },
         );
-        self.names.entry(who.clone()).or_default().subscribed.insert(own(key));
+        self.names.entry(who.clone()).or_default().subscribed.insert(key.clone());
     }
 
     fn register(&mut self, name: &Bytes, msg: &Message, now: f64) {
@@ -645,11 +758,19 @@ impl Core {
             client_warn!(self, name, var = %clip(&msg.key), "registration refused: variable name longer than MaxNameLength = {max} bytes");
             return;
         }
-        if !self.vars.contains_key(&msg.key) && self.vars.len() >= self.cfg.max_variables {
+        let exists = self.vars.contains_key(&msg.key);
+        if !exists && self.vars.len() >= self.cfg.max_variables {
             client_warn!(self, name, var = %clip(&msg.key), "registration refused: the DB holds MaxVariables = {} variables", self.cfg.max_variables);
             return;
         }
+        if !exists && !self.may_create(name) {
+            client_warn!(self, name, var = %clip(&msg.key), "registration refused: the client has created MaxVariablesPerClient = {} variables", self.cfg.max_variables_per_client);
+            return;
+        }
         self.subscribe(name, &msg.key, msg.dval, now);
+        if !exists {
+            self.count_created(name);
+        }
     }
 
     fn unregister(&mut self, name: &Bytes, msg: &Message) {
@@ -1060,7 +1181,7 @@ mod tests {
         for b in [k, &v.sval, &v.source] {
             assert!(!inside(b, &frame), "stored bytes point into the received packet");
         }
-        for w in &v.writers {
+        for w in v.writers.iter() {
             assert!(!inside(w, &frame), "writer name points into the received packet");
         }
         let mut segs = std::collections::VecDeque::new();

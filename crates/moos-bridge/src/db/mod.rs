@@ -72,6 +72,11 @@ pub struct DbConfig {
     /// Most variables the DB holds (`MaxVariables` / `--max_variables`); writes and
     /// registrations that would create more are refused.
     pub max_variables: usize,
+    /// Most variables one client may create, by writing or registering a name the DB does
+    /// not hold yet (`MaxVariablesPerClient` / `--max_variables_per_client`); further ones
+    /// are refused. The count is per client name and stays when the client leaves, as its
+    /// variables do.
+    pub max_variables_per_client: usize,
     /// Longest client name, variable name, source and community, bytes (`MaxNameLength` /
     /// `--max_name_len`); longer ones are refused.
     pub max_name_len: usize,
@@ -119,6 +124,7 @@ impl Default for DbConfig {
             refresh_period: Duration::from_secs(2),
             max_clients: 2000,
             max_variables: 200_000,
+            max_variables_per_client: 20_000,
             max_name_len: 1024,
             max_message_bytes: 4 * 1024 * 1024,
             max_wildcards_per_client: 256,
@@ -174,6 +180,7 @@ impl DbConfig {
         for (name, v) in [
             ("max_clients", self.max_clients),
             ("max_variables", self.max_variables),
+            ("max_variables_per_client", self.max_variables_per_client),
             ("max_name_len", self.max_name_len),
             ("max_packet_len", self.max_packet_len),
             ("max_message_bytes", self.max_message_bytes),
