@@ -78,6 +78,43 @@ async fn issue_18_max_queue_kb_q_all_replies_bounded_while_built() {
     db.stop().await;
 }
 
+/// Finding 3: a `Q ALL` reply is encoded once per DB state and shared by the requests of a
+/// packet, but every request is still answered in full, and a write between two requests
+/// shows in the second reply.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn issue_18_max_queue_kb_q_all_reply_shared_per_state_every_request_answered() {
+    let db = Db::start(Db::alpha()).await;
+    let mut q = Raw::connect(db.addr, "asker").await;
+    let mut reqs: Vec<Message> =
+        (0..20).map(|i| Message::notify_double("asker", format!("V{i:02}"), 1.0, now())).collect();
+    reqs.extend((0..3).map(|_| Message::server_request("asker", "ALL", now())));
+    reqs.push(Message::notify_double("asker", "V07", 2.0, now()));
+    reqs.push(Message::server_request("asker", "ALL", now()));
+    q.send(reqs).await;
+    let mut replies: Vec<Message> = Vec::new();
+    // 4 replies of the 20 variables and the DB's 7.
+    while replies.len() < 4 * 27 {
+        match q.recv_within(Duration::from_secs(5)).await {
+            Some(Some(p)) => replies.extend(p.messages.into_iter().filter(|m| m.id == -2)),
+            other => panic!("asker got {} replies, then {other:?}", replies.len()),
+        }
+    }
+    assert_eq!(replies.len(), 4 * 27);
+    let rounds: Vec<&[Message]> = replies.chunks(27).collect();
+    for r in &rounds {
+        let keys: Vec<&[u8]> = r.iter().map(|m| m.key.as_ref()).collect();
+        let mut sorted = keys.clone();
+        sorted.sort();
+        sorted.reverse();
+        assert_eq!(keys, sorted, "each reply lists every variable once, reverse order");
+    }
+    let v07 = |r: &[Message]| r.iter().find(|m| m.key.as_ref() == b"V07").map(|m| m.dval);
+    assert_eq!(rounds[0], rounds[1], "the same state gives the same reply");
+    assert_eq!(rounds[1], rounds[2]);
+    assert_eq!((v07(rounds[2]), v07(rounds[3])), (Some(1.0), Some(2.0)), "the write shows");
+    db.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn issue_18_own_source_forged_register_and_unregister_refused() {
     let db = Db::start(Db::alpha()).await;

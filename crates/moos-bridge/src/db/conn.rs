@@ -11,7 +11,7 @@ use tokio::net::TcpStream;
 use tracing::{debug, info, warn};
 
 use super::core::{clip, Admission};
-use super::outbox::Outbox;
+use super::outbox::{Outbox, Segment};
 use super::Shared;
 use crate::codec::{
     check_banner, encode_packet, poison_message, CodecError, Handshake, Message, Packet,
@@ -208,7 +208,7 @@ async fn read_loop(
 }
 
 async fn write_loop(mut wr: OwnedWriteHalf, outbox: Arc<Outbox>) {
-    let mut segments: VecDeque<Vec<Message>> = VecDeque::new();
+    let mut segments: VecDeque<Segment> = VecDeque::new();
     let mut buf = BytesMut::with_capacity(16 * 1024);
     loop {
         outbox.wake.notified().await;
@@ -230,20 +230,46 @@ async fn write_loop(mut wr: OwnedWriteHalf, outbox: Arc<Outbox>) {
                 break;
             }
             let mut taken = 0usize;
+            // Bytes written since the last turn given to the other clients.
+            let mut since_turn = 0usize;
             for seg in segments.drain(..) {
-                taken += seg.iter().map(Message::encoded_len).sum::<usize>();
-                if let Err(e) = encode_packet(&seg, &mut buf) {
-                    outbox.close(format!("cannot encode outgoing packet: {e}"));
-                    return;
+                match seg {
+                    Segment::Messages(seg) => {
+                        taken += seg.iter().map(Message::encoded_len).sum::<usize>();
+                        if let Err(e) = encode_packet(&seg, &mut buf) {
+                            outbox.close(format!("cannot encode outgoing packet: {e}"));
+                            return;
+                        }
+                    }
+                    Segment::Encoded(packets) if buf.len() + packets.len() <= 64 * 1024 => {
+                        taken += packets.len();
+                        buf.extend_from_slice(&packets);
+                    }
+                    Segment::Encoded(packets) => {
+                        // Written as it is (shared with other askers), after what precedes it.
+                        taken += packets.len();
+                        for part in [&buf[..], &packets[..]] {
+                            if let Err(e) = wr.write_all(part).await {
+                                outbox.close(format!("write error: {e}"));
+                                return;
+                            }
+                        }
+                        since_turn += buf.len() + packets.len();
+                        buf.clear();
+                    }
                 }
                 if buf.len() >= 1 << 20 {
                     if let Err(e) = wr.write_all(&buf).await {
                         outbox.close(format!("write error: {e}"));
                         return;
                     }
+                    since_turn += buf.len();
                     buf.clear();
+                }
+                if since_turn >= 1 << 20 {
                     // A big backlog (Q ALL replies) to a fast reader: other clients get a
                     // turn between MiBs.
+                    since_turn = 0;
                     tokio::task::yield_now().await;
                 }
             }

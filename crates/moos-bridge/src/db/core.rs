@@ -9,12 +9,12 @@ use std::sync::Arc;
 use bytes::Bytes;
 use tracing::{debug, info, warn};
 
-use super::outbox::Outbox;
+use super::outbox::{Outbox, SEGMENT_SOFT_LIMIT};
 use super::text::{time_of_day, wildcard_match};
 use super::DbConfig;
 use crate::codec::{
-    duplicate_name_reason, format_interval, poison_message, DataType, Handshake, Message, MsgType,
-    Packet, Welcome, WildcardSpec,
+    duplicate_name_reason, encode_packet, format_interval, poison_message, DataType, Handshake,
+    Message, MsgType, Packet, Welcome, WildcardSpec,
 };
 
 /// The DB's own variables, in refresh order (§12), with their types.
@@ -250,6 +250,12 @@ pub(crate) struct Core {
     last_refresh: f64,
     /// Log budget for lines not tied to a live connection.
     log: LogGate,
+    /// Bumped by every change that a `Q ALL` reply shows (a write, a new variable,
+    /// DB_CLEAR).
+    version: u64,
+    /// The encoded `Q ALL` reply at a `version`, reused by further requests of the same
+    /// packet (dropped at its end, so a big reply is not kept).
+    all_reply: Option<(u64, Bytes)>,
 }
 
 fn now_unix() -> f64 {
@@ -296,6 +302,8 @@ impl Core {
             conns: HashMap::new(),
             last_refresh: 0.0,
             log,
+            version: 0,
+            all_reply: None,
         };
         let now = core.now();
         core.start_time = now;
@@ -480,6 +488,7 @@ impl Core {
     }
 
     fn end_packet(&mut self, name: &Bytes) {
+        self.all_reply = None;
         if let Some(conn) = self.conns.get_mut(name) {
             conn.held_bytes = 0;
             for m in conn.held.drain(..) {
@@ -633,6 +642,7 @@ impl Core {
     }
 
     fn notify(&mut self, mut msg: Message, now: f64, conn: Option<&Bytes>) {
+        self.version += 1;
         if msg.community.is_empty() {
             msg.community = self.community.clone();
         }
@@ -733,6 +743,7 @@ impl Core {
             None => {
                 let k = own(key);
                 self.vars.insert(k.clone(), Var::new(DataType::NotSet));
+                self.version += 1;
                 k
             }
         };
@@ -862,34 +873,31 @@ impl Core {
         let key = msg.key.as_ref();
         let contains = |needle: &[u8]| key.windows(needle.len()).any(|w| w == needle);
         if key == b"ALL" {
-            // Replies are queued one by one: a client asking for more than its queue bound
-            // is disconnected before the rest is built (finding: `Q ALL` amplification).
+            if let Some(c) = self.conns.get(conn_name).filter(|c| c.asynchronous) {
+                // Finding 3 (`Q ALL` amplification): the reply is encoded once and shared by
+                // the requests that ask for the same state, so a packet of many requests
+                // costs little more than its bytes; and it is bounded by the queue as a
+                // whole, so a client asking for more than its bound is disconnected at once.
+                // The reply is a packet (or packets) of its own: packet grouping is the
+                // DB's (README), the messages and their order are the C++ DB's.
+                let outbox = c.outbox.clone();
+                let packets = match &self.all_reply {
+                    Some((v, b)) if *v == self.version => b.clone(),
+                    _ => {
+                        let b = self.encode_all_reply();
+                        self.all_reply = Some((self.version, b.clone()));
+                        b
+                    }
+                };
+                outbox.push_encoded(packets);
+                return;
+            }
+            // Legacy clients: replies are held one by one, so a client asking for more
+            // than its queue bound is disconnected before the rest is built.
             let keys: Vec<Bytes> = self.vars.keys().rev().cloned().collect();
             for k in keys {
                 let Some(v) = self.vars.get(&k) else { continue };
-                let t = if v.written {
-                    let t = v.written_time - self.start_time;
-                    if t < 0.0 {
-                        -1.0
-                    } else {
-                        t
-                    }
-                } else {
-                    -1.0
-                };
-                let m = Message {
-                    kind: MsgType::Notify,
-                    data_type: v.data_type,
-                    id: -2,
-                    source: v.source.clone(),
-                    source_aux: v.source_aux.clone(),
-                    community: v.community.clone(),
-                    key: k,
-                    time: t,
-                    dval: v.dval,
-                    dval2: v.freq,
-                    sval: v.sval.clone(),
-                };
+                let m = self.all_reply_message(&k, v);
                 if !self.reply(conn_name, m) {
                     return;
                 }
@@ -960,10 +968,68 @@ impl Core {
                 c.held_bytes = 0;
             }
             self.start_time = now;
+            self.version += 1;
             info!(client = %clip(conn_name), "DB_CLEAR");
         } else {
             debug!(request = %clip(&msg.key), "unknown server request: no reply");
         }
+    }
+
+    /// One message of a `Q ALL` reply (§11): every variable, `time` since the DB started
+    /// (or -1), `dval2` its write frequency.
+    fn all_reply_message(&self, k: &Bytes, v: &Var) -> Message {
+        let t = if v.written {
+            let t = v.written_time - self.start_time;
+            if t < 0.0 {
+                -1.0
+            } else {
+                t
+            }
+        } else {
+            -1.0
+        };
+        Message {
+            kind: MsgType::Notify,
+            data_type: v.data_type,
+            id: -2,
+            source: v.source.clone(),
+            source_aux: v.source_aux.clone(),
+            community: v.community.clone(),
+            key: k.clone(),
+            time: t,
+            dval: v.dval,
+            dval2: v.freq,
+            sval: v.sval.clone(),
+        }
+    }
+
+    /// The `Q ALL` reply, variables in reverse order as the C++ DB sends them, encoded as
+    /// packets of at most about [`SEGMENT_SOFT_LIMIT`] bytes each.
+    fn encode_all_reply(&self) -> Bytes {
+        let mut out = bytes::BytesMut::new();
+        let mut batch: Vec<Message> = Vec::new();
+        let mut batch_bytes = 0usize;
+        let flush = |batch: &mut Vec<Message>, out: &mut bytes::BytesMut| {
+            // Cannot fail: every message is bounded by MaxMessageKB, a batch by the limit.
+            if encode_packet(batch.iter(), out).is_err() {
+                debug!("Q ALL reply packet not encodable, skipped");
+            }
+            batch.clear();
+        };
+        for (k, v) in self.vars.iter().rev() {
+            let m = self.all_reply_message(k, v);
+            let len = m.encoded_len();
+            if !batch.is_empty() && batch_bytes + len > SEGMENT_SOFT_LIMIT {
+                flush(&mut batch, &mut out);
+                batch_bytes = 0;
+            }
+            batch_bytes += len;
+            batch.push(m);
+        }
+        if !batch.is_empty() {
+            flush(&mut batch, &mut out);
+        }
+        out.freeze()
     }
 
     fn db_reply(&self, key: &'static [u8], time: f64, sval: Bytes) -> Message {
@@ -1188,7 +1254,8 @@ mod tests {
         let mut segs2 = std::collections::VecDeque::new();
         sub_box.take(&mut segs).expect("open");
         pub_box.take(&mut segs2).expect("open");
-        let queued: Vec<&Message> = segs.iter().chain(segs2.iter()).flatten().collect();
+        let queued: Vec<&Message> =
+            segs.iter().chain(segs2.iter()).flat_map(|s| s.messages()).collect();
         assert!(queued.iter().any(|m| m.key.as_ref() == b"TINY"));
         for m in queued {
             for b in [&m.key, &m.sval, &m.source, &m.source_aux, &m.community] {

@@ -4,20 +4,43 @@
 //! starts a new segment so that it is the first message of its packet (spec §16.5); mail is
 //! appended to the current segment. The writer takes everything queued at once and writes it
 //! with a single `write_all`, which batches many messages per packet and per system call.
+//! A segment may also be packets already encoded (a `Q ALL` reply, encoded once and shared
+//! by every request that asks for the same state).
 
 use std::collections::VecDeque;
 use std::sync::{Mutex, MutexGuard};
 
+use bytes::Bytes;
 use tokio::sync::Notify;
 
 use crate::codec::Message;
 
 /// Largest segment we grow by appending mail; bigger batches are split into more packets.
-const SEGMENT_SOFT_LIMIT: usize = 256 * 1024;
+pub(crate) const SEGMENT_SOFT_LIMIT: usize = 256 * 1024;
+
+/// Queued output: one packet of messages, or packets already encoded.
+#[derive(Debug)]
+pub(crate) enum Segment {
+    /// Messages the writer encodes into one packet.
+    Messages(Vec<Message>),
+    /// Whole packets, encoded (a `Q ALL` reply).
+    Encoded(Bytes),
+}
+
+impl Segment {
+    /// The messages of a [`Segment::Messages`] (none for encoded packets).
+    #[cfg(test)]
+    pub fn messages(&self) -> &[Message] {
+        match self {
+            Segment::Messages(m) => m,
+            Segment::Encoded(_) => &[],
+        }
+    }
+}
 
 #[derive(Debug, Default)]
 pub(crate) struct OutboxInner {
-    pub segments: VecDeque<Vec<Message>>,
+    pub segments: VecDeque<Segment>,
     /// Size on the wire of the last segment (to split big batches).
     last_segment_bytes: usize,
     /// Bytes queued and not yet taken by the writer.
@@ -62,6 +85,49 @@ impl Outbox {
     pub fn push(&self, msg: Message, new_packet: bool) -> bool {
         let len = msg.encoded_len();
         let mut g = self.lock();
+        if !self.admit(&mut g, len) {
+            return false;
+        }
+        let was_empty = g.queued_bytes == 0;
+        g.queued_bytes += len;
+        let start_new = new_packet || g.last_segment_bytes + len > SEGMENT_SOFT_LIMIT;
+        match g.segments.back_mut() {
+            Some(Segment::Messages(last)) if !start_new => {
+                last.push(msg);
+                g.last_segment_bytes += len;
+            }
+            _ => {
+                g.segments.push_back(Segment::Messages(vec![msg]));
+                g.last_segment_bytes = len;
+            }
+        }
+        drop(g);
+        if was_empty {
+            self.wake.notify_one();
+        }
+        true
+    }
+
+    /// Queues packets already encoded; false (and closed) on overrun, as [`Outbox::push`].
+    pub fn push_encoded(&self, packets: Bytes) -> bool {
+        let len = packets.len();
+        let mut g = self.lock();
+        if !self.admit(&mut g, len) {
+            return false;
+        }
+        let was_empty = g.queued_bytes == 0;
+        g.queued_bytes += len;
+        g.segments.push_back(Segment::Encoded(packets));
+        g.last_segment_bytes = 0;
+        drop(g);
+        if was_empty {
+            self.wake.notify_one();
+        }
+        true
+    }
+
+    /// Whether `len` more bytes fit; on overrun the outbox is closed and emptied.
+    fn admit(&self, g: &mut MutexGuard<'_, OutboxInner>, len: usize) -> bool {
         if g.closed.is_some() {
             return false;
         }
@@ -77,25 +143,9 @@ impl Outbox {
             g.closed = Some(reason);
             g.segments.clear();
             g.queued_bytes = 0;
-            drop(g);
             self.kill.notify_one();
             self.wake.notify_one();
             return false;
-        }
-        let was_empty = g.queued_bytes == 0;
-        g.queued_bytes += len;
-        let start_new =
-            new_packet || g.segments.is_empty() || g.last_segment_bytes + len > SEGMENT_SOFT_LIMIT;
-        if start_new {
-            g.segments.push_back(vec![msg]);
-            g.last_segment_bytes = len;
-        } else if let Some(last) = g.segments.back_mut() {
-            last.push(msg);
-            g.last_segment_bytes += len;
-        }
-        drop(g);
-        if was_empty {
-            self.wake.notify_one();
         }
         true
     }
@@ -126,7 +176,7 @@ impl Outbox {
 
     /// Takes everything queued. `Err(reason)` once the outbox is closed, or once it is
     /// draining and empty.
-    pub fn take(&self, into: &mut VecDeque<Vec<Message>>) -> Result<(), String> {
+    pub fn take(&self, into: &mut VecDeque<Segment>) -> Result<(), String> {
         let mut g = self.lock();
         if let Some(r) = &g.closed {
             return Err(r.clone());
