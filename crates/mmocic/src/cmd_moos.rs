@@ -485,6 +485,11 @@ struct BenchArgs {
     /// Flood mode: most messages in flight at once (0 = unbounded, latency = queueing).
     #[arg(long, default_value_t = 1000)]
     window: u64,
+    /// With --rate: each publisher posts once per period at a random phase of its own (fixed
+    /// seed), as independent libMOOS apps do; without it all publishers post on one common
+    /// 2 ms tick, so their packets arrive together.
+    #[arg(long)]
+    spread: bool,
 }
 
 pub(crate) fn bench_db(args: &[String]) -> anyhow::Result<ExitCode> {
@@ -502,11 +507,15 @@ pub(crate) fn bench_db(args: &[String]) -> anyhow::Result<ExitCode> {
         payload: a.payload,
         rate: a.rate,
         window: a.window,
+        spread: a.spread,
         ..BenchConfig::default()
     };
     let r = runtime()?.block_on(bench::run(cfg))?;
-    let mode =
-        if a.rate > 0.0 { format!("{} msg/s per publisher", a.rate) } else { "flood".into() };
+    let mode = match (a.rate > 0.0, a.spread) {
+        (true, true) => format!("{} msg/s per publisher, spread phases", a.rate),
+        (true, false) => format!("{} msg/s per publisher", a.rate),
+        (false, _) => "flood".into(),
+    };
     println!(
         "bench-db {}:{}  publishers={} subscribers={} payload={} B seconds={} mode={mode}",
         a.host, a.port, a.publishers, a.subscribers, a.payload, a.seconds

@@ -50,6 +50,10 @@ pub struct BenchConfig {
     /// subscriber) over all publishers. Keeps the DB's queues short so latencies measure the
     /// DB, not a backlog; 0 = unbounded (pure flood, latency = queueing).
     pub window: u64,
+    /// Rate mode only: each publisher posts one message per period `1 / rate` at a phase of
+    /// its own (seeded, the same every run), as independent libMOOS apps do, instead of all
+    /// publishers posting on a common 2 ms tick (which makes their packets arrive together).
+    pub spread: bool,
 }
 
 impl Default for BenchConfig {
@@ -66,6 +70,7 @@ impl Default for BenchConfig {
             setup_timeout: Duration::from_secs(30),
             publisher_outbox: 256,
             window: 1000,
+            spread: false,
         }
     }
 }
@@ -139,6 +144,16 @@ pub fn decode_payload(b: &[u8]) -> Option<(u32, u64, u64)> {
     let s = u64::from_le_bytes(b.get(4..12)?.try_into().ok()?);
     let t = u64::from_le_bytes(b.get(12..20)?.try_into().ok()?);
     Some((p, s, t))
+}
+
+/// The phase of publisher `i` with `--spread`, a fraction of its period in [0, 1): SplitMix64
+/// of its index, so every run (and every DB measured) gets the same phases.
+pub fn spread_phase(i: usize) -> f64 {
+    let mut z = (i as u64).wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
 /// Percentile (nearest rank) of sorted data.
@@ -377,6 +392,7 @@ pub async fn run(cfg: BenchConfig) -> Result<BenchReport, BenchError> {
         let stop = stop.clone();
         let total = published_total.clone();
         let rate = cfg.rate;
+        let spread = cfg.spread && rate > 0.0;
         let size = cfg.payload;
         let window = if rate > 0.0 { 0 } else { cfg.window };
         let subs_n = cfg.subscribers as u64;
@@ -386,15 +402,28 @@ pub async fn run(cfg: BenchConfig) -> Result<BenchReport, BenchError> {
             let mut r =
                 PubResult { published: 0, offered: 0, blocked: Duration::ZERO, first_us: None };
             let start = Instant::now();
-            let mut ticker = tokio::time::interval(Duration::from_millis(2));
+            let mut ticker = if spread {
+                // One message per period, at this publisher's own phase.
+                let period = Duration::from_secs_f64(1.0 / rate);
+                let phase = period.mul_f64(spread_phase(i));
+                tokio::time::interval_at(start + phase, period)
+            } else {
+                tokio::time::interval(Duration::from_millis(2))
+            };
             ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
             while !stop.load(Ordering::Relaxed) {
-                let due = if rate > 0.0 {
+                let due = if spread {
+                    ticker.tick().await;
+                    1
+                } else if rate > 0.0 {
                     ticker.tick().await;
                     ((start.elapsed().as_secs_f64() * rate) as u64).saturating_sub(r.published)
                 } else {
                     64
                 };
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
                 for _ in 0..due {
                     if stop.load(Ordering::Relaxed) {
                         break;
@@ -546,6 +575,18 @@ mod tests {
         assert_eq!(decode_payload(&p), Some((3, 77, 123456)));
         assert_eq!(encode_payload(0, 0, 0, 5).len(), MIN_PAYLOAD);
         assert_eq!(decode_payload(&[1, 2, 3]), None);
+    }
+
+    #[test]
+    fn spread_phases_are_fixed_fractions_spread_over_the_period() {
+        let p: Vec<f64> = (0..32).map(spread_phase).collect();
+        assert!(p.iter().all(|&x| (0.0..1.0).contains(&x)));
+        assert_eq!(p, (0..32).map(spread_phase).collect::<Vec<_>>());
+        // Not all in one 2 ms slot of a 10 ms period: some in each fifth.
+        for k in 0..5 {
+            let lo = k as f64 / 5.0;
+            assert!(p.iter().any(|&x| x >= lo && x < lo + 0.2), "no phase in [{lo}, {})", lo + 0.2);
+        }
     }
 
     #[test]
