@@ -337,6 +337,8 @@ pub struct PacketDecoder {
     buf: BytesMut,
     max_packet_len: usize,
     failed: Option<CodecError>,
+    /// Size of the last frame taken out.
+    last_frame_len: usize,
 }
 
 impl Default for PacketDecoder {
@@ -353,7 +355,12 @@ impl PacketDecoder {
 
     /// A decoder rejecting packets that declare more than `max_packet_len` bytes.
     pub fn with_max_packet_len(max_packet_len: usize) -> Self {
-        Self { buf: BytesMut::with_capacity(8 * 1024), max_packet_len, failed: None }
+        Self {
+            buf: BytesMut::with_capacity(8 * 1024),
+            max_packet_len,
+            failed: None,
+            last_frame_len: 0,
+        }
     }
 
     /// The receive buffer, e.g. for `AsyncReadExt::read_buf`.
@@ -371,10 +378,11 @@ impl PacketDecoder {
         self.buf.len()
     }
 
-    /// Gives back a large receive buffer once it holds nothing (after a big packet), so an
-    /// idle connection keeps only a small one.
+    /// Gives back a large receive buffer once it holds nothing and the last packet was not
+    /// a big one, so an idle connection keeps only a small buffer while a run of big packets
+    /// reuses one (its pages are not mapped, faulted in and unmapped again for each).
     pub fn shrink_if_idle(&mut self) {
-        if self.buf.is_empty() && self.buf.capacity() > 1 << 20 {
+        if self.buf.is_empty() && self.buf.capacity() > 1 << 20 && self.last_frame_len < 1 << 20 {
             self.buf = BytesMut::with_capacity(8 * 1024);
         }
     }
@@ -427,6 +435,7 @@ impl PacketDecoder {
             self.buf.reserve(want);
             return Ok(None);
         }
+        self.last_frame_len = len;
         Ok(Some(self.buf.split_to(len).freeze()))
     }
 }
