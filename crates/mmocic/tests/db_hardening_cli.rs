@@ -533,7 +533,8 @@ fn attack(n: u32, port: u16) {
             let _ = c.round_trip("wild", "WILD_DONE");
         }
         6 => {
-            // 300,000 variables in one packet (max_variables 200,000).
+            // 300,000 variables in one packet (max_variables 200,000, max_variables_per_client
+            // 20,000).
             let mut c = attacker(port, "vars").expect("connect");
             c.send(
                 (0..300_000)

@@ -180,15 +180,30 @@ fn check_stream(name: &str, conn: usize, dir: Dir, blocks: &[&Block], pkts: &[Ca
         stream.drain(..BANNER_LEN);
     }
     let mut dec = PacketDecoder::new();
+    // The DB's way: each frame checked whole, its messages read as they are taken.
+    let mut lazy = PacketDecoder::new();
     let mut got = Vec::new();
+    let mut got_lazy = Vec::new();
     let mut error = None;
+    let mut error_lazy = None;
     let mut pos = 0;
     let mut step = 1;
     'feed: while pos < stream.len() {
         let n = step.min(stream.len() - pos);
         dec.extend_from_slice(&stream[pos..pos + n]);
+        lazy.extend_from_slice(&stream[pos..pos + n]);
         pos += n;
         step = step % 97 + 13;
+        while error_lazy.is_none() {
+            match lazy.decode_frame() {
+                Ok(Some(f)) => {
+                    assert_eq!(f.len(), f.clone().count(), "{name}: exact size");
+                    got_lazy.push(Packet::new(f.collect()));
+                }
+                Ok(None) => break,
+                Err(e) => error_lazy = Some(e),
+            }
+        }
         loop {
             match dec.decode() {
                 Ok(Some(p)) => got.push(p),
@@ -201,6 +216,8 @@ fn check_stream(name: &str, conn: usize, dir: Dir, blocks: &[&Block], pkts: &[Ca
         }
     }
     let ctx = format!("{name} conn {conn} {dir:?} stream");
+    assert_eq!(got_lazy, got, "{ctx}: FrameMessages gives the packets decode gives");
+    assert_eq!(error_lazy, error, "{ctx}: FrameMessages refuses what decode refuses");
     let first_bad = pkts.iter().position(|p| !p.clean);
     match first_bad {
         None => {

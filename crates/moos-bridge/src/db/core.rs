@@ -596,6 +596,8 @@ impl Core {
             client_warn!(self, conn, var = %clip(&msg.key), "write refused: the DB holds MaxVariables = {} variables", self.cfg.max_variables);
             return;
         }
+        // Deviation (README, MaxVariablesPerClient): the C++ DB lets one client create any
+        // number of variables.
         if !exists && !self.may_create(conn) {
             client_warn!(self, conn, var = %clip(&msg.key), "write refused: the client has created MaxVariablesPerClient = {} variables", self.cfg.max_variables_per_client);
             return;
