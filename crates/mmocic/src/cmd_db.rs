@@ -155,6 +155,11 @@ fn parse_bool(e: &mission_files::moos::Entry) -> anyhow::Result<bool> {
 /// the setting only at start-up, so the DB re-executes itself once with it set (same pid, same
 /// arguments); a user's own `MALLOC_MMAP_THRESHOLD_` is kept, and if the exec fails the DB
 /// simply runs on. Ignored by other allocators.
+///
+/// Measured without it (session 9 soak, load 6-7, three runs each): RSS after attack 7 (1 MiB
+/// keys) +18 to +22.5 MB instead of +0.1 MB, after attack 2 +10.6 to +13.5 MB instead of
+/// +3.2 MB; the cost is the pair's p99 under attack 2 (3 MiB values mapped and unmapped):
+/// 32-40 ms with it, 15-18 ms without.
 fn give_back_big_buffers() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {
