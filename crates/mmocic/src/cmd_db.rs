@@ -67,6 +67,9 @@ struct Args {
     /// Most variables (MaxVariables, default 200000).
     #[arg(long = "max_variables")]
     max_variables: Option<usize>,
+    /// Most variables one client may create (MaxVariablesPerClient, default 20000).
+    #[arg(long = "max_variables_per_client")]
+    max_variables_per_client: Option<usize>,
     /// Longest client name, variable name, source or community, bytes (MaxNameLength, 1024).
     #[arg(long = "max_name_len")]
     max_name_len: Option<usize>,
@@ -152,6 +155,11 @@ fn parse_bool(e: &mission_files::moos::Entry) -> anyhow::Result<bool> {
 /// the setting only at start-up, so the DB re-executes itself once with it set (same pid, same
 /// arguments); a user's own `MALLOC_MMAP_THRESHOLD_` is kept, and if the exec fails the DB
 /// simply runs on. Ignored by other allocators.
+///
+/// Measured without it (session 9 soak, load 6-7, three runs each): RSS after attack 7 (1 MiB
+/// keys) +18 to +22.5 MB instead of +0.1 MB, after attack 2 +10.6 to +13.5 MB instead of
+/// +3.2 MB; the cost is the pair's p99 under attack 2 (3 MiB values mapped and unmapped):
+/// 32-40 ms with it, 15-18 ms without.
 fn give_back_big_buffers() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {
@@ -191,8 +199,8 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut queue_kb: Option<usize> = None;
     let mut packet_kb: Option<usize> = None;
     // max_clients, max_variables, max_name_len, max_message, max_wildcards, max_writers,
-    // summary (bytes, from the mission file).
-    let mut limits: [Option<usize>; 7] = [None; 7];
+    // summary (bytes, from the mission file), max_variables_per_client.
+    let mut limits: [Option<usize>; 8] = [None; 8];
     let (path, explicit) = match &args.mission {
         Some(p) => (p.clone(), true),
         None => (PathBuf::from("Mission.moos"), false),
@@ -240,6 +248,7 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
                 ("MaxWildcardsPerClient", 1),
                 ("MaxWritersPerVariable", 1),
                 ("MaxSummaryKB", 1024),
+                ("MaxVariablesPerClient", 1),
                 ("MaxQueueKB", 1024),
                 ("MaxPacketKB", 1024),
             ]
@@ -252,8 +261,8 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
                         anyhow::anyhow!("{}: {key} {} is too large", e.location, e.value)
                     })?;
                     match i {
-                        7 => queue_kb = Some(v),
-                        8 => packet_kb = Some(v),
+                        8 => queue_kb = Some(v),
+                        9 => packet_kb = Some(v),
                         _ => limits[i] = Some(v),
                     }
                 }
@@ -309,6 +318,7 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
         args.max_wildcards_per_client,
         args.max_writers_per_variable,
         args.max_summary_kb.map(|v| kib("max_summary_kb", v)).transpose()?,
+        args.max_variables_per_client,
     ]
     .into_iter()
     .enumerate()
@@ -323,9 +333,10 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     if let Some(p) = packet_kb {
         cfg.max_packet_len = p;
     }
-    let [clients, vars, name_len, message, wildcards, writers, summary] = limits;
+    let [clients, vars, name_len, message, wildcards, writers, summary, vars_per_client] = limits;
     cfg.max_clients = clients.unwrap_or(cfg.max_clients);
     cfg.max_variables = vars.unwrap_or(cfg.max_variables);
+    cfg.max_variables_per_client = vars_per_client.unwrap_or(cfg.max_variables_per_client);
     cfg.max_name_len = name_len.unwrap_or(cfg.max_name_len);
     cfg.max_message_bytes = message.unwrap_or(cfg.max_message_bytes);
     cfg.max_wildcards_per_client = wildcards.unwrap_or(cfg.max_wildcards_per_client);

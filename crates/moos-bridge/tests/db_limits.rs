@@ -78,6 +78,43 @@ async fn issue_18_max_queue_kb_q_all_replies_bounded_while_built() {
     db.stop().await;
 }
 
+/// Finding 3: a `Q ALL` reply is encoded once per DB state and shared by the requests of a
+/// packet, but every request is still answered in full, and a write between two requests
+/// shows in the second reply.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn issue_18_max_queue_kb_q_all_reply_shared_per_state_every_request_answered() {
+    let db = Db::start(Db::alpha()).await;
+    let mut q = Raw::connect(db.addr, "asker").await;
+    let mut reqs: Vec<Message> =
+        (0..20).map(|i| Message::notify_double("asker", format!("V{i:02}"), 1.0, now())).collect();
+    reqs.extend((0..3).map(|_| Message::server_request("asker", "ALL", now())));
+    reqs.push(Message::notify_double("asker", "V07", 2.0, now()));
+    reqs.push(Message::server_request("asker", "ALL", now()));
+    q.send(reqs).await;
+    let mut replies: Vec<Message> = Vec::new();
+    // 4 replies of the 20 variables and the DB's 7.
+    while replies.len() < 4 * 27 {
+        match q.recv_within(Duration::from_secs(5)).await {
+            Some(Some(p)) => replies.extend(p.messages.into_iter().filter(|m| m.id == -2)),
+            other => panic!("asker got {} replies, then {other:?}", replies.len()),
+        }
+    }
+    assert_eq!(replies.len(), 4 * 27);
+    let rounds: Vec<&[Message]> = replies.chunks(27).collect();
+    for r in &rounds {
+        let keys: Vec<&[u8]> = r.iter().map(|m| m.key.as_ref()).collect();
+        let mut sorted = keys.clone();
+        sorted.sort();
+        sorted.reverse();
+        assert_eq!(keys, sorted, "each reply lists every variable once, reverse order");
+    }
+    let v07 = |r: &[Message]| r.iter().find(|m| m.key.as_ref() == b"V07").map(|m| m.dval);
+    assert_eq!(rounds[0], rounds[1], "the same state gives the same reply");
+    assert_eq!(rounds[1], rounds[2]);
+    assert_eq!((v07(rounds[2]), v07(rounds[3])), (Some(1.0), Some(2.0)), "the write shows");
+    db.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn issue_18_own_source_forged_register_and_unregister_refused() {
     let db = Db::start(Db::alpha()).await;
@@ -162,6 +199,45 @@ async fn issue_18_max_variables_and_max_summary_kb_bound_the_db() {
         }
         assert!(tokio::time::Instant::now() < deadline, "no DB_VARSUMMARY with the variables");
     }
+    db.stop().await;
+}
+
+/// Finding 6: one client cannot fill the DB with variables; what it created stays after it
+/// leaves (MOOS keeps variables), another client still creates its own, and the capped
+/// client still writes the variables that exist.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn issue_18_max_variables_per_client_caps_creation_by_one_client() {
+    let cfg = DbConfig { max_variables_per_client: 30, ..Db::alpha() };
+    let db = Db::start(cfg).await;
+    let mut w = Raw::connect(db.addr, "many").await;
+    // 20 by writing, 20 more by registering: only 10 of the registrations create a name.
+    let writes = (0..20).map(|i| Message::notify_double("many", format!("W{i:03}"), 1.0, now()));
+    w.send(writes.collect()).await;
+    let regs = (0..20).map(|i| Message::register("many", format!("R{i:03}"), 0.0, now()));
+    w.send(regs.collect()).await;
+    // Writes of existing variables still go through; new names do not.
+    w.send(vec![
+        Message::notify_double("many", "W000", 2.0, now()),
+        Message::notify_double("many", "NEW_ONE", 1.0, now()),
+    ])
+    .await;
+    round_trip(&mut w, "W001").await;
+    drop(w);
+    let mut o = Raw::connect(db.addr, "other").await;
+    round_trip(&mut o, "OTHERS_OWN").await;
+    o.send(vec![Message::server_request("other", "VAR_SUMMARY", now())]).await;
+    let m = o.wait_for("VAR_SUMMARY", |m| m.key.as_ref() == b"VAR_SUMMARY").await;
+    let names: Vec<String> =
+        m.sval.split(|&b| b == b',').map(|k| String::from_utf8_lossy(k).into_owned()).collect();
+    let count = |p: char| names.iter().filter(|k| k.starts_with(p) && k.len() == 4).count();
+    assert_eq!(count('W'), 20, "writes within the cap: {names:?}");
+    assert_eq!(count('R'), 10, "registrations beyond max_variables_per_client = 30: {names:?}");
+    assert!(!names.iter().any(|k| k == "NEW_ONE"), "created beyond the cap: {names:?}");
+    assert!(names.iter().any(|k| k == "OTHERS_OWN"), "another client's variable: {names:?}");
+    // The capped client's existing variable took its last write.
+    o.register("W000", 0.0).await;
+    let v = o.wait_mail("W000").await;
+    assert_eq!(v.dval, 2.0, "a capped client still writes existing variables");
     db.stop().await;
 }
 

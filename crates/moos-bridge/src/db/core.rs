@@ -9,12 +9,12 @@ use std::sync::Arc;
 use bytes::Bytes;
 use tracing::{debug, info, warn};
 
-use super::outbox::Outbox;
+use super::outbox::{Outbox, SEGMENT_SOFT_LIMIT};
 use super::text::{time_of_day, wildcard_match};
 use super::DbConfig;
 use crate::codec::{
-    duplicate_name_reason, format_interval, poison_message, DataType, Handshake, Message, MsgType,
-    Packet, Welcome, WildcardSpec,
+    duplicate_name_reason, encode_packet, format_interval, poison_message, DataType, Handshake,
+    Message, MsgType, Packet, Welcome, WildcardSpec,
 };
 
 /// The DB's own variables, in refresh order (§12), with their types.
@@ -96,7 +96,64 @@ struct Var {
     freq: f64,
     subscribers: HashMap<Bytes, Sub>,
     /// Everyone who ever wrote it (wildcard app patterns are matched against all of them).
-    writers: HashSet<Bytes>,
+    writers: Writers,
+}
+
+/// The writers of a variable: nearly always one, so one name is held inline and a set is
+/// made only for the second (a DB of many variables keeps no per-variable table).
+#[derive(Debug, Default)]
+enum Writers {
+    #[default]
+    None,
+    One(Bytes),
+    Many(HashSet<Bytes>),
+}
+
+impl Writers {
+    fn contains(&self, w: &[u8]) -> bool {
+        match self {
+            Writers::None => false,
+            Writers::One(x) => x.as_ref() == w,
+            Writers::Many(set) => set.contains(w),
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Writers::None => 0,
+            Writers::One(_) => 1,
+            Writers::Many(set) => set.len(),
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn insert(&mut self, w: Bytes) {
+        match std::mem::take(self) {
+            Writers::None => *self = Writers::One(w),
+            Writers::One(x) if x == w => *self = Writers::One(x),
+            Writers::One(x) => *self = Writers::Many(HashSet::from([x, w])),
+            Writers::Many(mut set) => {
+                set.insert(w);
+                *self = Writers::Many(set);
+            }
+        }
+    }
+
+    fn iter(&self) -> impl Iterator<Item = &Bytes> {
+        let (one, many) = match self {
+            Writers::None => (None, None),
+            Writers::One(x) => (Some(x), None),
+            Writers::Many(set) => (None, Some(set.iter())),
+        };
+        one.into_iter().chain(many.into_iter().flatten())
+    }
+
+    fn clear(&mut self) {
+        *self = Writers::None;
+    }
 }
 
 impl Var {
@@ -114,7 +171,7 @@ impl Var {
             write_count: 0,
             freq: 0.0,
             subscribers: HashMap::new(),
-            writers: HashSet::new(),
+            writers: Writers::None,
         }
     }
 
@@ -145,6 +202,9 @@ struct NameRec {
     filters: Vec<WildcardSpec>,
     /// `(app pattern, var pattern)` of `filters`, for duplicate checks in O(1).
     filter_keys: HashSet<(String, String)>,
+    /// Variables this name has created (first write or registration), for
+    /// `max_variables_per_client`.
+    created: usize,
 }
 
 #[derive(Debug, Default)]
@@ -190,6 +250,12 @@ pub(crate) struct Core {
     last_refresh: f64,
     /// Log budget for lines not tied to a live connection.
     log: LogGate,
+    /// Bumped by every change that a `Q ALL` reply shows (a write, a new variable,
+    /// DB_CLEAR).
+    version: u64,
+    /// The encoded `Q ALL` reply at a `version`, reused by further requests of the same
+    /// packet (dropped at its end, so a big reply is not kept).
+    all_reply: Option<(u64, Bytes)>,
 }
 
 fn now_unix() -> f64 {
@@ -200,7 +266,11 @@ fn now_unix() -> f64 {
 }
 
 fn own(b: &[u8]) -> Bytes {
-    Bytes::copy_from_slice(b)
+    if b.is_empty() {
+        Bytes::new()
+    } else {
+        Bytes::copy_from_slice(b)
+    }
 }
 
 /// Logs a warning about client `$who` within that client's log budget.
@@ -232,6 +302,8 @@ impl Core {
             conns: HashMap::new(),
             last_refresh: 0.0,
             log,
+            version: 0,
+            all_reply: None,
         };
         let now = core.now();
         core.start_time = now;
@@ -361,7 +433,7 @@ impl Core {
     pub fn handle_some(
         &mut self,
         name: &Bytes,
-        msgs: &mut std::vec::IntoIter<Message>,
+        msgs: &mut impl ExactSizeIterator<Item = Message>,
         first: &mut bool,
         budget: std::time::Duration,
     ) -> bool {
@@ -416,6 +488,7 @@ impl Core {
     }
 
     fn end_packet(&mut self, name: &Bytes) {
+        self.all_reply = None;
         if let Some(conn) = self.conns.get_mut(name) {
             conn.held_bytes = 0;
             for m in conn.held.drain(..) {
@@ -518,24 +591,67 @@ impl Core {
             client_warn!(self, conn, var = %clip(&msg.key), "write refused: only DBAdmins may write the DB's own variables");
             return;
         }
-        if !self.vars.contains_key(&msg.key) && self.vars.len() >= self.cfg.max_variables {
+        let exists = self.vars.contains_key(&msg.key);
+        if !exists && self.vars.len() >= self.cfg.max_variables {
             client_warn!(self, conn, var = %clip(&msg.key), "write refused: the DB holds MaxVariables = {} variables", self.cfg.max_variables);
             return;
         }
-        // Own the bytes: stored values and queued mail must not keep the received packet.
-        self.notify(msg.into_owned(), now, Some(conn));
+        // Deviation (README, MaxVariablesPerClient): the C++ DB lets one client create any
+        // number of variables.
+        if !exists && !self.may_create(conn) {
+            client_warn!(self, conn, var = %clip(&msg.key), "write refused: the client has created MaxVariablesPerClient = {} variables", self.cfg.max_variables_per_client);
+            return;
+        }
+        let msg = self.own_message(conn, msg);
+        if !exists {
+            self.count_created(conn);
+        }
+        self.notify(msg, now, Some(conn));
+    }
+
+    /// True if client `name` may create another variable (`max_variables_per_client`).
+    fn may_create(&self, name: &Bytes) -> bool {
+        self.names.get(name).map_or(0, |r| r.created) < self.cfg.max_variables_per_client
+    }
+
+    fn count_created(&mut self, name: &Bytes) {
+        self.names.entry(name.clone()).or_default().created += 1;
+    }
+
+    /// `msg` with bytes of its own: stored values and queued mail must not keep the
+    /// received packet alive. What the DB already holds is shared rather than copied (the
+    /// stored variable's name, the sender's name as source, the community), so that a
+    /// variable costs little more than its value.
+    fn own_message(&self, conn: &Bytes, msg: Message) -> Message {
+        let key = match self.vars.get_key_value(&msg.key) {
+            Some((k, _)) => k.clone(),
+            None => own(&msg.key),
+        };
+        let source = if msg.source == *conn { conn.clone() } else { own(&msg.source) };
+        let community = if msg.community == self.community {
+            self.community.clone()
+        } else {
+            own(&msg.community)
+        };
+        Message {
+            key,
+            source,
+            community,
+            source_aux: own(&msg.source_aux),
+            sval: own(&msg.sval),
+            ..msg
+        }
     }
 
     fn notify(&mut self, mut msg: Message, now: f64, conn: Option<&Bytes>) {
+        self.version += 1;
         if msg.community.is_empty() {
             msg.community = self.community.clone();
         }
         msg.kind = MsgType::Notify;
+        // The key is the DB's own (`own_message`, or a DB variable's static name).
         let key = msg.key.clone();
-        let var = match self.vars.get_mut(&key) {
-            Some(v) => v,
-            None => self.vars.entry(own(&key)).or_insert_with(|| Var::new(DataType::NotSet)),
-        };
+        let var = self.vars.entry(key.clone()).or_insert_with(|| Var::new(DataType::NotSet));
         if var.data_type != DataType::NotSet && var.data_type != msg.data_type {
             let have = var.data_type.as_u8() as char;
             let got = msg.data_type.as_u8() as char;
@@ -562,10 +678,10 @@ impl Core {
         // matching happen only when somebody writes this variable for the first time.
         if !var.writers.contains(&msg.source) {
             if var.writers.len() < self.cfg.max_writers_per_variable {
-                let writer = own(&msg.source);
+                let writer = msg.source.clone();
                 var.writers.insert(writer.clone());
                 if let Some(rec) = self.names.get_mut(&writer) {
-                    rec.published.insert(own(&key));
+                    rec.published.insert(key.clone());
                 }
                 self.apply_filters_on_new_writer(&key, &writer);
             } else if let Some(conn) = conn {
@@ -617,15 +733,25 @@ impl Core {
                     last_sent: f64::NEG_INFINITY,
                 },
             );
-            self.names.entry(client).or_default().subscribed.insert(own(key));
+            self.names.entry(client).or_default().subscribed.insert(key.clone());
         }
     }
 
     fn subscribe(&mut self, who: &Bytes, key: &Bytes, interval: f64, now: f64) {
         let limit = self.cfg.outbox_limit_bytes;
-        let var = match self.vars.get_mut(key) {
-            Some(v) => v,
-            None => self.vars.entry(own(key)).or_insert_with(|| Var::new(DataType::NotSet)),
+        // The DB's own copy of the name (`key` may be a slice of the received packet).
+        let key = match self.vars.get_key_value(key) {
+            Some((k, _)) => k.clone(),
+            None => {
+                let k = own(key);
+                self.vars.insert(k.clone(), Var::new(DataType::NotSet));
+                self.version += 1;
+                k
+            }
+        };
+        let key = &key;
+        let Some(var) = self.vars.get_mut(key) else {
+            return;
         };
         let mut last_sent = f64::NEG_INFINITY;
         if var.written {
@@ -636,7 +762,7 @@ impl Core {
             who.clone(),
             Sub { interval: if interval.is_finite() { interval.max(0.0) } else { 0.0 }, last_sent },
         );
-        self.names.entry(who.clone()).or_default().subscribed.insert(own(key));
+        self.names.entry(who.clone()).or_default().subscribed.insert(key.clone());
     }
 
     fn register(&mut self, name: &Bytes, msg: &Message, now: f64) {
@@ -645,11 +771,19 @@ impl Core {
             client_warn!(self, name, var = %clip(&msg.key), "registration refused: variable name longer than MaxNameLength = {max} bytes");
             return;
         }
-        if !self.vars.contains_key(&msg.key) && self.vars.len() >= self.cfg.max_variables {
+        let exists = self.vars.contains_key(&msg.key);
+        if !exists && self.vars.len() >= self.cfg.max_variables {
             client_warn!(self, name, var = %clip(&msg.key), "registration refused: the DB holds MaxVariables = {} variables", self.cfg.max_variables);
             return;
         }
+        if !exists && !self.may_create(name) {
+            client_warn!(self, name, var = %clip(&msg.key), "registration refused: the client has created MaxVariablesPerClient = {} variables", self.cfg.max_variables_per_client);
+            return;
+        }
         self.subscribe(name, &msg.key, msg.dval, now);
+        if !exists {
+            self.count_created(name);
+        }
     }
 
     fn unregister(&mut self, name: &Bytes, msg: &Message) {
@@ -741,34 +875,31 @@ impl Core {
         let key = msg.key.as_ref();
         let contains = |needle: &[u8]| key.windows(needle.len()).any(|w| w == needle);
         if key == b"ALL" {
-            // Replies are queued one by one: a client asking for more than its queue bound
-            // is disconnected before the rest is built (finding: `Q ALL` amplification).
+            if let Some(c) = self.conns.get(conn_name).filter(|c| c.asynchronous) {
+                // Finding 3 (`Q ALL` amplification): the reply is encoded once and shared by
+                // the requests that ask for the same state, so a packet of many requests
+                // costs little more than its bytes; and it is bounded by the queue as a
+                // whole, so a client asking for more than its bound is disconnected at once.
+                // The reply is a packet (or packets) of its own: packet grouping is the
+                // DB's (README), the messages and their order are the C++ DB's.
+                let outbox = c.outbox.clone();
+                let packets = match &self.all_reply {
+                    Some((v, b)) if *v == self.version => b.clone(),
+                    _ => {
+                        let b = self.encode_all_reply();
+                        self.all_reply = Some((self.version, b.clone()));
+                        b
+                    }
+                };
+                outbox.push_encoded(packets);
+                return;
+            }
+            // Legacy clients: replies are held one by one, so a client asking for more
+            // than its queue bound is disconnected before the rest is built.
             let keys: Vec<Bytes> = self.vars.keys().rev().cloned().collect();
             for k in keys {
                 let Some(v) = self.vars.get(&k) else { continue };
-                let t = if v.written {
-                    let t = v.written_time - self.start_time;
-                    if t < 0.0 {
-                        -1.0
-                    } else {
-                        t
-                    }
-                } else {
-                    -1.0
-                };
-                let m = Message {
-                    kind: MsgType::Notify,
-                    data_type: v.data_type,
-                    id: -2,
-                    source: v.source.clone(),
-                    source_aux: v.source_aux.clone(),
-                    community: v.community.clone(),
-                    key: k,
-                    time: t,
-                    dval: v.dval,
-                    dval2: v.freq,
-                    sval: v.sval.clone(),
-                };
+                let m = self.all_reply_message(&k, v);
                 if !self.reply(conn_name, m) {
                     return;
                 }
@@ -839,10 +970,68 @@ impl Core {
                 c.held_bytes = 0;
             }
             self.start_time = now;
+            self.version += 1;
             info!(client = %clip(conn_name), "DB_CLEAR");
         } else {
             debug!(request = %clip(&msg.key), "unknown server request: no reply");
         }
+    }
+
+    /// One message of a `Q ALL` reply (§11): every variable, `time` since the DB started
+    /// (or -1), `dval2` its write frequency.
+    fn all_reply_message(&self, k: &Bytes, v: &Var) -> Message {
+        let t = if v.written {
+            let t = v.written_time - self.start_time;
+            if t < 0.0 {
+                -1.0
+            } else {
+                t
+            }
+        } else {
+            -1.0
+        };
+        Message {
+            kind: MsgType::Notify,
+            data_type: v.data_type,
+            id: -2,
+            source: v.source.clone(),
+            source_aux: v.source_aux.clone(),
+            community: v.community.clone(),
+            key: k.clone(),
+            time: t,
+            dval: v.dval,
+            dval2: v.freq,
+            sval: v.sval.clone(),
+        }
+    }
+
+    /// The `Q ALL` reply, variables in reverse order as the C++ DB sends them, encoded as
+    /// packets of at most about [`SEGMENT_SOFT_LIMIT`] bytes each.
+    fn encode_all_reply(&self) -> Bytes {
+        let mut out = bytes::BytesMut::new();
+        let mut batch: Vec<Message> = Vec::new();
+        let mut batch_bytes = 0usize;
+        let flush = |batch: &mut Vec<Message>, out: &mut bytes::BytesMut| {
+            // Cannot fail: every message is bounded by MaxMessageKB, a batch by the limit.
+            if encode_packet(batch.iter(), out).is_err() {
+                debug!("Q ALL reply packet not encodable, skipped");
+            }
+            batch.clear();
+        };
+        for (k, v) in self.vars.iter().rev() {
+            let m = self.all_reply_message(k, v);
+            let len = m.encoded_len();
+            if !batch.is_empty() && batch_bytes + len > SEGMENT_SOFT_LIMIT {
+                flush(&mut batch, &mut out);
+                batch_bytes = 0;
+            }
+            batch_bytes += len;
+            batch.push(m);
+        }
+        if !batch.is_empty() {
+            flush(&mut batch, &mut out);
+        }
+        out.freeze()
     }
 
     fn db_reply(&self, key: &'static [u8], time: f64, sval: Bytes) -> Message {
@@ -1060,14 +1249,15 @@ mod tests {
         for b in [k, &v.sval, &v.source] {
             assert!(!inside(b, &frame), "stored bytes point into the received packet");
         }
-        for w in &v.writers {
+        for w in v.writers.iter() {
             assert!(!inside(w, &frame), "writer name points into the received packet");
         }
         let mut segs = std::collections::VecDeque::new();
         let mut segs2 = std::collections::VecDeque::new();
         sub_box.take(&mut segs).expect("open");
         pub_box.take(&mut segs2).expect("open");
-        let queued: Vec<&Message> = segs.iter().chain(segs2.iter()).flatten().collect();
+        let queued: Vec<&Message> =
+            segs.iter().chain(segs2.iter()).flat_map(|s| s.messages()).collect();
         assert!(queued.iter().any(|m| m.key.as_ref() == b"TINY"));
         for m in queued {
             for b in [&m.key, &m.sval, &m.source, &m.source_aux, &m.community] {
