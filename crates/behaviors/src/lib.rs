@@ -10,12 +10,15 @@
 //!    * [`node_record`]: `NODE_REPORT` strings (`NodeRecord`).
 //!    * [`info_buffer`]: the helm's copy of MOOS variables (`InfoBuffer`) and its [`Value`].
 //!    * [`extrapolation`]: `LinearExtrapolator` and ledger-style contact extrapolation.
+//!    * [`geodesy`]: local grid <-> lat/lon (MOOSGeodesy's local-grid formulas).
 //!    * [`polygon`]: convex polygons, buffers and ray range caches for the op region.
 //!    * [`cpa`]: the CPA engine (`CPAEngine`) with integer-degree heading tables.
 //!    * [`network`]: the policy network, its CSV format and genome mapping.
 //!    * [`sensor`]: the authors' sector sensor (pSectorSense) and its reading string.
 //! 2. Engines the behaviors are built from:
-//!    * [`contact_ledger`]: the helm's latest node report per contact (`ContactLedger`).
+//!    * [`contact_ledger`]: the one contact ledger (`ContactLedger`, lib_contacts): the latest
+//!      node report per contact, as reported or completed; the helm, pSectorSense,
+//!      uFldNodeComms and pContactMgrV20 each keep one.
 //!    * [`contact_state`]: the per-iteration ownship/contact relations (IvPContactBehavior).
 //!    * [`follow_com`]: decisions of BHV_Neural_Network (`NeuralPolicy`), BHV_FollowCOM and
 //!      BHV_MaxReading.
@@ -41,6 +44,7 @@ pub mod contact_state;
 pub mod cpa;
 pub mod extrapolation;
 pub mod follow_com;
+pub mod geodesy;
 pub mod geom;
 pub mod helm;
 pub mod info_buffer;

@@ -16,7 +16,8 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use behaviors::geom::rel_ang;
+use behaviors::contact_ledger::ContactLedger;
+pub use behaviors::contact_ledger::Refusal;
 use behaviors::node_record::{double_to_string_x, NodeRecord, NodeRecordError};
 use rand::Rng;
 use thiserror::Error;
@@ -93,102 +94,22 @@ impl CommsConfig {
     }
 }
 
-#[derive(Debug, Clone)]
-struct Entry {
-    rec: NodeRecord,
+/// What the relay keeps per vehicle besides the ledger's record.
+#[derive(Debug, Clone, Default)]
+struct Relay {
+    /// The record's GROUP, upper case.
     group: String,
-    time_rcvd: f64,
+    /// A report came in since the last iteration.
     new: bool,
-}
-
-/// Why the ledger's acceptance rule refuses a node record (sim.md §4.3).
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-pub enum Refusal {
-    /// The record has no NAME.
-    #[error("no NAME")]
-    NoName,
-    /// The record has no TIME.
-    #[error("{name}: no TIME")]
-    NoTime {
-        /// The record's NAME.
-        name: String,
-    },
-    /// The record has neither X,Y nor LAT,LON.
-    #[error("{name}: neither X,Y nor LAT,LON")]
-    NoPosition {
-        /// The record's NAME.
-        name: String,
-    },
-    /// An auv or glider reports no depth.
-    #[error("{name}: {vtype} without depth")]
-    NoDepth {
-        /// The record's NAME.
-        name: String,
-        /// The type, lower case (`auv` or `glider`).
-        vtype: String,
-    },
-}
-
-/// Ledger-style completion of a received record (sim.md §4.3): COG from the previous record
-/// (identical positions give 0; the first record uses its heading) unless the report has
-/// COG; LAT/LON or X/Y filled from the geodesy; type fixed; missing/zero LENGTH defaulted.
-/// Returns an error for records the ledger rejects.
-pub fn ledger_complete(
-    mut rec: NodeRecord,
-    prev: Option<&NodeRecord>,
-    geo: &Geodesy,
-) -> Result<NodeRecord, Refusal> {
-    if rec.name.is_empty() {
-        return Err(Refusal::NoName);
-    }
-    if rec.time.is_none() {
-        return Err(Refusal::NoTime { name: rec.name });
-    }
-    if !rec.has_xy() && !rec.has_latlon() {
-        return Err(Refusal::NoPosition { name: rec.name });
-    }
-    if !rec.has_xy() {
-        let (x, y) = geo.to_local(rec.lat.unwrap_or(0.0), rec.lon.unwrap_or(0.0));
-        rec.x = Some(x);
-        rec.y = Some(y);
-    } else if !rec.has_latlon() {
-        let (lat, lon) = geo.to_latlon(rec.x.unwrap_or(0.0), rec.y.unwrap_or(0.0));
-        rec.lat = Some(lat);
-        rec.lon = Some(lon);
-    }
-    if !rec.vtype.is_empty() {
-        rec.vtype = rec.fixed_type();
-    }
-    let t = rec.vtype.to_ascii_lowercase();
-    if (t == "auv" || t == "glider") && rec.depth.is_none() {
-        return Err(Refusal::NoDepth { name: rec.name, vtype: t });
-    }
-    if rec.length.is_none_or(|l| l == 0.0) {
-        if let Some(l) = NodeRecord::default_length_for_type(&rec.vtype) {
-            rec.length = Some(l);
-        }
-    }
-    if rec.cog.is_none() {
-        rec.cog = match prev {
-            Some(p) if p.has_xy() => Some(rel_ang(
-                p.x.unwrap_or(0.0),
-                p.y.unwrap_or(0.0),
-                rec.x.unwrap_or(0.0),
-                rec.y.unwrap_or(0.0),
-            )),
-            _ => rec.heading,
-        };
-    }
-    Ok(rec)
 }
 
 /// The shoreside relay. `R` drives `drop_percentage` (seeded).
 #[derive(Debug, Clone)]
 pub struct NodeComms<R> {
     cfg: CommsConfig,
-    geo: Geodesy,
     rng: R,
-    entries: BTreeMap<String, Entry>,
+    /// The completing ledger, keyed by the upper-case name.
+    entries: ContactLedger<Relay>,
     stealth: BTreeMap<String, f64>,
     earange: BTreeMap<String, f64>,
     last_sent: BTreeMap<(String, String), f64>,
@@ -202,9 +123,8 @@ impl<R: Rng> NodeComms<R> {
     pub fn new(cfg: CommsConfig, geo: Geodesy, rng: R) -> Self {
         Self {
             cfg,
-            geo,
             rng,
-            entries: BTreeMap::new(),
+            entries: ContactLedger::completing(geo),
             stealth: BTreeMap::new(),
             earange: BTreeMap::new(),
             last_sent: BTreeMap::new(),
@@ -226,7 +146,7 @@ impl<R: Rng> NodeComms<R> {
 
     /// Known vehicles (upper-case names).
     pub fn vehicles(&self) -> impl Iterator<Item = &str> {
-        self.entries.keys().map(String::as_str)
+        self.entries.names()
     }
 
     /// NODE_REPORT / NODE_REPORT_LOCAL mail at `now`.
@@ -238,10 +158,8 @@ impl<R: Rng> NodeComms<R> {
     /// Same for a parsed record.
     pub fn handle_node_record(&mut self, rec: NodeRecord, now: f64) -> Result<(), CommsError> {
         let uname = rec.name.to_ascii_uppercase();
-        let prev = self.entries.get(&uname).map(|e| &e.rec);
-        let rec = ledger_complete(rec, prev, &self.geo)?;
-        let group = rec.group.to_ascii_uppercase();
-        self.entries.insert(uname, Entry { rec, group, time_rcvd: now, new: true });
+        let e = self.entries.accept(uname, rec, now, Relay::default())?;
+        e.data = Relay { group: e.record.group.to_ascii_uppercase(), new: true };
         self.reports_rcvd += 1;
         Ok(())
     }
@@ -272,7 +190,7 @@ impl<R: Rng> NodeComms<R> {
     }
 
     fn range(&self, a: &str, b: &str) -> f64 {
-        let (ra, rb) = (&self.entries[a].rec, &self.entries[b].rec);
+        let (ra, rb) = (&self.entries[a].record, &self.entries[b].record);
         (ra.x.unwrap_or(0.0) - rb.x.unwrap_or(0.0)).hypot(ra.y.unwrap_or(0.0) - rb.y.unwrap_or(0.0))
     }
 
@@ -285,7 +203,7 @@ impl<R: Rng> NodeComms<R> {
         if range <= self.cfg.critical_range {
             return true;
         }
-        if now - self.entries[receiver].time_rcvd > self.cfg.stale_time {
+        if now - self.entries[receiver].received > self.cfg.stale_time {
             return false;
         }
         if let Some(cr) = self.cfg.comms_range {
@@ -295,7 +213,7 @@ impl<R: Rng> NodeComms<R> {
                 return false;
             }
         }
-        if self.cfg.groups && self.entries[sender].group != self.entries[receiver].group {
+        if self.cfg.groups && self.entries[sender].data.group != self.entries[receiver].data.group {
             return false;
         }
         if self.cfg.drop_percentage > 0.0
@@ -320,15 +238,15 @@ impl<R: Rng> NodeComms<R> {
     pub fn iterate_into(&mut self, now: f64, out: &mut Vec<Posting>) {
         let forget = 20.0 * self.cfg.stale_time;
         if forget > 0.0 {
-            self.entries.retain(|_, e| now - e.time_rcvd <= forget);
+            self.entries.retain(|_, e| now - e.received <= forget);
         }
-        let names: Vec<String> = self.entries.keys().cloned().collect();
+        let names: Vec<String> = self.entries.names().map(str::to_string).collect();
         for s in &names {
-            if !self.entries[s].new {
+            if !self.entries[s].data.new {
                 continue;
             }
             self.buf.clear();
-            self.entries[s].rec.write_spec(&mut self.buf, false);
+            self.entries[s].record.write_spec(&mut self.buf, false);
             for r in &names {
                 if r == s {
                     continue;
@@ -340,7 +258,7 @@ impl<R: Rng> NodeComms<R> {
             }
         }
         for e in self.entries.values_mut() {
-            e.new = false;
+            e.data.new = false;
         }
     }
 
@@ -566,10 +484,10 @@ impl<R: Rng> NodeComms<R> {
             let all = dests.contains("ALL") || m.dest_group.eq_ignore_ascii_case("all");
             if !m.dest_group.is_empty() || all {
                 dests.remove("ALL");
-                for (n, e) in &self.entries {
+                for (n, e) in self.entries.iter() {
                     // Deviation: group names compared case-insensitively.
-                    if all || e.group.eq_ignore_ascii_case(&m.dest_group) {
-                        dests.insert(n.clone());
+                    if all || e.data.group.eq_ignore_ascii_case(&m.dest_group) {
+                        dests.insert(n.to_string());
                     }
                 }
             }
@@ -582,7 +500,7 @@ impl<R: Rng> NodeComms<R> {
                     queue.blocks.unknown_dest += 1;
                     continue;
                 };
-                if now - dest.time_rcvd > self.cfg.stale_time || !self.entries.contains_key(&src) {
+                if now - dest.received > self.cfg.stale_time || !self.entries.contains(&src) {
                     queue.blocks.stale += 1;
                     continue;
                 }

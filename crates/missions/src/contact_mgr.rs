@@ -9,11 +9,11 @@
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
+use behaviors::contact_ledger::{derived_cog, Contact, ContactLedger};
 use behaviors::cpa::CpaEngine;
 use behaviors::extrapolation::{
     extrapolate_fix, ContactFix, LedgerExtrapolation, LinearExtrapolator,
 };
-use behaviors::geom::rel_ang;
 use behaviors::node_record::{double_to_string_x, NodeRecord, NodeRecordError};
 use thiserror::Error;
 
@@ -240,9 +240,9 @@ fn strip_quotes(v: &str) -> &str {
     }
 }
 
-#[derive(Debug, Clone)]
-struct Contact {
-    rec: NodeRecord,
+/// What the manager keeps per contact besides the ledger's record.
+#[derive(Debug, Clone, Default)]
+struct Ranges {
     /// Course used for the ledger extrapolation (report COG, else from the previous report).
     cog: Option<f64>,
     range_actual: f64,
@@ -267,7 +267,8 @@ struct RangeReport {
 pub struct ContactMgr {
     cfg: ContactMgrConfig,
     os: (f64, f64, f64, f64),
-    contacts: BTreeMap<String, Contact>,
+    /// The ledger, as reported (the manager checks its reports itself).
+    contacts: ContactLedger<Ranges>,
     alerts: BTreeMap<String, Alert>,
     alerted: BTreeSet<(String, String)>,
     filtered: BTreeSet<String>,
@@ -292,7 +293,7 @@ impl ContactMgr {
         Self {
             cfg,
             os: (0.0, 0.0, 0.0, 0.0),
-            contacts: BTreeMap::new(),
+            contacts: ContactLedger::default(),
             alerts: BTreeMap::new(),
             alerted: BTreeSet::new(),
             filtered: BTreeSet::new(),
@@ -322,7 +323,7 @@ impl ContactMgr {
 
     /// Contact names in the ledger.
     pub fn contacts(&self) -> impl Iterator<Item = &str> {
-        self.contacts.keys().map(String::as_str)
+        self.contacts.names()
     }
 
     /// (contact, alert id) pairs currently alerted.
@@ -332,7 +333,9 @@ impl ContactMgr {
 
     /// Latest (actual, extrapolated, cpa) ranges of a contact.
     pub fn ranges(&self, contact: &str) -> Option<(f64, f64, f64)> {
-        self.contacts.get(contact).map(|c| (c.range_actual, c.range_extrap, c.range_cpa))
+        self.contacts
+            .get(contact)
+            .map(|c| (c.data.range_actual, c.data.range_extrap, c.data.range_cpa))
     }
 
     /// Drains postings.
@@ -370,22 +373,13 @@ impl ContactMgr {
             return Err(ContactMgrError::Incomplete(rec.name));
         }
         let name = rec.name.clone();
-        let cog = match (rec.cog, self.contacts.get(&name)) {
-            (Some(c), _) => Some(c),
-            (None, Some(prev)) => Some(rel_ang(
-                prev.rec.x.unwrap_or(0.0),
-                prev.rec.y.unwrap_or(0.0),
-                rec.x.unwrap_or(0.0),
-                rec.y.unwrap_or(0.0),
-            )),
-            (None, None) => None,
-        };
-        let is_new = !self.contacts.contains_key(&name);
-        let xy = (rec.x.unwrap_or(0.0), rec.y.unwrap_or(0.0));
-        self.contacts.insert(
-            name.clone(),
-            Contact { rec, cog, range_actual: 0.0, range_extrap: 0.0, range_cpa: 0.0, ex: xy },
-        );
+        let cog = rec.cog.or_else(|| derived_cog(self.contacts.record(&name), &rec));
+        let is_new = !self.contacts.contains(&name);
+        let ex = (rec.x.unwrap_or(0.0), rec.y.unwrap_or(0.0));
+        // The report has a TIME (checked above): it is the receipt time too.
+        let time = rec.time.unwrap_or(0.0);
+        let ranges = Ranges { cog, ex, ..Ranges::default() };
+        self.contacts.insert_as_reported(name.clone(), rec, time, ranges);
         if is_new && self.cfg.alert_verbose {
             self.out.push(Posting::str("ALERT_VERBOSE", format!("new_contact={name}")));
         }
@@ -527,7 +521,7 @@ impl ContactMgr {
         let (osx, osy, osh, osv) = self.os;
         let (db, de) = self.cfg.decay;
         for c in self.contacts.values_mut() {
-            let r = &c.rec;
+            let r = &c.record;
             let fix = ContactFix {
                 x: r.x.unwrap_or(0.0),
                 y: r.y.unwrap_or(0.0),
@@ -536,8 +530,8 @@ impl ContactMgr {
                 time: r.time.unwrap_or(0.0),
             };
             // Ledger: extrapolated along COG with its own decay (15,30).
-            let (cnx, cny) = extrapolate_fix(&fix, c.cog, now, &self.cfg.ledger);
-            c.ex = (cnx, cny);
+            let (cnx, cny) = extrapolate_fix(&fix, c.data.cog, now, &self.cfg.ledger);
+            c.data.ex = (cnx, cny);
             let range_actual = (osx - cnx).hypot(osy - cny);
             // Manager: extrapolated *again* by the report age along the reported heading
             // with its own decay [quirk: the age counts twice].
@@ -553,28 +547,28 @@ impl ContactMgr {
                 }
             }
             let engine = CpaEngine::new(ex, ey, fix.heading, fix.speed, osx, osy);
-            c.range_actual = range_actual;
-            c.range_extrap = range_extrap;
-            c.range_cpa = engine.eval_cpa(osh, osv, 36000.0);
+            c.data.range_actual = range_actual;
+            c.data.range_extrap = range_extrap;
+            c.data.range_cpa = engine.eval_cpa(osh, osv, 36000.0);
         }
     }
 
-    fn applies(&self, c: &Contact, a: &Alert, now: f64) -> bool {
+    fn applies(&self, c: &Contact<Ranges>, a: &Alert, now: f64) -> bool {
         if !a.valid() || a.disabled {
             return false;
         }
-        if now - c.rec.time.unwrap_or(0.0) > self.cfg.contact_max_age {
+        if now - c.record.time.unwrap_or(0.0) > self.cfg.contact_max_age {
             return false;
         }
-        if !a.filter.check(&c.rec) {
+        if !a.filter.check(&c.record) {
             return false;
         }
         let ar = a.range();
         if ar > 0.0 {
-            if c.range_actual > a.range_cpa() {
+            if c.data.range_actual > a.range_cpa() {
                 return false;
             }
-            if c.range_actual > ar && c.range_cpa > ar {
+            if c.data.range_actual > ar && c.data.range_cpa > ar {
                 return false;
             }
         }
@@ -582,7 +576,7 @@ impl ContactMgr {
     }
 
     fn check_alerts(&mut self, now: f64) {
-        let names: Vec<String> = self.contacts.keys().cloned().collect();
+        let names: Vec<String> = self.contacts.names().map(str::to_string).collect();
         let ids: Vec<String> = self.alerts.keys().cloned().collect();
         for n in &names {
             for id in &ids {
@@ -607,10 +601,10 @@ impl ContactMgr {
                         "contact={n},alert_id={id},{transition},alert_range={},alert_range_cpa={},range_actual={:.1}",
                         double_to_string_x(a.range(), 1),
                         double_to_string_x(a.range_cpa(), 1),
-                        c.range_actual
+                        c.data.range_actual
                     );
                     if self.alerted.contains(&key) {
-                        v.push_str(&format!(",range_cpa={:.1}", c.range_cpa));
+                        v.push_str(&format!(",range_cpa={:.1}", c.data.range_cpa));
                     }
                     self.out.push(Posting::str("ALERT_VERBOSE", v));
                 }
@@ -619,7 +613,7 @@ impl ContactMgr {
     }
 
     fn post_alert_flags(&mut self, contact: &str, id: &str, on: bool) {
-        let rec = &self.contacts[contact].rec;
+        let rec = &self.contacts[contact].record;
         let a = &self.alerts[id];
         let flags = if on { &a.on_flags } else { &a.off_flags };
         let f2 = |v: Option<f64>, d: usize| {
@@ -669,34 +663,34 @@ impl ContactMgr {
     fn retire(&mut self, now: f64) {
         let start = self.contacts.len();
         let mut to_retire: BTreeSet<String> = std::mem::take(&mut self.filtered);
-        for (n, c) in &self.contacts {
-            let age = now - c.rec.time.unwrap_or(0.0);
+        for (n, c) in self.contacts.iter() {
+            let age = now - c.record.time.unwrap_or(0.0);
             if age > self.cfg.contact_max_age {
-                to_retire.insert(n.clone());
+                to_retire.insert(n.to_string());
             } else if let Some(rr) = self.cfg.reject_range {
-                if rr > 0.0 && c.range_actual > rr * 1.05 {
-                    to_retire.insert(n.clone());
+                if rr > 0.0 && c.data.range_actual > rr * 1.05 {
+                    to_retire.insert(n.to_string());
                 }
             }
         }
         if to_retire.len() + self.cfg.max_contacts < start {
-            for (n, c) in &self.contacts {
-                if now - c.rec.time.unwrap_or(0.0) > self.cfg.contact_max_age / 2.0 {
-                    to_retire.insert(n.clone());
+            for (n, c) in self.contacts.iter() {
+                if now - c.record.time.unwrap_or(0.0) > self.cfg.contact_max_age / 2.0 {
+                    to_retire.insert(n.to_string());
                 }
             }
         }
         if to_retire.len() + self.cfg.max_contacts < start {
             let to_cull = start - (to_retire.len() + self.cfg.max_contacts);
-            let mut by_range: Vec<(&String, f64)> =
-                self.contacts.iter().map(|(n, c)| (n, c.range_actual)).collect();
+            let mut by_range: Vec<(&str, f64)> =
+                self.contacts.iter().map(|(n, c)| (n, c.data.range_actual)).collect();
             by_range.sort_by(|a, b| b.1.total_cmp(&a.1));
             let mut culled = 0;
             for (n, _) in by_range {
                 if culled >= to_cull {
                     break;
                 }
-                if to_retire.insert(n.clone()) {
+                if to_retire.insert(n.to_string()) {
                     culled += 1;
                 }
             }
@@ -735,10 +729,10 @@ impl ContactMgr {
         }
         for (var, r) in self.reports.iter_mut() {
             let mut list = String::new();
-            for (n, c) in &self.contacts {
-                let gm = r.group.is_empty() || r.group.eq_ignore_ascii_case(&c.rec.group);
-                let tm = r.vtype.is_empty() || r.vtype.eq_ignore_ascii_case(&c.rec.vtype);
-                if gm && tm && c.range_extrap < r.range {
+            for (n, c) in self.contacts.iter() {
+                let gm = r.group.is_empty() || r.group.eq_ignore_ascii_case(&c.record.group);
+                let tm = r.vtype.is_empty() || r.vtype.eq_ignore_ascii_case(&c.record.vtype);
+                if gm && tm && c.data.range_extrap < r.range {
                     if !list.is_empty() {
                         list.push(',');
                     }
@@ -766,20 +760,20 @@ impl ContactMgr {
         let mut recap = String::new();
         let mut closest: Option<(&str, f64)> = None;
         let mut ranges = Vec::with_capacity(self.contacts.len());
-        for (n, c) in &self.contacts {
+        for (n, c) in self.contacts.iter() {
             if !list.is_empty() {
                 list.push(',');
             }
             list.push_str(n);
-            let age = now - c.rec.time.unwrap_or(0.0);
-            ranges.push(c.range_actual);
-            if closest.is_none_or(|(_, r)| c.range_actual < r) {
-                closest = Some((n, c.range_actual));
+            let age = now - c.record.time.unwrap_or(0.0);
+            ranges.push(c.data.range_actual);
+            if closest.is_none_or(|(_, r)| c.data.range_actual < r) {
+                closest = Some((n, c.data.range_actual));
             }
             if !recap.is_empty() {
                 recap.push_str(" # ");
             }
-            recap.push_str(&format!("vname={n},range={:.2},age={:.2}", c.range_actual, age));
+            recap.push_str(&format!("vname={n},range={:.2},age={:.2}", c.data.range_actual, age));
         }
         if let Some((n, r)) = closest {
             if self.cfg.post_closest_range {

@@ -7,9 +7,12 @@
 //! * [`swim_file`], [`rescue`]: swim files and uFldRescueMgr.
 //! * [`collision`]: uFldCollisionDetect and a continuous encounter metric.
 //! * [`node_reporter`]: pNodeReporter's per-iteration logic.
-//! * [`ledger`]: the receiving contact ledger.
-//! * [`comms`]: uFldNodeComms (node reports between vehicles); [`geodesy`]: lat/lon fill.
+//! * [`comms`]: uFldNodeComms (node reports between vehicles); [`geodesy`] (behaviors'):
+//!   lat/lon fill.
 //! * [`contact_mgr`]: pContactMgrV20 (ledger, alerts, retirement, summaries).
+//!
+//! The apps' contact ledgers are all behaviors' one [`ContactLedger`]: completing in
+//! uFldNodeComms and pSectorSense, as reported in pContactMgrV20 (as in the helm).
 //! * [`termination`]: mission end conditions.
 //! * [`posting`]: the MOOS postings the models emit.
 //! * [`runner`]: the in-process mission runner (`mmocic run`, the trainer's rollouts).
@@ -26,9 +29,7 @@ pub mod collision;
 pub mod comms;
 pub mod contact_mgr;
 pub mod fitness;
-pub mod geodesy;
 pub mod helm_app;
-pub mod ledger;
 pub mod node_reporter;
 pub mod pid;
 pub mod plot;
@@ -41,6 +42,8 @@ pub mod swim_file;
 pub mod termination;
 pub mod view;
 
+pub use behaviors::contact_ledger::{Contact, ContactLedger, LedgerError};
+pub use behaviors::geodesy::{self, Geodesy};
 pub use cbf::{CbfApp, CbfConfig, CbfFilter, ControlInput, EgoState, FilterStatus, OtherVehicle};
 pub use collision::{
     CollisionConfig, CollisionDetector, CollisionTotals, ContinuousCpa, CpaEvent, Rank,
@@ -50,8 +53,6 @@ pub use comms::{
     NodeMessageError,
 };
 pub use contact_mgr::{Alert, ContactMgr, ContactMgrConfig, ContactMgrError};
-pub use geodesy::Geodesy;
-pub use ledger::{LedgerEntry, LedgerError, NodeLedger};
 pub use node_reporter::{NodeReporter, ReportPosted, ReporterConfig};
 pub use pid::{MarinePidApp, MarinePidPost, PidConfig, PidEngine, PidGains, PidOutput, ScalarPid};
 pub use posting::{Flag, PostValue, Posting};
@@ -81,9 +82,9 @@ pub enum Error {
     /// See [`ContactMgrError`](crate::contact_mgr::ContactMgrError).
     #[error(transparent)]
     ContactMgr(#[from] crate::contact_mgr::ContactMgrError),
-    /// See [`LedgerError`](crate::ledger::LedgerError).
+    /// See [`LedgerError`](behaviors::contact_ledger::LedgerError).
     #[error(transparent)]
-    Ledger(#[from] crate::ledger::LedgerError),
+    Ledger(#[from] LedgerError),
     /// See [`RescueMailError`](crate::rescue::RescueMailError).
     #[error(transparent)]
     RescueMail(#[from] crate::rescue::RescueMailError),

@@ -20,7 +20,7 @@ use moos_bridge::app::{AppError, MoosApp, Posting, ProcessConfig, Subscription};
 use moos_bridge::codec::{DataType, Message};
 
 use crate::geodesy::Geodesy;
-use crate::ledger::NodeLedger;
+use behaviors::contact_ledger::ContactLedger;
 
 /// The reading variable.
 pub const SECTOR_SENSOR_READING: &str = "SECTOR_SENSOR_READING";
@@ -94,7 +94,7 @@ pub struct SenseApp {
     cfg: SenseAppConfig,
     sense: Option<SectorSense>,
     nav: [f64; 3],
-    vehicles: NodeLedger,
+    vehicles: ContactLedger,
     bad_mail: u64,
     last_reading: String,
 }
@@ -107,7 +107,7 @@ impl SenseApp {
             cfg: SenseAppConfig::default(),
             sense: None,
             nav: [0.0; 3],
-            vehicles: NodeLedger::new(geodesy),
+            vehicles: ContactLedger::completing(geodesy),
             bad_mail: 0,
             last_reading: String::new(),
         }
@@ -136,8 +136,8 @@ impl SenseApp {
     /// Positions of the vehicles sensed.
     fn vehicle_positions(&self) -> Vec<(f64, f64)> {
         self.vehicles
-            .entries()
-            .values()
+            .iter()
+            .map(|(_, e)| e)
             .filter_map(|e| Some((e.record.x?, e.record.y?)))
             .filter(|(x, y)| x.is_finite() && y.is_finite())
             .collect()
@@ -275,7 +275,7 @@ impl MoosApp for SenseApp {
                         self.bad_mail += 1;
                         continue;
                     };
-                    if let Err(e) = self.vehicles.process_report(text, now) {
+                    if let Err(e) = self.vehicles.process_report(text, now, "") {
                         self.bad_mail += 1;
                         tracing::warn!(error = %e, "pSectorSense: failed to process vehicle report");
                     }

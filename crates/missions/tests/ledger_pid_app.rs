@@ -1,38 +1,39 @@
 //! The receiving ledger and the pMarinePIDV22 app wrapper.
 
-use missions::{Geodesy, LedgerError, MarinePidApp, MarinePidPost, NodeLedger, PidConfig};
+use missions::{ContactLedger, Geodesy, LedgerError, MarinePidApp, MarinePidPost, PidConfig};
 
 #[test]
 fn ledger_acceptance_completion_and_extrapolation() {
-    let mut l = NodeLedger::new(Geodesy::mission());
-    let n =
-        l.process_report("NAME=ben,X=10,Y=0,SPD=1,HDG=0,TYPE=UUV,DEP=3,TIME=100", 100.2).unwrap();
-    assert_eq!(n, "ben");
+    let mut l: ContactLedger = ContactLedger::completing(Geodesy::mission());
+    let n = l
+        .process_report("NAME=ben,X=10,Y=0,SPD=1,HDG=0,TYPE=UUV,DEP=3,TIME=100", 100.2, "")
+        .unwrap();
+    assert_eq!(n.as_deref(), Some("ben"));
     let e = l.get("ben").unwrap();
     assert_eq!(e.record.vtype, "auv");
     assert_eq!(e.record.length, Some(3.0));
     assert_eq!(e.record.cog, Some(0.0));
     assert!(!e.cog_derived);
-    assert_eq!(e.recv_time, 100.2);
+    assert_eq!(e.received, 100.2);
     assert!(e.record.lat.is_some() && e.record.lon.is_some());
     // Second report moved east: COG 90, extrapolation along COG (not the heading 0).
-    l.process_report("NAME=ben,X=11,Y=0,SPD=1,HDG=0,TYPE=UUV,DEP=3,TIME=101", 101.1).unwrap();
+    l.process_report("NAME=ben,X=11,Y=0,SPD=1,HDG=0,TYPE=UUV,DEP=3,TIME=101", 101.1, "").unwrap();
     assert!(l.get("ben").unwrap().cog_derived);
     let (x, y) = l.position_at("ben", 106.0).unwrap();
     assert!((x - 16.0).abs() < 1e-9 && y.abs() < 1e-9, "({x},{y})");
     // Younger than 0.1 s: not extrapolated.
     assert_eq!(l.position_at("ben", 101.05).unwrap(), (11.0, 0.0));
     // Acceptance rules.
-    assert!(matches!(l.process_report("NAME=a,X=1,Y=2", 1.0), Err(LedgerError::Rejected(_))));
+    assert!(matches!(l.process_report("NAME=a,X=1,Y=2", 1.0, ""), Err(LedgerError::Rejected(_))));
     assert!(matches!(
-        l.process_report("NAME=g,X=1,Y=2,TIME=1,TYPE=glider", 1.0),
+        l.process_report("NAME=g,X=1,Y=2,TIME=1,TYPE=glider", 1.0, ""),
         Err(LedgerError::Rejected(_))
     ));
-    assert!(matches!(l.process_report("NAME=a,,=", 1.0), Err(LedgerError::Parse(_))));
+    assert!(matches!(l.process_report("NAME=a,,=", 1.0, ""), Err(LedgerError::Parse(_))));
     // LAT/LON only: X/Y filled from the geodesy (round trip through our local grid).
     let geo = Geodesy::mission();
     let (lat, lon) = geo.to_latlon(30.0, -40.0);
-    l.process_report(&format!("NAME=cal,LAT={lat},LON={lon},SPD=0,HDG=0,TIME=5"), 5.0).unwrap();
+    l.process_report(&format!("NAME=cal,LAT={lat},LON={lon},SPD=0,HDG=0,TIME=5"), 5.0, "").unwrap();
     let c = &l.get("cal").unwrap().record;
     assert!((c.x.unwrap() - 30.0).abs() < 1e-6 && (c.y.unwrap() + 40.0).abs() < 1e-6);
     assert_eq!(c.vtype, "");

@@ -644,6 +644,10 @@ impl Helm {
                         self.info.set_string(&format!("{up}_NAV_TYPE"), &vtype, now);
                     }
                     Ok(None) => {}
+                    // The helm's ledger keeps records as reported: it refuses nothing it parsed.
+                    Err(ledger::LedgerError::Parse(e)) => {
+                        tracing::warn!("pHelmIvP: bad node report: {e}")
+                    }
                     Err(e) => tracing::warn!("pHelmIvP: bad node report: {e}"),
                 }
                 self.info.set_value(v, &m.value, m.time);
