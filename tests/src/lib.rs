@@ -6,8 +6,6 @@
 //! (`../shared/data` relative to the repository root) and how a test reads it. A test that cannot
 //! find the data FAILS with one message naming the path it looked at; it never skips.
 
-#![warn(missing_docs, unreachable_pub)]
-
 use std::path::{Path, PathBuf};
 
 /// The repository root (this crate lives in `<root>/tests`).

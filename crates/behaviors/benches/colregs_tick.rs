@@ -12,6 +12,9 @@
 //! `COLREGS_TICK_CPU=20 valgrind --tool=callgrind --toggle-collect='colregs_tick::measured*'
 //! <bench binary> --bench`.
 
+// `criterion_group!` defines a public function it cannot document.
+#![allow(missing_docs)]
+
 #[path = "../tests/colregs_support/mod.rs"]
 mod colregs_support;
 

@@ -1,6 +1,9 @@
 //! CPA evaluation over the helm's 360 x 31 course/speed grid (COLREGs
 //! behaviors evaluate this per contact per tick).
 
+// `criterion_group!` defines a public function it cannot document.
+#![allow(missing_docs)]
+
 use behaviors::cpa::CpaEngine;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 

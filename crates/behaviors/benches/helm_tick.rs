@@ -13,6 +13,9 @@
 //! values) so the NN recomputes; the contacts' reports are refreshed as a contact manager
 //! would. Set `HELM_TICK_ONLY=mission` to run one variant. Needs `../shared/data`.
 
+// `criterion_group!` defines a public function it cannot document.
+#![allow(missing_docs)]
+
 use std::path::PathBuf;
 
 use behaviors::helm::{BehaviorSet, Helm, HelmConfig, Mail};

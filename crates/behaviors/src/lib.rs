@@ -34,8 +34,6 @@
 //!    the helm builds them).
 //! 7. [`helm`]: the helm itself (configuration, modes, the behavior set, the decision loop).
 
-#![warn(missing_docs, unreachable_pub)]
-
 pub mod behavior;
 pub mod bhv;
 pub mod check_registry;

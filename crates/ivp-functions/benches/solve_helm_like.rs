@@ -9,6 +9,9 @@
 //! * `solve_dfs`, `reference_moos_emulation`: the same decision by the pruned depth-first
 //!   search and by the faithful emulation of MOOS-IvP's solver, for comparison.
 
+// `criterion_group!` defines a public function it cannot document.
+#![allow(missing_docs)]
+
 use criterion::{black_box, criterion_group, BatchSize, Criterion};
 use ivp_functions::builders::{couple, AofNative, Reflector, ZaicPeak};
 use ivp_functions::{IvPDomain, IvPFunction, IvPProblem};

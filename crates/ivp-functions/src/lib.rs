@@ -40,7 +40,6 @@
 //! [`PdMapError`], [`DecodeError`], [`EncodeError`], [`SolveError`]); nothing on an input path
 //! panics.
 
-#![warn(missing_docs, unreachable_pub)]
 // Index loops mirror the original operation order (bit-exactness); keep them explicit.
 #![allow(clippy::needless_range_loop)]
 

@@ -64,7 +64,9 @@ pub struct AlogHeader {
 pub enum ValueKind {
     /// Unmarked: a double or a string, the file does not say.
     Unknown,
+    /// `D:` marked: a double.
     Double,
+    /// `S:` marked: a string.
     String,
     /// A reference into the `.blog` beside the alog.
     BinaryRef,
@@ -79,10 +81,13 @@ pub struct AlogEntry {
     pub time: f64,
     /// The time field's text as written (for byte-faithful output).
     pub time_text: String,
+    /// The variable's name.
     pub var: String,
+    /// The posting's source (the app that posted it).
     pub src: String,
     /// The value's bytes, blank ends stripped, the `D:`/`S:` mark removed.
     pub value: Vec<u8>,
+    /// What the value is, when the file says.
     pub kind: ValueKind,
     /// The raw line as read, without its line end.
     pub raw: Vec<u8>,
@@ -111,8 +116,11 @@ impl AlogEntry {
 /// Where a binary posting's bytes are: `<MOOS_BINARY>File=F,Offset=N,Bytes=M</MOOS_BINARY>`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BinaryRef {
+    /// The `.blog` file name, as written.
     pub file: String,
+    /// Byte offset of the posting in the `.blog`.
     pub offset: u64,
+    /// Length in bytes.
     pub bytes: u64,
 }
 
@@ -147,7 +155,9 @@ impl fmt::Display for BinaryRef {
 /// Something the reader met that is not a posting.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct AlogProblem {
+    /// 1-based line number in the file.
     pub line: u64,
+    /// What is wrong with the line.
     pub message: String,
 }
 
@@ -160,16 +170,21 @@ impl fmt::Display for AlogProblem {
 /// One item of the stream: a posting, or a line that is not one (kept going past it).
 #[derive(Debug, Clone, PartialEq)]
 pub enum AlogItem {
+    /// A posting.
     Entry(AlogEntry),
+    /// A line that is not a posting.
     Problem(AlogProblem),
 }
 
 /// Errors of the alog reader and writer.
 #[derive(Debug, thiserror::Error)]
 pub enum AlogError {
+    /// The file could not be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The file (or `<stdout>`).
         path: String,
+        /// The I/O error.
         #[source]
         source: io::Error,
     },
@@ -479,7 +494,9 @@ fn parse_entry(raw: &[u8], marked: bool) -> Option<Parsed> {
 /// A posting's value for the writer.
 #[derive(Debug, Clone, Copy)]
 pub enum AlogValue<'a> {
+    /// A double, written with the writer's precision.
     Double(f64),
+    /// A string, written as is.
     Str(&'a str),
     /// Bytes of a binary-string posting, written into the `.blog` (see [`AlogWriter::with_blog`]).
     Binary(&'a [u8]),
@@ -495,6 +512,7 @@ pub struct AlogWriter<W: Write> {
 }
 
 impl<W: Write> AlogWriter<W> {
+    /// A writer to `out` with pLogger's defaults: default precision, no data-type marks, no `.blog`.
     pub fn new(out: W) -> Self {
         AlogWriter {
             out,
@@ -589,6 +607,7 @@ impl<W: Write> AlogWriter<W> {
         self.out.write_all(&self.line)
     }
 
+    /// Flush the alog and the `.blog`, if any.
     pub fn flush(&mut self) -> io::Result<()> {
         if let Some((b, _, _)) = &mut self.blog {
             b.flush()?;
@@ -650,11 +669,17 @@ pub fn log_root_name(stem: &str, time_stamp: Option<&CivilTime>) -> String {
 /// A broken-down date and time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct CivilTime {
+    /// Year (e.g. 2024).
     pub year: i64,
+    /// Month, 1 to 12.
     pub month: u32,
+    /// Day of the month, 1 to 31.
     pub day: u32,
+    /// Hour, 0 to 23.
     pub hour: u32,
+    /// Minute, 0 to 59.
     pub minute: u32,
+    /// Second, 0 to 59.
     pub second: u32,
     /// 0 = Sunday.
     pub weekday: u32,

@@ -193,21 +193,32 @@ pub fn csv<R: BufRead>(
 /// One variable's summary.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VarInfo {
+    /// Number of postings.
     pub count: u64,
+    /// Total bytes of their values.
     pub chars: u64,
+    /// Time of the earliest posting (s since LOGSTART).
     pub first: f64,
+    /// Time of the latest posting.
     pub last: f64,
+    /// The sources that posted it, in order of first appearance.
     pub sources: Vec<String>,
 }
 
 /// What `info` finds in a file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AlogInfo {
+    /// The header's `LOGSTART`, if any.
     pub logstart: Option<f64>,
+    /// Number of postings.
     pub postings: u64,
+    /// Number of lines that were not postings.
     pub problems: u64,
+    /// Time of the earliest posting, if any (s since LOGSTART).
     pub first: Option<f64>,
+    /// Time of the latest posting, if any.
     pub last: Option<f64>,
+    /// Per-variable summaries, by name.
     pub vars: BTreeMap<String, VarInfo>,
     /// The last line had no newline (the file was cut or is still being written).
     pub cut: bool,

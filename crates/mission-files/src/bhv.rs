@@ -58,48 +58,66 @@ impl PostValue {
 /// One `initialize` assignment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InitEntry {
+    /// The variable.
     pub var: String,
+    /// The value, typed as the helm posts it.
     pub value: PostValue,
     /// The value as written.
     pub raw_value: String,
     /// `initialize_`: posted only if nobody else posted VAR first.
     pub deferred: bool,
+    /// Where the line is.
     pub location: Location,
 }
 
 /// One condition line of a mode entry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModeCondition {
+    /// The condition.
     pub condition: LogicCondition,
     /// The first `VAR = X` condition on the entry's own mode variable (its "prefix" condition).
     pub is_mode_var: bool,
+    /// Where the condition line is.
     pub location: Location,
 }
 
 /// A `set VAR = VALUE { ... } [ELSE]` entry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModeEntry {
+    /// The mode variable (`MODE` in `set MODE = VALUE`).
     pub var: String,
+    /// The value set when the conditions hold.
     pub value: String,
+    /// The body's condition lines, in file order.
     pub conditions: Vec<ModeCondition>,
     /// The else value, if given.
     pub else_value: Option<String>,
     /// The parent mode (`X` of the first `VAR = X` body condition).
     pub prefix: Option<String>,
+    /// Location of the `set` line.
     pub location: Location,
 }
 
 /// The flag parameters (helm.md §7, §10.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FlagKind {
+    /// `runflag`: posted when the behavior is running.
     Run,
+    /// `runxflag`: posted when it stops running.
     RunX,
+    /// `activeflag`: posted when it becomes active.
     Active,
+    /// `inactiveflag`: posted when it becomes inactive.
     Inactive,
+    /// `idleflag`: posted when it becomes idle.
     Idle,
+    /// `endflag`: posted when it completes.
     End,
+    /// `spawnflag`: posted when it is spawned from a template.
     Spawn,
+    /// `spawnxflag`: posted when a spawn is refused.
     SpawnX,
+    /// `configflag`: posted once, when it is configured.
     Config,
 }
 
@@ -110,10 +128,13 @@ pub struct Flag {
     pub post_tag: Option<String>,
     /// `group`, `all`, `group+`, `all+` (lower-cased).
     pub dest_tag: Option<String>,
+    /// The variable.
     pub var: String,
     /// The value as written (macros such as `$[OWNSHIP]` are expanded at posting time).
     pub raw_value: String,
+    /// The value, typed as the helm posts it.
     pub value: PostValue,
+    /// `if CONDITION`: post only when it holds.
     pub condition: Option<LogicCondition>,
 }
 
@@ -134,35 +155,58 @@ pub enum Templating {
 /// A common (IvPBehavior) parameter, interpreted.
 #[derive(Debug, Clone, PartialEq)]
 pub enum CommonParam {
+    /// `name`.
     Name(String),
+    /// `pwt`: priority weight.
     Pwt(f64),
+    /// `condition`: one run condition (all must hold).
     Condition(LogicCondition),
+    /// `updates`: the variable that carries parameter updates.
     Updates(String),
     /// `None` = no time limit.
     Duration(Option<f64>),
+    /// `duration_status`: the variable that gets the time remaining.
     DurationStatus(String),
+    /// `duration_reset`: `VAR=VALUE` that restarts the duration clock.
     DurationReset {
+        /// The variable.
         var: String,
+        /// The value that resets.
         value: String,
     },
+    /// `duration_idle_decay`: whether the clock runs while idle.
     DurationIdleDecay(bool),
+    /// `perpetual`: whether the behavior stays after it completes.
     Perpetual(bool),
+    /// One of the flags, with its value.
     Flag(FlagKind, Flag),
     /// `clearall` for that flag list.
     ClearFlags(FlagKind),
+    /// `nostarve`: variables that must be updated within a time.
     NoStarve {
+        /// The variables.
         vars: Vec<String>,
+        /// The time limit (s).
         seconds: f64,
     },
+    /// `post_mapping`: post `from` under the name `to` (`SILENT` drops it).
     PostMapping {
+        /// The variable the behavior posts.
         from: String,
+        /// The name it is posted under.
         to: String,
     },
+    /// `comms_policy`: `open`, `lean` or `dire`.
     CommsPolicy(String),
+    /// `build_info`: the IvP build settings, as written.
     BuildInfo(String),
+    /// `precision`: `normal` or `quick`.
     Precision(String),
+    /// `us`: the ownship name.
     Us(String),
+    /// `templating`.
     Templating(Templating),
+    /// `max_spawnings`: how many behaviors a template may spawn.
     MaxSpawnings(u32),
 }
 
@@ -175,7 +219,9 @@ pub struct Param {
     pub raw_name: String,
     /// Trimmed value, inner blanks kept.
     pub value: String,
+    /// Location of the parameter name.
     pub location: Location,
+    /// Location of the value.
     pub value_location: Location,
     /// Set when `name` is a common parameter (helm.md §7) and its value is valid.
     pub common: Option<CommonParam>,
@@ -191,6 +237,7 @@ impl Param {
 /// A `Behavior = KIND { ... }` block.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BehaviorSpec {
+    /// The behavior type (`BHV_Waypoint`, ...).
     pub kind: String,
     /// Location of the `Behavior` line.
     pub location: Location,
@@ -237,6 +284,7 @@ impl BehaviorSpec {
         })
     }
 
+    /// `perpetual` (last wins; false without the line).
     pub fn perpetual(&self) -> bool {
         self.params
             .iter()
@@ -294,15 +342,20 @@ impl BehaviorSpec {
 /// A parsed `.bhv` file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BhvFile {
+    /// The file read.
     pub path: PathBuf,
+    /// The `initialize` lines, in file order.
     pub initializes: Vec<InitEntry>,
+    /// The `set` mode entries, in file order.
     pub modes: Vec<ModeEntry>,
+    /// The `Behavior` blocks, in file order.
     pub behaviors: Vec<BehaviorSpec>,
     /// Warnings (things the helm silently accepts).
     pub warnings: Vec<Diagnostic>,
 }
 
 impl BhvFile {
+    /// Read and parse the file at `path`.
     pub fn read(path: &Path) -> Result<BhvFile, ParseError> {
         let text = crate::read_text(path)?;
         BhvFile::parse(&text, path)

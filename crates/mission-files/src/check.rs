@@ -39,7 +39,9 @@ pub trait BehaviorRegistry {
 /// What a file is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FileKind {
+    /// A `.moos` mission file.
     Moos,
+    /// A `.bhv` behavior file.
     Bhv,
 }
 
@@ -63,7 +65,9 @@ pub struct CheckOptions<'a> {
     pub macros: Vec<String>,
     /// nsplug include directories.
     pub paths: Vec<String>,
+    /// Checks each behavior block's type and parameters (none: only the grammar).
     pub behaviors: Option<&'a dyn BehaviorRegistry>,
+    /// Checks each ProcessConfig block of a known app (none: not checked).
     pub apps: Option<&'a dyn AppRegistry>,
 }
 

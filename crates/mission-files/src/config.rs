@@ -66,7 +66,9 @@ fn render(d: &[Diagnostic]) -> String {
 /// A successfully extracted configuration and its warnings.
 #[derive(Debug, Clone)]
 pub struct Extracted<T> {
+    /// The configuration read.
     pub value: T,
+    /// Warnings found while reading it (unknown or ignored keys, ...).
     pub warnings: Vec<Diagnostic>,
 }
 
@@ -121,6 +123,7 @@ pub struct ConfigReader<'a> {
 }
 
 impl<'a> ConfigReader<'a> {
+    /// A reader of `block`; unknown keys are warnings unless [`ConfigReader::deny_unknown`].
     pub fn new(block: &'a ProcessConfig) -> Self {
         let entries: Vec<&Entry> = block.in_file_order().collect();
         let used = entries
@@ -204,6 +207,7 @@ impl<'a> ConfigReader<'a> {
         self.entry(key).map(|e| e.spaced.clone())
     }
 
+    /// A string value, or `default` without the key.
     pub fn string_or(&mut self, key: &str, default: &str) -> String {
         self.string(key).unwrap_or_else(|| default.to_string())
     }
@@ -232,6 +236,7 @@ impl<'a> ConfigReader<'a> {
         })
     }
 
+    /// A number, or `default` without the key or when it is not one.
     pub fn f64_or(&mut self, key: &str, default: f64) -> f64 {
         self.f64(key).unwrap_or(default)
     }
@@ -254,6 +259,7 @@ impl<'a> ConfigReader<'a> {
         self.parse_with(key, |s| s.parse::<i64>().map_err(|_| format!("'{s}' is not an integer")))
     }
 
+    /// An integer, or `default` without the key or when it is not one.
     pub fn i64_or(&mut self, key: &str, default: i64) -> i64 {
         self.i64(key).unwrap_or(default)
     }
@@ -265,6 +271,7 @@ impl<'a> ConfigReader<'a> {
         })
     }
 
+    /// A non-negative integer, or `default` without the key or when it is not one.
     pub fn u64_or(&mut self, key: &str, default: u64) -> u64 {
         self.u64(key).unwrap_or(default)
     }
@@ -276,6 +283,7 @@ impl<'a> ConfigReader<'a> {
         })
     }
 
+    /// A boolean, or `default` without the key or when it is not one.
     pub fn bool_or(&mut self, key: &str, default: bool) -> bool {
         self.bool(key).unwrap_or(default)
     }
@@ -341,6 +349,7 @@ pub struct AppTable {
 }
 
 impl AppTable {
+    /// An empty table.
     pub fn new() -> Self {
         Self::default()
     }

@@ -39,12 +39,16 @@ use std::sync::Arc;
 /// (issue 18, finding 15).
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Location {
+    /// The file, shared by every location in it.
     pub file: Arc<Path>,
+    /// 1-based line.
     pub line: u32,
+    /// 1-based column, in characters.
     pub col: u32,
 }
 
 impl Location {
+    /// A location in `file` (which gets its own shared name).
     pub fn new(file: impl AsRef<Path>, line: u32, col: u32) -> Self {
         Location { file: Arc::from(file.as_ref()), line, col }
     }
@@ -73,18 +77,24 @@ pub enum Severity {
 /// One problem found in a file.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Diagnostic {
+    /// Error or warning.
     pub severity: Severity,
+    /// Where in the file.
     pub location: Location,
+    /// What is wrong, without the location.
     pub message: String,
 }
 
 impl Diagnostic {
+    /// An error at `location`.
     pub fn error(location: Location, message: impl Into<String>) -> Self {
         Diagnostic { severity: Severity::Error, location, message: message.into() }
     }
+    /// A warning at `location`.
     pub fn warning(location: Location, message: impl Into<String>) -> Self {
         Diagnostic { severity: Severity::Warning, location, message: message.into() }
     }
+    /// Whether this is an error (not a warning).
     pub fn is_error(&self) -> bool {
         self.severity == Severity::Error
     }
@@ -103,15 +113,23 @@ impl fmt::Display for Diagnostic {
 /// Why a file could not be read or parsed.
 #[derive(Debug, thiserror::Error)]
 pub enum ParseError {
+    /// The file could not be read.
     #[error("{}: cannot read file: {source}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
     /// The first error found; `all` holds every diagnostic (errors and warnings) of the parse.
     #[error("{first}")]
-    Syntax { first: Diagnostic, all: Vec<Diagnostic> },
+    Syntax {
+        /// The first error.
+        first: Diagnostic,
+        /// Every diagnostic of the parse, errors and warnings.
+        all: Vec<Diagnostic>,
+    },
 }
 
 impl ParseError {

@@ -42,6 +42,7 @@ pub enum Relation {
 }
 
 impl Relation {
+    /// The relation as written in a condition.
     pub fn as_str(self) -> &'static str {
         match self {
             Relation::Eq => "=",
@@ -61,7 +62,12 @@ pub enum Operand {
     /// `$(NAME)`: the value of another variable.
     Var(String),
     /// A number (as written, and its value).
-    Number { raw: String, value: f64 },
+    Number {
+        /// The number as written.
+        raw: String,
+        /// Its value.
+        value: f64,
+    },
     /// Anything else, as written (surrounding quotes are kept here and removed when compared).
     Literal(String),
 }
@@ -69,16 +75,29 @@ pub enum Operand {
 /// A parsed condition.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Expr {
+    /// `!A`.
     Not(Box<Expr>),
+    /// `A and B` (also `&&`).
     And(Box<Expr>, Box<Expr>),
+    /// `A or B` (also `||`).
     Or(Box<Expr>, Box<Expr>),
-    Rel { var: String, rel: Relation, right: Operand },
+    /// `VAR REL RIGHT`.
+    Rel {
+        /// The variable on the left.
+        var: String,
+        /// The relation.
+        rel: Relation,
+        /// The right side.
+        right: Operand,
+    },
 }
 
 /// A variable value as the helm's InfoBuffer holds it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
+    /// A string value.
     Str(String),
+    /// A numeric value.
     Num(f64),
 }
 
@@ -122,6 +141,7 @@ impl<F: Fn(&str) -> Option<Value>> VarLookup for F {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{message}")]
 pub struct ConditionError {
+    /// What is wrong.
     pub message: String,
     /// Byte offset in the condition text of the offending part (best effort).
     pub offset: usize,

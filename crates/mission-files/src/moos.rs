@@ -98,7 +98,9 @@ impl ProcessConfig {
 /// One option of a `Run` line (`NewConsole = false`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RunOption {
+    /// The option's name.
     pub key: String,
+    /// Its value.
     pub value: String,
 }
 
@@ -113,6 +115,7 @@ pub struct AntlerRun {
     pub alias: Option<String>,
     /// Words after the MOOS name.
     pub args: Vec<String>,
+    /// Location of the `Run` line.
     pub location: Location,
 }
 
@@ -170,6 +173,7 @@ pub struct Antler {
     pub ms_between_launches: u64,
     /// `ExecutablePath`, unless absent or `SYSTEMPATH`.
     pub executable_path: Option<String>,
+    /// Location of the block's `ProcessConfig` line.
     pub location: Location,
 }
 

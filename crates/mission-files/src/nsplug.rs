@@ -54,19 +54,25 @@ pub const MAX_FILE_BYTES: u64 = 64 << 20;
 /// Why an expansion failed.
 #[derive(Debug, thiserror::Error)]
 pub enum NsplugError {
+    /// A file could not be read or written.
     #[error("{}: cannot read file: {source}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
     /// A directive error (dangling `#else`, include not found, strict-mode failure, ...).
     #[error("{0}")]
     At(Diagnostic),
+    /// The output file exists and `-f` was not given.
     #[error("{}: output file exists (give -f to overwrite)", .0.display())]
     OutputExists(PathBuf),
+    /// A bad command line; the text says why (with the usage where it helps).
     #[error("{0}")]
     Usage(String),
+    /// The user answered no at an interactive prompt.
     #[error("aborted by the user at {0}")]
     Aborted(Location),
 }
@@ -78,6 +84,7 @@ pub struct OutLine<'a> {
     pub text: &'a [u8],
     /// File and 1-based line it came from.
     pub file: &'a Path,
+    /// 1-based line in that file.
     pub line: u32,
 }
 
@@ -219,9 +226,11 @@ pub struct Nsplug {
     paths: Vec<String>,
     /// What "." means (nsplug: the working directory).
     base_dir: PathBuf,
+    /// What to do with a macro that is not defined (`-s` / `-l`).
     pub undefined: UndefinedMacros,
     /// `-i` / `-I`: ask on undefined macros (only used by [`Nsplug::expand_file_interactive`]).
     pub interactive: bool,
+    /// `-I`: like `-i`, but any answer other than yes aborts.
     pub impatient: bool,
     /// `--tag=TAG`: only use that tag section of the input.
     pub tag: String,
@@ -261,6 +270,7 @@ struct Run<'a> {
 }
 
 impl Nsplug {
+    /// An expander with no macros, `.` as the only path, the working directory as `.`.
     pub fn new() -> Self {
         Nsplug {
             macros: BTreeMap::new(),
@@ -1085,12 +1095,19 @@ fn reduce_macros_to_base(line: &str, sep: &str, name: &str) -> String {
 /// Parsed `nsplug` command line.
 #[derive(Debug, Clone, Default)]
 pub struct NsplugArgs {
+    /// The input file.
     pub input: Option<PathBuf>,
+    /// The output file.
     pub output: Option<PathBuf>,
+    /// `-f`: overwrite the output file.
     pub force: bool,
+    /// `-t`: write to stdout instead of the output file.
     pub terminal: bool,
+    /// `-x`: read `INPUTx` instead when it exists.
     pub xfile: bool,
+    /// `-h`: print the usage.
     pub help: bool,
+    /// `-v`: print the version.
     pub version: bool,
     /// The expander configured from the arguments (macros, paths, modes).
     pub expander: Nsplug,

@@ -3,6 +3,9 @@
 //! app of all five communities and the shoreside at their mission rates. Run on one core
 //! (`taskset -c 0 cargo bench -p missions --bench mission`) for the single-core figure.
 
+// `criterion_group!` defines a public function it cannot document.
+#![allow(missing_docs)]
+
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use missions::runner::{run_mission, Policy, Scenario};
 

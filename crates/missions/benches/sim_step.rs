@@ -1,6 +1,9 @@
 //! Criterion bench: 300 s of one vehicle (uSimMarineV22 + embedded PID) at the mission's
 //! 10 Hz sim rate (sim.md §1), with the helm's desired heading/speed changing every 0.25 s.
 
+// `criterion_group!` defines a public function it cannot document.
+#![allow(missing_docs)]
+
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use missions::{SimApp, SimMail, StartPose};
 

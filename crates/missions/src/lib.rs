@@ -20,8 +20,6 @@
 //!   the trainer.
 //! * [`helm_app`], [`sense_app`]: pHelmIvP and pSectorSense as MOOS apps.
 
-#![warn(missing_docs, unreachable_pub)]
-
 pub mod apps;
 pub mod cbf;
 pub mod check;

@@ -3,8 +3,6 @@
 //! This file only dispatches on the first argument; each area owns one module that parses its
 //! own flags (so MOOS-style flags such as `--moos_port=N` can be accepted verbatim).
 
-#![warn(missing_docs, unreachable_pub)]
-
 mod app_table;
 mod cmd_alog;
 mod cmd_apps;

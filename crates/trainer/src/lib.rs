@@ -14,8 +14,6 @@
 //! * [`dynamic`]: the mission's vehicle dynamics driven by the networks, no helm.
 //! * [`kinematic`]: a simplified point-mass rollout model.
 
-#![warn(missing_docs, unreachable_pub)]
-
 pub mod ccea;
 pub mod config;
 pub mod dynamic;

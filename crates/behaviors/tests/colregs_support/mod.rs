@@ -15,15 +15,15 @@ use behaviors::BehaviorState;
 use behaviors::Pose;
 use ivp_functions::{IvPDomain, IvPFunction};
 
-pub fn golden_dir() -> PathBuf {
+pub(crate) fn golden_dir() -> PathBuf {
     mmocic_tests::data_path("moos-ivp/golden")
 }
 
-pub fn read_golden(name: &str) -> String {
+pub(crate) fn read_golden(name: &str) -> String {
     mmocic_tests::read_data(Path::new("moos-ivp/golden").join(name))
 }
 
-pub fn helm_domain() -> IvPDomain {
+pub(crate) fn helm_domain() -> IvPDomain {
     match IvPDomain::from_moos_string("course,0,359,360:speed,0,3,31") {
         Ok(d) => d,
         Err(e) => panic!("domain: {e}"),
@@ -31,7 +31,10 @@ pub fn helm_domain() -> IvPDomain {
 }
 
 /// The mission's parameter block (moos-ivp-learn alpha_learn meta_vehicle.bhv), in file order.
-pub fn mission_params(headon_only: bool, refinery: bool) -> Vec<(&'static str, &'static str)> {
+pub(crate) fn mission_params(
+    headon_only: bool,
+    refinery: bool,
+) -> Vec<(&'static str, &'static str)> {
     vec![
         ("name", "avdcol_abe2"),
         ("pwt", "350"),
@@ -50,7 +53,7 @@ pub fn mission_params(headon_only: bool, refinery: bool) -> Vec<(&'static str, &
     ]
 }
 
-pub struct Driver {
+pub(crate) struct Driver {
     pub bhv: AvdColregsV22,
     pub info: InfoBuffer,
     pub ledger: ContactLedger,
@@ -59,7 +62,7 @@ pub struct Driver {
 }
 
 impl Driver {
-    pub fn new(params: &[(&str, &str)]) -> Driver {
+    pub(crate) fn new(params: &[(&str, &str)]) -> Driver {
         let domain = helm_domain();
         let mut core = BehaviorCore::new(KIND, domain.clone());
         let _ = core.set_param("us", "abe");
@@ -87,7 +90,7 @@ impl Driver {
     }
 
     /// One helm iteration at time `t` with the given poses; returns the function (if any).
-    pub fn step(&mut self, t: f64, os: Pose, cn: Pose) -> Option<IvPFunction> {
+    pub(crate) fn step(&mut self, t: f64, os: Pose, cn: Pose) -> Option<IvPFunction> {
         self.iteration += 1;
         self.info.set_now(t);
         self.info.set_double("NAV_X", os.x, t);
@@ -123,13 +126,13 @@ impl Driver {
 }
 
 /// A pose from (x, y, heading, speed).
-pub fn pose0(p: (f64, f64, f64, f64)) -> Pose {
+pub(crate) fn pose0(p: (f64, f64, f64, f64)) -> Pose {
     Pose { x: p.0, y: p.1, heading: p.2, speed: p.3 }
 }
 
 /// One step of ideal constant-velocity motion as the golden harness did it: the displacement
 /// `v·dt·(sin h, cos h)` is added every helm iteration (accumulated rounding included).
-pub fn advance(p: Pose, dt: f64) -> Pose {
+pub(crate) fn advance(p: Pose, dt: f64) -> Pose {
     let h = p.heading.to_radians();
     Pose { x: p.x + p.speed * dt * h.sin(), y: p.y + p.speed * dt * h.cos(), ..p }
 }
@@ -138,7 +141,7 @@ pub fn advance(p: Pose, dt: f64) -> Pose {
 /// `eps` of the maximum. The golden harness resolves exact ties that way; our piece values
 /// differ from the original's in the last bits (summation order), so "exactly equal" there is
 /// "equal within 1e-9" here.
-pub fn argmax_tied(f: &IvPFunction, eps: f64) -> (i32, i32, f64) {
+pub(crate) fn argmax_tied(f: &IvPFunction, eps: f64) -> (i32, i32, f64) {
     let mut vals = Vec::with_capacity(360 * 31);
     let mut max = f64::NEG_INFINITY;
     for c in 0..360 {
@@ -152,7 +155,7 @@ pub fn argmax_tied(f: &IvPFunction, eps: f64) -> (i32, i32, f64) {
 }
 
 /// Argmax over the full domain grid: ties go to the lowest course, then the lowest speed.
-pub fn argmax(f: &IvPFunction) -> (i32, i32, f64) {
+pub(crate) fn argmax(f: &IvPFunction) -> (i32, i32, f64) {
     let mut best = (0, 0, f64::NEG_INFINITY);
     for c in 0..360 {
         for s in 0..31 {
@@ -166,7 +169,7 @@ pub fn argmax(f: &IvPFunction) -> (i32, i32, f64) {
 }
 
 /// One grid golden: rows of (course, speed index, ipf_normalized, aof_raw).
-pub fn read_grid(name: &str) -> Vec<(i32, i32, f64, f64)> {
+pub(crate) fn read_grid(name: &str) -> Vec<(i32, i32, f64, f64)> {
     let text = read_golden(name);
     let mut out = Vec::new();
     for line in text.lines().skip(1) {
@@ -180,7 +183,7 @@ pub fn read_grid(name: &str) -> Vec<(i32, i32, f64, f64)> {
 }
 
 #[derive(Debug, Clone)]
-pub struct TraceRow {
+pub(crate) struct TraceRow {
     pub t: f64,
     pub os: (f64, f64, f64),
     pub cn: (f64, f64, f64),
@@ -193,7 +196,7 @@ pub struct TraceRow {
 }
 
 #[derive(Debug, Clone)]
-pub struct Trace {
+pub(crate) struct Trace {
     pub name: String,
     pub headon_only: bool,
     pub follow: bool,
@@ -207,7 +210,7 @@ fn num(s: &str) -> f64 {
     }
 }
 
-pub fn read_traces() -> Vec<Trace> {
+pub(crate) fn read_traces() -> Vec<Trace> {
     let text = read_golden("colregs_trace.txt");
     let mut out: Vec<Trace> = Vec::new();
     for line in text.lines() {

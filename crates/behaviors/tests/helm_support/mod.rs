@@ -12,10 +12,10 @@ use ivp_functions::builders::{couple, ZaicPeak};
 use ivp_functions::{IvPBox, IvPDomain, IvPFunction, PdMap};
 use mission_files::bhv::BhvFile;
 
-pub use mmocic_tests::data_dir;
+pub(crate) use mmocic_tests::data_dir;
 
 /// course:0:359:360 x speed:0:3:31.
-pub fn domain() -> IvPDomain {
+pub(crate) fn domain() -> IvPDomain {
     let mut d = IvPDomain::new();
     d.add_var("course", 0.0, 359.0, 360).expect("course");
     d.add_var("speed", 0.0, 3.0, 31).expect("speed");
@@ -23,7 +23,7 @@ pub fn domain() -> IvPDomain {
 }
 
 /// An NN-like coupled function: ZAIC_PEAK on course (wrap) and on speed, coupled 50/50.
-pub fn peak_fn(domain: &IvPDomain, course: f64, speed: f64) -> Option<IvPFunction> {
+pub(crate) fn peak_fn(domain: &IvPDomain, course: f64, speed: f64) -> Option<IvPFunction> {
     let mut c = ZaicPeak::new(domain, "course").ok()?;
     c.set_params(course, 0.0, 180.0, 0.0, 0.0, 100.0, 0).ok()?;
     c.set_value_wrap(true);
@@ -34,7 +34,7 @@ pub fn peak_fn(domain: &IvPDomain, course: f64, speed: f64) -> Option<IvPFunctio
 
 /// What a test behavior produces.
 #[derive(Debug, Clone)]
-pub enum Output {
+pub(crate) enum Output {
     /// No function.
     Nothing,
     /// A coupled ZAIC_PEAK (course, speed) function.
@@ -46,7 +46,7 @@ pub enum Output {
 /// A behavior that accepts every parameter, remembers them and produces a fixed function.
 /// Special parameters: `test_complete_var` (complete when that variable is `true`),
 /// `test_error_var` (post BHV_ERROR when that variable is `true`), `contact`.
-pub struct TestBhv {
+pub(crate) struct TestBhv {
     pub core: BehaviorCore,
     pub params: BTreeMap<String, String>,
     pub output: Output,
@@ -56,7 +56,7 @@ pub struct TestBhv {
 }
 
 impl TestBhv {
-    pub fn new(core: BehaviorCore, output: Output) -> Self {
+    pub(crate) fn new(core: BehaviorCore, output: Output) -> Self {
         TestBhv {
             core,
             params: BTreeMap::new(),
@@ -154,7 +154,7 @@ impl Behavior for TestBhv {
 }
 
 /// A registry with test versions of the mission's behavior types.
-pub fn mission_registry() -> Registry {
+pub(crate) fn mission_registry() -> Registry {
     let mut r = Registry::new();
     r.register("BHV_Neural_Network", |c| {
         Box::new(TestBhv::new(c, Output::Peak { course: 90.0, speed: 1.5 }))
@@ -183,7 +183,7 @@ pub fn mission_registry() -> Registry {
 }
 
 /// Parse `.bhv` text.
-pub fn bhv(text: &str, name: &str) -> BhvFile {
+pub(crate) fn bhv(text: &str, name: &str) -> BhvFile {
     match BhvFile::parse(text, Path::new(name)) {
         Ok(f) => f,
         Err(e) => panic!("test .bhv does not parse: {e}"),
@@ -191,7 +191,7 @@ pub fn bhv(text: &str, name: &str) -> BhvFile {
 }
 
 /// Build a helm from `.bhv` text with the test registry.
-pub fn helm_from(text: &str, cfg: HelmConfig) -> Helm {
+pub(crate) fn helm_from(text: &str, cfg: HelmConfig) -> Helm {
     let files = vec![bhv(text, "test.bhv")];
     let set = match BehaviorSet::build(&files, mission_registry(), &cfg.domain, &cfg.community) {
         Ok(s) => s,
@@ -202,7 +202,7 @@ pub fn helm_from(text: &str, cfg: HelmConfig) -> Helm {
 
 /// Build an engaged helm named `abe` on `domain` from `.bhv` text (read as `name`) with a
 /// registry of the real behaviors that `register` adds.
-pub fn helm_registered(
+pub(crate) fn helm_registered(
     text: &str,
     name: &str,
     domain: IvPDomain,
@@ -219,15 +219,15 @@ pub fn helm_registered(
     Helm::new(cfg, set)
 }
 
-pub fn config() -> HelmConfig {
+pub(crate) fn config() -> HelmConfig {
     HelmConfig::new(domain(), "abe")
 }
 
-pub fn mail(var: &str, v: impl Into<Value>, t: f64) -> Mail {
+pub(crate) fn mail(var: &str, v: impl Into<Value>, t: f64) -> Mail {
     Mail::new(var, v, t)
 }
 
-pub fn nav(t: f64) -> Vec<Mail> {
+pub(crate) fn nav(t: f64) -> Vec<Mail> {
     vec![
         mail("NAV_X", 0.0, t),
         mail("NAV_Y", 0.0, t),
@@ -237,12 +237,12 @@ pub fn nav(t: f64) -> Vec<Mail> {
 }
 
 /// All values posted to `var`.
-pub fn values<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a Value> {
+pub(crate) fn values<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a Value> {
     posts.iter().filter(|p| p.var == var).map(|p| &p.value).collect()
 }
 
 /// The single string posted to `var`, if exactly one.
-pub fn one_str<'a>(posts: &'a [Posting], var: &str) -> Option<&'a str> {
+pub(crate) fn one_str<'a>(posts: &'a [Posting], var: &str) -> Option<&'a str> {
     let v = values(posts, var);
     match v.as_slice() {
         [Value::String(s)] => Some(s.as_str()),
@@ -251,20 +251,20 @@ pub fn one_str<'a>(posts: &'a [Posting], var: &str) -> Option<&'a str> {
 }
 
 /// The last double posted to `var`.
-pub fn last_f64(posts: &[Posting], var: &str) -> Option<f64> {
+pub(crate) fn last_f64(posts: &[Posting], var: &str) -> Option<f64> {
     posts.iter().rev().find(|p| p.var == var).and_then(|p| p.value.as_f64())
 }
 
-pub fn strs<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a str> {
+pub(crate) fn strs<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a str> {
     posts.iter().filter(|p| p.var == var).filter_map(|p| p.value.as_str()).collect()
 }
 
-pub fn has(posts: &[Posting], var: &str) -> bool {
+pub(crate) fn has(posts: &[Posting], var: &str) -> bool {
     posts.iter().any(|p| p.var == var)
 }
 
 /// Echo a tick's postings back (MOOSDB loop) and iterate.
-pub fn tick(helm: &mut Helm, mails: Vec<Mail>, t: f64) -> Vec<Posting> {
+pub(crate) fn tick(helm: &mut Helm, mails: Vec<Mail>, t: f64) -> Vec<Posting> {
     helm.on_mail(&mails, t);
     let out = helm.iterate(t);
     helm.echo(&out, t);

@@ -7,22 +7,22 @@ use std::path::{Path, PathBuf};
 use ivp_functions::{Bound, IvPBox, IvPDomain, PdMap};
 
 /// Directory of the IvP golden vectors; fails the test if it is missing.
-pub fn golden_dir() -> PathBuf {
+pub(crate) fn golden_dir() -> PathBuf {
     mmocic_tests::data_path("ivp-golden")
 }
 
 /// Read a golden CSV of `ivp-golden` into header + rows.
-pub fn read_csv(name: &str) -> (Vec<String>, Vec<Vec<String>>) {
+pub(crate) fn read_csv(name: &str) -> (Vec<String>, Vec<Vec<String>>) {
     mmocic_tests::csv::read(Path::new("ivp-golden").join(name))
 }
 
 /// Rows as maps column -> value.
-pub fn read_csv_maps(name: &str) -> Vec<HashMap<String, String>> {
+pub(crate) fn read_csv_maps(name: &str) -> Vec<HashMap<String, String>> {
     mmocic_tests::csv::read_maps(Path::new("ivp-golden").join(name))
 }
 
 /// Domain of every case in cases.csv (with the documented replacement for `hdg_bad_domain`).
-pub fn case_domains() -> HashMap<String, IvPDomain> {
+pub(crate) fn case_domains() -> HashMap<String, IvPDomain> {
     let mut m = HashMap::new();
     for r in read_csv_maps("cases.csv") {
         let case = r["case"].clone();
@@ -38,7 +38,7 @@ pub fn case_domains() -> HashMap<String, IvPDomain> {
 }
 
 /// Exact pieces of every case from pieces.csv, as piece maps on the case domains (default gel).
-pub fn golden_pdmaps() -> Vec<(String, PdMap)> {
+pub(crate) fn golden_pdmaps() -> Vec<(String, PdMap)> {
     let doms = case_domains();
     let mut order: Vec<String> = Vec::new();
     let mut pieces: HashMap<String, Vec<IvPBox>> = HashMap::new();
@@ -76,6 +76,6 @@ pub fn golden_pdmaps() -> Vec<(String, PdMap)> {
 }
 
 /// `|a - b| <= tol * max(1, |a|, |b|)`.
-pub fn close(a: f64, b: f64, tol: f64) -> bool {
+pub(crate) fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * 1f64.max(a.abs()).max(b.abs())
 }

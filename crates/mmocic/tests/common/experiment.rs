@@ -4,18 +4,18 @@
 use std::path::{Path, PathBuf};
 
 /// `missions/launch/` of this repository.
-pub fn launch_dir() -> PathBuf {
+pub(crate) fn launch_dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../missions/launch"))
 }
 
 /// The authors' trained networks `net-bv/<name>/neural_network_<vname>.csv`.
-pub fn nets_dir(name: &str) -> PathBuf {
+pub(crate) fn nets_dir(name: &str) -> PathBuf {
     mmocic_tests::data_path("moos-ivp-learn/missions/alpha_learn/net-bv").join(name)
 }
 
 /// One `VEHICLE` line.
 #[derive(Debug, Clone)]
-pub struct Vehicle {
+pub(crate) struct Vehicle {
     pub name: String,
     pub rescue: bool,
     pub port: u16,
@@ -27,14 +27,14 @@ pub struct Vehicle {
 
 /// One `EXPERIMENT.vehicles` file.
 #[derive(Debug)]
-pub struct Experiment {
+pub(crate) struct Experiment {
     pub region: String,
     pub swim_file: String,
     pub vehicles: Vec<Vehicle>,
 }
 
 /// Read `missions/launch/<name>.vehicles`.
-pub fn read_experiment(name: &str) -> Experiment {
+pub(crate) fn read_experiment(name: &str) -> Experiment {
     let path = launch_dir().join(format!("{name}.vehicles"));
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut ex = Experiment { region: String::new(), swim_file: String::new(), vehicles: vec![] };
@@ -63,7 +63,7 @@ pub fn read_experiment(name: &str) -> Experiment {
 }
 
 /// The shoreside template's macros (`ports`: each vehicle's MOOSDB port, in list order).
-pub fn shore_macros(ex: &Experiment, shore: u16, ports: &[u16], warp: &str) -> Vec<String> {
+pub(crate) fn shore_macros(ex: &Experiment, shore: u16, ports: &[u16], warp: &str) -> Vec<String> {
     let mut m = vec![
         format!("SHORE_PORT={shore}"),
         format!("WARP={warp}"),
@@ -76,7 +76,7 @@ pub fn shore_macros(ex: &Experiment, shore: u16, ports: &[u16], warp: &str) -> V
 }
 
 /// The vehicle template's macros, as launch.sh sets them (`nets`: coevolved policy).
-pub fn vehicle_macros(
+pub(crate) fn vehicle_macros(
     ex: &Experiment,
     v: &Vehicle,
     port: u16,

@@ -3,7 +3,7 @@
 
 #![allow(dead_code)] // each test binary uses its own subset
 
-pub mod experiment;
+pub(crate) mod experiment;
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -12,30 +12,30 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// The binary under test.
-pub const BIN: &str = env!("CARGO_BIN_EXE_mmocic");
+pub(crate) const BIN: &str = env!("CARGO_BIN_EXE_mmocic");
 
 /// A fresh directory under the system temp dir, unique per tag and test process.
-pub fn temp_dir(tag: &str) -> PathBuf {
+pub(crate) fn temp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("mmocic_launch_{tag}_{}", std::process::id()));
     std::fs::create_dir_all(&d).expect("temp dir");
     d
 }
 
 /// A loopback port that was free a moment ago.
-pub fn free_port() -> u16 {
+pub(crate) fn free_port() -> u16 {
     let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
     l.local_addr().expect("addr").port()
 }
 
 /// Write `text` to `dir/name` and return the path.
-pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+pub(crate) fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).expect("write");
     p
 }
 
 /// `mmocic launch FILES...` with stdout discarded and stderr captured.
-pub fn spawn_launch(files: &[&Path]) -> Child {
+pub(crate) fn spawn_launch(files: &[&Path]) -> Child {
     Command::new(BIN)
         .arg("launch")
         .args(files)
@@ -46,7 +46,7 @@ pub fn spawn_launch(files: &[&Path]) -> Child {
 }
 
 /// A two-worker tokio runtime for the test's MOOS clients.
-pub fn runtime() -> tokio::runtime::Runtime {
+pub(crate) fn runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -57,7 +57,7 @@ pub fn runtime() -> tokio::runtime::Runtime {
 /// Send SIGTERM to every child, wait up to `wait` for all of them to exit, and return each
 /// one's exit status with the stderr of all of them, in order. Whether `kill` itself
 /// succeeded is returned too (false if a child was already gone).
-pub fn terminate(children: &mut [Child], wait: Duration) -> (bool, Vec<ExitStatus>, String) {
+pub(crate) fn terminate(children: &mut [Child], wait: Duration) -> (bool, Vec<ExitStatus>, String) {
     let mut killed = true;
     for c in children.iter() {
         let st = Command::new("kill").arg("-TERM").arg(c.id().to_string()).status();
@@ -102,18 +102,18 @@ fn signal(sig: &str, target: &str) -> bool {
 /// instead (a failed assertion, a panic), every launcher still running gets SIGTERM and, after
 /// 20 s, its whole process group SIGKILL, so no app outlives the test.
 #[derive(Default)]
-pub struct Launched {
+pub(crate) struct Launched {
     children: Vec<Child>,
     drains: Vec<JoinHandle<String>>,
 }
 
 impl Launched {
-    pub fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Self::default()
     }
 
     /// `mmocic launch FILE ARGS...` (stdout discarded).
-    pub fn spawn(&mut self, file: &Path, args: &[String]) {
+    pub(crate) fn spawn(&mut self, file: &Path, args: &[String]) {
         // setsid(1) execs (it forks only when called as a group leader, which this child is
         // not), so the child's pid is the launcher's and also its session and group id.
         let mut child = Command::new("setsid")
@@ -135,12 +135,12 @@ impl Launched {
     }
 
     /// The launchers' process ids, in spawn order.
-    pub fn ids(&self) -> Vec<u32> {
+    pub(crate) fn ids(&self) -> Vec<u32> {
         self.children.iter().map(Child::id).collect()
     }
 
     /// The launchers that have already exited, with their status.
-    pub fn exited(&mut self) -> Vec<(usize, ExitStatus)> {
+    pub(crate) fn exited(&mut self) -> Vec<(usize, ExitStatus)> {
         let mut out = Vec::new();
         for (i, c) in self.children.iter_mut().enumerate() {
             if let Ok(Some(st)) = c.try_wait() {
@@ -153,7 +153,7 @@ impl Launched {
     /// SIGTERM every launcher, wait up to `wait` for all to exit (the group is SIGKILLed
     /// after that and the test fails), and return every exit status with the stderr of all
     /// of them, in spawn order.
-    pub fn stop(mut self, wait: Duration) -> (Vec<ExitStatus>, String) {
+    pub(crate) fn stop(mut self, wait: Duration) -> (Vec<ExitStatus>, String) {
         for c in &self.children {
             signal("-TERM", &c.id().to_string());
         }
@@ -210,7 +210,7 @@ impl Drop for Launched {
 
 /// A MOOS client named `name` at the launched DB on `port` (MOOS time warped by `warp`),
 /// connected within `wait` (a failure names the port and the client).
-pub async fn connect(
+pub(crate) async fn connect(
     port: u16,
     name: &str,
     warp: f64,
@@ -227,7 +227,7 @@ pub async fn connect(
 
 /// The launch expansions (`*.launch-<id>*`) of the launches `ids` still in `dir`; the launcher
 /// removes them at the end, so a finished test expects none.
-pub fn expansions_left(dir: &Path, ids: &[u32]) -> Vec<String> {
+pub(crate) fn expansions_left(dir: &Path, ids: &[u32]) -> Vec<String> {
     std::fs::read_dir(dir)
         .expect("read dir")
         .filter_map(|e| e.ok())

@@ -126,7 +126,7 @@ pub(crate) struct Shared {
 impl Shared {
     /// The next message id: 0, 1, 2, ... (§3.2), wrapping from `i32::MAX` back to 0
     /// (deliberate: libMOOS's int counter would overflow into the reserved -1/-2).
-    pub fn next_id(&self) -> i32 {
+    pub(super) fn next_id(&self) -> i32 {
         let mut cur = self.next_id.load(Ordering::Relaxed);
         loop {
             let next = if cur == i32::MAX { 0 } else { cur + 1 };
@@ -142,11 +142,11 @@ impl Shared {
         }
     }
 
-    pub fn is_closing(&self) -> bool {
+    pub(super) fn is_closing(&self) -> bool {
         self.closing.load(Ordering::Acquire)
     }
 
-    pub fn request_close(&self) {
+    pub(super) fn request_close(&self) {
         self.closing.store(true, Ordering::Release);
         lock(&self.state).closing = true;
         self.shutdown.send_replace(true);
@@ -154,15 +154,15 @@ impl Shared {
         self.outbox_space.notify_waiters();
     }
 
-    pub fn set_status(&self, s: ConnectionStatus) {
+    pub(super) fn set_status(&self, s: ConnectionStatus) {
         self.status.send_replace(s);
     }
 
-    pub fn write_spacing(&self) -> f64 {
+    pub(super) fn write_spacing(&self) -> f64 {
         f64::from_bits(self.write_spacing_bits.load(Ordering::Relaxed))
     }
 
-    pub fn set_write_spacing(&self, s: f64) {
+    pub(super) fn set_write_spacing(&self, s: f64) {
         let s = if s.is_finite() && s > 0.0 { s.min(60.0) } else { 0.0 };
         self.write_spacing_bits.store(s.to_bits(), Ordering::Relaxed);
     }
@@ -180,7 +180,7 @@ impl Shared {
     }
 
     /// Mail arrived: append, dropping the oldest unread mail beyond the bound.
-    pub fn push_mail(&self, mail: Vec<Message>) {
+    pub(super) fn push_mail(&self, mail: Vec<Message>) {
         if mail.is_empty() {
             return;
         }
@@ -212,7 +212,7 @@ impl Shared {
     }
 
     /// The task has stopped for good: later calls fail with `Closed`.
-    pub fn terminate(&self) {
+    pub(super) fn terminate(&self) {
         self.closing.store(true, Ordering::Release);
         lock(&self.inbox).terminated = true;
         self.mail_ready.notify_one();
@@ -227,7 +227,7 @@ impl Shared {
         self.outbox_space.notify_waiters();
     }
 
-    pub fn stats(&self) -> ClientStats {
+    pub(super) fn stats(&self) -> ClientStats {
         let c = &self.counters;
         let g = |a: &AtomicU64| a.load(Ordering::Relaxed);
         ClientStats {

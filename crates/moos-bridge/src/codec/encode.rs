@@ -10,7 +10,12 @@ pub enum EncodeError {
     /// The wire length fields are `i32`: a message or packet above `i32::MAX` bytes has no
     /// representation.
     #[error("{what} of {len} bytes does not fit the i32 length field of the MOOS wire format")]
-    TooLarge { what: &'static str, len: usize },
+    TooLarge {
+        /// `message` or `packet`.
+        what: &'static str,
+        /// Its length in bytes.
+        len: usize,
+    },
 }
 
 fn len_i32(what: &'static str, len: usize) -> Result<i32, EncodeError> {

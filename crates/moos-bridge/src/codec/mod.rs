@@ -47,33 +47,82 @@ pub enum CodecError {
     /// `pkt_len` below the 9-byte header size (this includes negative lengths, which crash
     /// the C++ DB, §15).
     #[error("packet header: declared packet length {declared} is smaller than the 9-byte header")]
-    PacketTooShort { declared: i32 },
+    PacketTooShort {
+        /// The `pkt_len` read.
+        declared: i32,
+    },
     /// `pkt_len` above the decoder's limit.
     #[error("packet header: declared packet length {declared} exceeds the limit of {max} bytes")]
-    PacketTooLarge { declared: i32, max: usize },
+    PacketTooLarge {
+        /// The `pkt_len` read.
+        declared: i32,
+        /// The decoder's limit in bytes.
+        max: usize,
+    },
     /// `num_msgs` negative.
     #[error("packet header: negative message count {count}")]
-    NegativeMessageCount { count: i32 },
+    NegativeMessageCount {
+        /// The `num_msgs` read.
+        count: i32,
+    },
     /// The packet's bytes ended before all `num_msgs` messages were read.
     #[error("packet declares {declared} messages but its {pkt_len} bytes end after {found}")]
-    MissingMessages { declared: i32, found: usize, pkt_len: usize },
+    MissingMessages {
+        /// The `num_msgs` read.
+        declared: i32,
+        /// Messages read before the bytes ended.
+        found: usize,
+        /// The packet's length in bytes.
+        pkt_len: usize,
+    },
     /// A frame handed to [`decode_packet_frame`] whose size differs from its `pkt_len`.
     #[error("packet frame of {actual} bytes but its header declares {declared}")]
-    FrameLengthMismatch { declared: i64, actual: usize },
+    FrameLengthMismatch {
+        /// The `pkt_len` read.
+        declared: i64,
+        /// The frame's size in bytes.
+        actual: usize,
+    },
     /// Bytes left inside the packet after the declared messages.
     #[error("packet has {trailing} unparsed bytes after its {count} declared messages")]
-    TrailingBytes { trailing: usize, count: usize },
+    TrailingBytes {
+        /// Bytes left over.
+        trailing: usize,
+        /// The `num_msgs` read.
+        count: usize,
+    },
     /// A message field could not be read.
     #[error("message {index} (packet offset {offset}): field `{field}`: {problem}")]
-    Field { index: usize, offset: usize, field: &'static str, problem: FieldProblem },
+    Field {
+        /// The message's index in the packet, from 0.
+        index: usize,
+        /// The message's offset in the packet.
+        offset: usize,
+        /// The field's name in the wire layout.
+        field: &'static str,
+        /// What is wrong with it.
+        problem: FieldProblem,
+    },
     /// A message's declared `msg_len` differs from the size of its fields (§3.3).
     #[error(
         "message {index} (packet offset {offset}): declared length {declared} but its fields occupy {parsed} bytes"
     )]
-    MessageLengthMismatch { index: usize, offset: usize, declared: i32, parsed: usize },
+    MessageLengthMismatch {
+        /// The message's index in the packet, from 0.
+        index: usize,
+        /// The message's offset in the packet.
+        offset: usize,
+        /// The `msg_len` read.
+        declared: i32,
+        /// The bytes its fields occupy.
+        parsed: usize,
+    },
     /// A message was decoded on its own from a buffer that holds more than it.
     #[error("message: {trailing} bytes follow the message in the buffer")]
-    TrailingMessageBytes { trailing: usize },
+    TrailingMessageBytes {
+        /// Bytes after the message.
+        trailing: usize,
+    },
 }
 
 /// What is wrong with one field of a message.
@@ -81,7 +130,12 @@ pub enum CodecError {
 pub enum FieldProblem {
     /// Fewer bytes left in the packet than the field needs.
     #[error("needs {needed} bytes but only {available} remain in the packet")]
-    Truncated { needed: usize, available: usize },
+    Truncated {
+        /// Bytes the field needs.
+        needed: usize,
+        /// Bytes left in the packet.
+        available: usize,
+    },
     /// A string or message length below zero (§15: kills the C++ DB).
     #[error("negative length {0}")]
     NegativeLength(i32),

@@ -218,7 +218,7 @@ macro_rules! client_warn {
 }
 
 impl Core {
-    pub fn new(cfg: Arc<DbConfig>) -> Self {
+    pub(crate) fn new(cfg: Arc<DbConfig>) -> Self {
         let community = Bytes::from(cfg.community.clone());
         let db_name = Bytes::from(format!("MOOSDB_{}", cfg.community));
         let log = LogGate::new(cfg.log_rate_per_client);
@@ -252,12 +252,12 @@ impl Core {
     }
 
     /// DB MOOS time: Unix time × warp (the DB's skew is 0, §10).
-    pub fn now(&self) -> f64 {
+    pub(crate) fn now(&self) -> f64 {
         now_unix() * self.cfg.time_warp
     }
 
     /// Admits a handshaken client (§6.3 steps 4-8).
-    pub fn admit(&mut self, conn_id: u64, hs: &Handshake, outbox: Arc<Outbox>) -> Admission {
+    pub(crate) fn admit(&mut self, conn_id: u64, hs: &Handshake, outbox: Arc<Outbox>) -> Admission {
         let now = self.now();
         let name = own(&hs.name);
         if name.len() > self.cfg.max_name_len {
@@ -317,7 +317,7 @@ impl Core {
     }
 
     /// Removes a connection (§6.7): its subscriptions, filters, held mail and name.
-    pub fn remove(&mut self, conn_id: u64, name: &Bytes, reason: &str) {
+    pub(crate) fn remove(&mut self, conn_id: u64, name: &Bytes, reason: &str) {
         match self.conns.get(name) {
             Some(c) if c.id == conn_id => {}
             _ => return,
@@ -342,7 +342,7 @@ impl Core {
     }
 
     /// Starts a packet from connection `name`; false if the connection is gone.
-    pub fn begin_packet(&mut self, name: &Bytes) -> bool {
+    pub(crate) fn begin_packet(&mut self, name: &Bytes) -> bool {
         let now = self.now();
         let Some(conn) = self.conns.get_mut(name) else {
             return false;
@@ -358,7 +358,7 @@ impl Core {
     /// `budget` has passed. `first` tells whether the next message is the packet's first.
     /// Returns true if messages remain (the caller releases the lock and comes back) and
     /// false once the packet is done or the connection has ended.
-    pub fn handle_some(
+    pub(crate) fn handle_some(
         &mut self,
         name: &Bytes,
         msgs: &mut std::vec::IntoIter<Message>,
@@ -427,7 +427,7 @@ impl Core {
 
     /// Processes one whole packet at once (tests and callers without a time budget).
     #[cfg(test)]
-    pub fn handle_packet(&mut self, name: &Bytes, packet: Packet) {
+    pub(crate) fn handle_packet(&mut self, name: &Bytes, packet: Packet) {
         if !self.begin_packet(name) {
             return;
         }
@@ -881,7 +881,7 @@ impl Core {
     /// and write, variables are kept in order, and DB_VARSUMMARY and DB_RWSUMMARY stop at
     /// `summary_max_bytes` (Deviation: the C++ DB prints everything, rebuilt from all
     /// variables under its lock).
-    pub fn refresh(&mut self) {
+    pub(crate) fn refresh(&mut self) {
         let now = self.now();
         self.last_refresh = now;
         self.publish_db("DB_TIME", Some(now), None, now);
@@ -944,7 +944,7 @@ impl Core {
     }
 
     /// Refresh if the last one is at least 2 s (DB time) old.
-    pub fn maybe_refresh(&mut self) {
+    pub(crate) fn maybe_refresh(&mut self) {
         if self.now() - self.last_refresh >= 2.0 {
             self.refresh();
         }

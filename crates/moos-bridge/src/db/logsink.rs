@@ -8,9 +8,9 @@ use std::sync::mpsc::{sync_channel, SyncSender, TrySendError};
 use std::sync::Arc;
 
 /// Longest log line written, bytes; longer ones are cut and marked.
-pub const MAX_LOG_LINE: usize = 4096;
+pub(super) const MAX_LOG_LINE: usize = 4096;
 /// Lines queued for stderr at most.
-pub const LOG_QUEUE_LINES: usize = 1024;
+pub(super) const LOG_QUEUE_LINES: usize = 1024;
 
 /// A cloneable [`std::io::Write`] for a logging framework (one `write` per log line).
 #[derive(Clone, Debug)]

@@ -233,7 +233,7 @@ pub(crate) struct Shared {
 }
 
 impl Shared {
-    pub fn core(&self) -> std::sync::MutexGuard<'_, core::Core> {
+    pub(crate) fn core(&self) -> std::sync::MutexGuard<'_, core::Core> {
         // Processing never leaves the state half-updated in a way that would make further
         // service unsafe, so a poisoned lock (a panic elsewhere) is taken over.
         self.core.lock().unwrap_or_else(|e| e.into_inner())

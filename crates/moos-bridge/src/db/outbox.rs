@@ -42,7 +42,7 @@ pub(crate) struct Outbox {
 }
 
 impl Outbox {
-    pub fn new(limit_bytes: usize) -> Self {
+    pub(crate) fn new(limit_bytes: usize) -> Self {
         Self {
             inner: Mutex::new(OutboxInner::default()),
             wake: Notify::new(),
@@ -51,7 +51,7 @@ impl Outbox {
         }
     }
 
-    pub fn lock(&self) -> MutexGuard<'_, OutboxInner> {
+    pub(crate) fn lock(&self) -> MutexGuard<'_, OutboxInner> {
         // A panic while holding this lock cannot leave the queue in a state worse than
         // "some messages"; keep serving rather than propagate the poison.
         self.inner.lock().unwrap_or_else(|e| e.into_inner())
@@ -59,7 +59,7 @@ impl Outbox {
 
     /// Queues `msg`; `new_packet` forces it to start a packet (timing echo, welcome).
     /// Returns false (and closes the outbox) if the client overran its bound.
-    pub fn push(&self, msg: Message, new_packet: bool) -> bool {
+    pub(crate) fn push(&self, msg: Message, new_packet: bool) -> bool {
         let len = msg.encoded_len();
         let mut g = self.lock();
         if g.closed.is_some() {
@@ -101,7 +101,7 @@ impl Outbox {
     }
 
     /// Ends the connection with `reason` (first reason wins).
-    pub fn close(&self, reason: String) {
+    pub(crate) fn close(&self, reason: String) {
         let mut g = self.lock();
         if g.closed.is_none() {
             g.closed = Some(reason);
@@ -113,20 +113,20 @@ impl Outbox {
 
     /// Lets the writer flush what is queued and then end (orderly close by the peer: the
     /// C++ DB still answers a heartbeat that arrives together with the FIN).
-    pub fn drain_and_finish(&self) {
+    pub(crate) fn drain_and_finish(&self) {
         self.lock().draining = true;
         self.wake.notify_one();
     }
 
     /// The writer has written (or dropped) `bytes` it had taken.
-    pub fn written(&self, bytes: usize) {
+    pub(crate) fn written(&self, bytes: usize) {
         let mut g = self.lock();
         g.in_flight_bytes = g.in_flight_bytes.saturating_sub(bytes);
     }
 
     /// Takes everything queued. `Err(reason)` once the outbox is closed, or once it is
     /// draining and empty.
-    pub fn take(&self, into: &mut VecDeque<Vec<Message>>) -> Result<(), String> {
+    pub(crate) fn take(&self, into: &mut VecDeque<Vec<Message>>) -> Result<(), String> {
         let mut g = self.lock();
         if let Some(r) = &g.closed {
             return Err(r.clone());

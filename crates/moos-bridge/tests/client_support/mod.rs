@@ -19,13 +19,13 @@ use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 
 /// Every wait in these tests is bounded by this.
-pub const WAIT: Duration = Duration::from_secs(20);
+pub(crate) const WAIT: Duration = Duration::from_secs(20);
 
-pub use mmocic_tests::data_dir;
+pub(crate) use mmocic_tests::data_dir;
 
 /// One TCP connection of a capture: the client→DB and DB→client byte streams.
 #[derive(Debug, Default, Clone)]
-pub struct CapConn {
+pub(crate) struct CapConn {
     pub id: u32,
     pub to_db: Vec<u8>,
     pub to_client: Vec<u8>,
@@ -33,7 +33,7 @@ pub struct CapConn {
 
 /// Read `shared/data/moos-wire/<name>.hex` (format in that folder's README). Panics (test
 /// failure) when the file is missing: data must be there.
-pub fn read_capture(name: &str) -> Vec<CapConn> {
+pub(crate) fn read_capture(name: &str) -> Vec<CapConn> {
     let text = mmocic_tests::read_data(format!("moos-wire/{name}.hex"));
     let mut conns: Vec<CapConn> = Vec::new();
     let mut cur: Option<usize> = None;
@@ -65,14 +65,14 @@ fn unhex(s: &str) -> Vec<u8> {
 }
 
 /// Split a client→DB stream into banner and packets.
-pub fn split_client_stream(bytes: &[u8]) -> ([u8; 32], Vec<Packet>) {
+pub(crate) fn split_client_stream(bytes: &[u8]) -> ([u8; 32], Vec<Packet>) {
     let mut banner = [0u8; 32];
     banner.copy_from_slice(&bytes[..32]);
     (banner, split_packets(&bytes[32..]))
 }
 
 /// Frame a byte stream into packets (a trailing partial packet is ignored).
-pub fn split_packets(bytes: &[u8]) -> Vec<Packet> {
+pub(crate) fn split_packets(bytes: &[u8]) -> Vec<Packet> {
     let mut dec = PacketDecoder::new();
     dec.extend_from_slice(bytes);
     let mut v = Vec::new();
@@ -83,19 +83,19 @@ pub fn split_packets(bytes: &[u8]) -> Vec<Packet> {
 }
 
 /// A message with its time stamp zeroed (for comparisons "up to time stamps").
-pub fn untimed(m: &Message) -> Message {
+pub(crate) fn untimed(m: &Message) -> Message {
     Message { time: 0.0, ..m.clone() }
 }
 
 /// Exact bytes of a message list as one packet.
-pub fn packet_bytes(msgs: &[Message]) -> Vec<u8> {
+pub(crate) fn packet_bytes(msgs: &[Message]) -> Vec<u8> {
     let mut b = BytesMut::new();
     encode_packet(msgs, &mut b).expect("encode");
     b.to_vec()
 }
 
 /// MOOS wildcard match (`*`, `?`), whole string, case-sensitive.
-pub fn wild(p: &[u8], t: &[u8]) -> bool {
+pub(crate) fn wild(p: &[u8], t: &[u8]) -> bool {
     let (mut pi, mut ti) = (0, 0);
     let mut star: Option<(usize, usize)> = None;
     while ti < t.len() {
@@ -139,22 +139,22 @@ struct DbState {
 
 /// A small scripted MOOSDB (test double): immediate mail push, interval throttling, wildcard
 /// filters (checked on registration and first write), timing echoes, `Q` replies.
-pub struct ScriptedDb {
+pub(crate) struct ScriptedDb {
     pub addr: SocketAddr,
     state: Arc<Mutex<DbState>>,
     tasks: Arc<Mutex<Vec<JoinHandle<()>>>>,
 }
 
-pub const COMMUNITY: &str = "script";
+pub(crate) const COMMUNITY: &str = "script";
 
 impl ScriptedDb {
     /// Listen on 127.0.0.1:`port` (0: any free port).
-    pub async fn start(port: u16) -> ScriptedDb {
+    pub(crate) async fn start(port: u16) -> ScriptedDb {
         Self::start_with_offset(port, 0.0).await
     }
 
     /// A DB whose clock runs `offset` seconds ahead of ours.
-    pub async fn start_with_offset(port: u16, offset: f64) -> ScriptedDb {
+    pub(crate) async fn start_with_offset(port: u16, offset: f64) -> ScriptedDb {
         let listener = TcpListener::bind(("127.0.0.1", port)).await.expect("bind");
         let addr = listener.local_addr().expect("addr");
         let state = Arc::new(Mutex::new(DbState { offset, ..DbState::default() }));
@@ -174,12 +174,12 @@ impl ScriptedDb {
         ScriptedDb { addr, state, tasks }
     }
 
-    pub fn port(&self) -> u16 {
+    pub(crate) fn port(&self) -> u16 {
         self.addr.port()
     }
 
     /// Stop listening and drop every connection at once (like a DB crash).
-    pub fn kill(&self) {
+    pub(crate) fn kill(&self) {
         for t in self.tasks.lock().unwrap().drain(..) {
             t.abort();
         }
@@ -188,16 +188,16 @@ impl ScriptedDb {
     }
 
     /// Messages received from the client called `name` (after its handshake, in order).
-    pub fn received(&self, name: &str) -> Vec<Message> {
+    pub(crate) fn received(&self, name: &str) -> Vec<Message> {
         self.state.lock().unwrap().received.get(name.as_bytes()).cloned().unwrap_or_default()
     }
 
     /// Raw bytes received on each connection (name from the handshake, stream).
-    pub fn raw_streams(&self) -> Vec<(Bytes, Vec<u8>)> {
+    pub(crate) fn raw_streams(&self) -> Vec<(Bytes, Vec<u8>)> {
         self.state.lock().unwrap().raw.clone()
     }
 
-    pub fn connected(&self) -> Vec<String> {
+    pub(crate) fn connected(&self) -> Vec<String> {
         self.state
             .lock()
             .unwrap()
@@ -499,23 +499,23 @@ fn handle(
 }
 
 /// Our MOOSDB (`moos_bridge::db`) on 127.0.0.1, stoppable and restartable on the same port.
-pub struct OurDb {
+pub(crate) struct OurDb {
     pub port: u16,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
     task: Option<JoinHandle<Result<(), moos_bridge::db::DbError>>>,
 }
 
 impl OurDb {
-    pub fn config() -> moos_bridge::db::DbConfig {
+    pub(crate) fn config() -> moos_bridge::db::DbConfig {
         moos_bridge::db::DbConfig { community: "ours".into(), ..Default::default() }
     }
 
     /// Start on `port` (0: a free port).
-    pub async fn start(port: u16) -> OurDb {
+    pub(crate) async fn start(port: u16) -> OurDb {
         Self::start_with(port, Self::config()).await
     }
 
-    pub async fn start_with(port: u16, cfg: moos_bridge::db::DbConfig) -> OurDb {
+    pub(crate) async fn start_with(port: u16, cfg: moos_bridge::db::DbConfig) -> OurDb {
         // Right after a stop the port may still be held for a moment: retry the bind briefly.
         let mut tries = 0;
         let listener = loop {
@@ -538,7 +538,7 @@ impl OurDb {
     }
 
     /// Stop (closing every connection and the listener) and wait for it.
-    pub async fn stop(&mut self) {
+    pub(crate) async fn stop(&mut self) {
         if let Some(tx) = self.stop.take() {
             let _ = tx.send(());
         }
@@ -558,7 +558,7 @@ impl Drop for OurDb {
 }
 
 /// Receive mail until `pred` has seen what it wants (returns true), bounded by `WAIT`.
-pub async fn recv_until(
+pub(crate) async fn recv_until(
     rx: &mut moos_bridge::client::MailReceiver,
     mut pred: impl FnMut(&Message) -> bool,
 ) -> bool {

@@ -4,15 +4,15 @@
 
 use std::path::PathBuf;
 
-pub use mmocic_tests::moos_wire::CAPTURES;
+pub(crate) use mmocic_tests::moos_wire::CAPTURES;
 
 /// The `moos-wire` capture directory (fails the test when missing).
-pub fn data_dir() -> PathBuf {
+pub(crate) fn data_dir() -> PathBuf {
     mmocic_tests::moos_wire::dir()
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Dir {
+pub(crate) enum Dir {
     /// `>` client → DB
     ToDb,
     /// `<` DB → client
@@ -21,7 +21,7 @@ pub enum Dir {
 
 /// A decoded string value from a comment: either full bytes or a truncated binary preview.
 #[derive(Debug, Clone, PartialEq)]
-pub enum ShownBytes {
+pub(crate) enum ShownBytes {
     Exact(Vec<u8>),
     /// `<N bytes: hexprefix...>`
     Preview {
@@ -31,7 +31,7 @@ pub enum ShownBytes {
 }
 
 impl ShownBytes {
-    pub fn matches(&self, actual: &[u8]) -> bool {
+    pub(crate) fn matches(&self, actual: &[u8]) -> bool {
         match self {
             Self::Exact(v) => v == actual,
             Self::Preview { len, prefix } => actual.len() == *len && actual.starts_with(prefix),
@@ -41,7 +41,7 @@ impl ShownBytes {
 
 /// The fields a `msg[i] ...` comment gives.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ShownMsg {
+pub(crate) struct ShownMsg {
     pub index: usize,
     pub len: i64,
     pub id: i64,
@@ -60,7 +60,7 @@ pub struct ShownMsg {
 }
 
 #[derive(Debug, Clone, PartialEq)]
-pub enum Note {
+pub(crate) enum Note {
     Banner(Vec<u8>),
     Header {
         total: i64,
@@ -73,7 +73,7 @@ pub enum Note {
 }
 
 #[derive(Debug, Clone)]
-pub struct Block {
+pub(crate) struct Block {
     pub dir: Dir,
     pub note: Note,
     pub bytes: Vec<u8>,
@@ -82,7 +82,7 @@ pub struct Block {
 }
 
 #[derive(Debug, Clone, Default)]
-pub struct Connection {
+pub(crate) struct Connection {
     pub number: usize,
     /// Time of the client's SYN (s since capture start).
     pub syn: f64,
@@ -92,19 +92,19 @@ pub struct Connection {
 }
 
 impl Connection {
-    pub fn stream(&self, dir: Dir) -> Vec<u8> {
+    pub(crate) fn stream(&self, dir: Dir) -> Vec<u8> {
         self.blocks.iter().filter(|b| b.dir == dir).flat_map(|b| b.bytes.iter().copied()).collect()
     }
 }
 
 #[derive(Debug, Clone)]
-pub struct Capture {
+pub(crate) struct Capture {
     pub name: String,
     pub header: Vec<String>,
     pub connections: Vec<Connection>,
 }
 
-pub fn load(name: &str) -> Capture {
+pub(crate) fn load(name: &str) -> Capture {
     let path = data_dir().join(format!("{name}.hex"));
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
         panic!("capture {} is missing or unreadable ({e}); golden data is required", path.display())
@@ -121,7 +121,7 @@ fn hexbytes(s: &str) -> Vec<u8> {
         .collect()
 }
 
-pub fn parse(name: &str, text: &str) -> Capture {
+pub(crate) fn parse(name: &str, text: &str) -> Capture {
     let mut cap = Capture { name: name.to_string(), header: Vec::new(), connections: Vec::new() };
     let mut cur: Option<Connection> = None;
     let mut pending: Option<Note> = None;
@@ -346,7 +346,7 @@ fn parse_msg(c: &str) -> ShownMsg {
 }
 
 /// Printed doubles: `time` has 6 decimals, others are shortest round-trip reprs.
-pub fn close(printed: f64, actual: f64) -> bool {
+pub(crate) fn close(printed: f64, actual: f64) -> bool {
     if printed.is_nan() {
         return actual.is_nan();
     }

@@ -1,1 +1,1 @@
-pub mod capture;
+pub(crate) mod capture;

@@ -13,16 +13,16 @@ use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::oneshot;
 use tokio::time::timeout;
 
-pub const T: Duration = Duration::from_secs(5);
+pub(crate) const T: Duration = Duration::from_secs(5);
 
-pub struct Db {
+pub(crate) struct Db {
     pub addr: SocketAddr,
     stop: Option<oneshot::Sender<()>>,
     task: tokio::task::JoinHandle<Result<(), db::DbError>>,
 }
 
 impl Db {
-    pub async fn start(cfg: DbConfig) -> Db {
+    pub(crate) async fn start(cfg: DbConfig) -> Db {
         let listener = TcpListener::bind("127.0.0.1:0").await.expect("bind 127.0.0.1:0");
         let addr = listener.local_addr().expect("local addr");
         let (tx, rx) = oneshot::channel::<()>();
@@ -32,7 +32,7 @@ impl Db {
         Db { addr, stop: Some(tx), task }
     }
 
-    pub fn alpha() -> DbConfig {
+    pub(crate) fn alpha() -> DbConfig {
         DbConfig {
             community: "alpha".into(),
             hostname: "capturehost".into(),
@@ -40,7 +40,7 @@ impl Db {
         }
     }
 
-    pub async fn stop(mut self) {
+    pub(crate) async fn stop(mut self) {
         if let Some(tx) = self.stop.take() {
             let _ = tx.send(());
         }
@@ -52,7 +52,7 @@ impl Db {
     }
 }
 
-pub fn now() -> f64 {
+pub(crate) fn now() -> f64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .expect("clock after 1970")
@@ -60,7 +60,7 @@ pub fn now() -> f64 {
 }
 
 /// A raw-socket MOOS client.
-pub struct Raw {
+pub(crate) struct Raw {
     pub name: String,
     pub stream: TcpStream,
     pub dec: PacketDecoder,
@@ -69,14 +69,14 @@ pub struct Raw {
 }
 
 impl Raw {
-    pub async fn connect_raw(addr: SocketAddr, name: &str) -> Raw {
+    pub(crate) async fn connect_raw(addr: SocketAddr, name: &str) -> Raw {
         let stream =
             timeout(T, TcpStream::connect(addr)).await.expect("connect in time").expect("connect");
         Raw { name: name.to_string(), stream, dec: PacketDecoder::new(), next_id: 0, welcome: None }
     }
 
     /// Banner + handshake; returns the reply.
-    pub async fn try_connect(addr: SocketAddr, name: &str) -> (Raw, HandshakeReply) {
+    pub(crate) async fn try_connect(addr: SocketAddr, name: &str) -> (Raw, HandshakeReply) {
         let mut c = Raw::connect_raw(addr, name).await;
         let mut buf = BytesMut::new();
         buf.extend_from_slice(&BANNER);
@@ -90,7 +90,7 @@ impl Raw {
         (c, r)
     }
 
-    pub async fn connect(addr: SocketAddr, name: &str) -> Raw {
+    pub(crate) async fn connect(addr: SocketAddr, name: &str) -> Raw {
         let (c, r) = Raw::try_connect(addr, name).await;
         match r {
             HandshakeReply::Welcome(_) => c,
@@ -98,11 +98,11 @@ impl Raw {
         }
     }
 
-    pub async fn write(&mut self, b: &[u8]) {
+    pub(crate) async fn write(&mut self, b: &[u8]) {
         timeout(T, self.stream.write_all(b)).await.expect("write in time").expect("write");
     }
 
-    pub async fn send(&mut self, msgs: Vec<Message>) {
+    pub(crate) async fn send(&mut self, msgs: Vec<Message>) {
         let mut buf = BytesMut::new();
         Packet::new(msgs).encode(&mut buf).expect("encode");
         self.write(&buf).await;
@@ -116,38 +116,38 @@ impl Raw {
         m
     }
 
-    pub async fn notify_d(&mut self, key: &str, v: f64) {
+    pub(crate) async fn notify_d(&mut self, key: &str, v: f64) {
         let m = self.stamp(Message::notify_double(&self.name, key, v, now()));
         self.send(vec![m]).await;
     }
 
-    pub async fn notify_s(&mut self, key: &str, v: &str) {
+    pub(crate) async fn notify_s(&mut self, key: &str, v: &str) {
         let m = self.stamp(Message::notify_string(&self.name, key, v, now()));
         self.send(vec![m]).await;
     }
 
-    pub async fn register(&mut self, key: &str, interval: f64) {
+    pub(crate) async fn register(&mut self, key: &str, interval: f64) {
         let m = self.stamp(Message::register(&self.name, key, interval, now()));
         self.send(vec![m]).await;
     }
 
-    pub async fn wildcard(&mut self, app: &str, var: &str, interval: f64) {
+    pub(crate) async fn wildcard(&mut self, app: &str, var: &str, interval: f64) {
         let spec = WildcardSpec::new(app, var, interval);
         let m = self.stamp(Message::wildcard_register(&self.name, &spec, now()));
         self.send(vec![m]).await;
     }
 
-    pub async fn heartbeat(&mut self) {
+    pub(crate) async fn heartbeat(&mut self) {
         self.send(vec![Message::timing(now())]).await;
     }
 
     /// Next packet, `None` on EOF / reset; panics after the timeout.
-    pub async fn recv(&mut self) -> Option<Packet> {
+    pub(crate) async fn recv(&mut self) -> Option<Packet> {
         self.recv_within(T).await.unwrap_or_else(|| panic!("{}: no packet within {T:?}", self.name))
     }
 
     /// `Some(None)` on EOF, `None` on timeout.
-    pub async fn recv_within(&mut self, d: Duration) -> Option<Option<Packet>> {
+    pub(crate) async fn recv_within(&mut self, d: Duration) -> Option<Option<Packet>> {
         let fut = async {
             loop {
                 match self.dec.decode() {
@@ -165,7 +165,11 @@ impl Raw {
     }
 
     /// Receives until a message satisfies `pred`; returns it. Panics on timeout / EOF.
-    pub async fn wait_for(&mut self, what: &str, pred: impl Fn(&Message) -> bool) -> Message {
+    pub(crate) async fn wait_for(
+        &mut self,
+        what: &str,
+        pred: impl Fn(&Message) -> bool,
+    ) -> Message {
         let deadline = tokio::time::Instant::now() + T;
         loop {
             let left = deadline.saturating_duration_since(tokio::time::Instant::now());
@@ -181,7 +185,7 @@ impl Raw {
         }
     }
 
-    pub async fn wait_mail(&mut self, key: &str) -> Message {
+    pub(crate) async fn wait_mail(&mut self, key: &str) -> Message {
         let k = key.to_string();
         self.wait_for(&format!("mail {key}"), move |m| {
             m.kind == MsgType::Notify && m.key.as_ref() == k.as_bytes()
@@ -190,7 +194,7 @@ impl Raw {
     }
 
     /// All mail messages arriving within `d` (connection must stay open).
-    pub async fn collect_mail(&mut self, d: Duration) -> Vec<Message> {
+    pub(crate) async fn collect_mail(&mut self, d: Duration) -> Vec<Message> {
         let deadline = tokio::time::Instant::now() + d;
         let mut out = Vec::new();
         loop {
@@ -209,7 +213,7 @@ impl Raw {
     }
 
     /// True if the DB closes this connection within `d`.
-    pub async fn closed_within(&mut self, d: Duration) -> bool {
+    pub(crate) async fn closed_within(&mut self, d: Duration) -> bool {
         let deadline = tokio::time::Instant::now() + d;
         loop {
             let left = deadline.saturating_duration_since(tokio::time::Instant::now());
