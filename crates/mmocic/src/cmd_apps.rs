@@ -7,6 +7,7 @@
 //! defaults), `--interface` (what the app subscribes to and publishes), `--version`. The
 //! default block and MOOS name is the original's; ALIAS overrides both.
 
+use crate::setup::{self, Threads};
 use std::process::ExitCode;
 
 use crate::app_table::{self, App};
@@ -15,10 +16,6 @@ use mission_files::moos::MoosFile;
 use missions::apps::{self, MissionContext};
 use missions::cbf::{self, CbfApp};
 use moos_bridge::app::{run_app, termination_signal, AppSettings, Launch, MoosApp, ProcessConfig};
-
-fn init_logging() {
-    crate::logging::init("warn");
-}
 
 /// An app's texts: its names and summary from the app table, its example block and
 /// interface from the app.
@@ -133,17 +130,13 @@ fn run_generic<A: MoosApp + 'static>(
     args: &[String],
     make: fn(MissionContext) -> A,
 ) -> anyhow::Result<ExitCode> {
-    init_logging();
+    setup::logging(setup::APPS);
     let l = match load(t, &args[1..])? {
         Ok(l) => l,
         Err(code) => return Ok(code),
     };
     let app = make(l.ctx);
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    let rt = setup::runtime(Threads::Two)?;
     rt.block_on(run_app(app, l.settings, l.block, termination_signal()))
         .with_context(|| format!("{} ({})", l.launch.app_name, t.moos_name()))?;
     Ok(ExitCode::SUCCESS)
@@ -245,7 +238,7 @@ const BRIDGE: Texts = Texts {
 
 /// `mmocic bridge`: pMOOSBridge.
 pub(crate) fn bridge(args: &[String]) -> anyhow::Result<ExitCode> {
-    init_logging();
+    setup::logging(setup::APPS);
     let l = match load(&BRIDGE, &args[1..])? {
         Ok(l) => l,
         Err(code) => return Ok(code),
@@ -254,11 +247,7 @@ pub(crate) fn bridge(args: &[String]) -> anyhow::Result<ExitCode> {
     if cfg.routes.is_empty() {
         tracing::warn!("pMOOSBridge: no SHARE lines; waiting for PMB_REGISTER");
     }
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    let rt = setup::runtime(Threads::Two)?;
     let report = rt
         .block_on(apps::bridge::run_bridge(
             cfg,
@@ -279,18 +268,14 @@ const LOG: Texts = Texts {
 
 /// `mmocic log`: pLogger (the mission file is copied beside the alog).
 pub(crate) fn log(args: &[String]) -> anyhow::Result<ExitCode> {
-    init_logging();
+    setup::logging(setup::APPS);
     let l = match load(&LOG, &args[1..])? {
         Ok(l) => l,
         Err(code) => return Ok(code),
     };
     let global = l.file.global("GlobalLogPath").map(|e| e.spaced.clone());
     let app = apps::logger::LoggerApp::new(Some(l.file.path().to_path_buf()), global);
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    let rt = setup::runtime(Threads::Two)?;
     let app = rt
         .block_on(run_app(app, l.settings, l.block, termination_signal()))
         .with_context(|| format!("{} ({})", l.launch.app_name, LOG.moos_name()))?;

@@ -1,5 +1,6 @@
 //! `mmocic db`: standalone MOOSDB (cli.md "MOOS plumbing", moos-wire.md §14).
 
+use crate::setup::{self, Threads};
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -171,17 +172,13 @@ fn give_back_big_buffers() {
 
 /// Runs the DB until SIGINT/SIGTERM.
 pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
-    let args = match Args::try_parse_from(args) {
+    let args = match setup::args::<Args>(args) {
         Ok(a) => a,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return Ok(ExitCode::from(code));
-        }
+        Err(code) => return Ok(code),
     };
     give_back_big_buffers();
     // Logging never blocks the DB (a stderr pipe nobody reads would freeze every client).
-    crate::logging::init_non_blocking("info");
+    setup::logging_non_blocking("info");
 
     let mut cfg = DbConfig::default();
     let mut port: u16 = 9000;
@@ -360,10 +357,7 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     // ready, so their mail shares packets and sends; no cross-thread wake-ups (futex) either.
     // Measured against the multi-thread runtime under bench-db's 32 x 32 x 100 Hz load: about
     // 20% less CPU per delivered message and 60% fewer sends (s8-db report).
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    let rt = setup::runtime(Threads::Current)?;
     rt.block_on(async move {
         let addr = SocketAddr::new(bind, port);
         let listener = tokio::net::TcpListener::bind(addr)

@@ -1,5 +1,6 @@
 //! `mmocic check | nsplug` (cli.md, "Mission files").
 
+use crate::setup;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -29,12 +30,9 @@ struct CheckArgs {
 /// `mmocic check [--syntax] [VAR=VAL ...] FILE ...`: prints `FILE:LINE:COL: message` per
 /// problem; exit 1 if any file has an error (warnings alone exit 0).
 pub(crate) fn check(args: &[String]) -> anyhow::Result<ExitCode> {
-    let a = match CheckArgs::try_parse_from(args) {
+    let a = match setup::args::<CheckArgs>(args) {
         Ok(a) => a,
-        Err(e) => {
-            let _ = e.print();
-            return Ok(if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS });
-        }
+        Err(code) => return Ok(code),
     };
     let mut macros = Vec::new();
     let mut files = Vec::new();

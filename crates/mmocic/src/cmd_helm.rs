@@ -4,6 +4,7 @@
 //! [--moos_KEY=VALUE ...]`, `--help`, `--example`, `--interface`, `--version`. The default MOOS
 //! name and `ProcessConfig` block is the original's name; ALIAS overrides both.
 
+use crate::setup::{self, Threads};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -13,10 +14,6 @@ use missions::geodesy::Geodesy;
 use missions::helm_app::{self, HelmApp, HelmAppOptions};
 use missions::sense_app::{self, SenseApp};
 use moos_bridge::app::{run_app, termination_signal, AppSettings, Launch, MoosApp, ProcessConfig};
-
-fn init_logging() {
-    crate::logging::init("warn");
-}
 
 /// What an app's command line asked for.
 enum Action {
@@ -66,11 +63,7 @@ fn run<A: MoosApp + 'static>(
     settings: AppSettings,
     block: ProcessConfig,
 ) -> anyhow::Result<ExitCode> {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    let rt = setup::runtime(Threads::Two)?;
     let name = settings.app_name.clone();
     rt.block_on(run_app(app, settings, block, termination_signal()))
         .with_context(|| format!("{name} stopped"))?;
@@ -159,7 +152,7 @@ pub(crate) fn helm(args: &[String]) -> anyhow::Result<ExitCode> {
     }
     let launch = Launch::from_args(helm_app::APP_NAME, &moos_args)?;
     check_extra(&launch, "helm")?;
-    init_logging();
+    setup::logging(setup::APPS);
     let path = launch.mission.clone().unwrap_or_default();
     let mission = read_mission(&path, &opts.macros)?;
     let (settings, block) = launch.settings_from(Some(&mission))?;
@@ -195,7 +188,7 @@ pub(crate) fn sense(args: &[String]) -> anyhow::Result<ExitCode> {
     };
     let launch = Launch::from_args(crate::app_table::SENSE.moos_name, &args)?;
     check_extra(&launch, "sense")?;
-    init_logging();
+    setup::logging(setup::APPS);
     let path = launch.mission.clone().unwrap_or_default();
     let mission = read_mission(&path, &[])?;
     let (settings, block) = launch.settings_from(Some(&mission))?;

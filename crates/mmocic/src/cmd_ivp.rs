@@ -6,6 +6,7 @@
 //!   that order, as the helm adds them) and print the decision as JSON.
 //! * `zaic ...`: build a ZAIC function and print its encoding (see [`zaic`]).
 
+use crate::setup;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -51,13 +52,9 @@ pub(crate) fn run(args: &[String]) -> anyhow::Result<ExitCode> {
     if args.get(1).map(String::as_str) == Some("zaic") {
         return zaic(&args[1..]);
     }
-    let cli = match Cli::try_parse_from(args) {
+    let cli = match setup::args::<Cli>(args) {
         Ok(c) => c,
-        Err(e) => {
-            let code = e.exit_code();
-            let _ = e.print();
-            return Ok(if code == 0 { ExitCode::SUCCESS } else { ExitCode::from(2) });
-        }
+        Err(code) => return Ok(code),
     };
     match cli.cmd {
         Cmd::Eval { func, points } => eval(&func, &points),

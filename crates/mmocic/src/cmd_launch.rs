@@ -21,6 +21,7 @@
 //! as `.<name>.launch-<pid>.moos` and removed at the end; distributed/headless Antler and the
 //! `--KEY=value` mission overloads are not supported.
 
+use crate::setup::{self, Threads};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode};
 use std::time::Duration;
@@ -271,10 +272,7 @@ fn terminate(children: &mut [(String, Child)]) {
 }
 
 fn run_plan(plan: &[Planned]) -> anyhow::Result<ExitCode> {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    let rt = setup::runtime(Threads::Current)?;
     rt.block_on(async {
         let mut children: Vec<(String, Child)> = Vec::new();
         let sig = moos_bridge::app::termination_signal();

@@ -1,5 +1,6 @@
 //! `mmocic db | poke | scope | bench-db` (cli.md, "MOOS plumbing").
 
+use crate::setup::{self, Threads};
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -16,30 +17,6 @@ use moos_bridge::codec::Message;
 
 pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     crate::cmd_db::db(args)
-}
-
-/// Logs to stderr (`RUST_LOG` overrides the level).
-fn init_logging(default: &str) {
-    crate::logging::init(default);
-}
-
-fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
-    tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-        .context("starting the async runtime")
-}
-
-/// Parse with clap; `--help` / `--version` print and succeed, bad usage exits 2.
-fn parse_args<T: Parser>(args: &[String]) -> Result<T, ExitCode> {
-    match T::try_parse_from(args) {
-        Ok(a) => Ok(a),
-        Err(e) => {
-            let code = if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
-            let _ = e.print();
-            Err(code)
-        }
-    }
 }
 
 /// Where the DB is: `--host/--port` flags, then `host=`/`port=` words (poke), then the
@@ -134,11 +111,11 @@ fn print_poke_report(title: &str, vars: &[String], seen: &HashMap<String, Seen>,
 }
 
 pub(crate) fn poke(args: &[String]) -> anyhow::Result<ExitCode> {
-    let a = match parse_args::<PokeArgs>(args) {
+    let a = match setup::args::<PokeArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),
     };
-    init_logging("warn");
+    setup::logging(setup::APPS);
     let mut mission: Option<PathBuf> = None;
     let mut word_host = None;
     let mut word_port = None;
@@ -172,7 +149,7 @@ pub(crate) fn poke(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut cfg = ClientConfig::new(host, port, name.clone()).with_time_warp(warp);
     cfg.reconnect = false;
     let wait = Duration::from_secs_f64(a.timeout);
-    runtime()?.block_on(async move {
+    setup::runtime(Threads::PerCore)?.block_on(async move {
         let (h, mut mail) = connect_tool(cfg, wait).await?;
         let t0 = h.moos_time();
         let vars: Vec<String> = pokes.iter().map(|(v, _)| v.clone()).collect();
@@ -272,11 +249,11 @@ struct ScopeArgs {
 }
 
 pub(crate) fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
-    let a = match parse_args::<ScopeArgs>(args) {
+    let a = match setup::args::<ScopeArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),
     };
-    init_logging("warn");
+    setup::logging(setup::APPS);
     let mut mission = None;
     let mut vars: Vec<String> = Vec::new();
     for w in &a.words {
@@ -310,7 +287,7 @@ pub(crate) fn scope(args: &[String]) -> anyhow::Result<ExitCode> {
     // A scope keeps watching across DB restarts (the client reconnects and re-registers).
     let cfg = ClientConfig::new(host, port, name).with_time_warp(warp);
     let wait = Duration::from_secs_f64(a.timeout);
-    runtime()?.block_on(async move {
+    setup::runtime(Threads::PerCore)?.block_on(async move {
         let (h, mut mail) = connect_tool(cfg, wait).await?;
         // The DB's own clock gives the TIME column's origin (DB_TIME - DB_UPTIME: the MOOS
         // time at which the DB started), so the column is MOOS seconds of the community at
@@ -488,11 +465,11 @@ struct BenchArgs {
 }
 
 pub(crate) fn bench_db(args: &[String]) -> anyhow::Result<ExitCode> {
-    let a = match parse_args::<BenchArgs>(args) {
+    let a = match setup::args::<BenchArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),
     };
-    init_logging("warn");
+    setup::logging(setup::APPS);
     let cfg = BenchConfig {
         host: a.host.clone(),
         port: a.port,
@@ -504,7 +481,7 @@ pub(crate) fn bench_db(args: &[String]) -> anyhow::Result<ExitCode> {
         window: a.window,
         ..BenchConfig::default()
     };
-    let r = runtime()?.block_on(bench::run(cfg))?;
+    let r = setup::runtime(Threads::PerCore)?.block_on(bench::run(cfg))?;
     let mode =
         if a.rate > 0.0 { format!("{} msg/s per publisher", a.rate) } else { "flood".into() };
     println!(

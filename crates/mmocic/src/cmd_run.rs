@@ -8,6 +8,7 @@
 //! map per mission (`DIR/<scenario>_seed<S>.svg` and `.png`). `--bench` times one mission
 //! (the first seed) repeatedly and prints the median wall time.
 
+use crate::setup;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -75,15 +76,11 @@ struct Cli {
 
 /// Entry point; `args[0]` is "run".
 pub(crate) fn run(args: &[String]) -> anyhow::Result<ExitCode> {
-    let cli = match Cli::try_parse_from(args) {
+    let cli = match setup::args::<Cli>(args) {
         Ok(c) => c,
-        Err(e) => {
-            let code = e.exit_code();
-            let _ = e.print();
-            return Ok(if code == 0 { ExitCode::SUCCESS } else { ExitCode::from(2) });
-        }
+        Err(code) => return Ok(code),
     };
-    crate::logging::init(crate::logging::IN_PROCESS);
+    setup::logging(setup::IN_PROCESS);
     let mut sc = Scenario::load(&cli.scenario)?;
     if let Some(t) = cli.time_limit {
         if !(t.is_finite() && t > 0.0) {

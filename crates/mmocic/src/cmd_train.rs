@@ -1,5 +1,6 @@
 //! `mmocic train | sweep | plot` (cli.md, "Simulation and learning").
 
+use crate::setup;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -14,17 +15,6 @@ use trainer::{
     DynamicRollouts, Executor, KinematicRollouts, MissionRollouts, MissionSweep, Rollouts,
     RunOptions, TrainConfig,
 };
-
-fn parse<T: Parser>(args: &[String]) -> Result<T, ExitCode> {
-    T::try_parse_from(args).map_err(|e| {
-        let _ = e.print();
-        if e.use_stderr() {
-            ExitCode::from(2)
-        } else {
-            ExitCode::SUCCESS
-        }
-    })
-}
 
 fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
@@ -194,11 +184,11 @@ struct TrainArgs {
 
 /// `mmocic train CONFIG [--out DIR] [--resume] [--bench]`.
 pub(crate) fn train(args: &[String]) -> anyhow::Result<ExitCode> {
-    let a = match parse::<TrainArgs>(args) {
+    let a = match setup::args::<TrainArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),
     };
-    crate::logging::init(crate::logging::IN_PROCESS);
+    setup::logging(setup::IN_PROCESS);
     let mut cfg = TrainConfig::load(&a.config)?;
     let rollouts = rollouts_for(&cfg, &a.config)?;
     let stem = a.config.file_stem().map_or("train".into(), |s| s.to_string_lossy().to_string());
@@ -358,14 +348,7 @@ fn follow_com_model(
 
 /// The newest checkpoint generation of trial 0 in `out`, if any.
 fn newest_checkpoint(out: &Path) -> Option<usize> {
-    std::fs::read_dir(out.join("trial_0"))
-        .ok()?
-        .flatten()
-        .filter_map(|e| {
-            let n = e.file_name().to_string_lossy().into_owned();
-            n.strip_prefix("checkpoint_")?.strip_suffix(".json")?.parse::<usize>().ok()
-        })
-        .max()
+    trainer::run::checkpoints(&out.join("trial_0")).ok()?.last().map(|(g, _)| *g)
 }
 
 /// Says what a run directory that already holds checkpoints will do, and refuses a grown
@@ -525,11 +508,11 @@ impl MissionProgress {
 
 /// `mmocic sweep ...`.
 pub(crate) fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
-    let a = match parse::<SweepArgs>(args) {
+    let a = match setup::args::<SweepArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),
     };
-    crate::logging::init(crate::logging::IN_PROCESS);
+    setup::logging(setup::IN_PROCESS);
     let scenario = Scenario::load(&a.scenario)?;
     let times: Vec<f64> = a
         .times
@@ -731,7 +714,7 @@ struct PlotArgs {
 
 /// `mmocic plot RUN_DIR`.
 pub(crate) fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
-    let a = match parse::<PlotArgs>(args) {
+    let a = match setup::args::<PlotArgs>(args) {
         Ok(a) => a,
         Err(code) => return Ok(code),
     };

@@ -2,6 +2,7 @@
 //! (cli.md "Mission logs"): a pMarineViewer-like viewer in the browser ([`missions::view`]),
 //! on loopback by default (127.0.0.1:8080).
 
+use crate::setup::{self, Threads};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
@@ -54,12 +55,8 @@ pub(crate) fn view(args: &[String]) -> anyhow::Result<ExitCode> {
             x => bail!("unexpected argument {x} (see mmocic view --help)"),
         }
     }
-    crate::logging::init("warn");
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    setup::logging(setup::APPS);
+    let rt = setup::runtime(Threads::Two)?;
     rt.block_on(async move {
         let listener = tokio::net::TcpListener::bind(&http)
             .await

@@ -15,7 +15,7 @@ mod cmd_moos;
 mod cmd_run;
 mod cmd_train;
 mod cmd_view;
-mod logging;
+mod setup;
 
 use std::process::ExitCode;
 

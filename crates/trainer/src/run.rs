@@ -110,6 +110,24 @@ pub enum TrainError {
     Exec(#[from] ExecError),
 }
 
+/// The checkpoints (`checkpoint_<g>.json`) in a trial directory, by generation, oldest first.
+pub fn checkpoints(trial_dir: &Path) -> Result<Vec<(usize, PathBuf)>, TrainError> {
+    let rd = std::fs::read_dir(trial_dir).map_err(|e| io_err(trial_dir, e))?;
+    let mut v = Vec::new();
+    for e in rd.flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        if let Some(g) = name
+            .strip_prefix("checkpoint_")
+            .and_then(|s| s.strip_suffix(".json"))
+            .and_then(|s| s.parse::<usize>().ok())
+        {
+            v.push((g, e.path()));
+        }
+    }
+    v.sort();
+    Ok(v)
+}
+
 fn io_err(path: &Path, e: impl std::fmt::Display) -> TrainError {
     TrainError::Io { path: path.display().to_string(), reason: e.to_string() }
 }
@@ -622,20 +640,7 @@ impl Trial<'_> {
     }
 
     fn checkpoints(&self) -> Result<Vec<(usize, PathBuf)>, TrainError> {
-        let rd = std::fs::read_dir(&self.dir).map_err(|e| io_err(&self.dir, e))?;
-        let mut v = Vec::new();
-        for e in rd.flatten() {
-            let name = e.file_name().to_string_lossy().to_string();
-            if let Some(g) = name
-                .strip_prefix("checkpoint_")
-                .and_then(|s| s.strip_suffix(".json"))
-                .and_then(|s| s.parse::<usize>().ok())
-            {
-                v.push((g, e.path()));
-            }
-        }
-        v.sort();
-        Ok(v)
+        checkpoints(&self.dir)
     }
 
     fn save_checkpoint(
