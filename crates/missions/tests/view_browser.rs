@@ -5,6 +5,7 @@
 //! `target/browser-artifacts/`. Every wait has a timeout.
 #![cfg(feature = "browser-tests")]
 
+use std::collections::BTreeMap;
 use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::path::PathBuf;
@@ -200,6 +201,39 @@ fn report_field(r: &str, k: &str) -> f64 {
         .unwrap()
 }
 
+/// The NAME of a NODE_REPORT (its first field).
+fn report_name(r: &str) -> &str {
+    r.split(',').next().unwrap().trim_start_matches("NAME=")
+}
+
+/// Each vehicle's last NODE_REPORT among `postings` (the shoreside's, in order), by name.
+fn last_reports(postings: &[(f64, String, String)]) -> BTreeMap<String, String> {
+    let mut last = BTreeMap::new();
+    for (_, var, val) in postings {
+        if var == "NODE_REPORT" {
+            last.insert(report_name(val).to_string(), val.clone());
+        }
+    }
+    last
+}
+
+/// Waits until the page draws exactly the vehicles of `last`, each at the position and
+/// heading of its last report; returns what is drawn.
+fn wait_all_at_last(d: &Driver, last: &BTreeMap<String, String>) -> Value {
+    let what = format!("all {} vehicles at their last report", last.len());
+    d.wait_for(VEHICLES_JS, &what, |v| {
+        let Some(a) = v.as_array() else { return false };
+        a.len() == last.len()
+            && a.iter().all(|g| {
+                last.get(g[0].as_str().unwrap_or("")).is_some_and(|r| {
+                    (g[1].as_f64().unwrap() - report_field(r, "X")).abs() < 0.01
+                        && (g[2].as_f64().unwrap() - report_field(r, "Y")).abs() < 0.01
+                        && (g[3].as_f64().unwrap() - report_field(r, "HDG")).abs() < 0.01
+                })
+            })
+    })
+}
+
 /// Our MOOSDB at `warp` and a live `mmocic view` of it, both on 127.0.0.1:0: (DB port, HTTP port).
 fn live_stack(rt: &tokio::runtime::Runtime, warp: f64) -> (u16, u16) {
     rt.block_on(async {
@@ -259,26 +293,9 @@ fn issue_16_view_live_and_replay_in_headless_chromium() {
         }
     };
     post(0, first_rescue);
-    let mut last: std::collections::BTreeMap<String, String> = Default::default();
-    for (_, var, val) in &shore.0[..first_rescue] {
-        if var == "NODE_REPORT" {
-            let name = val.split(',').next().unwrap().trim_start_matches("NAME=").to_string();
-            last.insert(name, val.clone());
-        }
-    }
+    let last = last_reports(&shore.0[..first_rescue]);
     assert_eq!(last.len(), 5, "five vehicles reported");
-    let drawn = d.wait_for(VEHICLES_JS, "every vehicle at its last report", |v| {
-        let Some(a) = v.as_array() else { return false };
-        a.len() == last.len()
-            && a.iter().all(|g| {
-                let name = g[0].as_str().unwrap_or("");
-                last.get(name).is_some_and(|r| {
-                    (g[1].as_f64().unwrap() - report_field(r, "X")).abs() < 0.01
-                        && (g[2].as_f64().unwrap() - report_field(r, "Y")).abs() < 0.01
-                        && (g[3].as_f64().unwrap() - report_field(r, "HDG")).abs() < 0.01
-                })
-            })
-    });
+    let drawn = wait_all_at_last(&d, &last);
     eprintln!("drawn: {drawn}");
     let swim_js = format!(
         "var c = document.querySelector('circle.swimmer[data-id=\"{rescued_id}\"]'); return c ? c.dataset.state : null;"
@@ -364,19 +381,14 @@ fn issue_16_view_live_paper_12v_at_warp_10() {
     let mut shore = Shore::default();
     run_mission_recorded(&sc, &policy, 1, true, &mut shore).expect("mission");
     // Each vehicle's reports in order: (MOOS time, x, y), and its last report.
-    let mut history: std::collections::BTreeMap<String, Vec<(f64, f64, f64)>> = Default::default();
-    let mut last: std::collections::BTreeMap<String, String> = Default::default();
+    let mut history: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
     for (t, var, val) in &shore.0 {
         if var == "NODE_REPORT" {
-            let name = val.split(',').next().unwrap().trim_start_matches("NAME=").to_string();
-            history.entry(name.clone()).or_default().push((
-                *t,
-                report_field(val, "X"),
-                report_field(val, "Y"),
-            ));
-            last.insert(name, val.clone());
+            let xy = (*t, report_field(val, "X"), report_field(val, "Y"));
+            history.entry(report_name(val).to_string()).or_default().push(xy);
         }
     }
+    let last = last_reports(&shore.0);
     assert_eq!(last.len(), 12, "paper-12v reports 12 vehicles");
 
     let rt =
@@ -434,16 +446,7 @@ fn issue_16_view_live_paper_12v_at_warp_10() {
     }
     let wall = start.elapsed().as_secs_f64();
     let fps = (frames(&d) - f0) / wall;
-    d.wait_for(VEHICLES_JS, "all 12 vehicles at their last report", |v| {
-        let Some(a) = v.as_array() else { return false };
-        a.len() == 12
-            && a.iter().all(|g| {
-                last.get(g[0].as_str().unwrap_or("")).is_some_and(|r| {
-                    (g[1].as_f64().unwrap() - report_field(r, "X")).abs() < 0.01
-                        && (g[2].as_f64().unwrap() - report_field(r, "Y")).abs() < 0.01
-                })
-            })
-    });
+    wait_all_at_last(&d, &last);
     let clock = d.js("return document.getElementById('clock').textContent + ' ' + document.getElementById('warp').textContent;");
     let shot = d.screenshot("view_live_12v_warp10.png");
     assert!(std::fs::metadata(&shot).unwrap().len() > 10_000);

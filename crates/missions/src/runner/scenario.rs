@@ -18,77 +18,27 @@ pub const SCENARIO_BLOCK: &str = "MMOCIC_RUN";
 /// Built-in scenario names (cli.md `mmocic run`).
 pub const BUILTIN_NAMES: &[&str] = &["paper-8v", "paper-4v-adv1", "paper-12v", "train-pav90"];
 
-const EMBEDDED: &[(&str, &str)] = &[
-    ("paper-8v.moos", include_str!("../../../../missions/paper-8v.moos")),
-    ("paper-4v-adv1.moos", include_str!("../../../../missions/paper-4v-adv1.moos")),
-    ("paper-12v.moos", include_str!("../../../../missions/paper-12v.moos")),
-    ("train-pav90.moos", include_str!("../../../../missions/train-pav90.moos")),
-    ("rescue.bhv", include_str!("../../../../missions/rescue.bhv")),
-    ("disruptive.bhv", include_str!("../../../../missions/disruptive.bhv")),
-    (
-        "nets/team4/neural_network_abe1.csv",
-        include_str!("../../../../missions/nets/team4/neural_network_abe1.csv"),
-    ),
-    (
-        "nets/team4/neural_network_abe2.csv",
-        include_str!("../../../../missions/nets/team4/neural_network_abe2.csv"),
-    ),
-    (
-        "nets/team4/neural_network_abe3.csv",
-        include_str!("../../../../missions/nets/team4/neural_network_abe3.csv"),
-    ),
-    (
-        "nets/team4/neural_network_abe4.csv",
-        include_str!("../../../../missions/nets/team4/neural_network_abe4.csv"),
-    ),
-    (
-        "nets/ablation/colregs-team/neural_network_abe1.csv",
-        include_str!("../../../../missions/nets/ablation/colregs-team/neural_network_abe1.csv"),
-    ),
-    (
-        "nets/ablation/colregs-team/neural_network_abe2.csv",
-        include_str!("../../../../missions/nets/ablation/colregs-team/neural_network_abe2.csv"),
-    ),
-    (
-        "nets/ablation/colregs-team/neural_network_abe3.csv",
-        include_str!("../../../../missions/nets/ablation/colregs-team/neural_network_abe3.csv"),
-    ),
-    (
-        "nets/ablation/colregs-team/neural_network_abe4.csv",
-        include_str!("../../../../missions/nets/ablation/colregs-team/neural_network_abe4.csv"),
-    ),
-    (
-        "nets/team8/neural_network_abe1.csv",
-        include_str!("../../../../missions/nets/team8/neural_network_abe1.csv"),
-    ),
-    (
-        "nets/team8/neural_network_abe2.csv",
-        include_str!("../../../../missions/nets/team8/neural_network_abe2.csv"),
-    ),
-    (
-        "nets/team8/neural_network_abe3.csv",
-        include_str!("../../../../missions/nets/team8/neural_network_abe3.csv"),
-    ),
-    (
-        "nets/team8/neural_network_abe4.csv",
-        include_str!("../../../../missions/nets/team8/neural_network_abe4.csv"),
-    ),
-    (
-        "nets/team8/neural_network_abe5.csv",
-        include_str!("../../../../missions/nets/team8/neural_network_abe5.csv"),
-    ),
-    (
-        "nets/team8/neural_network_abe6.csv",
-        include_str!("../../../../missions/nets/team8/neural_network_abe6.csv"),
-    ),
-    (
-        "nets/team8/neural_network_abe7.csv",
-        include_str!("../../../../missions/nets/team8/neural_network_abe7.csv"),
-    ),
-    (
-        "nets/team8/neural_network_abe8.csv",
-        include_str!("../../../../missions/nets/team8/neural_network_abe8.csv"),
-    ),
+/// The embedded files as `(path under missions/, text)`: each file's path is written once, and
+/// a team directory's networks (`DIR/neural_network_abe<i>.csv`) by the directory and the
+/// vehicle numbers, so no path can be mistyped.
+macro_rules! embedded {
+    ($($file:literal),* ; $($dir:literal => [$($i:literal),+]),* $(,)?) => {
+        &[
+            $(($file, include_str!(concat!("../../../../missions/", $file))),)*
+            $($((
+                concat!($dir, "/neural_network_abe", $i, ".csv"),
+                include_str!(concat!("../../../../missions/", $dir, "/neural_network_abe", $i, ".csv")),
+            ),)+)*
+        ]
+    };
+}
+
+const EMBEDDED: &[(&str, &str)] = embedded![
+    "paper-8v.moos", "paper-4v-adv1.moos", "paper-12v.moos", "train-pav90.moos",
+    "rescue.bhv", "disruptive.bhv";
+    "nets/team4" => [1, 2, 3, 4],
+    "nets/ablation/colregs-team" => [1, 2, 3, 4],
+    "nets/team8" => [1, 2, 3, 4, 5, 6, 7, 8],
 ];
 
 /// Problems building a scenario (each names the file and the key).
@@ -479,4 +429,37 @@ fn embedded(file: &str) -> Option<&'static str> {
 fn read(path: &Path) -> Result<String, ScenarioError> {
     std::fs::read_to_string(path)
         .map_err(|e| ScenarioError::Io { path: path.display().to_string(), reason: e.to_string() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::EMBEDDED;
+    use std::collections::BTreeSet;
+    use std::path::Path;
+
+    #[test]
+    fn issue_17_embedded_files_are_the_missions_files_and_each_team_whole() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../missions");
+        for (name, text) in EMBEDDED {
+            let disk = std::fs::read_to_string(root.join(name)).expect(name);
+            assert_eq!(disk, *text, "{name}");
+        }
+        let names: BTreeSet<&str> = EMBEDDED.iter().map(|(n, _)| *n).collect();
+        assert_eq!(names.len(), EMBEDDED.len(), "no file twice");
+        for dir in ["nets/team4", "nets/ablation/colregs-team", "nets/team8"] {
+            let on_disk: BTreeSet<String> = std::fs::read_dir(root.join(dir))
+                .expect(dir)
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with("neural_network_abe") && n.ends_with(".csv"))
+                .map(|n| format!("{dir}/{n}"))
+                .collect();
+            let embedded: BTreeSet<String> = names
+                .iter()
+                .filter(|n| n.strip_prefix(dir).is_some_and(|r| r.starts_with("/neural_network")))
+                .map(|n| n.to_string())
+                .collect();
+            assert_eq!(embedded, on_disk, "{dir}");
+        }
+    }
 }
