@@ -121,7 +121,7 @@ fn launch_script_dry_run_prints_every_community() {
 fn issue_15_launch_script_defaults_to_runs_team_and_has_a_clean_help() {
     let script = launch_dir().join("launch.sh");
     // Without --policy: `mmocic run`'s default, the scenario's own team.
-    for (name, team) in [("paper-4v-adv1", "ablation"), ("paper-8v", "team8")] {
+    for (name, team) in [("paper-4v-adv1", "ablation/colregs-team"), ("paper-8v", "team8")] {
         let o = Command::new("bash")
             .arg(&script)
             .arg(name)
