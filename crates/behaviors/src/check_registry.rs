@@ -215,7 +215,7 @@ impl BehaviorRegistry for CheckRegistry {
                 // The helm-start hook, as the helm runs it (an empty info buffer); not with a
                 // macro left unexpanded (a template checked without its macros).
                 let info = crate::info_buffer::InfoBuffer::new();
-                let ledger = crate::helm::ContactLedger::default();
+                let ledger = crate::contact_ledger::ContactLedger::default();
                 let ctx = crate::behavior::HelmContext {
                     info: &info,
                     iteration: 0,

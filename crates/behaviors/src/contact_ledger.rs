@@ -72,6 +72,17 @@ pub fn derived_cog(prev: Option<&NodeRecord>, rec: &NodeRecord) -> Option<f64> {
     ))
 }
 
+/// A record's position, heading, speed and TIME as an extrapolation fix (0 for what it lacks).
+pub fn report_fix(r: &NodeRecord) -> ContactFix {
+    ContactFix {
+        x: r.x.unwrap_or(0.0),
+        y: r.y.unwrap_or(0.0),
+        heading: r.heading.unwrap_or(0.0),
+        speed: r.speed.unwrap_or(0.0),
+        time: r.time.unwrap_or(0.0),
+    }
+}
+
 /// Ledger-style completion of a received record (sim.md §4.3): COG from the previous record
 /// ([`derived_cog`]; the first record uses its heading) unless the report has COG; LAT/LON or
 /// X/Y filled from the geodesy; type fixed; missing/zero LENGTH defaulted.
@@ -318,13 +329,7 @@ impl<T> ContactLedger<T> {
     pub fn position_at(&self, name: &str, now: f64) -> Option<(f64, f64)> {
         let c = self.contacts.get(name)?;
         let r = &c.record;
-        let fix = ContactFix {
-            x: r.x.unwrap_or(0.0),
-            y: r.y.unwrap_or(0.0),
-            heading: r.heading.unwrap_or(0.0),
-            speed: r.speed.unwrap_or(0.0),
-            time: r.time.unwrap_or(0.0),
-        };
+        let fix = report_fix(r);
         let cog = if c.cog_derived || r.cog.is_some() { r.cog } else { None };
         Some(extrapolate_fix(&fix, cog, now, &self.extrap))
     }

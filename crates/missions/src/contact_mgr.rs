@@ -9,11 +9,9 @@
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
-use behaviors::contact_ledger::{derived_cog, Contact, ContactLedger};
+use behaviors::contact_ledger::{derived_cog, report_fix, Contact, ContactLedger};
 use behaviors::cpa::CpaEngine;
-use behaviors::extrapolation::{
-    extrapolate_fix, ContactFix, LedgerExtrapolation, LinearExtrapolator,
-};
+use behaviors::extrapolation::{extrapolate_fix, LedgerExtrapolation, LinearExtrapolator};
 use behaviors::node_record::{double_to_string_x, NodeRecord, NodeRecordError};
 use thiserror::Error;
 
@@ -521,14 +519,7 @@ impl ContactMgr {
         let (osx, osy, osh, osv) = self.os;
         let (db, de) = self.cfg.decay;
         for c in self.contacts.values_mut() {
-            let r = &c.record;
-            let fix = ContactFix {
-                x: r.x.unwrap_or(0.0),
-                y: r.y.unwrap_or(0.0),
-                heading: r.heading.unwrap_or(0.0),
-                speed: r.speed.unwrap_or(0.0),
-                time: r.time.unwrap_or(0.0),
-            };
+            let fix = report_fix(&c.record);
             // Ledger: extrapolated along COG with its own decay (15,30).
             let (cnx, cny) = extrapolate_fix(&fix, c.data.cog, now, &self.cfg.ledger);
             c.data.ex = (cnx, cny);
