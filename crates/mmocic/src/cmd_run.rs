@@ -16,10 +16,10 @@ use std::time::Instant;
 use anyhow::{bail, Context};
 use clap::{Parser, ValueEnum};
 use missions::runner::record::AlogRecorder;
+use missions::runner::report;
 use missions::runner::{
-    run_mission, run_mission_full, run_mission_recorded, MissionResult, Policy, Scenario, Summary,
+    run_mission, run_mission_full, run_mission_recorded, MissionResult, Policy, Scenario,
 };
-use serde_json::{json, Value};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum PolicyArg {
@@ -186,9 +186,9 @@ pub(crate) fn run(args: &[String]) -> anyhow::Result<ExitCode> {
         }
     }
     if cli.json {
-        println!("{}", serde_json::to_string(&json_report(&sc, &policy, &ok))?);
+        println!("{}", report::json_line(&sc, &policy, &ok));
     } else {
-        print!("{}", table(&sc, &policy, &ok));
+        print!("{}", report::table(&sc, &policy, &ok));
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -260,105 +260,6 @@ fn bench(sc: &Scenario, policy: &Policy, seed: u64, repeats: usize) -> anyhow::R
     println!("repeats: {repeats}");
     println!("mission_wall_ms_median: {:.3}", median * 1000.0);
     Ok(ExitCode::SUCCESS)
-}
-
-fn num(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        Value::Null
-    }
-}
-
-fn mission_json(r: &MissionResult) -> Value {
-    json!({
-        "seed": r.seed,
-        "rescued": r.rescued,
-        "swimmers": r.swimmers.len(),
-        "time_to_rescue_all": r.time_to_rescue_all.map_or(Value::Null, num),
-        "distance": num(r.distance),
-        "close_encounters": r.close_encounters,
-        "near_misses": r.near_misses,
-        "out_of_bounds": r.out_of_bounds,
-        "min_separation": num(r.min_separation),
-    })
-}
-
-fn json_report(sc: &Scenario, policy: &Policy, results: &[MissionResult]) -> Value {
-    let s = Summary::of(results);
-    let n = results.len().max(1) as f64;
-    let mean_seed = results.iter().map(|r| r.seed as f64).sum::<f64>() / n;
-    json!({
-        "scenario": sc.name,
-        "policy": policy.label(),
-        "missions": results.iter().map(mission_json).collect::<Vec<_>>(),
-        "mean": {
-            "seed": mean_seed,
-            "rescued": s.rescued,
-            "swimmers": s.swimmers,
-            "time_to_rescue_all": s.time_to_rescue_all.map_or(Value::Null, num),
-            "distance": num(s.distance),
-            "close_encounters": s.close_encounters,
-            "near_misses": s.near_misses,
-            "out_of_bounds": s.out_of_bounds,
-            "min_separation": num(s.min_separation),
-        },
-    })
-}
-
-fn table(sc: &Scenario, policy: &Policy, results: &[MissionResult]) -> String {
-    let mut out = format!(
-        "scenario: {}  policy: {}  vehicles: {} rescue + {} disruptive  time limit: {} s\n",
-        sc.name,
-        policy.label(),
-        sc.rescue_vehicles,
-        sc.disruptive_vehicles,
-        sc.time_limit
-    );
-    let head = format!(
-        "{:>8} {:>12} {:>18} {:>16} {:>16} {:>15} {:>15} {:>11}\n",
-        "seed",
-        format!("rescued/{}s", sc.time_limit),
-        "time_rescue_all_s",
-        "total_distance_m",
-        "close_enc_<8m",
-        "near_miss_<4m",
-        "out_of_bounds",
-        "min_sep_m"
-    );
-    out.push_str(&head);
-    let fmt_opt = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.1}"));
-    for r in results {
-        out.push_str(&format!(
-            "{:>8} {:>12} {:>18} {:>16.1} {:>16} {:>15} {:>15} {:>11.2}\n",
-            r.seed,
-            format!("{}/{}", r.rescued, r.swimmers.len()),
-            fmt_opt(r.time_to_rescue_all),
-            r.distance,
-            r.close_encounters,
-            r.near_misses,
-            r.out_of_bounds,
-            r.min_separation
-        ));
-    }
-    let s = Summary::of(results);
-    let done = results.iter().filter(|r| r.time_to_rescue_all.is_some()).count();
-    out.push_str(&format!(
-        "{:>8} {:>12} {:>18} {:>16.1} {:>16.2} {:>15.2} {:>15.2} {:>11.2}\n",
-        "mean",
-        format!("{:.2}/{:.0}", s.rescued, s.swimmers),
-        fmt_opt(s.time_to_rescue_all),
-        s.distance,
-        s.close_encounters,
-        s.near_misses,
-        s.out_of_bounds,
-        s.min_separation
-    ));
-    out.push_str(&format!(
-        "missions: {}  (time to rescue all averaged over the {done} that rescued everyone)\n",
-        results.len()
-    ));
-    out
 }
 
 /// `missions::runner::run_missions` with one [`AlogRecorder`] per mission (`DIR/<scenario>_seed<S>/`); in seed

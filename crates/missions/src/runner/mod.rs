@@ -43,6 +43,7 @@
 
 mod policy;
 pub mod record;
+pub mod report;
 pub mod scenario;
 pub(crate) mod world;
 
