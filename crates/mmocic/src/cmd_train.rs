@@ -776,30 +776,6 @@ pub(crate) fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Rollout seeds of every generation from seeds.csv.
-fn read_seeds(tdir: &Path) -> anyhow::Result<Vec<(usize, Vec<u64>)>> {
-    let p = tdir.join("seeds.csv");
-    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 3 {
-            bail!("{}:{}: expected generation,generation_seed,rollout_seeds", p.display(), i + 1);
-        }
-        let g =
-            f[0].parse().with_context(|| format!("{}:{}: bad generation", p.display(), i + 1))?;
-        let seeds = f[2]
-            .split_whitespace()
-            .map(|s| {
-                s.parse::<u64>()
-                    .with_context(|| format!("{}:{}: bad seed {s:?}", p.display(), i + 1))
-            })
-            .collect::<anyhow::Result<_>>()?;
-        out.push((g, seeds));
-    }
-    Ok(out)
-}
-
 fn run_dir_scenario(cfg: &TrainConfig, dir: &Path) -> anyhow::Result<Scenario> {
     // Scenario files are resolved as the config did; config.json sits in the run dir, so a
     // relative scenario path is tried from the current directory too.
@@ -833,19 +809,10 @@ fn update_baseline(
     exec: &Executor<'_>,
 ) -> anyhow::Result<()> {
     let path = tdir.join("baseline.csv");
-    let mut have = std::collections::BTreeMap::new();
-    if path.exists() {
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("reading {}", path.display()))?;
-        for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
-            if let Some(g) = line.split(',').next().and_then(|g| g.parse::<usize>().ok()) {
-                have.insert(g, line.to_string());
-            }
-        }
-    }
+    let have = trainer::run::baseline_lines(&path)?;
     let mut s = String::from("generation,mean,se\n");
     let mut ran = 0;
-    for (g, seeds) in read_seeds(tdir)? {
+    for (g, seeds) in trainer::run::read_seeds(tdir)? {
         let line = match have.get(&g) {
             Some(l) => l.clone(),
             None => {
@@ -886,7 +853,7 @@ fn write_curve(
         std::fs::read_to_string(&fpath).with_context(|| format!("reading {}", fpath.display()))?;
     let curve = training_curve(&ftext).map_err(|e| anyhow::anyhow!("{}: {e}", fpath.display()))?;
     let base_path = tdir.join("baseline.csv");
-    let base = if with_baseline { Some(read_baseline(&base_path)?) } else { None };
+    let base = if with_baseline { Some(trainer::run::read_baseline(&base_path)?) } else { None };
     let per_gen = cfg.population_size * cfg.rollouts_per_team;
     let mut csv = String::from(
         "generation,missions,best_team_G,best_team_se,mean_team_G,baseline_G,baseline_se\n",
@@ -936,22 +903,6 @@ fn write_curve(
     Ok((csv_path, svg, png))
 }
 
-fn read_baseline(p: &Path) -> anyhow::Result<Vec<(f64, f64, f64)>> {
-    let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-    text.lines()
-        .skip(1)
-        .filter(|l| !l.trim().is_empty())
-        .enumerate()
-        .map(|(i, l)| {
-            let f: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
-            match f.as_slice() {
-                [g, m, s] => Ok((*g, *m, *s)),
-                _ => bail!("{}:{}: expected generation,mean,se", p.display(), i + 2),
-            }
-        })
-        .collect()
-}
-
 /// The best team of the newest generation on that generation's first rollout.
 fn trajectory_map(
     cfg: &TrainConfig,
@@ -959,7 +910,9 @@ fn trajectory_map(
     tdir: &Path,
     trial: usize,
 ) -> anyhow::Result<Option<[PathBuf; 2]>> {
-    let Some((g, seeds)) = read_seeds(tdir)?.into_iter().last() else { return Ok(None) };
+    let Some((g, seeds)) = trainer::run::read_seeds(tdir)?.into_iter().last() else {
+        return Ok(None);
+    };
     let Some(&seed) = seeds.first() else { return Ok(None) };
     let nets: Vec<behaviors::Network> = (1..=cfg.team_size())
         .map(|k| behaviors::Network::load(tdir.join(format!("gen_{g}/neural_network_abe{k}.csv"))))

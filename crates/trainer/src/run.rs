@@ -128,6 +128,138 @@ pub fn checkpoints(trial_dir: &Path) -> Result<Vec<(usize, PathBuf)>, TrainError
     Ok(v)
 }
 
+/// A run-directory file (`seeds.csv`, `baseline.csv`) that cannot be read or parsed, naming
+/// the file and line.
+#[derive(Debug, Error)]
+pub enum RunDirError {
+    /// The file cannot be read.
+    #[error("reading {path}")]
+    Read {
+        /// File.
+        path: String,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A line does not have the file's columns.
+    #[error("{path}:{line}: expected {columns}")]
+    Columns {
+        /// File.
+        path: String,
+        /// Line number (1-based).
+        line: usize,
+        /// The columns the file has, comma-separated.
+        columns: &'static str,
+    },
+    /// A generation number that is not a non-negative integer.
+    #[error("{path}:{line}: bad generation")]
+    Generation {
+        /// File.
+        path: String,
+        /// Line number (1-based).
+        line: usize,
+        /// Why.
+        #[source]
+        source: std::num::ParseIntError,
+    },
+    /// A rollout seed that is not an unsigned 64-bit integer.
+    #[error("{path}:{line}: bad seed {seed:?}")]
+    Seed {
+        /// File.
+        path: String,
+        /// Line number (1-based).
+        line: usize,
+        /// The text.
+        seed: String,
+        /// Why.
+        #[source]
+        source: std::num::ParseIntError,
+    },
+}
+
+fn read_text(path: &Path) -> Result<String, RunDirError> {
+    std::fs::read_to_string(path)
+        .map_err(|source| RunDirError::Read { path: path.display().to_string(), source })
+}
+
+/// The rollout seeds of every generation in `trial_dir/seeds.csv`
+/// (`generation,generation_seed,rollout_seeds`, the seeds space-separated), in file order.
+pub fn read_seeds(trial_dir: &Path) -> Result<Vec<(usize, Vec<u64>)>, RunDirError> {
+    let p = trial_dir.join("seeds.csv");
+    let text = read_text(&p)?;
+    let path = || p.display().to_string();
+    let mut out = Vec::new();
+    for (i, l) in text.lines().enumerate().skip(1) {
+        let line = i + 1;
+        let f: Vec<&str> = l.split(',').collect();
+        if f.len() != 3 {
+            return Err(RunDirError::Columns {
+                path: path(),
+                line,
+                columns: "generation,generation_seed,rollout_seeds",
+            });
+        }
+        let g = f[0].parse().map_err(|source| RunDirError::Generation {
+            path: path(),
+            line,
+            source,
+        })?;
+        let seeds = f[2]
+            .split_whitespace()
+            .map(|s| {
+                s.parse::<u64>().map_err(|source| RunDirError::Seed {
+                    path: path(),
+                    line,
+                    seed: s.to_string(),
+                    source,
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        out.push((g, seeds));
+    }
+    Ok(out)
+}
+
+/// The FollowCOM baseline file `generation,mean,se` (`trial_<t>/baseline.csv`): one
+/// `(generation, mean G, standard error)` per non-empty line after the header.
+pub fn read_baseline(path: &Path) -> Result<Vec<(f64, f64, f64)>, RunDirError> {
+    let text = read_text(path)?;
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .enumerate()
+        .map(|(i, l)| {
+            let f: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
+            match f.as_slice() {
+                [g, m, s] => Ok((*g, *m, *s)),
+                // Counted among the non-empty lines, after the header.
+                _ => Err(RunDirError::Columns {
+                    path: path.display().to_string(),
+                    line: i + 2,
+                    columns: "generation,mean,se",
+                }),
+            }
+        })
+        .collect()
+}
+
+/// The lines of a baseline file by generation, as stored (a missing file holds none; a line
+/// whose first field is not a generation is skipped), so that an update keeps them verbatim.
+pub fn baseline_lines(
+    path: &Path,
+) -> Result<std::collections::BTreeMap<usize, String>, RunDirError> {
+    let mut have = std::collections::BTreeMap::new();
+    if path.exists() {
+        let text = read_text(path)?;
+        for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
+            if let Some(g) = line.split(',').next().and_then(|g| g.parse::<usize>().ok()) {
+                have.insert(g, line.to_string());
+            }
+        }
+    }
+    Ok(have)
+}
+
 fn io_err(path: &Path, e: impl std::fmt::Display) -> TrainError {
     TrainError::Io { path: path.display().to_string(), reason: e.to_string() }
 }
@@ -1049,5 +1181,77 @@ team_0_rollout_0_team_fitness,team_0_rollout_0_agent_0_shaped_fitness,team_0_rol
 team_1_team_fitness,team_1_agent_0_shaped_fitness,team_1_agent_1_shaped_fitness,\
 team_1_rollout_0_team_fitness,team_1_rollout_0_agent_0_shaped_fitness,team_1_rollout_0_agent_1_shaped_fitness"
         );
+    }
+
+    /// `e` and its causes, as `mmocic` prints an error (`{:#}` of anyhow).
+    fn chain(e: &dyn std::error::Error) -> String {
+        let mut s = e.to_string();
+        let mut src = e.source();
+        while let Some(c) = src {
+            s.push_str(&format!(": {c}"));
+            src = c.source();
+        }
+        s
+    }
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("trainer-rundir-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).expect("scratch dir");
+        d
+    }
+
+    #[test]
+    fn issue_17_run_dir_readers_parse_seeds_and_baseline() {
+        let d = scratch("ok");
+        std::fs::write(
+            d.join("seeds.csv"),
+            "generation,generation_seed,rollout_seeds\n0,11,5 6 7\n1,12,8\n2,13,\n",
+        )
+        .expect("write");
+        assert_eq!(
+            read_seeds(&d).expect("seeds"),
+            vec![(0, vec![5, 6, 7]), (1, vec![8]), (2, vec![])]
+        );
+        let b = d.join("baseline.csv");
+        std::fs::write(&b, "generation,mean,se\n0,0.5,0.1\n\n1,0.25,0\nx,1,2\n").expect("write");
+        let e = read_baseline(&b).expect_err("x is not a number");
+        assert_eq!(chain(&e), format!("{}:4: expected generation,mean,se", b.display()));
+        std::fs::write(&b, "generation,mean,se\n0,0.5,0.1\n\n1,0.25,0\n").expect("write");
+        assert_eq!(read_baseline(&b).expect("baseline"), vec![(0.0, 0.5, 0.1), (1.0, 0.25, 0.0)]);
+        std::fs::write(&b, "generation,mean,se\n0,0.5,0.1\n\nx,1,2\n3,0.25,0\n").expect("write");
+        let have = baseline_lines(&b).expect("lines");
+        assert_eq!(
+            have.into_iter().collect::<Vec<_>>(),
+            vec![(0, "0,0.5,0.1".to_string()), (3, "3,0.25,0".to_string())]
+        );
+        assert!(baseline_lines(&d.join("none.csv")).expect("missing is empty").is_empty());
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn issue_17_run_dir_errors_keep_the_binarys_texts() {
+        let d = scratch("bad");
+        let p = d.join("seeds.csv");
+        let e = read_seeds(&d).expect_err("no seeds.csv");
+        assert!(chain(&e).starts_with(&format!("reading {}: ", p.display())), "{}", chain(&e));
+        for (text, want) in [
+            (
+                "h\n0,1\n",
+                format!("{}:2: expected generation,generation_seed,rollout_seeds", p.display()),
+            ),
+            (
+                "h\n0,1,2\n-1,1,2\n",
+                format!("{}:3: bad generation: invalid digit found in string", p.display()),
+            ),
+            (
+                "h\n0,1,2 x3\n",
+                format!("{}:2: bad seed \"x3\": invalid digit found in string", p.display()),
+            ),
+        ] {
+            std::fs::write(&p, text).expect("write");
+            assert_eq!(chain(&read_seeds(&d).expect_err(text)), want);
+        }
+        let _ = std::fs::remove_dir_all(&d);
     }
 }
