@@ -355,10 +355,7 @@ fn newest_checkpoint(out: &Path) -> Option<usize> {
 /// `num_generations` without `--resume` (it would silently extend the run).
 fn explain_resume(cfg: &TrainConfig, out: &Path, resume: bool) -> anyhow::Result<()> {
     let Some(g) = newest_checkpoint(out) else { return Ok(()) };
-    let old_n = std::fs::read_to_string(out.join("config.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v.get("num_generations").and_then(serde_json::Value::as_u64));
+    let old_n = trainer::run::stored_num_generations(out);
     if !resume {
         if let Some(old) = old_n.filter(|&o| (cfg.num_generations as u64) > o) {
             bail!(
@@ -734,10 +731,7 @@ pub(crate) fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
     }
     let cfg_path = dir.join("config.json");
     if cfg_path.exists() {
-        let text = std::fs::read_to_string(&cfg_path)
-            .with_context(|| format!("reading {}", cfg_path.display()))?;
-        let cfg: TrainConfig = serde_json::from_str(&text)
-            .with_context(|| format!("parsing {}", cfg_path.display()))?;
+        let cfg = trainer::run::read_config(dir)?;
         // The baseline's missions may run on MPI ranks; the other ranks only serve them.
         let ranks = if a.baseline { Some(Ranks::start(a.threads, cfg.threads)?) } else { None };
         if let Some(r) = ranks.as_ref().filter(|r| r.is_worker()) {

@@ -141,6 +141,15 @@ pub enum RunDirError {
         #[source]
         source: std::io::Error,
     },
+    /// The file is not the JSON it should be.
+    #[error("parsing {path}")]
+    Parse {
+        /// File.
+        path: String,
+        /// Why.
+        #[source]
+        source: serde_json::Error,
+    },
     /// A line does not have the file's columns.
     #[error("{path}:{line}: expected {columns}")]
     Columns {
@@ -180,6 +189,23 @@ pub enum RunDirError {
 fn read_text(path: &Path) -> Result<String, RunDirError> {
     std::fs::read_to_string(path)
         .map_err(|source| RunDirError::Read { path: path.display().to_string(), source })
+}
+
+/// The resolved configuration a run directory holds (`run_dir/config.json`).
+pub fn read_config(run_dir: &Path) -> Result<TrainConfig, RunDirError> {
+    let p = run_dir.join("config.json");
+    let text = read_text(&p)?;
+    serde_json::from_str(&text)
+        .map_err(|source| RunDirError::Parse { path: p.display().to_string(), source })
+}
+
+/// The `num_generations` of the configuration a run directory holds, if its `config.json`
+/// can be read and has one.
+pub fn stored_num_generations(run_dir: &Path) -> Option<u64> {
+    std::fs::read_to_string(run_dir.join("config.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v.get("num_generations").and_then(serde_json::Value::as_u64))
 }
 
 /// The rollout seeds of every generation in `trial_dir/seeds.csv`
@@ -1226,6 +1252,23 @@ team_1_rollout_0_team_fitness,team_1_rollout_0_agent_0_shaped_fitness,team_1_rol
             vec![(0, "0,0.5,0.1".to_string()), (3, "3,0.25,0".to_string())]
         );
         assert!(baseline_lines(&d.join("none.csv")).expect("missing is empty").is_empty());
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn issue_17_run_dir_config_is_read_back_or_named() {
+        let d = scratch("cfg");
+        let e = read_config(&d).expect_err("no config.json");
+        let p = d.join("config.json");
+        assert!(chain(&e).starts_with(&format!("reading {}: ", p.display())), "{}", chain(&e));
+        assert_eq!(stored_num_generations(&d), None);
+        std::fs::write(&p, "{\"num_generations\": ").expect("write");
+        let e = read_config(&d).expect_err("truncated");
+        assert!(chain(&e).starts_with(&format!("parsing {}: ", p.display())), "{}", chain(&e));
+        let cfg = TrainConfig { num_generations: 7, ..TrainConfig::default() };
+        std::fs::write(&p, cfg.to_json()).expect("write");
+        assert_eq!(read_config(&d).expect("config").to_json(), cfg.to_json());
+        assert_eq!(stored_num_generations(&d), Some(7));
         let _ = std::fs::remove_dir_all(&d);
     }
 
