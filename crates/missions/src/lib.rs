@@ -19,6 +19,7 @@
 //! * [`fitness`]: team fitness G and difference fitness D_k (mmocic.md §9), for the runner and
 //!   the trainer.
 //! * [`helm_app`], [`sense_app`]: pHelmIvP and pSectorSense as MOOS apps.
+//! * [`launch`]: pAntler's launch planner (`mmocic launch`): the children of an ANTLER block.
 
 pub mod apps;
 pub mod cbf;
@@ -28,6 +29,7 @@ pub mod comms;
 pub mod contact_mgr;
 pub mod fitness;
 pub mod helm_app;
+pub mod launch;
 pub mod node_reporter;
 pub mod pid;
 pub mod plot;

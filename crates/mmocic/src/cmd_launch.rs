@@ -26,9 +26,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode};
 use std::time::Duration;
 
-use anyhow::{bail, Context};
-use mission_files::check::{looks_like_template, FileKind};
-use mission_files::moos::MoosFile;
+use anyhow::Context;
+use missions::launch::{plan_mission, prepare, Planned};
 
 use crate::app_table;
 
@@ -63,137 +62,6 @@ options:\n  \
     )
 }
 
-/// One child to start.
-#[derive(Debug, Clone)]
-struct Planned {
-    /// MOOS name (for messages).
-    name: String,
-    program: PathBuf,
-    args: Vec<String>,
-    cwd: PathBuf,
-    is_db: bool,
-    /// Pause after starting it (ms).
-    pause_ms: u64,
-    new_console: bool,
-}
-
-/// A mission prepared for launching.
-struct Prepared {
-    /// The file the children read (the expansion, or the mission itself).
-    file: PathBuf,
-    /// Remove `file` at the end.
-    temporary: bool,
-}
-
-fn prepare(path: &Path, macros: &[String]) -> anyhow::Result<Prepared> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading mission file {}", path.display()))?;
-    // The one .moos template rule (`mmocic check` and `mmocic nsplug` use it too): any nsplug
-    // directive, or a `$(` / `%(` macro, which strict expansion then requires to be defined.
-    if macros.is_empty() && !looks_like_template(&text, FileKind::Moos) {
-        return Ok(Prepared { file: path.to_path_buf(), temporary: false });
-    }
-    let m: Vec<&str> = macros.iter().map(String::as_str).collect();
-    let e = mission_files::expand_template(path, &m)
-        .map_err(|e| anyhow::anyhow!("{e}"))
-        .with_context(|| format!("expanding {} with nsplug", path.display()))?;
-    for w in &e.warnings {
-        eprintln!("mmocic launch: {w}");
-    }
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let out = dir.join(format!(".{stem}.launch-{}.moos", std::process::id()));
-    std::fs::write(&out, e.to_bytes())
-        .with_context(|| format!("writing the expanded mission {}", out.display()))?;
-    Ok(Prepared { file: out, temporary: true })
-}
-
-/// `PATH` lookup (an executable regular file).
-fn which(name: &str, dirs: &[PathBuf]) -> Option<PathBuf> {
-    let path_dirs = std::env::var_os("PATH")
-        .map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
-        .unwrap_or_default();
-    dirs.iter().chain(path_dirs.iter()).map(|d| d.join(name)).find(|p| is_executable(p))
-}
-
-fn is_executable(p: &Path) -> bool {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        p.metadata().map(|m| m.is_file() && m.permissions().mode() & 0o111 != 0).unwrap_or(false)
-    }
-    #[cfg(not(unix))]
-    {
-        p.is_file()
-    }
-}
-
-fn plan_mission(prep: &Prepared, original: &Path, me: &Path) -> anyhow::Result<Vec<Planned>> {
-    let text = std::fs::read_to_string(&prep.file)
-        .with_context(|| format!("reading {}", prep.file.display()))?;
-    let file = MoosFile::parse(&text, original).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let Some(antler) = file.antler() else {
-        bail!("{}: no ProcessConfig = ANTLER block", original.display());
-    };
-    if antler.runs.is_empty() {
-        bail!("{}: the ANTLER block has no Run lines", original.display());
-    }
-    let mission_arg = std::fs::canonicalize(&prep.file).unwrap_or_else(|_| prep.file.clone());
-    let cwd = mission_arg.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
-    let mut out = Vec::new();
-    for run in &antler.runs {
-        let base = run.program.rsplit('/').next().unwrap_or(&run.program).to_string();
-        let mut args = Vec::new();
-        let program = match app_table::by_moos_name(&run.program) {
-            Some(app) => {
-                args.push(app.command.to_string());
-                me.to_path_buf()
-            }
-            None => {
-                let mut dirs = Vec::new();
-                if let Some(p) = run.option("Path") {
-                    dirs.push(PathBuf::from(p));
-                }
-                if let Some(p) = &antler.executable_path {
-                    dirs.push(PathBuf::from(p));
-                }
-                let found = if run.program.contains('/') {
-                    let p = PathBuf::from(&run.program);
-                    let p = if p.is_relative() { cwd.join(p) } else { p };
-                    is_executable(&p).then_some(p)
-                } else {
-                    which(&run.program, &dirs)
-                };
-                match found {
-                    Some(p) => p,
-                    None => bail!(
-                        "{}: {}: not provided by mmocic and not found (Path=, ExecutablePath, \
-                         PATH)",
-                        run.location,
-                        run.program
-                    ),
-                }
-            }
-        };
-        if !run.inhibit_moos_params() {
-            args.push(mission_arg.display().to_string());
-            args.push(run.moos_name().to_string());
-            args.extend(run.args.iter().cloned());
-        }
-        args.extend(run.extra_process_params(&file));
-        out.push(Planned {
-            name: run.moos_name().to_string(),
-            program,
-            args,
-            cwd: cwd.clone(),
-            is_db: base == "MOOSDB",
-            pause_ms: antler.ms_between_launches,
-            new_console: run.new_console(),
-        });
-    }
-    Ok(out)
-}
-
 fn usage_error(msg: &str) -> anyhow::Result<ExitCode> {
     eprintln!("mmocic launch: {msg}\n\n{}", help());
     Ok(ExitCode::from(2))
@@ -226,9 +94,14 @@ pub(crate) fn launch(args: &[String]) -> anyhow::Result<ExitCode> {
         let mut apps = Vec::new();
         for m in &missions {
             let p = prepare(m, &macros)?;
+            for w in &p.warnings {
+                eprintln!("mmocic launch: {w}");
+            }
             prepared.push(p);
             let Some(p) = prepared.last() else { continue };
-            for c in plan_mission(p, m, &me)? {
+            let provided =
+                |name: &str| app_table::by_moos_name(name).map(|a| a.command.to_string());
+            for c in plan_mission(p, m, &me, &provided)? {
                 if c.is_db {
                     dbs.push(c);
                 } else {
@@ -383,28 +256,5 @@ mod tests {
         assert!(
             h.contains("  pCBF=cbf pMOOSBridge=bridge pMarinePIDV22=pid pLogger=log\nany other")
         );
-    }
-
-    #[test]
-    fn issue_17_launch_uses_the_one_moos_template_rule() {
-        let dir = std::env::temp_dir().join(format!("mmocic-launch-tpl-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        // A plain mission is launched as it is.
-        let plain = dir.join("plain.moos");
-        std::fs::write(&plain, "ServerPort = 9000\nCommunity = alpha\n").unwrap();
-        let p = prepare(&plain, &[]).unwrap();
-        assert!(!p.temporary && p.file == plain);
-        // A `%(` macro makes it a template (the old launch rule only knew `$(`): strict
-        // expansion refuses the undefined macro instead of launching the text unexpanded.
-        let pct = dir.join("pct.moos");
-        std::fs::write(&pct, "ServerPort = 9000\nCommunity = %(VNAME)\n").unwrap();
-        let e = prepare(&pct, &[]).err().expect("an undefined macro is an error");
-        assert!(format!("{e:#}").contains("VNAME"), "{e:#}");
-        let p = prepare(&pct, &["VNAME=abe".to_string()]).unwrap();
-        assert!(p.temporary);
-        let text = std::fs::read_to_string(&p.file).unwrap();
-        // `%(` is the upper-cased substitution.
-        assert!(text.contains("Community = ABE"), "{text}");
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }
