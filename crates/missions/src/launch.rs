@@ -8,9 +8,12 @@
 //! other is looked up in the line's `Path=`, the block's `ExecutablePath` or `PATH`. A child's
 //! argv is `PROGRAM MISSION MOOSNAME [args...] [ExtraProcessParams...]` (only
 //! `PROGRAM [extra]` with `InhibitMOOSParams`); children run in the mission's folder.
-//! Starting and supervising the children is the caller's.
+//! [`supervise`] starts the plan and stops every child on a signal or a failed start
+//! (SIGTERM, then SIGKILL after 5 s), telling the caller each [`LaunchEvent`].
 
 use std::path::{Path, PathBuf};
+use std::process::{Child, Command};
+use std::time::Duration;
 
 use mission_files::check::{looks_like_template, FileKind};
 use mission_files::moos::MoosFile;
@@ -225,6 +228,176 @@ pub fn plan_mission(
     Ok(out)
 }
 
+/// What happens to the children while [`supervise`] runs them, for the caller to report
+/// (`Display` is the message `mmocic launch` prints after its prefix).
+#[derive(Debug)]
+pub enum LaunchEvent<'a> {
+    /// A child asks for a console of its own; it shares ours (deviation: no xterm).
+    SharedConsole(&'a str),
+    /// A child started.
+    Started {
+        /// MOOS name.
+        name: &'a str,
+        /// Its process id.
+        pid: u32,
+    },
+    /// A child could not be started (nothing later is started; the others are stopped).
+    CannotStart {
+        /// MOOS name.
+        name: &'a str,
+        /// The executable.
+        program: &'a Path,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// A child ended by itself.
+    Exited {
+        /// MOOS name.
+        name: &'a str,
+        /// How.
+        status: std::process::ExitStatus,
+    },
+    /// SIGTERM could not be sent; the child is killed instead.
+    NoSigterm(&'a str),
+    /// A child still ran 5 s after SIGTERM; it is killed.
+    IgnoredSigterm(&'a str),
+}
+
+impl std::fmt::Display for LaunchEvent<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LaunchEvent::SharedConsole(name) => {
+                write!(f, "{name}: NewConsole = true runs in this terminal")
+            }
+            LaunchEvent::Started { name, pid } => write!(f, "started {name} (pid {pid})"),
+            LaunchEvent::CannotStart { name, program, error } => {
+                write!(f, "cannot start {name} ({}): {error}", program.display())
+            }
+            LaunchEvent::Exited { name, status } => write!(f, "{name} exited ({status})"),
+            LaunchEvent::NoSigterm(name) => {
+                write!(f, "could not send SIGTERM to {name}; killing it")
+            }
+            LaunchEvent::IgnoredSigterm(name) => write!(f, "{name} ignored SIGTERM; killing it"),
+        }
+    }
+}
+
+/// How a supervised launch ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ended {
+    /// Every child ended, each successfully.
+    AllExited,
+    /// A child could not start (the others were stopped) or ended with a failure.
+    Failed,
+    /// Ctrl-C or SIGTERM stopped the launch (the children were stopped).
+    Interrupted,
+}
+
+/// SIGTERM to every running child (what pAntler sends), SIGKILL where it cannot be sent.
+fn terminate(children: &mut [(String, Child)], report: &mut dyn FnMut(LaunchEvent<'_>)) {
+    for (name, c) in children.iter_mut() {
+        if let Ok(None) = c.try_wait() {
+            // SIGTERM through kill(1): std offers only SIGKILL and we add no libc dependency.
+            let ok = Command::new("kill")
+                .arg("-TERM")
+                .arg(c.id().to_string())
+                .status()
+                .map(|s| s.success())
+                .unwrap_or(false);
+            if !ok {
+                report(LaunchEvent::NoSigterm(name));
+                let _ = c.kill();
+            }
+        }
+    }
+}
+
+/// Starts `plan` in order (each child `pause_ms` after the one before) and runs until every
+/// child has ended or Ctrl-C / SIGTERM arrives (a child that fails does not stop the others).
+/// On a signal, or when a child cannot start, every running child gets SIGTERM, then SIGKILL
+/// after 5 s. `report` sees each event.
+pub async fn supervise(plan: &[Planned], report: &mut dyn FnMut(LaunchEvent<'_>)) -> Ended {
+    let mut children: Vec<(String, Child)> = Vec::new();
+    let sig = moos_bridge::app::termination_signal();
+    tokio::pin!(sig);
+    let mut interrupted = false;
+    let mut failed = false;
+    for c in plan {
+        if c.new_console {
+            report(LaunchEvent::SharedConsole(&c.name));
+        }
+        let child = Command::new(&c.program).args(&c.args).current_dir(&c.cwd).spawn();
+        match child {
+            Ok(ch) => {
+                report(LaunchEvent::Started { name: &c.name, pid: ch.id() });
+                children.push((c.name.clone(), ch));
+            }
+            Err(error) => {
+                report(LaunchEvent::CannotStart { name: &c.name, program: &c.program, error });
+                failed = true;
+                break;
+            }
+        }
+        tokio::select! {
+            _ = &mut sig => { interrupted = true; break; }
+            _ = tokio::time::sleep(Duration::from_millis(c.pause_ms)) => {}
+        }
+    }
+    if !interrupted && !failed {
+        // Run until a signal or until every child has ended.
+        let mut ended = vec![false; children.len()];
+        loop {
+            for (i, (name, ch)) in children.iter_mut().enumerate() {
+                if ended[i] {
+                    continue;
+                }
+                if let Ok(Some(status)) = ch.try_wait() {
+                    ended[i] = true;
+                    if !status.success() {
+                        failed = true;
+                    }
+                    report(LaunchEvent::Exited { name, status });
+                }
+            }
+            if ended.iter().all(|e| *e) {
+                break;
+            }
+            tokio::select! {
+                _ = &mut sig => { interrupted = true; break; }
+                _ = tokio::time::sleep(Duration::from_millis(100)) => {}
+            }
+        }
+    }
+    if interrupted || failed {
+        terminate(&mut children, report);
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(5);
+        loop {
+            let running = children.iter_mut().any(|(_, c)| matches!(c.try_wait(), Ok(None)));
+            if !running {
+                break;
+            }
+            if tokio::time::Instant::now() >= deadline {
+                for (name, c) in children.iter_mut() {
+                    if let Ok(None) = c.try_wait() {
+                        report(LaunchEvent::IgnoredSigterm(name));
+                        let _ = c.kill();
+                        let _ = c.wait();
+                    }
+                }
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+    if interrupted {
+        Ended::Interrupted
+    } else if failed {
+        Ended::Failed
+    } else {
+        Ended::AllExited
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -295,5 +468,38 @@ mod tests {
         let e = plan_mission(&p, &m, me, &provided).unwrap_err();
         assert_eq!(e.to_string(), format!("{}: no ProcessConfig = ANTLER block", m.display()));
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn issue_17_launch_supervisor_reports_exits_and_a_failure() {
+        let cwd = std::env::temp_dir();
+        let child = |name: &str, program: &str, args: &[&str]| Planned {
+            name: name.to_string(),
+            program: PathBuf::from(program),
+            args: args.iter().map(|a| a.to_string()).collect(),
+            cwd: cwd.clone(),
+            is_db: false,
+            pause_ms: 0,
+            new_console: false,
+        };
+        let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
+        let mut lines = Vec::new();
+        let ok =
+            rt.block_on(supervise(&[child("a", "true", &[])], &mut |e| lines.push(e.to_string())));
+        assert_eq!(ok, Ended::AllExited, "{lines:?}");
+        assert!(lines[0].starts_with("started a (pid "), "{lines:?}");
+        assert_eq!(lines[1], "a exited (exit status: 0)");
+        let mut lines = Vec::new();
+        let plan = [child("s", "sleep", &["1"]), child("f", "false", &[])];
+        let ended = rt.block_on(supervise(&plan, &mut |e| lines.push(e.to_string())));
+        assert_eq!(ended, Ended::Failed, "{lines:?}");
+        // A failed child does not stop the others: `s` ends by itself.
+        assert!(lines.iter().any(|l| l == "f exited (exit status: 1)"), "{lines:?}");
+        assert!(lines.iter().any(|l| l == "s exited (exit status: 0)"), "{lines:?}");
+        let mut lines = Vec::new();
+        let missing = [child("m", "/no/such/program", &[])];
+        let ended = rt.block_on(supervise(&missing, &mut |e| lines.push(e.to_string())));
+        assert_eq!(ended, Ended::Failed);
+        assert!(lines[0].starts_with("cannot start m (/no/such/program): "), "{lines:?}");
     }
 }

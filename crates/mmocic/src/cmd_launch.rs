@@ -23,11 +23,10 @@
 
 use crate::setup::{self, Threads};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitCode};
-use std::time::Duration;
+use std::process::ExitCode;
 
 use anyhow::Context;
-use missions::launch::{plan_mission, prepare, Planned};
+use missions::launch::{plan_mission, prepare, supervise, Ended, Planned};
 
 use crate::app_table;
 
@@ -126,109 +125,12 @@ pub(crate) fn launch(args: &[String]) -> anyhow::Result<ExitCode> {
     result
 }
 
-fn terminate(children: &mut [(String, Child)]) {
-    for (name, c) in children.iter_mut() {
-        if let Ok(None) = c.try_wait() {
-            // SIGTERM through kill(1): std offers only SIGKILL and we add no libc dependency.
-            let ok = Command::new("kill")
-                .arg("-TERM")
-                .arg(c.id().to_string())
-                .status()
-                .map(|s| s.success())
-                .unwrap_or(false);
-            if !ok {
-                eprintln!("mmocic launch: could not send SIGTERM to {name}; killing it");
-                let _ = c.kill();
-            }
-        }
-    }
-}
-
+/// Runs the plan (missions::launch::supervise) with its events on stderr; exit 1 if a child
+/// could not start or failed, 0 when every child ended well or Ctrl-C / SIGTERM stopped it.
 fn run_plan(plan: &[Planned]) -> anyhow::Result<ExitCode> {
     let rt = setup::runtime(Threads::Current)?;
-    rt.block_on(async {
-        let mut children: Vec<(String, Child)> = Vec::new();
-        let sig = moos_bridge::app::termination_signal();
-        tokio::pin!(sig);
-        let mut interrupted = false;
-        let mut failed = false;
-        for c in plan {
-            if c.new_console {
-                eprintln!("mmocic launch: {}: NewConsole = true runs in this terminal", c.name);
-            }
-            let child = Command::new(&c.program).args(&c.args).current_dir(&c.cwd).spawn();
-            match child {
-                Ok(ch) => {
-                    eprintln!("mmocic launch: started {} (pid {})", c.name, ch.id());
-                    children.push((c.name.clone(), ch));
-                }
-                Err(e) => {
-                    eprintln!(
-                        "mmocic launch: cannot start {} ({}): {e}",
-                        c.name,
-                        c.program.display()
-                    );
-                    failed = true;
-                    break;
-                }
-            }
-            tokio::select! {
-                _ = &mut sig => { interrupted = true; break; }
-                _ = tokio::time::sleep(Duration::from_millis(c.pause_ms)) => {}
-            }
-        }
-        if !interrupted && !failed {
-            // Run until a signal or until every child has ended.
-            let mut ended = vec![false; children.len()];
-            loop {
-                for (i, (name, ch)) in children.iter_mut().enumerate() {
-                    if ended[i] {
-                        continue;
-                    }
-                    if let Ok(Some(st)) = ch.try_wait() {
-                        ended[i] = true;
-                        if !st.success() {
-                            failed = true;
-                        }
-                        eprintln!("mmocic launch: {name} exited ({st})");
-                    }
-                }
-                if ended.iter().all(|e| *e) {
-                    break;
-                }
-                tokio::select! {
-                    _ = &mut sig => { interrupted = true; break; }
-                    _ = tokio::time::sleep(Duration::from_millis(100)) => {}
-                }
-            }
-        }
-        if interrupted || failed {
-            terminate(&mut children);
-            let deadline = tokio::time::Instant::now() + Duration::from_secs(5);
-            loop {
-                let running = children.iter_mut().any(|(_, c)| matches!(c.try_wait(), Ok(None)));
-                if !running {
-                    break;
-                }
-                if tokio::time::Instant::now() >= deadline {
-                    for (name, c) in children.iter_mut() {
-                        if let Ok(None) = c.try_wait() {
-                            eprintln!("mmocic launch: {name} ignored SIGTERM; killing it");
-                            let _ = c.kill();
-                            let _ = c.wait();
-                        }
-                    }
-                    break;
-                }
-                tokio::time::sleep(Duration::from_millis(50)).await;
-            }
-        }
-        if failed && !interrupted {
-            Ok(ExitCode::FAILURE)
-        } else {
-            Ok(ExitCode::SUCCESS)
-        }
-    })
+    let ended = rt.block_on(supervise(plan, &mut |e| eprintln!("mmocic launch: {e}")));
+    Ok(if ended == Ended::Failed { ExitCode::FAILURE } else { ExitCode::SUCCESS })
 }
 
 #[cfg(test)]
