@@ -141,11 +141,12 @@ fn split_list(s: &str) -> Vec<String> {
     s.split(',').map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect()
 }
 
+/// A boolean setting of the mission file, by the one rule of the mission-file reader
+/// ([`mission_files::config::parse_bool`]: true/yes/on/1, false/no/off/0, any case).
 fn parse_bool(e: &mission_files::moos::Entry) -> anyhow::Result<bool> {
-    match e.value.to_ascii_lowercase().as_str() {
-        "true" | "yes" | "on" | "1" => Ok(true),
-        "false" | "no" | "off" | "0" => Ok(false),
-        _ => bail!("{}: {} {:?} is not true or false", e.location, e.key, e.value),
+    match mission_files::config::parse_bool(&e.value) {
+        Some(b) => Ok(b),
+        None => bail!("{}: {} {:?} is not true or false", e.location, e.key, e.value),
     }
 }
 
