@@ -4,7 +4,6 @@ use crate::setup::{self, Threads};
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Duration;
 
 use anyhow::{bail, Context};
 use clap::Parser;
@@ -128,28 +127,6 @@ struct Args {
     _moos_file: Option<String>,
 }
 
-fn parse_num<T: std::str::FromStr>(
-    e: &mission_files::moos::Entry,
-    what: &str,
-) -> anyhow::Result<T> {
-    e.value
-        .parse()
-        .map_err(|_| anyhow::anyhow!("{}: {what} {:?} is not a valid number", e.location, e.value))
-}
-
-fn split_list(s: &str) -> Vec<String> {
-    s.split(',').map(str::trim).filter(|s| !s.is_empty()).map(String::from).collect()
-}
-
-/// A boolean setting of the mission file, by the one rule of the mission-file reader
-/// ([`mission_files::config::parse_bool`]: true/yes/on/1, false/no/off/0, any case).
-fn parse_bool(e: &mission_files::moos::Entry) -> anyhow::Result<bool> {
-    match mission_files::config::parse_bool(&e.value) {
-        Some(b) => Ok(b),
-        None => bail!("{}: {} {:?} is not true or false", e.location, e.key, e.value),
-    }
-}
-
 /// Issue 18 (soak bench): glibc malloc raises its mmap threshold after the first multi-MiB
 /// free, so later big frames and values come from the heap arenas and stay resident after the
 /// client that sent them has left (+27 MB after 300 MiB of 3 MiB values). A fixed 1 MiB
@@ -196,8 +173,8 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut allow_remote = args.allow_remote;
     let mut queue_kb: Option<usize> = None;
     let mut packet_kb: Option<usize> = None;
-    // max_clients, max_variables, max_name_len, max_message, max_wildcards, max_writers,
-    // summary (bytes, from the mission file), max_variables_per_client.
+    // From the command line: max_clients, max_variables, max_name_len, max_message,
+    // max_wildcards, max_writers, summary (bytes), max_variables_per_client.
     let mut limits: [Option<usize>; 8] = [None; 8];
     let (path, explicit) = match &args.mission {
         Some(p) => (p.clone(), true),
@@ -209,72 +186,16 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
             warn!(file = %path.display(), "mission file not found, using defaults");
         } else {
             let m = MoosFile::read(&path).with_context(|| format!("reading {}", path.display()))?;
-            if let Some(e) = m.global("ServerPort") {
-                port = parse_num(e, "ServerPort")?;
+            let file = db::mission::apply_mission(&m, &mut cfg)?;
+            if let Some(p) = file.port {
+                port = p;
             }
-            if let Some(e) = m.global("Community") {
-                cfg.community = e.value.clone();
+            if let Some(a) = file.allow_remote {
+                allow_remote = a;
             }
-            if let Some(e) = m.global("MOOSTimeWarp") {
-                cfg.time_warp = parse_num(e, "MOOSTimeWarp")?;
-            }
-            if let Some(e) = m.global("ClientTimeout") {
-                let t = parse_num::<f64>(e, "ClientTimeout")?;
-                cfg.client_timeout = db::duration_setting("ClientTimeout", t)
-                    .map_err(|err| anyhow::anyhow!("{}: {err}", e.location))?
-                    .max(Duration::from_millis(100));
-            }
-            if let Some(e) = m.global("FrameTimeout") {
-                let t = parse_num::<f64>(e, "FrameTimeout")?;
-                cfg.frame_timeout = db::duration_setting("FrameTimeout", t)
-                    .map_err(|err| anyhow::anyhow!("{}: {err}", e.location))?;
-            }
-            if let Some(e) = m.global("LogRatePerClient") {
-                cfg.log_rate_per_client = parse_num(e, "LogRatePerClient")?;
-            }
-            if let Some(e) = m.global("DBAdmins") {
-                cfg.admins = split_list(&e.value);
-            }
-            if let Some(e) = m.global("AllowRemote") {
-                allow_remote = parse_bool(e)?;
-            }
-            for (i, (key, unit)) in [
-                ("MaxClients", 1usize),
-                ("MaxVariables", 1),
-                ("MaxNameLength", 1),
-                ("MaxMessageKB", 1024),
-                ("MaxWildcardsPerClient", 1),
-                ("MaxWritersPerVariable", 1),
-                ("MaxSummaryKB", 1024),
-                ("MaxVariablesPerClient", 1),
-                ("MaxQueueKB", 1024),
-                ("MaxPacketKB", 1024),
-            ]
-            .into_iter()
-            .enumerate()
-            {
-                if let Some(e) = m.global(key) {
-                    let v: usize = parse_num(e, key)?;
-                    let v = v.checked_mul(unit).ok_or_else(|| {
-                        anyhow::anyhow!("{}: {key} {} is too large", e.location, e.value)
-                    })?;
-                    match i {
-                        8 => queue_kb = Some(v),
-                        9 => packet_kb = Some(v),
-                        _ => limits[i] = Some(v),
-                    }
-                }
-            }
-            if let Some(e) = m.global("WarningLatency") {
-                cfg.warning_latency_ms = parse_num(e, "WarningLatency")?;
-            }
-            // Not a C++ MOOSDB key for listening (it binds every interface); we bind to
-            // ServerHost when it is an explicit IP address, else to loopback.
-            if let Some(e) = m.global("ServerHost") {
-                if let Ok(ip) = e.value.parse::<IpAddr>() {
-                    bind = ip;
-                    bind_from = format!("{}: ServerHost = {}", e.location, e.value);
-                }
+            if let Some((ip, from)) = file.bind {
+                bind = ip;
+                bind_from = from;
             }
         }
     }
@@ -297,7 +218,7 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
         cfg.log_rate_per_client = r;
     }
     if let Some(a) = &args.db_admins {
-        cfg.admins = split_list(a);
+        cfg.admins = db::mission::split_names(a);
     }
     let kib = |name: &str, v: usize| {
         v.checked_mul(1024).ok_or_else(|| anyhow::anyhow!("--{name} {v} is too large"))

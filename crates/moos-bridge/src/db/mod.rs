@@ -18,6 +18,7 @@
 mod conn;
 mod core;
 mod logsink;
+pub mod mission;
 mod outbox;
 pub mod text;
 
