@@ -171,11 +171,6 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut bind: IpAddr = IpAddr::V4(Ipv4Addr::LOCALHOST);
     let mut bind_from = String::new();
     let mut allow_remote = args.allow_remote;
-    let mut queue_kb: Option<usize> = None;
-    let mut packet_kb: Option<usize> = None;
-    // From the command line: max_clients, max_variables, max_name_len, max_message,
-    // max_wildcards, max_writers, summary (bytes), max_variables_per_client.
-    let mut limits: [Option<usize>; 8] = [None; 8];
     let (path, explicit) = match &args.mission {
         Some(p) => (p.clone(), true),
         None => (PathBuf::from("Mission.moos"), false),
@@ -224,43 +219,32 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
         v.checked_mul(1024).ok_or_else(|| anyhow::anyhow!("--{name} {v} is too large"))
     };
     if let Some(v) = args.max_queue_kb {
-        queue_kb = Some(kib("max_queue_kb", v)?);
+        cfg.set_outbox_limit(kib("max_queue_kb", v)?);
     }
     if let Some(v) = args.max_packet_kb {
-        packet_kb = Some(kib("max_packet_kb", v)?);
+        cfg.max_packet_len = kib("max_packet_kb", v)?;
     }
-    for (i, v) in [
-        args.max_clients,
-        args.max_variables,
-        args.max_name_len,
-        args.max_message_kb.map(|v| kib("max_message_kb", v)).transpose()?,
-        args.max_wildcards_per_client,
-        args.max_writers_per_variable,
-        args.max_summary_kb.map(|v| kib("max_summary_kb", v)).transpose()?,
-        args.max_variables_per_client,
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        if v.is_some() {
-            limits[i] = v;
+    let limits: [(Option<usize>, &mut usize); 8] = [
+        (args.max_clients, &mut cfg.max_clients),
+        (args.max_variables, &mut cfg.max_variables),
+        (args.max_name_len, &mut cfg.max_name_len),
+        (
+            args.max_message_kb.map(|v| kib("max_message_kb", v)).transpose()?,
+            &mut cfg.max_message_bytes,
+        ),
+        (args.max_wildcards_per_client, &mut cfg.max_wildcards_per_client),
+        (args.max_writers_per_variable, &mut cfg.max_writers_per_variable),
+        (
+            args.max_summary_kb.map(|v| kib("max_summary_kb", v)).transpose()?,
+            &mut cfg.summary_max_bytes,
+        ),
+        (args.max_variables_per_client, &mut cfg.max_variables_per_client),
+    ];
+    for (v, field) in limits {
+        if let Some(v) = v {
+            *field = v;
         }
     }
-    if let Some(q) = queue_kb {
-        cfg.outbox_limit_bytes = q.max(64 * 1024);
-    }
-    if let Some(p) = packet_kb {
-        cfg.max_packet_len = p;
-    }
-    let [clients, vars, name_len, message, wildcards, writers, summary, vars_per_client] = limits;
-    cfg.max_clients = clients.unwrap_or(cfg.max_clients);
-    cfg.max_variables = vars.unwrap_or(cfg.max_variables);
-    cfg.max_variables_per_client = vars_per_client.unwrap_or(cfg.max_variables_per_client);
-    cfg.max_name_len = name_len.unwrap_or(cfg.max_name_len);
-    cfg.max_message_bytes = message.unwrap_or(cfg.max_message_bytes);
-    cfg.max_wildcards_per_client = wildcards.unwrap_or(cfg.max_wildcards_per_client);
-    cfg.max_writers_per_variable = writers.unwrap_or(cfg.max_writers_per_variable);
-    cfg.summary_max_bytes = summary.unwrap_or(cfg.summary_max_bytes);
     if let Some(r) = &args.response {
         cfg.response = db::parse_response_list(r).map_err(anyhow::Error::msg)?;
     }

@@ -88,7 +88,8 @@ pub fn split_names(s: &str) -> Vec<String> {
 
 /// Applies the DB's globals of `m` to `cfg` and returns the settings that are not `cfg`'s.
 /// Sizes given in KB (`MaxMessageKB`, `MaxSummaryKB`, `MaxQueueKB`, `MaxPacketKB`) are
-/// multiplied by 1024; `ClientTimeout` is at least 100 ms, `MaxQueueKB` at least 64 KiB.
+/// multiplied by 1024; `ClientTimeout` is at least 100 ms, `MaxQueueKB` at least
+/// [`super::MIN_OUTBOX_LIMIT_BYTES`].
 pub fn apply_mission(
     m: &MoosFile,
     cfg: &mut DbConfig,
@@ -135,7 +136,7 @@ pub fn apply_mission(
         ("MaxWritersPerVariable", 1, |c, v| c.max_writers_per_variable = v),
         ("MaxSummaryKB", 1024, |c, v| c.summary_max_bytes = v),
         ("MaxVariablesPerClient", 1, |c, v| c.max_variables_per_client = v),
-        ("MaxQueueKB", 1024, |c, v| c.outbox_limit_bytes = v.max(64 * 1024)),
+        ("MaxQueueKB", 1024, |c, v| c.set_outbox_limit(v)),
         ("MaxPacketKB", 1024, |c, v| c.max_packet_len = v),
     ];
     for (key, unit, set) in sizes {

@@ -149,7 +149,16 @@ pub fn duration_setting(name: &str, secs: f64) -> Result<Duration, DbError> {
         .map_err(|e| DbError::Config(format!("{name} = {secs} s: {e}")))
 }
 
+/// The smallest outbox bound the DB accepts (`MaxQueueKB` / `--max_queue_kb` below it are
+/// raised to it).
+pub const MIN_OUTBOX_LIMIT_BYTES: usize = 64 * 1024;
+
 impl DbConfig {
+    /// Sets the per-client outbox bound, at least [`MIN_OUTBOX_LIMIT_BYTES`].
+    pub fn set_outbox_limit(&mut self, bytes: usize) {
+        self.outbox_limit_bytes = bytes.max(MIN_OUTBOX_LIMIT_BYTES);
+    }
+
     /// The largest message a client may publish: `max_message_bytes`, at most half the
     /// queue bound.
     pub fn effective_max_message(&self) -> usize {
