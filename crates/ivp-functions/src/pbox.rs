@@ -183,6 +183,19 @@ impl IvPBox {
         Self { dim: dim as u8, degree, bnd, w }
     }
 
+    /// `incl_unchecked(&[l0, l1], &[h0, h1], 1, &w)`: a linear piece of a 2-D domain, with
+    /// its fields written directly (the same box).
+    #[inline(always)]
+    pub(crate) fn lin2_unchecked(l0: i32, l1: i32, h0: i32, h1: i32, w: [f64; 3]) -> Self {
+        debug_assert!(l0 <= h0 && l1 <= h1);
+        let mut bnd = [ZERO_BOUND; MAX_DIM];
+        bnd[0] = Bound::incl(l0, h0);
+        bnd[1] = Bound::incl(l1, h1);
+        let mut wts = [0.0; MAX_DIM + 1];
+        wts[..3].copy_from_slice(&w);
+        Self { dim: 2, degree: 1, bnd, w: wts }
+    }
+
     /// The coupler's product piece of `p` (dimensions first) and `q` (dimensions after), of
     /// `degree` (the maps' common degree): `p`'s bounds then `q`'s; degree 1: `p`'s slopes
     /// `+ 0.0`, `0.0 +` `q`'s slopes, intercept `p + q` (a constant piece counts as zero

@@ -755,6 +755,14 @@ fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
         t[d] = counts[d] - 1;
         total *= counts[d] as usize;
     }
+    if D == 2 && degree == 1 {
+        if let Some(lin) = reg.lin2() {
+            let tiles = TileWalk::<D>::new(points, edge, counts, t, total);
+            let (mm, evals) = lin2_pieces(lin, tiles.map(|b| (b, None)), boxes);
+            reg.evals += evals;
+            return mm;
+        }
+    }
     let (mut lo, mut hi) = ([0i32; D], [0i32; D]);
     let mut w = [0.0f64; MAX_DIM + 1];
     let (mut mn, mut mx) = (0.0f64, 0.0f64);
@@ -787,6 +795,96 @@ fn uniform_tiles<const D: usize, A: Aof + ?Sized>(
         }
     }
     (total > 0).then_some((mn, mx))
+}
+
+/// The tiles of a `D`-dimensional domain in push_tiles order (the generation order, dimension
+/// 0 fastest, walked backwards), as [`uniform_tiles`] makes them.
+struct TileWalk<'p, const D: usize> {
+    points: &'p [i32],
+    edge: &'p [i32],
+    counts: [i32; D],
+    t: [i32; D],
+    left: usize,
+}
+
+impl<'p, const D: usize> TileWalk<'p, D> {
+    fn new(points: &'p [i32], edge: &'p [i32], counts: [i32; D], t: [i32; D], n: usize) -> Self {
+        TileWalk { points, edge, counts, t, left: n }
+    }
+}
+
+impl<const D: usize> Iterator for TileWalk<'_, D> {
+    type Item = DBox<D>;
+    #[inline(always)]
+    fn next(&mut self) -> Option<DBox<D>> {
+        if self.left == 0 {
+            return None;
+        }
+        self.left -= 1;
+        let (mut lo, mut hi) = ([0i32; D], [0i32; D]);
+        for d in 0..D {
+            lo[d] = self.t[d] * self.edge[d];
+            hi[d] = (lo[d] + self.edge[d] - 1).min(self.points[d] - 1);
+        }
+        for d in 0..D {
+            if self.t[d] > 0 {
+                self.t[d] -= 1;
+                break;
+            }
+            self.t[d] = self.counts[d] - 1;
+        }
+        Some((lo, hi))
+    }
+}
+
+/// The piece loop of [`uniform_tiles`] and [`plateau_pieces`] on a 2-D domain of degree 1:
+/// each piece (`D == 2`) fitted by `lin` without feedback, or given its known constant
+/// (`Some(c)`: weights `[0, 0, c]`, as [`fit_piece`]), appended to `boxes`; returns
+/// `(min_wt, max_wt)` computed as `PdMap::min_max` (the same comparisons in its order) and
+/// the number of AOF evaluations. The same pieces, weights and bits as the general loops.
+#[inline(always)]
+fn lin2_pieces<const D: usize, A: Aof + ?Sized>(
+    lin: regress::Lin2<'_, A>,
+    pieces: impl Iterator<Item = (DBox<D>, Option<f64>)>,
+    boxes: &mut Vec<IvPBox>,
+) -> (Option<(f64, f64)>, u64) {
+    debug_assert_eq!(D, 2);
+    let mut evals = 0u64;
+    let (mut mn, mut mx) = (0.0f64, 0.0f64);
+    let mut first = true;
+    for ((lo, hi), known) in pieces {
+        let (lo, hi) = (&lo[..], &hi[..]);
+        let (l0, l1, h0, h1) = (lo[0], lo[1], hi[0], hi[1]);
+        let w = match known {
+            Some(c) => [0.0, 0.0, c],
+            None => {
+                let (w, _, n) = lin.fit(l0, l1, h0, h1, false);
+                evals += n;
+                w
+            }
+        };
+        // IvPBox::min_val / max_val (box_min_max's operations for D = 2, degree 1).
+        let (mut bl, mut bh) = (w[2], w[2]);
+        let s = w[0];
+        bl += if s < 0.0 { s * f64::from(h0) } else { s * f64::from(l0) };
+        bh += if s < 0.0 { s * f64::from(l0) } else { s * f64::from(h0) };
+        let s = w[1];
+        bl += if s < 0.0 { s * f64::from(h1) } else { s * f64::from(l1) };
+        bh += if s < 0.0 { s * f64::from(l1) } else { s * f64::from(h1) };
+        if first {
+            (mn, mx) = (bl, bh);
+            first = false;
+        } else {
+            if bl < mn {
+                mn = bl;
+            }
+            if bh > mx {
+                mx = bh;
+            }
+        }
+        boxes.push(IvPBox::lin2_unchecked(l0, l1, h0, h1, w));
+    }
+    ((!first).then_some((mn, mx)), evals)
 }
 
 /// `IvPBox::min_val` and `max_val` of the piece `[lo, hi]` with weights `w` (the same
@@ -917,9 +1015,25 @@ fn plateau_pieces<const D: usize, A: Aof + ?Sized>(
         keep.extend_from_slice(&rem);
         std::mem::swap(&mut list, &mut keep);
     }
+    let mut boxes = Vec::with_capacity(list.len() + order.len());
+    if D == 2 && degree == 1 {
+        if let Some(lin) = reg.lin2() {
+            // A region piece with a known value is that constant (as fit_piece).
+            let (kmax, kmin) = (aof.known_max(), aof.known_min());
+            let known = |plat: i8| match plat {
+                1 => kmax,
+                -1 => kmin,
+                _ => None,
+            };
+            let pieces = list.iter().map(|b| (*b, None));
+            let regions = order.iter().map(|(r, plat)| (dbox(r), known(*plat)));
+            let (mm, evals) = lin2_pieces(lin, pieces.chain(regions), &mut boxes);
+            reg.evals += evals;
+            return (boxes, mm);
+        }
+    }
     let wtc = if degree == 0 { 1 } else { D + 1 };
     let mut w = [0.0f64; MAX_DIM + 1];
-    let mut boxes = Vec::with_capacity(list.len() + order.len());
     let mut mm: Option<(f64, f64)> = None;
     // One loop over the pieces then the regions, so that the fit is inlined once into it.
     let pieces = list.iter().map(|b| (*b, 0i8));

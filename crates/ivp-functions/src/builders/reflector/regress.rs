@@ -120,197 +120,28 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
     }
 
     /// [`fit_general`](Self::fit_general) unrolled for two dimensions, degree 1 (the helm's
-    /// course x speed case). Same samples in the same order, same operations in the same
-    /// order, so the same bits (checked against the general code by a unit test). Inlined
-    /// into the piece loops, where the slices' lengths are known.
+    /// course x speed case): [`Lin2::fit`] with this regressor's AOF, tables and
+    /// strict_range. Same samples in the same order, same operations in the same order, so
+    /// the same bits (checked against the general code by a unit test).
     #[inline(always)]
     fn fit2(&mut self, lo: &[i32], hi: &[i32], w: &mut [f64], feedback: bool) -> f64 {
-        let (l0, l1, h0, h1) = (lo[0], lo[1], hi[0], hi[1]);
-        let aof = self.aof;
         let (t0, t1) = self.table.split_at(self.offset[1]);
-        // AOF value at a grid point with its native values (MOOS-IvP's "exactly 0.0 means
-        // ask evalBox" fallback).
-        let sample = |i0: i32, i1: i32, n0: f64, n1: f64| -> f64 {
-            let v = aof.eval2(i0, i1, n0, n1);
-            if v == 0.0 {
-                return aof.eval_box2(i0, i1, n0, n1);
-            }
-            v
-        };
-        let px = [l0, h0, l0, h0];
-        let py = [l1, l1, h1, h1];
-        // The native values of the corners, looked up once per piece (the same table values
-        // the samples read one by one before).
-        let (nl0, nh0, nl1, nh1) =
-            (t0[l0 as usize], t0[h0 as usize], t1[l1 as usize], t1[h1 as usize]);
-        // The corners in set_corners' order, a corner on a flat edge copied from its lender
-        // (corner `i` with flat-edge mask `m` copies corner `(m & i) ^ i`).
-        let (flat0, flat1) = (h0 == l0, h1 == l1);
-        let v0 = sample(l0, l1, nl0, nl1);
-        let v1 = if flat0 { v0 } else { sample(h0, l1, nh0, nl1) };
-        let v2 = if flat1 { v0 } else { sample(l0, h1, nl0, nh1) };
-        let v3 = if flat0 {
-            v2
-        } else if flat1 {
-            v1
-        } else {
-            sample(h0, h1, nh0, nh1)
-        };
-        let cv = [v0, v1, v2, v3];
-        let mut evals = 1 + u64::from(!flat0) + u64::from(!flat1) + u64::from(!(flat0 || flat1));
-        let (d0, d1) = (h0 - l0, h1 - l1);
-        let center_flag = d0 > 1 || d1 > 1;
-        let (c0, c1) = (l0 + d0 / 2, l1 + d1 / 2);
-        let center_val = if center_flag {
-            evals += 1;
-            sample(c0, c1, t0[c0 as usize], t1[c1 as usize])
-        } else {
-            0.0
-        };
+        let lin = Lin2 { aof: self.aof, t0, t1, strict_range: self.strict_range };
+        let (wts, err, evals) = lin.fit(lo[0], lo[1], hi[0], hi[1], feedback);
         self.evals += evals;
-        // A constant piece: every sample the same finite value `v` (bit for bit). Then the
-        // general code below gives slopes +0.0 (each rise is a sum of `v - v = +0.0` over a
-        // positive run), every plane value +0.0 (at indices >= 0), `cv[i] - pl = v`, and
-        // with strict_range both intercept bounds `v`; only the average is left to compute,
-        // with the same additions and division in the same order.
-        let b = v0.to_bits();
-        if !feedback
-            && v0.is_finite()
-            && v1.to_bits() == b
-            && v2.to_bits() == b
-            && v3.to_bits() == b
-            && (!center_flag || center_val.to_bits() == b)
-        {
-            let mut total = 0.0;
-            total += v0;
-            total += v0;
-            total += v0;
-            total += v0;
-            let count = if center_flag {
-                total += v0;
-                5.0
-            } else {
-                4.0
-            };
-            let mut avg = total / count;
-            if self.strict_range {
-                if avg > v0 {
-                    avg = v0;
-                }
-                if avg < v0 {
-                    avg = v0;
-                }
-            }
-            w[0] = 0.0;
-            w[1] = 0.0;
-            w[2] = avg;
-            return 0.0;
+        w[..3].copy_from_slice(&wts);
+        err
+    }
+
+    /// The 2-D, degree-1 fitter of this regressor ([`Lin2`]), for a piece loop that fits
+    /// many pieces without feedback; None unless the domain has two dimensions and the
+    /// degree is 1. The caller adds the evaluations [`Lin2::fit`] reports to `evals`.
+    pub(crate) fn lin2(&self) -> Option<Lin2<'_, A>> {
+        if self.dim != 2 || self.degree != 1 {
+            return None;
         }
-        let mut high_val = cv[0];
-        let mut low_val = cv[0];
-        for &v in &cv[1..] {
-            if v > high_val {
-                high_val = v;
-            }
-            if v < low_val {
-                low_val = v;
-            }
-        }
-        if center_flag {
-            if center_val > high_val {
-                high_val = center_val;
-            }
-            if center_val < low_val {
-                low_val = center_val;
-            }
-        }
-        let s0 = if d0 == 0 {
-            0.0
-        } else {
-            let mut rise = 0.0;
-            rise += cv[1] - cv[0];
-            rise += cv[3] - cv[2];
-            rise /= 4.0 / 2.0;
-            rise / f64::from(d0)
-        };
-        let s1 = if d1 == 0 {
-            0.0
-        } else {
-            let mut rise = 0.0;
-            rise += cv[2] - cv[0];
-            rise += cv[3] - cv[1];
-            rise /= 4.0 / 2.0;
-            rise / f64::from(d1)
-        };
-        let plane = |x: i32, y: i32| {
-            let mut p = 0.0;
-            p += s0 * f64::from(x);
-            p += s1 * f64::from(y);
-            p
-        };
-        let mut max_icpt = 0.0;
-        let mut min_icpt = 0.0;
-        let mut total = 0.0;
-        for i in 0..4 {
-            let pl = plane(px[i], py[i]);
-            total += cv[i] - pl;
-            if self.strict_range {
-                let imax = high_val - pl;
-                let imin = low_val - pl;
-                if i == 0 || imax < max_icpt {
-                    max_icpt = imax;
-                }
-                if i == 0 || imin > min_icpt {
-                    min_icpt = imin;
-                }
-            }
-        }
-        if center_flag {
-            let pl = plane(c0, c1);
-            total += center_val - pl;
-            if self.strict_range {
-                let cmax = high_val - pl;
-                let cmin = low_val - pl;
-                if cmax < max_icpt {
-                    max_icpt = cmax;
-                }
-                if cmin > min_icpt {
-                    min_icpt = cmin;
-                }
-            }
-        }
-        let count = if center_flag { 5.0 } else { 4.0 };
-        let mut avg = total / count;
-        if self.strict_range {
-            if avg > max_icpt {
-                avg = max_icpt;
-            }
-            if avg < min_icpt {
-                avg = min_icpt;
-            }
-        }
-        w[0] = s0;
-        w[1] = s1;
-        w[2] = avg;
-        if !feedback {
-            return 0.0;
-        }
-        let lin = |x: i32, y: i32| {
-            let mut l = avg;
-            l += s0 * f64::from(x);
-            l += s1 * f64::from(y);
-            l
-        };
-        let mut err = 0.0;
-        for i in 0..4 {
-            let delta = lin(px[i], py[i]) - cv[i];
-            err += delta * delta;
-        }
-        if center_flag {
-            let delta = lin(c0, c1) - center_val;
-            err += delta * delta;
-        }
-        err.sqrt() / count
+        let (t0, t1) = self.table.split_at(self.offset[1]);
+        Some(Lin2 { aof: self.aof, t0, t1, strict_range: self.strict_range })
     }
 
     /// The general-dimension fit (MOOS-IvP `setWeight1` / `setWeight0`).
@@ -461,6 +292,220 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
             err += d * d;
         }
         err.sqrt()
+    }
+}
+
+/// The 2-D, degree-1 fit of [`Regressor`] (MOOS-IvP `setWeight1` on a course x speed piece)
+/// over borrowed state: the AOF, each dimension's native values and strict_range. Copy, so
+/// that a piece loop keeps it in registers.
+pub(crate) struct Lin2<'r, A: Aof + ?Sized> {
+    aof: &'r A,
+    t0: &'r [f64],
+    t1: &'r [f64],
+    strict_range: bool,
+}
+
+impl<A: Aof + ?Sized> Clone for Lin2<'_, A> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<A: Aof + ?Sized> Copy for Lin2<'_, A> {}
+
+impl<A: Aof + ?Sized> Lin2<'_, A> {
+    /// Fit the piece `[l0, h0] x [l1, h1]`: its weights (slope 0, slope 1, intercept), the
+    /// fit error if `feedback` (else 0, as MOOS-IvP) and the number of AOF evaluations.
+    /// The same samples, in the same order, and the same operations, in the same order, as
+    /// [`Regressor::fit_general`], so the same bits.
+    #[inline(always)]
+    pub(crate) fn fit(
+        &self,
+        l0: i32,
+        l1: i32,
+        h0: i32,
+        h1: i32,
+        feedback: bool,
+    ) -> ([f64; 3], f64, u64) {
+        let aof = self.aof;
+        let (t0, t1) = (self.t0, self.t1);
+        // AOF value at a grid point with its native values (MOOS-IvP's "exactly 0.0 means
+        // ask evalBox" fallback).
+        let sample = |i0: i32, i1: i32, n0: f64, n1: f64| -> f64 {
+            let v = aof.eval2(i0, i1, n0, n1);
+            if v == 0.0 {
+                return aof.eval_box2(i0, i1, n0, n1);
+            }
+            v
+        };
+        let px = [l0, h0, l0, h0];
+        let py = [l1, l1, h1, h1];
+        // The native values of the corners, looked up once per piece (the same table values
+        // the samples read one by one before).
+        let (nl0, nh0, nl1, nh1) =
+            (t0[l0 as usize], t0[h0 as usize], t1[l1 as usize], t1[h1 as usize]);
+        // The corners in set_corners' order, a corner on a flat edge copied from its lender
+        // (corner `i` with flat-edge mask `m` copies corner `(m & i) ^ i`).
+        let (flat0, flat1) = (h0 == l0, h1 == l1);
+        let v0 = sample(l0, l1, nl0, nl1);
+        let v1 = if flat0 { v0 } else { sample(h0, l1, nh0, nl1) };
+        let v2 = if flat1 { v0 } else { sample(l0, h1, nl0, nh1) };
+        let v3 = if flat0 {
+            v2
+        } else if flat1 {
+            v1
+        } else {
+            sample(h0, h1, nh0, nh1)
+        };
+        let cv = [v0, v1, v2, v3];
+        let mut evals = 1 + u64::from(!flat0) + u64::from(!flat1) + u64::from(!(flat0 || flat1));
+        let (d0, d1) = (h0 - l0, h1 - l1);
+        let center_flag = d0 > 1 || d1 > 1;
+        let (c0, c1) = (l0 + d0 / 2, l1 + d1 / 2);
+        let center_val = if center_flag {
+            evals += 1;
+            sample(c0, c1, t0[c0 as usize], t1[c1 as usize])
+        } else {
+            0.0
+        };
+        // A constant piece: every sample the same finite value `v` (bit for bit). Then the
+        // general code below gives slopes +0.0 (each rise is a sum of `v - v = +0.0` over a
+        // positive run), every plane value +0.0 (at indices >= 0), `cv[i] - pl = v`, and
+        // with strict_range both intercept bounds `v`; only the average is left to compute,
+        // with the same additions and division in the same order.
+        let b = v0.to_bits();
+        if !feedback
+            && v0.is_finite()
+            && v1.to_bits() == b
+            && v2.to_bits() == b
+            && v3.to_bits() == b
+            && (!center_flag || center_val.to_bits() == b)
+        {
+            let mut total = 0.0;
+            total += v0;
+            total += v0;
+            total += v0;
+            total += v0;
+            let count = if center_flag {
+                total += v0;
+                5.0
+            } else {
+                4.0
+            };
+            let mut avg = total / count;
+            if self.strict_range {
+                if avg > v0 {
+                    avg = v0;
+                }
+                if avg < v0 {
+                    avg = v0;
+                }
+            }
+            return ([0.0, 0.0, avg], 0.0, evals);
+        }
+        let mut high_val = cv[0];
+        let mut low_val = cv[0];
+        for &v in &cv[1..] {
+            if v > high_val {
+                high_val = v;
+            }
+            if v < low_val {
+                low_val = v;
+            }
+        }
+        if center_flag {
+            if center_val > high_val {
+                high_val = center_val;
+            }
+            if center_val < low_val {
+                low_val = center_val;
+            }
+        }
+        let s0 = if d0 == 0 {
+            0.0
+        } else {
+            let mut rise = 0.0;
+            rise += cv[1] - cv[0];
+            rise += cv[3] - cv[2];
+            rise /= 4.0 / 2.0;
+            rise / f64::from(d0)
+        };
+        let s1 = if d1 == 0 {
+            0.0
+        } else {
+            let mut rise = 0.0;
+            rise += cv[2] - cv[0];
+            rise += cv[3] - cv[1];
+            rise /= 4.0 / 2.0;
+            rise / f64::from(d1)
+        };
+        let plane = |x: i32, y: i32| {
+            let mut p = 0.0;
+            p += s0 * f64::from(x);
+            p += s1 * f64::from(y);
+            p
+        };
+        let mut max_icpt = 0.0;
+        let mut min_icpt = 0.0;
+        let mut total = 0.0;
+        for i in 0..4 {
+            let pl = plane(px[i], py[i]);
+            total += cv[i] - pl;
+            if self.strict_range {
+                let imax = high_val - pl;
+                let imin = low_val - pl;
+                if i == 0 || imax < max_icpt {
+                    max_icpt = imax;
+                }
+                if i == 0 || imin > min_icpt {
+                    min_icpt = imin;
+                }
+            }
+        }
+        if center_flag {
+            let pl = plane(c0, c1);
+            total += center_val - pl;
+            if self.strict_range {
+                let cmax = high_val - pl;
+                let cmin = low_val - pl;
+                if cmax < max_icpt {
+                    max_icpt = cmax;
+                }
+                if cmin > min_icpt {
+                    min_icpt = cmin;
+                }
+            }
+        }
+        let count = if center_flag { 5.0 } else { 4.0 };
+        let mut avg = total / count;
+        if self.strict_range {
+            if avg > max_icpt {
+                avg = max_icpt;
+            }
+            if avg < min_icpt {
+                avg = min_icpt;
+            }
+        }
+        let w = [s0, s1, avg];
+        if !feedback {
+            return (w, 0.0, evals);
+        }
+        let lin = |x: i32, y: i32| {
+            let mut l = avg;
+            l += s0 * f64::from(x);
+            l += s1 * f64::from(y);
+            l
+        };
+        let mut err = 0.0;
+        for i in 0..4 {
+            let delta = lin(px[i], py[i]) - cv[i];
+            err += delta * delta;
+        }
+        if center_flag {
+            let delta = lin(c0, c1) - center_val;
+            err += delta * delta;
+        }
+        (w, err.sqrt() / count, evals)
     }
 }
 
