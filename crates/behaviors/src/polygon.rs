@@ -417,17 +417,30 @@ impl Polygon {
                 [self.vx[ix], self.vy[ix], self.vx[ixx], self.vy[ixx], d[ix], d[ixx]]
             })
             .collect();
+        let moderate = |v: f64| v.abs() <= CULL_COORD_MAX;
+        let safe = moderate(px)
+            && moderate(py)
+            && self.vx.iter().all(|&v| moderate(v))
+            && self.vy.iter().all(|&v| moderate(v));
+        let culls: Vec<EdgeCull> = edges.iter().map(|e| EdgeCull::new(e, safe)).collect();
         angles
             .iter()
             .map(|&angle| {
                 // RayDir::project's cases, chosen once per angle instead of per edge.
                 let dir = RayDir::new(angle);
+                // A ray along an axis (north, south) is vertical; any other ray may be culled
+                // only if it is far enough from vertical (EdgeCull's proof); an east or west
+                // ray is horizontal, never culled.
+                let general = dir.sin.abs() >= CULL_SIN_MIN;
+                let (e, c) = (&edges[..], &culls[..]);
                 match dir.axis {
-                    0 => nearest_hit(&edges, px, py, |m| (px, py + m)),
-                    1 => nearest_hit(&edges, px, py, |m| (px + m, py)),
-                    2 => nearest_hit(&edges, px, py, |m| (px, py - m)),
-                    3 => nearest_hit(&edges, px, py, |m| (px - m, py)),
-                    _ => nearest_hit(&edges, px, py, |m| (px + dir.sin * m, py + dir.cos * m)),
+                    0 => nearest_hit(e, c, true, px, py, |m| (px, py + m)),
+                    1 => nearest_hit(e, c, false, px, py, |m| (px + m, py)),
+                    2 => nearest_hit(e, c, true, px, py, |m| (px, py - m)),
+                    3 => nearest_hit(e, c, false, px, py, |m| (px - m, py)),
+                    _ => {
+                        nearest_hit(e, c, general, px, py, |m| (px + dir.sin * m, py + dir.cos * m))
+                    }
                 }
             })
             .collect()
@@ -839,15 +852,77 @@ impl RayDir {
     }
 }
 
+/// Coordinates (of the vertices and the ray origin) up to this magnitude allow the x-range
+/// cull of [`EdgeCull`].
+const CULL_COORD_MAX: f64 = 1e6;
+/// The least `|x2 - x1|` of a non-vertical edge, the least ray length and the least `|sin|`
+/// of a general ray direction for the cull of [`EdgeCull`].
+const CULL_EDGE_DX_MIN: f64 = 1e-9;
+const CULL_RAY_MIN: f64 = 1e-6;
+const CULL_SIN_MIN: f64 = 1e-12;
+
+/// When [`segments_cross`] of an edge (segment 1) and a ray segment (segment 2) is known to
+/// be false without evaluating it: their x-ranges are disjoint, the edge is not horizontal
+/// and the ray is not horizontal.
+///
+/// Why that is exact: every case of `segments_cross` that can return true, except "segment
+/// 1 horizontal, segment 2 general" and "segment 1 general, segment 2 horizontal", requires
+/// the x-ranges to overlap through exact comparisons of the inputs or of one computed
+/// abscissa `ix` (the shared-endpoint test needs a common point; the vertical, horizontal
+/// and parallel cases compare the inputs; the general case needs `ix` inside both ranges).
+/// The one way around that is a NaN `ix` in the general case (all its comparisons are then
+/// false), which needs an infinite or NaN slope or intercept. The cull is only used when that
+/// cannot happen: every coordinate at most [`CULL_COORD_MAX`] in magnitude, an edge's
+/// `|x2 - x1|` zero or at least [`CULL_EDGE_DX_MIN`], the ray length (twice the farther
+/// endpoint distance) at least [`CULL_RAY_MIN`] and the ray's `|sin|` at least
+/// [`CULL_SIN_MIN`] (or the ray exactly vertical). Then `|dx|` of the ray is 0 or at least
+/// about 1e-34, both slopes are below about 1e41 and the intercepts below 1e48, so `ix` is
+/// a finite number or an infinity, never NaN. Checked against the uncut loop by
+/// `dist_along_rays_is_dist_along_ray` and `issue_12_ray_cull_keeps_bits`.
+#[derive(Debug, Clone, Copy)]
+struct EdgeCull {
+    /// The cull may be applied to this edge.
+    ok: bool,
+    xmin: f64,
+    xmax: f64,
+}
+
+impl EdgeCull {
+    fn new(e: &[f64; 6], safe: bool) -> EdgeCull {
+        let [x1, y1, x2, y2, d1, d2] = *e;
+        let dx = (x2 - x1).abs();
+        let max = if d2 > d1 { d2 } else { d1 };
+        let ok =
+            safe && y1 != y2 && (dx == 0.0 || dx >= CULL_EDGE_DX_MIN) && max * 2.0 >= CULL_RAY_MIN;
+        let (xmin, xmax) = if x1 < x2 { (x1, x2) } else { (x2, x1) };
+        EdgeCull { ok, xmin, xmax }
+    }
+}
+
 /// [`Polygon::dist_along_ray`]'s loop over `edges` (`[x1, y1, x2, y2, d1, d2]`), with the
-/// ray end for a length given by `project` (one of [`RayDir::project`]'s cases).
+/// ray end for a length given by `project` (one of [`RayDir::project`]'s cases). With
+/// `cull_dir`, edges whose [`EdgeCull`] shows the ray cannot cross them are skipped (the
+/// same result as evaluating them: no hit).
 #[inline(always)]
-fn nearest_hit(edges: &[[f64; 6]], px: f64, py: f64, project: impl Fn(f64) -> (f64, f64)) -> f64 {
+fn nearest_hit(
+    edges: &[[f64; 6]],
+    culls: &[EdgeCull],
+    cull_dir: bool,
+    px: f64,
+    py: f64,
+    project: impl Fn(f64) -> (f64, f64),
+) -> f64 {
     let mut dist = -1.0;
     let mut first = true;
-    for &[x1, y1, x2, y2, d1, d2] in edges {
+    for (&[x1, y1, x2, y2, d1, d2], c) in edges.iter().zip(culls) {
         let max = if d2 > d1 { d2 } else { d1 };
         let (px2, py2) = project(max * 2.0);
+        if cull_dir && c.ok && py2 != py {
+            let (rmin, rmax) = if px2 < px { (px2, px) } else { (px, px2) };
+            if c.xmax < rmin || c.xmin > rmax {
+                continue;
+            }
+        }
         let r = seg_ray_to(x1, y1, x2, y2, px, py, px2, py2);
         if r != -1.0 && (first || r < dist) {
             dist = r;
@@ -1084,6 +1159,56 @@ mod tests {
         assert!(bowtie.buffered(1.0, 15.0).is_none());
         assert!(Polygon::parse("0,0:1,1").is_err());
         assert!(Polygon::parse("0,0:1,x:2,2").is_err());
+    }
+
+    /// The x-range cull of the batched ray distances ([`EdgeCull`]) keeps every bit on
+    /// geometry made to sit on its edges: integer polygons with horizontal and vertical
+    /// edges, origins sharing an abscissa with vertices or lying on edges, rays along and
+    /// within a hair of the axes, tiny and near-vertical edges, and coordinates beyond the
+    /// cull's range (where it must stand aside).
+    #[test]
+    fn issue_12_ray_cull_keeps_bits() {
+        let mut rng = crate::test_rng::XorShift::new(0x51ed_2701_aa55_0f0f);
+        let mut next = move || rng.next_f64();
+        let mut angles: Vec<f64> = (0..720).map(|k| f64::from(k) * 0.5).collect();
+        for a in [0.0f64, 90.0, 180.0, 270.0, 360.0] {
+            for e in [1e-13, 1e-11, 1e-9, 1e-6] {
+                angles.extend([a - e, a + e]);
+            }
+        }
+        let mut polys = Vec::new();
+        for _ in 0..60 {
+            let k = 3 + (next() * 7.0) as usize;
+            let scale = [1.0, 10.0, 1e-5, 2e6][(next() * 4.0) as usize];
+            let pts: Vec<(f64, f64)> = (0..k)
+                .map(|_| {
+                    let (x, y) = ((next() * 8.0).floor() - 4.0, (next() * 8.0).floor() - 4.0);
+                    (x * scale, y * scale)
+                })
+                .collect();
+            polys.push(Polygon::new(&pts));
+        }
+        // Near-vertical and tiny edges.
+        polys.push(Polygon::new(&[(0.0, 0.0), (1e-10, 5.0), (3.0, 5.0)]));
+        polys.push(Polygon::new(&[(0.0, 0.0), (2e-9, 5.0), (3.0, 5.0)]));
+        polys.push(Polygon::new(&[(1.0, 1.0), (1.0 + 1e-7, 1.0 + 1e-7), (1.0, 1.0 + 2e-7)]));
+        polys.push(Polygon::new(&[(-3.0, -1.0), (3.0, -1.0), (3.0, 1.0), (-3.0, 1.0)]));
+        for p in &polys {
+            let mut points = vec![(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (-4.0, 4.0), (1e-7, 0.0)];
+            for i in 0..p.size() {
+                let (x, y) = p.vertex(i);
+                let (u, v) = p.vertex((i + 1) % p.size());
+                points.extend([(x, y), (x, y + 1.0), (x, y - 2.5), ((x + u) / 2.0, (y + v) / 2.0)]);
+            }
+            points.extend((0..6).map(|_| (next() * 20.0 - 10.0, next() * 20.0 - 10.0)));
+            for &(x, y) in &points {
+                let batch = p.dist_along_rays(x, y, &angles);
+                for (a, d) in angles.iter().zip(&batch) {
+                    let one = p.dist_along_ray(x, y, *a);
+                    assert_eq!(d.to_bits(), one.to_bits(), "poly {p:?} from ({x},{y}) at {a}");
+                }
+            }
+        }
     }
 
     /// The batched ray distances are the per-angle ones bit for bit (buffered polygons with
