@@ -957,6 +957,95 @@ fn remainder_d<const D: usize>(p: &DBox<D>, r: &DBox<D>, out: &mut Vec<DBox<D>>)
     }
 }
 
+/// The uniform tiles (push_tiles order) with every region of `regions` subtracted in turn as
+/// [`Reflector::apply_plateaus`] does: for each region, the pieces it touches are removed
+/// (the others keep their order) and their [`remainder_d`] parts appended at the end.
+///
+/// Done without rescanning the list per region: a piece made before region `k` is
+/// subtracted (a tile, or a part made by an earlier region) survives until the first later
+/// region it touches, and the list always holds the survivors in the order they were made.
+/// So each piece is queued under that first region (found for the tiles through the tile
+/// grid, for the parts by a scan of the later regions); region `k` then splits its queue in
+/// order, and the pieces no region touches are the result, in the order they were made:
+/// the same pieces in the same order as the rescans.
+fn subtract_regions<const D: usize>(
+    points: &[i32],
+    edge: &[i32],
+    counts: [i32; D],
+    t: [i32; D],
+    total: usize,
+    regions: &[DBox<D>],
+) -> Vec<DBox<D>> {
+    let nr = regions.len();
+    let meets = |b: &DBox<D>, r: &DBox<D>| (0..D).all(|d| b.0[d] <= r.1[d] && r.0[d] <= b.1[d]);
+    // The first region touching each tile (nr: none), tile (t_0, .., t_D-1) at sum t_d s_d.
+    let mut stride = [0usize; D];
+    let mut s = 1usize;
+    for d in 0..D {
+        stride[d] = s;
+        s *= counts[d] as usize;
+    }
+    let mut first = vec![nr as u32; total];
+    for (k, r) in regions.iter().enumerate().rev() {
+        // Tiles of dimension d meeting [r.0[d], r.1[d]] (tile j spans j*e ..= j*e + e - 1,
+        // cut at the last point).
+        let (mut tlo, mut thi) = ([0i32; D], [0i32; D]);
+        let mut empty = false;
+        for d in 0..D {
+            let (a, b) = (r.0[d].max(0), r.1[d].min(points[d] - 1));
+            empty |= a > b;
+            (tlo[d], thi[d]) = (a / edge[d], b / edge[d]);
+        }
+        if empty {
+            continue;
+        }
+        let mut j = tlo;
+        loop {
+            let ix: usize = (0..D).map(|d| j[d] as usize * stride[d]).sum();
+            first[ix] = k as u32;
+            let mut d = 0;
+            while d < D {
+                if j[d] < thi[d] {
+                    j[d] += 1;
+                    break;
+                }
+                j[d] = tlo[d];
+                d += 1;
+            }
+            if d == D {
+                break;
+            }
+        }
+    }
+    let mut queues: Vec<Vec<DBox<D>>> = vec![Vec::new(); nr];
+    let mut list: Vec<DBox<D>> = Vec::with_capacity(total + 64);
+    // The walk visits the tiles from grid index total - 1 down to 0 (dimension 0 fastest).
+    for (i, b) in TileWalk::<D>::new(points, edge, counts, t, total).enumerate() {
+        let k = first[total - 1 - i] as usize;
+        debug_assert_eq!(k, regions.iter().position(|r| meets(&b, r)).unwrap_or(nr));
+        if k == nr {
+            list.push(b);
+        } else {
+            queues[k].push(b);
+        }
+    }
+    let mut rem: Vec<DBox<D>> = Vec::new();
+    for k in 0..nr {
+        let queue = std::mem::take(&mut queues[k]);
+        for b in &queue {
+            rem.clear();
+            remainder_d(b, &regions[k], &mut rem);
+            for part in &rem {
+                match (k + 1..nr).find(|&j| meets(part, &regions[j])) {
+                    Some(j) => queues[j].push(*part),
+                    None => list.push(*part),
+                }
+            }
+        }
+    }
+    list
+}
+
 /// The pieces of [`Reflector::create_plateaus`]: the uniform tiles in push_tiles order, every
 /// region of `order` subtracted in turn as [`Reflector::apply_plateaus`] does (untouched
 /// pieces kept in order, remainders appended), then one piece per region; each fitted as
@@ -977,44 +1066,14 @@ fn plateau_pieces<const D: usize, A: Aof + ?Sized>(
         counts[d] = (points[d] + edge[d] - 1) / edge[d];
         t[d] = counts[d] - 1;
     }
-    let mut list: Vec<DBox<D>> = Vec::with_capacity(total + 64);
-    for _ in 0..total {
-        let mut b = ([0i32; D], [0i32; D]);
-        for d in 0..D {
-            b.0[d] = t[d] * edge[d];
-            b.1[d] = (b.0[d] + edge[d] - 1).min(points[d] - 1);
-        }
-        list.push(b);
-        for d in 0..D {
-            if t[d] > 0 {
-                t[d] -= 1;
-                break;
-            }
-            t[d] = counts[d] - 1;
-        }
-    }
     let dbox = |r: &IBox| {
         let mut b = ([0i32; D], [0i32; D]);
         b.0.copy_from_slice(&r.lo[..D]);
         b.1.copy_from_slice(&r.hi[..D]);
         b
     };
-    let mut keep: Vec<DBox<D>> = Vec::with_capacity(list.len() + 64);
-    let mut rem: Vec<DBox<D>> = Vec::new();
-    for (r, _) in order {
-        let r = dbox(r);
-        keep.clear();
-        rem.clear();
-        for b in &list {
-            if (0..D).all(|d| b.0[d] <= r.1[d] && r.0[d] <= b.1[d]) {
-                remainder_d(b, &r, &mut rem);
-            } else {
-                keep.push(*b);
-            }
-        }
-        keep.extend_from_slice(&rem);
-        std::mem::swap(&mut list, &mut keep);
-    }
+    let regions: Vec<DBox<D>> = order.iter().map(|(r, _)| dbox(r)).collect();
+    let list = subtract_regions::<D>(points, edge, counts, t, total, &regions);
     let mut boxes = Vec::with_capacity(list.len() + order.len());
     if D == 2 && degree == 1 {
         if let Some(lin) = reg.lin2() {
