@@ -837,29 +837,51 @@ impl<const D: usize> Iterator for TileWalk<'_, D> {
     }
 }
 
-/// The piece loop of [`uniform_tiles`] and [`plateau_pieces`] on a 2-D domain of degree 1:
-/// each piece (`D == 2`) fitted by `lin` without feedback, or given its known constant
-/// (`Some(c)`: weights `[0, 0, c]`, as [`fit_piece`]), appended to `boxes`; returns
-/// `(min_wt, max_wt)` computed as `PdMap::min_max` (the same comparisons in its order) and
-/// the number of AOF evaluations. The same pieces, weights and bits as the general loops.
+/// The piece loop of [`uniform_tiles`] and [`plateau_pieces`] on a 2-D domain of degree 1
+/// ([`Lin2Sink`] fed with `pieces` in order); returns the map's min/max and the number of AOF
+/// evaluations.
 #[inline(always)]
 fn lin2_pieces<const D: usize, A: Aof + ?Sized>(
     lin: regress::Lin2<'_, A>,
     pieces: impl Iterator<Item = (DBox<D>, Option<f64>)>,
     boxes: &mut Vec<IvPBox>,
 ) -> (Option<(f64, f64)>, u64) {
-    debug_assert_eq!(D, 2);
-    let mut evals = 0u64;
-    let (mut mn, mut mx) = (0.0f64, 0.0f64);
-    let mut first = true;
-    for ((lo, hi), known) in pieces {
+    let mut sink = Lin2Sink::new(lin, boxes);
+    for (b, known) in pieces {
+        sink.piece(b, known);
+    }
+    sink.finish()
+}
+
+/// The pieces of a 2-D domain of degree 1, handed over one by one in the map's order: each
+/// (`D == 2`) fitted by `lin` without feedback, or given its known constant (`Some(c)`:
+/// weights `[0, 0, c]`, as [`fit_piece`]), appended to `boxes`, and the map's min/max kept
+/// as `PdMap::min_max` computes it (the same comparisons in its order). The same pieces,
+/// weights and bits as the general loops.
+struct Lin2Sink<'b, 'r, A: Aof + ?Sized> {
+    lin: regress::Lin2<'r, A>,
+    boxes: &'b mut Vec<IvPBox>,
+    evals: u64,
+    mn: f64,
+    mx: f64,
+    first: bool,
+}
+
+impl<'b, 'r, A: Aof + ?Sized> Lin2Sink<'b, 'r, A> {
+    fn new(lin: regress::Lin2<'r, A>, boxes: &'b mut Vec<IvPBox>) -> Self {
+        Lin2Sink { lin, boxes, evals: 0, mn: 0.0, mx: 0.0, first: true }
+    }
+
+    #[inline(always)]
+    fn piece<const D: usize>(&mut self, (lo, hi): DBox<D>, known: Option<f64>) {
+        debug_assert_eq!(D, 2);
         let (lo, hi) = (&lo[..], &hi[..]);
         let (l0, l1, h0, h1) = (lo[0], lo[1], hi[0], hi[1]);
         let w = match known {
             Some(c) => [0.0, 0.0, c],
             None => {
-                let (w, _, n) = lin.fit(l0, l1, h0, h1, false);
-                evals += n;
+                let (w, _, n) = self.lin.fit(l0, l1, h0, h1, false);
+                self.evals += n;
                 w
             }
         };
@@ -871,20 +893,24 @@ fn lin2_pieces<const D: usize, A: Aof + ?Sized>(
         let s = w[1];
         bl += if s < 0.0 { s * f64::from(h1) } else { s * f64::from(l1) };
         bh += if s < 0.0 { s * f64::from(l1) } else { s * f64::from(h1) };
-        if first {
-            (mn, mx) = (bl, bh);
-            first = false;
+        if self.first {
+            (self.mn, self.mx) = (bl, bh);
+            self.first = false;
         } else {
-            if bl < mn {
-                mn = bl;
+            if bl < self.mn {
+                self.mn = bl;
             }
-            if bh > mx {
-                mx = bh;
+            if bh > self.mx {
+                self.mx = bh;
             }
         }
-        boxes.push(IvPBox::lin2_unchecked(l0, l1, h0, h1, w));
+        self.boxes.push(IvPBox::lin2_unchecked(l0, l1, h0, h1, w));
     }
-    ((!first).then_some((mn, mx)), evals)
+
+    /// The map's min/max (None without pieces) and the number of AOF evaluations.
+    fn finish(self) -> (Option<(f64, f64)>, u64) {
+        ((!self.first).then_some((self.mn, self.mx)), self.evals)
+    }
 }
 
 /// `IvPBox::min_val` and `max_val` of the piece `[lo, hi]` with weights `w` (the same
@@ -958,8 +984,9 @@ fn remainder_d<const D: usize>(p: &DBox<D>, r: &DBox<D>, out: &mut Vec<DBox<D>>)
 }
 
 /// The uniform tiles (push_tiles order) with every region of `regions` subtracted in turn as
-/// [`Reflector::apply_plateaus`] does: for each region, the pieces it touches are removed
-/// (the others keep their order) and their [`remainder_d`] parts appended at the end.
+/// [`Reflector::apply_plateaus`] does (for each region, the pieces it touches are removed,
+/// the others keep their order, and their [`remainder_d`] parts are appended at the end),
+/// handed to `keep` in the order of the resulting list.
 ///
 /// Done without rescanning the list per region: a piece made before region `k` is
 /// subtracted (a tile, or a part made by an earlier region) survives until the first later
@@ -975,7 +1002,8 @@ fn subtract_regions<const D: usize>(
     t: [i32; D],
     total: usize,
     regions: &[DBox<D>],
-) -> Vec<DBox<D>> {
+    mut keep: impl FnMut(DBox<D>),
+) {
     let nr = regions.len();
     let meets = |b: &DBox<D>, r: &DBox<D>| (0..D).all(|d| b.0[d] <= r.1[d] && r.0[d] <= b.1[d]);
     // The first region touching each tile (nr: none), tile (t_0, .., t_D-1) at sum t_d s_d.
@@ -1018,13 +1046,12 @@ fn subtract_regions<const D: usize>(
         }
     }
     let mut queues: Vec<Vec<DBox<D>>> = vec![Vec::new(); nr];
-    let mut list: Vec<DBox<D>> = Vec::with_capacity(total + 64);
     // The walk visits the tiles from grid index total - 1 down to 0 (dimension 0 fastest).
     for (i, b) in TileWalk::<D>::new(points, edge, counts, t, total).enumerate() {
         let k = first[total - 1 - i] as usize;
         debug_assert_eq!(k, regions.iter().position(|r| meets(&b, r)).unwrap_or(nr));
         if k == nr {
-            list.push(b);
+            keep(b);
         } else {
             queues[k].push(b);
         }
@@ -1038,12 +1065,11 @@ fn subtract_regions<const D: usize>(
             for part in &rem {
                 match (k + 1..nr).find(|&j| meets(part, &regions[j])) {
                     Some(j) => queues[j].push(*part),
-                    None => list.push(*part),
+                    None => keep(*part),
                 }
             }
         }
     }
-    list
 }
 
 /// The pieces of [`Reflector::create_plateaus`]: the uniform tiles in push_tiles order, every
@@ -1073,24 +1099,31 @@ fn plateau_pieces<const D: usize, A: Aof + ?Sized>(
         b
     };
     let regions: Vec<DBox<D>> = order.iter().map(|(r, _)| dbox(r)).collect();
-    let list = subtract_regions::<D>(points, edge, counts, t, total, &regions);
-    let mut boxes = Vec::with_capacity(list.len() + order.len());
+    let mut boxes = Vec::with_capacity(total + 64 + order.len());
     if D == 2 && degree == 1 {
         if let Some(lin) = reg.lin2() {
-            // A region piece with a known value is that constant (as fit_piece).
+            // The pieces left of the tiles are fitted as they come, then the regions; a
+            // region piece with a known value is that constant (as fit_piece).
             let (kmax, kmin) = (aof.known_max(), aof.known_min());
             let known = |plat: i8| match plat {
                 1 => kmax,
                 -1 => kmin,
                 _ => None,
             };
-            let pieces = list.iter().map(|b| (*b, None));
-            let regions = order.iter().map(|(r, plat)| (dbox(r), known(*plat)));
-            let (mm, evals) = lin2_pieces(lin, pieces.chain(regions), &mut boxes);
+            let mut sink = Lin2Sink::new(lin, &mut boxes);
+            subtract_regions::<D>(points, edge, counts, t, total, &regions, |b| {
+                sink.piece(b, None)
+            });
+            for (r, plat) in order {
+                sink.piece(dbox(r), known(*plat));
+            }
+            let (mm, evals) = sink.finish();
             reg.evals += evals;
             return (boxes, mm);
         }
     }
+    let mut list: Vec<DBox<D>> = Vec::with_capacity(total + 64);
+    subtract_regions::<D>(points, edge, counts, t, total, &regions, |b| list.push(b));
     let wtc = if degree == 0 { 1 } else { D + 1 };
     let mut w = [0.0f64; MAX_DIM + 1];
     let mut mm: Option<(f64, f64)> = None;
