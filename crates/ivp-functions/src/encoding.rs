@@ -180,14 +180,61 @@ fn encode_header(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
     if !f.pwt().is_finite() {
         return Err(EncodeError::NonFinite { piece: usize::MAX, weight: 0, value: f.pwt() });
     }
-    let dim = m.domain().size();
+    let dom = m.domain();
+    let dim = dom.size();
     s.reserve(64 + m.len() * (dim * 8 + (dim + 1) * 9));
+    // (Writing into a `String` cannot fail.)
+    let _ = write!(s, "H,{},{ctx},{dim},{},{},", ctx.len(), m.len(), m.degree());
+    push_compact5(f.pwt(), s);
+    s.push_str(",D,");
+    // The domain as `IvPDomain::to_string_with_sep(';')` writes it.
+    for (i, v) in dom.vars().iter().enumerate() {
+        if i > 0 {
+            s.push(':');
+        }
+        s.push_str(v.name());
+        s.push(';');
+        push_compact5(v.low(), s);
+        s.push(';');
+        push_compact5(v.high(), s);
+        let _ = write!(s, ";{}", v.points());
+    }
+    s.push_str(",G,");
+    for g in m.gel_box() {
+        let _ = write!(s, "{g},");
+    }
+    s.push('F');
+    Ok(())
+}
+
+/// [`compact_fixed5`] of `x` appended to `out`. An integral value below 2^63 in magnitude is
+/// printed from its integer (`{:.5}` gives its digits and `.00000`, which the compaction drops;
+/// `-0` becomes `0` either way), without general float formatting.
+fn push_compact5(x: f64, out: &mut String) {
+    if x.abs() < FAST_WEIGHT_LIMIT {
+        let i = x as i64;
+        if i as f64 == x {
+            let _ = write!(out, "{i}");
+            return;
+        }
+    }
+    out.push_str(&compact_fixed5(x));
+}
+
+/// [`encode_header`] by general formatting (`compact_fixed5`, `to_string`,
+/// `IvPDomain::to_string_with_sep`): the header [`encode_reference`] writes.
+fn encode_header_reference(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
+    // The same checks, in the same order.
+    encode_header(f, s)?;
+    s.clear();
+    let m = f.pdmap();
+    let ctx = f.context();
     s.push_str("H,");
     s.push_str(&ctx.len().to_string());
     s.push(',');
     s.push_str(ctx);
     s.push(',');
-    s.push_str(&dim.to_string());
+    s.push_str(&m.domain().size().to_string());
     s.push(',');
     s.push_str(&m.len().to_string());
     s.push(',');
@@ -203,6 +250,14 @@ fn encode_header(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
     }
     s.push('F');
     Ok(())
+}
+
+/// [`push_compact5`] for tests: its text and [`compact_fixed5`]'s.
+#[doc(hidden)]
+pub fn compact5_pair(x: f64) -> (String, String) {
+    let mut s = String::new();
+    push_compact5(x, &mut s);
+    (s, compact_fixed5(x))
 }
 
 /// Decimal text of 0..=1023 packed for one unaligned 8-byte store: the digits in the low bytes
@@ -234,25 +289,28 @@ const SMALL: [u64; 1024] = {
     t
 };
 
-/// How many of the 4 fraction digits of a weight are printed (trailing zeros dropped), for the
-/// fraction's low pair of digits: 2 minus that pair's trailing zeros when the pair is not 0.
-const PAIR_LEN: [u8; 100] = {
-    let mut t = [0u8; 100];
-    let mut i = 1;
-    while i < 100 {
-        t[i] = if i % 10 == 0 { 1 } else { 2 };
-        i += 1;
-    }
-    t
-};
-
-/// "00" ... "99" as little-endian `u16`s (the two digit bytes in text order).
-const PAIRS16: [u16; 100] = {
-    let mut t = [0u16; 100];
-    let mut i = 0;
-    while i < 100 {
-        t[i] = (b'0' + (i / 10) as u8) as u16 | (((b'0' + (i % 10) as u8) as u16) << 8);
-        i += 1;
+/// A weight's `.` and 4 fraction digits for each fraction 0..=9999 of the rounded value, packed
+/// for one unaligned store: the text `.dddd` in the low 5 bytes (little-endian order), in the
+/// top byte how many of those bytes are printed (`.` and the digits up to the last non-zero
+/// one: trailing zeros dropped, the `.` kept). A value that rounds to 0 prints all 5
+/// (`0.0000`); the writer handles that case.
+static FRAC: [u64; 10_000] = {
+    let mut t = [0u64; 10_000];
+    let mut f = 0;
+    while f < 10_000 {
+        let digits = [f / 1000, f / 100 % 10, f / 10 % 10, f % 10];
+        let mut packed = b'.' as u64;
+        let mut k = 0;
+        let mut len = 1;
+        while k < 4 {
+            packed |= ((b'0' + digits[k] as u8) as u64) << (8 * (k + 1));
+            if digits[k] != 0 {
+                len = k + 2;
+            }
+            k += 1;
+        }
+        t[f] = packed | ((len as u64) << 56);
+        f += 1;
     }
     t
 };
@@ -378,31 +436,22 @@ impl<const CAP: usize> PieceBuf<CAP> {
         win[1] = b'-';
         let at = 1 + usize::from(w.is_sign_negative());
         let int = v / 10_000;
-        let frac = (v - int * 10_000) as usize;
-        let (hi, lo) = (frac / 100, frac % 100);
-        // `.` and the 4 fraction digits as one 5-byte text.
-        let dot = u64::from(b'.') | u64::from(PAIRS16[hi]) << 8 | u64::from(PAIRS16[lo]) << 24;
-        // Trailing zero decimals dropped; a non-zero value that rounds to 0 keeps `0.0000`.
-        let digits = if lo != 0 {
-            2 + usize::from(PAIR_LEN[lo])
-        } else if hi != 0 {
-            usize::from(PAIR_LEN[hi])
-        } else if v == 0 {
-            4
-        } else {
-            0
-        };
+        // `.` and the 4 fraction digits as one 5-byte text, and how much of it is printed.
+        let f = FRAC[(v % 10_000) as usize];
+        // A non-zero value that rounds to 0 keeps `0.0000`.
+        let len = if v == 0 { 5 } else { (f >> 56) as usize };
         if int < 1000 {
-            // Up to 3 integer digits and the 5 bytes of the fraction: one 8-byte store.
+            // Up to 3 integer digits and the 5 bytes of the fraction: one 8-byte store (the
+            // length byte of `f` is shifted out: there is at least one integer digit).
             let p = SMALL[int as usize];
             let nd = (p >> 56) as usize & 3;
-            let t = (p & 0xff_ffff) | dot << (8 * nd);
+            let t = (p & 0xff_ffff) | f << (8 * nd);
             win[at..at + 8].copy_from_slice(&t.to_le_bytes());
-            self.n = n + at + nd + 1 + digits;
+            self.n = n + at + nd + len;
         } else {
             let e = self.uint_at(n + at, int);
-            self.put8(e, dot);
-            self.n = e + 1 + digits;
+            self.put8(e, f & 0xff_ffff_ffff);
+            self.n = e + len;
         }
         true
     }
@@ -412,12 +461,14 @@ impl<const CAP: usize> PieceBuf<CAP> {
 /// [`PieceBuf::packed`] writes it: the pieces of a function share few distinct intervals per
 /// dimension (a uniform grid and a few refined regions), so each function caches them, one
 /// slot per (dimension, low index), holding the last interval seen with that low index.
+///
+/// A slot is the packed text itself with the interval's key (see [`IntervalTexts::key`]) in
+/// bytes 12 and 13, which the text never reaches (at most `,X1023,X1023`, 12 bytes): one load
+/// and one compare find it, and the key bytes written past the text's end are overwritten by
+/// what follows.
 struct IntervalTexts {
-    /// Slot `offset[d] + lo`: 0 (empty) or the cached interval's `text index << 14 | key`
-    /// (see [`IntervalTexts::key`]).
-    slots: Vec<u32>,
-    /// The texts the slots point at (appended on every miss).
-    texts: Vec<u128>,
+    /// Slot `offset[d] + lo`: 0 (empty) or the cached text with its key.
+    slots: Vec<u128>,
     offset: [usize; crate::pbox::MAX_DIM],
     /// Low indices below `limit[d]` are cached.
     limit: [u32; crate::pbox::MAX_DIM],
@@ -426,8 +477,8 @@ struct IntervalTexts {
 impl IntervalTexts {
     /// Indices up to this (exclusive) are cached (their digits come from [`SMALL`]).
     const MAX_INDEX: u32 = 1024;
-    /// Most texts one function caches (the slot keeps the index in 18 bits).
-    const MAX_TEXTS: usize = 1 << 18;
+    /// Where the key sits in a slot.
+    const KEY_SHIFT: u32 = 96;
 
     fn new(m: &PdMap) -> Self {
         let dom = m.domain();
@@ -439,7 +490,7 @@ impl IntervalTexts {
             limit[d] = dom.points(d).min(Self::MAX_INDEX);
             total += limit[d] as usize;
         }
-        IntervalTexts { slots: vec![0; total], texts: Vec::new(), offset, limit }
+        IntervalTexts { slots: vec![0; total], offset, limit }
     }
 
     /// The high index, the two flags of an interval and a set bit (14 bits, never 0; the low
@@ -472,19 +523,17 @@ impl IntervalTexts {
         // (A negative index, as a `u32`, fails both tests.)
         let (lo, hi) = (b.lo as u32, b.hi as u32);
         if lo < self.limit[d] && hi < Self::MAX_INDEX {
-            let slot = self.offset[d] + lo as usize;
             let key = Self::key(b);
-            let e = self.slots[slot];
-            if e & 0x3fff == key {
-                out.packed(self.texts[(e >> 14) as usize]);
+            let Some(e) = self.slots.get_mut(self.offset[d] + lo as usize) else {
+                // (Never: the slots cover every index below the limits.)
+                out.bound(b.lo_incl, lo);
+                out.bound(b.hi_incl, hi);
                 return true;
+            };
+            if (*e >> Self::KEY_SHIFT) as u32 & 0x3fff != key {
+                *e = Self::text(b) | u128::from(key) << Self::KEY_SHIFT;
             }
-            let t = Self::text(b);
-            if self.texts.len() < Self::MAX_TEXTS {
-                self.slots[slot] = (self.texts.len() as u32) << 14 | key;
-                self.texts.push(t);
-            }
-            out.packed(t);
+            out.packed(*e);
         } else {
             if (b.lo | b.hi) < 0 {
                 return false;
@@ -606,7 +655,7 @@ impl<const CAP: usize> PieceBuf<CAP> {
 #[doc(hidden)]
 pub fn encode_reference(f: &IvPFunction) -> Result<String, EncodeError> {
     let mut s = String::new();
-    encode_header(f, &mut s)?;
+    encode_header_reference(f, &mut s)?;
     for (i, b) in f.pdmap().boxes().iter().enumerate() {
         for bd in b.bounds() {
             for (incl, v) in [(bd.lo_incl, bd.lo), (bd.hi_incl, bd.hi)] {
@@ -902,12 +951,27 @@ pub fn packetize(encoded: &str, id: &str, packet_size: usize) -> Result<Vec<Stri
         let index_len = (k + 1).checked_ilog10().unwrap_or(0) as usize + 1;
         let mut p = String::with_capacity(head.len() + index_len + 1 + chunk.len());
         p.push_str(&head);
-        let _ = write!(p, "{}", k + 1);
+        push_uint(&mut p, k + 1);
         p.push(',');
         p.push_str(chunk);
         out.push(p);
     }
     Ok(out)
+}
+
+/// `v` in decimal appended to `s` (from [`SMALL`] below 1024, no formatting machinery).
+fn push_uint(s: &mut String, v: usize) {
+    match SMALL.get(v) {
+        Some(&p) => {
+            let digits = p.to_le_bytes();
+            for &c in &digits[..(p >> 56) as usize] {
+                s.push(char::from(c));
+            }
+        }
+        None => {
+            let _ = write!(s, "{v}");
+        }
+    }
 }
 
 /// Reassemble packets of one function (any order) into the encoded string.

@@ -110,7 +110,13 @@ fn random_function(r: &mut SplitMix, dom: &IvPDomain, degree: u8, pieces: usize)
         }
     }
     let m = PdMap::new(dom.clone(), boxes).expect("pieces in the domain");
-    IvPFunction::new(m).with_pwt(r.unit() * 200.0)
+    // Integral priority weights (the header's integer path) and fractional ones.
+    let pwt = match r.below(3) {
+        0 => r.below(1000) as f64,
+        1 => r.below(100_000) as f64 / 1000.0,
+        _ => r.unit() * 200.0,
+    };
+    IvPFunction::new(m).with_pwt(pwt)
 }
 
 #[test]
@@ -134,6 +140,12 @@ fn issue_19_piece_writer_matches_reference_on_random_functions() {
         four.add_var(v, 0.0, 1.0, n).expect(v);
     }
     doms.push(four);
+    let mut fractional = IvPDomain::new();
+    // Negative, fractional and large domain bounds (the header's float path).
+    fractional.add_var("x", -12.5, 37.25, 200).expect("x");
+    fractional.add_var("y", -1e6, 1e6, 101).expect("y");
+    fractional.add_var("z", 0.000_015, 0.123_456_7, 11).expect("z");
+    doms.push(fractional);
     for k in 0..900 {
         let dom = &doms[k % doms.len()];
         let degree = (k / doms.len() % 3) as u8;
@@ -161,5 +173,24 @@ fn issue_19_piece_writer_reports_a_non_finite_weight_as_the_reference_does() {
         assert!(matches!(e, EncodeError::NonFinite { piece: 1, weight: 1, .. }), "{e}");
         // (Compared as text: a NaN is not equal to itself.)
         assert_eq!(format!("{:?}", Err::<String, _>(e)), format!("{:?}", encode_reference(&f)));
+    }
+}
+
+#[test]
+fn issue_19_header_numbers_match_compact_fixed5() {
+    let mut r = SplitMix(5);
+    let check = |x: f64| {
+        let (fast, reference) = ivp_functions::encoding::compact5_pair(x);
+        assert_eq!(fast, reference, "{x:e} (bits {:#018x})", x.to_bits());
+    };
+    for x in [0.0, -0.0, 1.0, -1.0, 359.0, 3.0, 1e15, 9.2e18, 9.3e18, -9.3e18, 1e300, 0.5, 1e-6] {
+        check(x);
+    }
+    for _ in 0..200_000 {
+        let k = r.next() >> (r.below(64) as u32);
+        let signed = if r.below(2) == 0 { k as f64 } else { -(k as f64) };
+        check(signed);
+        check(signed / 1000.0);
+        check(f64::from_bits(r.next() & !(0x7ffu64 << 52) | (r.below(0x7fe) + 1) << 52));
     }
 }

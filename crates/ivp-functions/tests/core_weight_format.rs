@@ -88,3 +88,16 @@ fn issue_19_weight_format_matches_reference_on_random_and_tie_values() {
         around(v);
     }
 }
+
+#[test]
+fn issue_19_weight_format_matches_reference_on_every_fraction_and_integer_width() {
+    // Every 4-digit fraction (the writer's table of `.dddd` texts), with integer parts of every
+    // digit count the one-store path and the long path take, on the value and its ties.
+    for int in [0u64, 1, 9, 10, 99, 100, 999, 1000, 9999, 10_000, 123_456, 9_876_543_210] {
+        for f in 0..10_000u64 {
+            let k = int * 10_000 + f;
+            around(k as f64 / 10_000.0);
+            around((k as f64 + 0.5) / 10_000.0);
+        }
+    }
+}
