@@ -1194,8 +1194,8 @@ impl Helm {
             for m in msgs {
                 if m.var == "BHV_IPF" {
                     // Already a packet (produce_of packetizes), posted with the behavior's
-                    // name as the source auxiliary.
-                    self.notify("BHV_IPF", m.value, &bname);
+                    // name as the source auxiliary (the message's own name moves on).
+                    self.out.push(Posting { var: m.var, value: m.value, aux: bname.clone() });
                     continue;
                 }
                 match m.var.as_str() {
@@ -1212,7 +1212,7 @@ impl Helm {
                 self.info.set_value(&m.var, &m.value, now);
                 if change || repeat {
                     let aux = format!("{iter}:{bname}");
-                    self.notify(&m.var, m.value, &aux);
+                    self.out.push(Posting { var: m.var, value: m.value, aux });
                 }
             }
         }

@@ -8,7 +8,7 @@ use tokio::time::Instant;
 
 use super::launch::{AppSettings, IterateMode};
 use super::{AppCore, AppError, MoosApp, Posting, ProcessConfig, ProcessFigures, Subscription};
-use crate::client::{notify_message, Client, ClientHandle, ConnectionStatus};
+use crate::client::{notify_message_owned, Client, ClientHandle, ConnectionStatus};
 
 /// Run `app` until `shutdown` completes, the app posts [`Posting::Quit`], or the connection
 /// is refused / lost for good. Returns the app (for inspection) on a clean stop.
@@ -164,8 +164,8 @@ fn apply(h: &ClientHandle, posts: Vec<Posting>) -> Result<(), AppError> {
     for p in posts {
         match p {
             Posting::Notify { var, value, source_aux, time } => {
-                let mut m =
-                    notify_message(&no_source, &var, value, time.unwrap_or_else(|| h.moos_time()));
+                let t = time.unwrap_or_else(|| h.moos_time());
+                let mut m = notify_message_owned(&no_source, var, value, t);
                 if let Some(a) = source_aux {
                     m.source_aux = Bytes::from(a);
                 }

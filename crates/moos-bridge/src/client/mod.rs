@@ -191,6 +191,14 @@ pub(crate) fn notify_message(name: &Bytes, var: &str, value: Value, time: f64) -
     m
 }
 
+/// [`notify_message`] for an owned variable name, which becomes the message's key without a
+/// copy (an app's postings own their names).
+pub(crate) fn notify_message_owned(name: &Bytes, var: String, value: Value, time: f64) -> Message {
+    let mut m = notify_message(name, "", value, time);
+    m.key = Bytes::from(var);
+    m
+}
+
 /// Is this a message type a DB delivers as mail?
 pub(crate) fn is_mail(m: &Message) -> bool {
     m.kind == MsgType::Notify
