@@ -500,21 +500,25 @@ impl IntervalTexts {
         (b.hi as u32) << 3 | u32::from(b.lo_incl) << 2 | u32::from(b.hi_incl) << 1 | 1
     }
 
-    /// The packed text of `b` (both indices below [`Self::MAX_INDEX`]).
+    /// The packed text of `b` (both indices below [`Self::MAX_INDEX`]): each index's digits
+    /// are stored as a whole 8-byte word (no copy of a variable length) and the bytes past
+    /// the text are masked off.
     fn text(b: &Bound) -> u128 {
-        let mut t = [0u8; 16];
+        let mut t = [0u8; 24];
         let mut k = 0;
         for (incl, v) in [(b.lo_incl, b.lo), (b.hi_incl, b.hi)] {
             t[k] = b',';
             t[k + 1] = b'X';
             k += 1 + usize::from(!incl);
-            let p = SMALL[v as usize];
-            let nd = (p >> 56) as usize;
-            t[k..k + nd].copy_from_slice(&p.to_le_bytes()[..nd]);
-            k += nd;
+            let p = SMALL[(v as usize) & 1023];
+            t[k..k + 8].copy_from_slice(&p.to_le_bytes());
+            k += (p >> 56) as usize;
         }
-        t[15] = k as u8;
-        u128::from_le_bytes(t)
+        // At most `,X1023,X1023`: 12 bytes.
+        let mut head = [0u8; 16];
+        head.copy_from_slice(&t[..16]);
+        let text = u128::from_le_bytes(head) & ((1u128 << (8 * k)) - 1);
+        text | (k as u128) << 120
     }
 
     /// Write `b` of dimension `d`; false (nothing written) for a negative bound.
