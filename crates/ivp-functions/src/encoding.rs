@@ -156,18 +156,25 @@ pub fn encode(f: &IvPFunction) -> Result<String, EncodeError> {
 /// [`encode`] into `s` (cleared first), so a caller can keep one buffer across iterations. On
 /// an error `s` holds a partial text.
 pub fn encode_into(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
-    encode_header(f, s)?;
+    let degree_at = encode_header(f, s)?;
     // The pieces: written through a stack buffer into the bytes of `s` (ASCII only).
     let mut bytes = std::mem::take(s).into_bytes();
-    let r = encode_pieces(f.pdmap(), &mut bytes);
+    let r = encode_pieces(f.pdmap(), &mut bytes).map(|degree| {
+        // The map's degree (the highest of its pieces, 0 or 1), found while writing them.
+        if let Some(c) = bytes.get_mut(degree_at) {
+            *c = b'0' + degree;
+        }
+    });
     // Everything written is ASCII or came from a `str`, so this never takes the lossy arm.
     *s = String::from_utf8(bytes)
         .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned());
     r
 }
 
-/// Everything up to and including the `F` before the pieces, into `s` (cleared first).
-fn encode_header(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
+/// Everything up to and including the `F` before the pieces, into `s` (cleared first), with
+/// `0` for the degree; returns where the degree digit is, for [`encode_into`] to write the
+/// degree [`encode_pieces`] finds (a piece's degree is 0 or 1: one digit).
+fn encode_header(f: &IvPFunction, s: &mut String) -> Result<usize, EncodeError> {
     s.clear();
     let m = f.pdmap();
     let ctx = f.context();
@@ -184,7 +191,9 @@ fn encode_header(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
     let dim = dom.size();
     s.reserve(64 + m.len() * (dim * 8 + (dim + 1) * 9));
     // (Writing into a `String` cannot fail.)
-    let _ = write!(s, "H,{},{ctx},{dim},{},{},", ctx.len(), m.len(), m.degree());
+    let _ = write!(s, "H,{},{ctx},{dim},{},", ctx.len(), m.len());
+    let degree_at = s.len();
+    s.push_str("0,");
     push_compact5(f.pwt(), s);
     s.push_str(",D,");
     // The domain as `IvPDomain::to_string_with_sep(';')` writes it.
@@ -204,7 +213,7 @@ fn encode_header(f: &IvPFunction, s: &mut String) -> Result<(), EncodeError> {
         let _ = write!(s, "{g},");
     }
     s.push('F');
-    Ok(())
+    Ok(degree_at)
 }
 
 /// [`compact_fixed5`] of `x` appended to `out`. An integral value below 2^63 in magnitude is
@@ -549,9 +558,10 @@ impl IntervalTexts {
     }
 }
 
-/// The `,lo,hi,...,w0,w1,...` fields of every piece (the part after `F`).
-fn encode_pieces(m: &PdMap, out: &mut Vec<u8>) -> Result<(), EncodeError> {
-    let Some(first) = m.boxes().first() else { return Ok(()) };
+/// The `,lo,hi,...,w0,w1,...` fields of every piece (the part after `F`); returns the highest
+/// degree of the pieces (`PdMap::degree`, without a pass of its own).
+fn encode_pieces(m: &PdMap, out: &mut Vec<u8>) -> Result<u8, EncodeError> {
+    let Some(first) = m.boxes().first() else { return Ok(1) };
     // Unrolled for the piece shape of the first piece (dimensions, weight count); a piece of
     // another shape takes the general writer.
     match (first.dim(), first.weights().len()) {
@@ -568,9 +578,10 @@ fn encode_pieces(m: &PdMap, out: &mut Vec<u8>) -> Result<(), EncodeError> {
 }
 
 /// [`encode_pieces`] for pieces of `D` dimensions and `W` weights (`D = 0`: any shape).
-fn pieces<const D: usize, const W: usize>(m: &PdMap, out: &mut Vec<u8>) -> Result<(), EncodeError> {
+fn pieces<const D: usize, const W: usize>(m: &PdMap, out: &mut Vec<u8>) -> Result<u8, EncodeError> {
     let mut d = PieceBuf::<CHUNK>::new();
     let mut texts = IntervalTexts::new(m);
+    let mut degree = 0u8;
     for (i, b) in m.boxes().iter().enumerate() {
         if d.n > CHUNK - PieceBuf::<CHUNK>::PIECE_MAX {
             d.flush(out);
@@ -581,8 +592,15 @@ fn pieces<const D: usize, const W: usize>(m: &PdMap, out: &mut Vec<u8>) -> Resul
             <&[Bound; D]>::try_from(b.bounds()).ok().zip(<&[f64; W]>::try_from(b.weights()).ok())
         };
         let r = match shaped {
-            Some((bounds, ws)) => d.piece(&mut texts, bounds, ws),
-            None => d.piece(&mut texts, b.bounds(), b.weights()),
+            Some((bounds, ws)) => {
+                // `W` weights: degree 1 for `D + 1` of them, 0 for one.
+                degree |= u8::from(W > 1);
+                d.piece(&mut texts, bounds, ws)
+            }
+            None => {
+                degree = degree.max(b.degree());
+                d.piece(&mut texts, b.bounds(), b.weights())
+            }
         };
         if let Err(bad) = r {
             d.flush(out);
@@ -590,7 +608,7 @@ fn pieces<const D: usize, const W: usize>(m: &PdMap, out: &mut Vec<u8>) -> Resul
         }
     }
     d.flush(out);
-    Ok(())
+    Ok(degree)
 }
 
 /// What stopped [`PieceBuf::piece`]: a negative bound, or a weight the fast writer does not

@@ -34,6 +34,9 @@ pub(crate) struct State {
     pub wildcards: Vec<WildcardSpec>,
     /// Variables we have published (for `<APP>_STATUS`).
     pub published: BTreeSet<String>,
+    /// The key of the last notification queued, known to be in `published` (an app's
+    /// postings come in runs of one name, such as a helm's BHV_IPF packets).
+    pub last_published: Option<Vec<u8>>,
     /// A session is up and its registrations have been queued: control messages may be queued.
     pub link_up: bool,
     /// The writer has taken a batch and not finished writing it.
@@ -594,10 +597,16 @@ impl ClientHandle {
                 }
             }
             msg.id = sh.next_id();
-            // (Checked first: no allocation per notification on the hot path.)
-            let key = msg.key_str();
-            if !st.published.contains(key.as_ref()) {
-                st.published.insert(key.into_owned());
+            // (Checked first: no allocation per notification on the hot path, and no set
+            // lookup for a run of one name.)
+            if st.last_published.as_deref() != Some(msg.key.as_ref()) {
+                let key = msg.key_str();
+                if !st.published.contains(key.as_ref()) {
+                    st.published.insert(key.into_owned());
+                }
+                let last = st.last_published.get_or_insert_with(Vec::new);
+                last.clear();
+                last.extend_from_slice(&msg.key);
             }
             st.outbox.push_back(msg);
             st.notify_count += 1;
