@@ -7,14 +7,10 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use clap::Parser;
-use missions::plot::{Chart, Color, Figure, Marker, Style};
 use missions::runner::{Policy, Scenario};
-use trainer::report::training_curve;
+use trainer::charts;
 use trainer::sweep::{run_sweep_with, SweepJournal, SweepSettings, SweepTask};
-use trainer::{
-    DynamicRollouts, Executor, KinematicRollouts, MissionRollouts, MissionSweep, Rollouts,
-    RunOptions, TrainConfig,
-};
+use trainer::{Executor, MissionSweep, RunOptions, TrainConfig};
 
 fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
@@ -122,25 +118,6 @@ impl Ranks {
     }
 }
 
-/// The mission of a config: a built-in name, else a file relative to the config.
-fn load_scenario(cfg: &TrainConfig, config_path: &Path) -> anyhow::Result<Scenario> {
-    if missions::runner::BUILTIN_NAMES.contains(&cfg.scenario.as_str()) {
-        return Ok(Scenario::builtin(&cfg.scenario)?);
-    }
-    let p = PathBuf::from(&cfg.scenario);
-    let p =
-        if p.is_relative() { config_path.parent().unwrap_or(Path::new(".")).join(p) } else { p };
-    Ok(Scenario::from_file(&p)?)
-}
-
-fn rollouts_for(cfg: &TrainConfig, config_path: &Path) -> anyhow::Result<Box<dyn Rollouts>> {
-    Ok(match cfg.rollout_model.as_str() {
-        "kinematic" => Box::new(KinematicRollouts::default()),
-        "dynamic" => Box::new(DynamicRollouts::default()),
-        _ => Box::new(MissionRollouts::new(load_scenario(cfg, config_path)?)),
-    })
-}
-
 /// Cooperative coevolution (CCEA with difference rewards) of one network per vehicle.
 #[derive(Debug, Parser)]
 #[command(name = "mmocic train", bin_name = "mmocic train")]
@@ -190,7 +167,7 @@ pub(crate) fn train(args: &[String]) -> anyhow::Result<ExitCode> {
     };
     setup::logging(setup::IN_PROCESS);
     let mut cfg = TrainConfig::load(&a.config)?;
-    let rollouts = rollouts_for(&cfg, &a.config)?;
+    let rollouts = trainer::model::rollouts(&cfg, &a.config)?;
     let stem = a.config.file_stem().map_or("train".into(), |s| s.to_string_lossy().to_string());
     if a.bench {
         // The fixed workload: the config's mission, a small population.
@@ -204,7 +181,7 @@ pub(crate) fn train(args: &[String]) -> anyhow::Result<ExitCode> {
         cfg.load_checkpoint = false;
     }
     // FollowCOM in the run's model, for --curve.
-    let base_model = if a.curve { follow_com_model(&cfg, &a.config)? } else { None };
+    let base_model = if a.curve { trainer::model::follow_com(&cfg, &a.config)? } else { None };
     let ranks = Ranks::start(a.threads, cfg.threads)?;
     let gen_tasks = trainer::worker_tasks(&cfg, rollouts.as_ref());
     let base_tasks = base_model.as_deref().map(|m| trainer::report::baseline_tasks(&cfg, m));
@@ -225,12 +202,12 @@ pub(crate) fn train(args: &[String]) -> anyhow::Result<ExitCode> {
                 continue;
             }
             if let Some(m) = &base_model {
-                update_baseline(&cfg, &tdir, m.as_ref(), &exec)?;
+                charts::update_baseline(&cfg, &tdir, m.as_ref(), &exec, &mut print_baseline)?;
             }
-            let (csv, svg, png) = write_curve(&cfg, &out, &tdir, t, base_model.is_some())?;
-            println!("curve_csv: {}", csv.display());
-            println!("curve_plot: {}", svg.display());
-            println!("curve_png: {}", png.display());
+            let files = charts::write_curve(&cfg, &out, &tdir, t, base_model.is_some())?;
+            println!("curve_csv: {}", files.csv.display());
+            println!("curve_plot: {}", files.svg.display());
+            println!("curve_png: {}", files.png.display());
         }
         ranks.report("mmocic train --curve");
         return Ok(ExitCode::SUCCESS);
@@ -325,25 +302,6 @@ pub(crate) fn train(args: &[String]) -> anyhow::Result<ExitCode> {
     };
     println!("missions_per_second: {mps:.3}");
     Ok(ExitCode::SUCCESS)
-}
-
-/// FollowCOM in the model of a config (`config_path` resolves its scenario); `None` for the
-/// kinematic model, which has no FollowCOM.
-fn follow_com_model(
-    cfg: &TrainConfig,
-    config_path: &Path,
-) -> anyhow::Result<Option<Box<dyn Rollouts>>> {
-    Ok(match cfg.rollout_model.as_str() {
-        "kinematic" => None,
-        "dynamic" => {
-            Some(Box::new(DynamicRollouts { baseline: true, ..DynamicRollouts::default() }))
-        }
-        _ => {
-            let mut m = MissionRollouts::new(load_scenario(cfg, config_path)?);
-            m.baseline = true;
-            Some(Box::new(m))
-        }
-    })
 }
 
 /// The newest checkpoint generation of trial 0 in `out`, if any.
@@ -617,77 +575,12 @@ pub(crate) fn sweep(args: &[String]) -> anyhow::Result<ExitCode> {
     let csv_path = a.out.join("sweep.csv");
     std::fs::write(&csv_path, trainer::sweep::to_csv(&points))
         .with_context(|| format!("writing {}", csv_path.display()))?;
-    println!("policy     colregs%  nn_w    col_w   time  rescued(se)      near_misses(se)  pareto");
-    // One mission per setting has no standard error: n/a, not 0.
-    let se = |v: f64| if settings.missions > 1 { format!("{v:>5.2}") } else { "  n/a".into() };
-    for p in &points {
-        println!(
-            "{:<10} {:>7.1}  {:>6.1}  {:>6.1}  {:>4}  {:>6.2} ({})  {:>6.2} ({})   {}",
-            p.policy,
-            100.0 * p.colregs_fraction,
-            p.nn_weight,
-            p.colregs_weight,
-            p.time,
-            p.rescued_mean,
-            se(p.rescued_se),
-            p.near_misses_mean,
-            se(p.near_misses_se),
-            if p.pareto { "*" } else { "" }
-        );
-    }
-    let (svg, _) = pareto_figure(&points)?.save(a.out.join("pareto"))?;
+    print!("{}", charts::sweep_table(&points, settings.missions));
+    let (svg, _) = charts::save_pareto(&points, &a.out.join("pareto"))?;
     println!("sweep_csv: {}", csv_path.display());
     println!("pareto_plot: {}", svg.display());
     println!("seconds: {:.3}", start.elapsed().as_secs_f64());
     Ok(ExitCode::SUCCESS)
-}
-
-fn pareto_figure(points: &[trainer::sweep::SweepPoint]) -> anyhow::Result<Figure> {
-    let mut times: Vec<f64> = points.iter().map(|p| p.time).collect();
-    times.sort_by(f64::total_cmp);
-    times.dedup();
-    let mut policies: Vec<&str> = points.iter().map(|p| p.policy.as_str()).collect();
-    policies.dedup();
-    let mut fig = Figure::new(
-        "Zero-shot weight sweep: Pareto fronts (labels: COLREGs share of the priority weight)",
-    );
-    fig.columns(times.len().max(1));
-    for &t in &times {
-        let mut c = Chart::new(format!("t = {t} s"));
-        c.x_label("near misses (< 4 m), mean ± 1 s.e.").y_label("swimmers rescued");
-        for (i, pol) in policies.iter().enumerate() {
-            let at: Vec<_> = points.iter().filter(|p| p.time == t && p.policy == *pol).collect();
-            let all: Vec<(f64, f64)> =
-                at.iter().map(|p| (p.near_misses_mean, p.rescued_mean)).collect();
-            let mut front: Vec<(f64, f64)> = at
-                .iter()
-                .filter(|p| p.pareto)
-                .map(|p| (p.near_misses_mean, p.rescued_mean))
-                .collect();
-            front.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let color = Color::palette(i);
-            // One standard error either way, on both axes.
-            for p in &at {
-                let (x, y) = (p.near_misses_mean, p.rescued_mean);
-                let bar = Style::new(color).width(1.0);
-                c.line(&[(x - p.near_misses_se, y), (x + p.near_misses_se, y)], bar.clone());
-                c.line(&[(x, y - p.rescued_se), (x, y + p.rescued_se)], bar);
-            }
-            c.scatter(
-                &all,
-                Style::new(color).marker(Marker::Circle).size(6.0).label(format!("{pol} settings")),
-            );
-            c.line(&front, Style::new(color).width(2.0).label(format!("{pol} Pareto front")));
-            // The front's settings by their COLREGs share.
-            // Placed so that they overprint neither each other nor the points.
-            for p in at.iter().filter(|p| p.pareto) {
-                let pct = format!("{:.0}%", 100.0 * p.colregs_fraction);
-                c.point_label((p.near_misses_mean, p.rescued_mean), pct, Style::new(color));
-            }
-        }
-        fig.push(c);
-    }
-    Ok(fig)
 }
 
 /// Training curves, Pareto fronts and trajectories of a run directory.
@@ -722,11 +615,7 @@ pub(crate) fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
     let mut made = Vec::new();
     let sweep_csv = dir.join("sweep.csv");
     if sweep_csv.exists() {
-        let text = std::fs::read_to_string(&sweep_csv)
-            .with_context(|| format!("reading {}", sweep_csv.display()))?;
-        let points = trainer::sweep::from_csv(&text)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", sweep_csv.display()))?;
-        let (svg, png) = pareto_figure(&points)?.save(dir.join("pareto"))?;
+        let (svg, png) = charts::plot_sweep_dir(dir)?;
         made.extend([svg, png]);
     }
     let cfg_path = dir.join("config.json");
@@ -735,7 +624,7 @@ pub(crate) fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
         // The baseline's missions may run on MPI ranks; the other ranks only serve them.
         let ranks = if a.baseline { Some(Ranks::start(a.threads, cfg.threads)?) } else { None };
         if let Some(r) = ranks.as_ref().filter(|r| r.is_worker()) {
-            let m = baseline_model(&cfg, dir)?;
+            let m = trainer::model::run_dir_follow_com(&cfg, dir)?;
             let tasks = trainer::report::baseline_tasks(&cfg, m.as_ref());
             if let Some(code) = r.serve(&tasks)? {
                 return Ok(code);
@@ -749,13 +638,19 @@ pub(crate) fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
             }
             let base_path = tdir.join("baseline.csv");
             if let Some(r) = &ranks {
-                let m = baseline_model(&cfg, dir)?;
-                update_baseline(&cfg, &tdir, m.as_ref(), &r.executor())?;
+                let m = trainer::model::run_dir_follow_com(&cfg, dir)?;
+                charts::update_baseline(
+                    &cfg,
+                    &tdir,
+                    m.as_ref(),
+                    &r.executor(),
+                    &mut print_baseline,
+                )?;
             }
-            let (_, svg, png) = write_curve(&cfg, dir, &tdir, t, base_path.exists())?;
-            made.extend([svg, png]);
+            let files = charts::write_curve(&cfg, dir, &tdir, t, base_path.exists())?;
+            made.extend([files.svg, files.png]);
             if !a.no_trajectories {
-                if let Some(files) = trajectory_map(&cfg, dir, &tdir, t)? {
+                if let Some(files) = charts::trajectory_map(&cfg, dir, &tdir, t)? {
                     made.extend(files);
                 }
             }
@@ -770,195 +665,7 @@ pub(crate) fn plot(args: &[String]) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn run_dir_scenario(cfg: &TrainConfig, dir: &Path) -> anyhow::Result<Scenario> {
-    // Scenario files are resolved as the config did; config.json sits in the run dir, so a
-    // relative scenario path is tried from the current directory too.
-    load_scenario(cfg, &dir.join("config.json"))
-        .or_else(|_| Ok::<_, anyhow::Error>(Scenario::load(&cfg.scenario)?))
-}
-
-/// The run's own rollout model running FollowCOM, so both curves measure the same thing.
-fn baseline_model(cfg: &TrainConfig, dir: &Path) -> anyhow::Result<Box<dyn Rollouts>> {
-    Ok(match cfg.rollout_model.as_str() {
-        "mission" => {
-            let mut m = MissionRollouts::new(run_dir_scenario(cfg, dir)?);
-            m.baseline = true;
-            Box::new(m)
-        }
-        "dynamic" => Box::new(DynamicRollouts { baseline: true, ..DynamicRollouts::default() }),
-        other => bail!(
-            "the FollowCOM baseline needs the mission or dynamic model (this run used rollout_model: {other})"
-        ),
-    })
-}
-
-/// FollowCOM (`model`, the run's model running FollowCOM) on each generation's rollout
-/// seeds (seeds.csv), in `trial_<t>/baseline.csv` (`generation,mean,se`): the generations
-/// it already holds are kept, only the missing ones run (a resumed run's new generations),
-/// so the file is the same as when computed in one go.
-fn update_baseline(
-    cfg: &TrainConfig,
-    tdir: &Path,
-    model: &dyn Rollouts,
-    exec: &Executor<'_>,
-) -> anyhow::Result<()> {
-    let path = tdir.join("baseline.csv");
-    let have = trainer::run::baseline_lines(&path)?;
-    let mut s = String::from("generation,mean,se\n");
-    let mut ran = 0;
-    for (g, seeds) in trainer::run::read_seeds(tdir)? {
-        let line = match have.get(&g) {
-            Some(l) => l.clone(),
-            None => {
-                let label = format!("the baseline of generation {g} in {}", tdir.display());
-                let gs = trainer::report::baseline_fitness_with(exec, cfg, model, &seeds, label)
-                    .map_err(|e| anyhow::anyhow!("baseline gen {g}: {e}"))?;
-                let (mean, se) = trainer::sweep::mean_se(&gs);
-                eprintln!("baseline gen {g}: G {mean:.4} ± {se:.4}");
-                ran += 1;
-                format!("{g},{mean},{se}")
-            }
-        };
-        s.push_str(&line);
-        s.push('\n');
-    }
-    if ran > 0 || !path.exists() {
-        let tmp = path.with_extension("csv.tmp");
-        std::fs::write(&tmp, s).with_context(|| format!("writing {}", tmp.display()))?;
-        std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
-    }
-    Ok(())
-}
-
-/// The training curve of trial `t`: `DIR/training_curve.csv` (per generation: missions so
-/// far, the best team's mean G and standard error over its rollouts, the mean over all
-/// teams, FollowCOM's mean G and standard error on the same rollouts when
-/// `trial_<t>/baseline.csv` has them, else empty) and its plot; `_trial_<t>` in the names
-/// of trials after the first. Returns the three files.
-fn write_curve(
-    cfg: &TrainConfig,
-    dir: &Path,
-    tdir: &Path,
-    t: usize,
-    with_baseline: bool,
-) -> anyhow::Result<(PathBuf, PathBuf, PathBuf)> {
-    let fpath = tdir.join("fitness.csv");
-    let ftext =
-        std::fs::read_to_string(&fpath).with_context(|| format!("reading {}", fpath.display()))?;
-    let curve = training_curve(&ftext).map_err(|e| anyhow::anyhow!("{}: {e}", fpath.display()))?;
-    let base_path = tdir.join("baseline.csv");
-    let base = if with_baseline { Some(trainer::run::read_baseline(&base_path)?) } else { None };
-    let per_gen = cfg.population_size * cfg.rollouts_per_team;
-    let mut csv = String::from(
-        "generation,missions,best_team_G,best_team_se,mean_team_G,baseline_G,baseline_se\n",
-    );
-    for p in &curve {
-        let b = base
-            .as_ref()
-            .and_then(|b| b.iter().find(|x| x.0 == p.generation as f64))
-            .map_or(",".to_string(), |x| format!("{:.4},{:.4}", x.1, x.2));
-        csv.push_str(&format!(
-            "{},{},{:.4},{:.4},{:.4},{b}\n",
-            p.generation,
-            (p.generation + 1) * per_gen,
-            p.mean,
-            p.se,
-            p.population_mean
-        ));
-    }
-    let stem = if t == 0 {
-        dir.join("training_curve")
-    } else {
-        dir.join(format!("training_curve_trial_{t}"))
-    };
-    let csv_path = stem.with_extension("csv");
-    std::fs::write(&csv_path, csv).with_context(|| format!("writing {}", csv_path.display()))?;
-    let mut c = Chart::new(format!("Training curve (trial {t})"));
-    c.x_label("generation").y_label("G of the best team (mean ± s.e.)").integer_x(true);
-    let gens: Vec<f64> = curve.iter().map(|p| p.generation as f64).collect();
-    let mean: Vec<f64> = curve.iter().map(|p| p.mean).collect();
-    let se: Vec<f64> = curve.iter().map(|p| p.se).collect();
-    c.line_band(&gens, &mean, &se, Style::new(Color::palette(0)).width(2.0).label("best team"))?;
-    let pm: Vec<(f64, f64)> =
-        curve.iter().map(|p| (p.generation as f64, p.population_mean)).collect();
-    c.line(&pm, Style::new(Color::palette(1)).dashed().label("mean of all teams"));
-    if let Some(b) = base {
-        let bx: Vec<f64> = b.iter().map(|p| p.0).collect();
-        let bm: Vec<f64> = b.iter().map(|p| p.1).collect();
-        let bs: Vec<f64> = b.iter().map(|p| p.2).collect();
-        c.line_band(
-            &bx,
-            &bm,
-            &bs,
-            Style::new(Color::palette(2)).width(2.0).label("FollowCOM baseline"),
-        )?;
-    }
-    let (svg, png) = c.save(stem)?;
-    Ok((csv_path, svg, png))
-}
-
-/// The best team of the newest generation on that generation's first rollout.
-fn trajectory_map(
-    cfg: &TrainConfig,
-    dir: &Path,
-    tdir: &Path,
-    trial: usize,
-) -> anyhow::Result<Option<[PathBuf; 2]>> {
-    let Some((g, seeds)) = trainer::run::read_seeds(tdir)?.into_iter().last() else {
-        return Ok(None);
-    };
-    let Some(&seed) = seeds.first() else { return Ok(None) };
-    let nets: Vec<behaviors::Network> = (1..=cfg.team_size())
-        .map(|k| behaviors::Network::load(tdir.join(format!("gen_{g}/neural_network_abe{k}.csv"))))
-        .collect::<Result<_, _>>()?;
-    let swimmers = trainer::spawn_swimmers(&cfg.swimmers, 0, seed)?;
-    let spec = trainer::RolloutSpec::for_config(cfg, &nets, &swimmers, seed);
-    let (traj, region) = if cfg.rollout_model == "kinematic" {
-        (KinematicRollouts::default().rollout(&spec)?, None)
-    } else {
-        let sc = run_dir_scenario(cfg, dir)?;
-        let region = sc.region.vertices();
-        (MissionRollouts::new(sc).rollout(&spec)?, Some(region))
-    };
-    let g_val = trainer::team_fitness(
-        &traj,
-        &swimmers,
-        trainer::Scoring { time_bonus: cfg.time_bonus, max_time: cfg.max_db_uptime },
-    );
-    // Said in the title: a dynamic-model run is shown in the full mission (helm, COLREGs,
-    // op region), so its G here differs from the G the run recorded for this rollout.
-    let shown_in = match cfg.rollout_model.as_str() {
-        "kinematic" => "kinematic model".to_string(),
-        "mission" => "full mission".to_string(),
-        other => format!("full mission; trained on the {other} model"),
-    };
-    let mut c = Chart::new(format!(
-        "Best team of generation {g}, rollout 0 (seed {seed}), {shown_in}: G = {g_val:.3}"
-    ));
-    c.x_label("x (m)").y_label("y (m)").equal_aspect(true);
-    if let Some(r) = region {
-        c.polygon(&r, Style::new(Color::GRAY).fill(Color::rgba(128, 128, 128, 30)).label("region"));
-    }
-    for (k, v) in traj.vehicles.iter().enumerate() {
-        let pts: Vec<(f64, f64)> = v.iter().map(|s| (s.x, s.y)).collect();
-        c.line(&pts, Style::new(Color::palette(k)).width(1.5).label(format!("abe{}", k + 1)));
-        if let Some(&last) = pts.last() {
-            c.scatter(&[last], Style::new(Color::palette(k)).marker(Marker::Triangle).size(8.0));
-        }
-    }
-    for (j, &s) in swimmers.iter().enumerate() {
-        let st = Style::new(Color::RED).fill(Color::rgba(214, 39, 40, 90));
-        c.circle(
-            s,
-            trainer::fitness::CAPTURE_RADIUS,
-            if j == 0 { st.label("swimmer (5 m)") } else { st },
-        );
-    }
-    let stem = if trial == 0 {
-        dir.join("trajectories")
-    } else {
-        dir.join(format!("trajectories_trial_{trial}"))
-    };
-    let (svg, png) = c.save(stem)?;
-    Ok(Some([svg, png]))
+/// A FollowCOM generation of the baseline that ran, on stderr.
+fn print_baseline(g: usize, mean: f64, se: f64) {
+    eprintln!("baseline gen {g}: G {mean:.4} ± {se:.4}");
 }

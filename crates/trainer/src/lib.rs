@@ -12,9 +12,14 @@
 //! * [`run`]: generations, run directory, checkpoints, resumption;
 //! * [`journal`]: the running generation's finished rollouts, for a resume mid-generation;
 //! * [`dynamic`]: the mission's vehicle dynamics driven by the networks, no helm.
-//! * [`kinematic`]: a simplified point-mass rollout model.
+//! * [`kinematic`]: a simplified point-mass rollout model;
+//! * [`model`]: which mission and rollout model a configuration (or a run directory) names;
+//! * [`report`]: the training curve and the FollowCOM baseline read from a run directory;
+//! * [`charts`]: the run directory's charts and curve files (`train --curve`, `plot`);
+//! * [`sweep`]: the zero-shot weight sweep and its journal.
 
 pub mod ccea;
+pub mod charts;
 pub mod config;
 pub mod dynamic;
 pub mod exec;
@@ -22,6 +27,7 @@ pub use missions::fitness;
 pub mod journal;
 pub mod kinematic;
 pub mod mission;
+pub mod model;
 pub mod report;
 pub mod rollout;
 pub mod run;
@@ -66,6 +72,15 @@ pub enum Error {
     /// See [`ExecError`](crate::exec::ExecError).
     #[error(transparent)]
     Exec(#[from] crate::exec::ExecError),
+    /// See [`ChartError`](crate::charts::ChartError).
+    #[error(transparent)]
+    Chart(#[from] crate::charts::ChartError),
+    /// See [`ModelError`](crate::model::ModelError).
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
+    /// See [`RunDirError`](crate::run::RunDirError).
+    #[error(transparent)]
+    RunDir(#[from] crate::run::RunDirError),
 }
 
 /// The crate's result type: [`Error`] unless a function names its own error.

@@ -1,13 +1,26 @@
 //! Reading a run directory back: the training curve (the best team's mean G
 //! with its standard error over its rollouts, per generation, as the
 //! authors' plot notebook) and the FollowCOM baseline on the same swimmer
-//! configurations (`run_baseline.py`).
+//! configurations (`run_baseline.py`). [`charts`](crate::charts) writes them as files.
 
 use crate::config::TrainConfig;
+use crate::exec::ExecError;
 use crate::exec::{from_bytes, to_bytes, Executor, Job, RemoteTask, Task};
 use crate::fitness::{team_fitness, Scoring};
 use crate::rollout::{spawn_swimmers, RolloutSpec, Rollouts};
 use crate::sweep::mean_se;
+use thiserror::Error;
+
+/// Why a fixed policy's missions (the FollowCOM baseline) gave no G.
+#[derive(Debug, Error)]
+pub enum BaselineError {
+    /// Distributing the missions failed.
+    #[error(transparent)]
+    Exec(#[from] ExecError),
+    /// A mission failed; the text is its error's (it crosses MPI ranks as text).
+    #[error("{0}")]
+    Mission(String),
+}
 
 /// One generation of the training curve.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,12 +35,41 @@ pub struct CurvePoint {
     pub population_mean: f64,
 }
 
+/// A `fitness.csv` text that is not the trainer's (its line numbers count from 1, the
+/// header being line 1; [`charts`](crate::charts) names the file).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum CurveError {
+    /// No header line.
+    #[error("fitness.csv is empty")]
+    Empty,
+    /// The header does not start with `generation`.
+    #[error("fitness.csv: first column must be 'generation'")]
+    FirstColumn,
+    /// The header has no team columns.
+    #[error("fitness.csv: no team_<i>_team_fitness columns")]
+    NoTeams,
+    /// A fitness cell that is missing or not a number.
+    #[error("fitness.csv line {line}: column {column} is not a number")]
+    NotNumber {
+        /// Line (1-based).
+        line: usize,
+        /// Column (1-based).
+        column: usize,
+    },
+    /// A generation that is not a non-negative integer.
+    #[error("fitness.csv line {line}: bad generation")]
+    Generation {
+        /// Line (1-based).
+        line: usize,
+    },
+}
+
 /// The training curve of a `fitness.csv` text.
-pub fn training_curve(csv: &str) -> Result<Vec<CurvePoint>, String> {
+pub fn training_curve(csv: &str) -> Result<Vec<CurvePoint>, CurveError> {
     let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().ok_or("fitness.csv is empty")?.split(',').collect();
+    let header: Vec<&str> = lines.next().ok_or(CurveError::Empty)?.split(',').collect();
     if header.first() != Some(&"generation") {
-        return Err("fitness.csv: first column must be 'generation'".into());
+        return Err(CurveError::FirstColumn);
     }
     // team index -> (team column, rollout columns)
     let mut teams: Vec<(usize, Vec<usize>)> = Vec::new();
@@ -48,7 +90,7 @@ pub fn training_curve(csv: &str) -> Result<Vec<CurvePoint>, String> {
         }
     }
     if teams.is_empty() || teams.iter().any(|t| t.0 == usize::MAX) {
-        return Err("fitness.csv: no team_<i>_team_fitness columns".into());
+        return Err(CurveError::NoTeams);
     }
     let mut out = Vec::new();
     for (ln, line) in lines.enumerate() {
@@ -56,14 +98,13 @@ pub fn training_curve(csv: &str) -> Result<Vec<CurvePoint>, String> {
             continue;
         }
         let f: Vec<&str> = line.split(',').collect();
-        let num = |c: usize| -> Result<f64, String> {
-            f.get(c).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| {
-                format!("fitness.csv line {}: column {} is not a number", ln + 2, c + 1)
-            })
+        let num = |c: usize| -> Result<f64, CurveError> {
+            f.get(c)
+                .and_then(|v| v.parse::<f64>().ok())
+                .ok_or(CurveError::NotNumber { line: ln + 2, column: c + 1 })
         };
-        let generation = f[0]
-            .parse::<usize>()
-            .map_err(|_| format!("fitness.csv line {}: bad generation", ln + 2))?;
+        let generation =
+            f[0].parse::<usize>().map_err(|_| CurveError::Generation { line: ln + 2 })?;
         let mut best = 0;
         let mut best_g = f64::NEG_INFINITY;
         let mut sum = 0.0;
@@ -90,7 +131,7 @@ pub fn fixed_policy_fitness(
     pool: &rayon::ThreadPool,
     networks: &[behaviors::Network],
     seeds: &[u64],
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, BaselineError> {
     let task = FixedPolicyTask { cfg, rollouts, networks, seeds: seeds.to_vec() };
     fixed_policy_map(&Executor::local(pool), &task, "a fixed policy".into())
 }
@@ -107,7 +148,7 @@ pub fn baseline_fitness_with(
     rollouts: &dyn Rollouts,
     seeds: &[u64],
     label: String,
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, BaselineError> {
     let task = FixedPolicyTask { cfg, rollouts, networks: &[], seeds: seeds.to_vec() };
     fixed_policy_map(exec, &task, label)
 }
@@ -153,13 +194,13 @@ fn fixed_policy_map(
     exec: &Executor<'_>,
     task: &FixedPolicyTask<'_>,
     label: String,
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, BaselineError> {
     let context = || to_bytes(&task.seeds);
     let job = Job { kind: BASELINE_JOB, label, context: &context };
     let todo: Vec<usize> = (0..task.seeds.len()).collect();
     let mut out = Vec::with_capacity(todo.len());
-    exec.map(&job, &todo, task, &mut |_, g| out.push(g)).map_err(|e| e.to_string())?;
-    out.into_iter().collect()
+    exec.map(&job, &todo, task, &mut |_, g| out.push(g))?;
+    out.into_iter().collect::<Result<_, _>>().map_err(BaselineError::Mission)
 }
 
 #[cfg(test)]

@@ -336,8 +336,38 @@ pub fn to_csv(points: &[SweepPoint]) -> String {
     s
 }
 
+/// A `sweep.csv` line that is not [`to_csv`]'s (line numbers count from 1, the header being
+/// line 1; [`charts`](crate::charts) names the file).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum SweepCsvError {
+    /// The line does not have the 11 fields.
+    #[error("line {line}: expected 11 fields, got {got}")]
+    Fields {
+        /// Line (1-based).
+        line: usize,
+        /// Fields it has.
+        got: usize,
+    },
+    /// A field that should be a number.
+    #[error("line {line}: field {field} {text:?} is not a number")]
+    NotNumber {
+        /// Line (1-based).
+        line: usize,
+        /// Field (1-based).
+        field: usize,
+        /// Its text.
+        text: String,
+    },
+    /// The missions field is not a count.
+    #[error("line {line}: bad mission count")]
+    Missions {
+        /// Line (1-based).
+        line: usize,
+    },
+}
+
 /// Parses `sweep.csv` (as written by [`to_csv`]).
-pub fn from_csv(text: &str) -> Result<Vec<SweepPoint>, String> {
+pub fn from_csv(text: &str) -> Result<Vec<SweepPoint>, SweepCsvError> {
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {
         if line.trim().is_empty() {
@@ -345,11 +375,14 @@ pub fn from_csv(text: &str) -> Result<Vec<SweepPoint>, String> {
         }
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 11 {
-            return Err(format!("line {}: expected 11 fields, got {}", i + 1, f.len()));
+            return Err(SweepCsvError::Fields { line: i + 1, got: f.len() });
         }
-        let num = |k: usize| -> Result<f64, String> {
-            f[k].parse::<f64>()
-                .map_err(|_| format!("line {}: field {} {:?} is not a number", i + 1, k + 1, f[k]))
+        let num = |k: usize| -> Result<f64, SweepCsvError> {
+            f[k].parse::<f64>().map_err(|_| SweepCsvError::NotNumber {
+                line: i + 1,
+                field: k + 1,
+                text: f[k].to_string(),
+            })
         };
         out.push(SweepPoint {
             policy: f[0].to_string(),
@@ -357,7 +390,7 @@ pub fn from_csv(text: &str) -> Result<Vec<SweepPoint>, String> {
             nn_weight: num(2)?,
             colregs_weight: num(3)?,
             time: num(4)?,
-            missions: f[5].parse().map_err(|_| format!("line {}: bad mission count", i + 1))?,
+            missions: f[5].parse().map_err(|_| SweepCsvError::Missions { line: i + 1 })?,
             rescued_mean: num(6)?,
             rescued_se: num(7)?,
             near_misses_mean: num(8)?,
