@@ -109,6 +109,9 @@ pub enum Error {
     /// See [`PlotError`](crate::plot::PlotError).
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
+    /// See [`ReplayError`](crate::view::ReplayError).
+    #[error(transparent)]
+    Replay(#[from] crate::view::ReplayError),
 }
 
 /// The crate's result type: [`Error`] unless a function names its own error.

@@ -246,7 +246,7 @@ pub(crate) fn db(args: &[String]) -> anyhow::Result<ExitCode> {
         }
     }
     if let Some(r) = &args.response {
-        cfg.response = db::parse_response_list(r).map_err(anyhow::Error::msg)?;
+        cfg.response = db::parse_response_list(r)?;
     }
     if let Some(l) = args.warning_latency {
         cfg.warning_latency_ms = l;

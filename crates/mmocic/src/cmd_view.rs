@@ -66,7 +66,7 @@ pub(crate) fn view(args: &[String]) -> anyhow::Result<ExitCode> {
             (Some(_), false) => bail!("give --moos_port or --replay, not both"),
             (None, true) => bail!("give --moos_port P (live) or --replay DIR (see --help)"),
             (None, false) => {
-                let r = Replay::load(&replay).map_err(anyhow::Error::msg)?;
+                let r = Replay::load(&replay)?;
                 let (a, b) = r.range();
                 println!(
                     "mmocic view: replay of {} files, t = {a:.1} .. {b:.1} s",

@@ -40,6 +40,9 @@ pub enum Error {
     /// See [`DbError`](crate::db::DbError).
     #[error(transparent)]
     Db(#[from] crate::db::DbError),
+    /// See [`ResponseListError`](crate::db::ResponseListError).
+    #[error(transparent)]
+    ResponseList(#[from] crate::db::ResponseListError),
 }
 
 /// The crate's result type: [`Error`] unless a function names its own error.

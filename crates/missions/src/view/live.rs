@@ -3,7 +3,7 @@
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use moos_bridge::client::{Client, ClientConfig};
+use moos_bridge::client::{Client, ClientConfig, ClientError};
 use moos_bridge::codec::DataType;
 
 use super::state::ViewState;
@@ -35,13 +35,12 @@ pub async fn run(
     name: &str,
     state: Arc<Mutex<ViewState>>,
     shutdown: impl std::future::Future<Output = ()>,
-) -> Result<(), String> {
-    let (h, mut mail) =
-        Client::start(ClientConfig::new(host, port, name)).map_err(|e| e.to_string())?;
+) -> Result<(), ClientError> {
+    let (h, mut mail) = Client::start(ClientConfig::new(host, port, name))?;
     for v in VARS {
-        h.register(v, 0.0).map_err(|e| e.to_string())?;
+        h.register(v, 0.0)?;
     }
-    h.register_wildcard("SWIMMER_ALERT*", "*", 0.0).map_err(|e| e.to_string())?;
+    h.register_wildcard("SWIMMER_ALERT*", "*", 0.0)?;
     tokio::pin!(shutdown);
     // Deviation: pMarineViewer shows its own MOOSTimeWarp; the viewer has no mission file,
     // so it shows the DB's, measured as DB_UPTIME's rate against wall time.

@@ -17,7 +17,7 @@ mod replay;
 mod server;
 mod state;
 
-pub use replay::Replay;
+pub use replay::{Replay, ReplayError};
 pub use server::{serve, Source};
 pub use state::{Swimmer, Vehicle, ViewState};
 

@@ -38,6 +38,32 @@ pub struct Replay {
     start: f64,
 }
 
+/// Why a replay cannot be loaded; each names the file or directory (the cause is in the
+/// text, as `mmocic view` has always printed it).
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// A file or directory cannot be read, or a file is not a readable .alog.
+    #[error("{path}: {error}")]
+    Io {
+        /// The file or directory.
+        path: String,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// The paths hold no .alog file.
+    #[error("no .alog files in {paths}")]
+    NoFiles {
+        /// The paths given, comma-separated.
+        paths: String,
+    },
+}
+
+impl ReplayError {
+    fn io(path: &Path, error: std::io::Error) -> Self {
+        ReplayError::Io { path: path.display().to_string(), error }
+    }
+}
+
 /// Events between two replay checkpoints.
 const CHECKPOINT: usize = 2000;
 
@@ -45,23 +71,22 @@ impl Replay {
     /// Loads alog files and the `.alog` files under directories (recursively, sorted).
     /// Times are absolute (LOGSTART + time) when files have different LOGSTARTs, else as
     /// written.
-    pub fn load(paths: &[PathBuf]) -> Result<Replay, String> {
+    pub fn load(paths: &[PathBuf]) -> Result<Replay, ReplayError> {
         let mut files = Vec::new();
         for p in paths {
             collect(p, &mut files)?;
         }
         if files.is_empty() {
-            return Err(format!("no .alog files in {}", show(paths)));
+            return Err(ReplayError::NoFiles { paths: show(paths) });
         }
         let mut per_file = Vec::new();
         for f in &files {
-            let h = std::fs::File::open(f).map_err(|e| format!("{}: {e}", f.display()))?;
-            let r =
-                AlogReader::new(BufReader::new(h)).map_err(|e| format!("{}: {e}", f.display()))?;
+            let h = std::fs::File::open(f).map_err(|e| ReplayError::io(f, e))?;
+            let r = AlogReader::new(BufReader::new(h)).map_err(|e| ReplayError::io(f, e))?;
             let start = r.header().logstart.unwrap_or(0.0);
             let mut ev = Vec::new();
             for item in r {
-                match item.map_err(|e| format!("{}: {e}", f.display()))? {
+                match item.map_err(|e| ReplayError::io(f, e))? {
                     AlogItem::Entry(e) if drawn(&e.var) => {
                         let val = e.value_str().into_owned();
                         ev.push((e.time, e.var, val))
@@ -132,14 +157,14 @@ fn show(p: &[PathBuf]) -> String {
     p.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
 }
 
-fn collect(p: &Path, out: &mut Vec<PathBuf>) -> Result<(), String> {
-    let meta = std::fs::metadata(p).map_err(|e| format!("{}: {e}", p.display()))?;
+fn collect(p: &Path, out: &mut Vec<PathBuf>) -> Result<(), ReplayError> {
+    let meta = std::fs::metadata(p).map_err(|e| ReplayError::io(p, e))?;
     if meta.is_file() {
         out.push(p.to_path_buf());
         return Ok(());
     }
     let mut entries: Vec<PathBuf> = std::fs::read_dir(p)
-        .map_err(|e| format!("{}: {e}", p.display()))?
+        .map_err(|e| ReplayError::io(p, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .collect();
     entries.sort();
@@ -178,5 +203,23 @@ mod tests {
             want.time = t;
             assert_eq!(replay.state_at(t), want, "t = {t}");
         }
+    }
+}
+
+#[cfg(test)]
+mod error_tests {
+    use super::*;
+
+    #[test]
+    fn issue_17_replay_errors_name_the_path() {
+        let missing = PathBuf::from("/nonexistent/replay/dir");
+        let e = Replay::load(std::slice::from_ref(&missing)).err().unwrap();
+        assert!(matches!(e, ReplayError::Io { .. }), "{e:?}");
+        assert!(e.to_string().starts_with("/nonexistent/replay/dir: "), "{e}");
+        let empty = std::env::temp_dir().join(format!("replay-empty-{}", std::process::id()));
+        std::fs::create_dir_all(&empty).unwrap();
+        let e = Replay::load(std::slice::from_ref(&empty)).err().unwrap();
+        assert_eq!(e.to_string(), format!("no .alog files in {}", empty.display()));
+        let _ = std::fs::remove_dir_all(&empty);
     }
 }

@@ -34,7 +34,7 @@ use tokio::task::JoinSet;
 use tracing::{info, warn};
 
 pub use logsink::NonBlockingStderr;
-pub use text::{parse_response_list, wildcard_match, ResponseRule};
+pub use text::{parse_response_list, wildcard_match, ResponseListError, ResponseRule};
 
 use crate::codec::{poison_message, Packet, DEFAULT_MAX_PACKET_LEN};
 

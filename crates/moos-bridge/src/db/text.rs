@@ -33,19 +33,39 @@ pub struct ResponseRule {
     pub spacing: f64,
 }
 
+/// A `--response=LIST` entry that is not `[pattern:]milliseconds`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ResponseListError {
+    /// The spacing is not a number.
+    #[error("--response entry {item:?}: {ms:?} is not a number of milliseconds")]
+    NotNumber {
+        /// The entry.
+        item: String,
+        /// Its spacing text.
+        ms: String,
+    },
+    /// The spacing is negative or not finite.
+    #[error("--response entry {item:?}: spacing must be >= 0 ms")]
+    Negative {
+        /// The entry.
+        item: String,
+    },
+}
+
 /// Parses `name:ms,pattern:ms,ms` (a bare number applies to every client).
-pub fn parse_response_list(list: &str) -> Result<Vec<ResponseRule>, String> {
+pub fn parse_response_list(list: &str) -> Result<Vec<ResponseRule>, ResponseListError> {
     let mut out = Vec::new();
     for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let (pattern, ms) = match item.rsplit_once(':') {
             Some((p, ms)) => (p.trim().to_string(), ms.trim()),
             None => ("*".to_string(), item),
         };
-        let ms: f64 = ms.parse().map_err(|_| {
-            format!("--response entry {item:?}: {ms:?} is not a number of milliseconds")
+        let ms: f64 = ms.parse().map_err(|_| ResponseListError::NotNumber {
+            item: item.to_string(),
+            ms: ms.to_string(),
         })?;
         if !(ms.is_finite() && ms >= 0.0) {
-            return Err(format!("--response entry {item:?}: spacing must be >= 0 ms"));
+            return Err(ResponseListError::Negative { item: item.to_string() });
         }
         out.push(ResponseRule { pattern, spacing: ms / 1000.0 });
     }
@@ -69,6 +89,25 @@ pub fn time_of_day(unix: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn issue_17_response_list_errors_are_typed_with_the_flags_texts() {
+        assert_eq!(
+            parse_response_list("capC:250, 10").unwrap(),
+            vec![
+                ResponseRule { pattern: "capC".into(), spacing: 0.25 },
+                ResponseRule { pattern: "*".into(), spacing: 0.01 }
+            ]
+        );
+        let e = parse_response_list("x:abc").unwrap_err();
+        assert_eq!(e, ResponseListError::NotNumber { item: "x:abc".into(), ms: "abc".into() });
+        assert_eq!(
+            e.to_string(),
+            "--response entry \"x:abc\": \"abc\" is not a number of milliseconds"
+        );
+        let e = parse_response_list("x:-5").unwrap_err();
+        assert_eq!(e.to_string(), "--response entry \"x:-5\": spacing must be >= 0 ms");
+    }
 
     #[test]
     fn wildcards() {
