@@ -26,34 +26,15 @@ use std::path::{Path, PathBuf};
 
 use crate::logic::{ConditionError, LogicCondition};
 use crate::mbutils::{
-    atof, bite, bite_x, is_number, is_quoted, parse_string, parse_string_q, set_boolean_on_string,
-    strip_blank_ends, strip_quotes,
+    atof, bite, bite_x, is_number, parse_string, parse_string_q, set_boolean_on_string,
+    strip_blank_ends,
 };
 use crate::text::col_of;
 use crate::{Diagnostic, Location, ParseError};
 
-/// A value posted by the helm, typed the way MOOS-IvP's "auto" VarDataPair types it.
-#[derive(Debug, Clone, PartialEq)]
-pub enum PostValue {
-    /// A number (digits, at most one `.`, optional leading sign, no exponent).
-    Num(f64),
-    /// Anything else; surrounding double quotes are removed.
-    Str(String),
-}
-
-impl PostValue {
-    /// Auto-typing of a raw value.
-    pub fn auto(raw: &str) -> PostValue {
-        let v = strip_blank_ends(raw);
-        if is_quoted(&v) {
-            PostValue::Str(strip_quotes(&v))
-        } else if is_number(&v) {
-            PostValue::Num(atof(&v))
-        } else {
-            PostValue::Str(v)
-        }
-    }
-}
+/// A value posted by the helm, typed the way MOOS-IvP's "auto" VarDataPair types it
+/// ([`Value::auto`](crate::Value::auto)): the crate's one [`Value`](crate::Value).
+pub use crate::value::Value as PostValue;
 
 /// One `initialize` assignment.
 #[derive(Debug, Clone, PartialEq)]

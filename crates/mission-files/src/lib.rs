@@ -6,6 +6,8 @@
 //! * [`bhv`]: the `.bhv` reader (initialize, modes, behavior blocks with common parameters).
 //! * [`logic`]: logic conditions (parser, typed AST, evaluator over a [`logic::VarLookup`]).
 //! * [`mbutils`]: the MOOS vocabulary (MBUtils string and number helpers), used by every crate.
+//! * [`value`]: the one MOOS [`Value`] (a string or a double) of conditions, `.bhv` postings and
+//!   the simulated apps.
 //! * [`nsplug`]: nsplug-compatible macro expansion (byte-exact output) and its command line.
 //! * [`config`]: typed extraction of an app's `ProcessConfig` block.
 //! * [`paths`]: the one rule for relative file names in mission files.
@@ -27,6 +29,9 @@ pub mod moos;
 pub mod nsplug;
 pub mod paths;
 pub(crate) mod text;
+pub mod value;
+
+pub use value::Value;
 
 use std::fmt;
 use std::path::{Path, PathBuf};

@@ -92,26 +92,8 @@ pub enum Expr {
     },
 }
 
-/// A variable value as the helm's InfoBuffer holds it.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Value {
-    /// A string value.
-    Str(String),
-    /// A numeric value.
-    Num(f64),
-}
-
-impl From<&str> for Value {
-    fn from(s: &str) -> Self {
-        Value::Str(s.to_string())
-    }
-}
-
-impl From<f64> for Value {
-    fn from(v: f64) -> Self {
-        Value::Num(v)
-    }
-}
+/// A variable value as the helm's InfoBuffer holds it: the crate's one [`Value`](crate::Value).
+pub use crate::value::Value;
 
 /// Where condition variables get their values (the helm's InfoBuffer).
 pub trait VarLookup {

@@ -2,14 +2,8 @@
 
 use std::fmt;
 
-/// A posted value: string or double, as in MOOS.
-#[derive(Debug, Clone, PartialEq)]
-pub enum PostValue {
-    /// A string posting.
-    Str(String),
-    /// A double posting.
-    Num(f64),
-}
+/// A posted value: string or double, as in MOOS (mission-files' one [`Value`](mission_files::Value)).
+pub use mission_files::Value as PostValue;
 
 /// One posting `var = value`.
 #[derive(Debug, Clone, PartialEq)]
