@@ -304,40 +304,22 @@ pub(crate) fn train(args: &[String]) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The newest checkpoint generation of trial 0 in `out`, if any.
-fn newest_checkpoint(out: &Path) -> Option<usize> {
-    trainer::run::checkpoints(&out.join("trial_0")).ok()?.last().map(|(g, _)| *g)
-}
-
 /// Says what a run directory that already holds checkpoints will do, and refuses a grown
 /// `num_generations` without `--resume` (it would silently extend the run).
 fn explain_resume(cfg: &TrainConfig, out: &Path, resume: bool) -> anyhow::Result<()> {
-    let Some(g) = newest_checkpoint(out) else { return Ok(()) };
-    let old_n = trainer::run::stored_num_generations(out);
-    if !resume {
-        if let Some(old) = old_n.filter(|&o| (cfg.num_generations as u64) > o) {
-            bail!(
-                "{}: num_generations grew from {old} to {}; pass --resume to extend the run (or use another --out)",
-                out.display(),
-                cfg.num_generations
-            );
-        }
-    }
-    if resume || cfg.load_checkpoint {
-        if g >= cfg.num_generations {
-            eprintln!(
-                "mmocic train: {} is already complete (generations 0..={g} done, num_generations {}): nothing to run",
-                out.display(),
-                cfg.num_generations
-            );
-        } else {
-            eprintln!(
-                "mmocic train: resuming from generation {} (checkpoint of generation {g} in {}), up to generation {}",
-                g + 1,
-                out.display(),
-                cfg.num_generations
-            );
-        }
+    match trainer::run::resume_note(cfg, out, resume)? {
+        Some(trainer::run::ResumeNote::Complete { newest: g }) => eprintln!(
+            "mmocic train: {} is already complete (generations 0..={g} done, num_generations {}): nothing to run",
+            out.display(),
+            cfg.num_generations
+        ),
+        Some(trainer::run::ResumeNote::Resuming { newest: g }) => eprintln!(
+            "mmocic train: resuming from generation {} (checkpoint of generation {g} in {}), up to generation {}",
+            g + 1,
+            out.display(),
+            cfg.num_generations
+        ),
+        None => {}
     }
     Ok(())
 }

@@ -184,6 +184,64 @@ pub enum RunDirError {
         #[source]
         source: std::num::ParseIntError,
     },
+    /// A run directory's configuration has more generations than the run was started with,
+    /// and `--resume` was not given (training on would silently extend the run).
+    #[error(
+        "{dir}: num_generations grew from {old} to {new}; pass --resume to extend the run (or use another --out)"
+    )]
+    Grown {
+        /// The run directory.
+        dir: String,
+        /// Its stored `num_generations`.
+        old: u64,
+        /// The configuration's.
+        new: usize,
+    },
+}
+
+/// What `mmocic train` will do in a run directory that already holds checkpoints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ResumeNote {
+    /// Every generation is done: nothing to run.
+    Complete {
+        /// The newest checkpoint's generation.
+        newest: usize,
+    },
+    /// Training goes on after the newest checkpoint.
+    Resuming {
+        /// The newest checkpoint's generation.
+        newest: usize,
+    },
+}
+
+/// What a run of `cfg` in `out` will do with the checkpoints already there (`resume`: the
+/// `--resume` flag): `None` when there are none, or when neither `--resume` nor the config's
+/// `load_checkpoint` asks for them. A grown `num_generations` without `--resume` is refused.
+pub fn resume_note(
+    cfg: &TrainConfig,
+    out: &Path,
+    resume: bool,
+) -> Result<Option<ResumeNote>, RunDirError> {
+    let newest = checkpoints(&out.join("trial_0")).ok().and_then(|c| c.last().map(|(g, _)| *g));
+    let Some(g) = newest else { return Ok(None) };
+    if !resume {
+        if let Some(old) = stored_num_generations(out).filter(|&o| (cfg.num_generations as u64) > o)
+        {
+            return Err(RunDirError::Grown {
+                dir: out.display().to_string(),
+                old,
+                new: cfg.num_generations,
+            });
+        }
+    }
+    if !(resume || cfg.load_checkpoint) {
+        return Ok(None);
+    }
+    Ok(Some(if g >= cfg.num_generations {
+        ResumeNote::Complete { newest: g }
+    } else {
+        ResumeNote::Resuming { newest: g }
+    }))
 }
 
 fn read_text(path: &Path) -> Result<String, RunDirError> {
@@ -1269,6 +1327,36 @@ team_1_rollout_0_team_fitness,team_1_rollout_0_agent_0_shaped_fitness,team_1_rol
         std::fs::write(&p, cfg.to_json()).expect("write");
         assert_eq!(read_config(&d).expect("config").to_json(), cfg.to_json());
         assert_eq!(stored_num_generations(&d), Some(7));
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn issue_17_resume_note_says_what_a_run_dir_will_do() {
+        let d = scratch("resume");
+        let stored = TrainConfig { num_generations: 2, ..TrainConfig::default() };
+        // No checkpoint: nothing to say.
+        assert_eq!(resume_note(&stored, &d, false).expect("fresh"), None);
+        std::fs::create_dir_all(d.join("trial_0")).expect("mkdir");
+        std::fs::write(d.join("trial_0/checkpoint_2.json"), "{}").expect("write");
+        std::fs::write(d.join("config.json"), stored.to_json()).expect("write");
+        let done = resume_note(&stored, &d, true).expect("complete");
+        assert_eq!(done, Some(ResumeNote::Complete { newest: 2 }));
+        let grown = TrainConfig { num_generations: 5, ..stored.clone() };
+        let e = resume_note(&grown, &d, false).expect_err("grown without --resume");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{}: num_generations grew from 2 to 5; pass --resume to extend the run (or use \
+                 another --out)",
+                d.display()
+            )
+        );
+        assert_eq!(
+            resume_note(&grown, &d, true).expect("go on"),
+            Some(ResumeNote::Resuming { newest: 2 })
+        );
+        let fresh = TrainConfig { load_checkpoint: false, ..stored };
+        assert_eq!(resume_note(&fresh, &d, false).expect("not asked"), None);
         let _ = std::fs::remove_dir_all(&d);
     }
 

@@ -127,8 +127,8 @@ impl HelmConfig {
             }
         };
         cfg.app_name = app.to_string();
-        if let Some(c) = file.global("Community") {
-            cfg.community = c.value.clone();
+        if let Some(c) = file.community() {
+            cfg.community = c.to_string();
         }
         for key in ["LatOrigin", "LongOrigin"] {
             match file.global(key) {

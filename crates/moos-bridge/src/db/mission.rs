@@ -98,8 +98,8 @@ pub fn apply_mission(
     if let Some(e) = m.global("ServerPort") {
         out.port = Some(number(e, "ServerPort")?);
     }
-    if let Some(e) = m.global("Community") {
-        cfg.community = e.value.clone();
+    if let Some(c) = m.community() {
+        cfg.community = c.to_string();
     }
     if let Some(e) = m.global("MOOSTimeWarp") {
         cfg.time_warp = number(e, "MOOSTimeWarp")?;
