@@ -109,6 +109,9 @@ pub enum Error {
     /// See [`PlotError`](crate::plot::PlotError).
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
+    /// See [`NetworkCheckError`](crate::runner::NetworkCheckError).
+    #[error(transparent)]
+    NetworkCheck(#[from] crate::runner::NetworkCheckError),
     /// See [`ReplayError`](crate::view::ReplayError).
     #[error(transparent)]
     Replay(#[from] crate::view::ReplayError),

@@ -95,21 +95,12 @@ pub(crate) fn run(args: &[String]) -> anyhow::Result<ExitCode> {
         (_, Some(dir)) => {
             // A command-line path: relative to the working directory, resolved once.
             let dir = mission_files::paths::resolve_arg(&dir);
-            check_nets(&dir, &sc, &cli.scenario)?;
+            missions::runner::check_network_dir(&dir, &sc, &cli.scenario)?;
             Policy::NetworkDir(dir)
         }
         (choice, None) => match Policy::from_scenario(&sc)? {
             Some(p) => {
-                match &p {
-                    Policy::NetworkDir(dir) => check_nets(dir, &sc, &cli.scenario)?,
-                    Policy::Networks(team) => {
-                        for (k, net) in team.iter().enumerate() {
-                            let name = format!("built-in network of abe{}", k + 1);
-                            check_fit(net, &name, &sc, &cli.scenario)?;
-                        }
-                    }
-                    Policy::Baseline => {}
-                }
+                p.check_networks(&sc, &cli.scenario)?;
                 p
             }
             None if choice.is_some() => bail!(
@@ -199,42 +190,6 @@ pub(crate) const MAX_MISSIONS: u64 = 1_000_000;
 pub(crate) const MAX_BENCH_REPEATS: usize = 100_000;
 /// Most worker threads.
 pub(crate) const MAX_THREADS: usize = 1024;
-
-/// Every rescue vehicle's network file exists, parses and fits the scenario's sensor, before
-/// any mission starts (the behavior checks the fit again when it is built).
-fn check_nets(dir: &Path, sc: &Scenario, spec: &str) -> anyhow::Result<()> {
-    if !dir.is_dir() {
-        bail!("networks {}: not a directory", dir.display());
-    }
-    for k in 1..=sc.rescue_vehicles {
-        let f = dir.join(format!("neural_network_abe{k}.csv"));
-        let net = behaviors::Network::load(&f)
-            .with_context(|| format!("network of abe{k}: {}", f.display()))?;
-        check_fit(&net, &f.display().to_string(), sc, spec)?;
-    }
-    Ok(())
-}
-
-/// The network `name` takes as many inputs as the scenario `spec` senses (issue 18 finding 19:
-/// a mismatch used to start missions whose vehicles never moved).
-fn check_fit(
-    net: &behaviors::Network,
-    name: &str,
-    sc: &Scenario,
-    spec: &str,
-) -> anyhow::Result<()> {
-    if net.input_size() == sc.sensor_inputs() {
-        return Ok(());
-    }
-    let at = Scenario::key_location(Path::new(spec), "swimmer_sectors")
-        .unwrap_or_else(|| spec.to_string());
-    bail!(
-        "{at}: the scenario's sensor gives {}, but {name} expects {} inputs (structure {:?})",
-        sc.describe_sensor_inputs(),
-        net.input_size(),
-        net.structure()
-    )
-}
 
 fn bench(sc: &Scenario, policy: &Policy, seed: u64, repeats: usize) -> anyhow::Result<ExitCode> {
     let mut times = Vec::with_capacity(repeats);

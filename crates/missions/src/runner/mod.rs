@@ -53,7 +53,7 @@ use std::path::PathBuf;
 use rayon::prelude::*;
 use thiserror::Error;
 
-pub use policy::Policy;
+pub use policy::{check_network_dir, check_network_fit, NetworkCheckError, Policy};
 pub use scenario::{Scenario, ScenarioError, BUILTIN_NAMES};
 
 pub use crate::termination::TerminationCause;
