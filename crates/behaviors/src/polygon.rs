@@ -103,6 +103,19 @@ pub fn three_point_xproduct(x0: f64, y0: f64, x1: f64, y1: f64, x2: f64, y2: f64
 }
 
 impl Polygon {
+    /// True if both polygons have the same vertices bit for bit and the same convexity
+    /// bookkeeping, so that every query gives the same bits on both (a memo key: `==` would
+    /// take `-0.0` for `0.0`).
+    pub fn same_bits(&self, o: &Polygon) -> bool {
+        fn bits(a: &[f64], b: &[f64]) -> bool {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+        }
+        bits(&self.vx, &o.vx)
+            && bits(&self.vy, &o.vy)
+            && self.side == o.side
+            && self.convex == o.convex
+    }
+
     /// Builds a polygon from vertices (in order) and determines its convexity.
     pub fn new(points: &[(f64, f64)]) -> Self {
         let mut p = Polygon {

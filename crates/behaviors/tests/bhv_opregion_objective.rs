@@ -126,3 +126,61 @@ fn coupling_weights_cycle_with_the_helm_iteration() {
         assert!((225..=315).contains(&best), "best course {best}");
     }
 }
+
+/// Issue 12/19: an iteration at the position of the last recovery iteration reuses its range
+/// cache (a pure function of the save polygon, ownship's x and y and the course values). Two
+/// behaviors through the same iterations, one forgetting the cache before each, give the same
+/// functions (encoded bytes) and the same recovery records (range cache, commitment, weights),
+/// while ownship
+/// holds its position for several iterations (turning) and then moves.
+#[test]
+fn range_cache_reuse_changes_nothing() {
+    let dom = domain();
+    let mk = || {
+        let mut b = OpRegionV24::new(BehaviorCore::new(KIND, dom.clone()));
+        b.set_param("core_poly", "pts={60,10:-75.54,-54.26:-36.99,-135.58:98.55,-71.32}")
+            .expect("core");
+        b.set_param("save_dist", "2").expect("save");
+        b.set_param("halt_dist", "15").expect("halt");
+        b
+    };
+    let (mut a, mut b) = (mk(), mk());
+    let ledger = ContactLedger::default();
+    let mut info = InfoBuffer::new();
+    nav(&mut info, 1.0, 50.0, 0.0, 45.0);
+    let ctx =
+        HelmContext { info: &info, iteration: 1, domain: &dom, ownship: "abe", contacts: &ledger };
+    a.on_set_param_complete(&ctx);
+    b.on_set_param_complete(&ctx);
+    assert!(a.on_run_state(&ctx).is_none() && b.on_run_state(&ctx).is_none(), "inside");
+    let mut built = 0;
+    for it in 2..40u64 {
+        let t = 1.0 + it as f64 * 0.1;
+        // Five iterations per position (NAV_X/Y at 2 Hz, the helm at 10 Hz), the heading
+        // changing every iteration; -0.0 and 0.0 as a position too.
+        let k = (it / 5) as f64;
+        let (x, y) = if it / 5 == 3 {
+            (70.0, if it % 2 == 0 { 0.0 } else { -0.0 })
+        } else {
+            (70.0 + k, 10.0 - k)
+        };
+        nav(&mut info, t, x, y, (it as f64 * 37.0) % 360.0);
+        let ctx = HelmContext {
+            info: &info,
+            iteration: it,
+            domain: &dom,
+            ownship: "abe",
+            contacts: &ledger,
+        };
+        b.forget_range_cache();
+        let fa = a.on_run_state(&ctx);
+        let fb = b.on_run_state(&ctx);
+        let enc = |f: &Option<ivp_functions::IvPFunction>| {
+            f.as_ref().map(|f| ivp_functions::encode(f).expect("encodes"))
+        };
+        assert_eq!(enc(&fa), enc(&fb), "iteration {it}: function");
+        assert_eq!(a.last_recovery(), b.last_recovery(), "iteration {it}: recovery");
+        built += usize::from(fa.is_some());
+    }
+    assert!(built >= 30, "recovery functions built: {built}");
+}

@@ -169,6 +169,11 @@ pub struct OpRegionV24 {
     heading_to_poly: bool,
     committed: TurnCommitment,
     last_recovery: Option<Recovery>,
+    /// The inputs `last_recovery`'s range cache was computed from (the save polygon and
+    /// ownship's x and y bits), so that an iteration at the same position reuses it: the cache
+    /// is a pure function of these and the course values (compared too), so the reuse gives
+    /// the same bits (ownship moves only with NAV_X/Y mail, a few times per second).
+    range_key: Option<(Polygon, u64, u64)>,
 }
 
 impl OpRegionV24 {
@@ -207,6 +212,7 @@ impl OpRegionV24 {
             heading_to_poly: false,
             committed: TurnCommitment::None,
             last_recovery: None,
+            range_key: None,
         }
     }
 
@@ -230,6 +236,13 @@ impl OpRegionV24 {
     pub fn commitment(&self) -> TurnCommitment {
         self.committed
     }
+    /// Forget the range cache kept from the last recovery iteration, so that the next one
+    /// computes it afresh (for the test that shows the reuse changes nothing).
+    #[doc(hidden)]
+    pub fn forget_range_cache(&mut self) {
+        self.range_key = None;
+    }
+
     /// The last recovery computation (only iterations that built a function).
     pub fn last_recovery(&self) -> Option<&Recovery> {
         self.last_recovery.as_ref()
@@ -496,7 +509,23 @@ impl OpRegionV24 {
             return None;
         };
         let headings: Vec<f64> = (0..domain.points(ix)).map(|j| domain.val(ix, j)).collect();
-        let cache = RangeCache::with_headings(&save, x, y, &headings);
+        let memo = match (&self.range_key, &self.last_recovery) {
+            (Some((p, kx, ky)), Some(r))
+                if *kx == x.to_bits()
+                    && *ky == y.to_bits()
+                    && p.same_bits(&save)
+                    && r.cache.headings.len() == headings.len()
+                    && r.cache
+                        .headings
+                        .iter()
+                        .zip(&headings)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()) =>
+            {
+                Some(r.cache.clone())
+            }
+            _ => None,
+        };
+        let cache = memo.unwrap_or_else(|| RangeCache::with_headings(&save, x, y, &headings));
         if save.dist_along_ray(x, y, h) != -1.0 {
             self.heading_to_poly = true;
         }
@@ -543,6 +572,7 @@ impl OpRegionV24 {
             _ => (5.0, 95.0),
         };
         self.last_recovery = Some(Recovery { cache, commitment: self.committed, weights });
+        self.range_key = Some((save, x.to_bits(), y.to_bits()));
         match couple(hdg, spd, weights.0, weights.1) {
             Ok(f) => Some(f.with_pwt(self.core.pwt())),
             Err(e) => {
