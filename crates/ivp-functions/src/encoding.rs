@@ -468,8 +468,9 @@ impl<const CAP: usize> PieceBuf<CAP> {
 
 /// The text `,[X]lo,[X]hi` of a piece's interval in one dimension, packed as
 /// [`PieceBuf::packed`] writes it: the pieces of a function share few distinct intervals per
-/// dimension (a uniform grid and a few refined regions), so each function caches them, one
-/// slot per (dimension, low index), holding the last interval seen with that low index.
+/// dimension (a uniform grid and a few refined regions), so they are cached, one slot per
+/// (dimension, low index), holding the last interval seen with that low index; the slots stay
+/// from one function to the next of the same layout (see [`IntervalTexts::prepare`]).
 ///
 /// A slot is the packed text itself with the interval's key (see [`IntervalTexts::key`]) in
 /// bytes 12 and 13, which the text never reaches (at most `,X1023,X1023`, 12 bytes): one load
@@ -489,7 +490,21 @@ impl IntervalTexts {
     /// Where the key sits in a slot.
     const KEY_SHIFT: u32 = 96;
 
-    fn new(m: &PdMap) -> Self {
+    /// No slots (every [`Self::prepare`] of a non-empty domain sets them up).
+    const fn empty() -> Self {
+        IntervalTexts {
+            slots: Vec::new(),
+            offset: [0; crate::pbox::MAX_DIM],
+            limit: [0; crate::pbox::MAX_DIM],
+        }
+    }
+
+    /// Set the slots up for `m`'s domain. The slots of the previous function are kept when
+    /// its layout (each dimension's first slot and cached index count) is the same: a slot
+    /// then stands for the same dimension and low index, and a text is a function of its low
+    /// index and its key alone (both indices and flags), so a kept slot whose key matches
+    /// holds the very text [`Self::text`] would write. Otherwise every slot starts empty.
+    fn prepare(&mut self, m: &PdMap) {
         let dom = m.domain();
         let mut offset = [0; crate::pbox::MAX_DIM];
         let mut limit = [0; crate::pbox::MAX_DIM];
@@ -499,7 +514,12 @@ impl IntervalTexts {
             limit[d] = dom.points(d).min(Self::MAX_INDEX);
             total += limit[d] as usize;
         }
-        IntervalTexts { slots: vec![0; total], offset, limit }
+        if offset != self.offset || limit != self.limit || self.slots.len() != total {
+            self.slots.clear();
+            self.slots.resize(total, 0);
+            self.offset = offset;
+            self.limit = limit;
+        }
     }
 
     /// The high index, the two flags of an interval and a set bit (14 bits, never 0; the low
@@ -579,8 +599,38 @@ fn encode_pieces(m: &PdMap, out: &mut Vec<u8>) -> Result<u8, EncodeError> {
 
 /// [`encode_pieces`] for pieces of `D` dimensions and `W` weights (`D = 0`: any shape).
 fn pieces<const D: usize, const W: usize>(m: &PdMap, out: &mut Vec<u8>) -> Result<u8, EncodeError> {
+    // The kept texts taken out for this function (a local again, as the loop wants it) and
+    // put back after it.
+    let mut texts = TEXTS.with(std::cell::Cell::take);
+    let r = pieces_with::<D, W>(m, &mut texts, out);
+    TEXTS.with(|cell| cell.set(texts));
+    r
+}
+
+thread_local! {
+    /// The interval texts of the last function this thread encoded, kept for the next one
+    /// (the helm encodes every function of every iteration over one domain): no slot array
+    /// to allocate and zero per function, and the texts found again (see
+    /// [`IntervalTexts::prepare`]).
+    static TEXTS: std::cell::Cell<IntervalTexts> =
+        const { std::cell::Cell::new(IntervalTexts::empty()) };
+}
+
+impl Default for IntervalTexts {
+    fn default() -> Self {
+        Self::empty()
+    }
+}
+
+/// [`pieces`] with the interval texts `texts`.
+#[inline(always)]
+fn pieces_with<const D: usize, const W: usize>(
+    m: &PdMap,
+    texts: &mut IntervalTexts,
+    out: &mut Vec<u8>,
+) -> Result<u8, EncodeError> {
+    texts.prepare(m);
     let mut d = PieceBuf::<CHUNK>::new();
-    let mut texts = IntervalTexts::new(m);
     let mut degree = 0u8;
     for (i, b) in m.boxes().iter().enumerate() {
         if d.n > CHUNK - PieceBuf::<CHUNK>::PIECE_MAX {
@@ -595,11 +645,11 @@ fn pieces<const D: usize, const W: usize>(m: &PdMap, out: &mut Vec<u8>) -> Resul
             Some((bounds, ws)) => {
                 // `W` weights: degree 1 for `D + 1` of them, 0 for one.
                 degree |= u8::from(W > 1);
-                d.piece(&mut texts, bounds, ws)
+                d.piece(texts, bounds, ws)
             }
             None => {
                 degree = degree.max(b.degree());
-                d.piece(&mut texts, b.bounds(), b.weights())
+                d.piece(texts, b.bounds(), b.weights())
             }
         };
         if let Err(bad) = r {

@@ -194,3 +194,33 @@ fn issue_19_header_numbers_match_compact_fixed5() {
         check(f64::from_bits(r.next() & !(0x7ffu64 << 52) | (r.below(0x7fe) + 1) << 52));
     }
 }
+
+/// The interval texts stay from one encoded function to the next when the domain's layout is
+/// the same (the helm's case) and start afresh when it is not: functions of two layouts with
+/// the same total slot count (10 x 20 and 20 x 10 points), of a 3-D and a 1-D domain, and of
+/// the same layout with conflicting intervals (same low index, other high index or flags),
+/// encoded alternately, each gives the reference text.
+#[test]
+fn issue_19_interval_texts_kept_across_functions_match_reference() {
+    let mut r = SplitMix(4242);
+    let mk = |vars: &[(&str, u32)]| {
+        let mut d = IvPDomain::new();
+        for (v, n) in vars {
+            d.add_var(v, 0.0, f64::from(*n - 1), *n).expect("var");
+        }
+        d
+    };
+    let doms = [
+        mk(&[("x", 10), ("y", 20)]),
+        mk(&[("x", 20), ("y", 10)]),
+        mk(&[("x", 10), ("y", 20), ("z", 3)]),
+        mk(&[("x", 200)]),
+        mk(&[("course", 360), ("speed", 31)]),
+    ];
+    for k in 0..600 {
+        let dom = &doms[(k * 7 + k / 5) % doms.len()];
+        let degree = (k % 2) as u8;
+        let pieces = 1 + r.below(60) as usize;
+        same(&random_function(&mut r, dom, degree, pieces));
+    }
+}
