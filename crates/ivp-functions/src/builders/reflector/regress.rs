@@ -601,7 +601,12 @@ mod tests {
                 let (mut w1, mut w2) = ([0.0; 3], [0.0; 3]);
                 r.fit2(&lo, &hi, &mut w1, false);
                 r.fit_general(&lo, &hi, &mut w2, false);
-                assert_eq!(w1.map(f64::to_bits), w2.map(f64::to_bits), "{lo:?} {hi:?} {strict}");
+                // Bits compared, except that any NaN is one NaN: both fits give NaN weights on
+                // the NaN / infinity blocks, and which NaN (the sign of x86's default NaN for
+                // inf - inf, or an operand's) follows the operand order the optimizer picks;
+                // the helm refuses a function with a NaN before it is used or encoded.
+                let bits = |w: [f64; 3]| w.map(|x| if x.is_nan() { u64::MAX } else { x.to_bits() });
+                assert_eq!(bits(w1), bits(w2), "{lo:?} {hi:?} {strict}");
                 if w1[0].to_bits() == 0 && w1[1].to_bits() == 0 {
                     constant += 1;
                 }
