@@ -19,7 +19,7 @@
 
 use ivp_functions::IvPDomain;
 use mission_files::bhv::{is_common_name, BehaviorSpec, Param};
-use mission_files::check::BehaviorRegistry;
+use mission_files::check::{BehaviorRegistry, ParamRejection};
 use mission_files::Diagnostic;
 
 use crate::behavior::apply_param;
@@ -144,15 +144,15 @@ impl CheckRegistry {
     }
 
     /// The one-parameter check's verdict (`None` = accepted).
-    fn isolated(&self, kind: &str, p: &Param) -> Option<String> {
+    fn isolated(&self, kind: &str, p: &Param) -> Option<ParamRejection> {
         let mut bhv = self.fresh(kind)?;
         match apply_param(bhv.as_mut(), &p.name, &p.value, true) {
             Ok(true) => None,
             Ok(false) | Err(ParamError::Unknown(_)) => {
-                Some(format!("unknown parameter for behavior type {kind}"))
+                Some(ParamRejection::Unknown { kind: kind.to_string() })
             }
             Err(ParamError::BadValue { value, reason, .. }) => {
-                Some(format!("bad value '{value}': {reason}"))
+                Some(ParamRejection::BadValue { value, reason })
             }
         }
     }
@@ -167,7 +167,7 @@ impl BehaviorRegistry for CheckRegistry {
         self.registry.kinds().into_iter().map(str::to_string).collect()
     }
 
-    fn check_param(&self, kind: &str, param: &Param) -> Result<(), String> {
+    fn check_param(&self, kind: &str, param: &Param) -> Result<(), ParamRejection> {
         match self.isolated(kind, param) {
             None => Ok(()),
             Some(m) => Err(m),
@@ -258,9 +258,11 @@ mod tests {
         let specific: Vec<&Param> = s.specific_params().collect();
         assert_eq!(specific.len(), 2);
         let e = reg.check_param(&s.kind, specific[0]).expect_err("bad speed");
-        assert!(e.starts_with("bad value 'fast'"), "{e}");
+        assert!(matches!(&e, ParamRejection::BadValue { value, .. } if value == "fast"), "{e}");
+        assert!(e.to_string().starts_with("bad value 'fast'"), "{e}");
         let e = reg.check_param(&s.kind, specific[1]).expect_err("unknown");
-        assert_eq!(e, "unknown parameter for behavior type BHV_MaxReading");
+        assert_eq!(e, ParamRejection::Unknown { kind: "BHV_MaxReading".into() });
+        assert_eq!(e.to_string(), "unknown parameter for behavior type BHV_MaxReading");
         // Nothing more to report for the whole block (no duplicates of the above).
         assert!(reg.check_behavior(&s).is_empty());
     }

@@ -23,9 +23,9 @@ use crate::{Diagnostic, Location, Severity};
 pub trait BehaviorRegistry {
     /// Whether `kind` (e.g. `BHV_Waypoint`) is provided.
     fn knows_kind(&self, kind: &str) -> bool;
-    /// Check one behavior-specific parameter of a known kind; `Err(message)` if it is unknown or
-    /// its value is invalid.
-    fn check_param(&self, kind: &str, param: &Param) -> Result<(), String>;
+    /// Check one behavior-specific parameter of a known kind; `Err` if it is unknown or its
+    /// value is invalid (reported at the parameter's location).
+    fn check_param(&self, kind: &str, param: &Param) -> Result<(), ParamRejection>;
     /// Whole-behavior checks (parameter combinations, required parameters).
     fn check_behavior(&self, _spec: &BehaviorSpec) -> Vec<Diagnostic> {
         Vec::new()
@@ -34,6 +34,26 @@ pub trait BehaviorRegistry {
     fn kinds(&self) -> Vec<String> {
         Vec::new()
     }
+}
+
+/// Why a [`BehaviorRegistry`] refuses one behavior-specific parameter (its text follows the
+/// parameter's name in the diagnostic).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ParamRejection {
+    /// The kind has no such parameter.
+    #[error("unknown parameter for behavior type {kind}")]
+    Unknown {
+        /// The behavior kind (e.g. `BHV_Waypoint`).
+        kind: String,
+    },
+    /// The parameter is known but refuses the value.
+    #[error("bad value '{value}': {reason}")]
+    BadValue {
+        /// The refused value.
+        value: String,
+        /// Why, as the behavior says it.
+        reason: String,
+    },
 }
 
 /// What a file is.

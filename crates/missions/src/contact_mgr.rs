@@ -422,8 +422,12 @@ impl ContactMgr {
                 "id" => {}
                 "var" => var = v.to_string(),
                 "val" | "pattern" => pattern = v.to_string(),
-                "on_flag" | "onflag" => a.on_flags.push(Flag::parse(v).map_err(bad)?),
-                "off_flag" | "offflag" => a.off_flags.push(Flag::parse(v).map_err(bad)?),
+                "on_flag" | "onflag" => {
+                    a.on_flags.push(Flag::parse(v).map_err(|e| bad(e.to_string()))?)
+                }
+                "off_flag" | "offflag" => {
+                    a.off_flags.push(Flag::parse(v).map_err(|e| bad(e.to_string()))?)
+                }
                 "alert_range" => {
                     if v.eq_ignore_ascii_case("off") {
                         a.set_alert_range(-2.0)

@@ -55,13 +55,13 @@ pub use comms::{
 pub use contact_mgr::{Alert, ContactMgr, ContactMgrConfig, ContactMgrError};
 pub use node_reporter::{NodeReporter, ReportPosted, ReporterConfig};
 pub use pid::{MarinePidApp, MarinePidPost, PidConfig, PidEngine, PidGains, PidOutput, ScalarPid};
-pub use posting::{Flag, PostValue, Posting};
+pub use posting::{Flag, FlagError, PostValue, Posting};
 pub use rescue::{RescueConfig, RescueMailError, RescueMgr, Swimmer, TrainerRescueCounter};
 pub use sim::{
     Actuation, NavOutput, SimApp, SimConfig, SimIteration, SimMail, StartPose, ThrustMap,
     TurnSpeedMap, VehicleSim, VehicleState,
 };
-pub use swim_file::{Polygon, SwimFile, SwimFileError, SwimmerKind, SwimmerSpec};
+pub use swim_file::{Polygon, SwimFile, SwimFileError, SwimmerError, SwimmerKind, SwimmerSpec};
 pub use termination::{BoundsCondition, MissionMonitor, TerminationCause};
 
 /// Any error of this crate's public API, for a caller that `?`s several of them: each variant

@@ -61,15 +61,26 @@ pub struct Flag {
     pub value: PostValue,
 }
 
+/// Why [`Flag::parse`] refused a flag; each names the whole spec.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FlagError {
+    /// No `=`.
+    #[error("flag {0:?} is not VAR=VALUE")]
+    NotVarValue(String),
+    /// An empty variable, or one with blanks.
+    #[error("flag {0:?}: bad variable name")]
+    BadVariable(String),
+}
+
 impl Flag {
     /// Parses `VAR=VALUE` (split at the first '=', both sides trimmed; VAR must be non-empty
     /// and without blanks).
-    pub fn parse(spec: &str) -> Result<Self, String> {
+    pub fn parse(spec: &str) -> Result<Self, FlagError> {
         let (var, val) =
-            spec.split_once('=').ok_or_else(|| format!("flag {spec:?} is not VAR=VALUE"))?;
+            spec.split_once('=').ok_or_else(|| FlagError::NotVarValue(spec.to_string()))?;
         let var = var.trim();
         if var.is_empty() || var.contains(char::is_whitespace) {
-            return Err(format!("flag {spec:?}: bad variable name"));
+            return Err(FlagError::BadVariable(spec.to_string()));
         }
         let val = val.trim();
         let value = match val.parse::<f64>() {

@@ -50,7 +50,7 @@ pub enum SwimFileError {
         /// Line number.
         line: usize,
         /// What is wrong.
-        reason: String,
+        reason: SwimmerError,
     },
     /// Two swimmers share a name.
     #[error("swim file {source_name}:{line}: duplicate swimmer name {name:?}")]
@@ -131,13 +131,53 @@ pub struct SwimmerSpec {
     pub scout_tries: u32,
 }
 
+/// Why [`SwimmerSpec::parse`] refused a `swimmer = ...` value (the reason of
+/// [`SwimFileError::BadSwimmer`]).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum SwimmerError {
+    /// A field without `=`.
+    #[error("field {0:?} is not key=value")]
+    NotKeyValue(String),
+    /// A coordinate or time that is not a finite number.
+    #[error("{key}={value:?} is not a number")]
+    NotNumber {
+        /// The key (lower case).
+        key: String,
+        /// The value.
+        value: String,
+    },
+    /// A try count that is not a whole number.
+    #[error("{key}={value:?} is not a count")]
+    NotCount {
+        /// The key (lower case).
+        key: String,
+        /// The value.
+        value: String,
+    },
+    /// A `type` other than reg/unreg.
+    #[error("unknown type {0:?} (reg|unreg)")]
+    UnknownType(String),
+    /// A `state` other than swimming/rescued.
+    #[error("unknown state {0:?} (swimming|rescued)")]
+    UnknownState(String),
+    /// A key a swimmer does not have.
+    #[error("unknown key {0:?}")]
+    UnknownKey(String),
+    /// No `name`, or an empty one.
+    #[error("missing name")]
+    MissingName,
+    /// The named swimmer has no position.
+    #[error("swimmer {0}: missing x/y")]
+    MissingXY(String),
+}
+
 impl SwimmerSpec {
     /// Parses the value of a `swimmer = ...` line: comma-separated `key=value`, keys
     /// case-insensitive, blanks trimmed. Requires a name and both coordinates.
     ///
     /// Deviation: unknown keys and non-numeric coordinates are errors (the original
     /// ignores/atof's them).
-    pub fn parse(value: &str) -> Result<Self, String> {
+    pub fn parse(value: &str) -> Result<Self, SwimmerError> {
         let mut name = None;
         let mut kind = SwimmerKind::Reg;
         let (mut sx, mut sy, mut cx, mut cy) = (None, None, None, None);
@@ -151,17 +191,18 @@ impl SwimmerSpec {
                 continue;
             }
             let (k, v) =
-                part.split_once('=').ok_or_else(|| format!("field {part:?} is not key=value"))?;
+                part.split_once('=').ok_or_else(|| SwimmerError::NotKeyValue(part.to_string()))?;
             let k = k.trim().to_ascii_lowercase();
             let v = v.trim();
-            let num = |v: &str| -> Result<f64, String> {
+            let num = |v: &str| -> Result<f64, SwimmerError> {
                 v.parse::<f64>()
                     .ok()
                     .filter(|f| f.is_finite())
-                    .ok_or_else(|| format!("{k}={v:?} is not a number"))
+                    .ok_or_else(|| SwimmerError::NotNumber { key: k.clone(), value: v.to_string() })
             };
-            let count = |v: &str| -> Result<u32, String> {
-                v.parse::<u32>().map_err(|_| format!("{k}={v:?} is not a count"))
+            let count = |v: &str| -> Result<u32, SwimmerError> {
+                v.parse::<u32>()
+                    .map_err(|_| SwimmerError::NotCount { key: k.clone(), value: v.to_string() })
             };
             match k.as_str() {
                 "name" => name = Some(v.to_string()),
@@ -183,7 +224,7 @@ impl SwimmerSpec {
                     kind = match v.to_ascii_lowercase().as_str() {
                         "reg" | "person" => SwimmerKind::Reg,
                         "unreg" | "floater" => SwimmerKind::Unreg,
-                        _ => return Err(format!("unknown type {v:?} (reg|unreg)")),
+                        _ => return Err(SwimmerError::UnknownType(v.to_string())),
                     }
                 }
                 "id" => out_id = Some(v.to_string()),
@@ -191,7 +232,7 @@ impl SwimmerSpec {
                     rescued = match v.to_ascii_lowercase().as_str() {
                         "rescued" => true,
                         "swimming" => false,
-                        _ => return Err(format!("unknown state {v:?} (swimming|rescued)")),
+                        _ => return Err(SwimmerError::UnknownState(v.to_string())),
                     }
                 }
                 "savior" => savior = Some(v.to_string()),
@@ -200,12 +241,12 @@ impl SwimmerSpec {
                 }
                 "rescue_tries" => rt = count(v)?,
                 "scout_tries" => st = count(v)?,
-                _ => return Err(format!("unknown key {k:?}")),
+                _ => return Err(SwimmerError::UnknownKey(k.clone())),
             }
         }
-        let name = name.filter(|n| !n.is_empty()).ok_or("missing name")?;
+        let name = name.filter(|n: &String| !n.is_empty()).ok_or(SwimmerError::MissingName)?;
         let (Some(sx), Some(sy)) = (sx.or(cx), sy.or(cy)) else {
-            return Err(format!("swimmer {name}: missing x/y"));
+            return Err(SwimmerError::MissingXY(name));
         };
         Ok(Self {
             name,

@@ -2,7 +2,7 @@
 
 mod common;
 
-use missions::{SwimFile, SwimFileError, SwimmerKind};
+use missions::{SwimFile, SwimFileError, SwimmerError, SwimmerKind};
 
 fn fixtures() -> Vec<String> {
     let base = "moos-ivp-learn/missions/alpha_learn";
@@ -83,6 +83,8 @@ fn bad_swim_files_are_typed_errors() {
     let e = SwimFile::parse("swimmer = name=p01, x=abc, y=2\n", "num").unwrap_err();
     assert!(matches!(e, SwimFileError::BadSwimmer { line: 1, .. }), "{e}");
     assert!(e.to_string().contains("num:1"), "{e}");
+    assert_eq!(e.to_string(), "swim file num:1: bad swimmer: x=\"abc\" is not a number");
+    assert!(matches!(e, SwimFileError::BadSwimmer { reason: SwimmerError::NotNumber { .. }, .. }));
     let e = SwimFile::parse("swimmer = x=1, y=2\n", "noname").unwrap_err();
     assert!(matches!(e, SwimFileError::BadSwimmer { .. }), "{e}");
     let e = SwimFile::parse("swimmer = name=a, x=1\n", "noy").unwrap_err();

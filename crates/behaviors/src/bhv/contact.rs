@@ -64,16 +64,37 @@ pub enum Side {
     Star,
 }
 
+/// Why [`ContactFlag::parse`] refused a contact flag (the reason of the parameter's
+/// [`ParamError::BadValue`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ContactFlagError {
+    /// One word only: no `VAR=VAL` after the tag.
+    #[error("contact flag '{0}' has no VAR=VAL part")]
+    NoPosting(String),
+    /// A range tag (`<R`, `@>R`, ...) whose range is not a number.
+    #[error("bad range in '{0}'")]
+    BadRange(String),
+    /// A tag that is not a contact flag's.
+    #[error("unknown contact flag tag '{0}'")]
+    UnknownTag(String),
+    /// No `=` after the tag.
+    #[error("contact flag '{0}' is not of the form <tag> VAR=VAL")]
+    NotVarVal(String),
+    /// An empty variable, or one with blanks.
+    #[error("contact flag '{0}' has no valid variable")]
+    BadVariable(String),
+}
+
 impl ContactFlag {
     /// Parse `"<tag> VAR=VAL"`.
-    pub fn parse(text: &str) -> Result<ContactFlag, String> {
+    pub fn parse(text: &str) -> Result<ContactFlag, ContactFlagError> {
         let text = text.trim();
         let (tag, rest) = match text.find(char::is_whitespace) {
             Some(i) => (&text[..i], text[i..].trim()),
-            None => return Err(format!("contact flag '{text}' has no VAR=VAL part")),
+            None => return Err(ContactFlagError::NoPosting(text.to_string())),
         };
-        let num = |s: &str| -> Result<f64, String> {
-            crate::util::parse_number(s).ok_or_else(|| format!("bad range in '{tag}'"))
+        let num = |s: &str| -> Result<f64, ContactFlagError> {
+            crate::util::parse_number(s).ok_or_else(|| ContactFlagError::BadRange(tag.to_string()))
         };
         let trigger = if let Some(r) = tag.strip_prefix("@<") {
             CnFlagTrigger::CrossBelow(num(r)?)
@@ -92,15 +113,15 @@ impl ContactFlag {
                 "@cn_passed_os" => CnFlagTrigger::CnPassedOs(Side::Any),
                 "@cn_passed_os_port" => CnFlagTrigger::CnPassedOs(Side::Port),
                 "@cn_passed_os_star" => CnFlagTrigger::CnPassedOs(Side::Star),
-                _ => return Err(format!("unknown contact flag tag '{tag}'")),
+                _ => return Err(ContactFlagError::UnknownTag(tag.to_string())),
             }
         };
         let Some(eq) = rest.find('=') else {
-            return Err(format!("contact flag '{text}' is not of the form <tag> VAR=VAL"));
+            return Err(ContactFlagError::NotVarVal(text.to_string()));
         };
         let var = rest[..eq].trim();
         if var.is_empty() || var.contains(char::is_whitespace) {
-            return Err(format!("contact flag '{text}' has no valid variable"));
+            return Err(ContactFlagError::BadVariable(text.to_string()));
         }
         Ok(ContactFlag { trigger, var: var.to_string(), value: rest[eq + 1..].trim().to_string() })
     }
@@ -310,7 +331,8 @@ impl ContactBase {
                 return Err(ParamError::bad(param, v, "region filters are not supported"));
             }
             "cnflag" => {
-                let f = ContactFlag::parse(v).map_err(|e| ParamError::bad(param, v, e))?;
+                let f =
+                    ContactFlag::parse(v).map_err(|e| ParamError::bad(param, v, e.to_string()))?;
                 self.cnflags.push(f);
             }
             // Deviation: bearing lines are viewer output only; stored, never posted.
@@ -539,8 +561,17 @@ mod tests {
         assert_eq!(f.trigger, CnFlagTrigger::CrossBelow(12.0));
         assert_eq!((f.var.as_str(), f.value.as_str()), ("NEAR", "$[CONTACT]"));
         assert_eq!(ContactFlag::parse("@cpa X=1").map(|f| f.trigger), Ok(CnFlagTrigger::Cpa));
-        assert!(ContactFlag::parse("@bogus X=1").is_err());
-        assert!(ContactFlag::parse("<abc X=1").is_err());
-        assert!(ContactFlag::parse("<5").is_err());
+        assert_eq!(
+            ContactFlag::parse("@bogus X=1"),
+            Err(ContactFlagError::UnknownTag("@bogus".into()))
+        );
+        let e = ContactFlag::parse("<abc X=1").expect_err("bad range");
+        assert_eq!(e.to_string(), "bad range in '<abc'");
+        let e = ContactFlag::parse("<5").expect_err("no posting");
+        assert_eq!(e.to_string(), "contact flag '<5' has no VAR=VAL part");
+        let e = ContactFlag::parse("<5 X").expect_err("no =");
+        assert_eq!(e.to_string(), "contact flag '<5 X' is not of the form <tag> VAR=VAL");
+        let e = ContactFlag::parse("<5 =1").expect_err("no variable");
+        assert_eq!(e.to_string(), "contact flag '<5 =1' has no valid variable");
     }
 }

@@ -57,10 +57,28 @@ fn atof(v: &str) -> f64 {
     parse_number(v).unwrap_or(0.0)
 }
 
+/// Why [`parse_points`] or [`parse_point`] refused a spec (the reason of the parameter's
+/// [`ParamError::BadValue`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PointError {
+    /// A vertex of a list that is not two numbers.
+    #[error("vertex '{0}' is not of the form x,y")]
+    BadVertex(String),
+    /// A list without any vertex.
+    #[error("no vertices")]
+    NoVertices,
+    /// A `x=..,y=..` point without both numbers.
+    #[error("point '{0}' needs x= and y=")]
+    NeedsXY(String),
+    /// A point that is not two numbers.
+    #[error("point '{0}' is not x,y")]
+    NotXY(String),
+}
+
 /// Parse a seglist / polygon spec: `x,y:x,y:...`, `pts={x,y:...}` (other `key=value` fields
 /// such as `label=` are ignored). A single `x,y` is a one-point list. `Err` for a malformed
 /// vertex or no vertex at all.
-pub fn parse_points(spec: &str) -> Result<Vec<(f64, f64)>, String> {
+pub fn parse_points(spec: &str) -> Result<Vec<(f64, f64)>, PointError> {
     let s = spec.trim();
     let body = match s.find("pts={") {
         Some(i) => s[i + 5..].split('}').next().unwrap_or(""),
@@ -71,17 +89,17 @@ pub fn parse_points(spec: &str) -> Result<Vec<(f64, f64)>, String> {
         let mut it = v.split(',').map(|t| parse_number(t.trim()));
         match (it.next(), it.next()) {
             (Some(Some(x)), Some(Some(y))) => pts.push((x, y)),
-            _ => return Err(format!("vertex '{v}' is not of the form x,y")),
+            _ => return Err(PointError::BadVertex(v.to_string())),
         }
     }
     if pts.is_empty() {
-        return Err("no vertices".to_string());
+        return Err(PointError::NoVertices);
     }
     Ok(pts)
 }
 
 /// Parse a point: `x,y`, `x=..,y=..` (other fields ignored).
-pub fn parse_point(spec: &str) -> Result<(f64, f64), String> {
+pub fn parse_point(spec: &str) -> Result<(f64, f64), PointError> {
     let s = spec.trim();
     if s.contains('=') {
         let mut x = None;
@@ -96,13 +114,13 @@ pub fn parse_point(spec: &str) -> Result<(f64, f64), String> {
         }
         return match (x, y) {
             (Some(x), Some(y)) => Ok((x, y)),
-            _ => Err(format!("point '{s}' needs x= and y=")),
+            _ => Err(PointError::NeedsXY(s.to_string())),
         };
     }
-    let (a, b) = s.split_once(',').ok_or_else(|| format!("point '{s}' is not x,y"))?;
+    let (a, b) = s.split_once(',').ok_or_else(|| PointError::NotXY(s.to_string()))?;
     match (parse_number(a.trim()), parse_number(b.trim())) {
         (Some(x), Some(y)) => Ok((x, y)),
-        _ => Err(format!("point '{s}' is not x,y")),
+        _ => Err(PointError::NotXY(s.to_string())),
     }
 }
 
@@ -691,7 +709,7 @@ impl Behavior for Waypoint {
                 } else if lower == "start" {
                     vec![(self.core.osx, self.core.osy)]
                 } else {
-                    parse_points(value).map_err(|e| ParamError::bad(param, value, e))?
+                    parse_points(value).map_err(|e| ParamError::bad(param, value, e.to_string()))?
                 };
                 if param == "xpoints" {
                     // Same number of points required; the current index is kept.
@@ -712,7 +730,7 @@ impl Behavior for Waypoint {
                 let p = if lower == "start" {
                     (self.core.osx, self.core.osy)
                 } else {
-                    parse_point(value).map_err(|e| ParamError::bad(param, value, e))?
+                    parse_point(value).map_err(|e| ParamError::bad(param, value, e.to_string()))?
                 };
                 self.set_route(&[p]);
             }
@@ -991,7 +1009,20 @@ mod tests {
         assert!(parse_points("1,x").is_err() && parse_points("").is_err());
         assert_eq!(parse_point("x=1,y=2").expect("p"), (1.0, 2.0));
         assert_eq!(parse_point("3, 4").expect("p"), (3.0, 4.0));
-        assert!(parse_point("3").is_err());
+        assert_eq!(parse_point("3"), Err(PointError::NotXY("3".into())));
+        assert_eq!(
+            parse_point("3,b").map_err(|e| e.to_string()),
+            Err("point '3,b' is not x,y".into())
+        );
+        assert_eq!(
+            parse_point("x=1").map_err(|e| e.to_string()),
+            Err("point 'x=1' needs x= and y=".into())
+        );
+        assert_eq!(parse_points("").map_err(|e| e.to_string()), Err("no vertices".into()));
+        assert_eq!(
+            parse_points("1,2:3").map_err(|e| e.to_string()),
+            Err("vertex '3' is not of the form x,y".into())
+        );
         assert_eq!(greedy_path(&[(10.0, 0.0), (1.0, 0.0), (5.0, 0.0)], 0.0, 0.0)[0], (1.0, 0.0));
         assert_eq!(c_fixed0(f64::INFINITY), "inf");
     }

@@ -91,19 +91,44 @@ fn chomp<'a>(s: &mut &'a str, tok: &str) -> &'a str {
     }
 }
 
-fn endpoint(community: &str, host: &str, port: &str, line: &str) -> Result<Endpoint, String> {
+/// Why a `SHARE` value (or a `PMB_REGISTER` request) was refused; each names the whole value.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShareError {
+    /// No `->` between the source and the destination.
+    #[error("{0:?}: no '->'")]
+    NoArrow(String),
+    /// An endpoint without its community, host or port.
+    #[error(
+        "{0:?}: expected COMMUNITY@HOST:PORT (correct format: SHARE = \
+         [VAR1,VAR2,...] -> COMMUNITY@HOST:PORT [ALIAS1,...])"
+    )]
+    NotEndpoint(String),
+    /// A port that is not a number from 1 to 65535.
+    #[error("{line:?}: {port:?} is not a port number")]
+    BadPort {
+        /// The whole value.
+        line: String,
+        /// The port as given.
+        port: String,
+    },
+    /// An empty `[...]` variable list.
+    #[error("{0:?}: no variables in [...]")]
+    NoVariables(String),
+    /// A `PMB_REGISTER` request without `SrcVarName`.
+    #[error("{0:?}: no SrcVarName")]
+    NoSrcVarName(String),
+}
+
+fn endpoint(community: &str, host: &str, port: &str, line: &str) -> Result<Endpoint, ShareError> {
     if community.is_empty() || host.is_empty() || port.is_empty() {
-        return Err(format!(
-            "{line:?}: expected COMMUNITY@HOST:PORT (correct format: SHARE = \
-             [VAR1,VAR2,...] -> COMMUNITY@HOST:PORT [ALIAS1,...])"
-        ));
+        return Err(ShareError::NotEndpoint(line.to_string()));
     }
     // Deviation: the original reads the port with atoi (garbage gives 0); we refuse it.
     let port = port
         .parse::<u16>()
         .ok()
         .filter(|p| *p > 0)
-        .ok_or_else(|| format!("{line:?}: {port:?} is not a port number"))?;
+        .ok_or_else(|| ShareError::BadPort { line: line.to_string(), port: port.to_string() })?;
     Ok(Endpoint { community: community.to_string(), host: host.to_string(), port })
 }
 
@@ -120,10 +145,10 @@ pub struct Share {
 
 /// Parses one `SHARE` value (blanks already removed, as `GetConfiguration` hands it over)
 /// into its source and destination endpoints and (variable, alias) pairs.
-pub fn parse_share(value: &str, local: &Endpoint) -> Result<Share, String> {
+pub fn parse_share(value: &str, local: &Endpoint) -> Result<Share, ShareError> {
     let mut rest = value;
     if !rest.contains("->") {
-        return Err(format!("{value:?}: no '->'"));
+        return Err(ShareError::NoArrow(value.to_string()));
     }
     let mut src = chomp(&mut rest, "->");
     let mut dest = rest;
@@ -153,7 +178,7 @@ pub fn parse_share(value: &str, local: &Endpoint) -> Result<Share, String> {
         pairs.push((v.to_string(), if a.is_empty() { v.to_string() } else { a.to_string() }));
     }
     if pairs.is_empty() {
-        return Err(format!("{value:?}: no variables in [...]"));
+        return Err(ShareError::NoVariables(value.to_string()));
     }
     Ok(Share { src: src_ep, dest: dest_ep, vars: pairs })
 }
@@ -219,7 +244,8 @@ impl BridgeConfig {
             if !e.is("SHARE") {
                 continue;
             }
-            let sh = parse_share(&e.value, &cfg.local).map_err(|m| AppError::config(e, m))?;
+            let sh = parse_share(&e.value, &cfg.local)
+                .map_err(|m| AppError::config(e, m.to_string()))?;
             for (v, a) in &sh.vars {
                 cfg.add(sh.src.clone(), sh.dest.clone(), v, a);
             }
@@ -376,7 +402,7 @@ fn subscribe(
 }
 
 /// `SrcVarName=V,DestCommunity=C,DestCommunityHost=H,DestCommunityPort=P,DestVarName=A`.
-fn pmb_register(s: &str, _local: &Endpoint) -> Result<(Endpoint, String, String), String> {
+fn pmb_register(s: &str, _local: &Endpoint) -> Result<(Endpoint, String, String), ShareError> {
     let (mut var, mut c, mut h, mut p, mut a) = ("", "", "", "", "");
     for part in s.split(',') {
         let (k, v) = part.split_once('=').unwrap_or((part, ""));
@@ -390,7 +416,7 @@ fn pmb_register(s: &str, _local: &Endpoint) -> Result<(Endpoint, String, String)
         }
     }
     if var.is_empty() {
-        return Err(format!("{s:?}: no SrcVarName"));
+        return Err(ShareError::NoSrcVarName(s.to_string()));
     }
     let ep = endpoint(c, h, p, s)?;
     let alias = if a.is_empty() { var } else { a };
@@ -445,10 +471,17 @@ mod tests {
             ("c1", 1, "c2", 2)
         );
         assert_eq!(p, vec![("V".to_string(), "V".to_string())]);
-        assert!(parse_share("[A]shore@h:1", &local()).is_err());
-        assert!(parse_share("[A]->shore@h:port", &local()).is_err());
-        assert!(parse_share("[]->shore@h:1", &local()).is_err());
-        assert!(parse_share("[A]->@h:1", &local()).is_err());
+        let e = parse_share("[A]shore@h:1", &local()).unwrap_err();
+        assert_eq!(e.to_string(), r#""[A]shore@h:1": no '->'"#);
+        let e = parse_share("[A]->shore@h:port", &local()).unwrap_err();
+        assert_eq!(e.to_string(), r#""[A]->shore@h:port": "port" is not a port number"#);
+        let e = parse_share("[]->shore@h:1", &local()).unwrap_err();
+        assert_eq!(e.to_string(), r#""[]->shore@h:1": no variables in [...]"#);
+        let e = parse_share("[A]->@h:1", &local()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            r#""[A]->@h:1": expected COMMUNITY@HOST:PORT (correct format: SHARE = [VAR1,VAR2,...] -> COMMUNITY@HOST:PORT [ALIAS1,...])"#
+        );
     }
 
     #[test]

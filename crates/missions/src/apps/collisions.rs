@@ -8,9 +8,8 @@ use mission_files::logic::{LogicCondition, Value as CondValue};
 use moos_bridge::app::{AppError, MoosApp, Posting, ProcessConfig, Subscription};
 use moos_bridge::codec::{DataType, Message};
 
-use super::{key, read_config, text, to_app_all, MailProblems};
+use super::{flags, key, read_config, text, to_app_all, MailProblems};
 use crate::collision::{CollisionConfig, CollisionDetector};
-use crate::posting::Flag;
 
 /// The original's name.
 pub const MOOS_NAME: &str = "uFldCollisionDetect";
@@ -22,17 +21,6 @@ pub struct CollisionsAppConfig {
     pub detector: CollisionConfig,
     /// `condition` lines (all must hold for events to be posted).
     pub conditions: Vec<LogicCondition>,
-}
-
-fn flags(r: &mut ConfigReader<'_>, key: &str) -> Vec<Flag> {
-    let mut out = Vec::new();
-    for e in r.list(key) {
-        match Flag::parse(&e.spaced) {
-            Ok(f) => out.push(f),
-            Err(m) => r.error_at(e, m),
-        }
-    }
-    out
 }
 
 fn groups(r: &mut ConfigReader<'_>, key: &str) -> Vec<String> {

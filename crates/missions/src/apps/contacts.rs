@@ -6,9 +6,8 @@ use mission_files::config::{ConfigReader, FromProcessConfig};
 use moos_bridge::app::{AppError, MoosApp, Posting, ProcessConfig, Subscription};
 use moos_bridge::codec::Message;
 
-use super::{key, num, read_config, text, to_app_all, MailProblems, MissionContext};
+use super::{flags, key, num, read_config, text, to_app_all, MailProblems, MissionContext};
 use crate::contact_mgr::{ContactMgr, ContactMgrConfig};
-use crate::posting::Flag;
 
 /// The original's name.
 pub const MOOS_NAME: &str = "pContactMgrV20";
@@ -49,13 +48,7 @@ impl FromProcessConfig for ContactsConfig {
             .parse_with("recap_interval", off_or_number)
             .map(|v| v.filter(|x| *x > 0.0))
             .unwrap_or(d.recap_interval);
-        let mut retire_flags = Vec::new();
-        for e in r.list("retire_flag") {
-            match Flag::parse(&e.spaced) {
-                Ok(f) => retire_flags.push(f),
-                Err(m) => r.error_at(e, m),
-            }
-        }
+        let retire_flags = flags(r, "retire_flag");
         let alerts = r
             .list("alert")
             .into_iter()

@@ -31,13 +31,13 @@ pub mod sim;
 
 use std::path::{Path, PathBuf};
 
-use mission_files::config::{extract, FromProcessConfig};
+use mission_files::config::{extract, ConfigReader, FromProcessConfig};
 use mission_files::moos::MoosFile;
 use moos_bridge::app::{AppError, Posting as AppPosting, ProcessConfig};
 use moos_bridge::codec::{DataType, Message};
 
 use crate::geodesy::Geodesy;
-use crate::posting::{PostValue, Posting};
+use crate::posting::{Flag, PostValue, Posting};
 
 /// What an app takes from the mission file besides its block (global keys).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -101,6 +101,18 @@ pub const APPS: &[AppInfo] = &[
     AppInfo { moos_name: "pMOOSBridge", command: "bridge", summary: "bridge between communities" },
     AppInfo { moos_name: "pLogger", command: "log", summary: "the community's .alog" },
 ];
+
+/// Every `key = VAR=VALUE` flag of a block; a refused one is reported at its value.
+pub(crate) fn flags(r: &mut ConfigReader<'_>, key: &str) -> Vec<Flag> {
+    let mut out = Vec::new();
+    for e in r.list(key) {
+        match Flag::parse(&e.spaced) {
+            Ok(f) => out.push(f),
+            Err(m) => r.error_at(e, m.to_string()),
+        }
+    }
+    out
+}
 
 /// A model posting as a harness posting.
 pub(crate) fn to_app(p: Posting) -> AppPosting {

@@ -7,8 +7,7 @@ use moos_bridge::codec::Message;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{key, read_config, text, to_app_all, MailProblems, MissionContext};
-use crate::posting::Flag;
+use super::{flags, key, read_config, text, to_app_all, MailProblems, MissionContext};
 use crate::rescue::{RescueConfig, RescueMgr};
 use crate::swim_file::SwimFile;
 
@@ -24,17 +23,6 @@ pub struct RescueAppConfig {
     pub swim_file: Option<String>,
     /// Seed of the rescue rolls and the id shuffle (ours; the original seeds from the clock).
     pub seed: u64,
-}
-
-fn flags(r: &mut ConfigReader<'_>, key: &str) -> Vec<Flag> {
-    let mut out = Vec::new();
-    for e in r.list(key) {
-        match Flag::parse(&e.spaced) {
-            Ok(f) => out.push(f),
-            Err(m) => r.error_at(e, m),
-        }
-    }
-    out
 }
 
 impl FromProcessConfig for RescueAppConfig {
