@@ -13,7 +13,7 @@
 
 mod db_support;
 
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -32,27 +32,9 @@ const CHILD_ENV: &str = "MOOS_BRIDGE_DB_THROUGHPUT_CHILD";
 #[test]
 #[ignore = "helper process of db_throughput_bench"]
 fn db_throughput_child() {
-    if std::env::var_os(CHILD_ENV).is_none() {
-        return;
+    if std::env::var_os(CHILD_ENV).is_some() {
+        db_support::serve_child_db();
     }
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .expect("runtime");
-    rt.block_on(async {
-        let l = tokio::net::TcpListener::bind("127.0.0.1:0").await.expect("bind");
-        println!("PORT {}", l.local_addr().expect("addr").port());
-        std::io::stdout().flush().expect("flush");
-        let stop = async {
-            let _ = tokio::task::spawn_blocking(|| {
-                let mut s = String::new();
-                let _ = std::io::stdin().read_line(&mut s);
-            })
-            .await;
-        };
-        moos_bridge::db::run(l, moos_bridge::db::DbConfig::default(), stop).await.expect("db runs");
-    });
 }
 
 async fn connect(port: u16, name: &str, regs: Vec<Message>) -> TcpStream {

@@ -226,3 +226,28 @@ impl Raw {
         }
     }
 }
+
+/// The child half of a bench that runs our DB in a process of its own (the test binary
+/// re-executed): the DB on 127.0.0.1:0 with the default settings, `PORT <port>` on stdout,
+/// serving until stdin closes.
+pub(crate) fn serve_child_db() {
+    use std::io::Write;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("runtime");
+    rt.block_on(async {
+        let l = TcpListener::bind("127.0.0.1:0").await.expect("bind");
+        println!("PORT {}", l.local_addr().expect("addr").port());
+        std::io::stdout().flush().expect("flush");
+        let stop = async {
+            let _ = tokio::task::spawn_blocking(|| {
+                let mut s = String::new();
+                let _ = std::io::stdin().read_line(&mut s);
+            })
+            .await;
+        };
+        db::run(l, DbConfig::default(), stop).await.expect("db runs");
+    });
+}
