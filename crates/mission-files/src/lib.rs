@@ -1,6 +1,7 @@
 //! MOOS mission files: `.moos` and `.bhv` parsing and nsplug expansion, with precise locations.
 //!
-//! * [`alog`]: pLogger's `.alog` format (writer and streaming reader).
+//! * [`alog`]: pLogger's `.alog` format (writer and streaming reader); [`alog_tools`]: the
+//!   `mmocic alog grep | clip | csv | info` tools over it.
 //! * [`moos`]: the `.moos` reader (global keys, `ProcessConfig` blocks, the ANTLER block), with the
 //!   reading rules of core-moos' `CMOOSFileReader` / `CProcessConfigReader`.
 //! * [`bhv`]: the `.bhv` reader (initialize, modes, behavior blocks with common parameters).
@@ -13,6 +14,7 @@
 //! * [`paths`]: the one rule for relative file names in mission files.
 //! * [`check`]: `mmocic check` (grammar, macros, conditions, duplicates; registries as extension
 //!   points).
+//! * `text` (private): the readers' blank rules, case-blind compares and columns.
 //!
 //! Every item carries a [`Location`] (`FILE:LINE:COL`, 1-based, columns count characters).
 //! Problems are reported as [`Diagnostic`]s; a hard problem makes the parse return

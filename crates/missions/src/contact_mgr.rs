@@ -210,23 +210,9 @@ impl Alert {
     }
 }
 
-/// Splits on commas outside double quotes (MOOS `parseStringQ`).
-fn split_quoted(s: &str) -> Vec<&str> {
-    let mut out = Vec::new();
-    let mut inq = false;
-    let mut start = 0;
-    for (i, c) in s.char_indices() {
-        match c {
-            '"' => inq = !inq,
-            ',' if !inq => {
-                out.push(&s[start..i]);
-                start = i + 1;
-            }
-            _ => {}
-        }
-    }
-    out.push(&s[start..]);
-    out
+/// Splits on commas outside double quotes, keeping the quotes and every empty field.
+fn split_quoted(s: &str) -> Vec<String> {
+    mission_files::mbutils::split_outside_quotes(s, ',')
 }
 
 fn strip_quotes(v: &str) -> &str {

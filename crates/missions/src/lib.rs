@@ -20,6 +20,12 @@
 //!   the trainer.
 //! * [`helm_app`], [`sense_app`]: pHelmIvP and pSectorSense as MOOS apps.
 //! * [`launch`]: pAntler's launch planner (`mmocic launch`): the children of an ANTLER block.
+//! * [`apps`]: the models as MOOS apps on moos-bridge's harness (one module per original).
+//! * [`cbf`]: pCBF, the control-barrier-function safety filter (QP and app).
+//! * [`check`]: `mmocic check`'s app side (each app's own `ProcessConfig` checks) and the walk
+//!   over a mission's files.
+//! * [`plot`]: trajectory maps, training curves and Pareto fronts as SVG and PNG.
+//! * [`view`]: `mmocic view`, the pMarineViewer-like browser viewer (live or replayed).
 
 pub mod apps;
 pub mod cbf;

@@ -16,6 +16,7 @@
 
 use behaviors::sensor::{SectorSense, SectorSenseConfig};
 use mission_files::config::{extract, ConfigReader, FromProcessConfig};
+use mission_files::mbutils::{double_to_string as fmt_fixed, double_to_string_x as fmt_x};
 use moos_bridge::app::{AppError, MoosApp, Posting, ProcessConfig, Subscription};
 use moos_bridge::codec::{DataType, Message};
 
@@ -187,22 +188,7 @@ impl SenseApp {
     }
 }
 
-/// `doubleToStringX(v, digits)`: fixed digits, trailing zeros (and a bare point) removed.
-fn fmt_x(v: f64, digits: usize) -> String {
-    let s = format!("{v:.digits$}");
-    let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.') } else { &s };
-    if s == "-0" {
-        "0".to_string()
-    } else {
-        s.to_string()
-    }
-}
-
 /// `doubleToString(v, digits)`: fixed digits.
-fn fmt_fixed(v: f64, digits: usize) -> String {
-    format!("{v:.digits$}")
-}
-
 fn text_of(m: &Message) -> Option<&str> {
     std::str::from_utf8(&m.sval).ok()
 }
@@ -351,6 +337,70 @@ mod tests {
     use super::*;
     use mission_files::moos::MoosFile;
     use std::path::Path;
+
+    /// The formatting copies this module and pCBF's app had before they used mbutils' one
+    /// `doubleToString` / `doubleToStringX` (issue 17), kept as the oracle of the move.
+    fn old_fmt_x(v: f64, digits: usize) -> String {
+        let s = format!("{v:.digits$}");
+        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.') } else { &s };
+        if s == "-0" {
+            "0".to_string()
+        } else {
+            s.to_string()
+        }
+    }
+
+    fn old_cbf_fmt2(v: f64) -> String {
+        let s = format!("{v:.2}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        if s == "-0" {
+            "0".into()
+        } else {
+            s.to_string()
+        }
+    }
+
+    #[test]
+    fn issue_17_mbutils_formatting_is_the_old_copies() {
+        let mut vals = vec![
+            0.0,
+            -0.0,
+            0.05,
+            -0.05,
+            0.005,
+            -0.004,
+            0.125,
+            1.25,
+            2.5,
+            100.0,
+            -100.0,
+            1e15,
+            -1e16,
+            1e-300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            0.1 + 0.2,
+            47.594,
+            1.20,
+        ];
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        for _ in 0..20_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let m = (x >> 11) as f64 / (1u64 << 53) as f64;
+            let e = (x % 13) as i32 - 4;
+            vals.push((m - 0.5) * 10f64.powi(e));
+        }
+        for v in vals {
+            for d in [1, 2] {
+                assert_eq!(fmt_x(v, d), old_fmt_x(v, d), "{v:e} {d}");
+                assert_eq!(fmt_fixed(v, d), format!("{v:.d$}"), "{v:e} {d}");
+            }
+            assert_eq!(crate::cbf::app::fmt2(v), old_cbf_fmt2(v), "{v:e}");
+        }
+    }
 
     fn app(block: &str) -> Result<SenseApp, AppError> {
         let text = format!("ProcessConfig = pSectorSense\n{{\n{block}}}\n");

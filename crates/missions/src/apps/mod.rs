@@ -73,35 +73,6 @@ impl MissionContext {
     }
 }
 
-/// One app's static description (for `--help`, `--example`, `--interface` and the launcher).
-#[derive(Debug, Clone, Copy)]
-pub struct AppInfo {
-    /// The original's name: default block and MOOS name.
-    pub moos_name: &'static str,
-    /// The `mmocic` subcommand.
-    pub command: &'static str,
-    /// One line.
-    pub summary: &'static str,
-}
-
-/// Every app of this module with its original's name.
-pub const APPS: &[AppInfo] = &[
-    AppInfo { moos_name: "uSimMarineV22", command: "sim", summary: "vehicle simulator" },
-    AppInfo { moos_name: "pMarinePIDV22", command: "pid", summary: "heading/speed PID" },
-    AppInfo { moos_name: "pNodeReporter", command: "report", summary: "node reports" },
-    AppInfo { moos_name: "pContactMgrV20", command: "contacts", summary: "contact manager" },
-    AppInfo { moos_name: "uFldNodeComms", command: "comms", summary: "node report relay" },
-    AppInfo { moos_name: "uFldRescueMgr", command: "rescue", summary: "swimmer rescue manager" },
-    AppInfo {
-        moos_name: "uFldCollisionDetect",
-        command: "collisions",
-        summary: "collision / near-miss detector",
-    },
-    AppInfo { moos_name: "pCBF", command: "cbf", summary: "CBF safety filter" },
-    AppInfo { moos_name: "pMOOSBridge", command: "bridge", summary: "bridge between communities" },
-    AppInfo { moos_name: "pLogger", command: "log", summary: "the community's .alog" },
-];
-
 /// Every `key = VAR=VALUE` flag of a block; a refused one is reported at its value.
 pub(crate) fn flags(r: &mut ConfigReader<'_>, key: &str) -> Vec<Flag> {
     let mut out = Vec::new();

@@ -198,15 +198,9 @@ impl CbfApp {
     }
 }
 
-/// Two decimals, trailing zeros dropped (like MOOS-IvP's `doubleToStringX(v, 2)`).
-fn fmt2(v: f64) -> String {
-    let s = format!("{v:.2}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.to_string()
-    }
+/// Two decimals, trailing zeros dropped (MOOS-IvP's `doubleToStringX(v, 2)`).
+pub(crate) fn fmt2(v: f64) -> String {
+    mission_files::mbutils::double_to_string_x(v, 2)
 }
 
 impl MoosApp for CbfApp {
