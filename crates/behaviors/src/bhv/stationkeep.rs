@@ -84,12 +84,44 @@ pub struct StationKeep {
     // state
     center_pending: bool,
     station_set: bool,
-    pskeep_state: &'static str,
-    transit_state: &'static str,
+    pskeep_state: PskeepState,
+    transit_state: Transit,
     dist_to_station: f64,
     mark_time: f64,
     history: VecDeque<(f64, f64)>,
     last_speed: Option<f64>,
+}
+
+/// The hibernation state (posted upper-cased to `pskeep_variable`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PskeepState {
+    /// No hibernation radius.
+    Disabled,
+    /// Inside the hibernation radius: no station keeping.
+    Hibernating,
+    /// Outside it: going back to the station.
+    SeekingStation,
+}
+
+impl PskeepState {
+    /// The original's name of the state.
+    fn as_str(self) -> &'static str {
+        match self {
+            PskeepState::Disabled => "disabled",
+            PskeepState::Hibernating => "hibernating",
+            PskeepState::SeekingStation => "seeking_station",
+        }
+    }
+}
+
+/// Where the vehicle is on its way back to the station (the original's transit state).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Transit {
+    Disabled,
+    Hibernating,
+    PendingProgressStart,
+    NotedProgressStart,
+    NotedProgressEnd,
 }
 
 impl StationKeep {
@@ -116,8 +148,8 @@ impl StationKeep {
             hint_edge_size: 1.0,
             center_pending: false,
             station_set: false,
-            pskeep_state: "disabled",
-            transit_state: "disabled",
+            pskeep_state: PskeepState::Disabled,
+            transit_state: Transit::Disabled,
             dist_to_station: -1.0,
             mark_time: -1.0,
             history: VecDeque::new(),
@@ -131,7 +163,7 @@ impl StationKeep {
     }
     /// The hibernation state (`disabled`, `hibernating`, `seeking_station`).
     pub fn pskeep_state(&self) -> &'static str {
-        self.pskeep_state
+        self.pskeep_state.as_str()
     }
     /// The distance to the station used on the last iteration.
     pub fn dist_to_station(&self) -> f64 {
@@ -193,8 +225,8 @@ impl StationKeep {
             }
         }
         if ctr_changed {
-            self.pskeep_state = "hibernating";
-            self.transit_state = "hibernating";
+            self.pskeep_state = PskeepState::Hibernating;
+            self.transit_state = Transit::Hibernating;
             return true;
         }
         self.dist_to_station = (x - self.station.0).hypot(y - self.station.1);
@@ -217,34 +249,34 @@ impl StationKeep {
     }
 
     fn update_hibernation_state(&mut self) {
-        if self.pskeep_state == "disabled" {
+        if self.pskeep_state == PskeepState::Disabled {
             return;
         }
         let d = self.dist_to_station;
-        if self.transit_state == "pending_progress_start" {
+        if self.transit_state == Transit::PendingProgressStart {
             if d <= self.pskeep_radius && self.history_rate().is_some_and(|r| r <= 0.0) {
                 self.history.clear();
-                self.transit_state = "noted_progress_start";
+                self.transit_state = Transit::NotedProgressStart;
             }
-        } else if self.transit_state == "noted_progress_start"
+        } else if self.transit_state == Transit::NotedProgressStart
             && self.history_rate().is_some_and(|r| r >= 0.0)
         {
-            self.transit_state = "noted_progress_end";
+            self.transit_state = Transit::NotedProgressEnd;
         }
-        if self.pskeep_state == "hibernating" {
+        if self.pskeep_state == PskeepState::Hibernating {
             if d > self.pskeep_radius {
-                self.pskeep_state = "seeking_station";
+                self.pskeep_state = PskeepState::SeekingStation;
                 self.history.clear();
-                self.transit_state = "pending_progress_start";
+                self.transit_state = Transit::PendingProgressStart;
             }
             return;
         }
-        if self.pskeep_state == "seeking_station"
+        if self.pskeep_state == PskeepState::SeekingStation
             && (d <= self.inner_radius
-                || (self.transit_state == "noted_progress_end" && d <= self.pskeep_radius))
+                || (self.transit_state == Transit::NotedProgressEnd && d <= self.pskeep_radius))
         {
-            self.pskeep_state = "hibernating";
-            self.transit_state = "hibernating";
+            self.pskeep_state = PskeepState::Hibernating;
+            self.transit_state = Transit::Hibernating;
             self.history.clear();
         }
     }
@@ -313,12 +345,12 @@ impl Behavior for StationKeep {
             }
             "hibernation_radius" => {
                 if value.eq_ignore_ascii_case("off") || value == "-1" {
-                    self.pskeep_state = "disabled";
+                    self.pskeep_state = PskeepState::Disabled;
                     self.pskeep_radius = -1.0;
                 } else {
                     self.pskeep_radius = pos(param, value)?;
-                    if self.pskeep_state == "disabled" {
-                        self.pskeep_state = "hibernating";
+                    if self.pskeep_state == PskeepState::Disabled {
+                        self.pskeep_state = PskeepState::Hibernating;
                     }
                 }
             }
@@ -390,7 +422,7 @@ impl Behavior for StationKeep {
         }
         self.update_hibernation_state();
         let var = self.pskeep_variable.clone();
-        self.core.post_message(&var, self.pskeep_state.to_ascii_uppercase());
+        self.core.post_message(&var, self.pskeep_state.as_str().to_ascii_uppercase());
         self.post_station_message(true);
         let (x, y) = (self.core.osx, self.core.osy);
         let angle = rel_ang(x, y, self.station.0, self.station.1);
@@ -400,7 +432,7 @@ impl Behavior for StationKeep {
             self.outer_radius,
             self.outer_speed,
             self.extra_speed,
-            self.pskeep_state == "hibernating",
+            self.pskeep_state == PskeepState::Hibernating,
         );
         self.last_speed = Some(speed);
         let domain = self.core.domain.clone();
