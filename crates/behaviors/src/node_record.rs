@@ -151,9 +151,11 @@ fn push_str(out: &mut String, key: &str, v: &str) {
     }
 }
 
-/// MOOS `isNumber` (no blanks allowed inside): optional sign, digits with at most one '.',
-/// optional exponent. "nan"/"inf" are not numbers.
-fn is_number(s: &str) -> bool {
+/// A node report's number rule: optional sign, digits with at most one '.', optional exponent
+/// (no blanks). "nan"/"inf" are not numbers. Not MBUtils `isNumber`
+/// ([`mission_files::mbutils::is_number`] has no exponent): its own name, so the two are not
+/// mistaken for each other.
+fn is_number_with_exponent(s: &str) -> bool {
     let b = s.as_bytes();
     if b.is_empty() {
         return false;
@@ -428,7 +430,7 @@ impl NodeRecord {
             b""
         };
         let num = |v: &str| -> Result<f64, NodeRecordError> {
-            if is_number(v) {
+            if is_number_with_exponent(v) {
                 v.parse::<f64>().map_err(|_| NodeRecordError::BadNumber {
                     key: key.to_string(),
                     value: v.to_string(),

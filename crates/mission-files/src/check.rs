@@ -121,6 +121,21 @@ pub fn looks_like_template(text: &str, kind: FileKind) -> bool {
     })
 }
 
+/// Whether the helm expands a `.bhv` text with nsplug before reading it: a directive, or `$(` /
+/// `%(` anywhere. This is the helm's rule, not [`looks_like_template`]'s `.bhv` rule: `check`
+/// reads `$(NAME)` in a `.bhv` as the behavior-macro spelling, while the helm expands it. It is
+/// kept beside the other rule so that the two stay visible as two.
+pub fn helm_bhv_is_template(text: &str) -> bool {
+    text.contains("$(")
+        || text.contains("%(")
+        || text.lines().any(|l| {
+            let t = l.trim_start();
+            ["#include", "#define", "#ifdef", "#ifndef", "#else", "#endif"]
+                .iter()
+                .any(|d| t.starts_with(d))
+        })
+}
+
 /// Check text as the file `path` of the given kind (includes are read relative to its folder).
 pub fn check_text(
     text: &str,

@@ -27,6 +27,7 @@ use behaviors::info_buffer::Value as HelmValue;
 use behaviors::registry::Registry;
 use behaviors::BehaviorSet;
 use mission_files::bhv::BhvFile;
+use mission_files::check::helm_bhv_is_template;
 use mission_files::moos::{MoosFile, ProcessConfig};
 use mission_files::{Location, ParseError};
 use moos_bridge::app::{AppError, MoosApp, Posting, Subscription};
@@ -80,23 +81,11 @@ pub fn resolve_bhv_path(mission: &Path, name: &Path) -> PathBuf {
     mission_files::paths::resolve_in(Some(&mission_files::paths::folder_of(mission)), name)
 }
 
-/// Whether a `.bhv` text needs nsplug (directives or `$(` macros).
-fn is_template(text: &str) -> bool {
-    text.contains("$(")
-        || text.contains("%(")
-        || text.lines().any(|l| {
-            let t = l.trim_start();
-            ["#include", "#define", "#ifdef", "#ifndef", "#else", "#endif"]
-                .iter()
-                .any(|d| t.starts_with(d))
-        })
-}
-
 /// Read one behavior file (nsplug-expanded when it is a template).
 pub fn read_bhv(path: &Path, macros: &[String]) -> Result<BhvFile, ParseError> {
     let text = std::fs::read_to_string(path)
         .map_err(|source| ParseError::Io { path: path.to_path_buf(), source })?;
-    if is_template(&text) {
+    if helm_bhv_is_template(&text) {
         let m: Vec<&str> = macros.iter().map(String::as_str).collect();
         BhvFile::read_template(path, &m)
     } else {
@@ -607,8 +596,10 @@ mod tests {
         // A relative mission's folder is the working directory: resolved once, absolute.
         let cwd = std::env::current_dir().unwrap_or_else(|e| panic!("cwd: {e}"));
         assert_eq!(resolve_bhv_path(Path::new("m.moos"), Path::new("x.bhv")), cwd.join("x.bhv"));
-        assert!(is_template("Behavior = X\n{\n speed = $(SPD)\n}\n"));
-        assert!(!is_template("Behavior = X\n{\n speed = 2 // $[OSX] is a flag macro\n}\n"));
+        assert!(helm_bhv_is_template("Behavior = X\n{\n speed = $(SPD)\n}\n"));
+        assert!(!helm_bhv_is_template(
+            "Behavior = X\n{\n speed = 2 // $[OSX] is a flag macro\n}\n"
+        ));
         let m = Message::notify_string("pSim", "NAV_X", "oops", 3.0);
         let mail = mail_of(&m).unwrap_or_else(|| unreachable!());
         assert_eq!(mail.value, HelmValue::String("oops".into()));
