@@ -210,23 +210,9 @@ impl Alert {
     }
 }
 
-/// Splits on commas outside double quotes (MOOS `parseStringQ`).
-fn split_quoted(s: &str) -> Vec<&str> {
-    let mut out = Vec::new();
-    let mut inq = false;
-    let mut start = 0;
-    for (i, c) in s.char_indices() {
-        match c {
-            '"' => inq = !inq,
-            ',' if !inq => {
-                out.push(&s[start..i]);
-                start = i + 1;
-            }
-            _ => {}
-        }
-    }
-    out.push(&s[start..]);
-    out
+/// Splits on commas outside double quotes, keeping the quotes and every empty field.
+fn split_quoted(s: &str) -> Vec<String> {
+    mission_files::mbutils::split_outside_quotes(s, ',')
 }
 
 fn strip_quotes(v: &str) -> &str {
@@ -422,8 +408,12 @@ impl ContactMgr {
                 "id" => {}
                 "var" => var = v.to_string(),
                 "val" | "pattern" => pattern = v.to_string(),
-                "on_flag" | "onflag" => a.on_flags.push(Flag::parse(v).map_err(bad)?),
-                "off_flag" | "offflag" => a.off_flags.push(Flag::parse(v).map_err(bad)?),
+                "on_flag" | "onflag" => {
+                    a.on_flags.push(Flag::parse(v).map_err(|e| bad(e.to_string()))?)
+                }
+                "off_flag" | "offflag" => {
+                    a.off_flags.push(Flag::parse(v).map_err(|e| bad(e.to_string()))?)
+                }
                 "alert_range" => {
                     if v.eq_ignore_ascii_case("off") {
                         a.set_alert_range(-2.0)

@@ -20,6 +20,12 @@
 //!   the trainer.
 //! * [`helm_app`], [`sense_app`]: pHelmIvP and pSectorSense as MOOS apps.
 //! * [`launch`]: pAntler's launch planner (`mmocic launch`): the children of an ANTLER block.
+//! * [`apps`]: the models as MOOS apps on moos-bridge's harness (one module per original).
+//! * [`cbf`]: pCBF, the control-barrier-function safety filter (QP and app).
+//! * [`check`]: `mmocic check`'s app side (each app's own `ProcessConfig` checks) and the walk
+//!   over a mission's files.
+//! * [`plot`]: trajectory maps, training curves and Pareto fronts as SVG and PNG.
+//! * [`view`]: `mmocic view`, the pMarineViewer-like browser viewer (live or replayed).
 
 pub mod apps;
 pub mod cbf;
@@ -55,13 +61,13 @@ pub use comms::{
 pub use contact_mgr::{Alert, ContactMgr, ContactMgrConfig, ContactMgrError};
 pub use node_reporter::{NodeReporter, ReportPosted, ReporterConfig};
 pub use pid::{MarinePidApp, MarinePidPost, PidConfig, PidEngine, PidGains, PidOutput, ScalarPid};
-pub use posting::{Flag, PostValue, Posting};
+pub use posting::{Flag, FlagError, PostValue, Posting};
 pub use rescue::{RescueConfig, RescueMailError, RescueMgr, Swimmer, TrainerRescueCounter};
 pub use sim::{
     Actuation, NavOutput, SimApp, SimConfig, SimIteration, SimMail, StartPose, ThrustMap,
     TurnSpeedMap, VehicleSim, VehicleState,
 };
-pub use swim_file::{Polygon, SwimFile, SwimFileError, SwimmerKind, SwimmerSpec};
+pub use swim_file::{Polygon, SwimFile, SwimFileError, SwimmerError, SwimmerKind, SwimmerSpec};
 pub use termination::{BoundsCondition, MissionMonitor, TerminationCause};
 
 /// Any error of this crate's public API, for a caller that `?`s several of them: each variant

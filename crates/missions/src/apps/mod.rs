@@ -31,13 +31,13 @@ pub mod sim;
 
 use std::path::{Path, PathBuf};
 
-use mission_files::config::{extract, FromProcessConfig};
+use mission_files::config::{extract, ConfigReader, FromProcessConfig};
 use mission_files::moos::MoosFile;
 use moos_bridge::app::{AppError, Posting as AppPosting, ProcessConfig};
 use moos_bridge::codec::{DataType, Message};
 
 use crate::geodesy::Geodesy;
-use crate::posting::{PostValue, Posting};
+use crate::posting::{Flag, PostValue, Posting};
 
 /// What an app takes from the mission file besides its block (global keys).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -73,34 +73,17 @@ impl MissionContext {
     }
 }
 
-/// One app's static description (for `--help`, `--example`, `--interface` and the launcher).
-#[derive(Debug, Clone, Copy)]
-pub struct AppInfo {
-    /// The original's name: default block and MOOS name.
-    pub moos_name: &'static str,
-    /// The `mmocic` subcommand.
-    pub command: &'static str,
-    /// One line.
-    pub summary: &'static str,
+/// Every `key = VAR=VALUE` flag of a block; a refused one is reported at its value.
+pub(crate) fn flags(r: &mut ConfigReader<'_>, key: &str) -> Vec<Flag> {
+    let mut out = Vec::new();
+    for e in r.list(key) {
+        match Flag::parse(&e.spaced) {
+            Ok(f) => out.push(f),
+            Err(m) => r.error_at(e, m.to_string()),
+        }
+    }
+    out
 }
-
-/// Every app of this module with its original's name.
-pub const APPS: &[AppInfo] = &[
-    AppInfo { moos_name: "uSimMarineV22", command: "sim", summary: "vehicle simulator" },
-    AppInfo { moos_name: "pMarinePIDV22", command: "pid", summary: "heading/speed PID" },
-    AppInfo { moos_name: "pNodeReporter", command: "report", summary: "node reports" },
-    AppInfo { moos_name: "pContactMgrV20", command: "contacts", summary: "contact manager" },
-    AppInfo { moos_name: "uFldNodeComms", command: "comms", summary: "node report relay" },
-    AppInfo { moos_name: "uFldRescueMgr", command: "rescue", summary: "swimmer rescue manager" },
-    AppInfo {
-        moos_name: "uFldCollisionDetect",
-        command: "collisions",
-        summary: "collision / near-miss detector",
-    },
-    AppInfo { moos_name: "pCBF", command: "cbf", summary: "CBF safety filter" },
-    AppInfo { moos_name: "pMOOSBridge", command: "bridge", summary: "bridge between communities" },
-    AppInfo { moos_name: "pLogger", command: "log", summary: "the community's .alog" },
-];
 
 /// A model posting as a harness posting.
 pub(crate) fn to_app(p: Posting) -> AppPosting {
