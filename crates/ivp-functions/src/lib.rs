@@ -22,6 +22,9 @@
 //! * [`IvPFunction`]: `IvPFunction::new(pdmap)` with pwt 10 and empty context;
 //!   `set_pwt` / `with_pwt`, `set_context`, `eval`.
 //!
+//! * Building ([`builders`]): the ZAIC family, the OF_Reflector (pieces fitted to an objective
+//!   function, [`builders::Reflector`] with an [`builders::Aof`]) and the OF_Coupler, each with
+//!   its MOOS-IvP counterpart's piece layout.
 //! * Encoding ([`encoding`]): [`encode`] / [`decode`] MOOS-IvP's function string
 //!   (`H,..,D,..,G,..,F,..`, byte-exact), [`packetize`] / [`unpacketize`] the helm's `BHV_IPF`
 //!   packets. Decoding errors carry the byte offset.

@@ -8,7 +8,7 @@ use std::time::Duration;
 use client_support::*;
 use moos_bridge::app::{
     run_app, AppCore, AppError, AppSettings, Launch, MoosApp, MoosFile, Posting, ProcessConfig,
-    Subscription,
+    ProcessFigures, Subscription,
 };
 use moos_bridge::client::{Client, ClientConfig, Value};
 use moos_bridge::codec::Message;
@@ -113,6 +113,12 @@ fn core_without_sockets() {
     core.mail(vec![Message::notify_double("x", "IN", -1.0, 103.0)], 103.0);
     let s = core.status_string(103.0, None);
     assert!(s.starts_with("AppErrorFlag=true,AppErrorReason=told to fail,Uptime=3,"), "{s}");
+    // cpuload is CMOOSApp's setprecision(4) default-float text (the exponent after rounding).
+    for (load, want) in [(0.31166, "0.3117"), (99999.5, "1e+05"), (0.0000999996, "0.0001")] {
+        let figures = ProcessFigures { cpuload: load, memory_kb: 10, memory_max_kb: 12 };
+        let s = core.status_string(103.0, Some(figures));
+        assert!(s.contains(&format!(",cpuload={want},memory_kb=10,memory_max_kb=12,")), "{s}");
+    }
     assert!(!core.quit_requested());
     core.mail(vec![Message::notify_double("x", "IN", -2.0, 103.1)], 103.1);
     assert!(core.quit_requested());

@@ -366,7 +366,7 @@ impl<A: MoosApp> AppCore<A> {
         if let Some(f) = figures {
             s.push_str(&format!(
                 "cpuload={},memory_kb={},memory_max_kb={},",
-                format_sig(f.cpuload, 4),
+                mission_files::mbutils::format_g(f.cpuload, 4),
                 f.memory_kb,
                 f.memory_max_kb
             ));
@@ -415,33 +415,26 @@ impl<A: MoosApp> AppCore<A> {
     }
 }
 
-/// `std::setprecision(n)` default-float formatting.
-fn format_sig(x: f64, sig: usize) -> String {
-    if !x.is_finite() || x == 0.0 {
-        return crate::codec::format_interval(x);
-    }
-    let exp = x.abs().log10().floor() as i32;
-    if exp < -4 || exp >= sig as i32 {
-        return format!("{x:.*e}", sig.saturating_sub(1));
-    }
-    let decimals = (sig as i32 - 1 - exp).max(0) as usize;
-    let s = format!("{x:.decimals$}");
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    }
-}
-
 #[cfg(test)]
 mod tests {
-    use super::*;
-
+    /// The status string's cpuload is `std::setprecision(4)` default-float output (CMOOSApp's
+    /// status), i.e. MBUtils' `%g` rule: the exponent is taken after rounding, and C++'s
+    /// exponent form (issue 17: this was a third formatter that took the exponent before
+    /// rounding and printed Rust's `1.000e5`).
     #[test]
-    fn sig_format() {
-        assert_eq!(format_sig(1.227, 4), "1.227");
-        assert_eq!(format_sig(0.31166, 4), "0.3117");
-        assert_eq!(format_sig(12.0, 4), "12");
-        assert_eq!(format_sig(0.0, 4), "0");
+    fn cpuload_is_setprecision_4() {
+        for (x, want) in [
+            (1.227, "1.227"),
+            (0.31166, "0.3117"),
+            (12.0, "12"),
+            (0.0, "0"),
+            (9.99996, "10"),
+            (99999.5, "1e+05"),
+            (123456.0, "1.235e+05"),
+            (0.0000999996, "0.0001"),
+            (0.00001234, "1.234e-05"),
+        ] {
+            assert_eq!(mission_files::mbutils::format_g(x, 4), want, "{x}");
+        }
     }
 }
