@@ -193,9 +193,9 @@ fn in_process_decision(path: &Path) -> (f64, f64, Vec<String>) {
         let out = helm.iterate(now);
         for p in &out {
             match (p.var.as_str(), &p.value) {
-                ("DESIRED_HEADING", HelmValue::Double(d)) => heading = Some(*d),
-                ("DESIRED_SPEED", HelmValue::Double(d)) => speed = Some(*d),
-                ("IVPHELM_ALLSTOP", HelmValue::String(s)) => allstops.push(s.clone()),
+                ("DESIRED_HEADING", HelmValue::Num(d)) => heading = Some(*d),
+                ("DESIRED_SPEED", HelmValue::Num(d)) => speed = Some(*d),
+                ("IVPHELM_ALLSTOP", HelmValue::Str(s)) => allstops.push(s.clone()),
                 _ => {}
             }
         }

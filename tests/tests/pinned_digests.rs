@@ -37,10 +37,10 @@ fn digest(text: &str) -> (usize, u64) {
 fn push_posting(out: &mut String, vehicle: usize, t: f64, p: &Posting) {
     let _ = write!(out, "{vehicle} {t:?} {} {} ", p.var, p.aux);
     match &p.value {
-        Value::Double(d) => {
+        Value::Num(d) => {
             let _ = writeln!(out, "D{d:?}");
         }
-        Value::String(s) => {
+        Value::Str(s) => {
             let _ = writeln!(out, "S{s}");
         }
     }

@@ -226,7 +226,7 @@ impl From<mission_files::bhv::Flag> for Flag {
     fn from(f: mission_files::bhv::Flag) -> Flag {
         let raw = f.raw_value.as_str();
         let (value, solo_macro) = match f.value {
-            PostValue::Num(d) => (Value::Double(d), false),
+            PostValue::Num(d) => (Value::Num(d), false),
             PostValue::Str(s) => {
                 // The value is exactly one `$[MACRO]` (not quoted): posted as a double when it
                 // expands to a number.
@@ -234,7 +234,7 @@ impl From<mission_files::bhv::Flag> for Flag {
                     && raw.starts_with("$[")
                     && raw.ends_with(']')
                     && raw.matches("$[").count() == 1;
-                (Value::String(s), solo)
+                (Value::Str(s), solo)
             }
         };
         Flag {
@@ -773,8 +773,8 @@ impl BehaviorCore {
         }
         spec.push_str(&format!(",var_name={var}"));
         match &value {
-            Value::String(s) => spec.push_str(&format!(",string_val={s}")),
-            Value::Double(d) => spec.push_str(&format!(",double_val={}", compact(*d, 6))),
+            Value::Str(s) => spec.push_str(&format!(",string_val={s}")),
+            Value::Num(d) => spec.push_str(&format!(",double_val={}", compact(*d, 6))),
         }
         spec.push_str(&format!(",src_app=pHelmIvP,src_bhv={}", self.name));
         let key = if key.eq_ignore_ascii_case("repeatable") {
@@ -784,7 +784,7 @@ impl BehaviorCore {
         };
         self.outbox.push(Outgoing::Msg(BehaviorMessage {
             var: "NODE_MESSAGE_LOCAL".to_string(),
-            value: Value::String(spec),
+            value: Value::Str(spec),
             key,
         }));
     }
@@ -1297,16 +1297,16 @@ pub(crate) fn expand_flags(
             }
         }
         let value = match &flag.value {
-            Value::String(s) => {
+            Value::Str(s) => {
                 let s = bhv.expand_macros(s.clone());
                 let s = bhv.core_mut().expand_macros(info, &s);
                 if flag.solo_macro && is_number(&s) {
-                    Value::Double(parse_number(&s).unwrap_or(0.0))
+                    Value::Num(parse_number(&s).unwrap_or(0.0))
                 } else {
-                    Value::String(s)
+                    Value::Str(s)
                 }
             }
-            Value::Double(d) => Value::Double(*d),
+            Value::Num(d) => Value::Num(*d),
         };
         let local = matches!(flag.dest_tag.as_str(), "" | "all+" | "group+");
         let core = bhv.core_mut();
@@ -1384,7 +1384,7 @@ mod tests {
         assert_eq!(core.flags(FlagKind::End)[0].post_tag, "@cpa");
         assert_eq!(core.set_param("endflag", "#group Y = 2"), Ok(true));
         assert_eq!(core.flags(FlagKind::End)[1].dest_tag, "group");
-        assert_eq!(core.flags(FlagKind::End)[1].value, Value::Double(2.0));
+        assert_eq!(core.flags(FlagKind::End)[1].value, Value::Num(2.0));
         let e = core.set_param("endflag", "#foo X=1").expect_err("unknown destination");
         assert!(e.to_string().contains("unknown destination tag '#foo'"), "{e}");
         assert!(core.set_param("runflag", "A B = 1").is_err(), "a variable name has no blanks");

@@ -8,72 +8,10 @@
 //! Time is never read from a clock: the owner sets it with [`InfoBuffer::set_now`].
 
 use std::collections::HashMap;
-use std::fmt;
 
-/// A MOOS value: a double or a string.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Value {
-    /// A numeric (double) value.
-    Double(f64),
-    /// A string value.
-    String(String),
-}
-
-impl Value {
-    /// The string, if this is a string value.
-    pub fn as_str(&self) -> Option<&str> {
-        match self {
-            Value::String(s) => Some(s),
-            Value::Double(_) => None,
-        }
-    }
-
-    /// The number, if this is a double value.
-    pub fn as_f64(&self) -> Option<f64> {
-        match self {
-            Value::Double(d) => Some(*d),
-            Value::String(_) => None,
-        }
-    }
-
-    /// True for a string value.
-    pub fn is_string(&self) -> bool {
-        matches!(self, Value::String(_))
-    }
-}
-
-impl fmt::Display for Value {
-    /// Strings as they are; doubles with MOOS `doubleToString(v, 6)`-like fixed notation
-    /// trimmed of trailing zeros.
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Value::String(s) => f.write_str(s),
-            Value::Double(d) => f.write_str(&crate::node_record::double_to_string_x(*d, 6)),
-        }
-    }
-}
-
-impl From<f64> for Value {
-    fn from(v: f64) -> Self {
-        Value::Double(v)
-    }
-}
-impl From<&str> for Value {
-    fn from(v: &str) -> Self {
-        Value::String(v.to_string())
-    }
-}
-impl From<String> for Value {
-    fn from(v: String) -> Self {
-        Value::String(v)
-    }
-}
-impl From<bool> for Value {
-    /// MOOS convention: booleans are posted as the strings `true` / `false`.
-    fn from(v: bool) -> Self {
-        Value::String(if v { "true" } else { "false" }.to_string())
-    }
-}
+/// A MOOS value: a string or a double. The mission-side crates' one value
+/// ([`mission_files::Value`]), as the info buffer stores and the helm posts it.
+pub use mission_files::Value;
 
 /// A borrowed view of the value a condition sees for a variable (string preferred).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,8 +105,8 @@ impl InfoBuffer {
     /// Write a value of either type.
     pub fn set_value(&mut self, var: &str, val: &Value, msg_time: f64) {
         match val {
-            Value::Double(d) => self.set_double(var, *d, msg_time),
-            Value::String(s) => self.set_string(var, s, msg_time),
+            Value::Num(d) => self.set_double(var, *d, msg_time),
+            Value::Str(s) => self.set_string(var, s, msg_time),
         }
     }
 

@@ -128,8 +128,8 @@ fn opregion_trace_through_the_helm() {
                 allstop.iter().any(|v| v.as_str() == Some("BehaviorError")),
                 "t={t}: all-stop {allstop:?}"
             );
-            assert_eq!(find(&out, "DESIRED_HEADING"), vec![&Value::Double(0.0)]);
-            assert_eq!(find(&out, "DESIRED_SPEED"), vec![&Value::Double(0.0)]);
+            assert_eq!(find(&out, "DESIRED_HEADING"), vec![&Value::Num(0.0)]);
+            assert_eq!(find(&out, "DESIRED_SPEED"), vec![&Value::Num(0.0)]);
             saw_allstop_zero = true;
             assert!(!find(&out, "OPR_OUT").is_empty(), "breached_poly_flag posted");
         }
@@ -153,7 +153,7 @@ fn opregion_trace_through_the_helm() {
                 assert_eq!(crs, r.crs, "t={t}: argmax course");
                 assert!((spd - r.spd).abs() < 1e-9, "t={t}: argmax speed {spd}");
                 let dh = find(&out, "DESIRED_HEADING");
-                assert_eq!(dh, vec![&Value::Double(r.crs)], "t={t}: DESIRED_HEADING");
+                assert_eq!(dh, vec![&Value::Num(r.crs)], "t={t}: DESIRED_HEADING");
             } else {
                 assert!(rep.decision("course").is_none(), "t={t}: no decision");
             }

@@ -108,10 +108,7 @@ fn nn_decision_and_function_match_the_network_golden() {
         let heading = 12.5 + 37.0 * rows as f64;
         let ipf = run(
             &mut b,
-            &[
-                ("SECTOR_SENSOR_READING", Value::String(reading)),
-                ("NAV_HEADING", Value::Double(heading)),
-            ],
+            &[("SECTOR_SENSOR_READING", Value::Str(reading)), ("NAV_HEADING", Value::Num(heading))],
         )
         .unwrap_or_else(|| panic!("line {}: no function", n + 1));
         let (speed, dh, course) = b.last_decision().expect("decision");
@@ -146,8 +143,8 @@ fn every_network_file_of_the_mission_loads_and_decides() {
                 let f = run(
                     &mut b,
                     &[
-                        ("SECTOR_SENSOR_READING", Value::String(reading)),
-                        ("NAV_HEADING", Value::Double(181.0)),
+                        ("SECTOR_SENSOR_READING", Value::Str(reading)),
+                        ("NAV_HEADING", Value::Num(181.0)),
                     ],
                 );
                 assert!(f.is_some(), "{}: no function", p.display());
@@ -203,8 +200,8 @@ fn max_reading_function_matches_the_zaic_golden() {
         let f = run(
             &mut b,
             &[
-                ("SECTOR_SENSOR_READING", Value::String("0.9,0,0,0.2,0,0,0.1,0".into())),
-                ("NAV_HEADING", Value::Double(course)),
+                ("SECTOR_SENSOR_READING", Value::Str("0.9,0,0,0.2,0,0,0.1,0".into())),
+                ("NAV_HEADING", Value::Num(course)),
             ],
         )
         .expect("function");
@@ -228,11 +225,8 @@ fn follow_com_function_matches_the_zaic_golden() {
         let f = run(
             &mut b,
             &[
-                (
-                    "SECTOR_SENSOR_READING",
-                    Value::String("0.5,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0".into()),
-                ),
-                ("NAV_HEADING", Value::Double(course)),
+                ("SECTOR_SENSOR_READING", Value::Str("0.5,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0".into())),
+                ("NAV_HEADING", Value::Num(course)),
             ],
         )
         .expect("function");
@@ -252,8 +246,8 @@ fn follow_com_heads_for_the_weighted_sector_sum() {
     let f = run(
         &mut b,
         &[
-            ("SECTOR_SENSOR_READING", Value::String("0.5,0,0.5,0,0,0,0,0".into())),
-            ("NAV_HEADING", Value::Double(350.0)),
+            ("SECTOR_SENSOR_READING", Value::Str("0.5,0,0.5,0,0,0,0,0".into())),
+            ("NAV_HEADING", Value::Num(350.0)),
         ],
     )
     .expect("function");
@@ -267,8 +261,8 @@ fn follow_com_heads_for_the_weighted_sector_sum() {
     let r = run(
         &mut b,
         &[
-            ("SECTOR_SENSOR_READING", Value::String("0.5,0,0.5,0,0,0,0".into())),
-            ("NAV_HEADING", Value::Double(0.0)),
+            ("SECTOR_SENSOR_READING", Value::Str("0.5,0,0.5,0,0,0,0".into())),
+            ("NAV_HEADING", Value::Num(0.0)),
         ],
     );
     assert!(r.is_none());
@@ -295,10 +289,7 @@ fn nn_with(file: &str, sectors: &str, sense: &str) -> NeuralNetworkBhv {
 fn nn_runs(b: &mut NeuralNetworkBhv, reading: &str) -> bool {
     run(
         b,
-        &[
-            ("SECTOR_SENSOR_READING", Value::String(reading.into())),
-            ("NAV_HEADING", Value::Double(0.0)),
-        ],
+        &[("SECTOR_SENSOR_READING", Value::Str(reading.into())), ("NAV_HEADING", Value::Num(0.0))],
     )
     .is_some()
 }
@@ -313,7 +304,7 @@ fn nn_refuses_bad_files_and_readings() {
     assert!(nn_runs(&mut b, eight));
     assert!(!nn_runs(&mut b, "0,0,0.5,0,0,0,0"));
     assert!(!nn_runs(&mut b, "0,0,x,0,0,0,0,0"));
-    assert!(run(&mut b, &[("SECTOR_SENSOR_READING", Value::String(eight.into()))]).is_none());
+    assert!(run(&mut b, &[("SECTOR_SENSOR_READING", Value::Str(eight.into()))]).is_none());
     // The sensor layout does not match the network input size.
     let mut b = nn_with(&good_s, "8", "true");
     assert!(b.policy().is_none());

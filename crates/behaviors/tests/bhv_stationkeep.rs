@@ -193,7 +193,7 @@ Behavior = BHV_StationKeep
     let (o, rep) = step(0.5, 6.0, vec![]);
     assert_eq!(rep.decision("course"), Some(270.0));
     assert_eq!(rep.decision("speed"), Some(0.5));
-    assert_eq!(find(&o, "DIST_TO_STATION"), vec![&Value::Double(6.0)]);
+    assert_eq!(find(&o, "DIST_TO_STATION"), vec![&Value::Num(6.0)]);
     // Idle, then active again at x = 6: the station is re-centred on the current position.
     let (o, rep) = step(0.75, 6.0, vec![Mail::new("HOLD", "false", 0.75)]);
     assert!(rep.active.is_empty());

@@ -89,7 +89,7 @@ fn alpha_survey_block_runs_through_the_helm() {
         hdg = c;
     }
     // configflag with the behavior macro $[SPEED] (posted as a number: a solo macro).
-    assert_eq!(find(&all, "CRUISE_SPD").first(), Some(&&Value::Double(3.0)));
+    assert_eq!(find(&all, "CRUISE_SPD").first(), Some(&&Value::Num(3.0)));
     // activeflags with the common macros.
     let info: Vec<&str> = find(&all, "INFO").iter().filter_map(|v| v.as_str()).collect();
     assert!(info.contains(&"abe") && info.contains(&"waypt_survey"), "INFO {info:?}");

@@ -232,7 +232,7 @@ Behavior = BHV_Waypoint
     assert!(stat.iter().any(|s| s.contains(",index=1,")), "{stat:?}");
     assert!(stat.contains(&"behavior-name=w,cycled"), "{stat:?}");
     let cyc = find(&posts, "CYCLE_INDEX_A");
-    assert_eq!(cyc, vec![&Value::Double(1.0)], "cycle index posted on change only");
+    assert_eq!(cyc, vec![&Value::Num(1.0)], "cycle index posted on change only");
     assert!(!find(&posts, "WPT_ODO_A").is_empty());
     let dnext: Vec<f64> = find(&posts, "DNEXT").iter().filter_map(|v| v.as_f64()).collect();
     assert_eq!(dnext.first(), Some(&10.0));
@@ -243,7 +243,7 @@ Behavior = BHV_Waypoint
     // next point is 5 again (point 0 at y = 10).
     let last_next =
         all.iter().rev().find(|(_, p)| p.var == "DNEXT").map(|(t, p)| (*t, p.value.clone()));
-    assert_eq!(last_next, Some((2.0, Value::Double(5.0))), "reset on idle (else 15: index 1)");
+    assert_eq!(last_next, Some((2.0, Value::Num(5.0))), "reset on idle (else 15: index 1)");
 }
 
 fn function_at(params: &[(&str, &str)], x: f64, y: f64, h: f64) -> ivp_functions::IvPFunction {

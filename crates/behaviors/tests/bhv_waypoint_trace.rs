@@ -122,7 +122,7 @@ fn waypoint_trace_through_the_helm() {
             assert_eq!(crs, r.crs, "t={t}: course");
             assert!((spd - r.spd).abs() < 1e-9, "t={t}: speed {spd}");
             match r.index {
-                Some(i) => assert_eq!(idx, vec![&Value::Double(i)], "t={t}: WPT_INDEX"),
+                Some(i) => assert_eq!(idx, vec![&Value::Num(i)], "t={t}: WPT_INDEX"),
                 None => assert!(idx.is_empty(), "t={t}: unexpected WPT_INDEX {idx:?}"),
             }
             ri += 1;

@@ -138,7 +138,7 @@ fn startup_postings() {
         assert!(regs.contains(&v), "{v} not registered: {regs:?}");
     }
     for v in [0.0, 0.0, 0.0, 0.0] {
-        assert_eq!(values(&out, "IVPHELM_BHV_ACTIVE_CNT"), [&Value::Double(v)]);
+        assert_eq!(values(&out, "IVPHELM_BHV_ACTIVE_CNT"), [&Value::Num(v)]);
     }
 }
 
@@ -253,8 +253,8 @@ fn mode_transitions_and_flags() {
     assert_eq!(one_str(&out, "IVPHELM_BHV_ACTIVE"), Some(""));
     let out = tick(&mut helm, vec![], 102.75);
     assert_eq!(one_str(&out, "IVPHELM_ALLSTOP"), Some("NothingToDo"));
-    assert_eq!(values(&out, "DESIRED_HEADING"), [&Value::Double(0.0)]);
-    assert_eq!(values(&out, "DESIRED_SPEED"), [&Value::Double(0.0)]);
+    assert_eq!(values(&out, "DESIRED_HEADING"), [&Value::Num(0.0)]);
+    assert_eq!(values(&out, "DESIRED_SPEED"), [&Value::Num(0.0)]);
     let out = tick(&mut helm, vec![], 103.0);
     assert!(!has(&out, "IVPHELM_ALLSTOP"));
     assert!(!has(&out, "DESIRED_HEADING"));

@@ -65,7 +65,7 @@ fn flag_timing_and_macros() {
     let out = tick(&mut helm, vec![mail("GO", "true", 1.5)], 1.5);
     assert_eq!(flags_of(&out), ["F_RUN=1", "F_RUNX=1", "F_ACTIVE=on"]);
     // A solo macro expanding to a number is posted as a double; repeatable flags repeat.
-    assert_eq!(values(&out, "F_RUNX"), [&Value::Double(1.0)]);
+    assert_eq!(values(&out, "F_RUNX"), [&Value::Num(1.0)]);
     let out = tick(&mut helm, vec![], 1.75);
     assert_eq!(flags_of(&out), ["F_RUNX=2"]);
     // Active -> running without function: inactive flags.
@@ -87,7 +87,7 @@ fn flag_timing_and_macros() {
     let m = vec![mail("GO", "true", 3.0), mail("DONE", "true", 3.0)];
     let out = tick(&mut helm, m, 3.0);
     assert!(flags_of(&out).contains(&"F_END=42".to_string()), "{:?}", flags_of(&out));
-    assert_eq!(values(&out, "F_END"), [&Value::String("42".into())]);
+    assert_eq!(values(&out, "F_END"), [&Value::Str("42".into())]);
     assert!(helm.behaviors().state_of("b").is_none());
     let life = strs(&out, "IVPHELM_LIFE_EVENT");
     assert!(
@@ -196,9 +196,9 @@ Behavior = BHV_Waypoint
 ";
     let mut helm = started(text);
     let out = tick(&mut helm, vec![], 1.0);
-    assert_eq!(values(&out, "ONCE_LEFT"), [&Value::Double(1.0)]);
+    assert_eq!(values(&out, "ONCE_LEFT"), [&Value::Num(1.0)]);
     let out = tick(&mut helm, vec![], 1.5);
-    assert_eq!(values(&out, "ONCE_LEFT"), [&Value::Double(0.5)]);
+    assert_eq!(values(&out, "ONCE_LEFT"), [&Value::Num(0.5)]);
     assert!(!has(&out, "F_ONCE_END"));
     let out = tick(&mut helm, vec![], 2.0);
     assert_eq!(strs(&out, "F_ONCE_END"), ["true"]);

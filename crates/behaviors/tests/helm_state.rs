@@ -71,7 +71,7 @@ fn manual_override_and_allow_park() {
     let out = tick(&mut helm, nav(0.5), 0.5);
     assert_eq!(helm.status(), HelmStatus::Park);
     assert_eq!(one_str(&out, "IVPHELM_ALLSTOP"), Some("ManualOverride"));
-    assert_eq!(values(&out, "DESIRED_HEADING"), [&Value::Double(0.0)]);
+    assert_eq!(values(&out, "DESIRED_HEADING"), [&Value::Num(0.0)]);
     // Override zeros are posted without helm_prefix, once.
     let out = tick(&mut helm, vec![], 2.0);
     assert!(!has(&out, "IVPHELM_ALLSTOP") && !has(&out, "DESIRED_HEADING"));
@@ -119,7 +119,7 @@ fn nothing_to_do_grace_then_zeros_and_park_on_allstop() {
     let out = tick(&mut helm, vec![], 1.25);
     assert_eq!(one_str(&out, "IVPHELM_STATE"), Some("PARK"));
     assert_eq!(one_str(&out, "IVPHELM_ALLSTOP"), Some("ManualOverride"));
-    assert_eq!(values(&out, "DESIRED_SPEED"), [&Value::Double(0.0)]);
+    assert_eq!(values(&out, "DESIRED_SPEED"), [&Value::Num(0.0)]);
 
     // Without park_on_allstop: NothingToDo, then NothingToDo + zeros, then silence; when a
     // function returns: clear once, decisions every iteration.
@@ -131,8 +131,8 @@ fn nothing_to_do_grace_then_zeros_and_park_on_allstop() {
     assert_eq!(strs(&a, "IVPHELM_ALLSTOP"), ["NothingToDo"]);
     assert!(!has(&a, "DESIRED_HEADING"));
     assert_eq!(strs(&b, "IVPHELM_ALLSTOP"), ["NothingToDo"]);
-    assert_eq!(values(&b, "DESIRED_HEADING"), [&Value::Double(0.0)]);
-    assert_eq!(values(&b, "DESIRED_SPEED"), [&Value::Double(0.0)]);
+    assert_eq!(values(&b, "DESIRED_HEADING"), [&Value::Num(0.0)]);
+    assert_eq!(values(&b, "DESIRED_SPEED"), [&Value::Num(0.0)]);
     assert!(!has(&c, "IVPHELM_ALLSTOP") && !has(&c, "DESIRED_HEADING"));
     let d = tick(&mut helm, vec![mail("DEPLOY", "true", 1.75)], 1.75);
     let e = tick(&mut helm, vec![], 2.0);
@@ -166,7 +166,7 @@ Behavior = BHV_Waypoint
     assert_eq!(strs(&out, "BHV_ERROR"), ["aa_first: test error"]);
     assert_eq!(strs(&out, "IVPHELM_ALLSTOP"), ["BehaviorError"]);
     // BehaviorError has no grace: zeros at once.
-    assert_eq!(values(&out, "DESIRED_HEADING"), [&Value::Double(0.0)]);
+    assert_eq!(values(&out, "DESIRED_HEADING"), [&Value::Num(0.0)]);
     assert!(helm.report().halted);
     assert_eq!(helm.report().halt_msg, "BHV_ERROR: aa_first: test error");
     // The remaining behavior did not run this iteration (no BHV_STATUS, no BHV_IPF).
@@ -198,7 +198,7 @@ Behavior = BHV_StationKeep
     assert_eq!(strs(&a, "BHV_ERROR"), ["MissingDecVars:speed"]);
     assert!(!has(&a, "DESIRED_HEADING"), "grace on the first incomplete decision");
     let b = tick(&mut helm, vec![], 1.25);
-    assert_eq!(values(&b, "DESIRED_HEADING"), [&Value::Double(0.0)]);
+    assert_eq!(values(&b, "DESIRED_HEADING"), [&Value::Num(0.0)]);
 
     // With speed optional the decision is complete; a degree-0 plateau resolves to the
     // integer midpoint of its piece (ivp.md §3.2): 0 + 359/2 = 179.
@@ -239,7 +239,7 @@ Behavior = BHV_Neural_Network
     assert!(!has(&a, "DESIRED_HEADING"));
     let b = tick(&mut helm, vec![], 1.25);
     assert_eq!(strs(&b, "IVPHELM_ALLSTOP"), ["NoGoalBehavior"]);
-    assert_eq!(values(&b, "DESIRED_HEADING"), [&Value::Double(0.0)]);
+    assert_eq!(values(&b, "DESIRED_HEADING"), [&Value::Num(0.0)]);
     let c = tick(&mut helm, vec![mail("DEPLOY", "true", 1.5)], 1.5);
     assert_eq!(strs(&c, "IVPHELM_ALLSTOP"), ["clear"]);
     // Both functions: the heavier constraint wins (course 180 / speed 2).

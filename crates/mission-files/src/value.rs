@@ -2,7 +2,8 @@
 //! holds it (`Notify(var, string)` / `Notify(var, double)`). It is the value a logic
 //! condition reads ([`logic::Value`](crate::logic::Value)), a `.bhv` file's `initialize` and
 //! flags post ([`bhv::PostValue`](crate::bhv::PostValue)), and the simulated apps post
-//! (`missions::PostValue`): one type under those names.
+//! (`missions::PostValue`), and the helm's information buffer holds
+//! (`behaviors::info_buffer::Value`): one type under those names.
 //!
 //! MOOS also has binary strings: the wire's value (`moos_bridge::client::Value`) has that
 //! third variant, so it is a second, explicitly named type.
@@ -31,6 +32,51 @@ impl Value {
         } else {
             Value::Str(v)
         }
+    }
+
+    /// The string, if this is a string value.
+    pub fn as_str(&self) -> Option<&str> {
+        match self {
+            Value::Str(s) => Some(s),
+            Value::Num(_) => None,
+        }
+    }
+
+    /// The number, if this is a double value.
+    pub fn as_f64(&self) -> Option<f64> {
+        match self {
+            Value::Num(d) => Some(*d),
+            Value::Str(_) => None,
+        }
+    }
+
+    /// True for a string value.
+    pub fn is_string(&self) -> bool {
+        matches!(self, Value::Str(_))
+    }
+}
+
+impl std::fmt::Display for Value {
+    /// Strings as they are; doubles as MOOS `doubleToStringX(v, 6)` (fixed notation, trailing
+    /// zeros trimmed).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::Str(s) => f.write_str(s),
+            Value::Num(d) => f.write_str(&crate::mbutils::double_to_string_x(*d, 6)),
+        }
+    }
+}
+
+impl From<String> for Value {
+    fn from(s: String) -> Self {
+        Value::Str(s)
+    }
+}
+
+impl From<bool> for Value {
+    /// MOOS convention: booleans are posted as the strings `true` / `false`.
+    fn from(v: bool) -> Self {
+        Value::Str(if v { "true" } else { "false" }.to_string())
     }
 }
 

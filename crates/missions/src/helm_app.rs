@@ -202,8 +202,8 @@ pub fn build_helm(
 /// A MOOS message as helm mail (`None` for binary data, which pHelmIvP does not buffer).
 pub fn mail_of(m: &Message) -> Option<Mail> {
     let value = match m.data_type {
-        DataType::Double => HelmValue::Double(m.dval),
-        DataType::String => HelmValue::String(String::from_utf8_lossy(&m.sval).into_owned()),
+        DataType::Double => HelmValue::Num(m.dval),
+        DataType::String => HelmValue::Str(String::from_utf8_lossy(&m.sval).into_owned()),
         _ => return None,
     };
     Some(Mail {
@@ -219,8 +219,8 @@ pub fn mail_of(m: &Message) -> Option<Mail> {
 /// A helm posting as an app posting (the helm's source auxiliary kept when not empty).
 pub fn posting_of(p: behaviors::helm::Posting) -> Posting {
     let value = match p.value {
-        HelmValue::Double(d) => Value::Double(d),
-        HelmValue::String(s) => Value::String(s),
+        HelmValue::Num(d) => Value::Double(d),
+        HelmValue::Str(s) => Value::String(s),
     };
     Posting::Notify {
         var: p.var,
@@ -602,11 +602,11 @@ mod tests {
         ));
         let m = Message::notify_string("pSim", "NAV_X", "oops", 3.0);
         let mail = mail_of(&m).unwrap_or_else(|| unreachable!());
-        assert_eq!(mail.value, HelmValue::String("oops".into()));
+        assert_eq!(mail.value, HelmValue::Str("oops".into()));
         assert_eq!((mail.source.as_str(), mail.time), ("pSim", 3.0));
         let p = posting_of(behaviors::helm::Posting {
             var: "BHV_IPF".into(),
-            value: HelmValue::String("P,x".into()),
+            value: HelmValue::Str("P,x".into()),
             aux: "nn".into(),
         });
         assert_eq!(p, Posting::notify_aux("BHV_IPF", "P,x", "nn"));

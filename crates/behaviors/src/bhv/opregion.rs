@@ -69,16 +69,16 @@ pub(crate) fn post_flag_list(
             }
         }
         let value = match &flag.value {
-            Value::String(s) => {
+            Value::Str(s) => {
                 let s = expand_list(s, macros);
                 let s = core.expand_macros(info, &s);
                 if flag.solo_macro && is_number(&s) {
-                    Value::Double(parse_number(&s).unwrap_or(0.0))
+                    Value::Num(parse_number(&s).unwrap_or(0.0))
                 } else {
-                    Value::String(s)
+                    Value::Str(s)
                 }
             }
-            Value::Double(d) => Value::Double(*d),
+            Value::Num(d) => Value::Num(*d),
         };
         if matches!(flag.dest_tag.as_str(), "" | "all+" | "group+") {
             core.post_message_keyed(&flag.var, value.clone(), key);

@@ -1206,8 +1206,8 @@ impl Helm {
                 let repeat = m.key.is_none();
                 let key = m.key.clone().unwrap_or_else(|| "repeatable".to_string());
                 let change = match &m.value {
-                    Value::String(s) => self.detect_change_s(&key, s),
-                    Value::Double(d) => self.detect_change_d(&key, *d),
+                    Value::Str(s) => self.detect_change_s(&key, s),
+                    Value::Num(d) => self.detect_change_d(&key, *d),
                 };
                 self.info.set_value(&m.var, &m.value, now);
                 if change || repeat {

@@ -165,8 +165,8 @@ impl std::fmt::Debug for BehaviorSet {
 
 fn post_value(v: &PostValue) -> Value {
     match v {
-        PostValue::Num(d) => Value::Double(*d),
-        PostValue::Str(s) => Value::String(s.clone()),
+        PostValue::Num(d) => Value::Num(*d),
+        PostValue::Str(s) => Value::Str(s.clone()),
     }
 }
 

@@ -245,7 +245,7 @@ pub(crate) fn values<'a>(posts: &'a [Posting], var: &str) -> Vec<&'a Value> {
 pub(crate) fn one_str<'a>(posts: &'a [Posting], var: &str) -> Option<&'a str> {
     let v = values(posts, var);
     match v.as_slice() {
-        [Value::String(s)] => Some(s.as_str()),
+        [Value::Str(s)] => Some(s.as_str()),
         _ => None,
     }
 }

@@ -34,7 +34,7 @@ use crate::contact_mgr::{ContactMgr, ContactMgrConfig, ContactMgrError};
 use crate::geodesy::Geodesy;
 use crate::node_reporter::{NodeReporter, ReporterConfig};
 use crate::pid::{PidConfig, PidEngine};
-use crate::posting::{PostValue, Posting};
+use crate::posting::Posting;
 use crate::rescue::{RescueConfig, RescueMgr};
 use crate::sim::{NavOutput, SimApp, SimConfig, SimMail, StartPose};
 use crate::swim_file::SwimFile;
@@ -89,13 +89,6 @@ pub(crate) fn uniform_points<R: Rng>(
         .into_iter()
         .map(|(x, y)| ((x * 100.0).round() / 100.0, (y * 100.0).round() / 100.0))
         .collect())
-}
-
-fn mail_value(v: &PostValue) -> Value {
-    match v {
-        PostValue::Str(s) => Value::String(s.clone()),
-        PostValue::Num(d) => Value::Double(*d),
-    }
 }
 
 struct Cbf {
@@ -196,15 +189,8 @@ macro_rules! rec {
 
 fn rec_value(v: &Value) -> RecValue<'_> {
     match v {
-        Value::String(s) => RecValue::Str(s),
-        Value::Double(d) => RecValue::Num(*d),
-    }
-}
-
-fn rec_post(v: &PostValue) -> RecValue<'_> {
-    match v {
-        PostValue::Str(s) => RecValue::Str(s),
-        PostValue::Num(d) => RecValue::Num(*d),
+        Value::Str(s) => RecValue::Str(s),
+        Value::Num(d) => RecValue::Num(*d),
     }
 }
 
@@ -218,7 +204,7 @@ fn rec_all(
 ) {
     if let Some(r) = r.as_deref_mut() {
         for p in out {
-            r.post(community, t, &p.var, src, rec_post(&p.value));
+            r.post(community, t, &p.var, src, rec_value(&p.value));
         }
     }
 }
@@ -557,7 +543,7 @@ pub(crate) fn run_observed(
         // 2 Hz: comms relay, contact managers, mission monitor.
         if k % 10 == 0 {
             for p in comms.iterate(t) {
-                rec!(recorder, None, t, &p.var, "uFldNodeComms", rec_post(&p.value));
+                rec!(recorder, None, t, &p.var, "uFldNodeComms", rec_value(&p.value));
                 let Some(dest) = p.var.strip_prefix("NODE_REPORT_") else { continue };
                 let Some(report) = p.as_str() else { continue };
                 let Some(vi) = vehicles.iter().position(|v| v.upper == dest) else { continue };
@@ -571,13 +557,13 @@ pub(crate) fn run_observed(
                 if let (Some(x), Some(y)) = xy {
                     v.contacts.insert(name, (x, y));
                 }
-                v.deliver("NODE_REPORT", Value::String(report.to_string()), t);
+                v.deliver("NODE_REPORT", Value::Str(report.to_string()), t);
             }
             for (i, v) in vehicles.iter_mut().enumerate() {
                 v.cm.iterate(t);
                 for p in v.cm.take_postings() {
-                    rec!(recorder, Some(i), t, &p.var, "pContactMgrV20", rec_post(&p.value));
-                    v.deliver(&p.var, mail_value(&p.value), t);
+                    rec!(recorder, Some(i), t, &p.var, "pContactMgrV20", rec_value(&p.value));
+                    v.deliver(&p.var, p.value.clone(), t);
                 }
             }
             for (v, &(x, y)) in vehicles.iter_mut().zip(positions.iter()) {
@@ -683,7 +669,7 @@ fn deliver_shore(
             if let Some(sense) = v.sense.as_mut() {
                 sense.on_swimmer_alert(s)?;
             }
-            v.deliver("SWIMMER_ALERT", Value::String(s.to_string()), t);
+            v.deliver("SWIMMER_ALERT", Value::Str(s.to_string()), t);
         }
         return Ok(());
     }
@@ -694,20 +680,20 @@ fn deliver_shore(
                     if let Some(sense) = v.sense.as_mut() {
                         sense.on_found_swimmer(s)?;
                     }
-                    v.deliver("FOUND_SWIMMER", Value::String(s.to_string()), t);
+                    v.deliver("FOUND_SWIMMER", Value::Str(s.to_string()), t);
                 }
             }
         }
         "RESCUED_SWIMMER" => record_rescue(p, t - TICK, rescues),
         "RETURN_ALL" => {
             for v in vehicles.iter_mut() {
-                v.deliver("RETURN", mail_value(&p.value), t);
+                v.deliver("RETURN", p.value.clone(), t);
             }
         }
         var => {
             // RESCUE_REGION and the rest go to every vehicle that subscribes.
             for v in vehicles.iter_mut() {
-                v.deliver(var, mail_value(&p.value), t);
+                v.deliver(var, p.value.clone(), t);
             }
         }
     }
