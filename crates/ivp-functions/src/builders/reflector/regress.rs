@@ -158,25 +158,8 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
         }
         let dim = self.dim;
         let corners = self.corners;
-        let mut high_val = self.corner_val[0];
-        let mut low_val = self.corner_val[0];
-        for i in 1..corners {
-            let v = self.corner_val[i];
-            if v > high_val {
-                high_val = v;
-            }
-            if v < low_val {
-                low_val = v;
-            }
-        }
-        if center_flag {
-            if center_val > high_val {
-                high_val = center_val;
-            }
-            if center_val < low_val {
-                low_val = center_val;
-            }
-        }
+        let (high_val, low_val) =
+            sample_range(&self.corner_val[..corners], center_flag, center_val);
         for d in 0..dim {
             let diff = 1usize << d;
             let run = f64::from(hi[d] - lo[d]);
@@ -295,6 +278,32 @@ impl<'a, A: Aof + ?Sized> Regressor<'a, A> {
     }
 }
 
+/// The highest and lowest of a piece's corner samples (and its center sample, when taken), in
+/// the original's comparison order (`>` then `<`, first corner first), which the fit's error
+/// bounds are measured from. Shared by the general fit and the 2-D fast path.
+#[inline(always)]
+fn sample_range(corners: &[f64], center_flag: bool, center_val: f64) -> (f64, f64) {
+    let mut high_val = corners[0];
+    let mut low_val = corners[0];
+    for &v in &corners[1..] {
+        if v > high_val {
+            high_val = v;
+        }
+        if v < low_val {
+            low_val = v;
+        }
+    }
+    if center_flag {
+        if center_val > high_val {
+            high_val = center_val;
+        }
+        if center_val < low_val {
+            low_val = center_val;
+        }
+    }
+    (high_val, low_val)
+}
+
 /// The 2-D, degree-1 fit of [`Regressor`] (MOOS-IvP `setWeight1` on a course x speed piece)
 /// over borrowed state: the AOF, each dimension's native values and strict_range. Copy, so
 /// that a piece loop keeps it in registers.
@@ -403,24 +412,7 @@ impl<A: Aof + ?Sized> Lin2<'_, A> {
             }
             return ([0.0, 0.0, avg], 0.0, evals);
         }
-        let mut high_val = cv[0];
-        let mut low_val = cv[0];
-        for &v in &cv[1..] {
-            if v > high_val {
-                high_val = v;
-            }
-            if v < low_val {
-                low_val = v;
-            }
-        }
-        if center_flag {
-            if center_val > high_val {
-                high_val = center_val;
-            }
-            if center_val < low_val {
-                low_val = center_val;
-            }
-        }
+        let (high_val, low_val) = sample_range(&cv, center_flag, center_val);
         let s0 = if d0 == 0 {
             0.0
         } else {
